@@ -1,0 +1,105 @@
+"""Adaptation laws: equations and sign conventions, checked on their own numbers."""
+
+import math
+
+import numpy as np
+import pytest
+
+from wiping import ConfigError
+from wiping.adaptation.base import Observation
+from wiping.adaptation.diff import Diff
+from wiping.adaptation.direct import Direct
+from wiping.adaptation.filters import StateVariableFilter
+from wiping.adaptation.velocity_resolved import VelocityResolved
+
+
+def obs(force_z: float, ref: float = 6.0, dt: float = 0.004, omega: float = math.pi) -> Observation:
+    return Observation(
+        t=0.0,
+        dt=dt,
+        phase=0.0,
+        omega=omega,
+        force=np.array([0.0, 0.0, force_z]),
+        force_ref=ref,
+        tool_pos=np.zeros(3),
+    )
+
+
+def test_direct_eq14_sign_lowers_the_tool_when_force_is_too_small() -> None:
+    law = Direct(kl=0.01, kfb=0.5)
+    step = law.step(obs(4.0))
+    # e = -kl (F0 - F) = -0.01 * 2
+    assert step.error == pytest.approx(-0.02)
+    assert step.coupling == pytest.approx(-1.0)
+    assert step.signal == pytest.approx(2.0)
+    assert law.mode == "adapt"
+
+
+def test_velocity_resolved_integrates_eq11_and_adds_eq13_term() -> None:
+    law = VelocityResolved(kp=0.01, kd=0.002)
+    law.start(y0=0.2, omega=math.pi, alpha_z=8, beta_z=2)
+    y_ref = 0.0
+    for _ in range(250):  # 1 s of a constant 2 N shortfall
+        ref = law.step(obs(4.0)).reference
+        assert ref is not None
+        y_ref = ref[0]
+    # y0 - (kp * 2 N * 1 s + kd * 2 N)
+    assert y_ref == pytest.approx(0.2 - (0.02 + 0.004), rel=1e-9)
+    assert law.mode == "learn"
+
+
+def test_velocity_resolved_rate_converges_to_eq10() -> None:
+    law = VelocityResolved(kp=0.01)
+    law.start(y0=0.0, omega=math.pi, alpha_z=8, beta_z=2)
+    for _ in range(500):
+        ref = law.step(obs(5.0)).reference
+    assert ref is not None
+    assert ref[1] == pytest.approx(-0.01)
+    assert ref[2] == pytest.approx(0.0, abs=1e-9)
+
+
+def test_diff_eq16_steady_state_is_alpha_beta_epsilon() -> None:
+    law = Diff(kl=1e-3, filter_hz=8.0)
+    law.start(y0=0.0, omega=math.pi, alpha_z=8.0, beta_z=2.0)
+    for _ in range(2000):
+        step = law.step(obs(5.0))
+    # constant error: eps = -kl * 1 N, derivatives vanish, e = alpha*beta*eps
+    assert step.error == pytest.approx(8.0 * 2.0 * -1e-3, rel=1e-6)
+
+
+def test_diff_uses_derivatives_of_a_ramp() -> None:
+    law = Diff(kl=1.0, filter_hz=20.0)
+    law.start(y0=0.0, omega=2.0, alpha_z=8.0, beta_z=2.0)
+    dt = 0.001
+    for i in range(5000):
+        force = 6.0 + 0.5 * i * dt  # eps = -(F0 - F) = 0.5 t
+        step = law.step(obs(force, dt=dt, omega=2.0))
+    t = 4999 * dt
+    lag = 2.0 / (2 * math.pi * 20.0)  # a critically damped 2nd-order filter lags a ramp by 2/w
+    expected = 8.0 * 2.0 * 0.5 * (t - lag) + 8.0 / 2.0 * 0.5
+    assert step.error == pytest.approx(expected, rel=1e-3)
+
+
+def test_state_variable_filter_tracks_a_sine_with_its_derivatives() -> None:
+    f = StateVariableFilter(cutoff_hz=50.0)
+    dt, w = 1e-4, 2 * math.pi * 0.5
+    f.reset(0.0)
+    for i in range(40000):
+        f.update(math.sin(w * i * dt), dt)
+    t = 39999 * dt
+    assert f.value == pytest.approx(math.sin(w * t), abs=0.02)
+    assert f.rate == pytest.approx(w * math.cos(w * t), abs=0.05)
+
+
+@pytest.mark.parametrize(
+    ("make", "message"),
+    [
+        (lambda: Direct(kl=-1.0), r"^kl must be >= 0, got -1$"),
+        (lambda: Diff(filter_hz=0.0), r"^filter_hz must be > 0, got 0$"),
+        (lambda: VelocityResolved(kp=-0.1), r"^kp must be >= 0, got -0.1$"),
+        (lambda: StateVariableFilter(cutoff_hz=-2.0), r"^cutoff_hz must be > 0, got -2$"),
+    ],
+)
+def test_bad_gains(make, message) -> None:  # type: ignore[no-untyped-def]
+    with pytest.raises(ConfigError, match=message):
+        make()

@@ -1,0 +1,31 @@
+"""The demonstrated stroke: bounds, periodicity and exact derivatives."""
+
+import numpy as np
+import pytest
+
+from wiping import ConfigError
+from wiping.demonstration import Demonstration
+
+
+def test_stroke_bounds_and_periodicity() -> None:
+    d = Demonstration(period_s=2.0, stroke_m=0.12, center=(0.55, 0.0))
+    t = np.linspace(0.0, 2.0, 2001)
+    pos, _, _ = d.sample(t)
+    assert pos[:, 0].max() == pytest.approx(0.67, abs=1e-4)
+    assert pos[:, 0].min() >= 0.43 - 1e-9
+    np.testing.assert_allclose(pos[0], pos[-1], atol=1e-12)
+
+
+@pytest.mark.parametrize("variability", [0.0, 0.05])
+def test_derivatives_match_finite_differences(variability: float) -> None:
+    d = Demonstration(variability=variability, seed=3)
+    t = np.linspace(0.0, 4.0, 40001)
+    pos, vel, acc = d.sample(t)
+    h = t[1] - t[0]
+    np.testing.assert_allclose(np.gradient(pos[:, 0], h)[5:-5], vel[5:-5, 0], atol=1e-5)
+    np.testing.assert_allclose(np.gradient(vel[:, :2], h, axis=0)[5:-5], acc[5:-5, :2], atol=1e-4)
+
+
+def test_bad_demonstration() -> None:
+    with pytest.raises(ConfigError, match=r"^period_s must be > 0, got 0$"):
+        Demonstration(period_s=0.0)

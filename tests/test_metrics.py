@@ -1,0 +1,47 @@
+"""Metrics on synthetic time series with known answers."""
+
+import math
+
+import numpy as np
+import pytest
+
+from wiping import metrics
+
+
+def test_force_rms_per_period_and_periods_to_1n() -> None:
+    period = np.repeat([0, 1, 2, 3], 100)
+    force = np.concatenate(
+        [np.zeros(100), 6 + 2 * np.ones(100), 6 + np.ones(100), 6.5 * np.ones(100)]
+    )
+    rms = metrics.force_rms_per_period(period, force, np.full(400, 6.0))
+    assert rms == pytest.approx([2.0, 1.0, 0.5])
+    assert metrics.periods_to(rms, 1.0) == 3
+    assert metrics.periods_to([2.0, 3.0], 1.0) is None
+
+
+def test_contact_fraction_counts_from_first_contact() -> None:
+    period = np.ones(10, dtype=int)
+    force = np.array([0, 0, 5, 5, 0, 5, 5, 5, 5, 5], dtype=float)
+    assert metrics.contact_fraction(period, force) == pytest.approx(7 / 8)
+
+
+def test_hysteresis_of_a_lagging_force() -> None:
+    phi = np.linspace(0, 2 * math.pi, 2000, endpoint=False)
+    x = 0.55 + 0.12 * np.sin(phi)
+    xd = np.cos(phi)
+    force = 6.0 + np.sign(xd) * 1.5  # up-slope 7.5 N, down 4.5 N
+    h = metrics.hysteresis(x, xd, force, center=0.55, half_stroke=0.12)
+    assert h == pytest.approx(3.0)
+    assert metrics.hysteresis(x, xd, np.full_like(x, 6.0), center=0.55, half_stroke=0.12) == 0.0
+
+
+def test_path_change_localised_bump() -> None:
+    phi = np.linspace(0, 2 * math.pi, 7200, endpoint=False)
+    before = metrics.path_by_phase(phi, np.sin(phi))
+    bump = 0.04 * np.exp(-0.5 * ((phi - 1.5) / 0.2) ** 2)
+    after = metrics.path_by_phase(phi, np.sin(phi) + bump)
+    ch = metrics.path_change(before, after, window=0.8)
+    assert ch.largest_m == pytest.approx(0.04, rel=0.02)
+    assert ch.phase_rad == pytest.approx(1.5, abs=0.05)
+    assert ch.share_outside < 0.01
+    assert metrics.drift_per_period([before, after]) == [pytest.approx(ch.largest_m)]

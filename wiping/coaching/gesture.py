@@ -1,0 +1,61 @@
+"""Gesture coaching, eq. (19): a pointing hand, seen as two markers, pushes the path away.
+
+With p the distance (m) from the tool to the closest marker and p1z, p2z the heights of
+the two markers (the hand's orientation selects the direction)::
+
+    (19)  e = 0                          if p > 0.1
+          e = +(0.001/p² − 0.1) / 40     if p ≤ 0.1 and p1z > p2z
+          e = −(0.001/p² − 0.1) / 40     otherwise
+
+The printed third branch reads (−0.001/p² − 0.1)/40, which jumps from 0 to −0.005 at
+p = 0.1 m; the mirrored form above is continuous there and is taken as the intended one.
+For very small p the magnitude is saturated at ``p_min`` (the 1/p² term is unbounded).
+A ``gain`` scales e for DMPs whose kernel count or P differ from the paper's.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+from typing import ClassVar
+
+import numpy as np
+
+from wiping._validation import check_positive, check_range
+from wiping.adaptation.base import AdaptationLaw, LawStep, Mode, Observation
+from wiping.errors import ConfigError
+
+RADIUS_M = 0.1
+"""Distance beyond which a gesture has no effect (eq. 19)."""
+
+
+def gesture_error(p: float, up: bool, p_min: float = 0.01) -> float:
+    """Eq. (19) with the continuity fix; ``up`` is ``p1z > p2z``."""
+    if p > RADIUS_M:
+        return 0.0
+    p = max(p, p_min)
+    mag = (0.001 / (p * p) - 0.1) / 40.0
+    return mag if up else -mag
+
+
+@dataclass
+class GestureCoaching(AdaptationLaw):
+    """Eq. (19) on DOF ``dof`` (default 0 = x) from two markers in ``Observation.markers``."""
+
+    dof: int = 0
+    gain: float = 1.0
+    p_min: float = 0.01
+    mode: ClassVar[Mode] = "adapt"
+    name: ClassVar[str] = "gesture_coaching"
+
+    def __post_init__(self) -> None:
+        check_positive("gain", self.gain)
+        check_range("p_min", self.p_min, 0.0, RADIUS_M, lo_open=True, hi_open=True)
+
+    def step(self, obs: Observation) -> LawStep:
+        m = obs.markers
+        if m is None or m.shape[0] < 2:
+            raise ConfigError("gesture coaching needs two markers (marker1, marker2) in the scene")
+        d = np.linalg.norm(m[:2] - obs.tool_pos, axis=1)
+        p = float(d.min())
+        e = self.gain * gesture_error(p, up=bool(m[0, 2] > m[1, 2]), p_min=self.p_min)
+        return LawStep(error=e, signal=p)
