@@ -1,0 +1,359 @@
+"""The scene builder: names, parameters, keyframe, contacts, static scene files, static pressing."""
+
+from __future__ import annotations
+
+import math
+
+import mujoco
+import numpy as np
+import pytest
+
+from wiping.errors import ConfigError
+from wiping.scene.builder import (
+    FT_FORCE_SENSOR,
+    FT_SITE,
+    FT_TORQUE_SENSOR,
+    HFIELD_DMIN_DIVISOR,
+    MARKER_BODIES,
+    PAD_GEOM,
+    SPONGE_BODY,
+    SPONGE_JOINT,
+    STATIC_SCENES,
+    SURFACE_GEOM,
+    TABLE_BODY,
+    TCP_SITE,
+    TOOL_BODY,
+    TOOL_TIP_SITE,
+    SceneParams,
+    build_model,
+    home_qpos,
+    tool_mass,
+)
+from wiping.scene.robots import MODELS_DIR, ROBOT_NAMES, TOOL_LENGTH_M, get_robot
+from wiping.scene.surface import SurfaceParams, surface_height, surface_normal
+
+G = 9.81
+
+
+def _home_data(model: mujoco.MjModel) -> mujoco.MjData:
+    data = mujoco.MjData(model)
+    mujoco.mj_resetDataKeyframe(model, data, model.key("home").id)
+    mujoco.mj_forward(model, data)
+    return data
+
+
+def _ik_down(model: mujoco.MjModel, target: np.ndarray) -> np.ndarray:
+    """Arm q putting the rigid tcp site at ``target`` with the tool axis down (damped LSQ)."""
+    data = mujoco.MjData(model)
+    q = home_qpos(model)
+    site = model.site(TCP_SITE).id
+    jp = np.zeros((3, model.nv))
+    jr = np.zeros((3, model.nv))
+    for _ in range(60):
+        data.qpos[:] = q
+        mujoco.mj_kinematics(model, data)
+        mujoco.mj_comPos(model, data)
+        rot = data.site_xmat[site].reshape(3, 3)
+        err = np.r_[target - data.site_xpos[site], np.cross(rot[:, 2], [0.0, 0.0, -1.0])]
+        mujoco.mj_jacSite(model, data, jp, jr, site)
+        jac = np.vstack([jp, jr])[:, :7]
+        q[:7] += jac.T @ np.linalg.solve(jac @ jac.T + 1e-9 * np.eye(6), err)
+    return q
+
+
+def _press(model: mujoco.MjModel, target: np.ndarray, steps: int = 2500) -> mujoco.MjData:
+    """Hold the arm with a joint PD (+ bias forces) at the IK posture for ``target``."""
+    q_ref = _ik_down(model, target)[:7]
+    data = _home_data(model)
+    for _ in range(steps):
+        data.ctrl[:] = 3000.0 * (q_ref - data.qpos[:7]) - 100.0 * data.qvel[:7] + data.qfrc_bias[:7]
+        mujoco.mj_step(model, data)
+    return data
+
+
+def _pad_contacts(model: mujoco.MjModel, data: mujoco.MjData) -> list[tuple[int, np.ndarray]]:
+    pad = model.geom(PAD_GEOM).id
+    out = []
+    f6 = np.zeros(6)
+    for i in range(data.ncon):
+        con = data.contact[i]
+        if pad in (con.geom1, con.geom2):
+            mujoco.mj_contactForce(model, data, i, f6)
+            out.append((i, f6.copy()))
+    return out
+
+
+# ---------------------------------------------------------------------------------------------
+
+
+@pytest.mark.parametrize("robot", ROBOT_NAMES)
+def test_names_and_structure(robot: str) -> None:
+    model = build_model(SceneParams(robot=robot))
+    for body in ("base", *(f"link{i}" for i in range(1, 8)), TOOL_BODY, SPONGE_BODY, TABLE_BODY):
+        model.body(body)
+    assert model.body(TOOL_BODY).parentid[0] == model.body("link7").id
+    assert model.body(SPONGE_BODY).parentid[0] == model.body(TOOL_BODY).id
+    for site in ("attachment_site", FT_SITE, TOOL_TIP_SITE, TCP_SITE):
+        model.site(site)
+    assert model.site(FT_SITE).bodyid[0] == model.body(TOOL_BODY).id
+    assert model.site(TOOL_TIP_SITE).bodyid[0] == model.body(SPONGE_BODY).id
+    assert model.nq == 8 and model.nv == 8 and model.nu == 7
+    assert model.joint(SPONGE_JOINT).type[0] == mujoco.mjtJoint.mjJNT_SLIDE
+    assert model.geom(PAD_GEOM).bodyid[0] == model.body(SPONGE_BODY).id
+    assert model.geom(SURFACE_GEOM).bodyid[0] == model.body(TABLE_BODY).id
+    assert model.sensor(FT_FORCE_SENSOR).type[0] == mujoco.mjtSensor.mjSENS_FORCE
+    assert model.sensor(FT_TORQUE_SENSOR).type[0] == mujoco.mjtSensor.mjSENS_TORQUE
+    assert model.sensor(FT_FORCE_SENSOR).objid[0] == model.site(FT_SITE).id
+    assert [model.actuator(i).name for i in range(7)] == [f"actuator{i}" for i in range(1, 8)]
+    assert tool_mass(model) == pytest.approx(0.45)
+    assert model.opt.integrator == mujoco.mjtIntegrator.mjINT_IMPLICITFAST
+
+
+@pytest.mark.parametrize("robot", ROBOT_NAMES)
+def test_home_keyframe(robot: str) -> None:
+    model = build_model(SceneParams(robot=robot))
+    assert np.allclose(home_qpos(model), [*get_robot(robot).home, 0.0])
+    data = _home_data(model)
+    tip = data.site(TOOL_TIP_SITE)
+    axis = tip.xmat.reshape(3, 3)[:, 2]
+    assert math.degrees(math.acos(-axis[2])) < 1.0
+    assert np.allclose(tip.xpos, [0.55, 0.0, 0.38], atol=1e-3)
+    assert np.allclose(data.site(TCP_SITE).xpos, tip.xpos)
+    flange = data.site("attachment_site").xpos
+    assert np.linalg.norm(tip.xpos - flange) == pytest.approx(TOOL_LENGTH_M, abs=1e-9)
+    assert data.ncon == 0
+
+
+def test_parameters_are_applied() -> None:
+    params = SceneParams(
+        k_env_n_per_m=2000.0,
+        sponge_damping_n_s_per_m=12.0,
+        friction_mu=0.5,
+        pad_radius_m=0.03,
+        contact_solimp=(0.2, 0.9, 0.003, 0.5, 2.0),
+        contact_solref=(0.005, 1.0),
+        timestep_s=0.002,
+    )
+    model = build_model(params)
+    j = model.joint(SPONGE_JOINT).id
+    assert model.jnt_stiffness[j] == 2000.0
+    assert model.dof_damping[model.jnt_dofadr[j]] == 12.0
+    pad = model.geom(PAD_GEOM)
+    assert pad.friction[0] == 0.5
+    assert pad.size[0] == 0.03
+    assert np.allclose(pad.solimp, [0.2, 0.9, 0.003, 0.5, 2.0])
+    assert np.allclose(pad.solref, [0.005, 1.0])
+    assert model.opt.timestep == 0.002
+    data = _home_data(model)
+    # The pad's lowest point stays at the tool tip when the radius changes.
+    lowest = data.geom(PAD_GEOM).xpos[2] - 0.03
+    assert lowest == pytest.approx(data.site(TOOL_TIP_SITE).xpos[2], abs=1e-9)
+
+
+def test_two_models_are_independent() -> None:
+    soft = build_model(SceneParams(k_env_n_per_m=1000.0))
+    stiff = build_model(SceneParams(k_env_n_per_m=5000.0, surface=SurfaceParams(kind="sinusoidal")))
+    again = build_model(SceneParams(k_env_n_per_m=1000.0))
+    j = soft.joint(SPONGE_JOINT).id
+    assert soft.jnt_stiffness[j] == 1000.0
+    assert stiff.jnt_stiffness[j] == 5000.0
+    assert again.jnt_stiffness[j] == 1000.0
+    assert soft.nhfield == 0 and stiff.nhfield == 1 and again.nhfield == 0
+
+
+def test_markers() -> None:
+    assert all(mujoco.mj_name2id(build_model(SceneParams()), 1, b) == -1 for b in MARKER_BODIES)
+    model = build_model(SceneParams(markers=True))
+    for name in MARKER_BODIES:
+        body = model.body(name)
+        assert model.body_mocapid[body.id] >= 0
+        for g in range(body.geomadr[0], body.geomadr[0] + body.geomnum[0]):
+            assert model.geom_contype[g] == 0 and model.geom_conaffinity[g] == 0
+    assert model.nmocap == 2 and model.nq == 8
+
+
+@pytest.mark.parametrize("robot", ROBOT_NAMES)
+def test_contact_filtering(robot: str) -> None:
+    """Visual geoms never collide; the pad touches only the table; arm and tool never touch."""
+    model = build_model(SceneParams(robot=robot, markers=True))
+
+    def can_touch(a: int, b: int) -> bool:
+        ct, ca = model.geom_contype, model.geom_conaffinity
+        return bool((ct[a] & ca[b]) or (ct[b] & ca[a]))
+
+    surface = model.geom(SURFACE_GEOM).id
+    pad = model.geom(PAD_GEOM).id
+    assert can_touch(pad, surface)
+    robot_geoms = [
+        g for g in range(model.ngeom) if model.geom_bodyid[g] != model.body(TABLE_BODY).id
+    ]
+    for g in range(model.ngeom):
+        if model.geom_group[g] == 2:
+            assert model.geom_contype[g] == 0 and model.geom_conaffinity[g] == 0
+    for a in robot_geoms:
+        for b in robot_geoms:
+            assert not can_touch(a, b) or model.geom_bodyid[a] == 0 or model.geom_bodyid[b] == 0
+    for g in robot_geoms:
+        if model.geom_bodyid[g] != 0 and model.geom_group[g] == 3:
+            assert can_touch(g, surface)
+
+
+@pytest.mark.parametrize(
+    ("kwargs", "message"),
+    [
+        ({"robot": "xyz"}, "robot must be one of 'iiwa14', 'lwr4', got 'xyz'"),
+        ({"k_env_n_per_m": -5.0}, "k_env_n_per_m must be > 0, got -5"),
+        ({"k_env_n_per_m": 0.0}, "k_env_n_per_m must be > 0, got 0"),
+        ({"sponge_damping_n_s_per_m": -1.0}, "sponge_damping_n_s_per_m must be >= 0, got -1"),
+        ({"friction_mu": -0.1}, "friction_mu must be >= 0, got -0.1"),
+        ({"timestep_s": 0.0}, "timestep_s must be > 0, got 0"),
+        ({"timestep_s": -0.001}, "timestep_s must be > 0, got -0.001"),
+        ({"pad_radius_m": 0.1}, "pad_radius_m must be in [0.01, 0.04], got 0.1"),
+        ({"contact_solref": (0.0, 1.0)}, "contact_solref[0] must be > 0, got 0"),
+        (
+            {"contact_solimp": (0.1, 1.0, 0.002, 0.5, 2.0)},
+            "contact_solimp[1] must be in (0, 1), got 1",
+        ),
+    ],
+)
+def test_bad_input(kwargs: dict[str, object], message: str) -> None:
+    with pytest.raises(ConfigError) as exc:
+        SceneParams(**kwargs)  # type: ignore[arg-type]
+    assert str(exc.value) == message
+
+
+@pytest.mark.parametrize(("filename", "params"), list(STATIC_SCENES.items()))
+def test_static_scene_files_are_up_to_date(filename: str, params: SceneParams) -> None:
+    """models/scene*.xml load alone and equal the builder's output (regenerate with
+    ``python -m wiping.scene``)."""
+    static = mujoco.MjModel.from_xml_path(str(MODELS_DIR / filename))
+    built = build_model(params)
+    for attr in ("nq", "nv", "nu", "nbody", "ngeom", "nsite", "nsensor", "nkey"):
+        assert getattr(static, attr) == getattr(built, attr), attr
+    for attr in (
+        "body_pos",
+        "body_quat",
+        "body_mass",
+        "body_inertia",
+        "geom_size",
+        "geom_pos",
+        "geom_group",
+        "geom_contype",
+        "geom_conaffinity",
+        "geom_friction",
+        "geom_solimp",
+        "geom_solref",
+        "jnt_range",
+        "jnt_stiffness",
+        "dof_damping",
+        "dof_armature",
+        "actuator_ctrlrange",
+        "site_pos",
+        "key_qpos",
+    ):
+        assert np.allclose(getattr(static, attr), getattr(built, attr)), attr
+    assert static.opt.timestep == built.opt.timestep
+    assert static.opt.integrator == built.opt.integrator
+
+
+@pytest.mark.parametrize("robot", ROBOT_NAMES)
+def test_static_press_on_flat_table(robot: str) -> None:
+    """Tool tip commanded 1 cm into the table: one pad contact, normal force = k_env x compression
+    (+ the sponge's weight), and the F/T sensor reads it minus the tool weight."""
+    params = SceneParams(robot=robot)
+    model = build_model(params)
+    target = params.work_point - np.array([0.0, 0.0, 0.01])
+    data = _press(model, target)
+    contacts = _pad_contacts(model, data)
+    assert len(contacts) == 1
+    f_n = contacts[0][1][0]
+    compression = data.joint(SPONGE_JOINT).qpos[0]
+    assert compression > 0.004
+    sponge_weight = model.body(SPONGE_BODY).mass[0] * G
+    assert f_n == pytest.approx(params.k_env_n_per_m * compression + sponge_weight, rel=0.02)
+    assert f_n == pytest.approx(params.k_env_n_per_m * compression, rel=0.04)
+    ft_z = data.sensor(FT_FORCE_SENSOR).data[2]
+    assert ft_z == pytest.approx(f_n - tool_mass(model) * G, rel=0.02)
+    # The soft contact sits slightly inside the table (solimp 0.1 ...), about a millimetre at most.
+    assert -2e-3 < data.contact[contacts[0][0]].dist < 0.0
+
+
+def test_pad_contact_on_height_field() -> None:
+    """The pad presses on the sinusoidal height field: contacts exist, the summed normal force
+    balances the sponge, and the contact normal follows surface_normal."""
+    surface = SurfaceParams(kind="sinusoidal", amplitude_m=0.005, wavelength_m=0.16)
+    params = SceneParams(surface=surface)
+    model = build_model(params)
+    x = 0.55 + 0.02  # on the rising flank of the sinusoid
+    target = np.array([x, 0.0, float(surface_height(surface, x, 0.0)) - 0.008])
+    data = _press(model, target)
+    contacts = _pad_contacts(model, data)
+    assert contacts
+    compression = data.joint(SPONGE_JOINT).qpos[0]
+    normal_world = np.zeros(3)
+    for i, f6 in contacts:
+        frame = data.contact[i].frame.reshape(3, 3)
+        normal_world += f6[0] * frame[0]
+    if model.geom(PAD_GEOM).id == data.contact[contacts[0][0]].geom1:
+        normal_world = -normal_world
+    # Force on the pad, projected on the tool axis (vertical), balances spring + weight.
+    sponge_weight = model.body(SPONGE_BODY).mass[0] * G
+    assert normal_world[2] == pytest.approx(
+        params.k_env_n_per_m * compression + sponge_weight, rel=0.05
+    )
+    pad_centre = data.geom(PAD_GEOM).xpos
+    n_expected = surface_normal(surface, pad_centre[0], pad_centre[1])
+    cos = normal_world @ n_expected / np.linalg.norm(normal_world)
+    assert math.degrees(math.acos(min(1.0, cos))) < 3.0
+
+
+def test_height_field_takes_over_contact_parameters() -> None:
+    params = SceneParams(surface=SurfaceParams(kind="sinusoidal"), friction_mu=0.4)
+    model = build_model(params)
+    surface = model.geom(SURFACE_GEOM)
+    pad = model.geom(PAD_GEOM)
+    assert surface.priority[0] > pad.priority[0]
+    assert surface.friction[0] == 0.4
+    assert np.allclose(surface.solref, pad.solref)
+    assert surface.solimp[0] == pytest.approx(pad.solimp[0] / HFIELD_DMIN_DIVISOR)
+    assert np.allclose(surface.solimp[1:], pad.solimp[1:])
+
+
+@pytest.mark.parametrize("kind", ["flat", "sinusoidal"])
+def test_sliding_keeps_contact(kind: str) -> None:
+    """Joint-PD tracking of a 0.5 Hz, ±0.12 m stroke 8 mm below the surface (mu = 0.3): the pad
+    stays in contact in every step after the first half period (no popping), no force spikes."""
+    surface = SurfaceParams(kind=kind)
+    model = build_model(SceneParams(surface=surface))
+    amp, omega, depth = 0.12, math.pi, 0.008
+    xs = np.linspace(0.55 - amp - 0.01, 0.55 + amp + 0.01, 121)
+    qs = np.array(
+        [
+            _ik_down(model, np.array([x, 0.0, float(surface_height(surface, x, 0.0)) - depth]))
+            for x in xs
+        ]
+    )[:, :7]
+    dq_dx = np.gradient(qs, xs, axis=0)
+    data = _home_data(model)
+    dt = model.opt.timestep
+    settle, n = 1500, 3000
+    in_contact, forces = [], []
+    q_ref = np.empty(7)
+    for k in range(settle + n):
+        t = max(0, k - settle) * dt
+        x = 0.55 + amp * math.sin(omega * t)
+        xd = amp * omega * math.cos(omega * t) if k >= settle else 0.0
+        for j in range(7):
+            q_ref[j] = np.interp(x, xs, qs[:, j])
+        qd_ref = np.array([np.interp(x, xs, dq_dx[:, j]) for j in range(7)]) * xd
+        data.ctrl[:] = (
+            3000.0 * (q_ref - data.qpos[:7]) + 100.0 * (qd_ref - data.qvel[:7]) + data.qfrc_bias[:7]
+        )
+        mujoco.mj_step(model, data)
+        if k >= settle + 1000:
+            contacts = _pad_contacts(model, data)
+            in_contact.append(bool(contacts))
+            forces.append(sum(f6[0] for _, f6 in contacts))
+    assert np.mean(in_contact) == 1.0
+    f = np.array(forces)
+    assert f.max() < 1.5 * f.mean()

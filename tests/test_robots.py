@@ -1,0 +1,216 @@
+"""Robot specs and the robot MJCF files: kinematics against the published tables, limits."""
+
+from __future__ import annotations
+
+import math
+
+import mujoco
+import numpy as np
+import pytest
+
+from wiping.errors import ConfigError
+from wiping.scene.robots import (
+    ACTUATOR_NAMES,
+    JOINT_NAMES,
+    MODELS_DIR,
+    ROBOT_NAMES,
+    TOOL_LENGTH_M,
+    get_robot,
+)
+
+# ---------------------------------------------------------------------------------------------
+# Independent forward kinematics from the SIM_NOTES tables (numpy only, no MuJoCo).
+
+# iiwa 14: (pos in parent, quat wxyz unnormalised) of link1..link7, then the flange offset in link7.
+IIWA_TABLE = [
+    ((0.0, 0.0, 0.1575), (1, 0, 0, 0)),
+    ((0.0, 0.0, 0.2025), (0, 0, 1, 1)),
+    ((0.0, 0.2045, 0.0), (0, 0, 1, 1)),
+    ((0.0, 0.0, 0.2155), (1, 1, 0, 0)),
+    ((0.0, 0.1845, 0.0), (0, 0, 1, 1)),
+    ((0.0, 0.0, 0.2155), (1, 1, 0, 0)),
+    ((0.0, 0.081, 0.0), (0, 0, 1, 1)),
+]
+IIWA_FLANGE = (0.0, 0.0, 0.045)
+
+# LWR 4+: standard DH (theta offset 0, d, a = 0, alpha) for joints 1..7; joint axes z, -y, z, +y, z,
+# -y, z at q = 0 follow from the twist signs.
+LWR_DH = [
+    (0.3105, math.pi / 2),
+    (0.0, -math.pi / 2),
+    (0.40, -math.pi / 2),
+    (0.0, math.pi / 2),
+    (0.39, math.pi / 2),
+    (0.0, -math.pi / 2),
+    (0.078, 0.0),
+]
+
+
+def _quat_to_mat(q: tuple[float, ...]) -> np.ndarray:
+    w, x, y, z = np.asarray(q, dtype=float) / np.linalg.norm(q)
+    return np.array(
+        [
+            [1 - 2 * (y * y + z * z), 2 * (x * y - w * z), 2 * (x * z + w * y)],
+            [2 * (x * y + w * z), 1 - 2 * (x * x + z * z), 2 * (y * z - w * x)],
+            [2 * (x * z - w * y), 2 * (y * z + w * x), 1 - 2 * (x * x + y * y)],
+        ]
+    )
+
+
+def _rot(axis: int, angle: float) -> np.ndarray:
+    c, s = math.cos(angle), math.sin(angle)
+    i, j = [(1, 2), (2, 0), (0, 1)][axis]
+    r = np.eye(3)
+    r[i, i], r[i, j], r[j, i], r[j, j] = c, -s, s, c
+    return r
+
+
+def iiwa_flange(q: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+    """Flange position and rotation from the body table: T = prod(T(pos, quat) Rz(q_i))."""
+    p, r = np.zeros(3), np.eye(3)
+    for (pos, quat), qi in zip(IIWA_TABLE, q, strict=True):
+        p = p + r @ np.asarray(pos)
+        r = r @ _quat_to_mat(quat) @ _rot(2, qi)
+    return p + r @ np.asarray(IIWA_FLANGE), r
+
+
+def lwr_flange(q: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+    """Flange pose from standard DH: T = prod(Rz(q_i) Tz(d_i) Rx(alpha_i))."""
+    p, r = np.zeros(3), np.eye(3)
+    for (d, alpha), qi in zip(LWR_DH, q, strict=True):
+        r = r @ _rot(2, qi)
+        p = p + r @ np.array([0.0, 0.0, d])
+        r = r @ _rot(0, alpha)
+    return p, r
+
+
+EXPECTED_FK = {"iiwa14": iiwa_flange, "lwr4": lwr_flange}
+
+
+def _load(name: str) -> mujoco.MjModel:
+    return mujoco.MjModel.from_xml_path(str(get_robot(name).xml_path))
+
+
+def _flange(model: mujoco.MjModel, q: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+    data = mujoco.MjData(model)
+    data.qpos[:7] = q
+    mujoco.mj_kinematics(model, data)
+    site = data.site("attachment_site")
+    return site.xpos.copy(), site.xmat.reshape(3, 3).copy()
+
+
+# ---------------------------------------------------------------------------------------------
+
+
+def test_get_robot_names_and_error() -> None:
+    assert ROBOT_NAMES == ("iiwa14", "lwr4")
+    assert get_robot("lwr4").name == "lwr4"
+    with pytest.raises(ConfigError) as exc:
+        get_robot("xyz")
+    assert str(exc.value) == "robot must be one of 'iiwa14', 'lwr4', got 'xyz'"
+
+
+@pytest.mark.parametrize("name", ROBOT_NAMES)
+def test_fk_matches_tables(name: str) -> None:
+    model = _load(name)
+    spec = get_robot(name)
+    rng = np.random.default_rng(7)
+    qs = [np.zeros(7), np.array(spec.home)]
+    qs += [rng.uniform(np.array(spec.q_min), np.array(spec.q_max)) for _ in range(3)]
+    for q in qs:
+        p, r = _flange(model, q)
+        p_ref, r_ref = EXPECTED_FK[name](q)
+        assert np.linalg.norm(p - p_ref) < 1e-3, (q, p, p_ref)
+        assert np.allclose(r, r_ref, atol=1e-6)
+
+
+def test_zero_pose_lengths() -> None:
+    """q = 0: arm straight up; flange heights d1 + d3 + d5 + flange (iiwa) and DH sum (LWR)."""
+    p, _ = _flange(_load("iiwa14"), np.zeros(7))
+    assert np.allclose(p, [0.0, 0.0, 0.36 + 0.42 + 0.40 + 0.126], atol=1e-9)
+    p, _ = _flange(_load("lwr4"), np.zeros(7))
+    assert np.allclose(p, [0.0, 0.0, 0.3105 + 0.40 + 0.39 + 0.078], atol=1e-9)
+
+
+@pytest.mark.parametrize(
+    ("name", "axes"),
+    [
+        ("iiwa14", ["z", "+y", "z", "-y", "z", "+y", "z"]),
+        ("lwr4", ["z", "-y", "z", "+y", "z", "-y", "z"]),
+    ],
+)
+def test_joint_axes_at_zero(name: str, axes: list[str]) -> None:
+    model = _load(name)
+    data = mujoco.MjData(model)
+    mujoco.mj_kinematics(model, data)
+    vec = {"z": [0, 0, 1], "+y": [0, 1, 0], "-y": [0, -1, 0]}
+    for j, axis in enumerate(axes):
+        assert np.allclose(data.xaxis[j], vec[axis], atol=1e-9)
+
+
+@pytest.mark.parametrize("name", ROBOT_NAMES)
+def test_home_points_tool_down_over_work_point(name: str) -> None:
+    """At home the flange z axis points down (< 1 deg), tool tip 3 cm over (0.55, 0, 0.35)."""
+    p, r = _flange(_load(name), np.array(get_robot(name).home))
+    angle = math.degrees(math.acos(np.clip(-r[2, 2], -1.0, 1.0)))
+    assert angle < 1.0
+    tip = p + TOOL_LENGTH_M * r[:, 2]
+    assert np.allclose(tip, [0.55, 0.0, 0.38], atol=1e-3)
+
+
+@pytest.mark.parametrize("name", ROBOT_NAMES)
+def test_model_matches_spec(name: str) -> None:
+    model = _load(name)
+    spec = get_robot(name)
+    assert model.nq == 7 and model.nu == 7
+    assert model.opt.integrator == mujoco.mjtIntegrator.mjINT_IMPLICITFAST
+    for i, (jname, aname) in enumerate(zip(JOINT_NAMES, ACTUATOR_NAMES, strict=True)):
+        assert model.joint(i).name == jname
+        assert model.actuator(i).name == aname
+        assert model.actuator_trnid[i, 0] == i
+    for b in ("base", *(f"link{i}" for i in range(1, 8))):
+        model.body(b)
+    assert model.site("attachment_site").bodyid[0] == model.body("link7").id
+    # Radians (a degree-interpreted range would be ~50x smaller) and spec values.
+    assert np.all(model.jnt_limited)
+    assert np.allclose(model.jnt_range[:, 0], spec.q_min, atol=1e-5)
+    assert np.allclose(model.jnt_range[:, 1], spec.q_max, atol=1e-5)
+    assert np.all(np.abs(model.jnt_range) > 2.0)
+    assert np.all(model.actuator_ctrllimited)
+    assert np.allclose(model.actuator_ctrlrange[:, 1], spec.tau_max)
+    assert np.allclose(model.actuator_ctrlrange[:, 0], -np.array(spec.tau_max))
+    assert np.allclose(model.actuator_gear[:, 0], 1.0)
+    assert np.allclose(model.key("home").qpos, spec.home)
+    assert len(spec.qd_max) == 7 and all(0.0 < v < 4.0 for v in spec.qd_max)
+
+
+def test_masses() -> None:
+    iiwa = _load("iiwa14")
+    assert np.allclose(iiwa.body_mass[1:], [5.0, 5.76, 6.35, 3.5, 3.5, 3.5, 1.8, 1.2])
+    assert np.allclose(iiwa.body_inertia[iiwa.body("link2").id], [0.0305, 0.0304, 0.011], atol=1e-4)
+    lwr = _load("lwr4")
+    assert np.allclose(lwr.body_mass[1:], [2.0, 2.35, 2.35, 2.35, 2.35, 2.35, 1.1, 0.25])
+
+
+@pytest.mark.parametrize("name", ROBOT_NAMES)
+def test_geom_classes(name: str) -> None:
+    """Visual geoms: group 2, no contacts. Collision geoms: group 3, never collide mutually."""
+    model = _load(name)
+    groups = set(model.geom_group.tolist())
+    assert groups == {2, 3}
+    for g in range(model.ngeom):
+        if model.geom_group[g] == 2:
+            assert model.geom_contype[g] == 0 and model.geom_conaffinity[g] == 0
+        else:
+            assert model.geom_contype[g] != 0
+            assert model.geom_conaffinity[g] == 0
+
+
+@pytest.mark.parametrize("filename", ["iiwa14.xml", "lwr4.xml", "tool.xml", "world.xml"])
+def test_model_file_loads_alone(filename: str) -> None:
+    model = mujoco.MjModel.from_xml_path(str(MODELS_DIR / filename))
+    data = mujoco.MjData(model)
+    mujoco.mj_step(model, data)
+    text = (MODELS_DIR / filename).read_text()
+    assert '<compiler angle="radian" autolimits="true"/>' in text
+    assert '<option integrator="implicitfast"' in text
