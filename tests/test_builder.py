@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 import math
+from pathlib import Path
 
 import mujoco
 import numpy as np
@@ -27,6 +28,8 @@ from wiping.scene.builder import (
     SceneParams,
     build_model,
     home_qpos,
+    main,
+    tool_com_in_ft_frame,
     tool_mass,
 )
 from wiping.scene.robots import MODELS_DIR, ROBOT_NAMES, TOOL_LENGTH_M, get_robot
@@ -207,6 +210,8 @@ def test_contact_filtering(robot: str) -> None:
         ({"sponge_damping_n_s_per_m": -1.0}, "sponge_damping_n_s_per_m must be >= 0, got -1"),
         ({"friction_mu": -0.1}, "friction_mu must be >= 0, got -0.1"),
         ({"timestep_s": 0.0}, "timestep_s must be > 0, got 0"),
+        ({"markers": 1}, "markers must be a bool, got 1"),
+        ({"surface": "flat"}, "surface must be a SurfaceParams, got str"),
         ({"timestep_s": -0.001}, "timestep_s must be > 0, got -0.001"),
         ({"pad_radius_m": 0.1}, "pad_radius_m must be in [0.01, 0.04], got 0.1"),
         ({"contact_solref": (0.0, 1.0)}, "contact_solref[0] must be > 0, got 0"),
@@ -357,3 +362,16 @@ def test_sliding_keeps_contact(kind: str) -> None:
     assert np.mean(in_contact) == 1.0
     f = np.array(forces)
     assert f.max() < 1.5 * f.mean()
+
+
+def test_tool_com_in_ft_frame() -> None:
+    """(0.4 kg at 3 cm + 0.05 kg at 8 + 2 cm) / 0.45 kg on the tool axis."""
+    com = tool_com_in_ft_frame(build_model(SceneParams()))
+    assert np.allclose(com, [0.0, 0.0, (0.4 * 0.03 + 0.05 * 0.10) / 0.45], atol=1e-9)
+
+
+def test_main_writes_loadable_scenes(tmp_path: Path) -> None:
+    main(["--out-dir", str(tmp_path)])
+    for filename in STATIC_SCENES:
+        model = mujoco.MjModel.from_xml_path(str(tmp_path / filename))
+        assert model.nkey == 1 and model.nq == 8

@@ -32,7 +32,7 @@ import mujoco
 import numpy as np
 
 from wiping._validation import check_nonnegative, check_positive, check_range, check_vector
-from wiping.errors import ModelError
+from wiping.errors import ConfigError, ModelError
 from wiping.scene.robots import MODELS_DIR, TOOL_LENGTH_M, get_robot
 from wiping.scene.surface import SurfaceParams, hfield_spacing, surface_height
 
@@ -123,6 +123,10 @@ class SceneParams:
         check_positive("contact_solref[0]", ref[0])
         check_positive("contact_solref[1]", ref[1])
         check_positive("timestep_s", self.timestep_s)
+        if not isinstance(self.surface, SurfaceParams):
+            raise ConfigError(f"surface must be a SurfaceParams, got {type(self.surface).__name__}")
+        if not isinstance(self.markers, bool):
+            raise ConfigError(f"markers must be a bool, got {self.markers!r}")
 
     @property
     def work_point(self) -> np.ndarray:
@@ -345,6 +349,20 @@ def build_model(params: SceneParams) -> mujoco.MjModel:
 def tool_mass(model: mujoco.MjModel) -> float:
     """Mass of the tool subtree (tool + sponge) below the F/T sensor, kg (weight compensation)."""
     return float(model.body_subtreemass[model.body(TOOL_BODY).id])
+
+
+def tool_com_in_ft_frame(model: mujoco.MjModel) -> np.ndarray:
+    """Centre of mass of the tool subtree in the ``ft_site`` frame (sponge at 0), m.
+
+    With the subtree weight ``m g`` acting there, the sensor reads (site frame) the gravity wrench
+    ``F = m R^T g``, ``τ = c × F`` on top of the contact wrench; subtract both to tare.
+    """
+    data = mujoco.MjData(model)
+    mujoco.mj_kinematics(model, data)
+    mujoco.mj_comPos(model, data)
+    site = data.site(FT_SITE)
+    com_world = data.subtree_com[model.body(TOOL_BODY).id]
+    return site.xmat.reshape(3, 3).T @ (com_world - site.xpos)
 
 
 def home_qpos(model: mujoco.MjModel) -> np.ndarray:
