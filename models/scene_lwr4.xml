@@ -154,7 +154,7 @@
                       <site name="tcp" pos="0 0 0.13"/>
                       <body name="sponge" pos="0 0 0.08">
                         <inertial pos="0 0 0.02" mass="0.05" diaginertia="1e-05 1e-05 1e-05"/>
-                        <joint name="sponge_joint" type="slide" stiffness="3000" range="-0.005 0.02" damping="30" axis="0 0 -1"/>
+                        <joint name="sponge_joint" type="slide" stiffness="3000" range="-0.005 0.02" springref="0.0001635" damping="30" axis="0 0 -1"/>
                         <geom class="tool_visual" size="0.03 0.0115" pos="0 0 0.0135" quat="0 1 0 0" type="cylinder" material="tool_sponge"/>
                         <geom name="pad_visual" class="tool_visual" size="0.025" pos="0 0 0.025" material="tool_sponge_pad"/>
                         <geom name="pad" class="tool_pad" size="0.025" pos="0 0 0.025"/>

@@ -8,7 +8,10 @@
     the tool vertical, F_z = F_contact - m_subtree g (see shared/SIM_NOTES.md).
   - sponge (0.05 kg) on slide joint sponge_joint, axis -z: the joint coordinate is the sponge
     COMPRESSION (positive when the pad is pushed toward the flange). Stiffness = k_env (3000 N/m
-    here; wiping.scene.builder sets it), damping 30 N s/m, range -5 mm .. +20 mm.
+    here; wiping.scene.builder sets it), damping 30 N s/m, range -5 mm .. +20 mm. springref =
+    m_sponge g / k_env (0.05 * 9.81 / 3000 here) pre-loads the spring by the sponge's weight, so with
+    the tool pointing down the sponge hangs at q = 0 in free air and the contact force is exactly
+    k_env * q.
     A light sprung pad between the sensor and the contact removes the friction chatter of a rigid pad.
   - pad: sphere of radius 25 mm (the sponge's rounded bottom), friction mu = 0.3, priority 1 so its
     friction and solver parameters decide the pad contact. solimp 0.1 0.95 0.002 lets the contact sit
@@ -61,7 +64,7 @@
       <body name="sponge" pos="0 0 0.08">
         <inertial pos="0 0 0.02" mass="0.05" diaginertia="1e-5 1e-5 1e-5"/>
         <joint name="sponge_joint" type="slide" axis="0 0 -1" stiffness="3000" damping="30"
-               range="-0.005 0.02" armature="0"/>
+               springref="0.0001635" range="-0.005 0.02" armature="0"/>
         <geom class="tool_visual" type="cylinder" fromto="0 0 0.002 0 0 0.025" size="0.03" material="tool_sponge"/>
         <geom name="pad_visual" class="tool_visual" type="sphere" pos="0 0 0.025" size="0.025" material="tool_sponge_pad"/>
         <geom name="pad" class="tool_pad" type="sphere" pos="0 0 0.025" size="0.025"/>

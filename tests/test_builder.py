@@ -264,7 +264,8 @@ def test_static_scene_files_are_up_to_date(filename: str, params: SceneParams) -
 @pytest.mark.parametrize("robot", ROBOT_NAMES)
 def test_static_press_on_flat_table(robot: str) -> None:
     """Tool tip commanded 1 cm into the table: one pad contact, normal force = k_env x compression
-    (+ the sponge's weight), and the F/T sensor reads it minus the tool weight."""
+    (the spring is pre-loaded by the sponge's weight), the F/T sensor reads it minus the tool
+    weight."""
     params = SceneParams(robot=robot)
     model = build_model(params)
     target = params.work_point - np.array([0.0, 0.0, 0.01])
@@ -274,9 +275,7 @@ def test_static_press_on_flat_table(robot: str) -> None:
     f_n = contacts[0][1][0]
     compression = data.joint(SPONGE_JOINT).qpos[0]
     assert compression > 0.004
-    sponge_weight = model.body(SPONGE_BODY).mass[0] * G
-    assert f_n == pytest.approx(params.k_env_n_per_m * compression + sponge_weight, rel=0.02)
-    assert f_n == pytest.approx(params.k_env_n_per_m * compression, rel=0.04)
+    assert f_n == pytest.approx(params.k_env_n_per_m * compression, rel=0.02)
     ft_z = data.sensor(FT_FORCE_SENSOR).data[2]
     assert ft_z == pytest.approx(f_n - tool_mass(model) * G, rel=0.02)
     # The soft contact sits slightly inside the table (solimp 0.1 ...), about a millimetre at most.
@@ -301,11 +300,8 @@ def test_pad_contact_on_height_field() -> None:
         normal_world += f6[0] * frame[0]
     if model.geom(PAD_GEOM).id == data.contact[contacts[0][0]].geom1:
         normal_world = -normal_world
-    # Force on the pad, projected on the tool axis (vertical), balances spring + weight.
-    sponge_weight = model.body(SPONGE_BODY).mass[0] * G
-    assert normal_world[2] == pytest.approx(
-        params.k_env_n_per_m * compression + sponge_weight, rel=0.05
-    )
+    # Force on the pad, projected on the tool axis (vertical), balances the (pre-loaded) spring.
+    assert normal_world[2] == pytest.approx(params.k_env_n_per_m * compression, rel=0.05)
     pad_centre = data.geom(PAD_GEOM).xpos
     n_expected = surface_normal(surface, pad_centre[0], pad_centre[1])
     cos = normal_world @ n_expected / np.linalg.norm(normal_world)
@@ -375,3 +371,15 @@ def test_main_writes_loadable_scenes(tmp_path: Path) -> None:
     for filename in STATIC_SCENES:
         model = mujoco.MjModel.from_xml_path(str(tmp_path / filename))
         assert model.nkey == 1 and model.nq == 8
+
+
+@pytest.mark.parametrize("k_env", [1000.0, 3000.0, 5000.0])
+def test_sponge_hangs_at_zero_in_free_air(k_env: float) -> None:
+    """Tool pointing down, no contact: the pre-loaded sponge rests at q = 0 and F/T z = -m g."""
+    model = build_model(SceneParams(k_env_n_per_m=k_env))
+    j = model.joint(SPONGE_JOINT).id
+    assert model.qpos_spring[model.jnt_qposadr[j]] == pytest.approx(0.05 * G / k_env)
+    data = _press(model, np.array([0.55, 0.0, 0.40]), steps=1500)
+    assert data.ncon == 0
+    assert abs(data.joint(SPONGE_JOINT).qpos[0]) < 2e-6
+    assert data.sensor(FT_FORCE_SENSOR).data[2] == pytest.approx(-tool_mass(model) * G, rel=1e-3)

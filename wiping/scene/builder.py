@@ -209,10 +209,18 @@ def _quat_about_y(angle_rad: float) -> list[float]:
     return [math.cos(angle_rad / 2.0), 0.0, math.sin(angle_rad / 2.0), 0.0]
 
 
+def sponge_preload_m(sponge_mass_kg: float, k_env_n_per_m: float, g: float = 9.81) -> float:
+    """Spring reference of ``sponge_joint``: ``q_ref = m g / k_env`` (m)."""
+    return sponge_mass_kg * g / k_env_n_per_m
+
+
 def _configure_tool(spec: mujoco.MjSpec, params: SceneParams) -> None:
     joint = spec.joint(SPONGE_JOINT)
     joint.stiffness = [params.k_env_n_per_m, 0.0, 0.0]  # linear term only (mujoco 4: polynomial)
     joint.damping = [params.sponge_damping_n_s_per_m, 0.0, 0.0]
+    # Pre-load the spring by the sponge's weight: with the tool pointing down the sponge hangs at
+    # q = 0 in free air, and in contact F_n = k_env q exactly (F_n - m g - k (q - q_ref) = 0).
+    joint.springref = sponge_preload_m(float(spec.body(SPONGE_BODY).mass), params.k_env_n_per_m)
     tip = spec.site(TOOL_TIP_SITE)
     tip_z = float(tip.pos[2])
     r = params.pad_radius_m
