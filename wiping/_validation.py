@@ -10,6 +10,7 @@ import math
 from collections.abc import Sequence
 
 import numpy as np
+from numpy.typing import ArrayLike
 
 from wiping.errors import ConfigError
 
@@ -86,7 +87,7 @@ def check_choice(name: str, value: str, choices: Sequence[str]) -> str:
     return value
 
 
-def check_vector(name: str, value: Sequence[float], size: int) -> np.ndarray:
+def check_vector(name: str, value: ArrayLike, size: int) -> np.ndarray:
     """A finite float vector of length ``size``."""
     try:
         arr = np.asarray(value, dtype=float).reshape(-1)

@@ -1,0 +1,22 @@
+"""Benchmarks behind ``wiping bench``: each area module exposes ``run() -> dict[str, float]``.
+
+Figures are medians (or minima over chunks) of repeated measurements taken in one
+process, so ratios between them are meaningful on a shared machine even when the
+absolute numbers drift.
+"""
+
+from __future__ import annotations
+
+import importlib
+from typing import Any
+
+AREAS = ("cell", "dmp")
+
+
+def run_all(only: str | None = None) -> dict[str, Any]:
+    """Run the benchmarks of every area (or only one) and merge their figures."""
+    out: dict[str, Any] = {}
+    for area in AREAS if only is None else (only,):
+        module = importlib.import_module(f"wiping.benchmarks.{area}")
+        out.update(module.run())
+    return out

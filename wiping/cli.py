@@ -1,0 +1,117 @@
+"""The ``wiping`` command: ``list``, ``run`` and ``bench``.
+
+Exit codes: 0 success, 1 a run diverged (the other runs still complete), 2 bad input
+(one line on stderr, no traceback).
+"""
+
+from __future__ import annotations
+
+import argparse
+import json
+import os
+import sys
+from collections.abc import Sequence
+from pathlib import Path
+
+from wiping.errors import ConfigError, WipingError
+
+SCENARIO_DIR = Path(
+    os.environ.get("WIPING_SCENARIOS", Path(__file__).resolve().parents[1] / "scenarios")
+)
+"""Where bundled scenarios live: the repository's ``scenarios/`` (or ``$WIPING_SCENARIOS``)."""
+
+
+def bundled_scenarios() -> dict[str, Path]:
+    """Name → path of every bundled scenario TOML."""
+    if not SCENARIO_DIR.is_dir():
+        return {}
+    return {p.stem: p for p in sorted(SCENARIO_DIR.glob("*.toml"))}
+
+
+def resolve_scenario(arg: str) -> Path:
+    """A bundled name or a TOML path; an unknown name lists the available ones."""
+    bundled = bundled_scenarios()
+    if arg in bundled:
+        return bundled[arg]
+    p = Path(arg)
+    if p.suffix == ".toml" or p.exists():
+        if not p.exists():
+            raise ConfigError(f"scenario file not found: {p}")
+        return p
+    names = ", ".join(bundled) or "(none found)"
+    raise ConfigError(f"unknown scenario {arg!r}; available: {names}")
+
+
+def _parser() -> argparse.ArgumentParser:
+    ap = argparse.ArgumentParser(prog="wiping", description=__doc__.splitlines()[0])
+    sub = ap.add_subparsers(dest="command", required=True)
+    sub.add_parser("list", help="list the bundled scenarios")
+    run = sub.add_parser("run", help="run a scenario headless and write metrics, series, figures")
+    run.add_argument("scenario", help="a bundled scenario name or a path to a TOML file")
+    run.add_argument("--set", dest="sets", action="append", default=[], metavar="KEY=VALUE")
+    run.add_argument("--out", type=Path, default=None, help="output directory (default out/<name>)")
+    run.add_argument("--rerun", choices=("save", "spawn", "serve"), default=None)
+    run.add_argument("--video", type=Path, default=None, metavar="FILE.mp4")
+    run.add_argument(
+        "--viewer", action="store_true", help="MuJoCo passive viewer; push with the mouse"
+    )
+    run.add_argument("--quiet", action="store_true")
+    run.add_argument("--no-figures", action="store_true")
+    bench = sub.add_parser("bench", help="print benchmark figures as JSON")
+    bench.add_argument("--only", choices=("cell", "dmp"), default=None)
+    return ap
+
+
+def cmd_list() -> int:
+    from wiping.config_io import load_toml
+
+    for name, path in bundled_scenarios().items():
+        try:
+            desc = str(load_toml(path).get("description", "")).strip().splitlines()[0]
+        except (ConfigError, IndexError):
+            desc = ""
+        print(f"{name:26s} {desc}")
+    return 0
+
+
+def cmd_bench(only: str | None) -> int:
+    from wiping.benchmarks import run_all
+
+    print(json.dumps(run_all(only), indent=2, sort_keys=True))
+    return 0
+
+
+def cmd_run(args: argparse.Namespace) -> int:
+    from wiping.experiment import run_cli
+
+    return run_cli(
+        resolve_scenario(args.scenario),
+        sets=args.sets,
+        out=args.out,
+        rerun=args.rerun,
+        video=args.video,
+        viewer=args.viewer,
+        quiet=args.quiet,
+        figures=not args.no_figures,
+    )
+
+
+def main(argv: Sequence[str] | None = None) -> int:
+    """Entry point of the ``wiping`` command."""
+    args = _parser().parse_args(argv)
+    try:
+        if args.command == "list":
+            return cmd_list()
+        if args.command == "bench":
+            return cmd_bench(args.only)
+        return cmd_run(args)
+    except WipingError as exc:
+        print(f"wiping: error: {exc}", file=sys.stderr)
+        return 2
+    except KeyboardInterrupt:
+        print("wiping: interrupted", file=sys.stderr)
+        return 130
+
+
+if __name__ == "__main__":  # pragma: no cover
+    sys.exit(main())

@@ -1,0 +1,6 @@
+"""Coaching part of a path: by the tutor's force, eq. (18), or by a pointing gesture, eq. (19)."""
+
+from wiping.coaching.force import ForceCoaching, dead_zone
+from wiping.coaching.gesture import GestureCoaching, gesture_error
+
+__all__ = ["ForceCoaching", "GestureCoaching", "dead_zone", "gesture_error"]

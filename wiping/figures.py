@@ -1,0 +1,188 @@
+"""Figures in the paper's manner (matplotlib, Agg backend, PNG files written atomically).
+
+Each function takes run results (see :class:`wiping.runner.RunResult`) and returns the
+``matplotlib.figure.Figure``; :func:`make_figures` picks those that fit a scenario and
+saves them. The numbering follows the paper: Fig. 1 height and force against time,
+Fig. 3 force against x up and down a slope, Fig. 4 the three laws compared, Fig. 5 a
+sinusoidal force reference, Figs. 6–7 coaching.
+"""
+
+from __future__ import annotations
+
+from collections.abc import Mapping
+from pathlib import Path
+from typing import TYPE_CHECKING
+
+import matplotlib
+
+matplotlib.use("Agg")
+import matplotlib.pyplot as plt
+import numpy as np
+from matplotlib.figure import Figure
+
+from wiping.atomic import atomic_path
+
+if TYPE_CHECKING:
+    from wiping.runner import RunResult
+    from wiping.scenario import Scenario
+
+COLORS = {"velocity_resolved": "tab:red", "direct": "tab:blue", "diff": "tab:green"}
+
+
+def fig_height_force(run: RunResult) -> Figure:
+    """Fig. 1: tool height against the surface, and contact force against its reference."""
+    s = run.series
+    fig, (ax1, ax2) = plt.subplots(2, 1, sharex=True, figsize=(8, 5), constrained_layout=True)
+    ax1.plot(s["t"], s["tool_pos"][:, 2] * 1000, label="tool tip z")
+    ax1.plot(s["t"], s["target"][:, 2] * 1000, "--", label="DMP target z")
+    ax1.plot(s["t"], s["surface_z"] * 1000, ":", color="k", label="surface under the tool")
+    ax1.set_ylabel("height (mm)")
+    ax1.legend(loc="upper right", fontsize=8)
+    ax2.plot(s["t"], s["force_meas"][:, 2], lw=0.6, alpha=0.6, label="measured F (sensor)")
+    ax2.plot(s["t"], s["force_true"][:, 2], lw=0.8, label="true F")
+    ax2.plot(s["t"], s["force_ref"], "k--", label="F0")
+    ax2.set_xlabel("time (s)")
+    ax2.set_ylabel("force (N)")
+    ax2.legend(loc="upper right", fontsize=8)
+    fig.suptitle(f"{run.name}: height and contact force")
+    return fig
+
+
+def fig_force_vs_x(run: RunResult) -> Figure:
+    """Fig. 3: force against x in the last period, moving up and down the slope."""
+    s = run.series
+    last = s["period"] == s["period"].max()
+    x, xd, f = s["tool_pos"][last, 0], s["tool_vel"][last, 0], s["force_true"][last, 2]
+    fig, ax = plt.subplots(figsize=(7, 4), constrained_layout=True)
+    ax.plot(x[xd > 0], f[xd > 0], ".", ms=2, label="moving +x")
+    ax.plot(x[xd <= 0], f[xd <= 0], ".", ms=2, label="moving −x")
+    ax.axhline(float(np.median(s["force_ref"])), color="k", ls="--", label="F0")
+    h = run.metrics.get("hysteresis")
+    ax.set_title(f"{run.name}: force vs x, last period (hysteresis {h:.2f} N)" if h else run.name)
+    ax.set_xlabel("x (m)")
+    ax.set_ylabel("force (N)")
+    ax.legend(fontsize=8)
+    return fig
+
+
+def fig_compare(runs: Mapping[str, RunResult]) -> Figure:
+    """Fig. 4: each law's z path against the surface (last period) and its RMS error per period."""
+    fig, (ax1, ax2) = plt.subplots(1, 2, figsize=(11, 4), constrained_layout=True)
+    for name, run in runs.items():
+        s = run.series
+        c = COLORS.get(run.method)
+        last = s["period"] == s["period"].max()
+        order = np.argsort(s["tool_pos"][last, 0])
+        ax1.plot(
+            s["tool_pos"][last, 0][order],
+            s["target"][last, 2][order] * 1000,
+            ".",
+            ms=1.5,
+            color=c,
+            label=name,
+        )
+        rms = run.metrics["force_rms_per_period"]
+        ax2.semilogy(np.arange(1, len(rms) + 1), np.maximum(rms, 1e-3), color=c, label=name)
+    any_run = next(iter(runs.values())).series
+    order = np.argsort(any_run["tool_pos"][:, 0])
+    ax1.plot(
+        any_run["tool_pos"][order, 0],
+        any_run["surface_z"][order] * 1000,
+        "k-",
+        lw=1,
+        label="surface",
+    )
+    ax1.set_xlabel("x (m)")
+    ax1.set_ylabel("DMP z target (mm)")
+    ax1.set_title("paths in the last period")
+    ax1.legend(fontsize=8)
+    ax2.set_xlabel("period")
+    ax2.set_ylabel("force RMS error (N)")
+    ax2.set_title("force error per period")
+    ax2.legend(fontsize=8)
+    return fig
+
+
+def fig_force_reference(run: RunResult) -> Figure:
+    """Fig. 5: force against its (sinusoidal) reference, and the error signal."""
+    s = run.series
+    fig, (ax1, ax2) = plt.subplots(2, 1, sharex=True, figsize=(8, 5), constrained_layout=True)
+    ax1.plot(s["t"], s["force_true"][:, 2], lw=0.8, label="F")
+    ax1.plot(s["t"], s["force_ref"], "k--", lw=0.8, label="F0(φ)")
+    ax1.set_ylabel("force (N)")
+    ax1.legend(fontsize=8)
+    ax2.plot(s["t"], s["signal"], lw=0.6)
+    ax2.set_ylabel("F0 − F (N)")
+    ax2.set_xlabel("time (s)")
+    fig.suptitle(f"{run.name}: force tracking of a sinusoidal reference")
+    return fig
+
+
+def fig_coaching_path(run: RunResult) -> Figure:
+    """Fig. 6: x–y path of the DMP before, during and after coaching."""
+    s = run.series
+    coached = run.coached_periods
+    fig, ax = plt.subplots(figsize=(6, 5), constrained_layout=True)
+    if coached:
+        groups = [
+            ("before", s["period"] == coached[0] - 1, "tab:gray"),
+            ("during", np.isin(s["period"], coached), "tab:orange"),
+            ("after", s["period"] == s["period"].max(), "tab:blue"),
+        ]
+        for label, sel, c in groups:
+            ax.plot(s["target"][sel, 0], s["target"][sel, 1], color=c, lw=1, label=label)
+    ax.set_xlabel("x (m)")
+    ax.set_ylabel("y (m)")
+    ax.axis("equal")
+    ax.legend(fontsize=8)
+    ax.set_title(f"{run.name}: path before, during and after coaching")
+    return fig
+
+
+def fig_coaching_time(run: RunResult) -> Figure:
+    """Fig. 7: x of the DMP and the tutor's force (or marker distance) against time."""
+    s = run.series
+    fig, (ax1, ax2) = plt.subplots(2, 1, sharex=True, figsize=(8, 5), constrained_layout=True)
+    ax1.plot(s["t"], s["target"][:, 0], lw=0.8, label="DMP x")
+    ax1.plot(s["t"], s["tool_pos"][:, 0], lw=0.6, alpha=0.7, label="tool x")
+    ax1.set_ylabel("x (m)")
+    ax1.legend(fontsize=8)
+    ax2.plot(s["t"], s["push_force"][:, 0], label="tutor force x")
+    ax2.plot(s["t"], s["force_meas"][:, 0], lw=0.5, alpha=0.6, label="measured force x")
+    ax2.set_ylabel("force (N)")
+    ax2.set_xlabel("time (s)")
+    ax2.legend(fontsize=8)
+    return fig
+
+
+def save(fig: Figure, path: Path) -> Path:
+    """Write ``fig`` to ``path`` atomically and close it."""
+    with atomic_path(path) as tmp:
+        fig.savefig(tmp, dpi=110)
+    plt.close(fig)
+    return path
+
+
+def make_figures(scenario: Scenario, runs: Mapping[str, RunResult], out_dir: Path) -> list[Path]:
+    """Save the figures that fit ``scenario`` into ``out_dir``; returns their paths."""
+    out_dir.mkdir(parents=True, exist_ok=True)
+    paths = []
+    for name, run in runs.items():
+        if run.series["t"].size < 2:
+            continue
+        paths.append(save(fig_height_force(run), out_dir / f"{name}_height_force.png"))
+        if scenario.surface.kind == "tilted":
+            paths.append(save(fig_force_vs_x(run), out_dir / f"{name}_force_vs_x.png"))
+        if scenario.force.profile == "sinusoidal":
+            paths.append(save(fig_force_reference(run), out_dir / f"{name}_force_reference.png"))
+        if scenario.coaching.mode != "none":
+            paths.append(save(fig_coaching_path(run), out_dir / f"{name}_coaching_path.png"))
+            paths.append(save(fig_coaching_time(run), out_dir / f"{name}_coaching_time.png"))
+    ok = {
+        k: r
+        for k, r in runs.items()
+        if r.series["t"].size > 1 and r.metrics["force_rms_per_period"]
+    }
+    if len(ok) > 1:
+        paths.append(save(fig_compare(ok), out_dir / "compare.png"))
+    return paths
