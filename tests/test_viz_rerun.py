@@ -147,6 +147,25 @@ def test_plane_is_a_thin_box_and_infinite_plane_gets_default_extent(model: mujoc
     assert _values(shape.centers) == [pytest.approx([0.0, 0.0, -rl.PLANE_HALF_THICKNESS])]
 
 
+def test_body_pose_times_geom_transform_is_mujocos_geom_pose(model: mujoco.MjModel) -> None:
+    """The two-level hierarchy (body pose in world, static geom pose in body) reproduces
+    MuJoCo's world geom poses."""
+    data = mujoco.MjData(model)
+    data.qpos[:] = [0.3, -0.7, 1.1]
+    mujoco.mj_kinematics(model, data)
+    for ge in model_geometry(model):
+        (xyzw,) = _values(ge.transform.quaternion)
+        (pos,) = _values(ge.transform.translation)
+        q_geom = np.array([xyzw[3], xyzw[0], xyzw[1], xyzw[2]])
+        q_world = np.zeros(4)
+        mujoco.mju_mulQuat(q_world, data.xquat[ge.body], q_geom)
+        R = np.zeros(9)
+        mujoco.mju_quat2Mat(R, q_world)
+        p_world = data.xpos[ge.body] + data.xmat[ge.body].reshape(3, 3) @ pos
+        np.testing.assert_allclose(p_world, data.geom_xpos[ge.geom], atol=1e-6)
+        np.testing.assert_allclose(R, data.geom_xmat[ge.geom], atol=1e-6)
+
+
 def test_colours_follow_geom_rgba_or_material(model: mujoco.MjModel) -> None:
     geoms = _by_path(model)
     # l1 has material "red" and the default geom rgba -> the material colour
@@ -406,6 +425,24 @@ def test_sparse_series_extra_keys_and_scalar_rate(model: mujoco.MjModel, tmp_pat
     assert rec.counts.samples == {"force_measured": 10, "tutor_force": 5, "phase": 5}
 
 
+def test_scalar_blocks_round_trip_and_check_shapes(model: mujoco.MjModel, tmp_path: Path) -> None:
+    path = tmp_path / "blk.rrd"
+    rec = RerunRecorder(model, "b", "save", path=path, buffer_samples=10)
+    t = np.arange(8) * 1e-3
+    buf = np.zeros(8)
+    for block in range(3):  # the same buffer reused: the recorder must copy it
+        buf[:] = block
+        rec.record_scalar_block(t + 8e-3 * block, force_measured=buf, error=-buf)
+    with pytest.raises(ConfigError) as err:
+        rec.record_scalar_block(t, force_measured=np.zeros(3))
+    assert str(err.value) == "force_measured must have 8 values like t, got 3"
+    rec.close()
+    times, values = _column(path, "/plots/force/measured", "Scalars:scalars")
+    assert times == pytest.approx(list(np.arange(24) * 1e-3))
+    assert [v[0] for v in values] == [0.0] * 8 + [1.0] * 8 + [2.0] * 8
+    assert _temporal_rows(path)["/plots/error"] == 24
+
+
 def test_record_frame_skips_between_ticks(model: mujoco.MjModel, tmp_path: Path) -> None:
     rec = RerunRecorder(model, "m", "save", rate_hz=10.0, path=tmp_path / "f.rrd")
     data = mujoco.MjData(model)
@@ -487,3 +524,16 @@ def test_bad_path_points_are_config_errors(model: mujoco.MjModel, tmp_path: Path
 def test_blueprint_has_scene_and_plots(model: mujoco.MjModel) -> None:
     bp = RerunRecorder(model, "m", None).blueprint()
     assert isinstance(bp, rr.blueprint.Blueprint)
+
+
+def test_cost_benchmark_runs_and_reports_every_variant() -> None:
+    """Smoke test of wiping.viz.bench (no timing assertion: only that it runs and reports)."""
+    from wiping.viz import bench
+
+    out = bench.run(seconds=0.05, repeats=1)
+    for variant in ("bare", "tick", "tick_250hz"):
+        assert out[f"viz_{variant}_step_us"] > 0
+        assert out[f"viz_{variant}_rec_step_us"] > 0
+        assert math.isfinite(out[f"viz_{variant}_rec_cost_frac"])
+        assert out[f"viz_{variant}_rrd_mb_per_sim_min"] > 0
+    assert bench.chain_model().nbody == 12

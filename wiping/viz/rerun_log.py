@@ -25,7 +25,11 @@ Cost model. ``rr.log`` costs ~90 µs a call, far too much for a 1 kHz loop. The 
 two display ticks returns after one float comparison; (2) copies what it takes into preallocated
 NumPy buffers; (3) sends full buffers as columns with ``send_columns`` (one call per entity per
 buffer, not per sample). Scalars are kept at every call (or at ``scalar_rate_hz``): the call
-appends its time and keyword dict to two lists, regrouped into one column per series at flush.
+appends its time and keyword dict to two lists, regrouped into one column per series at flush;
+a loop that steps in blocks passes whole arrays with ``record_scalar_block`` instead.
+Measured (``python -m wiping.viz.bench``, 12-body models, 1 kHz, process CPU incl. Rerun's
+threads): ~4–5 µs per step in all with six series every step (~0.2 µs of it the poses, ~0.4 µs
+the arrow), ~2.5–4 µs with ``scalar_rate_hz=250``; the .rrd grows ~7–8 MB per simulated minute.
 
 Each recorder owns its own :class:`rerun.RecordingStream`; the global stream is never used, so two
 recorders in one process write to separate recordings.
@@ -435,6 +439,8 @@ class RerunRecorder:
         self._narrow = 0
         self._scalar_t: list[float] = []
         self._scalar_rows: list[dict[str, float]] = []
+        self._blocks: dict[str, list[tuple[np.ndarray, np.ndarray]]] = {}
+        self._block_rows = 0
         self._scalar_ticker = _Ticker(p.scalar_rate_hz) if p.scalar_rate_hz is not None else None
         self._scalar_accepted = -math.inf
         self._last_t = 0.0
@@ -579,6 +585,35 @@ class RerunRecorder:
         if len(self._scalar_t) >= self.params.buffer_samples:
             self._flush_scalars()
 
+    def record_scalar_block(self, t: np.ndarray, **columns: np.ndarray) -> None:
+        """Buffer many samples at once: ``t`` (n,) times and, per series, an (n,) array of values
+        (same keys as :meth:`record_scalars`). For a loop that steps the physics in blocks: one
+        call per block instead of one per step. The arrays are copied; ``scalar_rate_hz`` does not
+        apply (the caller chose the resolution)."""
+        tt = np.array(t, dtype=float).reshape(-1)
+        checked = {}
+        for key, col in columns.items():
+            arr = np.array(col, dtype=float).reshape(-1)
+            if arr.shape != tt.shape:
+                raise ConfigError(f"{key} must have {tt.size} values like t, got {arr.size}")
+            checked[key] = arr
+        if self.rec is None or tt.size == 0:
+            return
+        for key, arr in checked.items():
+            self._blocks.setdefault(key, []).append((tt, arr))
+        self._block_rows += tt.size
+        if self._block_rows >= self.params.buffer_samples:
+            self._flush_blocks()
+
+    def _flush_blocks(self) -> None:
+        for key, parts in self._blocks.items():
+            if parts:
+                t = np.concatenate([q[0] for q in parts])
+                v = np.concatenate([q[1] for q in parts])
+                self._send_series(key, t, v)
+                parts.clear()
+        self._block_rows = 0
+
     # -- occasional data -------------------------------------------------------------------------
 
     def _points(self, name: str, points: Sequence[Sequence[float]] | np.ndarray) -> np.ndarray:
@@ -698,6 +733,7 @@ class RerunRecorder:
         self._flush_frames()
         self._flush_arrows()
         self._flush_scalars()
+        self._flush_blocks()
 
     def close(self) -> None:
         """Flush and finish the recording (``save``: the file is complete afterwards). In ``serve``
