@@ -537,3 +537,20 @@ def test_cost_benchmark_runs_and_reports_every_variant() -> None:
         assert math.isfinite(out[f"viz_{variant}_rec_cost_frac"])
         assert out[f"viz_{variant}_rrd_mb_per_sim_min"] > 0
     assert bench.chain_model().nbody == 12
+
+
+def test_second_serve_recorder_joins_the_first_server(model: mujoco.MjModel) -> None:
+    first = RerunRecorder(model, "srv2", "serve", grpc_port=_free_port(), web_port=_free_port())
+    second = RerunRecorder(model, "srv2", "serve", serve_url=first.url)
+    assert second.url == first.url
+    second.record_scalars(0.0, force_measured=1.0)
+    second.close()
+    first.close()
+
+
+def test_second_web_viewer_on_a_busy_port_is_a_clear_error(model: mujoco.MjModel) -> None:
+    web = _free_port()
+    first = RerunRecorder(model, "srv3", "serve", grpc_port=_free_port(), web_port=web)
+    with pytest.raises(WipingError, match=r"^rerun mode 'serve': cannot start the viewer server"):
+        RerunRecorder(model, "srv3", "serve", grpc_port=_free_port(), web_port=web)
+    first.close()

@@ -381,7 +381,12 @@ class RerunRecorder:
         rec.close()
 
     The model passed here fixes which bodies get poses (the moving ones with drawn geometry).
-    Keyword options are the fields of :class:`RerunParams` (validated there).
+    Keyword options are the fields of :class:`RerunParams` (validated there), plus
+    ``recording_id`` (default: a fresh UUID) and ``serve_url``: in mode ``serve``, join that
+    running server (another recorder's :attr:`url`) instead of starting one -- a process can host
+    one web viewer, so the second run of a scenario passes the first run's ``url``. In ``serve``
+    mode the data stay available while the process lives: a CLI should wait (e.g. for Ctrl-C)
+    after the runs.
     """
 
     def __init__(
@@ -400,6 +405,7 @@ class RerunRecorder:
         buffer_samples: int = 4096,
         grpc_port: int = 9876,
         web_port: int = 9090,
+        serve_url: str | None = None,
     ) -> None:
         self.params = RerunParams(
             mode=mode,
@@ -415,7 +421,7 @@ class RerunRecorder:
         )
         self.model = model
         self.enabled = mode is not None
-        self.url: str | None = None
+        self.url: str | None = serve_url
         self.memory: Any = None
         self.counts = _Counts()
         self._closed = False
@@ -470,9 +476,19 @@ class RerunRecorder:
                     "use mode 'save' or 'serve'"
                 )
             self.rec.spawn(port=p.grpc_port)
+        elif p.mode == "serve" and self.url is not None:
+            # join the server another recorder of this process started (one web viewer, one
+            # recording per run)
+            self.rec.connect_grpc(self.url)
         elif p.mode == "serve":
-            self.url = self.rec.serve_grpc(grpc_port=p.grpc_port)
-            rr.serve_web_viewer(web_port=p.web_port, open_browser=False, connect_to=self.url)
+            try:
+                self.url = self.rec.serve_grpc(grpc_port=p.grpc_port)
+                rr.serve_web_viewer(web_port=p.web_port, open_browser=False, connect_to=self.url)
+            except RuntimeError as exc:
+                raise WipingError(
+                    f"rerun mode 'serve': cannot start the viewer server ({exc}); in one process "
+                    "start one server and pass its url as serve_url to the other recorders"
+                ) from exc
         elif p.mode == "memory":
             self.memory = self.rec.memory_recording()
 
