@@ -27,9 +27,13 @@ NumPy buffers; (3) sends full buffers as columns with ``send_columns`` (one call
 buffer, not per sample). Scalars are kept at every call (or at ``scalar_rate_hz``): the call
 appends its time and keyword dict to two lists, regrouped into one column per series at flush;
 a loop that steps in blocks passes whole arrays with ``record_scalar_block`` instead.
-Measured (``python -m wiping.viz.bench``, 12-body models, 1 kHz, process CPU incl. Rerun's
-threads): ~4–5 µs per step in all with six series every step (~0.2 µs of it the poses, ~0.4 µs
-the arrow), ~2.5–4 µs with ``scalar_rate_hz=250``; the .rrd grows ~7–8 MB per simulated minute.
+Measured here (12-body scene, process CPU incl. Rerun's threads), per set of calls
+``record_frame`` + ``record_scalars`` (six series) + ``record_force_arrow``: the recorder's own
+work ~3 µs (poses ~0.2, arrow ~0.4, series ~2.5 incl. their encoding), ~1.3 µs with
+``scalar_rate_hz=250``; the caller's argument evaluation and the calls add ~2 µs. Called at the
+250 Hz task rate in the real closed loop it cost ~10 % of a 60 s run; ``python -m
+wiping.viz.bench`` measures it against stand-in loops. The .rrd grows ~2.7 MB (250 Hz calls) to
+~8 MB (1 kHz calls) per simulated minute.
 
 Each recorder owns its own :class:`rerun.RecordingStream`; the global stream is never used, so two
 recorders in one process write to separate recordings.
