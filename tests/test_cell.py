@@ -1,0 +1,205 @@
+"""The wiping cell (wiping.cell): wiping without chatter, independence of cells, rates and other
+configuration errors, the stability check, external inputs."""
+
+from __future__ import annotations
+
+import math
+
+import numpy as np
+import pytest
+
+from wiping.cell import CellConfig, WipingCell
+from wiping.control.impedance import ImpedanceParams
+from wiping.control.sensor import SensorParams
+from wiping.errors import ConfigError, DivergenceError
+from wiping.scene.builder import SceneParams
+
+K_ENV = 3000.0
+K_Z = 2000.0
+TABLE_Z = 0.35
+F0 = 6.0
+
+
+def _contact_target() -> np.ndarray:
+    """Work point at the commanded depth that presses with about F0."""
+    return np.array([0.55, 0.0, TABLE_Z - F0 * (1.0 / K_ENV + 1.0 / K_Z)])
+
+
+def _wipe(cell: WipingCell, periods: float) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+    """±0.12 m at 0.5 Hz along x at constant commanded depth, from contact; per task tick: time,
+    true normal force, contact flag."""
+    centre = _contact_target()
+    cell.move_to(centre + np.array([0.0, 0.0, 0.01]), 1.0)
+    cell.move_to(centre, 0.5)
+    T = cell.task_dt
+    n = round(periods * 2.0 / T)
+    t = np.zeros(n)
+    fz = np.zeros(n)
+    touching = np.zeros(n, dtype=bool)
+    for k in range(n):
+        t[k] = (k + 1) * T
+        cell.set_target(centre + np.array([0.12 * math.sin(math.pi * t[k]), 0.0, 0.0]))
+        cell.step_task()
+        fz[k] = cell.true_contact_force_world()[2]
+        touching[k] = cell.in_contact()
+    return t, fz, touching
+
+
+@pytest.mark.parametrize("robot", ["iiwa14", "lwr4"])
+def test_wiping_with_friction_keeps_contact_without_chatter(robot: str) -> None:
+    """Issue 2: ±0.12 m at 0.5 Hz, μ = 0.3, constant commanded depth: in contact in >= 97 % of
+    the samples and force standard deviation <= 1.5 N after the first period."""
+    cell = WipingCell(CellConfig(scene=SceneParams(robot=robot, friction_mu=0.3)))
+    t, fz, touching = _wipe(cell, 3.0)
+    after = t > 2.0
+    assert touching[after].mean() >= 0.97
+    assert fz[after].std() <= 1.5
+    assert 3.0 < fz[after].mean() < 9.0
+
+
+def test_two_cells_in_one_process_are_independent() -> None:
+    noisy = SensorParams(noise_std_force=0.2)
+    a = WipingCell(CellConfig(sensor=noisy, seed=7))
+    b = WipingCell(CellConfig(sensor=noisy, seed=7))
+    lone = WipingCell(CellConfig(sensor=noisy, seed=7))
+    tip = a.tool_tip_pos()
+    forces_b, forces_lone = [], []
+    for k in range(200):
+        # a moves and is pushed; b and lone hold still, b interleaved with a
+        a.set_target(tip + np.array([0.05 * math.sin(0.02 * k), 0.0, 0.0]))
+        a.apply_tool_force(np.array([0.0, 3.0, 0.0]))
+        a.step_task()
+        b.set_target(tip)
+        b.step_task()
+        forces_b.append(b.measured_force_world())
+    for _ in range(200):
+        lone.set_target(tip)
+        lone.step_task()
+        forces_lone.append(lone.measured_force_world())
+    np.testing.assert_array_equal(b.data.qpos, lone.data.qpos)
+    np.testing.assert_array_equal(np.array(forces_b), np.array(forces_lone))
+    assert np.linalg.norm(a.tool_tip_pos() - b.tool_tip_pos()) > 1e-3
+    assert a.model is not b.model and a.data is not b.data
+
+
+def test_hold_mode_and_other_rates_also_track() -> None:
+    for kwargs in ({"setpoint_mode": "hold"}, {"task_hz": 500.0}, {"physics_hz": 2000.0}):
+        cell = WipingCell(CellConfig(**kwargs))  # type: ignore[arg-type]
+        assert cell.substeps == round(cell.config.physics_hz / cell.config.task_hz)
+        goal = cell.tool_tip_pos() + np.array([0.05, 0.0, -0.01])
+        cell.move_to(goal, 1.0)
+        for _ in range(round(0.5 / cell.task_dt)):
+            cell.set_target(goal)
+            cell.step_task()
+        assert np.linalg.norm(cell.tool_tip_pos() - goal) < 5e-4
+        assert abs(cell.time - 1.5) < 1e-9
+
+
+def test_reset_restores_home_and_clears_inputs() -> None:
+    cell = WipingCell(CellConfig(scene=SceneParams(markers=True)))
+    home = cell.tool_tip_pos()
+    cell.apply_tool_force(np.array([0.0, 0.0, 5.0]))
+    cell.set_marker(0, np.array([0.6, 0.1, 0.4]))
+    cell.set_marker(1, np.array([0.6, 0.1, 0.42]))
+    cell.move_to(home + np.array([0.0, 0.05, 0.0]), 0.5)
+    np.testing.assert_allclose(cell.data.mocap_pos[0], [0.6, 0.1, 0.4])
+    cell.reset()
+    assert cell.time == 0.0
+    np.testing.assert_allclose(cell.tool_tip_pos(), home, atol=1e-12)
+    np.testing.assert_array_equal(cell.data.xfrc_applied, 0.0)
+    np.testing.assert_array_equal(cell.measured_force_world(), 0.0)
+    with pytest.raises(ConfigError, match=r"marker index must be in \[0, 1\], got 2"):
+        cell.set_marker(2, np.zeros(3))
+
+
+def test_sponge_compression_times_k_env_is_the_contact_force() -> None:
+    cell = WipingCell(CellConfig())
+    assert abs(cell.sponge_compression()) < 1e-9  # hanging free, no contact
+    target = _contact_target()
+    cell.move_to(target, 1.5)
+    for _ in range(250):
+        cell.set_target(target)
+        cell.step_task()
+    f = cell.true_contact_force_world()[2]
+    assert cell.in_contact() and f > 3.0
+    assert abs(cell.k_env * cell.sponge_compression() - f) < 0.02 * f
+    assert cell.tool_tip_pos()[2] > cell.tcp_pos()[2]  # the pad is pushed toward the flange
+
+
+# -- stability check ------------------------------------------------------------------------------
+
+
+def test_force_over_the_safety_limit_raises() -> None:
+    cell = WipingCell(CellConfig(force_limit_n=20.0))
+    target = _contact_target() - np.array([0.0, 0.0, 0.03])  # far too deep
+    with pytest.raises(DivergenceError) as exc:
+        cell.move_to(target, 2.0)
+    assert exc.value.reason.startswith("measured contact force ")
+    assert "N exceeds force_limit_n = 20 N at t = " in exc.value.reason
+
+
+def test_non_finite_target_raises() -> None:
+    cell = WipingCell(CellConfig())
+    with pytest.raises(DivergenceError, match=r"non-finite target position \[nan, 0.0, 0.4\]"):
+        cell.set_target(np.array([math.nan, 0.0, 0.4]))
+
+
+def test_mujoco_warning_raises() -> None:
+    cell = WipingCell(CellConfig())
+    cell.step_task()
+    cell.data.qvel[1] = math.inf
+    with pytest.raises(DivergenceError) as exc:
+        cell.step_task()
+    assert exc.value.reason.startswith("MuJoCo warning mjWARN_BADQVEL (info 1) at t = ")
+
+
+def test_unstable_gains_are_caught() -> None:
+    cell = WipingCell(
+        CellConfig(impedance=ImpedanceParams(stiffness_pos=(1e6, 1e6, 1e6)), physics_hz=250.0)
+    )
+    goal = cell.tool_tip_pos() + np.array([0.02, 0.0, 0.0])
+    with pytest.raises(DivergenceError):
+        for _ in range(500):
+            cell.set_target(goal)
+            cell.step_task()
+
+
+# -- configuration errors -----------------------------------------------------------------------
+
+
+@pytest.mark.parametrize(
+    ("kwargs", "message"),
+    [
+        ({"physics_hz": 0.0}, "physics_hz must be in (0, 20000], got 0"),
+        ({"physics_hz": -1000.0}, "physics_hz must be in (0, 20000], got -1000"),
+        ({"task_hz": 0.0}, "task_hz must be in (0, 1000], got 0"),
+        ({"task_hz": -250.0}, "task_hz must be in (0, 1000], got -250"),
+        ({"task_hz": 2000.0}, "task_hz must be in (0, 1000], got 2000"),
+        (
+            {"task_hz": 300.0},
+            "task_hz must divide physics_hz (1000) into a whole number of physics steps, "
+            "got 300 (ratio 3.33333)",
+        ),
+        (
+            {"setpoint_mode": "spline"},
+            "setpoint_mode must be one of 'interpolate', 'hold', got 'spline'",
+        ),
+        ({"dynamics_every": 0}, "dynamics_every must be in [1, 1000], got 0"),
+        ({"force_limit_n": 0.0}, "force_limit_n must be > 0, got 0"),
+        ({"seed": -1}, "seed must be >= 0, got -1"),
+        (
+            {"impedance": {"stiffness_pos": (1, 1, 1)}},
+            "impedance must be of type ImpedanceParams, got dict",
+        ),
+    ],
+)
+def test_bad_cell_config(kwargs: dict[str, object], message: str) -> None:
+    with pytest.raises(ConfigError) as exc:
+        CellConfig(**kwargs)  # type: ignore[arg-type]
+    assert str(exc.value) == message
+
+
+def test_unknown_robot_is_rejected() -> None:
+    with pytest.raises(ConfigError) as exc:
+        CellConfig(scene=SceneParams(robot="ur5"))
+    assert str(exc.value) == "robot must be one of 'iiwa14', 'lwr4', got 'ur5'"

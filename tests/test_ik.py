@@ -1,0 +1,122 @@
+"""Task-space IK with mink (wiping.control.ik): stroke tracking in free space, limits, the
+bounded-QP backend against mink.solve_ik, the frozen sponge, parameters."""
+
+from __future__ import annotations
+
+import math
+
+import numpy as np
+import pytest
+
+from wiping.cell import CellConfig, WipingCell
+from wiping.control.ik import IKParams, TaskIK
+from wiping.errors import ConfigError
+from wiping.scene.builder import SceneParams, build_model
+from wiping.scene.robots import get_robot
+
+STROKE_M = 0.12
+FREQ_HZ = 0.5
+
+
+def _stroke(centre: np.ndarray, t: float) -> np.ndarray:
+    return centre + np.array([STROKE_M * math.sin(2 * math.pi * FREQ_HZ * t), 0.0, 0.0])
+
+
+@pytest.mark.parametrize("robot", ["iiwa14", "lwr4"])
+def test_free_space_stroke_is_tracked_within_limits(robot: str) -> None:
+    """Issue 2: in free space the tool tip follows a 0.5 Hz ±0.12 m stroke within 2 mm; joint
+    position and velocity limits are never exceeded."""
+    cell = WipingCell(CellConfig(scene=SceneParams(robot=robot)))
+    spec = get_robot(robot)
+    q_min, q_max = np.array(spec.q_min), np.array(spec.q_max)
+    qd_max = np.array(spec.qd_max)
+    centre = cell.ik.site_pose(cell.ik.frame_site_id)[0] + np.array([0.0, 0.0, 0.03])
+    cell.move_to(centre, 1.0)
+    # three periods from the stroke's centre, the amplitude ramped in over the first one
+    T = cell.task_dt
+    err = []
+    for k in range(round(3.0 / FREQ_HZ / T)):
+        t = (k + 1) * T
+        ramp = min(1.0, t * FREQ_HZ)
+        target = centre + ramp * (_stroke(centre, t) - centre)
+        cell.set_target(target)
+        cell.step_task()
+        q, qd = cell.joint_positions(), cell.joint_velocities()
+        q_ref, qd_ref = cell.reference_joint_positions(), cell.ik.qd_ref
+        assert np.all(q > q_min) and np.all(q < q_max)
+        assert np.all(q_ref > q_min) and np.all(q_ref < q_max)
+        assert np.all(np.abs(qd_ref) <= qd_max + 1e-9)
+        assert np.all(np.abs(qd) <= qd_max)
+        if t * FREQ_HZ > 1.0:  # after the first period
+            err.append(float(np.linalg.norm(cell.tool_tip_pos() - target)))
+    assert max(err) < 2e-3
+
+
+def test_bounds_backend_matches_mink_solve_ik() -> None:
+    model = build_model(SceneParams())
+    spec = get_robot("iiwa14")
+    fast = TaskIK(model, spec, IKParams())
+    ref = TaskIK(model, spec, IKParams(backend="solve_ik"))
+    centre = np.array(fast.site_pose(fast.frame_site_id)[0]) + np.array([0.0, 0.0, 0.02])
+    dt = 0.004
+    for k in range(150):
+        target = _stroke(centre, k * dt) if k > 20 else centre
+        v_fast = fast.solve(target, None, dt).copy()
+        v_ref = ref.solve(target, None, dt).copy()
+        np.testing.assert_allclose(v_fast, v_ref, atol=1e-6)
+    np.testing.assert_allclose(fast.q, ref.q, atol=1e-8)
+
+
+def test_velocity_limit_spreads_a_jump_and_the_sponge_stays_frozen() -> None:
+    model = build_model(SceneParams())
+    spec = get_robot("iiwa14")
+    ik = TaskIK(model, spec, IKParams(velocity_scale=0.5))
+    start = np.array(ik.site_pose(ik.frame_site_id)[0])
+    target = start + np.array([0.0, 0.15, 0.0])
+    dt = 0.004
+    qd_max = 0.5 * np.array(spec.qd_max)
+    saturated = 0
+    for _ in range(200):
+        qd = ik.solve(target, None, dt)
+        assert np.all(np.abs(qd) <= qd_max + 1e-9)
+        saturated += int(np.any(np.abs(qd) > qd_max - 1e-6))
+        assert ik.cfg.data.qpos[model.joint("sponge_joint").qposadr[0]] == 0.0
+    assert saturated >= 3  # the jump could not be closed in one tick
+    np.testing.assert_allclose(ik.site_pose(ik.frame_site_id)[0], target, atol=1e-6)
+
+
+def test_default_orientation_keeps_the_tool_pointing_down() -> None:
+    model = build_model(SceneParams())
+    ik = TaskIK(model, get_robot("iiwa14"), IKParams())
+    centre = np.array(ik.site_pose(ik.frame_site_id)[0])
+    for k in range(300):
+        ik.solve(_stroke(centre, k * 0.004) if k else centre, None, 0.004)
+        z_axis = ik.site_pose(ik.frame_site_id)[1][:, 2]
+        assert z_axis[2] < -0.9999
+
+
+def test_configuration_limit_holds_for_an_unreachable_target() -> None:
+    model = build_model(SceneParams())
+    spec = get_robot("iiwa14")
+    ik = TaskIK(model, spec, IKParams())
+    far = np.array([1.5, 0.8, 0.2])
+    for _ in range(500):
+        ik.solve(far, None, 0.004)
+        assert np.all(ik.q >= np.array(spec.q_min)) and np.all(ik.q <= np.array(spec.q_max))
+
+
+@pytest.mark.parametrize(
+    ("kwargs", "message"),
+    [
+        ({"position_cost": -1.0}, "position_cost must be >= 0, got -1"),
+        ({"posture_cost": -1e-3}, "posture_cost must be >= 0, got -0.001"),
+        ({"limit_gain": 0.0}, "limit_gain must be in (0, 1], got 0"),
+        ({"velocity_scale": 1.5}, "velocity_scale must be in (0, 1], got 1.5"),
+        ({"solver": "osqp"}, "solver must be one of 'daqp', got 'osqp'"),
+        ({"backend": "scipy"}, "backend must be one of 'bounds', 'solve_ik', got 'scipy'"),
+    ],
+)
+def test_bad_ik_params(kwargs: dict[str, object], message: str) -> None:
+    with pytest.raises(ConfigError) as exc:
+        IKParams(**kwargs)  # type: ignore[arg-type]
+    assert str(exc.value) == message

@@ -1,0 +1,167 @@
+"""Benchmark of the wiping cell: bare ``mj_step`` against one physics step of the full closed loop.
+
+``run()`` (used by ``wiping bench``) builds the default cell (iiwa 14, flat table, 1 kHz physics,
+250 Hz task layer), presses the pad on the table at about 6 N and wipes ±0.12 m at 0.5 Hz. Then, in
+alternating chunks so that both see the same machine load:
+
+* ``loop_us``: wall time of :meth:`~wiping.cell.WipingCell.step_task` (IK + 4 × (``mj_step1``,
+  impedance, ``mj_step2``, F/T sample) + sensor processing + stability check) plus the target
+  computation, divided by the physics steps: one 1 ms physics step of the closed loop with the task
+  layer amortised;
+* ``mj_step_us``: bare ``mj_step`` from the same wiping states, in contact: the state is saved
+  with ``mj_getState`` and restored (untimed) before every burst of 50 steps, with the closed
+  loop's last torques held (``bare_in_contact_fraction``: bursts that end in contact);
+
+each the minimum over the chunks (the least disturbed measurement). Also reported:
+``realtime_factor = 1000 µs / loop_us``, ``loop_over_mj_step`` (target ≤ 6), and a breakdown
+measured on the same states: ``impedance_us`` (one :meth:`CartesianImpedance.compute`),
+``dynamics_us`` (one :meth:`CartesianImpedance.update_dynamics`, every ``dynamics_every`` ticks),
+``ik_us`` (one IK solve, once per tick), ``ik_amortized_us`` (``ik_us`` per physics step),
+``sensor_us`` (recording one sample plus processing one tick's block, per physics step).
+"""
+
+from __future__ import annotations
+
+import math
+import time
+
+import mujoco
+import numpy as np
+
+from wiping.cell import CellConfig, WipingCell
+
+STROKE_M = 0.12
+PERIOD_S = 2.0
+FORCE_N = 6.0
+
+
+def _wiping_cell() -> tuple[WipingCell, np.ndarray]:
+    cell = WipingCell(CellConfig())
+    params = cell.config.scene
+    k_z = cell.config.impedance.stiffness_pos[2]
+    centre = np.array(params.work_point, dtype=float)
+    centre[2] -= FORCE_N * (1.0 / params.k_env_n_per_m + 1.0 / k_z)
+    return cell, centre
+
+
+def _target(centre: np.ndarray, t: float, out: np.ndarray) -> np.ndarray:
+    out[:] = centre
+    out[0] += STROKE_M * math.sin(2.0 * math.pi * t / PERIOD_S)
+    return out
+
+
+def _approach(cell: WipingCell, centre: np.ndarray, seconds: float) -> None:
+    start = cell.tool_tip_pos()
+    ticks = round(seconds / cell.task_dt)
+    for i in range(ticks):
+        s = min(1.0, i / (0.7 * ticks))
+        s = s * s * (3.0 - 2.0 * s)
+        cell.set_target(start + s * (centre - start))
+        cell.step_task()
+
+
+def _time_loop(cell: WipingCell, centre: np.ndarray, ticks: int, t0: float) -> float:
+    tgt = np.zeros(3)
+    dt = cell.task_dt
+    start = time.perf_counter()
+    for i in range(ticks):
+        cell.set_target(_target(centre, t0 + (i + 1) * dt, tgt))
+        cell.step_task()
+    return (time.perf_counter() - start) / (ticks * cell.substeps) * 1e6
+
+
+def _time_bare(
+    model: mujoco.MjModel, data: mujoco.MjData, state: np.ndarray, steps: int, burst: int
+) -> tuple[float, float]:
+    """Bare ``mj_step`` from ``state`` in bursts of ``burst`` steps (restored before each burst,
+    untimed), µs per step; and the fraction of bursts that ended in contact."""
+    spec = mujoco.mjtState.mjSTATE_INTEGRATION
+    step = mujoco.mj_step
+    elapsed = 0.0
+    bursts = max(steps // burst, 1)
+    in_contact = 0
+    for _ in range(bursts):
+        mujoco.mj_setState(model, data, state, spec)
+        start = time.perf_counter()
+        for _ in range(burst):
+            step(model, data)
+        elapsed += time.perf_counter() - start
+        in_contact += int(data.ncon > 0)
+    return elapsed / (bursts * burst) * 1e6, in_contact / bursts
+
+
+def _time_call(fn: object, calls: int) -> float:
+    f = fn  # bound method, no arguments
+    start = time.perf_counter()
+    for _ in range(calls):
+        f()  # type: ignore[operator]
+    return (time.perf_counter() - start) / calls * 1e6
+
+
+def run(chunks: int = 15, chunk_ticks: int = 125, burst: int = 50) -> dict[str, float]:
+    """Measure the figures described in the module docstring (about 10 s of wall time)."""
+    cell, centre = _wiping_cell()
+    m, d = cell.model, cell.data
+    _approach(cell, centre, 1.5)
+    t = 0.0
+    # One period of wiping before measuring (steady state, warm caches).
+    ticks_period = round(PERIOD_S / cell.task_dt)
+    _time_loop(cell, centre, ticks_period, t)
+    t += ticks_period * cell.task_dt
+    spec = mujoco.mjtState.mjSTATE_INTEGRATION
+    state = np.zeros(mujoco.mj_stateSize(m, spec))
+    scratch = mujoco.MjData(m)
+    loop, bare, imp, dyn, ik, sens = [], [], [], [], [], []
+    contact: list[float] = []
+    for _ in range(chunks):
+        loop.append(_time_loop(cell, centre, chunk_ticks, t))
+        t += chunk_ticks * cell.task_dt
+        mujoco.mj_getState(m, d, state, spec)
+        # Bare mj_step from the same state (on a scratch MjData: the cell's data stays untouched).
+        us, frac = _time_bare(m, scratch, state, chunk_ticks * cell.substeps, burst)
+        bare.append(us)
+        contact.append(frac)
+        # Breakdown on the cell's current state (after mj_forward, as after mj_step1).
+        mujoco.mj_forward(m, d)
+        imp.append(_time_call(cell.impedance.compute, 2000))
+        dyn.append(_time_call(cell.impedance.update_dynamics, 500))
+        sens.append(_time_call(lambda: cell.sensor.record(0), 2000) + 0.0)
+        sens[-1] += _time_call(lambda: cell.sensor.process(cell.substeps), 500) / cell.substeps
+        ik.append(_time_ik(cell, centre, t, 200))
+        mujoco.mj_setState(m, d, state, spec)
+        mujoco.mj_forward(m, d)
+    loop_us = float(min(loop))
+    mj_step_us = float(min(bare))
+    ik_us = float(min(ik))
+    return {
+        "mj_step_us": mj_step_us,
+        "loop_us": loop_us,
+        "realtime_factor": 1000.0 / loop_us,
+        "loop_over_mj_step": loop_us / mj_step_us,
+        "impedance_us": float(min(imp)),
+        "dynamics_us": float(min(dyn)),
+        "ik_us": ik_us,
+        "ik_amortized_us": ik_us / cell.substeps,
+        "sensor_us": float(min(sens)),
+        "bare_in_contact_fraction": float(np.mean(contact)),
+    }
+
+
+def _time_ik(cell: WipingCell, centre: np.ndarray, t: float, calls: int) -> float:
+    """One IK solve on a copy of the cell's reference configuration, µs."""
+    ik = cell.ik
+    q_saved = np.array(ik.cfg.data.qpos)
+    tgt = np.zeros(3)
+    dt = cell.task_dt
+    start = time.perf_counter()
+    for i in range(calls):
+        ik.solve(_target(centre, t + i * dt, tgt), None, dt)
+    elapsed = (time.perf_counter() - start) / calls * 1e6
+    ik.cfg.update(q_saved)
+    return elapsed
+
+
+if __name__ == "__main__":  # pragma: no cover
+    import json
+
+    print(json.dumps(run(), indent=2, sort_keys=True))

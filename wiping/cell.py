@@ -1,0 +1,460 @@
+"""The wiping cell: one MuJoCo scene, its F/T sensor, Cartesian impedance and mink IK, stepped at
+two rates.
+
+One task tick (``task_hz``, default 250 Hz) of :meth:`WipingCell.step_task`::
+
+    target (set_target) ──► IK (mink, dt = T) ──► q_ref(k+1), q̇_ref, FK pose x_ref(k+1), R_ref
+    then physics_hz / task_hz times (default 4):
+        mj_step1 ──► impedance τ (1 kHz) ──► mj_step2 ──► F/T sample
+
+The target given before a tick is the pose the reference reaches at the *end* of that tick (the IK
+runs one tick ahead of the physics). ``setpoint_mode``:
+
+* ``"interpolate"`` (default): the impedance setpoint ``x_ref`` and the posture reference ``q_ref``
+  move linearly from the previous IK solution to the new one over the tick;
+* ``"hold"``: the new solution is applied at the start of the tick and held.
+
+Either way the damping reference is ``ẋ_ref = (x_ref(k+1) − x_ref(k)) / T`` (or the target
+velocity passed to :meth:`WipingCell.set_target`), ``ω_ref`` from the orientation change, ``q̇_ref``
+from the IK, and the feedforward ``q̈_ref`` is the change of ``q̇_ref`` over the tick.
+The orientation setpoint is the new IK orientation, held over the tick (it barely changes while
+wiping). ``Λ``, ``D`` and the nullspace projector are refreshed at the first physics step of every
+``dynamics_every``-th tick (default every 4th) and held in between.
+
+Stability: after every tick the cell raises :class:`~wiping.errors.DivergenceError` if a MuJoCo
+warning counter increased (bad qacc, contact buffer full, ...), the state is not finite, or the
+sensor's unfiltered contact force exceeded ``force_limit_n`` during the tick.
+
+No module-level state: every cell owns its model, data, sensor noise generator, IK configuration and
+buffers, so several cells can live in one process.
+"""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass, field, replace
+
+import mujoco
+import numpy as np
+
+from wiping._validation import check_choice, check_int, check_positive, check_range, check_vector
+from wiping.control.ik import IKParams, TaskIK
+from wiping.control.impedance import CartesianImpedance, ImpedanceParams
+from wiping.control.sensor import FTSensor, SensorParams, pad_contact_force_world
+from wiping.errors import ConfigError, DivergenceError, ModelError
+from wiping.scene import builder
+from wiping.scene.builder import SceneParams, build_model
+from wiping.scene.robots import RobotSpec, get_robot
+from wiping.scene.surface import SurfaceParams
+
+SETPOINT_MODES: tuple[str, ...] = ("interpolate", "hold")
+MAX_PHYSICS_HZ = 20000.0
+
+
+@dataclass(frozen=True)
+class CellConfig:
+    """Everything that defines one cell.
+
+    Attributes:
+        scene: robot, table surface, tool and contact parameters
+            (:class:`~wiping.scene.builder.SceneParams`; its ``timestep_s`` is replaced by
+            ``1 / physics_hz``).
+        impedance: Cartesian impedance gains (:class:`~wiping.control.impedance.ImpedanceParams`).
+        ik: differential IK weights and limits (:class:`~wiping.control.ik.IKParams`).
+        sensor: F/T noise, bias and filter (:class:`~wiping.control.sensor.SensorParams`).
+        physics_hz: physics and impedance rate, Hz, in (0, 20000].
+        task_hz: task (IK) rate, Hz, in (0, physics_hz], with physics_hz / task_hz an integer.
+        setpoint_mode: ``"interpolate"`` or ``"hold"`` (module docstring).
+        dynamics_every: refresh ``Λ``, ``D`` and the nullspace projector every this many task
+            ticks, in [1, 1000] (default 4: 62.5 Hz at the default rates; the configuration moves
+            a few milliradians in that time).
+        force_limit_n: safety limit on the measured contact force, N, > 0.
+        seed: seed of the sensor-noise generator, >= 0.
+    """
+
+    scene: SceneParams = field(default_factory=SceneParams)
+    impedance: ImpedanceParams = field(default_factory=ImpedanceParams)
+    ik: IKParams = field(default_factory=IKParams)
+    sensor: SensorParams = field(default_factory=SensorParams)
+    physics_hz: float = 1000.0
+    task_hz: float = 250.0
+    setpoint_mode: str = "interpolate"
+    dynamics_every: int = 4
+    force_limit_n: float = 100.0
+    seed: int = 0
+
+    def __post_init__(self) -> None:
+        for name, cls in (
+            ("scene", SceneParams),
+            ("impedance", ImpedanceParams),
+            ("ik", IKParams),
+            ("sensor", SensorParams),
+        ):
+            value = getattr(self, name)
+            if not isinstance(value, cls):
+                raise ConfigError(
+                    f"{name} must be of type {cls.__name__}, got {type(value).__name__}"
+                )
+        check_range("physics_hz", self.physics_hz, 0.0, MAX_PHYSICS_HZ, lo_open=True)
+        check_range("task_hz", self.task_hz, 0.0, self.physics_hz, lo_open=True)
+        ratio = self.physics_hz / self.task_hz
+        if abs(ratio - round(ratio)) > 1e-9 * ratio:
+            raise ConfigError(
+                f"task_hz must divide physics_hz ({self.physics_hz:g}) into a whole number of "
+                f"physics steps, got {self.task_hz:g} (ratio {ratio:g})"
+            )
+        check_choice("setpoint_mode", self.setpoint_mode, SETPOINT_MODES)
+        check_int("dynamics_every", self.dynamics_every, 1, 1000)
+        check_positive("force_limit_n", self.force_limit_n)
+        check_int("seed", self.seed, 0)
+
+    @property
+    def robot(self) -> str:
+        """Robot name (``scene.robot``)."""
+        return self.scene.robot
+
+    @property
+    def substeps(self) -> int:
+        """Physics steps per task tick."""
+        return round(self.physics_hz / self.task_hz)
+
+
+class WipingCell:
+    """A simulated wiping cell (see the module docstring)."""
+
+    def __init__(self, config: CellConfig) -> None:
+        if not isinstance(config, CellConfig):
+            raise ConfigError(f"config must be a CellConfig, got {config!r}")
+        self.config = config
+        self.robot: RobotSpec = get_robot(config.scene.robot)
+        self.physics_dt = 1.0 / config.physics_hz
+        self.task_dt = 1.0 / config.task_hz
+        self.substeps = config.substeps
+        self.model = build_model(replace(config.scene, timestep_s=self.physics_dt))
+        self.data = mujoco.MjData(self.model)
+        m, d = self.model, self.data
+        self.rng = np.random.default_rng(config.seed)
+        try:
+            self._tip_id = m.site(builder.TOOL_TIP_SITE).id
+            self._tcp_id = m.site(builder.TCP_SITE).id
+            self._pad_id = m.geom(builder.PAD_GEOM).id
+            self._sponge_body = m.body(builder.SPONGE_BODY).id
+            sponge_jnt = m.joint(builder.SPONGE_JOINT).id
+            self._home_key = m.key(builder.HOME_KEY).id
+        except KeyError as exc:
+            raise ModelError(f"scene lacks a contract element: {exc}") from exc
+        self._sponge_jnt = sponge_jnt
+        self._sponge_q = int(m.jnt_qposadr[sponge_jnt])
+        self.k_env = float(np.ravel(m.jnt_stiffness[sponge_jnt])[0])
+        self._sponge_mass = float(m.body_subtreemass[self._sponge_body])
+        self._markers = []
+        for name in builder.MARKER_BODIES:
+            bid = mujoco.mj_name2id(m, mujoco.mjtObj.mjOBJ_BODY, name)
+            if bid >= 0 and m.body_mocapid[bid] >= 0:
+                self._markers.append(int(m.body_mocapid[bid]))
+        self.impedance = CartesianImpedance(m, d, config.impedance, site=builder.TCP_SITE)
+        self.ik = TaskIK(m, self.robot, config.ik)
+        self.sensor = FTSensor(m, d, config.sensor, self.physics_dt, self.rng, block=self.substeps)
+        n = self.robot.ndof
+        self._target_pos = np.zeros(3)
+        self._target_quat = np.zeros(4)
+        self._target_vel = np.zeros(3)
+        self._has_quat = False
+        self._has_vel = False
+        self._x_prev = np.zeros(3)
+        self._R_prev = np.eye(3)
+        self._q_prev = np.zeros(n)
+        self._qd_prev = np.zeros(n)
+        self._qdd = np.zeros(n)
+        self._xd = np.zeros(6)
+        self._xd_lin = self._xd[:3]
+        self._interpolate = config.setpoint_mode == "interpolate"
+        self._ref_x, self._ref_R = self.ik.site_pose(self._tcp_id)
+        self._raw_force = self.sensor.raw_wrench_site[:3]
+        self._dyn_every = config.dynamics_every
+        self._force_limit_sq = config.force_limit_n**2
+        self._fresh = True
+        self._vel6 = np.zeros(6)
+        self._f_true = np.zeros(3)
+        self._sponge_sign = 1.0
+        self.reset()
+        # Compression is positive when the pad is pushed toward the flange.
+        axis = d.xaxis[sponge_jnt]
+        tool_dir = d.site_xpos[self._tip_id] - d.site_xpos[m.site(builder.FT_SITE).id]
+        self._sponge_sign = 1.0 if float(axis @ tool_dir) < 0.0 else -1.0
+
+    # -- lifecycle -------------------------------------------------------------------------
+
+    def reset(self) -> None:
+        """Put the arm at ``home`` at rest (sponge hanging free), the reference on it, no external
+        force, the sensor filter at zero and the target at the home tool-tip pose."""
+        m, d = self.model, self.data
+        mujoco.mj_resetDataKeyframe(m, d, self._home_key)
+        d.xfrc_applied[:] = 0.0
+        mujoco.mj_forward(m, d)
+        d.qpos[self._sponge_q] = self._sponge_free_q()
+        mujoco.mj_forward(m, d)
+        q_home = np.array(d.qpos[: self.robot.ndof])
+        self.ik.reset(q_home)
+        x, R = self.ik.site_pose(self._tcp_id)
+        self._x_prev[:] = x
+        self._R_prev[:] = R
+        self._q_prev[:] = q_home
+        self.impedance.set_reference(x, R, np.zeros(6), q_home, np.zeros(self.robot.ndof))
+        self.impedance.set_feedforward(np.zeros(self.robot.ndof), np.zeros(self.robot.ndof))
+        self._qd_prev[:] = 0.0
+        self.impedance.update_dynamics()
+        self.sensor.reset()
+        tip, _ = self.ik.site_pose(self.ik.frame_site_id)
+        self._target_pos[:] = tip
+        self._has_quat = False
+        self._has_vel = False
+        self._fresh = True
+        self._tick = 1  # update_dynamics just ran; the next refresh is dynamics_every ticks away
+
+    # -- task layer ------------------------------------------------------------------------
+
+    def set_target(
+        self,
+        pos: np.ndarray,
+        vel: np.ndarray | None = None,
+        quat: np.ndarray | None = None,
+    ) -> None:
+        """Task-space target of the tool tip for the end of the next task tick.
+
+        Args:
+            pos: tool-tip position, world, m.
+            vel: target velocity, world, m/s; when given it is the translational damping
+                reference ``ẋ_ref`` of the tick (otherwise the reference's finite difference).
+            quat: orientation (w, x, y, z) of the ``tool_tip`` site; ``None``: tool pointing down
+                (the ``home`` orientation).
+        """
+        tp = self._target_pos
+        tp[:] = pos
+        if not math.isfinite(float(tp[0] + tp[1] + tp[2])):
+            raise DivergenceError(f"non-finite target position {tp.tolist()}")
+        if vel is None:
+            self._has_vel = False
+        else:
+            self._target_vel[:] = vel
+            self._has_vel = True
+        if quat is None:
+            self._has_quat = False
+        else:
+            qv = check_vector("quat", quat, 4)
+            nrm = float(np.linalg.norm(qv))
+            if not nrm > 0.0:
+                raise ConfigError("quat must be a non-zero quaternion (w, x, y, z)")
+            self._target_quat[:] = qv / nrm
+            self._has_quat = True
+
+    def move_to(self, pos: np.ndarray, duration_s: float, quat: np.ndarray | None = None) -> None:
+        """Ramp the target from the current IK reference to ``pos`` (and orientation ``quat``, wxyz;
+        ``None``: tool pointing down) with a smoothstep profile over ``duration_s`` (whole task
+        ticks, at least one; orientation by spherical interpolation), stepping the cell."""
+        check_positive("duration_s", duration_s)
+        x0, R0 = self.ik.site_pose(self.ik.frame_site_id)
+        start = np.array(x0)
+        q0 = np.zeros(4)
+        mujoco.mju_mat2Quat(q0, np.ascontiguousarray(R0).reshape(9))
+        q1 = np.array(self.ik.home_quat if quat is None else quat, dtype=float)
+        q1 /= np.linalg.norm(q1)
+        if float(q0 @ q1) < 0.0:
+            q1 = -q1
+        goal = np.asarray(pos, dtype=float)
+        ticks = max(round(duration_s / self.task_dt), 1)
+        for i in range(1, ticks + 1):
+            s = i / ticks
+            s = s * s * (3.0 - 2.0 * s)
+            self.set_target(start + s * (goal - start), quat=_slerp(q0, q1, s))
+            self.step_task()
+
+    def _ik_tick(self) -> None:
+        """IK to the target, then the impedance setpoint of this tick (module docstring)."""
+        T = self.task_dt
+        ik, imp = self.ik, self.impedance
+        ik.solve(self._target_pos, self._target_quat if self._has_quat else None, T)
+        x1, R1, q1 = self._ref_x, self._ref_R, ik.q
+        x0, q0 = self._x_prev, self._q_prev
+        xd = self._xd
+        if self._has_vel:
+            np.copyto(self._xd_lin, self._target_vel)
+        else:
+            np.subtract(x1, x0, out=self._xd_lin)
+            self._xd_lin *= self.config.task_hz
+        if self._interpolate:
+            imp.set_reference(x0, R1, xd, q0, ik.qd_ref)
+            imp.interpolate_to(x1, q1, self.substeps)
+        else:
+            imp.set_reference(x1, R1, xd, q1, ik.qd_ref)
+        imp.angular_velocity_from(self._R_prev, T, out=imp.xd_ref[3:])
+        np.subtract(ik.qd_ref, self._qd_prev, out=self._qdd)
+        self._qdd *= self.config.task_hz
+        imp.set_feedforward(self._qdd, ik.qd_ref)
+        np.copyto(self._qd_prev, ik.qd_ref)
+        np.copyto(x0, x1)
+        np.copyto(self._R_prev, R1)
+        np.copyto(q0, q1)
+
+    def step_task(self) -> None:
+        """One task tick: IK, then ``substeps`` physics steps with the impedance at the physics
+        rate and one F/T sample per step; then the stability check."""
+        self._ik_tick()
+        m, d = self.model, self.data
+        step1, step2 = mujoco.mj_step1, mujoco.mj_step2
+        imp = self.impedance
+        compute = imp.compute
+        record = self.sensor.record
+        step1(m, d)
+        if self._tick % self._dyn_every == 0:
+            imp.update_dynamics()
+        self._tick += 1
+        compute()
+        step2(m, d)
+        record(0)
+        for i in range(1, self.substeps):
+            step1(m, d)
+            compute()
+            step2(m, d)
+            record(i)
+        self.sensor.process(self.substeps)
+        self._fresh = False
+        self._check()
+
+    def _check(self) -> None:
+        """Raise :class:`DivergenceError` on a MuJoCo warning (the counters are zeroed by
+        :meth:`reset`), a non-finite velocity (MuJoCo itself flags non-finite qpos/qvel/qacc) or a
+        measured contact force above ``force_limit_n`` (last sample of the tick)."""
+        d = self.data
+        counts = d.warning.number
+        if counts.any():
+            i = int(np.flatnonzero(counts)[0])
+            raise DivergenceError(
+                f"MuJoCo warning {mujoco.mjtWarning(i).name} (info {d.warning[i].lastinfo}) "
+                f"at t = {d.time:.3f} s"
+            )
+        qv = d.qvel
+        if not math.isfinite(float(qv @ qv)):
+            raise DivergenceError(f"non-finite state at t = {d.time:.3f} s")
+        f = self._raw_force
+        if not float(f @ f) <= self._force_limit_sq:
+            raise DivergenceError(
+                f"measured contact force {math.sqrt(float(f @ f)):.1f} N exceeds force_limit_n = "
+                f"{self.config.force_limit_n:g} N at t = {d.time:.3f} s"
+            )
+
+    # -- external inputs ---------------------------------------------------------------------
+
+    def apply_tool_force(self, f_world: np.ndarray) -> None:
+        """Push on the sponge/pad body (below the F/T sensor, so the sensor sees it), world frame,
+        N, at the body's centre of mass; held until changed (``reset`` clears it)."""
+        self.data.xfrc_applied[self._sponge_body, :3] = f_world
+
+    def set_marker(self, i: int, pos: np.ndarray) -> None:
+        """Move mocap marker ``i`` (0: ``marker1``, 1: ``marker2``) to ``pos`` (world, m)."""
+        if not 0 <= i < len(self._markers):
+            raise ConfigError(
+                f"marker index must be in [0, {len(self._markers) - 1}], got {i}"
+                if self._markers
+                else "this scene has no markers (SceneParams.markers = False)"
+            )
+        self.data.mocap_pos[self._markers[i]] = pos
+        self._fresh = False
+
+    # -- state -------------------------------------------------------------------------------
+
+    def _refresh(self) -> None:
+        """Kinematics and velocities of the current state (after the last ``mj_step2``)."""
+        if not self._fresh:
+            m, d = self.model, self.data
+            mujoco.mj_kinematics(m, d)
+            mujoco.mj_comPos(m, d)
+            mujoco.mj_comVel(m, d)
+            self._fresh = True
+
+    @property
+    def time(self) -> float:
+        """Simulation time, s."""
+        return float(self.data.time)
+
+    @property
+    def surface_params(self) -> SurfaceParams:
+        """The table surface of the scene."""
+        return self.config.scene.surface
+
+    def tool_tip_pos(self) -> np.ndarray:
+        """Position of the ``tool_tip`` site (pad bottom, moves with the sponge), world, m."""
+        self._refresh()
+        return np.array(self.data.site_xpos[self._tip_id])
+
+    def tcp_pos(self) -> np.ndarray:
+        """Position of the rigid ``tcp`` site (tool tip at zero compression), world, m."""
+        self._refresh()
+        return np.array(self.data.site_xpos[self._tcp_id])
+
+    def tool_tip_vel(self) -> np.ndarray:
+        """Linear velocity of the ``tool_tip`` site, world, m/s."""
+        self._refresh()
+        mujoco.mj_objectVelocity(
+            self.model, self.data, mujoco.mjtObj.mjOBJ_SITE, self._tip_id, self._vel6, 0
+        )
+        return self._vel6[3:].copy()
+
+    def joint_positions(self) -> np.ndarray:
+        """Arm joint angles, rad."""
+        return np.array(self.data.qpos[: self.robot.ndof])
+
+    def joint_velocities(self) -> np.ndarray:
+        """Arm joint velocities, rad/s."""
+        return np.array(self.data.qvel[: self.robot.ndof])
+
+    def reference_joint_positions(self) -> np.ndarray:
+        """The IK's joint reference ``q_ref`` at the end of the last tick, rad."""
+        return np.array(self.ik.q)
+
+    def measured_force_world(self) -> np.ndarray:
+        """Filtered F/T estimate of the contact force on the tool, world frame, N."""
+        return self.sensor.force_world()
+
+    def measured_force_tool(self) -> np.ndarray:
+        """Filtered F/T estimate of the contact force on the tool, ``ft_site`` frame, N."""
+        return self.sensor.force_site.copy()
+
+    def true_contact_force_world(self) -> np.ndarray:
+        """Ground truth: sum of ``mj_contactForce`` over the pad's contacts, force on the pad,
+        world frame, N (of the last physics step, like the sensor's last sample)."""
+        return pad_contact_force_world(self.model, self.data, self._pad_id, self._f_true).copy()
+
+    def in_contact(self) -> bool:
+        """Whether the pad touched anything in the last physics step."""
+        d = self.data
+        pad = self._pad_id
+        for i in range(d.ncon):
+            c = d.contact[i]
+            if c.geom1 == pad or c.geom2 == pad:
+                return True
+        return False
+
+    def _sponge_free_q(self) -> float:
+        """Sponge coordinate where the spring carries the sponge's own weight (no contact)."""
+        m, d = self.model, self.data
+        axis = d.xaxis[self._sponge_jnt]
+        g_along = float(np.dot(m.opt.gravity, axis))
+        q_spring = float(m.qpos_spring[self._sponge_q])
+        return q_spring + self._sponge_mass * g_along / self.k_env
+
+    def sponge_compression(self) -> float:
+        """Compression of the sponge from its free-hanging rest, m (positive: pad pushed toward the
+        flange). In a static contact ``k_env × compression`` is the pad's normal contact force."""
+        self._refresh()
+        q = float(self.data.qpos[self._sponge_q])
+        return self._sponge_sign * (q - self._sponge_free_q())
+
+
+def _slerp(q0: np.ndarray, q1: np.ndarray, s: float) -> np.ndarray:
+    """Spherical linear interpolation of unit quaternions (``q0·q1 >= 0``)."""
+    c = min(float(q0 @ q1), 1.0)
+    theta = math.acos(c)
+    if theta < 1e-9:
+        return q0 + s * (q1 - q0)
+    return (math.sin((1.0 - s) * theta) * q0 + math.sin(s * theta) * q1) / math.sin(theta)

@@ -1,0 +1,413 @@
+"""Force/torque sensing at the wrist: the contact wrench the environment exerts on the tool.
+
+Raw reading
+    MuJoCo's ``force``/``torque`` sensors at ``ft_site`` report, in the **site frame** S, the wrench
+    ``(f_s, τ_s)`` that the flange (parent) applies to the tool subtree below the sensor (tool body,
+    sponge, pad). The subtree has mass ``m`` and centre of mass ``c`` (site frame, sponge at rest).
+
+Contact wrench (static balance of the subtree, inertia neglected)
+    With ``g_S = Rᵀ g`` the gravity vector in the site frame (``R`` = site orientation,
+    ``g`` = ``model.opt.gravity``), the subtree is in equilibrium under the sensor wrench, its
+    weight and the contact wrench ``(f_c, τ_c)`` (about the site origin)::
+
+        f_s + m g_S + f_c = 0              ⇒   f_c = −f_s − m g_S
+        τ_s + c × m g_S + τ_c = 0          ⇒   τ_c = −τ_s − c × (m g_S)
+
+    ``f_c`` is the force **the environment exerts on the tool** (pressing the pad down on a table
+    with z up gives ``f_c,world ≈ (0, 0, +F_n)``; with the tool pointing down,
+    ``f_c,site,z = −F_n``). In the world frame ``f_c,W = R f_c``. Pressing down with site z along
+    the tool axis, the raw sensor reads ``f_s,z = F_n − m g`` (``shared/SIM_NOTES.md``), which this
+    removes.
+
+    ``weight_compensation = "none"`` skips the model-based terms (then :meth:`FTSensor.tare` at rest
+    removes the weight at the current orientation only). :meth:`FTSensor.tare` in either mode stores
+    the current filtered estimate as an offset that is subtracted from then on.
+
+    The tool's inertia is not compensated: accelerating the tool (0.45 kg) at ``a`` adds ``−m a`` to
+    the estimate (about 0.5 N at the turning points of a 0.5 Hz ±0.12 m stroke).
+
+Noise and bias
+    MuJoCo stores but does not apply the sensors' ``noise`` attribute, so noise is added here, to
+    the raw reading in the site frame: ``f̃_s = f_s + b_f + n_f``, ``n_f ~ N(0, σ_f² I)`` (likewise
+    torque), drawn from a seeded :class:`numpy.random.Generator`. A bias ``b_f`` in the reading
+    therefore appears as ``−b_f`` in the contact-force estimate (site frame).
+
+Low-pass filter (per channel, at the physics rate, ``dt`` = physics step)
+    * order 1 (matched pole): ``y_k = y_{k−1} + α (x_k − y_{k−1})``, ``α = 1 − exp(−2π f_c dt)``;
+    * order 2: Butterworth biquad from the bilinear transform with pre-warping,
+      ``K = tan(π f_c dt)``, ``b = (K², 2K², K²)/a₀``, ``a = (1, 2(K² − 1), 1 − √2 K + K²)/a₀``,
+      ``a₀ = 1 + √2 K + K²`` (unit DC gain);
+    * order 0: no filter.
+
+    Samples can be recorded one per physics step and processed as a block (:meth:`FTSensor.record`,
+    :meth:`FTSensor.process`); the block form evaluates the same recursion in closed form
+    (``Y = O S + T U``, ``S' = Aⁿ S + Γ U`` for the filter's state-space form ``(A, B, C, D)``),
+    so it is exactly the per-sample filter, with fewer Python calls.
+
+Ground truth for tests: :func:`pad_contact_force_world` sums ``mj_contactForce`` over the pad's
+contacts.
+"""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass
+
+import mujoco
+import numpy as np
+
+from wiping._validation import check_choice, check_int, check_nonnegative, check_range, check_vector
+from wiping.errors import ModelError
+
+WEIGHT_MODES: tuple[str, ...] = ("model", "none")
+
+
+@dataclass(frozen=True)
+class SensorParams:
+    """F/T sensor model.
+
+    Attributes:
+        noise_std_force: standard deviation of the force noise per axis, N, >= 0.
+        noise_std_torque: standard deviation of the torque noise per axis, N m, >= 0.
+        bias_force: constant force bias added to the raw reading (site frame), N.
+        bias_torque: constant torque bias added to the raw reading (site frame), N m.
+        cutoff_hz: low-pass cut-off frequency f_c, Hz, > 0 (below the Nyquist frequency of the
+            physics rate; checked when the sensor is built).
+        filter_order: 0 (no filter), 1 (first order) or 2 (second-order Butterworth).
+        weight_compensation: ``"model"`` (remove the tool's weight from its mass and centre of
+            mass, rotated into the site frame) or ``"none"`` (use :meth:`FTSensor.tare` at rest).
+    """
+
+    noise_std_force: float = 0.0
+    noise_std_torque: float = 0.0
+    bias_force: tuple[float, float, float] = (0.0, 0.0, 0.0)
+    bias_torque: tuple[float, float, float] = (0.0, 0.0, 0.0)
+    cutoff_hz: float = 20.0
+    filter_order: int = 1
+    weight_compensation: str = "model"
+
+    def __post_init__(self) -> None:
+        check_nonnegative("noise_std_force", self.noise_std_force)
+        check_nonnegative("noise_std_torque", self.noise_std_torque)
+        check_vector("bias_force", self.bias_force, 3)
+        check_vector("bias_torque", self.bias_torque, 3)
+        check_range("cutoff_hz", self.cutoff_hz, 0.0, math.inf, lo_open=True, hi_open=True)
+        check_int("filter_order", self.filter_order, 0, 2)
+        check_choice("weight_compensation", self.weight_compensation, WEIGHT_MODES)
+
+
+# --------------------------------------------------------------------------------------------------
+# Filter design (pure functions)
+
+
+def lowpass_state_space(
+    order: int, cutoff_hz: float, dt: float
+) -> tuple[np.ndarray, np.ndarray, np.ndarray, float]:
+    """Discrete state-space form ``s' = A s + B x``, ``y = C s + D x`` of the low-pass filter.
+
+    ``order`` 1: matched-pole first order; 2: Butterworth biquad (bilinear, pre-warped), in
+    transposed direct form II: ``y = b0 x + s1``, ``s1' = b1 x − a1 y + s2``,
+    ``s2' = b2 x − a2 y``.
+    ``order`` 0 returns an empty state (``y = x``). Every filter has unit DC gain.
+    """
+    if order == 0:
+        return np.zeros((0, 0)), np.zeros(0), np.zeros(0), 1.0
+    if order == 1:
+        alpha = 1.0 - math.exp(-2.0 * math.pi * cutoff_hz * dt)
+        return (
+            np.array([[1.0 - alpha]]),
+            np.array([alpha]),
+            np.array([1.0 - alpha]),
+            alpha,
+        )
+    k = math.tan(math.pi * cutoff_hz * dt)
+    a0 = 1.0 + math.sqrt(2.0) * k + k * k
+    b0 = k * k / a0
+    b1, b2 = 2.0 * b0, b0
+    a1 = 2.0 * (k * k - 1.0) / a0
+    a2 = (1.0 - math.sqrt(2.0) * k + k * k) / a0
+    A = np.array([[-a1, 1.0], [-a2, 0.0]])
+    B = np.array([b1 - a1 * b0, b2 - a2 * b0])
+    C = np.array([1.0, 0.0])
+    return A, B, C, b0
+
+
+def block_matrices(
+    A: np.ndarray, B: np.ndarray, C: np.ndarray, D: float, n: int
+) -> tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray]:
+    """Closed form of ``n`` filter steps: ``Y = O S + T U`` and ``S' = Aⁿ S + Γ U``.
+
+    Rows of ``U``/``Y`` are samples (``n × channels``), rows of ``S`` are the filter states
+    (``ns × channels``). ``O_k = C Aᵏ``, ``T_kj = C A^(k−j−1) B`` (j < k), ``T_kk = D``,
+    ``Γ_j = A^(n−1−j) B``.
+    """
+    ns = A.shape[0]
+    O = np.zeros((n, ns))
+    T = np.zeros((n, n))
+    G = np.zeros((ns, n))
+    powers = [np.eye(ns)]
+    for _ in range(n):
+        powers.append(powers[-1] @ A)
+    for k in range(n):
+        O[k] = C @ powers[k]
+        T[k, k] = D
+        for j in range(k):
+            T[k, j] = C @ powers[k - j - 1] @ B
+    for j in range(n):
+        G[:, j] = powers[n - 1 - j] @ B
+    return O, T, powers[n], G
+
+
+def steady_state(A: np.ndarray, B: np.ndarray, value: np.ndarray) -> np.ndarray:
+    """Filter state (``ns × channels``) whose output stays at ``value`` for a constant input."""
+    ns = A.shape[0]
+    if ns == 0:
+        return np.zeros((0, value.size))
+    s = np.linalg.solve(np.eye(ns) - A, B)
+    return np.outer(s, value)
+
+
+def gravity_wrench_map(mass: float, com_site: np.ndarray, gravity: np.ndarray) -> np.ndarray:
+    """``W`` (6 × 9) with ``W @ vec(R) = (−m g_S, −c × m g_S)``, ``g_S = Rᵀ g``.
+
+    ``vec(R)`` is MuJoCo's row-major ``xmat`` of the site; ``g_S,i = Σ_j R_ji g_j``. Adding
+    ``W vec(R)`` to ``−(f_s, τ_s)`` gives the contact wrench (module docstring).
+    """
+    G = np.zeros((3, 9))
+    for i in range(3):
+        for j in range(3):
+            G[i, 3 * j + i] = gravity[j]
+    cx, cy, cz = com_site
+    skew = np.array([[0.0, -cz, cy], [cz, 0.0, -cx], [-cy, cx, 0.0]])
+    return np.vstack([-mass * G, -mass * skew @ G])
+
+
+# --------------------------------------------------------------------------------------------------
+# Ground truth
+
+
+def pad_contact_force_world(
+    model: mujoco.MjModel, data: mujoco.MjData, geom_id: int, out: np.ndarray | None = None
+) -> np.ndarray:
+    """Sum of the contact forces on geom ``geom_id`` (the pad), world frame, N.
+
+    ``mj_contactForce`` gives the force in the contact frame (rows of ``contact.frame``: normal,
+    tangents), the normal pointing from ``geom1`` to ``geom2``; the force on ``geom2`` is
+    ``+frameᵀ f``, on ``geom1`` its negative.
+    """
+    res = np.zeros(3) if out is None else out
+    res[:] = 0.0
+    f6 = np.zeros(6)
+    for i in range(data.ncon):
+        con = data.contact[i]
+        if con.geom2 == geom_id:
+            sign = 1.0
+        elif con.geom1 == geom_id:
+            sign = -1.0
+        else:
+            continue
+        mujoco.mj_contactForce(model, data, i, f6)
+        res += sign * (con.frame.reshape(3, 3).T @ f6[:3])
+    return res
+
+
+# --------------------------------------------------------------------------------------------------
+# The sensor
+
+
+class FTSensor:
+    """The wrist F/T sensor of one :class:`mujoco.MjData` (no global state).
+
+    Per physics step call :meth:`record` (copies the raw reading and the site orientation into row
+    ``i`` of a block), then :meth:`process` once for the block; :meth:`update` does both for one
+    sample. Results: :attr:`force_site`, :meth:`force_world`, :attr:`torque_site` (filtered),
+    :attr:`raw_force_site` and :meth:`raw_force_norm` (weight-compensated, noisy, unfiltered, last
+    sample).
+    """
+
+    def __init__(
+        self,
+        model: mujoco.MjModel,
+        data: mujoco.MjData,
+        params: SensorParams,
+        dt: float,
+        rng: np.random.Generator,
+        *,
+        site: str = "ft_site",
+        force_sensor: str = "ft_force",
+        torque_sensor: str = "ft_torque",
+        block: int = 1,
+    ) -> None:
+        check_range("cutoff_hz", params.cutoff_hz, 0.0, 0.5 / dt, lo_open=True, hi_open=True)
+        self.params = params
+        self.dt = float(dt)
+        self._rng = rng
+        self._data = data
+        try:
+            self.site_id = model.site(site).id
+            fadr = int(model.sensor_adr[model.sensor(force_sensor).id])
+            tadr = int(model.sensor_adr[model.sensor(torque_sensor).id])
+        except KeyError as exc:
+            raise ModelError(f"model lacks the F/T sensor elements: {exc}") from exc
+        body = int(model.site_bodyid[self.site_id])
+        mujoco_data = mujoco.MjData(model)
+        mujoco.mj_forward(model, mujoco_data)
+        r = mujoco_data.site_xmat[self.site_id].reshape(3, 3)
+        com_site = r.T @ (mujoco_data.subtree_com[body] - mujoco_data.site_xpos[self.site_id])
+        self.mass = float(model.body_subtreemass[body])
+        self.com_site = com_site
+        if params.weight_compensation == "model":
+            self._W = gravity_wrench_map(self.mass, com_site, np.array(model.opt.gravity))
+        else:
+            self._W = np.zeros((6, 9))
+        # Views into MjData (fixed buffers for the lifetime of ``data``).
+        if tadr == fadr + 3:
+            self._raw_views: tuple[np.ndarray, ...] = (data.sensordata[fadr : fadr + 6],)
+        else:
+            self._raw_views = (data.sensordata[fadr : fadr + 3], data.sensordata[tadr : tadr + 3])
+        self._xmat_view = data.site_xmat[self.site_id]
+        self._std = np.array([params.noise_std_force] * 3 + [params.noise_std_torque] * 3)
+        self._bias = np.concatenate([params.bias_force, params.bias_torque]).astype(float)
+        self._noisy = bool(np.any(self._std > 0.0))
+        self._A, self._B, self._C, self._D = lowpass_state_space(
+            params.filter_order, params.cutoff_hz, dt
+        )
+        self._WT = np.ascontiguousarray(self._W.T)
+        self._filtered = self._A.shape[0] > 0
+        self._offset = np.zeros(6)
+        self._shift = np.zeros(6)
+        self.wrench_site = np.zeros(6)
+        self.raw_wrench_site = np.zeros(6)
+        self._xmat9 = np.zeros(9)
+        self.resize(block)
+        self.reset()
+
+    # -- buffers -----------------------------------------------------------------------------
+
+    def resize(self, block: int) -> None:
+        """Allocate the recording buffers for blocks of up to ``block`` samples."""
+        check_int("block", block, 1)
+        self.block = block
+        ns = self._A.shape[0]
+        self._ns = ns
+        self._raw = np.zeros((block, 6))
+        self._xmat = np.zeros((block, 9))
+        # Z = [filter state S (ns rows); estimates U (block rows)]: one product advances the filter.
+        self._Z = np.zeros((ns + block, 6))
+        self._state = self._Z[:ns]
+        self._out = np.zeros((ns + block, 6))
+        self._noise = np.zeros((block, 6))
+        self._raw_rows = [self._raw[i] for i in range(block)]
+        self._xmat_rows = [self._xmat[i] for i in range(block)]
+        self._raw_rows_split = [(row[:3], row[3:]) for row in self._raw_rows]
+        self._block_cache: dict[int, tuple[np.ndarray, ...]] = {}
+
+    def _views(self, n: int) -> tuple[np.ndarray, ...]:
+        """Buffers and the filter matrix of a block of ``n`` samples (cached).
+
+        ``[S'; Y] = [[Aⁿ, Γ], [O, T]] [S; U]`` (:func:`block_matrices`).
+        """
+        views = self._block_cache.get(n)
+        if views is None:
+            if not 1 <= n <= self.block:
+                raise ValueError(f"block size must be in [1, {self.block}], got {n}")
+            ns = self._ns
+            O, T, An, Gam = block_matrices(self._A, self._B, self._C, self._D, n)
+            big = np.block([[An, Gam], [O, T]]) if ns else T
+            views = (
+                self._raw[:n], self._xmat[:n], self._Z[ns : ns + n], self._noise[:n],
+                self._Z[: ns + n], self._out[: ns + n], self._out[:ns], self._out[ns + n - 1],
+                self._Z[ns + n - 1], self._xmat[n - 1], big,
+            )  # fmt: skip
+            self._block_cache[n] = views
+        return views
+
+    def reset(self, wrench_site: np.ndarray | None = None) -> None:
+        """Clear the tare offset and start the filter at rest on ``wrench_site`` (default zero)."""
+        value = np.zeros(6) if wrench_site is None else np.asarray(wrench_site, dtype=float)
+        self._offset[:] = 0.0
+        self._shift[:] = self._bias
+        self._state[:] = steady_state(self._A, self._B, value)
+        self.wrench_site[:] = value
+        self.raw_wrench_site[:] = value
+        self._xmat9[:] = self._xmat_view
+
+    # -- per-sample recording and block processing -------------------------------------------
+
+    def record(self, i: int) -> None:
+        """Copy the current raw reading and site orientation into row ``i`` of the block."""
+        views = self._raw_views
+        if len(views) == 1:
+            np.copyto(self._raw_rows[i], views[0])
+        else:
+            f, t = self._raw_rows_split[i]
+            np.copyto(f, views[0])
+            np.copyto(t, views[1])
+        np.copyto(self._xmat_rows[i], self._xmat_view)
+
+    def process(self, n: int) -> None:
+        """Turn the first ``n`` recorded samples into contact-wrench estimates and filter them."""
+        raw, xmat, est, noise, Z, out, out_state, y_last, est_last, xmat_last, big = self._views(n)
+        np.dot(xmat, self._WT, out=est)  # −(m g_S, c × m g_S)
+        est -= raw
+        est -= self._shift  # bias + tare offset
+        if self._noisy:
+            self._rng.standard_normal(out=noise)
+            noise *= self._std
+            est -= noise
+        np.copyto(self.raw_wrench_site, est_last)
+        np.copyto(self._xmat9, xmat_last)
+        if self._filtered:
+            np.dot(big, Z, out=out)
+            np.copyto(self._state, out_state)
+            np.copyto(self.wrench_site, y_last)
+        else:
+            np.copyto(self.wrench_site, est_last)
+
+    def update(self) -> None:
+        """Record and process one sample (the current state of ``data``)."""
+        self.record(0)
+        self.process(1)
+
+    def tare(self) -> None:
+        """Take the current filtered estimate as zero from now on (call at rest, out of contact)."""
+        w = self.wrench_site.copy()
+        self._offset += w
+        self._shift += w
+        self._state -= steady_state(self._A, self._B, w)
+        self.wrench_site[:] = 0.0
+
+    # -- results -----------------------------------------------------------------------------
+
+    @property
+    def force_site(self) -> np.ndarray:
+        """Filtered contact force on the tool, site (tool) frame, N."""
+        return self.wrench_site[:3]
+
+    @property
+    def torque_site(self) -> np.ndarray:
+        """Filtered contact torque on the tool about the site origin, site frame, N m."""
+        return self.wrench_site[3:]
+
+    @property
+    def raw_force_site(self) -> np.ndarray:
+        """Unfiltered (noisy, weight-compensated) contact force, last sample, site frame, N."""
+        return self.raw_wrench_site[:3]
+
+    @property
+    def xmat(self) -> np.ndarray:
+        """Site orientation (3 × 3) at the last processed sample."""
+        return self._xmat9.reshape(3, 3)
+
+    def force_world(self) -> np.ndarray:
+        """Filtered contact force on the tool, world frame, N (``R f_c``)."""
+        return self.xmat @ self.wrench_site[:3]
+
+    def torque_world(self) -> np.ndarray:
+        """Filtered contact torque about the site origin, world frame, N m."""
+        return self.xmat @ self.wrench_site[3:]
+
+    def raw_force_norm(self) -> float:
+        """``|f_c|`` of the last unfiltered sample, N (for safety checks)."""
+        f = self.raw_wrench_site[:3]
+        return math.sqrt(float(f @ f))
