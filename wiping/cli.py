@@ -57,6 +57,10 @@ def _parser() -> argparse.ArgumentParser:
     )
     run.add_argument("--quiet", action="store_true")
     run.add_argument("--no-figures", action="store_true")
+    sw = sub.add_parser("sweep", help="the fair-gain sweep on the tilted table (a few minutes)")
+    sw.add_argument("--periods", type=int, default=60)
+    sw.add_argument("--out", type=Path, default=Path("out/sweep"))
+    sw.add_argument("--workers", type=int, default=2)
     bench = sub.add_parser("bench", help="print benchmark figures as JSON")
     bench.add_argument("--only", choices=("cell", "dmp"), default=None)
     return ap
@@ -78,6 +82,20 @@ def cmd_bench(only: str | None) -> int:
     from wiping.benchmarks import run_all
 
     print(json.dumps(run_all(only), indent=2, sort_keys=True))
+    return 0
+
+
+def cmd_sweep(periods: int, out: Path, workers: int) -> int:
+    from wiping.atomic import dump_json
+    from wiping.experiment import load_scenario
+    from wiping.sweep import plot, sweep
+
+    result = sweep(load_scenario(resolve_scenario("tilted_compare")), periods, workers=workers)
+    out.mkdir(parents=True, exist_ok=True)
+    dump_json(out / "sweep.json", result)
+    plot(result, out / "sweep.png")
+    for method, info in result["laws"].items():
+        print(f"{method:18s} critical {info['critical_gain']}  fair {info['fair_gain']}")
     return 0
 
 
@@ -104,6 +122,8 @@ def main(argv: Sequence[str] | None = None) -> int:
             return cmd_list()
         if args.command == "bench":
             return cmd_bench(args.only)
+        if args.command == "sweep":
+            return cmd_sweep(args.periods, args.out, args.workers)
         return cmd_run(args)
     except WipingError as exc:
         print(f"wiping: error: {exc}", file=sys.stderr)

@@ -179,7 +179,7 @@ class VelocityResolvedGains:
 
 @dataclass(frozen=True)
 class DirectGains:
-    kl: float = 0.003
+    kl: float = 0.00141
     kfb: float = 0.0
 
     def __post_init__(self) -> None:
@@ -189,7 +189,7 @@ class DirectGains:
 
 @dataclass(frozen=True)
 class DiffGains:
-    kl: float = 3e-4
+    kl: float = 2e-4
     filter_hz: float = 8.0
 
     def __post_init__(self) -> None:
@@ -199,7 +199,7 @@ class DiffGains:
 
 @dataclass(frozen=True)
 class ForceCoachingGains:
-    kF: float = 0.02
+    kF: float = 0.06
     dead_zone_n: float = 4.0
 
     def __post_init__(self) -> None:
@@ -209,7 +209,7 @@ class ForceCoachingGains:
 
 @dataclass(frozen=True)
 class GestureGains:
-    gain: float = 1.0
+    gain: float = 10.0
     p_min: float = 0.01
 
     def __post_init__(self) -> None:
@@ -219,7 +219,12 @@ class GestureGains:
 
 @dataclass(frozen=True)
 class GainsSection:
-    """One gain set per law; the defaults are the fair gains of the README's sweep."""
+    """One gain set per law, for every scenario.
+
+    The force-law defaults are the *fair gains* of ``wiping sweep`` (half of each law's
+    largest gain without error growth over 60 periods on the 5° tilt; see
+    :mod:`wiping.sweep` and the README): kp = 0.01, kl(Direct) = 0.00141, kl(Diff) = 0.0002.
+    """
 
     velocity_resolved: VelocityResolvedGains = field(default_factory=VelocityResolvedGains)
     direct: DirectGains = field(default_factory=DirectGains)

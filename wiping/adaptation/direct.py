@@ -24,7 +24,7 @@ from wiping.adaptation.base import AdaptationLaw, LawStep, Mode, Observation
 class Direct(AdaptationLaw):
     """Eq. (14) (+ eq. (15) when ``kfb > 0``). ``kl`` and ``kfb`` in 1/N (DMP units per newton)."""
 
-    kl: float = 0.003
+    kl: float = 0.00141
     kfb: float = 0.0
     sign: float = -1.0
     mode: ClassVar[Mode] = "adapt"

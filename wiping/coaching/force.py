@@ -40,7 +40,7 @@ class ForceCoaching(AdaptationLaw):
     """Eq. (18) on DOF ``dof`` (default 0 = x). ``kF`` in 1/N, ``dead_zone_n`` in N."""
 
     dof: int = 0
-    kF: float = 0.02
+    kF: float = 0.06
     dead_zone_n: float = 4.0
     mode: ClassVar[Mode] = "adapt"
     name: ClassVar[str] = "force_coaching"

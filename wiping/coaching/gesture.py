@@ -42,7 +42,7 @@ class GestureCoaching(AdaptationLaw):
     """Eq. (19) on DOF ``dof`` (default 0 = x) from two markers in ``Observation.markers``."""
 
     dof: int = 0
-    gain: float = 1.0
+    gain: float = 10.0
     p_min: float = 0.01
     mode: ClassVar[Mode] = "adapt"
     name: ClassVar[str] = "gesture_coaching"

@@ -1,0 +1,7 @@
+"""``python -m wiping`` is the ``wiping`` command."""
+
+import sys
+
+from wiping.cli import main
+
+sys.exit(main())
