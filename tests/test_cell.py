@@ -144,6 +144,19 @@ def test_non_finite_target_raises() -> None:
         cell.set_target(np.array([math.nan, 0.0, 0.4]))
 
 
+def test_target_of_the_wrong_shape_is_rejected() -> None:
+    cell = WipingCell(CellConfig())
+    with pytest.raises(ConfigError) as exc:
+        cell.set_target(np.zeros(2))
+    assert str(exc.value) == "pos must have 3 elements, got shape (2,)"
+    with pytest.raises(ConfigError) as exc:
+        cell.set_target(np.zeros(3), vel=0.1)  # type: ignore[arg-type]
+    assert str(exc.value) == "vel must have 3 elements, got shape ()"
+    with pytest.raises(ConfigError) as exc:
+        cell.set_target(np.zeros(3), quat=np.zeros(4))
+    assert str(exc.value) == "quat must be a non-zero quaternion (w, x, y, z)"
+
+
 def test_mujoco_warning_raises() -> None:
     cell = WipingCell(CellConfig())
     cell.step_task()

@@ -21,9 +21,19 @@ The orientation setpoint is the new IK orientation, held over the tick (it barel
 wiping). ``Λ``, ``D`` and the nullspace projector are refreshed at the first physics step of every
 ``dynamics_every``-th tick (default every 4th) and held in between.
 
-Stability: after every tick the cell raises :class:`~wiping.errors.DivergenceError` if a MuJoCo
-warning counter increased (bad qacc, contact buffer full, ...), the state is not finite, or the
-sensor's unfiltered contact force exceeded ``force_limit_n`` during the tick.
+Stability: after every tick the cell raises :class:`~wiping.errors.DivergenceError` (with a
+one-line ``reason``) if MuJoCo raised any warning since :meth:`WipingCell.reset` (bad
+qpos/qvel/qacc, which MuJoCo also uses for non-finite states, contact buffer full, ...), the
+velocity is not finite, or the sensor's unfiltered contact force at the tick's last sample exceeds
+``force_limit_n``.
+
+Forces: :meth:`WipingCell.measured_force_world` (F/T estimate, filtered) and
+:meth:`WipingCell.true_contact_force_world` (``mj_contactForce``) are the force the environment
+exerts on the tool: pressing down on a table (z up) gives a positive z component. Positions:
+:meth:`WipingCell.tool_tip_pos` is the pad bottom (moves with the sponge); targets and
+:meth:`WipingCell.tcp_pos` refer to the pad bottom at zero compression (rigid ``tcp`` site). In a
+static contact the TCP sits ``F (1/k_env + 1/K_z)`` below the contact point (plus the soft
+contact's ≈ 0.5 mm penetration).
 
 No module-level state: every cell owns its model, data, sensor noise generator, IK configuration and
 buffers, so several cells can live in one process.
@@ -229,6 +239,8 @@ class WipingCell:
             quat: orientation (w, x, y, z) of the ``tool_tip`` site; ``None``: tool pointing down
                 (the ``home`` orientation).
         """
+        if np.shape(pos) != (3,):
+            raise ConfigError(f"pos must have 3 elements, got shape {np.shape(pos)}")
         tp = self._target_pos
         tp[:] = pos
         if not math.isfinite(float(tp[0] + tp[1] + tp[2])):
@@ -236,7 +248,12 @@ class WipingCell:
         if vel is None:
             self._has_vel = False
         else:
-            self._target_vel[:] = vel
+            if np.shape(vel) != (3,):
+                raise ConfigError(f"vel must have 3 elements, got shape {np.shape(vel)}")
+            tv = self._target_vel
+            tv[:] = vel
+            if not math.isfinite(float(tv[0] + tv[1] + tv[2])):
+                raise DivergenceError(f"non-finite target velocity {tv.tolist()}")
             self._has_vel = True
         if quat is None:
             self._has_quat = False
