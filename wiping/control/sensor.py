@@ -242,7 +242,6 @@ class FTSensor:
         self.params = params
         self.dt = float(dt)
         self._rng = rng
-        self._data = data
         try:
             self.site_id = model.site(site).id
             fadr = int(model.sensor_adr[model.sensor(force_sensor).id])
@@ -280,12 +279,11 @@ class FTSensor:
         self.raw_wrench_site = np.zeros(6)
         self._xmat9 = np.zeros(9)
         self.resize(block)
-        self.reset()
 
     # -- buffers -----------------------------------------------------------------------------
 
     def resize(self, block: int) -> None:
-        """Allocate the recording buffers for blocks of up to ``block`` samples."""
+        """Allocate the recording buffers for blocks of up to ``block`` samples (and reset)."""
         check_int("block", block, 1)
         self.block = block
         ns = self._A.shape[0]
@@ -301,6 +299,7 @@ class FTSensor:
         self._xmat_rows = [self._xmat[i] for i in range(block)]
         self._raw_rows_split = [(row[:3], row[3:]) for row in self._raw_rows]
         self._block_cache: dict[int, tuple[np.ndarray, ...]] = {}
+        self.reset()
 
     def _views(self, n: int) -> tuple[np.ndarray, ...]:
         """Buffers and the filter matrix of a block of ``n`` samples (cached).
