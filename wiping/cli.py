@@ -117,6 +117,7 @@ def cmd_run(args: argparse.Namespace) -> int:
 def main(argv: Sequence[str] | None = None) -> int:
     """Entry point of the ``wiping`` command."""
     args = _parser().parse_args(argv)
+    os.environ.setdefault("MUJOCO_GL", "egl")  # offscreen rendering for --video
     try:
         if args.command == "list":
             return cmd_list()

@@ -7,11 +7,13 @@ Rerun recording, a video, or MuJoCo's interactive viewer.
 
 from __future__ import annotations
 
+import dataclasses
 import sys
+import time
 from collections.abc import Sequence
 from dataclasses import dataclass, field
 from pathlib import Path
-from typing import Any
+from typing import TYPE_CHECKING, Any
 
 import numpy as np
 
@@ -19,6 +21,9 @@ from wiping.atomic import atomic_save_npz, dump_json
 from wiping.config_io import apply_overrides, from_mapping, load_toml, to_mapping
 from wiping.runner import RunResult, run_method
 from wiping.scenario import Scenario
+
+if TYPE_CHECKING:
+    from wiping.cell import WipingCell
 
 
 def load_scenario(path: str | Path, sets: Sequence[str] = ()) -> Scenario:
@@ -117,11 +122,36 @@ def run_cli(
 ) -> int:
     """``wiping run``: returns the exit code (0 ok, 1 a run diverged)."""
     from wiping.progress import Progress
+    from wiping.taps import RerunTap, Tap, VideoTap, ViewerTap
 
     scenario = load_scenario(path, sets)
+    if viewer:
+        ViewerTap()  # fails early, with a clear message, where there is no display
+        # the person at the viewer is the tutor: no simulated pushes
+        scenario = dataclasses.replace(
+            scenario, coaching=dataclasses.replace(scenario.coaching, pushes=[])
+        )
     out = out or Path("out") / scenario.name
+    out.mkdir(parents=True, exist_ok=True)
     result = ScenarioResult(scenario)
+    rerun_seconds = 0.0
+    serve_url: str | None = None
+    several = len(scenario.methods) > 1
     for method in scenario.methods:
+        taps: list[Tap] = []
+        if rerun is not None:
+            rrd = out / f"{method}.rrd" if rerun == "save" else None
+            taps.append(RerunTap(rerun, method, rrd, serve_url))
+        if video is not None:
+            vpath = video.with_name(f"{video.stem}_{method}{video.suffix}") if several else video
+            taps.append(VideoTap(vpath))
+        if viewer:
+            taps.append(ViewerTap())
+
+        def on_tick(cell: WipingCell, t: float, taps: list[Tap] = taps) -> None:
+            for tap in taps:
+                tap.tick(cell, t)
+
         with Progress(1.0, f"{scenario.name}/{method}", quiet=quiet) as bar:
             last = [0.0]
 
@@ -129,11 +159,32 @@ def run_cli(
                 bar.update(frac - last[0])
                 last[0] = frac
 
-            result.runs[method] = run_method(scenario, method, name=method, progress=progress)
+            run_result = run_method(
+                scenario,
+                method,
+                name=method,
+                progress=progress,
+                on_tick=on_tick if taps else None,
+            )
+        result.runs[method] = run_result
+        for tap in taps:
+            tap.finish(run_result)
+            if isinstance(tap, RerunTap):
+                rerun_seconds += tap.seconds
+                serve_url = serve_url or tap.url
     write_outputs(result, out, figures=figures)
     if not quiet:
         print(format_table(result))
+        if rerun is not None:
+            print(f"rerun: {rerun_seconds:.2f} s spent recording")
         print(f"outputs in {out}")
+    if rerun == "serve" and serve_url is not None and not quiet:
+        print(f"rerun: serving at {serve_url}; press Ctrl-C to stop")
+        try:
+            while True:
+                time.sleep(3600)
+        except KeyboardInterrupt:
+            pass
     for name, r in result.runs.items():
         if r.status != "ok":
             print(f"wiping: run {name!r} diverged: {r.reason}", file=sys.stderr)

@@ -9,7 +9,8 @@ Data flow of one task tick (``task_hz``, default 250 Hz), in this order::
     physics + impedance (1 kHz) ◄── IK (mink) ◄── target y, ẏ ◄── DMP step, eqs. (1)–(5)
 
 A run has three stages: *settle* (the arm moves from ``home`` to the start pose:
-above the table, or in contact at the depth that gives about F0; not recorded),
+above the table, or in contact at the depth that gives about F0; with a batch-fitted
+DMP it then wipes one warm-up period with no law active; not recorded),
 *demonstration* (``task.demo_periods`` periods; with ``demo = "online"`` the robot
 follows the demonstration while the x/y DMP learns it through eqs. (6)–(9); with
 ``"batch"`` the DMP is fitted beforehand and the demonstration periods are skipped),
@@ -50,6 +51,8 @@ from wiping.tutor import MarkerHold, Push, Tutor
 
 SETTLE_S = 1.5
 """Duration of the settle stage (s): ramp to the start pose, then hold."""
+CONTACT_PENETRATION_M = 0.0005
+"""Steady penetration of the pad into the table with the default ``solimp`` (≈ 0.5 mm)."""
 
 
 def cell_config(scenario: Scenario) -> CellConfig:
@@ -220,7 +223,9 @@ def run_method(
     if task.start == "above":
         z0 = h0 + task.start_height_m
     else:
+        # series spring of sponge and impedance, plus the pad's steady contact penetration
         z0 = h0 - force.reference(0.0) * (1.0 / scenario.tool.k_env_n_per_m + 1.0 / kz)
+        z0 -= CONTACT_PENETRATION_M
 
     demo = Demonstration(
         period_s=task.period_s,
@@ -288,6 +293,13 @@ def run_method(
             s = _smoothstep(i / (0.6 * settle_ticks))
             cell.set_target(start + s * (first - start))
             cell.step_task()
+        if not demo_ticks:
+            # warm-up: one period along the fitted DMP, no law active, not recorded; the
+            # arm and the DMP (which starts off its limit cycle) reach steady wiping first
+            for _ in range(ticks_per_period):
+                dmp.step(dt)
+                cell.set_target(dmp.y, dmp.yd)
+                cell.step_task()
         # --- demonstration and adaptation --------------------------------------------------
         started = False
         report_every = max(n_ticks // 100, 1)
@@ -302,8 +314,9 @@ def run_method(
                 cell.set_marker(0, mk[0])
                 cell.set_marker(1, mk[1])
                 obs.markers = mk
-            tutor.push_force(period, phase, omega, push)
-            cell.apply_tool_force(push)
+            if tutor.pushes:  # otherwise leave xfrc_applied alone (a viewer may push)
+                tutor.push_force(period, phase, omega, push)
+                cell.apply_tool_force(push)
 
             obs.t, obs.phase = t, phase
             obs.force = cell.measured_force_world()
@@ -427,6 +440,8 @@ def coaching_metrics(result: RunResult) -> dict[str, Any]:
     first, last_coached = coached[0], coached[-1]
     k_max = int(period.max())
     before_k = max(first - 1, 1)
+    if k_max <= last_coached:  # the run ended before coaching did
+        return {}
     paths = {
         k: metrics.path_by_phase(phase[period == k], x[period == k])
         for k in range(1, k_max + 1)

@@ -1,0 +1,179 @@
+"""The ``wiping`` command: outputs, exit codes, and what bad input gets (one line, exit 2)."""
+
+from __future__ import annotations
+
+import json
+import subprocess
+import sys
+from pathlib import Path
+
+import numpy as np
+import pytest
+
+from wiping import cli
+
+ROOT = Path(__file__).resolve().parents[1]
+SHORT = ["--set", "task.periods=2", "--quiet", "--no-figures"]
+
+
+def wiping(*args: str, cwd: Path | None = None) -> subprocess.CompletedProcess[str]:
+    return subprocess.run(
+        [sys.executable, "-m", "wiping", *args],
+        capture_output=True,
+        text=True,
+        cwd=cwd or ROOT,
+        timeout=600,
+    )
+
+
+def test_list_shows_every_bundled_scenario_on_one_line() -> None:
+    out = wiping("list")
+    assert out.returncode == 0
+    names = [line.split()[0] for line in out.stdout.splitlines()]
+    assert names == sorted(
+        [
+            "coaching_force",
+            "coaching_gesture",
+            "flat_acquire",
+            "sinusoidal_force",
+            "sinusoidal_surface",
+            "tilted_compare",
+            "tilted_velocity_resolved",
+        ]
+    )
+
+
+def test_run_writes_metrics_series_and_figures(tmp_path: Path) -> None:
+    out = wiping("run", "sinusoidal_force", "--set", "task.periods=2", "--out", str(tmp_path))
+    assert out.returncode == 0, out.stderr
+    assert "direct" in out.stdout  # the metrics table
+    m = json.loads((tmp_path / "metrics.json").read_text())
+    assert m["scenario"] == "sinusoidal_force"
+    assert m["config"]["task"]["periods"] == 2
+    run = m["runs"]["direct"]
+    assert run["method"] == "direct"
+    assert run["status"] == "ok"
+    assert run["reason"] is None
+    assert len(run["force_rms_per_period"]) == 2
+    for key in ("hysteresis", "contact_fraction", "periods_to_1N"):
+        assert key in run
+    series = np.load(tmp_path / "direct.npz")
+    for key in ("t", "phase", "period", "tool_pos", "target", "force_meas", "force_true"):
+        assert key in series
+    assert series["t"].shape[0] == 2 * 500
+    assert (tmp_path / "direct_height_force.png").stat().st_size > 10_000
+    assert (tmp_path / "direct_force_reference.png").exists()
+
+
+def test_set_reaches_the_documented_keys(tmp_path: Path) -> None:
+    sets = [
+        "robot=lwr4",
+        "surface.tilt_deg=3",
+        "force.target_n=8",
+        "task.period_s=2.5",
+        "task.stroke_m=0.1",
+        "task.periods=1",
+        "sensor.noise_std_n=0.1",
+        "seed=3",
+    ]
+    args = ["run", "tilted_velocity_resolved", "--out", str(tmp_path), "--quiet", "--no-figures"]
+    for s in sets:
+        args += ["--set", s]
+    out = wiping(*args)
+    assert out.returncode == 0, out.stderr
+    cfg = json.loads((tmp_path / "metrics.json").read_text())["config"]
+    assert cfg["robot"] == "lwr4"
+    assert cfg["surface"]["tilt_deg"] == 3
+    assert cfg["force"]["target_n"] == 8
+    assert cfg["task"]["period_s"] == 2.5
+    assert cfg["task"]["stroke_m"] == 0.1
+    assert cfg["sensor"]["noise_std_n"] == 0.1
+    assert cfg["seed"] == 3
+
+
+def test_same_scenario_and_seed_give_identical_metrics(tmp_path: Path) -> None:
+    a, b = tmp_path / "a", tmp_path / "b"
+    for d in (a, b):
+        assert wiping("run", "flat_acquire", *SHORT, "--out", str(d)).returncode == 0
+    assert (a / "metrics.json").read_bytes() == (b / "metrics.json").read_bytes()
+
+
+def test_a_diverging_run_is_recorded_and_the_others_complete(tmp_path: Path) -> None:
+    out = wiping(
+        "run",
+        "tilted_compare",
+        "--set",
+        "gains.direct.kl=1.0",
+        *SHORT,
+        "--out",
+        str(tmp_path),
+    )
+    assert out.returncode == 1
+    assert "diverged" in out.stderr
+    runs = json.loads((tmp_path / "metrics.json").read_text())["runs"]
+    assert runs["direct"]["status"] == "diverged"
+    assert runs["direct"]["reason"]
+    assert runs["velocity_resolved"]["status"] == "ok"
+    assert runs["diff"]["status"] == "ok"
+    kept = np.load(tmp_path / "direct.npz")
+    assert 0 < kept["t"].shape[0] < 2 * 500  # the data until it stopped
+
+
+def one_line_error(out: subprocess.CompletedProcess[str]) -> str:
+    assert out.returncode == 2, (out.stdout, out.stderr)
+    lines = out.stderr.strip().splitlines()
+    assert len(lines) == 1, out.stderr
+    assert "Traceback" not in out.stderr
+    return lines[0]
+
+
+def test_unknown_scenario_lists_the_available_ones() -> None:
+    line = one_line_error(wiping("run", "flat_aquire"))
+    assert "unknown scenario 'flat_aquire'" in line
+    assert "flat_acquire" in line and "tilted_compare" in line
+
+
+def test_malformed_toml_names_file_and_line(tmp_path: Path) -> None:
+    bad = tmp_path / "bad.toml"
+    bad.write_text('name = "x"\n[task]\nperiods = = 3\n')
+    line = one_line_error(wiping("run", str(bad)))
+    assert f"{bad}:3:" in line
+    assert "invalid TOML" in line
+
+
+def test_unknown_key_names_the_closest_valid_key(tmp_path: Path) -> None:
+    line = one_line_error(wiping("run", "flat_acquire", "--set", "surface.tilt_dg=3"))
+    assert "unknown key 'surface.tilt_dg' in --set; did you mean 'surface.tilt_deg'?" in line
+    bad = tmp_path / "typo.toml"
+    bad.write_text("[force]\ntarget_nn = 5\n")
+    line = one_line_error(wiping("run", str(bad)))
+    assert "unknown key 'force.target_nn'; did you mean 'force.target_n'?" in line
+
+
+def test_wrong_type_and_out_of_range_name_key_and_range() -> None:
+    line = one_line_error(wiping("run", "flat_acquire", "--set", "force.target_n=abc"))
+    assert "force.target_n must be a number, got 'abc'" in line
+    line = one_line_error(wiping("run", "flat_acquire", "--set", "surface.tilt_deg=50"))
+    assert "surface.tilt_deg must be in [0, 45), got 50" in line
+    line = one_line_error(wiping("run", "flat_acquire", "--set", "robot=ur5"))
+    assert "robot must be one of 'iiwa14', 'lwr4', got 'ur5'" in line
+    line = one_line_error(wiping("run", "flat_acquire", "--set", "task.periods=0"))
+    assert "task.periods must be in [1, 10000], got 0" in line
+
+
+def test_interrupted_run_leaves_no_metrics_file(
+    tmp_path: Path, monkeypatch: pytest.MonkeyPatch
+) -> None:
+    import wiping.experiment as experiment
+
+    old = tmp_path / "metrics.json"
+    old.write_text('{"old": true}\n')
+
+    def interrupted(*args: object, **kwargs: object) -> None:
+        raise KeyboardInterrupt
+
+    monkeypatch.setattr(experiment, "run_method", interrupted)
+    code = cli.main(["run", "flat_acquire", *SHORT, "--out", str(tmp_path)])
+    assert code == 130
+    assert old.read_text() == '{"old": true}\n'
+    assert sorted(p.name for p in tmp_path.iterdir()) == ["metrics.json"]

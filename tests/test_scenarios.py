@@ -1,0 +1,188 @@
+"""Acceptance: the paper's experiments reproduced in the MuJoCo cell (iiwa 14, 1 kHz physics,
+0.2 N sensor noise, F0 = 6 N, T = 2 s, stroke ±0.12 m unless the scenario says otherwise).
+
+Each scenario runs once per module (real physics, real mink, the bundled TOML with its
+default gains); the tests then check the criteria of the issue on the recorded data.
+"""
+
+from __future__ import annotations
+
+import dataclasses
+import math
+from functools import cache
+from pathlib import Path
+
+import numpy as np
+import pytest
+
+from wiping import metrics
+from wiping.experiment import ScenarioResult, load_scenario, run
+from wiping.scenario import CoachingSection
+
+SCENARIOS = Path(__file__).resolve().parents[1] / "scenarios"
+
+
+@cache
+def result(name: str) -> ScenarioResult:
+    return run(load_scenario(SCENARIOS / f"{name}.toml"))
+
+
+def rms(name: str, method: str) -> list[float]:
+    r = result(name).runs[method]
+    assert r.status == "ok", r.reason
+    return list(r.metrics["force_rms_per_period"])
+
+
+def wrap(a: float) -> float:
+    return math.atan2(math.sin(a), math.cos(a))
+
+
+# --- flat_acquire (Figs. 1-2) -----------------------------------------------------------------
+
+
+def test_flat_acquire_finds_contact_within_two_periods() -> None:
+    r = result("flat_acquire").runs["velocity_resolved"]
+    s = r.series
+    adapt = s["period"] >= 1
+    touching = s["force_true"][adapt, 2] > 0.05
+    assert touching.any()
+    first_period = int(s["period"][adapt][np.argmax(touching)])
+    assert first_period <= 2
+
+
+def test_flat_acquire_holds_6n_from_period_5() -> None:
+    r = result("flat_acquire").runs["velocity_resolved"]
+    s = r.series
+    fz = s["force_true"][:, 2]
+    k_max = int(s["period"].max())
+    assert k_max >= 10
+    for k in range(5, k_max + 1):
+        sel = s["period"] == k
+        assert abs(fz[sel].mean() - 6.0) < 0.5, (k, fz[sel].mean())
+    assert max(rms("flat_acquire", "velocity_resolved")[4:]) < 1.0
+
+
+# --- tilted_compare (Fig. 4) and hysteresis (Fig. 3) ------------------------------------------
+
+
+def test_tilted_compare_diff_beats_both_at_period_20() -> None:
+    vr, di, df = (rms("tilted_compare", m) for m in ("velocity_resolved", "direct", "diff"))
+    assert df[19] < di[19]
+    assert df[19] < vr[19]
+    assert df[19] < 0.5
+
+
+def test_tilted_compare_learned_laws_end_below_feedback() -> None:
+    vr, di = rms("tilted_compare", "velocity_resolved"), rms("tilted_compare", "direct")
+    assert len(di) == 60
+    assert di[59] < vr[59]
+
+
+def test_tilted_compare_direct_learns_and_diff_is_faster() -> None:
+    di, df = rms("tilted_compare", "direct"), rms("tilted_compare", "diff")
+    assert di[19] < 0.5 * di[0]
+    assert df[9] < 0.5 * di[9]
+
+
+@pytest.mark.parametrize("method", ["velocity_resolved", "direct", "diff"])
+def test_tilted_compare_no_law_grows(method: str) -> None:
+    r = rms("tilted_compare", method)
+    assert r[59] <= r[19] + 0.2
+
+
+def test_tilted_hysteresis_ordering() -> None:
+    runs = result("tilted_compare").runs
+    h = {m: runs[m].metrics["hysteresis"] for m in runs}
+    assert h["diff"] <= h["direct"] < h["velocity_resolved"]
+    assert h["velocity_resolved"] > 1.0
+
+
+def test_tilted_velocity_resolved_shows_hysteresis() -> None:
+    r = result("tilted_velocity_resolved").runs["velocity_resolved"]
+    assert r.status == "ok"
+    assert r.metrics["hysteresis"] > 1.0
+
+
+# --- sinusoidal force reference (Fig. 5) ------------------------------------------------------
+
+
+def test_sinusoidal_force_reference_is_tracked_by_period_20() -> None:
+    assert rms("sinusoidal_force", "direct")[19] < 0.5
+
+
+# --- coaching (Figs. 6-7) ---------------------------------------------------------------------
+
+
+def test_coaching_force_changes_path_near_pushed_phase_only() -> None:
+    res = result("coaching_force")
+    r = res.runs["diff"]
+    assert r.status == "ok", r.reason
+    m = r.metrics
+    pushed = res.scenario.coaching.pushes[0].phase_rad
+    assert m["path_change_m"] >= 0.03
+    lag = wrap(m["path_change_phase_rad"] - pushed)
+    assert 0.0 <= lag <= 0.6, lag
+    assert m["path_change_share_outside"] <= 0.10
+
+
+def test_coaching_force_path_stays_and_contact_force_is_kept() -> None:
+    m = result("coaching_force").runs["diff"].metrics
+    assert m["drift_per_period_m"] < 1e-3
+    assert m["coaching_force_z_min_n"] >= 4.5
+    assert m["coaching_force_z_max_n"] <= 7.5
+
+
+def test_friction_alone_does_not_coach() -> None:
+    base = load_scenario(SCENARIOS / "coaching_force.toml")
+    sc = dataclasses.replace(
+        base,
+        coaching=CoachingSection(mode="force", pushes=[]),
+        task=dataclasses.replace(base.task, periods=20),
+    )
+    assert sc.tool.friction == pytest.approx(0.3)
+    r = run(sc).runs["diff"]
+    assert r.status == "ok", r.reason
+    s = r.series
+    x = s["target"][:, 0]
+    first = metrics.path_by_phase(s["phase"][s["period"] == 1], x[s["period"] == 1])
+    assert np.all(np.isfinite(first))
+    last = metrics.path_by_phase(s["phase"][s["period"] == 20], x[s["period"] == 20])
+    assert float(np.nanmax(np.abs(last - first))) < 1e-3
+
+
+def test_coaching_gesture_moves_path_away_from_marker_near_its_phase() -> None:
+    res = result("coaching_gesture")
+    r = res.runs["diff"]
+    assert r.status == "ok", r.reason
+    m = r.metrics
+    s = r.series
+    held = np.isin(s["period"], r.coached_periods)
+    dist = s["marker_dist"][held]
+    assert dist.min() == pytest.approx(0.05, abs=0.006)  # the hand is held 5 cm from the path
+    closest_phase = float(s["phase"][held][np.argmin(dist)])
+    # the marker is beyond the +x end of the stroke: the path must retreat (negative change)
+    assert m["path_change_signed_m"] < -0.005
+    assert abs(wrap(m["path_change_phase_rad"] - closest_phase)) <= 0.6
+    assert m["path_change_share_outside"] <= 0.10
+    assert m["drift_per_period_m"] < 1e-3
+
+
+# --- sinusoidal surface -----------------------------------------------------------------------
+
+
+def test_sinusoidal_surface_diff() -> None:
+    assert rms("sinusoidal_surface", "diff")[19] < 1.0
+
+
+# --- every scenario also runs with the LWR 4+ -------------------------------------------------
+
+
+@pytest.mark.parametrize("name", sorted(p.stem for p in SCENARIOS.glob("*.toml")))
+def test_every_scenario_runs_with_lwr4(name: str) -> None:
+    sc = load_scenario(SCENARIOS / f"{name}.toml", ["robot=lwr4", "task.periods=3"])
+    out = run(sc)
+    for r in out.runs.values():
+        assert r.status == "ok", (name, r.name, r.reason)
+        assert r.metrics["contact_fraction"] > 0.5
+        x = r.series["tool_pos"][:, 0]
+        assert x.max() - x.min() > 0.2  # it wipes the whole ±0.12 m stroke
