@@ -1,0 +1,540 @@
+"""PeriodicDMP: learning criteria of issue 3, periodicity, save/load/continue, modes, errors.
+
+The demonstration: 3 DOFs, each with two harmonics, T = 2 s (Ω = π), the x stroke ±0.12 m
+about x = 0.55 m, sampled at 500 Hz. Errors are RMS over one period, relative to each DOF's
+amplitude (largest deviation from its centre).
+"""
+
+from __future__ import annotations
+
+import math
+import tracemalloc
+from pathlib import Path
+
+import numpy as np
+import pytest
+from hypothesis import given, settings
+from hypothesis import strategies as st
+
+from wiping import ConfigError, StateFileError
+from wiping.dmp import (
+    AdaptiveFrequencyOscillator,
+    AFOParams,
+    ConstantPhase,
+    DMPParams,
+    PeriodicDMP,
+    activations,
+    batch_rls,
+    forcing_target,
+)
+
+OMEGA = math.pi
+T = 2.0
+DT = 0.002
+PER = round(T / DT)  # samples per period
+CENTRE = np.array([0.55, 0.0, 0.03])
+# per DOF: (harmonic, amplitude, phase); x is rescaled to a ±0.12 m stroke
+SHAPES = {
+    "A": [
+        [(1, 1.0, 0.0), (2, 0.25, 0.7)],
+        [(1, 0.03, math.pi / 2), (2, 0.015, 0.0)],
+        [(1, 0.01, 1.0), (2, 0.003, math.pi / 2)],
+    ],
+    "B": [
+        [(1, 0.8, 0.0), (2, 0.45, -0.9)],
+        [(1, 0.018, math.pi / 2), (2, -0.018, 0.0)],
+        [(1, 0.012, -0.5), (2, 0.004, 0.3)],
+    ],
+}
+
+
+def _harmonics(t: np.ndarray, harms: list[tuple[int, float, float]]) -> np.ndarray:
+    ph = OMEGA * t
+    out = np.zeros((3, t.size))
+    for m, a, p in harms:
+        w = m * OMEGA
+        out[0] += a * np.sin(m * ph + p)
+        out[1] += a * w * np.cos(m * ph + p)
+        out[2] -= a * w * w * np.sin(m * ph + p)
+    return out
+
+
+def demo(t: np.ndarray, shape: str = "A") -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+    """(y, ẏ, ÿ), each (K, 3), of the demonstration at times ``t``."""
+    t = np.asarray(t, dtype=float).reshape(-1)
+    grid = np.linspace(0.0, T, 20001)
+    parts = []
+    for j, harms in enumerate(SHAPES[shape]):
+        scale = 0.12 / np.abs(_harmonics(grid, harms)[0]).max() if j == 0 else 1.0
+        parts.append(scale * _harmonics(t, harms))
+    y, yd, ydd = (np.stack([p[i] for p in parts], axis=1) for i in range(3))
+    return y + CENTRE, yd, ydd
+
+
+def amplitude(shape: str = "A") -> np.ndarray:
+    y, _, _ = demo(np.arange(PER) * DT, shape)
+    return np.abs(y - CENTRE).max(axis=0)
+
+
+def test_demonstration_is_as_specified() -> None:
+    y, yd, ydd = demo(np.arange(PER + 1) * DT)
+    assert amplitude()[0] == pytest.approx(0.12, rel=1e-5)  # stroke ±0.12 m (sampled)
+    np.testing.assert_allclose(y[0], y[-1], atol=1e-12)  # T = 2 s
+    # derivatives consistent
+    np.testing.assert_allclose(np.gradient(y, DT, axis=0)[1:-1], yd[1:-1], atol=1e-4)
+    np.testing.assert_allclose(np.gradient(yd, DT, axis=0)[1:-1], ydd[1:-1], atol=1e-3)
+
+
+def run_online(
+    params: DMPParams, periods: int, change_at_period: int | None = None
+) -> list[np.ndarray]:
+    """Learn online from rest at the goal; relative RMS error of y in every period."""
+    dmp = PeriodicDMP(params, goal=CENTRE, omega=OMEGA)
+    n = periods * PER
+    t = np.arange(n + 1) * DT
+    ref = {s: demo(t, s) for s in ("A", "B")}
+    shape = ["A"] * (n + 1)
+    if change_at_period is not None:
+        shape[change_at_period * PER :] = ["B"] * (n + 1 - change_at_period * PER)
+    ys = np.empty((n, 3))
+    target = np.empty((n, 3))
+    for k in range(n):
+        y, yd, ydd = ref[shape[k]]
+        dmp.learn_from_reference(y[k], yd[k], ydd[k])
+        ys[k] = dmp.step(DT)
+        target[k] = ref[shape[k + 1]][0][k + 1]
+    amp = amplitude(shape[-1])
+    return [
+        np.sqrt(np.mean((ys[i * PER : (i + 1) * PER] - target[i * PER : (i + 1) * PER]) ** 2, 0))
+        / amp
+        for i in range(periods)
+    ]
+
+
+# ----------------------------------------------------------------------------- learning
+@pytest.mark.parametrize(
+    "kwargs",
+    [
+        pytest.param({"learning_error": "global"}, id="global-euler"),
+        pytest.param({"learning_error": "global", "integrator": "exact"}, id="global-exact"),
+        pytest.param(
+            {},
+            id="paper-eq9-local",
+            marks=pytest.mark.xfail(
+                strict=True,
+                reason="eq. (9) is locally weighted regression; with N = 25, h = 2.5 N its "
+                "smoothing bias and its within-visit tracking at λ = 0.9995 leave 1.85 / 2.44 / "
+                "1.99 % (x / y / z) in period 5; N = 75 still gives 0.94 / 1.15 / 0.99 %",
+            ),
+        ),
+    ],
+)
+def test_online_learning_reaches_1_percent_within_5_periods(kwargs: dict[str, str]) -> None:
+    errors = run_online(DMPParams(n_dofs=3, **kwargs), periods=5)  # type: ignore[arg-type]
+    assert np.all(errors[-1] <= 0.01), errors[-1]
+    assert np.all(errors[-1] < errors[0])
+
+
+def _batch_error(method: str, integrator: str = "euler") -> np.ndarray:
+    dmp = PeriodicDMP(DMPParams(n_dofs=3, integrator=integrator), goal=CENTRE, omega=2.0)
+    t = np.arange(PER) * DT
+    fit = dmp.fit_batch(t, demo(t)[0], method=method)
+    assert fit.omega == pytest.approx(OMEGA) and fit.period == pytest.approx(T)
+    assert dmp.omega == pytest.approx(OMEGA)
+    dmp.set_mode(range(3), "repeat")
+    ys = np.array([dmp.step(DT).copy() for _ in range(2 * PER)])
+    ref = demo((np.arange(2 * PER) + 1) * DT)[0]
+    return np.sqrt(np.mean((ys[PER:] - ref[PER:]) ** 2, axis=0)) / amplitude()
+
+
+@pytest.mark.parametrize("integrator", ["euler", "exact"])
+def test_batch_fit_reaches_half_a_percent(integrator: str) -> None:
+    """Global least squares of eq. (3) on one demonstrated period (measured: 0.16 %)."""
+    err = _batch_error("ls", integrator)
+    assert np.all(err <= 0.005), err
+
+
+@pytest.mark.xfail(
+    strict=True,
+    reason="batch locally weighted regression (the fixed point of eq. (9)) with N = 25, "
+    "h = 2.5 N has a smoothing bias of 1.40 / 2.02 / 1.53 % (x / y / z)",
+)
+def test_batch_lwr_fit_reaches_half_a_percent() -> None:
+    err = _batch_error("lwr")
+    assert np.all(err <= 0.005), err
+
+
+def _learn_and_record(
+    dmp: PeriodicDMP, t: np.ndarray, y: np.ndarray, yd: np.ndarray, ydd: np.ndarray
+) -> np.ndarray:
+    phases = np.empty(t.size)
+    for k in range(t.size):
+        phases[k] = dmp.phase
+        dmp.learn_from_reference(y[k], yd[k], ydd[k])
+        dmp.step(DT)
+    return phases
+
+
+def test_lambda_one_online_equals_batch_weighted_least_squares() -> None:
+    """λ = 1: the weights after 5 periods are the batch WLS solution with the same prior.
+
+    Per-kernel RLS started at w = 0, P = P0 minimises Σk Γik (f_k − r wi)² + wi²/P0, so
+    "the batch solution" it equals exactly is that ridge-regularised WLS (batch_rls); the
+    prior's share 1/(P0 Σk Γik) is 0.4 % here, so plain LWR differs at that level.
+    """
+    params = DMPParams(n_dofs=3, forgetting=1.0, r=0.8)
+    dmp = PeriodicDMP(params, goal=CENTRE, omega=OMEGA)
+    t = np.arange(5 * PER) * DT
+    y, yd, ydd = demo(t)
+    phases = _learn_and_record(dmp, t, y, yd, ydd)
+    wrapped = np.angle(np.exp(1j * (phases - OMEGA * t)))
+    assert np.abs(wrapped).max() < 1e-9
+    gammas = activations(phases, params.n_kernels, params.width)
+    f = forcing_target(y, yd, ydd, CENTRE, OMEGA, params.alpha_z, params.beta)
+    w_b, p_b = batch_rls(gammas, f, 0.8, params.p_init, 1.0)
+    rel = np.abs(dmp.weights - w_b).max() / np.abs(w_b).max()
+    assert rel <= 1e-8, rel
+    np.testing.assert_allclose(dmp.P, np.broadcast_to(p_b, dmp.P.shape), rtol=1e-8)
+
+
+@settings(max_examples=15, deadline=None)
+@given(
+    n_kernels=st.integers(2, 30),
+    lam=st.one_of(st.just(1.0), st.floats(0.99, 1.0)),
+    r=st.floats(0.5, 2.0),
+    omega=st.floats(1.0, 6.0),
+    n_steps=st.integers(10, 1500),
+    learning_error=st.just("local"),
+)
+def test_property_online_equals_batch_through_the_dmp(
+    n_kernels: int, lam: float, r: float, omega: float, n_steps: int, learning_error: str
+) -> None:
+    params = DMPParams(
+        n_dofs=2,
+        n_kernels=n_kernels,
+        forgetting=lam,
+        r=r,
+        p_min=0.0,
+        p_max=1e12,
+        learning_error=learning_error,
+    )  # type: ignore[arg-type]
+    dmp = PeriodicDMP(params, goal=[0.1, -0.2], omega=omega, phase=1.0)
+    t = np.arange(n_steps) * DT
+    y = np.stack([np.sin(omega * t), 0.3 * np.cos(2 * omega * t)], 1)
+    yd = np.stack([omega * np.cos(omega * t), -0.6 * omega * np.sin(2 * omega * t)], 1)
+    ydd = np.stack([-(omega**2) * np.sin(omega * t), -1.2 * omega**2 * np.cos(2 * omega * t)], 1)
+    phases = _learn_and_record(dmp, t, y, yd, ydd)
+    gammas = activations(phases, n_kernels, params.width)
+    f = forcing_target(y, yd, ydd, np.array([0.1, -0.2]), omega, params.alpha_z, params.beta)
+    w_b, p_b = batch_rls(gammas, f, r, params.p_init, lam)
+    assert np.abs(dmp.weights - w_b).max() <= 1e-8 * np.abs(w_b).max()
+    np.testing.assert_allclose(dmp.P, np.broadcast_to(p_b, dmp.P.shape), rtol=1e-8)
+
+
+@pytest.mark.parametrize(
+    "kwargs",
+    [
+        pytest.param({"learning_error": "global"}, id="global"),
+        pytest.param(
+            {},
+            id="paper-eq9-local",
+            marks=pytest.mark.xfail(
+                strict=True,
+                reason="eq. (9) with N = 25 and λ = 0.999: 2.81 / 4.37 / 2.32 % (x / y / z) five "
+                "periods after the change (N = 50: 1.78 / 2.96 / 1.47 %)",
+            ),
+        ),
+    ],
+)
+def test_relearning_after_a_shape_change(kwargs: dict[str, str]) -> None:
+    """λ = 0.999 (memory ≈ one period): below 2 % within 5 periods of the change."""
+    errors = run_online(
+        DMPParams(n_dofs=3, forgetting=0.999, **kwargs),  # type: ignore[arg-type]
+        periods=10,
+        change_at_period=5,
+    )
+    assert np.all(errors[5] > 0.05)  # the change is large
+    assert np.all(errors[9] < 0.02), errors[9]
+
+
+# -------------------------------------------------------------------------- periodicity
+def test_frozen_output_is_periodic_after_learning() -> None:
+    dmp = PeriodicDMP(DMPParams(n_dofs=3), goal=CENTRE, omega=OMEGA)
+    t = np.arange(3 * PER) * DT
+    _learn_and_record(dmp, t, *demo(t))
+    dmp.set_mode([0, 1, 2], "repeat")
+    w = dmp.weights.copy()
+    ys = np.array([dmp.step(DT).copy() for _ in range(4 * PER)])
+    assert np.array_equal(dmp.weights, w)
+    assert np.abs(ys[3 * PER :] - ys[2 * PER : 3 * PER]).max() <= 1e-6
+
+
+@settings(max_examples=30, deadline=None)
+@given(
+    n_dofs=st.integers(1, 3),
+    n_kernels=st.integers(2, 40),
+    width_factor=st.floats(0.5, 5.0),
+    steps_per_period=st.integers(100, 500),
+    omega=st.floats(0.5, 10.0),
+    integrator=st.sampled_from(["euler", "exact"]),
+    seed=st.integers(0, 2**31 - 1),
+)
+def test_property_frozen_output_is_periodic(
+    n_dofs: int,
+    n_kernels: int,
+    width_factor: float,
+    steps_per_period: int,
+    omega: float,
+    integrator: str,
+    seed: int,
+) -> None:
+    rng = np.random.default_rng(seed)
+    params = DMPParams(
+        n_dofs=n_dofs,
+        n_kernels=n_kernels,
+        width_factor=width_factor,
+        integrator=integrator,  # type: ignore[arg-type]
+    )
+    dmp = PeriodicDMP(params, goal=rng.normal(size=n_dofs), omega=omega, phase=rng.uniform(0, 6))
+    dmp.set_weights(rng.uniform(-2.0, 2.0, (n_dofs, n_kernels)))
+    dmp.set_mode(range(n_dofs), "repeat")
+    dt = 2 * math.pi / omega / steps_per_period
+    ys = np.array([dmp.step(dt).copy() for _ in range(4 * steps_per_period)])
+    last, before = ys[3 * steps_per_period :], ys[2 * steps_per_period : 3 * steps_per_period]
+    assert np.abs(last - before).max() <= 1e-6
+
+
+# ---------------------------------------------------------------------- save / load
+def _drive(dmp: PeriodicDMP, k0: int, k1: int, afo: bool = False) -> np.ndarray:
+    """Mixed modes, learning, external errors and coupling; returns y at every step."""
+    t = np.arange(k0, k1 + 1) * DT
+    y, yd, ydd = demo(t)
+    out = np.empty((k1 - k0, 3))
+    cpl = np.zeros(3)
+    for i in range(k1 - k0):
+        k = k0 + i
+        if k == 700:
+            dmp.set_mode(2, "adapt")
+        if k == 1400:
+            dmp.set_mode(0, "repeat")
+        dmp.learn_from_reference(y[i], yd[i], ydd[i])
+        dmp.update_from_error(np.array([0.0, 0.0, 0.3 * math.sin(0.01 * k)]))
+        cpl[2] = 0.01 * math.cos(0.02 * k)
+        signal = float(y[i, 0] - CENTRE[0]) if afo else None
+        out[i] = dmp.step(DT, cpl, signal=signal)
+    return out
+
+
+@pytest.mark.parametrize("suffix", [".npz", ".json"])
+@pytest.mark.parametrize("kind", ["constant", "afo", "exact-global"])
+def test_save_load_continue_is_bit_identical(tmp_path: Path, suffix: str, kind: str) -> None:
+    def make() -> PeriodicDMP:
+        if kind == "afo":
+            src = AdaptiveFrequencyOscillator(2.5, AFOParams(input_scale=0.12))
+            return PeriodicDMP(DMPParams(n_dofs=3), CENTRE, 2.5, phase_source=src)
+        if kind == "exact-global":
+            p = DMPParams(n_dofs=3, integrator="exact", learning_error="global", r=1.3)
+            return PeriodicDMP(p, CENTRE, OMEGA, phase=0.4)
+        return PeriodicDMP(DMPParams(n_dofs=3, forgetting=0.999), CENTRE, OMEGA)
+
+    afo = kind == "afo"
+    ref = make()
+    y_ref = _drive(ref, 0, 2000, afo)
+    run = make()
+    y_a = _drive(run, 0, 1100, afo)
+    run.save(tmp_path / f"dmp{suffix}")
+    del run
+    resumed = PeriodicDMP.load(tmp_path / f"dmp{suffix}")
+    y_b = _drive(resumed, 1100, 2000, afo)
+    assert np.array_equal(np.vstack([y_a, y_b]), y_ref)
+    assert np.array_equal(resumed.weights, ref.weights)
+    assert np.array_equal(resumed.P, ref.P)
+    assert np.array_equal(resumed.z, ref.z)
+    assert (resumed.phase, resumed.period_index, resumed.omega) == (
+        ref.phase,
+        ref.period_index,
+        ref.omega,
+    )
+    assert resumed.modes == ref.modes == ("repeat", "learn", "adapt")
+
+
+def test_load_rejects_other_shapes(tmp_path: Path) -> None:
+    dmp = PeriodicDMP(DMPParams(n_dofs=2), [0.0, 0.0], OMEGA)
+    path = tmp_path / "s.json"
+    dmp.save(path)
+    text = path.read_text().replace('"n_kernels": 25', '"n_kernels": 26')
+    path.write_text(text)
+    with pytest.raises(StateFileError, match=r"weights has shape \(2, 25\), expected \(2, 26\)"):
+        PeriodicDMP.load(path)
+
+
+# ---------------------------------------------------------------------------- modes
+def test_modes_route_the_updates() -> None:
+    dmp = PeriodicDMP(DMPParams(n_dofs=3), np.zeros(3), OMEGA)
+    assert dmp.modes == ("learn", "learn", "learn")
+    dmp.set_mode([1], "adapt")
+    dmp.set_mode(2, "repeat")
+    ref = np.ones(3)
+    for _ in range(300):
+        dmp.learn_from_reference(ref, ref, ref)
+        dmp.update_from_error(np.full(3, 2.0))
+        dmp.step(DT)
+    w = dmp.weights
+    assert np.abs(w[0]).max() > 0 and np.abs(w[1]).max() > 0
+    assert np.all(w[2] == 0.0) and np.all(dmp.P[2] == 1.0)
+    # DOF 1 saw only the external error: w = Σ Γ P r e, positive
+    assert np.all(w[1] >= 0.0)
+    # DOF 0 saw only the reference: its target is f = ÿ/Ω² + αβ y + α ẏ/Ω = 1/π² + 16 + 8/π
+    # (the kernels just ahead of the phase have not been visited yet: f(φ) lags by ~8 %)
+    assert 0.85 < dmp.forcing()[0] / (1 / math.pi**2 + 16 + 8 / math.pi) < 1.0
+
+
+def test_update_from_error_is_eq_7_8_with_one_error_for_all_kernels() -> None:
+    params = DMPParams(n_dofs=2, r=2.0, forgetting=0.99, p_max=10.0)
+    dmp = PeriodicDMP(params, np.zeros(2), OMEGA, phase=0.7)
+    dmp.set_mode([0, 1], "adapt")
+    g = dmp.activations()
+    dmp.update_from_error(np.array([0.5, -1.0]))
+    p_new = 1.0 / (0.99 + g * 4.0)
+    np.testing.assert_allclose(dmp.P[0], p_new, rtol=1e-14)
+    np.testing.assert_allclose(dmp.weights, np.outer([0.5, -1.0], g * p_new * 2.0), rtol=1e-13)
+
+
+# ------------------------------------------------------------------ dynamics details
+def test_coupling_term_enters_inside_omega() -> None:
+    """A constant d in eq. (15) moves the equilibrium by d / (αz βz)."""
+    dmp = PeriodicDMP(DMPParams(n_dofs=2), [0.0, 1.0], OMEGA)
+    dmp.set_mode([0, 1], "repeat")
+    for _ in range(3000):
+        dmp.step(DT, coupling=np.array([1.6, -3.2]))
+    np.testing.assert_allclose(dmp.y, [0.1, 0.8], atol=1e-9)
+    np.testing.assert_allclose(dmp.yd, [0.0, 0.0], atol=1e-9)
+
+
+def test_state_accessors() -> None:
+    dmp = PeriodicDMP(DMPParams(n_dofs=2, r=2.0), [0.1, 0.2], OMEGA, y0=[0.3, 0.4], phase=1.0)
+    np.testing.assert_array_equal(dmp.y, [0.3, 0.4])
+    assert dmp.phase == 1.0 and dmp.period_index == 0 and dmp.omega == OMEGA
+    assert dmp.amplitude == 2.0
+    np.testing.assert_array_equal(dmp.goal, [0.1, 0.2])
+    with pytest.raises(ValueError, match="read-only"):
+        dmp.y[0] = 1.0  # type: ignore[index]
+    w = np.arange(50.0).reshape(2, 25)
+    dmp.set_weights(w)
+    g = dmp.activations()
+    np.testing.assert_allclose(dmp.forcing(), 2.0 * (w @ g) / g.sum())
+    dmp.amplitude = 1.0
+    np.testing.assert_allclose(dmp.forcing(), (w @ g) / g.sum())
+    for _ in range(10):
+        dmp.step(DT)
+    np.testing.assert_allclose(dmp.yd, OMEGA * dmp.z)
+    assert isinstance(dmp.phase_source, ConstantPhase)
+    assert "PeriodicDMP(n_dofs=2" in repr(dmp)
+
+
+def test_hot_path_allocates_nothing() -> None:
+    dmp = PeriodicDMP(DMPParams(n_dofs=3), CENTRE, OMEGA)
+    dmp.set_mode(2, "adapt")
+    y, yd, ydd = (np.ascontiguousarray(a[0]) for a in demo(np.zeros(1)))
+    e = np.array([0.0, 0.0, 0.1])
+    cpl = np.zeros(3)
+
+    def tick() -> None:
+        dmp.learn_from_reference(y, yd, ydd)
+        dmp.update_from_error(e)
+        dmp.step(DT, cpl)
+        dmp.step(DT)
+
+    def empty() -> None:
+        pass
+
+    def peak(fn: object) -> int:
+        assert callable(fn)
+        for _ in range(2000):
+            fn()
+        tracemalloc.start()
+        fn()
+        base, _ = tracemalloc.get_traced_memory()
+        tracemalloc.reset_peak()
+        for _ in range(500):
+            fn()
+        _, top = tracemalloc.get_traced_memory()
+        tracemalloc.stop()
+        return top - base
+
+    # an array temporary would cost >= 100 bytes per call (header) and 600 for (3, 25)
+    assert peak(tick) <= peak(empty) + 64
+
+
+# ------------------------------------------------------------------ unknown period
+def test_learns_a_demonstration_of_unknown_period_with_the_oscillator() -> None:
+    afo = AdaptiveFrequencyOscillator(
+        2 * math.pi * 0.4,
+        AFOParams(coupling=5.0, learning_rate=0.5, n_harmonics=4, input_scale=0.12),
+    )
+    params = DMPParams(n_dofs=3, learning_error="global")
+    dmp = PeriodicDMP(params, CENTRE, None, phase_source=afo)
+    n = round(40.0 / DT)
+    t = np.arange(n + 1) * DT
+    y, yd, ydd = demo(t)
+    out = np.empty((n, 3))
+    for k in range(n):
+        dmp.learn_from_reference(y[k], yd[k], ydd[k])
+        out[k] = dmp.step(DT, signal=float(y[k, 0] - CENTRE[0]))
+    assert dmp.omega == pytest.approx(OMEGA, rel=1e-3)
+    err = np.sqrt(np.mean((out[-PER:] - y[-PER:]) ** 2, axis=0)) / amplitude()
+    assert np.all(err < 0.01), err
+
+
+# --------------------------------------------------------------------------- errors
+def test_bad_inputs_raise_config_errors() -> None:
+    p = DMPParams(n_dofs=3)
+    with pytest.raises(ConfigError, match=r"^omega must be > 0, got 0$"):
+        PeriodicDMP(p, CENTRE, 0.0)
+    with pytest.raises(ConfigError, match=r"^omega must be > 0, got -1$"):
+        PeriodicDMP(p, CENTRE, -1.0)
+    with pytest.raises(ConfigError, match=r"^goal must have 3 elements, got 2$"):
+        PeriodicDMP(p, [0.0, 0.0], OMEGA)
+    with pytest.raises(ConfigError, match=r"^y0 must have 3 elements, got 4$"):
+        PeriodicDMP(p, CENTRE, OMEGA, y0=np.zeros(4))
+    with pytest.raises(ConfigError, match=r"^params must be a DMPParams, got dict$"):
+        PeriodicDMP({"n_dofs": 3}, CENTRE, OMEGA)  # type: ignore[arg-type]
+    dmp = PeriodicDMP(p, CENTRE, OMEGA)
+    z = np.zeros(3)
+    with pytest.raises(ConfigError, match=r"^y_ref must have 3 elements, got 2$"):
+        dmp.learn_from_reference(np.zeros(2), z, z)
+    with pytest.raises(ConfigError, match=r"^ydd_ref must have 3 elements, got 1$"):
+        dmp.learn_from_reference(z, z, [1.0])
+    with pytest.raises(ConfigError, match=r"^yd_ref must be finite, got \[0.0, inf, 0.0\]$"):
+        dmp.learn_from_reference(z, np.array([0.0, math.inf, 0.0]), z)
+    with pytest.raises(ConfigError, match=r"^e must be finite, got \[nan, 0.0, 0.0\]$"):
+        dmp.update_from_error(np.array([math.nan, 0.0, 0.0]))
+    with pytest.raises(ConfigError, match=r"^e must be finite, got \[0.0, 0.0, inf\]$"):
+        dmp.update_from_error([0.0, 0.0, math.inf])
+    with pytest.raises(ConfigError, match=r"^e must have 3 elements, got 4$"):
+        dmp.update_from_error(np.zeros(4))
+    with pytest.raises(ConfigError, match=r"^coupling must have 3 elements, got 2$"):
+        dmp.step(DT, coupling=np.zeros(2))
+    with pytest.raises(ConfigError, match=r"^dt must be > 0, got 0$"):
+        dmp.step(0.0)
+    with pytest.raises(ConfigError, match=r"^dt must be finite, got nan$"):
+        dmp.step(math.nan)
+    with pytest.raises(ConfigError, match=r"^omega\*dt must be < 0.207107 for the euler "):
+        dmp.step(0.1)
+    with pytest.raises(ConfigError, match=r"^mode must be one of 'learn', 'adapt', 'repeat', "):
+        dmp.set_mode(0, "frozen")
+    with pytest.raises(ConfigError, match=r"^dof must be in \[0, 2\], got 3$"):
+        dmp.set_mode([0, 3], "repeat")
+    assert dmp.modes == ("learn", "learn", "learn")  # nothing changed
+    with pytest.raises(ConfigError, match=r"^amplitude must be > 0, got 0$"):
+        dmp.amplitude = 0.0
+    with pytest.raises(ConfigError, match=r"^weights must have shape \(3, 25\), got \(3, 24\)$"):
+        dmp.set_weights(np.zeros((3, 24)))
+    with pytest.raises(ConfigError, match=r"^y_demo must have shape \(100, 3\), got \(100, 2\)$"):
+        dmp.fit_batch(np.arange(100) * DT, np.zeros((100, 2)))
+    with pytest.raises(ConfigError, match=r"^t must be uniformly spaced$"):
+        dmp.fit_batch(np.r_[np.arange(99) * DT, 1.0], np.zeros((100, 3)))
+    # an error in a DOF that is not adapting is still an error
+    dmp.set_mode([0, 1, 2], "repeat")
+    with pytest.raises(ConfigError, match=r"^e must be finite"):
+        dmp.update_from_error(np.array([math.nan, 0.0, 0.0]))

@@ -1,0 +1,48 @@
+"""Periodic dynamic movement primitives with incremental learning (eqs. (1)–(9) of PAPER.md).
+
+- :class:`DMPParams` — configuration (αz, βz, N, hi, r, λ, P bounds, integrator).
+- :class:`PeriodicDMP` — n DOFs sharing one phase; :meth:`~PeriodicDMP.step`,
+  :meth:`~PeriodicDMP.learn_from_reference` (eqs. 6–9), :meth:`~PeriodicDMP.update_from_error`
+  (eqs. 7–8 with an external error: eqs. 14, 16, 17), per-DOF modes, batch fit, save/load.
+- Phase sources: :class:`ConstantPhase` (eq. 5) and :class:`AdaptiveFrequencyOscillator`.
+- :class:`DMPState` and the file format (:data:`SCHEMA_VERSION`).
+"""
+
+from wiping.dmp.derivatives import periodic_derivatives
+from wiping.dmp.kernels import KernelBank, activations, kernel_centres
+from wiping.dmp.params import DMPParams, euler_step_limit
+from wiping.dmp.phase import (
+    AdaptiveFrequencyOscillator,
+    AFOParams,
+    ConstantPhase,
+    PhaseSource,
+    phase_source_from_state,
+)
+from wiping.dmp.primitive import BatchFit, PeriodicDMP
+from wiping.dmp.rls import batch_ls, batch_lwr, batch_rls, forcing_target
+from wiping.dmp.state import MODES, SCHEMA_VERSION, DMPState, read_state, write_state
+
+__all__ = [
+    "MODES",
+    "SCHEMA_VERSION",
+    "AFOParams",
+    "AdaptiveFrequencyOscillator",
+    "BatchFit",
+    "ConstantPhase",
+    "DMPParams",
+    "DMPState",
+    "KernelBank",
+    "PeriodicDMP",
+    "PhaseSource",
+    "activations",
+    "batch_ls",
+    "batch_lwr",
+    "batch_rls",
+    "euler_step_limit",
+    "forcing_target",
+    "kernel_centres",
+    "periodic_derivatives",
+    "phase_source_from_state",
+    "read_state",
+    "write_state",
+]

@@ -1,0 +1,150 @@
+"""Configuration of a periodic DMP (eqs. (1)–(9) of ``PAPER.md``).
+
+All DOFs of one :class:`~wiping.dmp.primitive.PeriodicDMP` share these numbers and one
+phase φ. The transformation system, for every DOF, is::
+
+    (1)  dz/dt = Ω ( αz ( βz (g − y) − z ) + f(φ) )
+    (2)  dy/dt = Ω z
+    (3)  f(φ)  = r · Σ Γi(φ) wi / Σ Γi(φ)
+    (4)  Γi(φ) = exp( hi (cos(φ − ci) − 1) ),   hi = width_factor · N
+
+and the weights are learned by recursive least squares with forgetting λ, eqs. (6)–(9),
+with the covariance P of every kernel kept in ``[p_min, p_max]``.
+"""
+
+from __future__ import annotations
+
+import math
+from dataclasses import asdict, dataclass
+from typing import Any, Literal
+
+from wiping._validation import (
+    check_choice,
+    check_finite,
+    check_int,
+    check_positive,
+    check_range,
+)
+from wiping.errors import ConfigError
+
+Integrator = Literal["euler", "exact"]
+LearningError = Literal["local", "global"]
+
+INTEGRATORS: tuple[str, ...] = ("euler", "exact")
+LEARNING_ERRORS: tuple[str, ...] = ("local", "global")
+
+
+@dataclass(frozen=True)
+class DMPParams:
+    """Parameters of an n-DOF periodic DMP; validated on construction.
+
+    Attributes:
+        n_dofs: number of degrees of freedom (>= 1), all driven by one phase.
+        n_kernels: N, the number of von Mises kernels (>= 2), centres ci = 2π(i−1)/N.
+        alpha_z: αz > 0 of eq. (1).
+        beta_z: βz > 0 of eq. (1); ``None`` gives αz/4 (critical damping).
+        width_factor: hi = width_factor · N for every kernel, eq. (4) (group's default 2.5).
+        r: amplitude r > 0 of eq. (3); the DMP's initial :attr:`PeriodicDMP.amplitude`.
+        forgetting: λ in (0, 1] of eq. (8). λ = 1 never forgets. Scale it with the sample
+            rate: (1 − λ)·(samples per period) ≈ 0.25–0.5, e.g. 0.9995 at 500 Hz and T = 2 s.
+        p_init: Pi(0) > 0, the initial covariance of every kernel.
+        p_min: floor on P, in [0, p_init]: with λ = 1 (or long excitation) P would decay
+            towards 0 and learning/adaptation would stall; the floor keeps it alive.
+        p_max: ceiling on P, >= p_init; ``None`` gives p_init. With λ < 1 the P of a kernel
+            that is not excited grows as λ^-n (wind-up); the ceiling bounds the gain.
+        integrator: ``"euler"`` (semi-implicit Euler: z first, then y with the new z) or
+            ``"exact"`` (exact step of the linear system (1)–(2) with f held constant over
+            the step, zero-order hold).
+        learning_error: ``"local"`` (the paper's eq. (9), e_i = f_targ − r wi, a different
+            error for every kernel: locally weighted regression) or ``"global"`` (not in the
+            paper: e = f_targ − f(φ), the same error for every kernel, which removes the
+            smoothing bias of locally weighted regression; see :mod:`wiping.dmp.rls`).
+    """
+
+    n_dofs: int
+    n_kernels: int = 25
+    alpha_z: float = 8.0
+    beta_z: float | None = None
+    width_factor: float = 2.5
+    r: float = 1.0
+    forgetting: float = 0.9995
+    p_init: float = 1.0
+    p_min: float = 1e-4
+    p_max: float | None = None
+    integrator: Integrator = "euler"
+    learning_error: LearningError = "local"
+
+    def __post_init__(self) -> None:
+        set_ = object.__setattr__
+        set_(self, "n_dofs", check_int("n_dofs", self.n_dofs, 1))
+        set_(self, "n_kernels", check_int("n_kernels", self.n_kernels, 2))
+        alpha = check_positive("alpha_z", self.alpha_z)
+        set_(self, "alpha_z", alpha)
+        beta = alpha / 4.0 if self.beta_z is None else check_positive("beta_z", self.beta_z)
+        set_(self, "beta_z", beta)
+        set_(self, "width_factor", check_positive("width_factor", self.width_factor))
+        set_(self, "r", check_positive("r", self.r))
+        lam = check_range("forgetting", self.forgetting, 0.0, 1.0, lo_open=True)
+        set_(self, "forgetting", lam)
+        p_init = check_positive("p_init", self.p_init)
+        set_(self, "p_init", p_init)
+        set_(self, "p_min", check_range("p_min", self.p_min, 0.0, p_init))
+        if self.p_max is None:
+            p_max = p_init
+        else:
+            p_max = check_finite("p_max", self.p_max)
+            if p_max < p_init:
+                raise ConfigError(f"p_max must be >= p_init ({p_init:g}), got {p_max:g}")
+        set_(self, "p_max", p_max)
+        check_choice("integrator", self.integrator, INTEGRATORS)
+        check_choice("learning_error", self.learning_error, LEARNING_ERRORS)
+
+    # ----------------------------------------------------------------- derived numbers
+    @property
+    def beta(self) -> float:
+        """βz as a float (never ``None`` after validation)."""
+        assert self.beta_z is not None
+        return self.beta_z
+
+    @property
+    def p_ceiling(self) -> float:
+        """p_max as a float (never ``None`` after validation)."""
+        assert self.p_max is not None
+        return self.p_max
+
+    @property
+    def width(self) -> float:
+        """hi = width_factor · N of eq. (4), the same for every kernel."""
+        return self.width_factor * self.n_kernels
+
+    @property
+    def stiffness(self) -> float:
+        """αz βz, the spring constant of eq. (1) in the phase time s = Ω t."""
+        return self.alpha_z * self.beta
+
+    def to_dict(self) -> dict[str, Any]:
+        """Plain dict (JSON-ready) of the validated fields."""
+        return asdict(self)
+
+    @classmethod
+    def from_dict(cls, data: dict[str, Any]) -> DMPParams:
+        """Inverse of :meth:`to_dict`; unknown keys raise :class:`ConfigError`."""
+        known = set(cls.__dataclass_fields__)
+        unknown = sorted(set(data) - known)
+        if unknown:
+            raise ConfigError(f"DMPParams got unknown keys {unknown}")
+        return cls(**data)
+
+
+def euler_step_limit(params: DMPParams) -> float:
+    """Largest τ = Ω·dt for which the semi-implicit Euler step of (1)–(2) is stable.
+
+    The step matrix is ``[[1 − τ²K, τ(1 − τα)], [−τK, 1 − τα]]`` (K = αz βz), with
+    determinant 1 − τα and trace 2 − τα − τ²K. Both eigenvalues lie inside the unit circle
+    iff 0 < τα < 2 and τ²K < 4 − 2τα. Returns the bound on τ (exclusive).
+    """
+    a = params.alpha_z
+    k = params.stiffness
+    # τ²K + 2ατ − 4 < 0  →  τ < (−α + sqrt(α² + 4K)) / K
+    tau_trace = (-a + math.sqrt(a * a + 4.0 * k)) / k
+    return min(2.0 / a, tau_trace)

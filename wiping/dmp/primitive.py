@@ -1,0 +1,628 @@
+"""The periodic dynamic movement primitive: n DOFs, one phase, online learning, eqs. (1)–(9).
+
+For every DOF j (all DOFs share φ and Ω; g, y, z, f are per DOF)::
+
+    (1)  dz/dt   = Ω ( αz ( βz (g − y) − z ) + f(φ) + d )     d: optional coupling, eq. (15)
+    (2)  dy/dt   = Ω z                                           ẏ = Ω z
+    (3)  f(φ)    = r Σi Γi(φ) wi / Σi Γi(φ)
+    (4)  Γi(φ)   = exp( hi (cos(φ − ci) − 1) )
+    (5)  dφ/dt   = Ω                                             (or an adaptive oscillator)
+
+Learning, per DOF and kernel, recursive least squares with forgetting λ (:mod:`wiping.dmp.rls`)::
+
+    (6)  f_targ = ÿ_ref/Ω² − αz ( βz (g − y_ref) − ẏ_ref/Ω )
+    (8)  Pi ← ( Pi − Γi Pi² r² / (λ + Γi Pi r²) ) / λ,   then clipped to [p_min, p_max]
+    (7)  wi ← wi + Γi Pi r e
+    (9)  e  = f_targ − wi r
+
+Every DOF is in one of three modes (:meth:`PeriodicDMP.set_mode`): ``"learn"`` (updated by
+:meth:`~PeriodicDMP.learn_from_reference`, eqs. (6)–(9)), ``"adapt"`` (updated by
+:meth:`~PeriodicDMP.update_from_error` with an external error, eqs. (7)–(8) with e from
+eqs. (14), (16) or (17)) or ``"repeat"`` (frozen). A new DMP starts with every DOF in
+``"learn"``.
+
+Typical loop at time t_k (reference sampled at t_k)::
+
+    dmp.learn_from_reference(y_ref, yd_ref, ydd_ref)   # at φ_k
+    y = dmp.step(dt)                                   # y_{k+1}, φ_{k+1}
+
+The hot path (one :meth:`~PeriodicDMP.step` plus one update) allocates no arrays: all work
+is done in preallocated buffers with ``out=``, vectorised over DOFs and kernels.
+"""
+
+from __future__ import annotations
+
+import math
+import os
+from collections.abc import Iterable, Sequence
+from dataclasses import dataclass
+from typing import Literal
+
+import numpy as np
+from numpy.typing import ArrayLike, NDArray
+
+from wiping._validation import check_choice, check_int, check_positive, check_vector
+from wiping.dmp import rls
+from wiping.dmp.derivatives import periodic_derivatives
+from wiping.dmp.integrators import step_matrix
+from wiping.dmp.kernels import KernelBank, activations
+from wiping.dmp.params import DMPParams, euler_step_limit
+from wiping.dmp.phase import ConstantPhase, PhaseSource, phase_source_from_state
+from wiping.dmp.state import MODES, DMPState, read_state, write_state
+from wiping.errors import ConfigError, StateFileError
+
+FloatArray = NDArray[np.float64]
+_F64 = np.dtype(np.float64)
+Mode = Literal["learn", "adapt", "repeat"]
+FitMethod = Literal["lwr", "ls"]
+
+
+@dataclass(frozen=True)
+class BatchFit:
+    """What :meth:`PeriodicDMP.fit_batch` found.
+
+    Attributes:
+        omega: Ω of the demonstration, 2π n_periods / (K dt) (rad/s).
+        period: its period T = 2π/Ω (s).
+        dt: the sample interval (s).
+        residual_rms: per DOF, RMS over the samples of f(φk) − f_targ,k (forcing units).
+    """
+
+    omega: float
+    period: float
+    dt: float
+    residual_rms: FloatArray
+
+
+def _readonly(a: FloatArray) -> FloatArray:
+    v = a.view()
+    v.flags.writeable = False
+    return v
+
+
+class PeriodicDMP:
+    """An n-DOF periodic DMP with online RLS learning, eqs. (1)–(9) (see module docstring).
+
+    Args:
+        params: the configuration (:class:`DMPParams`).
+        goal: g, one value per DOF (the centre the oscillation is anchored to).
+        omega: Ω > 0 in rad/s. With a ``phase_source`` it is that source's (initial) Ω;
+            ``None`` keeps the source's own Ω.
+        y0: initial y (default: the goal); z starts at 0.
+        phase: initial φ (rad; wrapped to [0, 2π), the period counter starts at 0).
+        phase_source: default :class:`ConstantPhase`; e.g. an
+            :class:`~wiping.dmp.phase.AdaptiveFrequencyOscillator` to learn a
+            demonstration of unknown period (pass its input as ``step(dt, signal=u)``).
+    """
+
+    def __init__(
+        self,
+        params: DMPParams,
+        goal: ArrayLike,
+        omega: float | None,
+        y0: ArrayLike | None = None,
+        phase: float = 0.0,
+        phase_source: PhaseSource | None = None,
+    ) -> None:
+        if not isinstance(params, DMPParams):
+            raise ConfigError(f"params must be a DMPParams, got {type(params).__name__}")
+        self.params = params
+        n, nk = params.n_dofs, params.n_kernels
+        self._n = n
+        if phase_source is None:
+            if omega is None:
+                raise ConfigError("omega must be > 0, got None")
+            phase_source = ConstantPhase(omega, phase)
+        elif not isinstance(phase_source, PhaseSource):
+            raise ConfigError(
+                f"phase_source must be a PhaseSource, got {type(phase_source).__name__}"
+            )
+        else:
+            phase_source.reset(phase, omega)
+        self._phase_source = phase_source
+
+        # --- constants of the configuration
+        self._alpha = params.alpha_z
+        self._beta = params.beta
+        self._k = params.stiffness
+        self._lam = params.forgetting
+        self._p_min = params.p_min
+        self._p_max = params.p_ceiling
+        self._integrator = params.integrator
+        self._global = params.learning_error == "global"
+        self._tau_max = euler_step_limit(params) if params.integrator == "euler" else math.inf
+
+        # --- state
+        # rows y, z, u' of the step (see step()); column n is a spare that carries Σ Γ
+        self._xa = np.zeros((3, n + 1))
+        self._y = self._xa[0, :n]
+        self._z = self._xa[1, :n]
+        self._xs = self._xa[:2]
+        self._u = self._xa[2]
+        self._wa = np.ones((n + 1, nk))  # rows 0..n-1: weights w; row n: ones (gives Σ Γ)
+        self._w = self._wa[:n]
+        self._w[:] = 0.0
+        self._P = np.full((n, nk), params.p_init)
+        self._goal = np.zeros(n)
+        self._r = params.r
+        self._modes: list[str] = ["learn"] * n
+
+        # --- buffers
+        self._bank = KernelBank(nk, params.width)
+        self._S = np.zeros((2, 3))  # S(τ) of the integrator
+        self._Ss = np.zeros((2, 3))  # S with its input column scaled by r / Σ Γ
+        self._tau = math.nan
+        self._xn = np.zeros((2, n + 1))
+        self._c = np.zeros((2, n + 1))  # S[:, 2] ⊗ αz βz g (the goal's share of the input)
+        self._cd = np.zeros((2, n + 1))  # the same plus the coupling term d
+        self._drow = np.zeros((1, n + 1))  # d, with a zero in the spare column
+        self._drow_head = self._drow[0, :n]
+        self._scol = np.zeros((2, 1))  # S[:, 2] as a contiguous column
+        self._fa = np.zeros(n + 1)  # Σ Γ w per DOF, then Σ Γ
+        self._fa_head = self._fa[:n]
+        self._inv_r0 = np.array(1.0 / self._r)  # 0-d
+        self._s0 = np.zeros(())  # 0-d scratch for dot products
+        self._sc0 = np.zeros(())  # 0-d scratch for a scale factor
+        self._kg = np.zeros(n)  # αz βz g
+        # eq. (6) / r as one product: coef @ [ÿ_ref; y_ref; ẏ_ref; αz βz g / r]
+        self._ref = np.zeros((4, n))
+        self._ref_rows = (self._ref[0], self._ref[1], self._ref[2])
+        self._coef = np.zeros(4)
+        self._coef_omega = math.nan
+        self._t = np.zeros(n)  # f_targ / r (or e / r) per DOF
+        self._tmp = np.zeros(n)
+        self._yd = np.zeros(n)
+        self._rls = rls.KernelRLS(self._w, self._P, self._lam, self._p_min, self._p_max, self._r)
+        self._shape = (n,)
+
+        self._y_ro = _readonly(self._y)
+        self._z_ro = _readonly(self._z)
+        self._yd_ro = _readonly(self._yd)
+        self._w_ro = _readonly(self._w)
+        self._P_ro = _readonly(self._P)
+
+        self.goal = goal
+        self._y[:] = self._goal if y0 is None else check_vector("y0", y0, n)
+        self._update_masks()
+
+    # ================================================================== properties
+    @property
+    def n_dofs(self) -> int:
+        """Number of DOFs."""
+        return self._n
+
+    @property
+    def y(self) -> FloatArray:
+        """Position y per DOF (read-only view of the live state: copy it to keep it)."""
+        return self._y_ro
+
+    @property
+    def z(self) -> FloatArray:
+        """Scaled velocity z = ẏ/Ω per DOF (read-only view of the live state)."""
+        return self._z_ro
+
+    @property
+    def yd(self) -> FloatArray:
+        """Velocity ẏ = Ω z per DOF (read-only view of a buffer refreshed on each access)."""
+        np.multiply(self._z, self._phase_source.omega, out=self._yd)
+        return self._yd_ro
+
+    @property
+    def phase(self) -> float:
+        """φ, wrapped to [0, 2π)."""
+        return self._phase_source.phase
+
+    @property
+    def period_index(self) -> int:
+        """Number of completed periods (wraps of φ past 2π)."""
+        return self._phase_source.period_index
+
+    @property
+    def phase_unwrapped(self) -> float:
+        """2π · period_index + φ."""
+        return self._phase_source.phase_unwrapped
+
+    @property
+    def omega(self) -> float:
+        """Ω (rad/s), owned by the phase source."""
+        return self._phase_source.omega
+
+    @omega.setter
+    def omega(self, value: float) -> None:
+        self._phase_source.omega = value
+
+    @property
+    def phase_source(self) -> PhaseSource:
+        """The phase source (shared φ and Ω)."""
+        return self._phase_source
+
+    @property
+    def weights(self) -> FloatArray:
+        """w, shape (n_dofs, N) (read-only view of the live weights)."""
+        return self._w_ro
+
+    @property
+    def P(self) -> FloatArray:  # noqa: N802 (the paper's name)
+        """RLS covariance per DOF and kernel, shape (n_dofs, N) (read-only live view)."""
+        return self._P_ro
+
+    @property
+    def goal(self) -> FloatArray:
+        """g per DOF (a copy); assignable."""
+        return self._goal.copy()
+
+    @goal.setter
+    def goal(self, value: ArrayLike) -> None:
+        self._goal[:] = check_vector("goal", value, self._n)
+        self._refresh_goal_terms()
+
+    @property
+    def amplitude(self) -> float:
+        """r of eq. (3) (> 0); assignable (scales the whole forcing term)."""
+        return self._r
+
+    @amplitude.setter
+    def amplitude(self, value: float) -> None:
+        self._r = check_positive("amplitude", value)
+        self._rls.set_amplitude(self._r)
+        self._inv_r0[...] = 1.0 / self._r
+        self._update_masks()
+        self._refresh_goal_terms()
+
+    @property
+    def modes(self) -> tuple[str, ...]:
+        """The mode of every DOF: "learn", "adapt" or "repeat"."""
+        return tuple(self._modes)
+
+    def _refresh_goal_terms(self) -> None:
+        np.multiply(self._goal, self._k, out=self._kg)
+        np.multiply(self._kg, 1.0 / self._r, out=self._ref[3])
+        self._tau = math.nan  # the goal term of the step is refreshed with S
+        self._coef_omega = math.nan
+
+    # ================================================================== evaluation
+    def activations(self) -> FloatArray:
+        """Γ(φ), eq. (4), at the current phase (a new array, shape (N,))."""
+        return self._bank.evaluate(self._phase_source.phase).copy()
+
+    def forcing(self) -> FloatArray:
+        """f(φ), eq. (3), per DOF at the current phase (a new array)."""
+        g = self._bank.evaluate(self._phase_source.phase)
+        return np.asarray(self._r * (self._w @ g) / g.sum())
+
+    # ================================================================== integration
+    def step(
+        self, dt: float, coupling: ArrayLike | None = None, signal: float | None = None
+    ) -> FloatArray:
+        """Integrate eqs. (1), (2) and (5) over ``dt`` seconds.
+
+        f is evaluated at the current φ and held over the step; the transformation system
+        is advanced with the configured integrator, then the phase source (with the input
+        sample ``signal`` if it is an adaptive oscillator).
+
+        Args:
+            dt: time step (s), > 0.
+            coupling: optional d per DOF, added inside Ω(...) of eq. (1) (eq. (15)).
+            signal: input u(t) for an adaptive phase source (ignored by ConstantPhase).
+
+        Returns:
+            y after the step: a read-only view of the live state (valid until the next
+            step; copy it to keep it).
+        """
+        if not 0.0 < dt < math.inf:
+            check_positive("dt", dt)
+        src = self._phase_source
+        tau = src.omega * dt
+        if tau != self._tau:
+            self._set_tau(tau)
+        # (3)–(4): u' = [Σ Γ w per DOF, Σ Γ] in one product; f = r u'/Σ Γ. The step is
+        # [y, z] ← S [y, z, f + αz βz g + d] = Ss [y, z, u'] + S[:, 2] ⊗ (αz βz g + d), with
+        # Ss = S whose input column is scaled by r / Σ Γ (two scalar writes).
+        u = self._u
+        np.dot(self._wa, self._bank.evaluate(src.phase), out=u)
+        scale = self._r / u.item(self._n)
+        ss, sm = self._Ss, self._S
+        ss[0, 2] = sm.item(0, 2) * scale
+        ss[1, 2] = sm.item(1, 2) * scale
+        np.dot(ss, self._xa, out=self._xn)
+        if coupling is None:
+            c = self._c
+        else:
+            c = self._cd
+            np.copyto(self._drow_head, self._vector("coupling", coupling))
+            np.dot(self._scol, self._drow, out=c)  # S[:, 2] ⊗ d
+            np.add(c, self._c, out=c)
+        np.add(self._xn, c, out=self._xs)  # (1)–(2)
+        src.step(dt, signal)  # (5)
+        return self._y_ro
+
+    def _set_tau(self, tau: float) -> None:
+        if tau >= self._tau_max:
+            raise ConfigError(
+                f"omega*dt must be < {self._tau_max:g} for the euler integrator, got {tau:g}"
+            )
+        sm = step_matrix(self._integrator, tau, self._alpha, self._k, out=self._S)
+        self._Ss[:, :2] = sm[:, :2]
+        self._scol[:] = sm[:, 2:]
+        np.multiply(self._scol, self._kg, out=self._c[:, : self._n])
+        self._tau = tau
+
+    def _vector(self, name: str, value: ArrayLike) -> FloatArray:
+        """``value`` as a finite vector of n_dofs (no copy for an ndarray of that shape)."""
+        if type(value) is np.ndarray and value.shape == self._shape and value.dtype is _F64:
+            np.dot(value, value, out=self._s0)  # finite unless NaN/inf (or overflow)
+            if math.isfinite(self._s0):
+                return value
+        return check_vector(name, value, self._n)
+
+    # ================================================================== learning
+    def learn_from_reference(self, y_ref: ArrayLike, yd_ref: ArrayLike, ydd_ref: ArrayLike) -> None:
+        """One RLS update, eqs. (6)–(9), at the current phase, of the DOFs in mode "learn".
+
+        Args:
+            y_ref, yd_ref, ydd_ref: reference position, velocity and acceleration per DOF
+                (all DOFs; entries of DOFs not in "learn" are ignored but must be finite).
+        """
+        # the stack [ÿ_ref; y_ref; ẏ_ref; αz βz g / r] of eq. (6)
+        shape = self._shape
+        r0, r1, r2_ = self._ref_rows
+        if type(ydd_ref) is np.ndarray and ydd_ref.shape == shape:
+            np.copyto(r0, ydd_ref)
+        else:
+            r0[:] = check_vector("ydd_ref", ydd_ref, self._n)
+        if type(y_ref) is np.ndarray and y_ref.shape == shape:
+            np.copyto(r1, y_ref)
+        else:
+            r1[:] = check_vector("y_ref", y_ref, self._n)
+        if type(yd_ref) is np.ndarray and yd_ref.shape == shape:
+            np.copyto(r2_, yd_ref)
+        else:
+            r2_[:] = check_vector("yd_ref", yd_ref, self._n)
+        src = self._phase_source
+        if src.omega != self._coef_omega:
+            self._set_coef(src.omega)
+        t = self._t
+        # (6) divided by r: (ÿ/Ω² + αβ y + α ẏ/Ω − αβ g) / r
+        np.dot(self._coef, self._ref, out=t)
+        np.dot(t, t, out=self._s0)
+        if not math.isfinite(self._s0):
+            self._check_references()
+        sel = self._learn_sel
+        if not sel.any:
+            return
+        phase = src.phase
+        bank = self._bank
+        bank.evaluate(phase)
+        gm = sel.tiled(bank.gamma_row, phase)
+        if self._global:
+            # e / r = f_targ / r − f(φ) / r, the same for every kernel
+            fa = self._fa
+            np.dot(self._wa, bank.gamma, out=fa)
+            self._sc0.fill(1.0 / fa.item(self._n))
+            np.multiply(self._fa_head, self._sc0, out=self._tmp)
+            np.subtract(t, self._tmp, out=t)
+            self._rls.adapt(gm, sel.lam, t)
+        else:
+            self._rls.learn(gm, sel.lam, t)
+
+    def _set_coef(self, omega: float) -> None:
+        inv_r = 1.0 / self._r
+        c = self._coef
+        c[0] = inv_r / (omega * omega)
+        c[1] = self._k * inv_r
+        c[2] = self._alpha * inv_r / omega
+        c[3] = -1.0
+        self._coef_omega = omega
+
+    def _check_references(self) -> None:
+        for row, name in ((1, "y_ref"), (2, "yd_ref"), (0, "ydd_ref")):
+            v = self._ref[row]
+            if not np.all(np.isfinite(v)):
+                raise ConfigError(f"{name} must be finite, got {v.tolist()}")
+        raise ConfigError("the forcing target of eq. (6) overflows (references too large)")
+
+    def update_from_error(self, e: ArrayLike) -> None:
+        """One RLS update, eqs. (7)–(8), with an external error e per DOF (same for all kernels).
+
+        The hook for the Direct (14), Diff (16) and coaching (17) laws: for every DOF in
+        mode "adapt", wi ← wi + Γi Pi r e with Pi updated by (8). Other DOFs are untouched.
+
+        Args:
+            e: error per DOF (forcing units); must be finite (NaN/inf → ConfigError).
+        """
+        ev = self._vector("e", e)
+        sel = self._adapt_sel
+        if not sel.any:
+            return
+        phase = self._phase_source.phase
+        bank = self._bank
+        bank.evaluate(phase)
+        t = self._t
+        np.multiply(ev, self._inv_r0, out=t)
+        self._rls.adapt(sel.tiled(bank.gamma_row, phase), sel.lam, t)
+
+    # ================================================================== modes
+    def set_mode(self, dof_or_dofs: int | Iterable[int], mode: Mode | str) -> None:
+        """Put one DOF or several in ``mode``: "learn", "adapt" or "repeat" (frozen)."""
+        check_choice("mode", mode, MODES)
+        if isinstance(dof_or_dofs, (int, np.integer)):
+            dofs: Sequence[int] = [int(dof_or_dofs)]
+        else:
+            dofs = list(dof_or_dofs)
+        for d in dofs:
+            check_int("dof", d, 0, self._n - 1)
+        for d in dofs:
+            self._modes[int(d)] = mode
+        self._update_masks()
+
+    def _update_masks(self) -> None:
+        modes = np.array(self._modes)
+        self._learn_sel = self._rls.selection(modes == "learn")
+        self._adapt_sel = self._rls.selection(modes == "adapt")
+
+    # ================================================================== direct access
+    def set_weights(self, weights: ArrayLike, P: ArrayLike | None = None) -> None:
+        """Overwrite w (and optionally P) with arrays of shape (n_dofs, N)."""
+        shape = self._w.shape
+        w = np.asarray(weights, dtype=float)
+        if w.shape != shape:
+            raise ConfigError(f"weights must have shape {shape}, got {w.shape}")
+        if not np.all(np.isfinite(w)):
+            raise ConfigError("weights must be finite")
+        if P is not None:
+            p = np.asarray(P, dtype=float)
+            if p.shape != shape:
+                raise ConfigError(f"P must have shape {shape}, got {p.shape}")
+            if not (np.all(p >= self._p_min) and np.all(p <= self._p_max)):
+                raise ConfigError(f"P must be in [{self._p_min:g}, {self._p_max:g}]")
+            self._P[:] = p
+            self._rls.reset_bounds()
+        self._w[:] = w
+
+    def reset_state(self, y: ArrayLike | None = None, z: ArrayLike | None = None) -> None:
+        """Set y (default: the goal) and z (default: 0); weights and phase are kept."""
+        self._y[:] = self._goal if y is None else check_vector("y", y, self._n)
+        self._z[:] = 0.0 if z is None else check_vector("z", z, self._n)
+
+    # ================================================================== batch fit
+    def fit_batch(
+        self,
+        t: ArrayLike,
+        y_demo: ArrayLike,
+        *,
+        n_periods: int = 1,
+        method: FitMethod | str = "lwr",
+        derivative: str = "fft",
+        set_goal: bool = False,
+        reset_state: bool = True,
+        update_omega: bool = True,
+    ) -> BatchFit:
+        """Fit all DOFs to a demonstration sampled in time over whole periods.
+
+        The samples ``t`` (K,) must be uniform, covering ``n_periods`` periods without
+        repeating the first sample at the end, so the period is T = K dt / n_periods and
+        Ω = 2π/T. Velocities and accelerations are estimated as those of a periodic signal
+        (:func:`~wiping.dmp.derivatives.periodic_derivatives`: no artefacts at the wrap).
+        Sample k gets the phase φk = φ + Ω (tk − t0), φ the DMP's current phase; the target
+        f_targ,k follows from eq. (6) and the weights from
+
+        - ``method="lwr"``: locally weighted regression, wi = Σk Γik f_k / (r Σk Γik) — the
+          fixed point of the online RLS (6)–(9) with λ = 1;
+        - ``method="ls"``: global least squares of eq. (3) on the samples (no smoothing
+          bias; see :mod:`wiping.dmp.rls`).
+
+        P becomes 1 / (1/p_init + r² Σk Γik) (clipped), what RLS with λ = 1 would hold after
+        the demonstration, so online learning or adaptation can continue from the fit.
+
+        Args:
+            t: sample times (s), shape (K,).
+            y_demo: positions, shape (K, n_dofs) (or (K,) for one DOF).
+            n_periods: number of whole periods in the record.
+            method: "lwr" or "ls".
+            derivative: "fft" (spectral) or "central" (4th-order periodic differences).
+            set_goal: set g to the mean of the demonstration first.
+            reset_state: put y, z on the demonstration's first sample (at the current φ).
+            update_omega: set the phase source's Ω to the demonstration's.
+
+        Returns:
+            :class:`BatchFit` (Ω, period, dt, residual of the forcing fit).
+        """
+        check_choice("method", method, ("lwr", "ls"))
+        periods = check_int("n_periods", n_periods, 1)
+        ts = np.asarray(t, dtype=float).reshape(-1)
+        k = ts.size
+        if k < 5:
+            raise ConfigError(f"t must have at least 5 samples, got {k}")
+        if not np.all(np.isfinite(ts)):
+            raise ConfigError("t must be finite")
+        diffs = np.diff(ts)
+        dt = float((ts[-1] - ts[0]) / (k - 1))
+        if dt <= 0.0 or np.any(diffs <= 0.0):
+            raise ConfigError("t must be strictly increasing")
+        if float(np.max(np.abs(diffs - dt))) > 1e-6 * dt:
+            raise ConfigError("t must be uniformly spaced")
+        y = np.asarray(y_demo, dtype=float)
+        if y.ndim == 1 and self._n == 1:
+            y = y.reshape(-1, 1)
+        if y.shape != (k, self._n):
+            raise ConfigError(f"y_demo must have shape ({k}, {self._n}), got {y.shape}")
+        if not np.all(np.isfinite(y)):
+            raise ConfigError("y_demo must be finite")
+
+        period = k * dt / periods
+        omega = 2.0 * math.pi / period
+        yd, ydd = periodic_derivatives(y, dt, derivative)
+        if set_goal:
+            self.goal = y.mean(axis=0)
+        phases = self._phase_source.phase + omega * (ts - ts[0])
+        p = self.params
+        gam = activations(phases, p.n_kernels, p.width)
+        f = rls.forcing_target(y, yd, ydd, self._goal, omega, self._alpha, self._beta)
+        r = self._r
+        w = rls.batch_lwr(gam, f, r) if method == "lwr" else rls.batch_ls(gam, f, r)
+        precision = 1.0 / p.p_init + r * r * gam.sum(axis=0)
+        self._w[:] = w
+        self._P[:] = np.clip(1.0 / precision, self._p_min, self._p_max)
+        self._rls.reset_bounds()
+        recon = r * (gam @ w.T) / gam.sum(axis=1, keepdims=True)
+        residual = np.sqrt(np.mean((recon - f) ** 2, axis=0))
+        if update_omega:
+            self._phase_source.omega = omega
+        if reset_state:
+            self._y[:] = y[0]
+            self._z[:] = yd[0] / omega
+        return BatchFit(omega=omega, period=period, dt=dt, residual_rms=residual)
+
+    # ================================================================== state and files
+    def state(self) -> DMPState:
+        """A snapshot of everything needed to continue exactly (arrays are copies)."""
+        return DMPState(
+            params=self.params,
+            goal=self._goal.copy(),
+            amplitude=self._r,
+            y=self._y.copy(),
+            z=self._z.copy(),
+            weights=self._w.copy(),
+            P=self._P.copy(),
+            modes=tuple(self._modes),
+            phase_source=self._phase_source.get_state(),
+        )
+
+    @classmethod
+    def from_state(cls, state: DMPState, where: str = "DMP state") -> PeriodicDMP:
+        """A DMP that continues exactly from ``state`` (StateFileError if it does not fit)."""
+        state.check(where)
+        try:
+            src = phase_source_from_state(state.phase_source)
+        except ConfigError as exc:
+            raise StateFileError(f"{where}: invalid phase source: {exc}") from None
+        dmp = cls(state.params, state.goal, None, y0=state.y, phase_source=src)
+        # reset() inside __init__ restarted the period counter: restore the source exactly
+        dmp._phase_source = phase_source_from_state(state.phase_source)
+        dmp._r = float(state.amplitude)
+        dmp._rls.set_amplitude(dmp._r)
+        dmp._inv_r0[...] = 1.0 / dmp._r
+        dmp._refresh_goal_terms()
+        dmp._z[:] = state.z
+        dmp._w[:] = state.weights
+        dmp._P[:] = state.P
+        dmp._rls.reset_bounds()
+        dmp._modes = list(state.modes)
+        dmp._update_masks()
+        return dmp
+
+    def save(self, path: str | os.PathLike[str]) -> None:
+        """Write :meth:`state` to ``path`` (``.json`` or ``.npz``, with schema_version)."""
+        write_state(self.state(), path)
+
+    @classmethod
+    def load(cls, path: str | os.PathLike[str]) -> PeriodicDMP:
+        """Read a file written by :meth:`save` (StateFileError on version/shape problems)."""
+        return cls.from_state(read_state(path), f"DMP state file {path}")
+
+    def __repr__(self) -> str:
+        p = self.params
+        return (
+            f"PeriodicDMP(n_dofs={p.n_dofs}, n_kernels={p.n_kernels}, omega={self.omega:g}, "
+            f"phase={self.phase:.4f}, period_index={self.period_index}, modes={self.modes})"
+        )

@@ -1,0 +1,294 @@
+"""Incremental locally weighted regression: recursive least squares per kernel, eqs. (6)–(9).
+
+For every DOF and every kernel i (Γi = Γi(φ) at the current phase, r the amplitude)::
+
+    (6)  f_targ = ÿ_ref/Ω² − αz ( βz (g − y_ref) − ẏ_ref/Ω )
+    (8)  Pi ← ( Pi − Γi Pi² r² / (λ + Γi Pi r²) ) / λ
+    (7)  wi ← wi + Γi Pi r e            (with the updated Pi)
+    (9)  e  = f_targ − wi r             (a different e for every kernel)
+
+Written with q = Γi r² Pi and D = λ + q, (8) is Pi ← Pi / D (the same number, without the
+cancellation of the printed form) and (7) with (9) is wi ← (λ wi + q f_targ / r) / D. After
+each update P is clipped to [p_min, p_max] (floor: learning never stalls; ceiling: no wind-up
+of kernels that are not excited while λ < 1).
+
+The same recursion with an externally supplied error e per DOF, the same for every kernel
+(the Direct and Diff force errors and coaching, eqs. (14), (16), (17)), is
+``wi ← wi + (q / D) e / r`` (:meth:`KernelRLS.adapt`).
+
+Equivalence with batch weighted least squares: the recursion minimises, for every kernel,
+``λ^K (wi − wi(0))² / Pi(0) + Σk λ^(K−k) Γi(φk) (f_k − r wi)²``, so after K samples
+
+    wi = ( λ^K wi(0) / Pi(0) + r Σk λ^(K−k) Γik f_k ) / ( λ^K / Pi(0) + r² Σk λ^(K−k) Γik )
+    Pi = 1 / ( λ^K / Pi(0) + r² Σk λ^(K−k) Γik )
+
+as long as the floor and ceiling on P are not reached (:func:`batch_rls`). With λ = 1 and
+no prior this is plain locally weighted regression (:func:`batch_lwr`).
+
+A note on accuracy: each kernel fits a constant to f over a von Mises window of variance
+≈ 1/h, and (3) averages the weights again, so harmonic m of f is reproduced scaled by about
+(1 − m²/(2h))² ≈ 1 − m²/h; with N = 25, h = 2.5 N this is 1.6 % on the fundamental.
+``learning_error="global"`` (e = f_targ − f(φ), the same for every kernel) and
+:func:`batch_ls` (global least squares) do not have this bias.
+"""
+
+from __future__ import annotations
+
+import math
+
+import numpy as np
+from numpy.typing import NDArray
+
+FloatArray = NDArray[np.float64]
+BoolArray = NDArray[np.bool_]
+
+
+def forcing_target(
+    y_ref: FloatArray,
+    yd_ref: FloatArray,
+    ydd_ref: FloatArray,
+    goal: FloatArray,
+    omega: float,
+    alpha_z: float,
+    beta_z: float,
+) -> FloatArray:
+    """f_targ of eq. (6), elementwise (any broadcastable shapes)."""
+    return np.asarray(
+        ydd_ref / omega**2 - alpha_z * (beta_z * (goal - y_ref) - yd_ref / omega), dtype=float
+    )
+
+
+class RowSelection:
+    """The DOFs one kind of update touches, in the form the allocation-free updates need.
+
+    ``selected`` (n_dofs,) booleans. Instead of masked (``where=``) or broadcasting ufuncs,
+    which allocate iterator buffers, the updates use same-shape arrays: Γ r² tiled into the
+    selected rows only (``gm``: zero rows elsewhere, so q = 0 there) and a matrix ``lam``
+    holding λ in selected rows and 1 elsewhere (so D = 1 and P, w stay exactly unchanged).
+    """
+
+    def __init__(self, selected: NDArray[np.bool_], n_kernels: int, lam: float, r2: float) -> None:
+        sel = np.asarray(selected, dtype=bool).reshape(-1)
+        n = sel.size
+        self.selected = sel.copy()
+        self.any = bool(sel.any())
+        self.all = bool(sel.all())
+        self.mask_r2 = np.where(sel, r2, 0.0).reshape(n, 1)
+        self.lam = np.repeat(np.where(sel, lam, 1.0).reshape(n, 1), n_kernels, axis=1)
+        self.gm = np.zeros((n, n_kernels))
+        self._phase = math.nan
+
+    def tiled(self, gamma_row: FloatArray, phase: float) -> FloatArray:
+        """Γ(φ) r² in the selected rows, 0 elsewhere (cached per phase); ``gamma_row`` (1, N)."""
+        if phase != self._phase:
+            np.dot(self.mask_r2, gamma_row, out=self.gm)
+            self._phase = phase
+        return self.gm
+
+
+class KernelRLS:
+    """Per-kernel RLS of all DOFs, updated in place in preallocated buffers.
+
+    Holds (views of) the weights ``w`` and covariances ``p`` (both (n_dofs, N)) of a DMP, the
+    forgetting factor λ and the bounds on P. :meth:`learn` is eqs. (7)–(9), :meth:`adapt`
+    eqs. (7)–(8) with an external error; both update the rows of a :class:`RowSelection`.
+    Per-DOF numbers enter through a diagonal matrix (``diag(f) @ q``) so that no ufunc
+    broadcasts: the updates allocate nothing.
+
+    The floor and ceiling are applied lazily but exactly: P / (λ + q) lies in
+    [P / (λ + r² P), P / λ] (0 <= Γ <= 1; floating-point rounding is monotonic), so the
+    scalar bounds ``lo <= min P`` and ``hi >= max P`` follow ``lo ← min(lo, lo / (λ + r² lo))``
+    and ``hi ← hi / λ``; P is inspected (and, if needed, clipped, with the form of (7) that
+    uses the clipped P) only when a bound crosses p_min or p_max. Whether P is clipped
+    depends on P alone, so results do not depend on the bounds' history (a reloaded DMP
+    continues bit for bit). The lower recursion never crosses
+    its fixed point (1 − λ)/r², so when that is above p_min (the defaults: 5e-4 > 1e-4) the
+    floor can never bite and is not tracked. Call :meth:`reset_bounds` whenever P is written
+    from outside.
+    """
+
+    def __init__(
+        self,
+        w: FloatArray,
+        p: FloatArray,
+        forgetting: float,
+        p_min: float,
+        p_max: float,
+        r: float = 1.0,
+    ) -> None:
+        self.w = w
+        self.p = p
+        self.lam = float(forgetting)
+        self.p_min = float(p_min)
+        self.p_max = float(p_max)
+        n, nk = w.shape
+        self.n_kernels = nk
+        self._q = np.zeros((n, nk))
+        self._d = np.zeros((n, nk))
+        self._t = np.zeros((n, nk))
+        self._u = np.zeros((n, nk))
+        self._diag = np.zeros((n, n))  # diag(f/r) or diag(e/r)
+        self._diag_view = np.lib.stride_tricks.as_strided(
+            self._diag, shape=(n,), strides=((n + 1) * self._diag.itemsize,)
+        )
+        self._p_min0 = np.array(self.p_min)  # 0-d operands: no conversion in the ufuncs
+        self._p_max0 = np.array(self.p_max)
+        self.lo = 0.0
+        self.hi = math.inf
+        self.r2 = 1.0
+        self._track_floor = True
+        self.set_amplitude(r)
+
+    def set_amplitude(self, r: float) -> None:
+        """r of eq. (3) (Γ r² <= r² enters the P bounds); resets the bounds.
+
+        Selections made before must be rebuilt (:meth:`selection`): they hold Γ r².
+        """
+        self.r2 = float(r) * float(r)
+        self._track_floor = (1.0 - self.lam) < self.p_min * self.r2
+        self.reset_bounds()
+
+    def selection(self, selected: NDArray[np.bool_]) -> RowSelection:
+        """A :class:`RowSelection` of these DOFs for the current λ and r."""
+        return RowSelection(selected, self.n_kernels, self.lam, self.r2)
+
+    def reset_bounds(self) -> None:
+        """Bounds from the actual P."""
+        self.lo = float(self.p.min())
+        self.hi = float(self.p.max())
+        if self.lo < self.p_min:
+            self._track_floor = True
+
+    def learn(self, gm: FloatArray, lam: FloatArray, target_over_r: FloatArray) -> None:
+        """Eqs. (7)–(9): ``P ← P / D``, ``w ← (λ w + q f_targ / r) / D``, q = Γ r² P, D = λ + q.
+
+        When the floor or ceiling bites, (7) uses the clipped P: ``w ← w + Γ r² P (f/r − w)``.
+
+        Args:
+            gm: Γ(φ) r² in the rows to update, 0 elsewhere (:meth:`RowSelection.tiled`).
+            lam: λ in the rows to update, 1 elsewhere (:attr:`RowSelection.lam`).
+            target_over_r: f_targ / r per DOF, shape (n_dofs,).
+        """
+        q, d, t, w, p = self._q, self._d, self._t, self.w, self.p
+        np.multiply(p, gm, out=q)  # q = Γ r² P
+        np.add(q, lam, out=d)  # D = λ + q
+        np.divide(p, d, out=p)  # (8)
+        np.copyto(self._diag_view, target_over_r)
+        if self._clipped():
+            np.multiply(gm, p, out=q)  # the gain Γ r² P with the clipped P
+            np.dot(self._diag, q, out=t)  # gain · f/r
+            np.multiply(q, w, out=self._u)  # gain · w
+            np.subtract(t, self._u, out=t)
+            np.add(w, t, out=w)  # (7) with (9)
+            return
+        np.dot(self._diag, q, out=t)  # q f/r
+        if self.lam != 1.0:
+            np.multiply(lam, w, out=self._u)  # λ w
+            np.add(t, self._u, out=t)
+        else:
+            np.add(t, w, out=t)
+        np.divide(t, d, out=w)  # (7) with (9)
+
+    def adapt(self, gm: FloatArray, lam: FloatArray, error_over_r: FloatArray) -> None:
+        """Eqs. (7)–(8) with an error e per DOF, the same for every kernel.
+
+        ``w ← w + Γ P r e`` with the updated (and clipped) P, i.e. ``w ← w + (q / D) e / r``;
+        ``error_over_r`` is e / r per DOF (n_dofs,); other arguments as :meth:`learn`.
+        """
+        q, d, t, p = self._q, self._d, self._t, self.p
+        np.multiply(p, gm, out=q)
+        np.add(q, lam, out=d)
+        np.divide(p, d, out=p)  # (8)
+        if self._clipped():
+            np.multiply(gm, p, out=q)  # the gain Γ r² P with the clipped P
+        else:
+            np.divide(q, d, out=q)  # the same gain, q / D
+        np.copyto(self._diag_view, error_over_r)
+        np.dot(self._diag, q, out=t)
+        np.add(self.w, t, out=self.w)  # (7)
+
+    def _clipped(self) -> bool:
+        """Apply the floor and ceiling to the new P; True if they changed it.
+
+        The scalar bounds decide whether P has to be inspected at all; whether it is
+        clipped depends on P alone, so the result does not depend on the bounds' history.
+        """
+        lam = self.lam
+        maybe = False
+        if self._track_floor:
+            lo = self.lo
+            lo_next = lo / (lam + self.r2 * lo)
+            if lo_next < lo:
+                lo = lo_next
+            if lo < self.p_min:
+                maybe = True
+            self.lo = lo
+        if lam != 1.0:
+            self.hi /= lam
+            if self.hi > self.p_max:
+                maybe = True
+        if not maybe:
+            return False
+        p = self.p
+        lo, hi = float(p.min()), float(p.max())
+        self.lo, self.hi = max(lo, self.p_min), min(hi, self.p_max)
+        if lo >= self.p_min and hi <= self.p_max:
+            return False
+        np.maximum(p, self._p_min0, out=p)
+        np.minimum(p, self._p_max0, out=p)
+        return True
+
+
+# --------------------------------------------------------------------------- batch forms
+def batch_rls(
+    gammas: FloatArray,
+    targets: FloatArray,
+    r: float,
+    p_init: float,
+    forgetting: float = 1.0,
+    w_init: FloatArray | None = None,
+) -> tuple[FloatArray, FloatArray]:
+    """The closed-form result of K steps of :func:`local_update` (no floor/ceiling active).
+
+    Args:
+        gammas: Γ(φk), shape (K, N), in the order the samples were learned.
+        targets: f_targ,k, shape (K, n_dofs).
+        r: amplitude.
+        p_init: Pi(0), the prior variance (prior precision 1/p_init).
+        forgetting: λ.
+        w_init: wi(0), shape (n_dofs, N); zeros if ``None``.
+
+    Returns:
+        (weights (n_dofs, N), P (N,)) — P is the same for every DOF.
+    """
+    g = np.asarray(gammas, dtype=float)
+    f = np.asarray(targets, dtype=float)
+    k = g.shape[0]
+    discount = forgetting ** np.arange(k - 1, -1, -1, dtype=float)  # λ^(K−k), k = 1..K
+    gd = g * discount[:, None]
+    prior = forgetting**k / p_init
+    precision = prior + r * r * gd.sum(axis=0)  # (N,)
+    rhs = r * (f.T @ gd)  # (n_dofs, N)
+    if w_init is not None:
+        rhs = rhs + prior * np.asarray(w_init, dtype=float)
+    return rhs / precision, 1.0 / precision
+
+
+def batch_lwr(gammas: FloatArray, targets: FloatArray, r: float) -> FloatArray:
+    """Locally weighted regression wi = Σk Γik f_k / (r Σk Γik), shape (n_dofs, N)."""
+    g = np.asarray(gammas, dtype=float)
+    f = np.asarray(targets, dtype=float)
+    return np.asarray((f.T @ g) / (r * g.sum(axis=0)))
+
+
+def batch_ls(gammas: FloatArray, targets: FloatArray, r: float) -> FloatArray:
+    """Global least squares: w minimising Σk (f_k − r Σi ψik wi)², ψik = Γik / Σj Γjk.
+
+    This is the regression eq. (3) is evaluated with, so the reproduced forcing term is the
+    best the N kernels can do (no smoothing bias); shape (n_dofs, N).
+    """
+    g = np.asarray(gammas, dtype=float)
+    f = np.asarray(targets, dtype=float)
+    psi = r * g / g.sum(axis=1, keepdims=True)
+    sol, *_ = np.linalg.lstsq(psi, f, rcond=None)
+    return np.asarray(sol.T)
