@@ -217,7 +217,7 @@ def test_property_online_equals_batch_through_the_dmp(
         p_min=0.0,
         p_max=1e12,
         learning_error=learning_error,
-    )  # type: ignore[arg-type]
+    )
     dmp = PeriodicDMP(params, goal=[0.1, -0.2], omega=omega, phase=1.0)
     t = np.arange(n_steps) * DT
     y = np.stack([np.sin(omega * t), 0.3 * np.cos(2 * omega * t)], 1)
@@ -293,7 +293,7 @@ def test_property_frozen_output_is_periodic(
         n_dofs=n_dofs,
         n_kernels=n_kernels,
         width_factor=width_factor,
-        integrator=integrator,  # type: ignore[arg-type]
+        integrator=integrator,
     )
     dmp = PeriodicDMP(params, goal=rng.normal(size=n_dofs), omega=omega, phase=rng.uniform(0, 6))
     dmp.set_weights(rng.uniform(-2.0, 2.0, (n_dofs, n_kernels)))
@@ -418,7 +418,7 @@ def test_state_accessors() -> None:
     assert dmp.amplitude == 2.0
     np.testing.assert_array_equal(dmp.goal, [0.1, 0.2])
     with pytest.raises(ValueError, match="read-only"):
-        dmp.y[0] = 1.0  # type: ignore[index]
+        dmp.y[0] = 1.0
     w = np.arange(50.0).reshape(2, 25)
     dmp.set_weights(w)
     g = dmp.activations()

@@ -15,7 +15,7 @@ from __future__ import annotations
 import math
 
 import numpy as np
-from numpy.typing import NDArray
+from numpy.typing import ArrayLike, NDArray
 
 FloatArray = NDArray[np.float64]
 
@@ -25,7 +25,7 @@ def kernel_centres(n_kernels: int) -> FloatArray:
     return 2.0 * math.pi * np.arange(n_kernels, dtype=float) / n_kernels
 
 
-def activations(phase: float | FloatArray, n_kernels: int, width: float) -> FloatArray:
+def activations(phase: ArrayLike, n_kernels: int, width: float) -> FloatArray:
     """Γ(φ) of eq. (4) for one phase (shape (N,)) or many phases (shape (K, N)).
 
     This is the reference (allocating) form; :class:`KernelBank` is the allocation-free one.

@@ -71,8 +71,8 @@ class DMPParams:
     p_init: float = 1.0
     p_min: float = 1e-4
     p_max: float | None = None
-    integrator: Integrator = "euler"
-    learning_error: LearningError = "local"
+    integrator: Integrator | str = "euler"
+    learning_error: LearningError | str = "local"
 
     def __post_init__(self) -> None:
         set_ = object.__setattr__

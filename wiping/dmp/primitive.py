@@ -53,6 +53,7 @@ from wiping.errors import ConfigError, StateFileError
 
 FloatArray = NDArray[np.float64]
 _F64 = np.dtype(np.float64)
+_INF = math.inf
 Mode = Literal["learn", "adapt", "repeat"]
 FitMethod = Literal["lwr", "ls"]
 
@@ -309,17 +310,17 @@ class PeriodicDMP:
             y after the step: a read-only view of the live state (valid until the next
             step; copy it to keep it).
         """
-        if not 0.0 < dt < math.inf:
+        if not 0.0 < dt < _INF:
             check_positive("dt", dt)
         src = self._phase_source
-        tau = src.omega * dt
+        tau = src._omega * dt  # the source's fields, read directly on the hot path
         if tau != self._tau:
             self._set_tau(tau)
         # (3)–(4): u' = [Σ Γ w per DOF, Σ Γ] in one product; f = r u'/Σ Γ. The step is
         # [y, z] ← S [y, z, f + αz βz g + d] = Ss [y, z, u'] + S[:, 2] ⊗ (αz βz g + d), with
         # Ss = S whose input column is scaled by r / Σ Γ (two scalar writes).
         u = self._u
-        np.dot(self._wa, self._bank.evaluate(src.phase), out=u)
+        np.dot(self._wa, self._bank.evaluate(src._phase), out=u)
         scale = self._r / u.item(self._n)
         ss, sm = self._Ss, self._S
         ss[0, 2] = sm.item(0, 2) * scale
@@ -379,8 +380,8 @@ class PeriodicDMP:
         else:
             r2_[:] = check_vector("yd_ref", yd_ref, self._n)
         src = self._phase_source
-        if src.omega != self._coef_omega:
-            self._set_coef(src.omega)
+        if src._omega != self._coef_omega:
+            self._set_coef(src._omega)
         t = self._t
         # (6) divided by r: (ÿ/Ω² + αβ y + α ẏ/Ω − αβ g) / r
         np.dot(self._coef, self._ref, out=t)
@@ -390,7 +391,7 @@ class PeriodicDMP:
         sel = self._learn_sel
         if not sel.any:
             return
-        phase = src.phase
+        phase = src._phase
         bank = self._bank
         bank.evaluate(phase)
         gm = sel.tiled(bank.gamma_row, phase)
