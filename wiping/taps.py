@@ -39,10 +39,13 @@ class RerunTap(Tap):
     def __init__(self, mode: str, run_name: str, path: Path | None, serve_url: str | None = None):
         self.mode, self.run_name, self.path, self.serve_url = mode, run_name, path, serve_url
         self.recorder: Any = None
+        self._next_t = -1.0
         self.seconds = 0.0
         """Wall time spent in this tap (s), to report what recording costs."""
 
     def tick(self, cell: WipingCell, t: float) -> None:
+        if t < self._next_t:  # between display frames: nothing to do
+            return
         t0 = time.perf_counter()
         if self.recorder is None:
             from wiping.viz.rerun_log import RerunRecorder
@@ -52,13 +55,14 @@ class RerunTap(Tap):
                 kwargs["serve_url"] = self.serve_url
             self.recorder = RerunRecorder(
                 cell.model,
-                f"wiping/{self.run_name}",
+                "wiping",
                 self.mode,
                 recording_id=self.run_name,
                 **kwargs,
             )
             self.recorder.log_static()
         rec = self.recorder
+        self._next_t = t + 1.0 / rec.params.rate_hz - 1e-9
         rec.record_frame(t, cell.data)
         rec.record_force_arrow(t, cell.tool_tip_pos(), cell.true_contact_force_world())
         self.seconds += time.perf_counter() - t0
