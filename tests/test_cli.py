@@ -61,6 +61,8 @@ def test_run_writes_metrics_series_and_figures(tmp_path: Path) -> None:
     for key in ("t", "phase", "period", "tool_pos", "target", "force_meas", "force_true"):
         assert key in series
     assert series["t"].shape[0] == 2 * 500
+    assert series["weights"].shape == (3, 3, 25)  # start of adaptation + end of each period
+    assert list(series["weights_period"]) == [0, 1, 2]
     assert (tmp_path / "direct_height_force.png").stat().st_size > 10_000
     assert (tmp_path / "direct_force_reference.png").exists()
 
@@ -177,3 +179,16 @@ def test_interrupted_run_leaves_no_metrics_file(
     assert code == 130
     assert old.read_text() == '{"old": true}\n'
     assert sorted(p.name for p in tmp_path.iterdir()) == ["metrics.json"]
+
+
+def test_video_renders_a_run_to_mp4(tmp_path: Path) -> None:
+    av = pytest.importorskip("av")
+    video = tmp_path / "run.mp4"
+    args = ["run", "sinusoidal_force", "--set", "task.periods=1", "--quiet", "--no-figures"]
+    out = wiping(*args, "--out", str(tmp_path), "--video", str(video))
+    assert out.returncode == 0, out.stderr
+    with av.open(str(video)) as container:
+        stream = container.streams.video[0]
+        assert stream.codec_context.name == "h264"
+        frames = sum(1 for _ in container.decode(stream))
+    assert frames == pytest.approx(2.0 * 30, abs=2)  # the recorded period, at 30 frames/s

@@ -189,6 +189,11 @@ class _Recorder:
         return {k: v[: self.n].copy() for k, v in self.data.items()}
 
 
+WEIGHT_SERIES = ("weights", "P", "weights_period")
+"""Per-period snapshots (end of each period): DMP weights and P, shape (K, n_dofs, N), and
+the period they close (K,); the first one (period 0) is the state adaptation starts from."""
+
+
 def _smoothstep(s: float) -> float:
     s = min(max(s, 0.0), 1.0)
     return s * s * (3.0 - 2.0 * s)
@@ -270,6 +275,7 @@ def run_method(
             range(tutor.markers.first_period, tutor.markers.last_period + 1)
         )
 
+    snapshots: list[tuple[int, np.ndarray, np.ndarray]] = []
     e_vec = np.zeros(3)
     coupling = np.zeros(3)
     y_ref = np.zeros(3)
@@ -337,6 +343,7 @@ def run_method(
                     for law in laws:
                         P[law.dof] = params.p_init
                     dmp.set_weights(np.array(dmp.weights), P)
+                    snapshots.append((0, np.array(dmp.weights), np.array(dmp.P)))
                     for law in laws:
                         dmp.set_mode([law.dof], law.mode)
                         law.start(float(dmp.y[law.dof]), omega, d.alpha_z, d.beta_z)
@@ -389,6 +396,8 @@ def run_method(
             if has_markers and obs.markers is not None:
                 r["marker_dist"][i] = float(np.min(np.linalg.norm(obs.markers - tp, axis=1)))
             rec.n += 1
+            if (tick + 1) % ticks_per_period == 0 and not in_demo:
+                snapshots.append((period, np.array(dmp.weights), np.array(dmp.P)))
             if on_tick is not None:
                 on_tick(cell, t)
             if progress is not None and tick % report_every == 0:
@@ -399,6 +408,10 @@ def run_method(
     if progress is not None:
         progress(1.0)
     result.series = rec.trimmed()
+    if snapshots:
+        result.series["weights_period"] = np.array([k for k, _, _ in snapshots], dtype=np.int64)
+        result.series["weights"] = np.stack([w for _, w, _ in snapshots])
+        result.series["P"] = np.stack([p for _, _, p in snapshots])
     result.metrics = compute_metrics(scenario, result)
     return result
 

@@ -309,3 +309,15 @@ class Scenario:
             check_choice("methods", m, METHODS)
         if len(set(self.methods)) != len(self.methods):
             raise ConfigError(f"methods must not repeat a method, got {self.methods}")
+        task_dt = 1.0 / self.control.task_hz
+        if self.task.period_s < 10 * task_dt:
+            raise ConfigError(
+                f"task.period_s must be at least 10 task steps (10 / control.task_hz = "
+                f"{10 * task_dt:g} s), got {self.task.period_s:g}"
+            )
+        ticks = self.task.period_s * self.control.task_hz
+        if abs(ticks - round(ticks)) > 1e-6 * ticks:
+            raise ConfigError(
+                f"task.period_s must be a whole number of task steps (1 / control.task_hz = "
+                f"{task_dt:g} s), got {self.task.period_s:g}"
+            )
