@@ -47,7 +47,7 @@ from wiping.errors import DivergenceError
 from wiping.scenario import Scenario
 from wiping.scene.builder import SceneParams
 from wiping.scene.surface import SurfaceParams, surface_height
-from wiping.tutor import MarkerHold, Push, Tutor
+from wiping.tutor import MarkerHold, Tutor
 
 SETTLE_S = 1.5
 """Duration of the settle stage (s): ramp to the start pose, then hold."""
@@ -119,9 +119,7 @@ def make_coaching_law(scenario: Scenario) -> AdaptationLaw | None:
 def make_tutor(scenario: Scenario, surface_z: float) -> Tutor:
     """The simulated tutor of a scenario (marker heights relative to the surface if asked)."""
     c = scenario.coaching
-    pushes = tuple(
-        Push(p.period, p.phase_rad, p.peak_n, p.duration_s, p.direction) for p in c.pushes
-    )
+    pushes = tuple(c.pushes)
     hold = None
     if c.marker is not None:
         m = c.marker

@@ -23,6 +23,7 @@ from wiping._validation import (
     check_range,
 )
 from wiping.errors import ConfigError
+from wiping.tutor import Push
 
 ROBOTS = ("iiwa14", "lwr4")
 METHODS = ("velocity_resolved", "direct", "diff")
@@ -234,23 +235,6 @@ class GainsSection:
 
 
 @dataclass(frozen=True)
-class PushSection:
-    """A tutor's push (see :class:`wiping.tutor.Push`)."""
-
-    period: int = 1
-    phase_rad: float = math.pi / 2
-    peak_n: float = 12.0
-    duration_s: float = 0.3
-    direction: tuple[float, float, float] = (1.0, 0.0, 0.0)
-
-    def __post_init__(self) -> None:
-        check_int("period", self.period, 1)
-        check_range("phase_rad", self.phase_rad, 0.0, 2 * math.pi, hi_open=True)
-        check_range("peak_n", self.peak_n, 0.0, 100.0)
-        check_range("duration_s", self.duration_s, 0.0, 10.0, lo_open=True)
-
-
-@dataclass(frozen=True)
 class MarkerSection:
     """A pointing hand held near the path (see :class:`wiping.tutor.MarkerHold`)."""
 
@@ -269,10 +253,11 @@ class MarkerSection:
 
 @dataclass(frozen=True)
 class CoachingSection:
-    """Coaching of the x DOF: by force (the tutor pushes) or by gesture (markers)."""
+    """Coaching of the x DOF: by force (the tutor's pushes, :class:`wiping.tutor.Push`) or by
+    gesture (a hand held near the path, :class:`MarkerSection`)."""
 
     mode: Literal["none", "force", "gesture"] = "none"
-    pushes: list[PushSection] = field(default_factory=list)
+    pushes: list[Push] = field(default_factory=list)
     marker: MarkerSection | None = None
 
     def __post_init__(self) -> None:
