@@ -103,3 +103,28 @@ def test_state_variable_filter_tracks_a_sine_with_its_derivatives() -> None:
 def test_bad_gains(make, message) -> None:  # type: ignore[no-untyped-def]
     with pytest.raises(ConfigError, match=message):
         make()
+
+
+@pytest.mark.parametrize("cutoff_hz", [8.0, 40.0, 100.0, 1000.0])
+def test_state_variable_filter_is_stable_at_any_cutoff(cutoff_hz: float) -> None:
+    f = StateVariableFilter(cutoff_hz=cutoff_hz)
+    f.reset(0.0)
+    for _ in range(2000):  # a step, sampled at the 250 Hz task rate
+        f.update(1.0, 0.004)
+    assert f.value == pytest.approx(1.0, abs=1e-9)
+    assert f.rate == pytest.approx(0.0, abs=1e-6)
+
+
+def test_state_variable_filter_matches_fine_euler_integration() -> None:
+    coarse = StateVariableFilter(cutoff_hz=8.0)
+    w = 2 * math.pi * 8.0
+    x = v = 0.0
+    for i in range(250):
+        u = math.sin(2 * math.pi * 0.5 * i * 0.004)
+        coarse.update(u, 0.004)
+        for _ in range(400):  # reference: Euler at 1e-5 s
+            a = w * w * (u - x) - 2 * w * v
+            v += 1e-5 * a
+            x += 1e-5 * v
+    assert coarse.value == pytest.approx(x, abs=1e-4)
+    assert coarse.rate == pytest.approx(v, abs=1e-3)

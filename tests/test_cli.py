@@ -192,3 +192,15 @@ def test_video_renders_a_run_to_mp4(tmp_path: Path) -> None:
         assert stream.codec_context.name == "h264"
         frames = sum(1 for _ in container.decode(stream))
     assert frames == pytest.approx(2.0 * 30, abs=2)  # the recorded period, at 30 frames/s
+
+
+def test_an_output_directory_that_cannot_be_made_is_one_line(tmp_path: Path) -> None:
+    blocker = tmp_path / "file"
+    blocker.write_text("not a directory")
+    line = one_line_error(wiping("run", "flat_acquire", *SHORT, "--out", str(blocker / "x")))
+    assert str(blocker) in line
+
+
+def test_task_rate_must_divide_the_physics_rate() -> None:
+    line = one_line_error(wiping("run", "flat_acquire", "--set", "control.task_hz=300"))
+    assert "control.task_hz must divide physics_hz (1000) into a whole number" in line

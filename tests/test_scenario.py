@@ -51,3 +51,9 @@ def test_methods_are_checked() -> None:
     with pytest.raises(ConfigError, match=r"^methods must not repeat a method"):
         Scenario(methods=["diff", "diff"])
     assert dataclasses.replace(Scenario(), robot="lwr4").robot == "lwr4"
+
+
+def test_load_scenario_takes_a_bundled_name() -> None:
+    assert wiping.load_scenario("tilted_compare").surface.tilt_deg == 5.0
+    with pytest.raises(ConfigError, match=r"^unknown scenario 'tilted'; available: "):
+        wiping.load_scenario("tilted")

@@ -1,19 +1,24 @@
 """wiping: force-adaptive periodic movement primitives for a simulated KUKA arm wiping a table."""
 
-from typing import Any
-
 from wiping.errors import ConfigError, DivergenceError, ModelError, StateFileError, WipingError
 
 __version__ = "0.1.0"
 
 
-def __getattr__(name: str) -> Any:
-    # ``wiping.run`` and ``wiping.load_scenario`` without importing MuJoCo at ``import wiping``
-    if name in ("run", "load_scenario"):
+_LAZY = ("run", "load_scenario", "write_outputs", "format_table")
+"""Names from :mod:`wiping.experiment`, imported on first use (``import wiping`` stays light)."""
+
+
+def __getattr__(name: str) -> object:
+    if name in _LAZY:
         from wiping import experiment
 
         return getattr(experiment, name)
     raise AttributeError(f"module 'wiping' has no attribute {name!r}")
+
+
+def __dir__() -> list[str]:
+    return sorted([*globals(), *_LAZY])
 
 
 __all__ = [
@@ -23,6 +28,8 @@ __all__ = [
     "StateFileError",
     "WipingError",
     "__version__",
+    "format_table",
     "load_scenario",
     "run",
+    "write_outputs",
 ]

@@ -356,8 +356,8 @@ class WipingCell:
         f = self._raw_force
         if not float(f @ f) <= self._force_limit_sq:
             raise DivergenceError(
-                f"measured contact force {math.sqrt(float(f @ f)):.1f} N exceeds force_limit_n = "
-                f"{self.config.force_limit_n:g} N at t = {d.time:.3f} s"
+                f"measured contact force {math.sqrt(float(f @ f)):.1f} N exceeds the safety "
+                f"limit of {self.config.force_limit_n:g} N at t = {d.time:.3f} s"
             )
 
     # -- external inputs ---------------------------------------------------------------------

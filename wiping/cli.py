@@ -1,4 +1,4 @@
-"""The ``wiping`` command: ``list``, ``run`` and ``bench``.
+"""The ``wiping`` command: ``list``, ``run``, ``sweep`` and ``bench``.
 
 Exit codes: 0 success, 1 a run diverged (the other runs still complete), 2 bad input
 (one line on stderr, no traceback).
@@ -14,32 +14,7 @@ from collections.abc import Sequence
 from pathlib import Path
 
 from wiping.errors import ConfigError, WipingError
-
-SCENARIO_DIR = Path(
-    os.environ.get("WIPING_SCENARIOS", Path(__file__).resolve().parents[1] / "scenarios")
-)
-"""Where bundled scenarios live: the repository's ``scenarios/`` (or ``$WIPING_SCENARIOS``)."""
-
-
-def bundled_scenarios() -> dict[str, Path]:
-    """Name → path of every bundled scenario TOML."""
-    if not SCENARIO_DIR.is_dir():
-        return {}
-    return {p.stem: p for p in sorted(SCENARIO_DIR.glob("*.toml"))}
-
-
-def resolve_scenario(arg: str) -> Path:
-    """A bundled name or a TOML path; an unknown name lists the available ones."""
-    bundled = bundled_scenarios()
-    if arg in bundled:
-        return bundled[arg]
-    p = Path(arg)
-    if p.suffix == ".toml" or p.exists():
-        if not p.exists():
-            raise ConfigError(f"scenario file not found: {p}")
-        return p
-    names = ", ".join(bundled) or "(none found)"
-    raise ConfigError(f"unknown scenario {arg!r}; available: {names}")
+from wiping.scenario import bundled_scenarios, resolve_scenario
 
 
 def _parser() -> argparse.ArgumentParser:
@@ -128,6 +103,10 @@ def main(argv: Sequence[str] | None = None) -> int:
         return cmd_run(args)
     except WipingError as exc:
         print(f"wiping: error: {exc}", file=sys.stderr)
+        return 2
+    except OSError as exc:  # e.g. --out that cannot be created or written
+        where = f": {exc.filename}" if exc.filename else ""
+        print(f"wiping: error: {exc.strerror or exc}{where}", file=sys.stderr)
         return 2
     except KeyboardInterrupt:
         print("wiping: interrupted", file=sys.stderr)

@@ -20,15 +20,16 @@ import numpy as np
 from wiping.atomic import atomic_save_npz, dump_json
 from wiping.config_io import apply_overrides, from_mapping, load_toml, to_mapping
 from wiping.runner import RunResult, run_method
-from wiping.scenario import Scenario
+from wiping.scenario import Scenario, resolve_scenario
 
 if TYPE_CHECKING:
     from wiping.cell import WipingCell
 
 
 def load_scenario(path: str | Path, sets: Sequence[str] = ()) -> Scenario:
-    """Read a scenario TOML, apply ``--set KEY=VALUE`` overrides, validate."""
-    data = load_toml(path)
+    """Read a scenario (a bundled name such as ``"flat_acquire"`` or a TOML path), apply
+    ``--set``-style ``KEY=VALUE`` overrides, validate."""
+    data = load_toml(resolve_scenario(path))
     data = apply_overrides(data, sets, Scenario)
     return from_mapping(Scenario, data)
 
@@ -178,8 +179,8 @@ def run_cli(
         if rerun is not None:
             print(f"rerun: {rerun_seconds:.2f} s spent recording")
         print(f"outputs in {out}")
-    if rerun == "serve" and serve_url is not None and not quiet:
-        print(f"rerun: serving at {serve_url}; press Ctrl-C to stop")
+    if rerun == "serve" and serve_url is not None:
+        print(f"rerun: serving at {serve_url}; press Ctrl-C to stop", file=sys.stderr)
         try:
             while True:
                 time.sleep(3600)

@@ -58,7 +58,8 @@ def fig_force_vs_x(run: RunResult) -> Figure:
     ax.plot(x[xd <= 0], f[xd <= 0], ".", ms=2, label="moving −x")
     ax.axhline(float(np.median(s["force_ref"])), color="k", ls="--", label="F0")
     h = run.metrics.get("hysteresis")
-    ax.set_title(f"{run.name}: force vs x, last period (hysteresis {h:.2f} N)" if h else run.name)
+    title = f"{run.name}: force vs x, last period"
+    ax.set_title(title if h is None else f"{title} (hysteresis {h:.2f} N)")
     ax.set_xlabel("x (m)")
     ax.set_ylabel("force (N)")
     ax.legend(fontsize=8)
@@ -66,36 +67,31 @@ def fig_force_vs_x(run: RunResult) -> Figure:
 
 
 def fig_compare(runs: Mapping[str, RunResult]) -> Figure:
-    """Fig. 4: each law's z path against the surface (last period) and its RMS error per period."""
+    """Fig. 4: each law's path against the surface (last period) and its RMS error per period.
+
+    Left: the commanded depth below the surface, surface z − DMP target z, against x: the
+    DMP target lies below the table by about F0 (1/k_env + 1/K_z) (sponge and impedance
+    springs in series), so a law that has learned the slope keeps it constant.
+    """
+    from matplotlib.ticker import MaxNLocator
+
     fig, (ax1, ax2) = plt.subplots(1, 2, figsize=(11, 4), constrained_layout=True)
+    styles = {"velocity_resolved": ("-", 2.2), "direct": ("-", 1.4), "diff": ("--", 1.2)}
     for name, run in runs.items():
         s = run.series
         c = COLORS.get(run.method)
+        ls, lw = styles.get(run.method, ("-", 1.0))
         last = s["period"] == s["period"].max()
-        order = np.argsort(s["tool_pos"][last, 0])
-        ax1.plot(
-            s["tool_pos"][last, 0][order],
-            s["target"][last, 2][order] * 1000,
-            ".",
-            ms=1.5,
-            color=c,
-            label=name,
-        )
+        x = s["tool_pos"][last, 0]
+        depth = (s["surface_z"][last] - s["target"][last, 2]) * 1000
+        ax1.plot(x, depth, ls, lw=lw, color=c, label=name)
         rms = run.metrics["force_rms_per_period"]
         ax2.semilogy(np.arange(1, len(rms) + 1), np.maximum(rms, 1e-3), color=c, label=name)
-    any_run = next(iter(runs.values())).series
-    order = np.argsort(any_run["tool_pos"][:, 0])
-    ax1.plot(
-        any_run["tool_pos"][order, 0],
-        any_run["surface_z"][order] * 1000,
-        "k-",
-        lw=1,
-        label="surface",
-    )
     ax1.set_xlabel("x (m)")
-    ax1.set_ylabel("DMP z target (mm)")
-    ax1.set_title("paths in the last period")
+    ax1.set_ylabel("surface z − DMP target z (mm)")
+    ax1.set_title("commanded depth below the surface, last period")
     ax1.legend(fontsize=8)
+    ax2.xaxis.set_major_locator(MaxNLocator(integer=True))
     ax2.set_xlabel("period")
     ax2.set_ylabel("force RMS error (N)")
     ax2.set_title("force error per period")

@@ -19,7 +19,8 @@ TWO_PI = 2.0 * math.pi
 def force_rms_per_period(
     period: np.ndarray, force: np.ndarray, force_ref: np.ndarray
 ) -> list[float]:
-    """RMS of F − F0 in each adaptation period 1..K (K = last complete period)."""
+    """RMS of F − F0 in each adaptation period 1..K (K = the last period with samples; for a
+    run that stopped early the last entry covers a partial period)."""
     k_max = int(period.max()) if period.size else 0
     out: list[float] = []
     for k in range(1, k_max + 1):

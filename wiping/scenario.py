@@ -12,7 +12,9 @@ Units are SI and appear in the field names (``_m``, ``_s``, ``_n``, ``_hz``, ``_
 from __future__ import annotations
 
 import math
+import os
 from dataclasses import dataclass, field
+from pathlib import Path
 from typing import Literal
 
 from wiping._validation import (
@@ -24,6 +26,34 @@ from wiping._validation import (
 )
 from wiping.errors import ConfigError
 from wiping.tutor import Push
+
+SCENARIO_DIR = Path(
+    os.environ.get("WIPING_SCENARIOS", Path(__file__).resolve().parents[1] / "scenarios")
+)
+"""Where bundled scenarios live: the repository's ``scenarios/`` (or ``$WIPING_SCENARIOS``)."""
+
+
+def bundled_scenarios() -> dict[str, Path]:
+    """Name → path of every bundled scenario TOML."""
+    if not SCENARIO_DIR.is_dir():
+        return {}
+    return {p.stem: p for p in sorted(SCENARIO_DIR.glob("*.toml"))}
+
+
+def resolve_scenario(name_or_path: str | os.PathLike[str]) -> Path:
+    """A bundled scenario name or a TOML path; an unknown name lists the available ones."""
+    arg = str(name_or_path)
+    bundled = bundled_scenarios()
+    if arg in bundled:
+        return bundled[arg]
+    p = Path(arg)
+    if p.suffix == ".toml" or p.exists():
+        if not p.exists():
+            raise ConfigError(f"scenario file not found: {p}")
+        return p
+    names = ", ".join(bundled) or "(none found)"
+    raise ConfigError(f"unknown scenario {arg!r}; available: {names}")
+
 
 ROBOTS = ("iiwa14", "lwr4")
 METHODS = ("velocity_resolved", "direct", "diff")
@@ -142,6 +172,12 @@ class ControlSection:
     def __post_init__(self) -> None:
         check_range("physics_hz", self.physics_hz, 0.0, 10000.0, lo_open=True)
         check_range("task_hz", self.task_hz, 0.0, self.physics_hz, lo_open=True)
+        ratio = self.physics_hz / self.task_hz
+        if abs(ratio - round(ratio)) > 1e-9 * ratio:
+            raise ConfigError(
+                f"task_hz must divide physics_hz ({self.physics_hz:g}) into a whole number of "
+                f"physics steps, got {self.task_hz:g}"
+            )
         for k in self.stiffness_n_per_m:
             check_range("stiffness_n_per_m", k, 0.0, 20000.0)
         check_range("rot_stiffness_nm_per_rad", self.rot_stiffness_nm_per_rad, 0.0, 2000.0)

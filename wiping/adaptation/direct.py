@@ -22,7 +22,8 @@ from wiping.adaptation.base import AdaptationLaw, LawStep, Mode, Observation
 
 @dataclass
 class Direct(AdaptationLaw):
-    """Eq. (14) (+ eq. (15) when ``kfb > 0``). ``kl`` and ``kfb`` in 1/N (DMP units per newton)."""
+    """Eq. (14) (+ eq. (15) when ``kfb > 0``). ``kl`` and ``kfb`` in m/N: e and d are in the
+    units of the forcing term f, which are those of y (eq. (1): z = ẏ/Ω is in m)."""
 
     kl: float = 0.00141
     kfb: float = 0.0
