@@ -135,7 +135,7 @@ def test_force_over_the_safety_limit_raises() -> None:
     with pytest.raises(DivergenceError) as exc:
         cell.move_to(target, 2.0)
     assert exc.value.reason.startswith("measured contact force ")
-    assert "N exceeds force_limit_n = 20 N at t = " in exc.value.reason
+    assert "N exceeds the safety limit of 20 N at t = " in exc.value.reason
 
 
 def test_non_finite_target_raises() -> None:

@@ -206,7 +206,7 @@ class DMPSection:
 
 @dataclass(frozen=True)
 class VelocityResolvedGains:
-    kp: float = 0.01
+    kp: float = 0.02
     kd: float = 0.0
 
     def __post_init__(self) -> None:
@@ -216,7 +216,7 @@ class VelocityResolvedGains:
 
 @dataclass(frozen=True)
 class DirectGains:
-    kl: float = 0.00141
+    kl: float = 0.004
     kfb: float = 0.0
 
     def __post_init__(self) -> None:
@@ -226,7 +226,7 @@ class DirectGains:
 
 @dataclass(frozen=True)
 class DiffGains:
-    kl: float = 2e-4
+    kl: float = 0.0362
     filter_hz: float = 8.0
 
     def __post_init__(self) -> None:
@@ -260,7 +260,7 @@ class GainsSection:
 
     The force-law defaults are the *fair gains* of ``wiping sweep`` (half of each law's
     largest gain without error growth over 60 periods on the 5° tilt; see
-    :mod:`wiping.sweep` and the README): kp = 0.01, kl(Direct) = 0.00141, kl(Diff) = 0.0002.
+    :mod:`wiping.sweep` and the README): kp = 0.02, kl(Direct) = 0.004, kl(Diff) = 0.0362.
     """
 
     velocity_resolved: VelocityResolvedGains = field(default_factory=VelocityResolvedGains)

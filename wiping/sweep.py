@@ -32,7 +32,7 @@ GAIN_FIELDS = {"velocity_resolved": "kp", "direct": "kl", "diff": "kl"}
 GRIDS: dict[str, list[float]] = {
     "velocity_resolved": [0.0025 * 2 ** (k / 2) for k in range(10)],
     "direct": [0.0005 * 2 ** (k / 2) for k in range(10)],
-    "diff": [0.0001 * 2 ** (k / 2) for k in range(12)],
+    "diff": [0.0001 * 2 ** (k / 2) for k in range(26)],
 }
 
 
@@ -124,6 +124,7 @@ def plot(result: dict[str, Any], path: Path) -> Path:
 
     matplotlib.use("Agg")
     import matplotlib.pyplot as plt
+    from matplotlib.ticker import NullFormatter
 
     from wiping.figures import save
 
@@ -134,6 +135,10 @@ def plot(result: dict[str, Any], path: Path) -> Path:
         for k in (10, 20, result["periods"]):
             vals = [r["rms"][k - 1] if len(r["rms"]) >= k else math.nan for r in info["runs"]]
             ax.loglog(gains, vals, "o-", ms=3, label=f"period {k}")
+        diverged = [r["gain"] for r in info["runs"] if r["status"] != "ok"]
+        if diverged:
+            ax.plot(diverged, [ax.get_ylim()[1]] * len(diverged), "rx", label="diverged")
+        ax.xaxis.set_minor_formatter(NullFormatter())
         if info["critical_gain"]:
             ax.axvspan(info["critical_gain"] * 1.01, gains[-1] * 1.2, color="red", alpha=0.07, lw=0)
         if info["fair_gain"]:

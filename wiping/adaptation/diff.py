@@ -28,7 +28,7 @@ from wiping.adaptation.filters import StateVariableFilter
 class Diff(AdaptationLaw):
     """Eq. (16). ``kl`` in m/N; ``filter_hz`` is the cutoff of the ε filter."""
 
-    kl: float = 2e-4
+    kl: float = 0.0362
     sign: float = -1.0
     filter_hz: float = 8.0
     mode: ClassVar[Mode] = "adapt"

@@ -25,7 +25,7 @@ class Direct(AdaptationLaw):
     """Eq. (14) (+ eq. (15) when ``kfb > 0``). ``kl`` and ``kfb`` in m/N: e and d are in the
     units of the forcing term f, which are those of y (eq. (1): z = ẏ/Ω is in m)."""
 
-    kl: float = 0.00141
+    kl: float = 0.004
     kfb: float = 0.0
     sign: float = -1.0
     mode: ClassVar[Mode] = "adapt"

@@ -26,7 +26,7 @@ from wiping.adaptation.filters import StateVariableFilter
 class VelocityResolved(AdaptationLaw):
     """Eqs. (10)–(13). Gains: ``kp`` in m/(N·s), ``kd`` in m/N."""
 
-    kp: float = 0.01
+    kp: float = 0.02
     kd: float = 0.0
     sign: float = -1.0
     filter_hz: float = 10.0
