@@ -49,3 +49,12 @@ def test_int_choice_vector() -> None:
     np.testing.assert_array_equal(check_vector("v", [1, 2, 3], 3), [1.0, 2.0, 3.0])
     with pytest.raises(ConfigError, match=r"^v must have 3 elements, got 2$"):
         check_vector("v", [1, 2], 3)
+
+
+def test_task_rate_divides_physics_rate() -> None:
+    from wiping._validation import check_task_rate
+
+    assert check_task_rate(250.0, 1000.0) == 4
+    msg = r"^task_hz must divide physics_hz \(1000\) into a whole number of physics steps, got 300"
+    with pytest.raises(ConfigError, match=msg):
+        check_task_rate(300.0, 1000.0)

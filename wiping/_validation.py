@@ -79,6 +79,17 @@ def check_int(name: str, value: int, lo: int, hi: int | None = None) -> int:
     return v
 
 
+def check_task_rate(task_hz: float, physics_hz: float) -> int:
+    """``task_hz`` divides ``physics_hz`` into a whole number of physics steps; returns it."""
+    ratio = physics_hz / task_hz
+    if abs(ratio - round(ratio)) > 1e-9 * ratio:
+        raise ConfigError(
+            f"task_hz must divide physics_hz ({physics_hz:g}) into a whole number of "
+            f"physics steps, got {task_hz:g} (ratio {ratio:g})"
+        )
+    return round(ratio)
+
+
 def check_choice(name: str, value: str, choices: Sequence[str]) -> str:
     """One of ``choices``."""
     if value not in choices:

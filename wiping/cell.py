@@ -47,7 +47,14 @@ from dataclasses import dataclass, field, replace
 import mujoco
 import numpy as np
 
-from wiping._validation import check_choice, check_int, check_positive, check_range, check_vector
+from wiping._validation import (
+    check_choice,
+    check_int,
+    check_positive,
+    check_range,
+    check_task_rate,
+    check_vector,
+)
 from wiping.control.ik import IKParams, TaskIK
 from wiping.control.impedance import CartesianImpedance, ImpedanceParams
 from wiping.control.sensor import FTSensor, SensorParams, pad_contact_force_world
@@ -107,12 +114,7 @@ class CellConfig:
                 )
         check_range("physics_hz", self.physics_hz, 0.0, MAX_PHYSICS_HZ, lo_open=True)
         check_range("task_hz", self.task_hz, 0.0, self.physics_hz, lo_open=True)
-        ratio = self.physics_hz / self.task_hz
-        if abs(ratio - round(ratio)) > 1e-9 * ratio:
-            raise ConfigError(
-                f"task_hz must divide physics_hz ({self.physics_hz:g}) into a whole number of "
-                f"physics steps, got {self.task_hz:g} (ratio {ratio:g})"
-            )
+        check_task_rate(self.task_hz, self.physics_hz)
         check_choice("setpoint_mode", self.setpoint_mode, SETPOINT_MODES)
         check_int("dynamics_every", self.dynamics_every, 1, 1000)
         check_positive("force_limit_n", self.force_limit_n)

@@ -23,6 +23,7 @@ from wiping._validation import (
     check_nonnegative,
     check_positive,
     check_range,
+    check_task_rate,
 )
 from wiping.errors import ConfigError
 from wiping.tutor import Push
@@ -172,12 +173,7 @@ class ControlSection:
     def __post_init__(self) -> None:
         check_range("physics_hz", self.physics_hz, 0.0, 10000.0, lo_open=True)
         check_range("task_hz", self.task_hz, 0.0, self.physics_hz, lo_open=True)
-        ratio = self.physics_hz / self.task_hz
-        if abs(ratio - round(ratio)) > 1e-9 * ratio:
-            raise ConfigError(
-                f"task_hz must divide physics_hz ({self.physics_hz:g}) into a whole number of "
-                f"physics steps, got {self.task_hz:g}"
-            )
+        check_task_rate(self.task_hz, self.physics_hz)
         for k in self.stiffness_n_per_m:
             check_range("stiffness_n_per_m", k, 0.0, 20000.0)
         check_range("rot_stiffness_nm_per_rad", self.rot_stiffness_nm_per_rad, 0.0, 2000.0)
