@@ -92,6 +92,63 @@ def cell_config(scenario: Scenario) -> CellConfig:
     )
 
 
+def start_height(scenario: Scenario, surface_z: float) -> float:
+    """Tool-tip target height at the start: above the surface, or pressing with about F0.
+
+    In contact the target lies below the surface by F0 (1/k_env + 1/K_z) (the sponge and
+    the impedance's z spring in series) plus the pad's steady contact penetration.
+    """
+    task = scenario.task
+    if task.start == "above":
+        return surface_z + task.start_height_m
+    kz = scenario.control.stiffness_n_per_m[2]
+    depth = scenario.force.reference(0.0) * (1.0 / scenario.tool.k_env_n_per_m + 1.0 / kz)
+    return surface_z - depth - CONTACT_PENETRATION_M
+
+
+def make_demonstration(scenario: Scenario) -> Demonstration:
+    """The demonstrated stroke of a scenario."""
+    task = scenario.task
+    return Demonstration(
+        period_s=task.period_s,
+        stroke_m=task.stroke_m,
+        center=(task.center_x_m, 0.0),
+        variability=task.variability,
+        seed=scenario.seed,
+    )
+
+
+def make_dmp(scenario: Scenario, demo: Demonstration, goal: np.ndarray, dt: float) -> PeriodicDMP:
+    """The 3-DOF (x, y, z) DMP at ``goal``, ready for the demonstration stage.
+
+    With ``task.demo = "batch"`` x and y are fitted to ``task.demo_periods`` periods of the
+    demonstration (sampled at ``dt``), z to a constant at ``goal[2]``, and every DOF repeats;
+    with ``"online"`` x and y are in learning mode (the runner feeds the demonstration).
+    """
+    task, d = scenario.task, scenario.dmp
+    params = DMPParams(
+        n_dofs=3,
+        n_kernels=d.n_kernels,
+        alpha_z=d.alpha_z,
+        beta_z=d.beta_z,
+        forgetting=d.forgetting,
+        p_min=d.p_min,
+        p_max=d.p_max,
+    )
+    dmp = PeriodicDMP(params, goal=goal, omega=demo.omega, y0=goal.copy())
+    if task.demo == "batch":
+        periods = max(task.demo_periods, 1)
+        t_fit = np.arange(periods * round(task.period_s / dt)) * dt
+        pos, _, _ = demo.sample(t_fit)
+        pos[:, 2] = goal[2]
+        dmp.fit_batch(t_fit, pos, n_periods=periods)
+        dmp.set_mode([0, 1, 2], "repeat")
+    else:
+        dmp.set_mode([0, 1], "learn")
+        dmp.set_mode([2], "repeat")
+    return dmp
+
+
 def make_force_law(scenario: Scenario, method: str) -> AdaptationLaw:
     """The z-DOF law of ``method`` with the scenario's gains."""
     g = scenario.gains
@@ -221,44 +278,12 @@ def run_method(
     surf = cell.surface_params
     h0 = float(surface_height(surf, cx, 0.0))
 
-    # --- start pose: above the surface, or pressing with about F0 ------------------------
-    kz = scenario.control.stiffness_n_per_m[2]
-    if task.start == "above":
-        z0 = h0 + task.start_height_m
-    else:
-        # series spring of sponge and impedance, plus the pad's steady contact penetration
-        z0 = h0 - force.reference(0.0) * (1.0 / scenario.tool.k_env_n_per_m + 1.0 / kz)
-        z0 -= CONTACT_PENETRATION_M
-
-    demo = Demonstration(
-        period_s=task.period_s,
-        stroke_m=task.stroke_m,
-        center=(cx, 0.0),
-        variability=task.variability,
-        seed=scenario.seed,
-    )
+    z0 = start_height(scenario, h0)
+    demo = make_demonstration(scenario)
     d = scenario.dmp
-    params = DMPParams(
-        n_dofs=3,
-        n_kernels=d.n_kernels,
-        alpha_z=d.alpha_z,
-        beta_z=d.beta_z,
-        forgetting=d.forgetting,
-        p_min=d.p_min,
-        p_max=d.p_max,
-    )
-    goal = np.array([cx, 0.0, z0])
-    dmp = PeriodicDMP(params, goal=goal, omega=omega, y0=goal.copy())
+    dmp = make_dmp(scenario, demo, np.array([cx, 0.0, z0]), dt)
+    params = dmp.params
     demo_ticks = task.demo_periods * ticks_per_period if task.demo == "online" else 0
-    if task.demo == "batch":
-        t_fit = np.arange(max(task.demo_periods, 1) * ticks_per_period) * dt
-        pos, _, _ = demo.sample(t_fit)
-        pos[:, 2] = z0
-        dmp.fit_batch(t_fit, pos, n_periods=max(task.demo_periods, 1))
-        dmp.set_mode([0, 1, 2], "repeat")
-    else:
-        dmp.set_mode([0, 1], "learn")
-        dmp.set_mode([2], "repeat")
 
     z_law = make_force_law(scenario, method)
     coach = make_coaching_law(scenario)
@@ -310,7 +335,7 @@ def run_method(
         for tick in range(n_ticks):
             t = tick * dt
             period = tick // ticks_per_period - task.demo_periods * (demo_ticks > 0) + 1
-            phase = dmp.phase % (2.0 * math.pi)
+            phase = dmp.phase  # wrapped to [0, 2π)
             in_demo = tick < demo_ticks
             if has_markers:
                 assert tutor.markers is not None
