@@ -2,6 +2,9 @@
 
 from __future__ import annotations
 
+import shutil
+import subprocess
+import sys
 from pathlib import Path
 
 import pytest
@@ -66,3 +69,19 @@ def test_viewer_cli_exits_cleanly_without_display(
     err = capsys.readouterr().err.strip().splitlines()
     assert len(err) == 1
     assert "--viewer needs a display" in err[0]
+
+
+@pytest.mark.skipif(
+    shutil.which("xvfb-run") is None, reason="needs Xvfb (Debian's xvfb) for a display"
+)
+def test_viewer_runs_on_a_virtual_display(tmp_path: Path) -> None:
+    # the passive viewer opens on Xvfb, the run is paced to real time and completes
+    out = subprocess.run(
+        ["xvfb-run", "-a", "-s", "-screen 0 1280x720x24", sys.executable, "-m", "wiping", "run",
+         "coaching_force", "--viewer", "--set", "task.periods=1", "--out", str(tmp_path)],
+        capture_output=True, text=True, timeout=600, cwd=ROOT,
+    )  # fmt: skip
+    assert out.returncode == 0, out.stderr
+    assert "diff" in out.stdout
+    assert (tmp_path / "metrics.json").exists()
+    assert (tmp_path / "diff_coaching_path.png").exists()

@@ -127,6 +127,8 @@ def fig_coaching_path(run: RunResult) -> Figure:
         ]
         for label, sel, c in groups:
             ax.plot(s["target"][sel, 0], s["target"][sel, 1], color=c, lw=1, label=label)
+    else:  # no tutor (e.g. a person at the viewer): the whole path
+        ax.plot(s["target"][:, 0], s["target"][:, 1], lw=1, label="path")
     ax.set_xlabel("x (m)")
     ax.set_ylabel("y (m)")
     ax.axis("equal")
