@@ -195,7 +195,13 @@ def make_tutor(scenario: Scenario, surface_z: float) -> Tutor:
 
 @dataclass
 class RunResult:
-    """One run: its time series (task rate), per-period weights and metrics."""
+    """One run: its time series (task rate), per-period weights and metrics.
+
+    ``series`` holds the :data:`SERIES_3D` and :data:`SERIES_1D` arrays and ``period``, one row
+    per task tick, plus per-period snapshots taken at the end of each period: ``weights`` and
+    ``P`` (shape (K, n_dofs, N)) and ``weights_period`` (K,), the first (period 0) being the
+    state adaptation starts from.
+    """
 
     name: str
     method: str
@@ -242,11 +248,6 @@ class _Recorder:
 
     def trimmed(self) -> dict[str, np.ndarray]:
         return {k: v[: self.n].copy() for k, v in self.data.items()}
-
-
-WEIGHT_SERIES = ("weights", "P", "weights_period")
-"""Per-period snapshots (end of each period): DMP weights and P, shape (K, n_dofs, N), and
-the period they close (K,); the first one (period 0) is the state adaptation starts from."""
 
 
 def _smoothstep(s: float) -> float:
@@ -414,9 +415,8 @@ def run_method(
             r["signal"][i] = signal
             r["error"][i] = err_z
             r["coach_error"][i] = err_x
-            tp = r["tool_pos"][i]
-            r["surface_z"][i] = surface_height(surf, tp[0], tp[1])
             if has_markers and obs.markers is not None:
+                tp = r["tool_pos"][i]
                 r["marker_dist"][i] = float(np.min(np.linalg.norm(obs.markers - tp, axis=1)))
             rec.n += 1
             if (tick + 1) % ticks_per_period == 0 and not in_demo:
@@ -431,6 +431,8 @@ def run_method(
     if progress is not None:
         progress(1.0)
     result.series = rec.trimmed()
+    tool = result.series["tool_pos"]
+    result.series["surface_z"] = np.asarray(surface_height(surf, tool[:, 0], tool[:, 1]))
     if snapshots:
         result.series["weights_period"] = np.array([k for k, _, _ in snapshots], dtype=np.int64)
         result.series["weights"] = np.stack([w for _, w, _ in snapshots])
