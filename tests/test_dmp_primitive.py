@@ -33,6 +33,14 @@ T = 2.0
 DT = 0.002
 PER = round(T / DT)  # samples per period
 CENTRE = np.array([0.55, 0.0, 0.03])
+
+
+def learning_params(**kwargs: object) -> DMPParams:
+    """DMPParams for tests of RLS itself: a P floor (1e-4) below the recursion's own fixed point
+    (1 − λ)/r², so it never bites (the package default 0.05 keeps adaptation gains alive)."""
+    return DMPParams(**{"p_min": 1e-4, **kwargs})  # type: ignore[arg-type]
+
+
 # per DOF: (harmonic, amplitude, phase); x is rescaled to a ±0.12 m stroke
 SHAPES = {
     "A": [
@@ -130,13 +138,13 @@ def run_online(
     ],
 )
 def test_online_learning_reaches_1_percent_within_5_periods(kwargs: dict[str, str]) -> None:
-    errors = run_online(DMPParams(n_dofs=3, **kwargs), periods=5)  # type: ignore[arg-type]
+    errors = run_online(learning_params(**kwargs), periods=5)  # type: ignore[arg-type]
     assert np.all(errors[-1] <= 0.01), errors[-1]
     assert np.all(errors[-1] < errors[0])
 
 
 def _batch_error(method: str, integrator: str = "euler") -> np.ndarray:
-    dmp = PeriodicDMP(DMPParams(n_dofs=3, integrator=integrator), goal=CENTRE, omega=2.0)
+    dmp = PeriodicDMP(learning_params(integrator=integrator), goal=CENTRE, omega=2.0)
     t = np.arange(PER) * DT
     fit = dmp.fit_batch(t, demo(t)[0], method=method)
     assert fit.omega == pytest.approx(OMEGA) and fit.period == pytest.approx(T)
@@ -182,7 +190,7 @@ def test_lambda_one_online_equals_batch_weighted_least_squares() -> None:
     "the batch solution" it equals exactly is that ridge-regularised WLS (batch_rls); the
     prior's share 1/(P0 Σk Γik) is 0.4 % here, so plain LWR differs at that level.
     """
-    params = DMPParams(n_dofs=3, forgetting=1.0, r=0.8)
+    params = learning_params(forgetting=1.0, r=0.8)
     dmp = PeriodicDMP(params, goal=CENTRE, omega=OMEGA)
     t = np.arange(5 * PER) * DT
     y, yd, ydd = demo(t)
@@ -209,8 +217,7 @@ def test_lambda_one_online_equals_batch_weighted_least_squares() -> None:
 def test_property_online_equals_batch_through_the_dmp(
     n_kernels: int, lam: float, r: float, omega: float, n_steps: int, learning_error: str
 ) -> None:
-    params = DMPParams(
-        n_dofs=2,
+    params = learning_params(
         n_kernels=n_kernels,
         forgetting=lam,
         r=r,
@@ -249,7 +256,7 @@ def test_property_online_equals_batch_through_the_dmp(
 def test_relearning_after_a_shape_change(kwargs: dict[str, str]) -> None:
     """λ = 0.999 (memory ≈ one period): below 2 % within 5 periods of the change."""
     errors = run_online(
-        DMPParams(n_dofs=3, forgetting=0.999, **kwargs),  # type: ignore[arg-type]
+        learning_params(forgetting=0.999, **kwargs),  # type: ignore[arg-type]
         periods=10,
         change_at_period=5,
     )
@@ -259,7 +266,7 @@ def test_relearning_after_a_shape_change(kwargs: dict[str, str]) -> None:
 
 # -------------------------------------------------------------------------- periodicity
 def test_frozen_output_is_periodic_after_learning() -> None:
-    dmp = PeriodicDMP(DMPParams(n_dofs=3), goal=CENTRE, omega=OMEGA)
+    dmp = PeriodicDMP(learning_params(), goal=CENTRE, omega=OMEGA)
     t = np.arange(3 * PER) * DT
     _learn_and_record(dmp, t, *demo(t))
     dmp.set_mode([0, 1, 2], "repeat")
@@ -289,8 +296,7 @@ def test_property_frozen_output_is_periodic(
     seed: int,
 ) -> None:
     rng = np.random.default_rng(seed)
-    params = DMPParams(
-        n_dofs=n_dofs,
+    params = learning_params(
         n_kernels=n_kernels,
         width_factor=width_factor,
         integrator=integrator,
@@ -331,11 +337,11 @@ def test_save_load_continue_is_bit_identical(tmp_path: Path, suffix: str, kind: 
     def make() -> PeriodicDMP:
         if kind == "afo":
             src = AdaptiveFrequencyOscillator(2.5, AFOParams(input_scale=0.12))
-            return PeriodicDMP(DMPParams(n_dofs=3), CENTRE, 2.5, phase_source=src)
+            return PeriodicDMP(learning_params(), CENTRE, 2.5, phase_source=src)
         if kind == "exact-global":
-            p = DMPParams(n_dofs=3, integrator="exact", learning_error="global", r=1.3)
+            p = learning_params(integrator="exact", learning_error="global", r=1.3)
             return PeriodicDMP(p, CENTRE, OMEGA, phase=0.4)
-        return PeriodicDMP(DMPParams(n_dofs=3, forgetting=0.999), CENTRE, OMEGA)
+        return PeriodicDMP(learning_params(forgetting=0.999), CENTRE, OMEGA)
 
     afo = kind == "afo"
     ref = make()
@@ -359,7 +365,7 @@ def test_save_load_continue_is_bit_identical(tmp_path: Path, suffix: str, kind: 
 
 
 def test_load_rejects_other_shapes(tmp_path: Path) -> None:
-    dmp = PeriodicDMP(DMPParams(n_dofs=2), [0.0, 0.0], OMEGA)
+    dmp = PeriodicDMP(learning_params(), [0.0, 0.0], OMEGA)
     path = tmp_path / "s.json"
     dmp.save(path)
     text = path.read_text().replace('"n_kernels": 25', '"n_kernels": 26')
@@ -370,7 +376,7 @@ def test_load_rejects_other_shapes(tmp_path: Path) -> None:
 
 # ---------------------------------------------------------------------------- modes
 def test_modes_route_the_updates() -> None:
-    dmp = PeriodicDMP(DMPParams(n_dofs=3), np.zeros(3), OMEGA)
+    dmp = PeriodicDMP(learning_params(), np.zeros(3), OMEGA)
     assert dmp.modes == ("learn", "learn", "learn")
     dmp.set_mode([1], "adapt")
     dmp.set_mode(2, "repeat")
@@ -390,7 +396,7 @@ def test_modes_route_the_updates() -> None:
 
 
 def test_update_from_error_is_eq_7_8_with_one_error_for_all_kernels() -> None:
-    params = DMPParams(n_dofs=2, r=2.0, forgetting=0.99, p_max=10.0)
+    params = learning_params(r=2.0, forgetting=0.99, p_max=10.0)
     dmp = PeriodicDMP(params, np.zeros(2), OMEGA, phase=0.7)
     dmp.set_mode([0, 1], "adapt")
     g = dmp.activations()
@@ -403,7 +409,7 @@ def test_update_from_error_is_eq_7_8_with_one_error_for_all_kernels() -> None:
 # ------------------------------------------------------------------ dynamics details
 def test_coupling_term_enters_inside_omega() -> None:
     """A constant d in eq. (15) moves the equilibrium by d / (αz βz)."""
-    dmp = PeriodicDMP(DMPParams(n_dofs=2), [0.0, 1.0], OMEGA)
+    dmp = PeriodicDMP(learning_params(), [0.0, 1.0], OMEGA)
     dmp.set_mode([0, 1], "repeat")
     for _ in range(3000):
         dmp.step(DT, coupling=np.array([1.6, -3.2]))
@@ -412,7 +418,7 @@ def test_coupling_term_enters_inside_omega() -> None:
 
 
 def test_state_accessors() -> None:
-    dmp = PeriodicDMP(DMPParams(n_dofs=2, r=2.0), [0.1, 0.2], OMEGA, y0=[0.3, 0.4], phase=1.0)
+    dmp = PeriodicDMP(learning_params(r=2.0), [0.1, 0.2], OMEGA, y0=[0.3, 0.4], phase=1.0)
     np.testing.assert_array_equal(dmp.y, [0.3, 0.4])
     assert dmp.phase == 1.0 and dmp.period_index == 0 and dmp.omega == OMEGA
     assert dmp.amplitude == 2.0
@@ -433,7 +439,7 @@ def test_state_accessors() -> None:
 
 
 def test_hot_path_allocates_nothing() -> None:
-    dmp = PeriodicDMP(DMPParams(n_dofs=3), CENTRE, OMEGA)
+    dmp = PeriodicDMP(learning_params(), CENTRE, OMEGA)
     dmp.set_mode(2, "adapt")
     y, yd, ydd = (np.ascontiguousarray(a[0]) for a in demo(np.zeros(1)))
     e = np.array([0.0, 0.0, 0.1])
@@ -472,7 +478,7 @@ def test_learns_a_demonstration_of_unknown_period_with_the_oscillator() -> None:
         2 * math.pi * 0.4,
         AFOParams(coupling=5.0, learning_rate=0.5, n_harmonics=4, input_scale=0.12),
     )
-    params = DMPParams(n_dofs=3, learning_error="global")
+    params = learning_params(learning_error="global")
     dmp = PeriodicDMP(params, CENTRE, None, phase_source=afo)
     n = round(40.0 / DT)
     t = np.arange(n + 1) * DT
@@ -488,13 +494,13 @@ def test_learns_a_demonstration_of_unknown_period_with_the_oscillator() -> None:
 
 # --------------------------------------------------------------------------- errors
 def test_bad_inputs_raise_config_errors() -> None:
-    p = DMPParams(n_dofs=3)
+    p = learning_params()
     with pytest.raises(ConfigError, match=r"^omega must be > 0, got 0$"):
         PeriodicDMP(p, CENTRE, 0.0)
     with pytest.raises(ConfigError, match=r"^omega must be > 0, got -1$"):
         PeriodicDMP(p, CENTRE, -1.0)
-    with pytest.raises(ConfigError, match=r"^goal must have 3 elements, got 2$"):
-        PeriodicDMP(p, [0.0, 0.0], OMEGA)
+    with pytest.raises(ConfigError, match=r"^goal must be a vector of at least one number"):
+        PeriodicDMP(p, [], OMEGA)
     with pytest.raises(ConfigError, match=r"^y0 must have 3 elements, got 4$"):
         PeriodicDMP(p, CENTRE, OMEGA, y0=np.zeros(4))
     with pytest.raises(ConfigError, match=r"^params must be a DMPParams, got dict$"):

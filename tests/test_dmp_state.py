@@ -22,7 +22,7 @@ from wiping.dmp import (
 
 
 def _state(n_dofs: int = 3, n_kernels: int = 25) -> DMPState:
-    params = DMPParams(n_dofs=n_dofs, n_kernels=n_kernels, integrator="exact")
+    params = DMPParams(n_kernels=n_kernels, integrator="exact")
     dmp = PeriodicDMP(
         params,
         goal=np.arange(n_dofs) * 0.1,
@@ -59,13 +59,26 @@ def test_round_trip_is_exact(tmp_path: Path, suffix: str) -> None:
 
 @pytest.mark.parametrize("suffix", [".npz", ".json"])
 def test_other_schema_version(tmp_path: Path, suffix: str) -> None:
-    path = write_state(dataclasses.replace(_state(), schema_version=2), tmp_path / f"s{suffix}")
+    path = write_state(dataclasses.replace(_state(), schema_version=3), tmp_path / f"s{suffix}")
     with pytest.raises(StateFileError) as info:
         read_state(path)
     assert str(info.value) == (
-        f"DMP state file {path}: schema_version 2 is not supported "
-        f"(this version of wiping reads schema_version {SCHEMA_VERSION})"
+        f"DMP state file {path}: schema_version 3 is not supported "
+        f"(this version of wiping reads schema_version 1, {SCHEMA_VERSION})"
     )
+
+
+@pytest.mark.parametrize("suffix", [".npz", ".json"])
+def test_version_1_files_are_read(tmp_path: Path, suffix: str) -> None:
+    """Version 1 carried ``n_dofs`` among the params; it is the goal's length now."""
+    state = _state()
+    path = write_state(dataclasses.replace(state, schema_version=1), tmp_path / f"s{suffix}")
+    text = path.read_text() if suffix == ".json" else None
+    if text is not None:  # add the old key as version 1 wrote it
+        path.write_text(text.replace('"params": {', '"params": {"n_dofs": 3, ', 1))
+    back = read_state(path)
+    assert back.n_dofs == 3
+    np.testing.assert_array_equal(back.weights, state.weights)
 
 
 @pytest.mark.parametrize("suffix", [".npz", ".json"])
@@ -109,7 +122,7 @@ def test_broken_files(tmp_path: Path) -> None:
     with pytest.raises(StateFileError) as info:
         read_state(text)
     assert str(info.value) == (
-        f"DMP state file {text}: invalid params: n_kernels must be >= 2, got 1"
+        f"DMP state file {text}: invalid params: n_kernels must be in [2, 500], got 1"
     )
     d = _state().to_dict()
     d["modes"][1] = "frozen"
@@ -135,5 +148,5 @@ def test_write_is_atomic(tmp_path: Path) -> None:
     path = tmp_path / "sub" / "s.npz"
     write_state(_state(), path)
     write_state(_state(2, 5), path)  # replaced in one move
-    assert read_state(path).params.n_dofs == 2
+    assert read_state(path).n_dofs == 2
     assert sorted(p.name for p in path.parent.iterdir()) == ["s.npz"]

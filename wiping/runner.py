@@ -127,7 +127,6 @@ def make_dmp(scenario: Scenario, demo: Demonstration, goal: np.ndarray, dt: floa
     """
     task, d = scenario.task, scenario.dmp
     params = DMPParams(
-        n_dofs=3,
         n_kernels=d.n_kernels,
         alpha_z=d.alpha_z,
         beta_z=d.beta_z,

@@ -49,7 +49,7 @@ def _median_us(fn: Callable[[], object], batch: int, repeats: int, warmup: int) 
 
 def _ours(batch: int, repeats: int, warmup: int) -> dict[str, float]:
     omega = 2.0 * math.pi / PERIOD
-    params = DMPParams(n_dofs=N_DOFS, n_kernels=N_KERNELS)
+    params = DMPParams(n_kernels=N_KERNELS)
     dmp = PeriodicDMP(params, goal=np.zeros(N_DOFS), omega=omega)
     y_ref = np.array([0.12, 0.05, 0.01])
     yd_ref = np.array([0.3, -0.1, 0.02])

@@ -1,7 +1,8 @@
-"""Configuration of a periodic DMP (eqs. (1)–(9) of ``PAPER.md``).
+"""Configuration of a periodic DMP, eqs. (1)–(9) (see ``docs/method.md``).
 
 All DOFs of one :class:`~wiping.dmp.primitive.PeriodicDMP` share these numbers and one
-phase φ. The transformation system, for every DOF, is::
+phase φ; the number of DOFs is that of the DMP's goal vector. The transformation system,
+for every DOF, is::
 
     (1)  dz/dt = Ω ( αz ( βz (g − y) − z ) + f(φ) )
     (2)  dy/dt = Ω z
@@ -22,7 +23,6 @@ from wiping._validation import (
     check_choice,
     check_finite,
     check_int,
-    check_positive,
     check_range,
 )
 from wiping.errors import ConfigError
@@ -38,19 +38,26 @@ LEARNING_ERRORS: tuple[str, ...] = ("local", "global")
 class DMPParams:
     """Parameters of an n-DOF periodic DMP; validated on construction.
 
+    This is also the ``dmp`` section of a scenario: every default and range here is the
+    scenario's.
+
     Attributes:
-        n_dofs: number of degrees of freedom (>= 1), all driven by one phase.
-        n_kernels: N, the number of von Mises kernels (>= 2), centres ci = 2π(i−1)/N.
-        alpha_z: αz > 0 of eq. (1).
-        beta_z: βz > 0 of eq. (1); ``None`` gives αz/4 (critical damping).
-        width_factor: hi = width_factor · N for every kernel, eq. (4) (group's default 2.5).
-        r: amplitude r > 0 of eq. (3); the DMP's initial :attr:`PeriodicDMP.amplitude`.
+        n_kernels: N, in [2, 500], the number of von Mises kernels (>= 2), centres ci = 2π(i−1)/N.
+        alpha_z: αz of eq. (1), in (0, 1000].
+        beta_z: βz of eq. (1), in (0, 1000]; ``None`` gives αz/4 (critical damping).
+        width_factor: hi = width_factor · N for every kernel, eq. (4), in (0, 100] (the
+            group's default 2.5).
+        r: amplitude r of eq. (3), in (0, 1000]; the DMP's initial
+            :attr:`PeriodicDMP.amplitude`.
         forgetting: λ in (0, 1] of eq. (8). λ = 1 never forgets. Scale it with the sample
             rate: (1 − λ)·(samples per period) ≈ 0.25–0.5, e.g. 0.9995 at 500 Hz and T = 2 s.
-        p_init: Pi(0) > 0, the initial covariance of every kernel.
+        p_init: Pi(0), in (0, 1000], the initial covariance of every kernel.
         p_min: floor on P, in [0, p_init]: with λ = 1 (or long excitation) P would decay
-            towards 0 and learning/adaptation would stall; the floor keeps it alive.
-        p_max: ceiling on P, >= p_init; ``None`` gives p_init. With λ < 1 the P of a kernel
+            towards 0 and learning/adaptation would stall; the floor keeps it alive. The
+            default 0.05 lies above RLS's own fixed point (1 − λ)/r² (5e-4 at the default λ),
+            so during adaptation every kernel keeps a gain of at least 0.05: the force laws'
+            gains are tuned with it.
+        p_max: ceiling on P, in [p_init, 1e12]; ``None`` gives p_init. With λ < 1 the P of a kernel
             that is not excited grows as λ^-n (wind-up); the ceiling bounds the gain.
         integrator: ``"euler"`` (semi-implicit Euler: z first, then y with the new z) or
             ``"exact"`` (exact step of the linear system (1)–(2) with f held constant over
@@ -61,7 +68,6 @@ class DMPParams:
             smoothing bias of locally weighted regression; see :mod:`wiping.dmp.rls`).
     """
 
-    n_dofs: int
     n_kernels: int = 25
     alpha_z: float = 8.0
     beta_z: float | None = None
@@ -69,32 +75,38 @@ class DMPParams:
     r: float = 1.0
     forgetting: float = 0.9995
     p_init: float = 1.0
-    p_min: float = 1e-4
+    p_min: float = 0.05
     p_max: float | None = None
     integrator: Integrator | str = "euler"
     learning_error: LearningError | str = "local"
 
     def __post_init__(self) -> None:
         set_ = object.__setattr__
-        set_(self, "n_dofs", check_int("n_dofs", self.n_dofs, 1))
-        set_(self, "n_kernels", check_int("n_kernels", self.n_kernels, 2))
-        alpha = check_positive("alpha_z", self.alpha_z)
+        set_(self, "n_kernels", check_int("n_kernels", self.n_kernels, 2, 500))
+        alpha = check_range("alpha_z", self.alpha_z, 0.0, 1000.0, lo_open=True)
         set_(self, "alpha_z", alpha)
-        beta = alpha / 4.0 if self.beta_z is None else check_positive("beta_z", self.beta_z)
+        if self.beta_z is None:
+            beta = alpha / 4.0
+        else:
+            beta = check_range("beta_z", self.beta_z, 0.0, 1000.0, lo_open=True)
         set_(self, "beta_z", beta)
-        set_(self, "width_factor", check_positive("width_factor", self.width_factor))
-        set_(self, "r", check_positive("r", self.r))
+        set_(
+            self,
+            "width_factor",
+            check_range("width_factor", self.width_factor, 0.0, 100.0, lo_open=True),
+        )
+        set_(self, "r", check_range("r", self.r, 0.0, 1000.0, lo_open=True))
         lam = check_range("forgetting", self.forgetting, 0.0, 1.0, lo_open=True)
         set_(self, "forgetting", lam)
-        p_init = check_positive("p_init", self.p_init)
+        p_init = check_range("p_init", self.p_init, 0.0, 1000.0, lo_open=True)
         set_(self, "p_init", p_init)
         set_(self, "p_min", check_range("p_min", self.p_min, 0.0, p_init))
         if self.p_max is None:
             p_max = p_init
         else:
             p_max = check_finite("p_max", self.p_max)
-            if p_max < p_init:
-                raise ConfigError(f"p_max must be >= p_init ({p_init:g}), got {p_max:g}")
+            if not p_init <= p_max <= 1e12:
+                raise ConfigError(f"p_max must be in [p_init ({p_init:g}), 1e+12], got {p_max:g}")
         set_(self, "p_max", p_max)
         check_choice("integrator", self.integrator, INTEGRATORS)
         check_choice("learning_error", self.learning_error, LEARNING_ERRORS)

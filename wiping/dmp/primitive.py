@@ -86,7 +86,8 @@ class PeriodicDMP:
 
     Args:
         params: the configuration (:class:`DMPParams`).
-        goal: g, one value per DOF (the centre the oscillation is anchored to).
+        goal: g, one value per DOF (the centre the oscillation is anchored to); its length
+            is the number of DOFs.
         omega: Ω > 0 in rad/s. With a ``phase_source`` it is that source's (initial) Ω;
             ``None`` keeps the source's own Ω.
         y0: initial y (default: the goal); z starts at 0.
@@ -108,7 +109,10 @@ class PeriodicDMP:
         if not isinstance(params, DMPParams):
             raise ConfigError(f"params must be a DMPParams, got {type(params).__name__}")
         self.params = params
-        n, nk = params.n_dofs, params.n_kernels
+        goal_arr = np.asarray(goal, dtype=float).reshape(-1) if np.ndim(goal) <= 1 else None
+        if goal_arr is None or goal_arr.size < 1:
+            raise ConfigError(f"goal must be a vector of at least one number, got {goal!r}")
+        n, nk = goal_arr.size, params.n_kernels
         self._n = n
         if phase_source is None:
             if omega is None:
@@ -624,6 +628,6 @@ class PeriodicDMP:
     def __repr__(self) -> str:
         p = self.params
         return (
-            f"PeriodicDMP(n_dofs={p.n_dofs}, n_kernels={p.n_kernels}, omega={self.omega:g}, "
+            f"PeriodicDMP(n_dofs={self._n}, n_kernels={p.n_kernels}, omega={self.omega:g}, "
             f"phase={self.phase:.4f}, period_index={self.period_index}, modes={self.modes})"
         )

@@ -131,8 +131,9 @@ class KernelRLS:
         self._diag_view = np.lib.stride_tricks.as_strided(
             self._diag, shape=(n,), strides=((n + 1) * self._diag.itemsize,)
         )
-        self._p_min0 = np.array(self.p_min)  # 0-d operands: no conversion in the ufuncs
-        self._p_max0 = np.array(self.p_max)
+        # full-shape bounds: a 0-d operand would make the ufunc broadcast (and allocate)
+        self._p_min_full = np.full((n, nk), self.p_min)
+        self._p_max_full = np.full((n, nk), self.p_max)
         self.lo = 0.0
         self.hi = math.inf
         self.r2 = 1.0
@@ -234,8 +235,8 @@ class KernelRLS:
         self.lo, self.hi = max(lo, self.p_min), min(hi, self.p_max)
         if lo >= self.p_min and hi <= self.p_max:
             return False
-        np.maximum(p, self._p_min0, out=p)
-        np.minimum(p, self._p_max0, out=p)
+        np.maximum(p, self._p_min_full, out=p)
+        np.minimum(p, self._p_max_full, out=p)
         return True
 
 

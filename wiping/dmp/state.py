@@ -30,7 +30,9 @@ from wiping.errors import ConfigError, StateFileError
 
 FloatArray = NDArray[np.float64]
 
-SCHEMA_VERSION = 1
+SCHEMA_VERSION = 2
+READABLE_VERSIONS: tuple[int, ...] = (1, 2)
+"""Version 1 differs only in carrying ``n_dofs`` among the params (now the goal's length)."""
 MODES: tuple[str, ...] = ("learn", "adapt", "repeat")
 _ARRAYS: tuple[str, ...] = ("goal", "y", "z", "weights", "P")
 
@@ -50,9 +52,14 @@ class DMPState:
     phase_source: dict[str, Any]
     schema_version: int = SCHEMA_VERSION
 
+    @property
+    def n_dofs(self) -> int:
+        """Number of DOFs: the length of :attr:`goal`."""
+        return int(self.goal.size)
+
     def expected_shapes(self) -> dict[str, tuple[int, ...]]:
-        """The array shapes that :attr:`params` implies."""
-        n, k = self.params.n_dofs, self.params.n_kernels
+        """The array shapes that the goal's length and :attr:`params` imply."""
+        n, k = self.n_dofs, self.params.n_kernels
         return {"goal": (n,), "y": (n,), "z": (n,), "weights": (n, k), "P": (n, k)}
 
     def check(self, where: str = "DMP state") -> None:
@@ -63,13 +70,15 @@ class DMPState:
             if arr.shape != shape:
                 raise StateFileError(
                     f"{where}: {name} has shape {arr.shape}, expected {shape} "
-                    f"for n_dofs={p.n_dofs}, n_kernels={p.n_kernels}"
+                    f"for n_dofs={self.n_dofs}, n_kernels={p.n_kernels}"
                 )
             if not np.all(np.isfinite(arr)):
                 raise StateFileError(f"{where}: {name} contains NaN or inf")
-        if len(self.modes) != p.n_dofs:
+        if self.goal.ndim != 1 or self.n_dofs < 1:
+            raise StateFileError(f"{where}: goal must be a vector, got shape {self.goal.shape}")
+        if len(self.modes) != self.n_dofs:
             raise StateFileError(
-                f"{where}: modes has {len(self.modes)} entries, expected {p.n_dofs}"
+                f"{where}: modes has {len(self.modes)} entries, expected {self.n_dofs}"
             )
         bad = [m for m in self.modes if m not in MODES]
         if bad:
@@ -103,10 +112,11 @@ class DMPState:
         if not isinstance(data, dict):
             raise StateFileError(f"{where}: not a DMP state (expected a mapping)")
         version = data.get("schema_version")
-        if version != SCHEMA_VERSION:
+        if version not in READABLE_VERSIONS:
             raise StateFileError(
                 f"{where}: schema_version {version!r} is not supported "
-                f"(this version of wiping reads schema_version {SCHEMA_VERSION})"
+                f"(this version of wiping reads schema_version "
+                f"{', '.join(str(v) for v in READABLE_VERSIONS)})"
             )
         missing = [
             k for k in ("params", "amplitude", "modes", "phase_source", *_ARRAYS) if k not in data
@@ -114,7 +124,10 @@ class DMPState:
         if missing:
             raise StateFileError(f"{where}: missing entries {missing}")
         try:
-            params = DMPParams.from_dict(dict(data["params"]))
+            raw_params = dict(data["params"])
+            if version == 1:  # version 1 stored n_dofs in the params; it is the goal's length now
+                raw_params.pop("n_dofs", None)
+            params = DMPParams.from_dict(raw_params)
         except (ConfigError, TypeError) as exc:
             raise StateFileError(f"{where}: invalid params: {exc}") from None
         arrays: dict[str, FloatArray] = {}
