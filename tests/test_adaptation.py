@@ -7,10 +7,11 @@ import pytest
 
 from wiping import ConfigError
 from wiping.adaptation.base import Observation
-from wiping.adaptation.diff import Diff
-from wiping.adaptation.direct import Direct
+from wiping.adaptation.diff import Diff, DiffGains
+from wiping.adaptation.direct import Direct, DirectGains
 from wiping.adaptation.filters import StateVariableFilter
-from wiping.adaptation.velocity_resolved import VelocityResolved
+from wiping.adaptation.velocity_resolved import VelocityResolved, VelocityResolvedGains
+from wiping.dmp import DMPParams, PeriodicDMP
 
 
 def obs(force_z: float, ref: float = 6.0, dt: float = 0.004, omega: float = math.pi) -> Observation:
@@ -26,7 +27,7 @@ def obs(force_z: float, ref: float = 6.0, dt: float = 0.004, omega: float = math
 
 
 def test_direct_eq14_sign_lowers_the_tool_when_force_is_too_small() -> None:
-    law = Direct(kl=0.01, kfb=0.5)
+    law = Direct(DirectGains(kl=0.01, kfb=0.5))
     step = law.step(obs(4.0))
     # e = -kl (F0 - F) = -0.01 * 2
     assert step.error == pytest.approx(-0.02)
@@ -36,8 +37,8 @@ def test_direct_eq14_sign_lowers_the_tool_when_force_is_too_small() -> None:
 
 
 def test_velocity_resolved_integrates_eq11_and_adds_eq13_term() -> None:
-    law = VelocityResolved(kp=0.01, kd=0.002)
-    law.start(y0=0.2, omega=math.pi, alpha_z=8, beta_z=2)
+    law = VelocityResolved(VelocityResolvedGains(kp=0.01, kd=0.002))
+    law.reset(y0=0.2, omega=math.pi, alpha_z=8, beta_z=2)
     y_ref = 0.0
     for _ in range(250):  # 1 s of a constant 2 N shortfall
         ref = law.step(obs(4.0)).reference
@@ -49,8 +50,8 @@ def test_velocity_resolved_integrates_eq11_and_adds_eq13_term() -> None:
 
 
 def test_velocity_resolved_rate_converges_to_eq10() -> None:
-    law = VelocityResolved(kp=0.01)
-    law.start(y0=0.0, omega=math.pi, alpha_z=8, beta_z=2)
+    law = VelocityResolved(VelocityResolvedGains(kp=0.01))
+    law.reset(y0=0.0, omega=math.pi, alpha_z=8, beta_z=2)
     for _ in range(500):
         ref = law.step(obs(5.0)).reference
     assert ref is not None
@@ -59,8 +60,8 @@ def test_velocity_resolved_rate_converges_to_eq10() -> None:
 
 
 def test_diff_eq16_steady_state_is_alpha_beta_epsilon() -> None:
-    law = Diff(kl=1e-3, filter_hz=8.0)
-    law.start(y0=0.0, omega=math.pi, alpha_z=8.0, beta_z=2.0)
+    law = Diff(DiffGains(kl=1e-3, filter_hz=8.0))
+    law.reset(y0=0.0, omega=math.pi, alpha_z=8.0, beta_z=2.0)
     for _ in range(2000):
         step = law.step(obs(5.0))
     # constant error: eps = -kl * 1 N, derivatives vanish, e = alpha*beta*eps
@@ -68,8 +69,8 @@ def test_diff_eq16_steady_state_is_alpha_beta_epsilon() -> None:
 
 
 def test_diff_uses_derivatives_of_a_ramp() -> None:
-    law = Diff(kl=1.0, filter_hz=20.0)
-    law.start(y0=0.0, omega=2.0, alpha_z=8.0, beta_z=2.0)
+    law = Diff(DiffGains(kl=1.0, filter_hz=20.0))
+    law.reset(y0=0.0, omega=2.0, alpha_z=8.0, beta_z=2.0)
     dt = 0.001
     for i in range(5000):
         force = 6.0 + 0.5 * i * dt  # eps = -(F0 - F) = 0.5 t
@@ -94,9 +95,10 @@ def test_state_variable_filter_tracks_a_sine_with_its_derivatives() -> None:
 @pytest.mark.parametrize(
     ("make", "message"),
     [
-        (lambda: Direct(kl=-1.0), r"^kl must be >= 0, got -1$"),
-        (lambda: Diff(filter_hz=0.0), r"^filter_hz must be > 0, got 0$"),
-        (lambda: VelocityResolved(kp=-0.1), r"^kp must be >= 0, got -0.1$"),
+        (lambda: DirectGains(kl=-1.0), r"^kl must be in \[0, 1\], got -1$"),
+        (lambda: DiffGains(filter_hz=0.0), r"^filter_hz must be in \(0, 100\], got 0$"),
+        (lambda: VelocityResolvedGains(kp=-0.1), r"^kp must be in \[0, 1\], got -0.1$"),
+        (lambda: Direct(dof=-1), r"^dof must be >= 0, got -1$"),
         (lambda: StateVariableFilter(cutoff_hz=-2.0), r"^cutoff_hz must be > 0, got -2$"),
     ],
 )
@@ -128,3 +130,32 @@ def test_state_variable_filter_matches_fine_euler_integration() -> None:
             x += 1e-5 * v
     assert coarse.value == pytest.approx(x, abs=1e-4)
     assert coarse.rate == pytest.approx(v, abs=1e-3)
+
+
+def test_force_is_measured_along_the_given_direction() -> None:
+    """The controlled direction is an input: a tilted normal sees the projection of the force."""
+    n = np.array([np.sin(0.3), 0.0, np.cos(0.3)])
+    o = obs(0.0)
+    o.force = 5.0 * n + np.array([0.0, 2.0, 0.0])  # 5 N along n plus a lateral 2 N
+    o.direction = n
+    assert Direct(DirectGains(kl=0.01)).step(o).signal == pytest.approx(1.0)
+
+
+def test_start_takes_the_dmp_over_on_its_dof() -> None:
+    """At the start of adaptation a law owns its DOF's protocol: mode, fresh P, its own state."""
+    dmp = PeriodicDMP(DMPParams(), goal=[0.5, 0.0, 0.3], omega=math.pi)
+    dmp.set_mode([0, 1, 2], "repeat")
+    for _ in range(500):
+        dmp.step(0.004)
+    P = np.array(dmp.P)
+    P[2] = 0.2
+    dmp.set_weights(dmp.weights, P)
+    law = VelocityResolved(dof=2)
+    law.start(dmp)
+    assert dmp.modes == ("repeat", "repeat", "learn")
+    np.testing.assert_array_equal(dmp.P[2], dmp.params.p_init)
+    ref = law.step(obs(6.0)).reference  # no error: the reference stays at the DMP's output
+    assert ref is not None and ref[0] == pytest.approx(dmp.y[2])
+    diff = Diff(dof=2)
+    diff.start(dmp)
+    assert dmp.modes[2] == "adapt"

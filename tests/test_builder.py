@@ -16,15 +16,11 @@ from wiping.scene.builder import (
     FT_TORQUE_SENSOR,
     HFIELD_DMIN_DIVISOR,
     MARKER_BODIES,
-    PAD_GEOM,
-    SPONGE_BODY,
-    SPONGE_JOINT,
     STATIC_SCENES,
     SURFACE_GEOM,
     TABLE_BODY,
     TCP_SITE,
     TOOL_BODY,
-    TOOL_TIP_SITE,
     SceneParams,
     build_model,
     home_qpos,
@@ -34,6 +30,13 @@ from wiping.scene.builder import (
 )
 from wiping.scene.robots import MODELS_DIR, ROBOT_NAMES, TOOL_LENGTH_M, get_robot
 from wiping.scene.surface import SurfaceParams, surface_height, surface_normal
+from wiping.scene.tool import (
+    PAD_GEOM,
+    SPONGE_BODY,
+    SPONGE_JOINT,
+    TOOL_TIP_SITE,
+    ToolParams,
+)
 
 G = 9.81
 
@@ -129,15 +132,16 @@ def test_home_keyframe(robot: str) -> None:
 
 def test_parameters_are_applied() -> None:
     params = SceneParams(
-        k_env_n_per_m=2000.0,
-        sponge_damping_n_s_per_m=12.0,
-        friction_mu=0.5,
-        pad_radius_m=0.03,
-        contact_solimp=(0.2, 0.9, 0.003, 0.5, 2.0),
-        contact_solref=(0.005, 1.0),
-        timestep_s=0.002,
+        tool=ToolParams(
+            k_env_n_per_m=2000.0,
+            damping_n_s_per_m=12.0,
+            friction=0.5,
+            pad_radius_m=0.03,
+            contact_solimp=(0.2, 0.9, 0.003, 0.5, 2.0),
+            contact_solref=(0.005, 1.0),
+        )
     )
-    model = build_model(params)
+    model = build_model(params, timestep_s=0.002)
     j = model.joint(SPONGE_JOINT).id
     assert model.jnt_stiffness[j] == 2000.0
     assert model.dof_damping[model.jnt_dofadr[j]] == 12.0
@@ -154,9 +158,11 @@ def test_parameters_are_applied() -> None:
 
 
 def test_two_models_are_independent() -> None:
-    soft = build_model(SceneParams(k_env_n_per_m=1000.0))
-    stiff = build_model(SceneParams(k_env_n_per_m=5000.0, surface=SurfaceParams(kind="sinusoidal")))
-    again = build_model(SceneParams(k_env_n_per_m=1000.0))
+    soft = build_model(SceneParams(tool=ToolParams(k_env_n_per_m=1000.0)))
+    stiff = build_model(
+        SceneParams(tool=ToolParams(k_env_n_per_m=5000.0), surface=SurfaceParams(kind="sinusoidal"))
+    )
+    again = build_model(SceneParams(tool=ToolParams(k_env_n_per_m=1000.0)))
     j = soft.joint(SPONGE_JOINT).id
     assert soft.jnt_stiffness[j] == 1000.0
     assert stiff.jnt_stiffness[j] == 5000.0
@@ -205,26 +211,22 @@ def test_contact_filtering(robot: str) -> None:
     ("kwargs", "message"),
     [
         ({"robot": "xyz"}, "robot must be one of 'iiwa14', 'lwr4', got 'xyz'"),
-        ({"k_env_n_per_m": -5.0}, "k_env_n_per_m must be > 0, got -5"),
-        ({"k_env_n_per_m": 0.0}, "k_env_n_per_m must be > 0, got 0"),
-        ({"sponge_damping_n_s_per_m": -1.0}, "sponge_damping_n_s_per_m must be >= 0, got -1"),
-        ({"friction_mu": -0.1}, "friction_mu must be >= 0, got -0.1"),
-        ({"timestep_s": 0.0}, "timestep_s must be > 0, got 0"),
         ({"markers": 1}, "markers must be a bool, got 1"),
         ({"surface": "flat"}, "surface must be a SurfaceParams, got str"),
-        ({"timestep_s": -0.001}, "timestep_s must be > 0, got -0.001"),
-        ({"pad_radius_m": 0.1}, "pad_radius_m must be in [0.01, 0.04], got 0.1"),
-        ({"contact_solref": (0.0, 1.0)}, "contact_solref[0] must be > 0, got 0"),
-        (
-            {"contact_solimp": (0.1, 1.0, 0.002, 0.5, 2.0)},
-            "contact_solimp[1] must be in (0, 1), got 1",
-        ),
+        ({"tool": "sponge"}, "tool must be a ToolParams, got str"),
     ],
 )
 def test_bad_input(kwargs: dict[str, object], message: str) -> None:
     with pytest.raises(ConfigError) as exc:
         SceneParams(**kwargs)  # type: ignore[arg-type]
     assert str(exc.value) == message
+
+
+@pytest.mark.parametrize("timestep", [0.0, -0.001])
+def test_bad_timestep(timestep: float) -> None:
+    with pytest.raises(ConfigError) as exc:
+        build_model(SceneParams(), timestep_s=timestep)
+    assert str(exc.value) == f"timestep_s must be > 0, got {timestep:g}"
 
 
 @pytest.mark.parametrize(("filename", "params"), list(STATIC_SCENES.items()))
@@ -275,7 +277,7 @@ def test_static_press_on_flat_table(robot: str) -> None:
     f_n = contacts[0][1][0]
     compression = data.joint(SPONGE_JOINT).qpos[0]
     assert compression > 0.004
-    assert f_n == pytest.approx(params.k_env_n_per_m * compression, rel=0.02)
+    assert f_n == pytest.approx(params.tool.k_env_n_per_m * compression, rel=0.02)
     ft_z = data.sensor(FT_FORCE_SENSOR).data[2]
     assert ft_z == pytest.approx(f_n - tool_mass(model) * G, rel=0.02)
     # The soft contact sits slightly inside the table (solimp 0.1 ...), about a millimetre at most.
@@ -301,7 +303,7 @@ def test_pad_contact_on_height_field() -> None:
     if model.geom(PAD_GEOM).id == data.contact[contacts[0][0]].geom1:
         normal_world = -normal_world
     # Force on the pad, projected on the tool axis (vertical), balances the (pre-loaded) spring.
-    assert normal_world[2] == pytest.approx(params.k_env_n_per_m * compression, rel=0.05)
+    assert normal_world[2] == pytest.approx(params.tool.k_env_n_per_m * compression, rel=0.05)
     pad_centre = data.geom(PAD_GEOM).xpos
     n_expected = surface_normal(surface, pad_centre[0], pad_centre[1])
     cos = normal_world @ n_expected / np.linalg.norm(normal_world)
@@ -309,7 +311,7 @@ def test_pad_contact_on_height_field() -> None:
 
 
 def test_height_field_takes_over_contact_parameters() -> None:
-    params = SceneParams(surface=SurfaceParams(kind="sinusoidal"), friction_mu=0.4)
+    params = SceneParams(surface=SurfaceParams(kind="sinusoidal"), tool=ToolParams(friction=0.4))
     model = build_model(params)
     surface = model.geom(SURFACE_GEOM)
     pad = model.geom(PAD_GEOM)
@@ -376,7 +378,7 @@ def test_main_writes_loadable_scenes(tmp_path: Path) -> None:
 @pytest.mark.parametrize("k_env", [1000.0, 3000.0, 5000.0])
 def test_sponge_hangs_at_zero_in_free_air(k_env: float) -> None:
     """Tool pointing down, no contact: the pre-loaded sponge rests at q = 0 and F/T z = -m g."""
-    model = build_model(SceneParams(k_env_n_per_m=k_env))
+    model = build_model(SceneParams(tool=ToolParams(k_env_n_per_m=k_env)))
     j = model.joint(SPONGE_JOINT).id
     assert model.qpos_spring[model.jnt_qposadr[j]] == pytest.approx(0.05 * G / k_env)
     data = _press(model, np.array([0.55, 0.0, 0.40]), steps=1500)

@@ -8,11 +8,13 @@ import math
 import numpy as np
 import pytest
 
-from wiping.cell import CellConfig, WipingCell
-from wiping.control.impedance import ImpedanceParams
+from wiping.cell import CellConfig, ControlParams, WipingCell
 from wiping.control.sensor import SensorParams
 from wiping.errors import ConfigError, DivergenceError
 from wiping.scene.builder import SceneParams
+from wiping.scene.tool import ToolParams
+
+from helpers import in_contact, sponge_compression, tcp_pos
 
 K_ENV = 3000.0
 K_Z = 2000.0
@@ -41,7 +43,7 @@ def _wipe(cell: WipingCell, periods: float) -> tuple[np.ndarray, np.ndarray, np.
         cell.set_target(centre + np.array([0.12 * math.sin(math.pi * t[k]), 0.0, 0.0]))
         cell.step_task()
         fz[k] = cell.true_contact_force_world()[2]
-        touching[k] = cell.in_contact()
+        touching[k] = in_contact(cell)
     return t, fz, touching
 
 
@@ -49,7 +51,7 @@ def _wipe(cell: WipingCell, periods: float) -> tuple[np.ndarray, np.ndarray, np.
 def test_wiping_with_friction_keeps_contact_without_chatter(robot: str) -> None:
     """Issue 2: ±0.12 m at 0.5 Hz, μ = 0.3, constant commanded depth: in contact in >= 97 % of
     the samples and force standard deviation <= 1.5 N after the first period."""
-    cell = WipingCell(CellConfig(scene=SceneParams(robot=robot, friction_mu=0.3)))
+    cell = WipingCell(CellConfig(scene=SceneParams(robot=robot, tool=ToolParams(friction=0.3))))
     t, fz, touching = _wipe(cell, 3.0)
     after = t > 2.0
     assert touching[after].mean() >= 0.97
@@ -58,7 +60,7 @@ def test_wiping_with_friction_keeps_contact_without_chatter(robot: str) -> None:
 
 
 def test_two_cells_in_one_process_are_independent() -> None:
-    noisy = SensorParams(noise_std_force=0.2)
+    noisy = SensorParams(noise_std_n=0.2)
     a = WipingCell(CellConfig(sensor=noisy, seed=7))
     b = WipingCell(CellConfig(sensor=noisy, seed=7))
     lone = WipingCell(CellConfig(sensor=noisy, seed=7))
@@ -84,8 +86,9 @@ def test_two_cells_in_one_process_are_independent() -> None:
 
 def test_hold_mode_and_other_rates_also_track() -> None:
     for kwargs in ({"setpoint_mode": "hold"}, {"task_hz": 500.0}, {"physics_hz": 2000.0}):
-        cell = WipingCell(CellConfig(**kwargs))  # type: ignore[arg-type]
-        assert cell.substeps == round(cell.config.physics_hz / cell.config.task_hz)
+        cell = WipingCell(CellConfig(control=ControlParams(**kwargs)))  # type: ignore[arg-type]
+        ctl = cell.config.control
+        assert cell.substeps == round(ctl.physics_hz / ctl.task_hz)
         goal = cell.tool_tip_pos() + np.array([0.05, 0.0, -0.01])
         cell.move_to(goal, 1.0)
         for _ in range(round(0.5 / cell.task_dt)):
@@ -114,28 +117,28 @@ def test_reset_restores_home_and_clears_inputs() -> None:
 
 def test_sponge_compression_times_k_env_is_the_contact_force() -> None:
     cell = WipingCell(CellConfig())
-    assert abs(cell.sponge_compression()) < 1e-9  # hanging free, no contact
+    assert abs(sponge_compression(cell)) < 1e-9  # hanging free, no contact
     target = _contact_target()
     cell.move_to(target, 1.5)
     for _ in range(250):
         cell.set_target(target)
         cell.step_task()
     f = cell.true_contact_force_world()[2]
-    assert cell.in_contact() and f > 3.0
-    assert abs(cell.k_env * cell.sponge_compression() - f) < 0.02 * f
-    assert cell.tool_tip_pos()[2] > cell.tcp_pos()[2]  # the pad is pushed toward the flange
+    assert in_contact(cell) and f > 3.0
+    assert abs(cell.k_env * sponge_compression(cell) - f) < 0.02 * f
+    assert cell.tool_tip_pos()[2] > tcp_pos(cell)[2]  # the pad is pushed toward the flange
 
 
 # -- stability check ------------------------------------------------------------------------------
 
 
 def test_force_over_the_safety_limit_raises() -> None:
-    cell = WipingCell(CellConfig(force_limit_n=20.0))
+    cell = WipingCell(CellConfig(safety_limit_n=20.0))
     target = _contact_target() - np.array([0.0, 0.0, 0.03])  # far too deep
     with pytest.raises(DivergenceError) as exc:
         cell.move_to(target, 2.0)
     assert exc.value.reason.startswith("measured contact force ")
-    assert "N exceeds the safety limit of 20 N at t = " in exc.value.reason
+    assert exc.value.reason.endswith(" N exceeds the safety limit of 20 N")
 
 
 def test_non_finite_target_raises() -> None:
@@ -163,12 +166,16 @@ def test_mujoco_warning_raises() -> None:
     cell.data.qvel[1] = math.inf
     with pytest.raises(DivergenceError) as exc:
         cell.step_task()
-    assert exc.value.reason.startswith("MuJoCo warning mjWARN_BADQVEL (info 1) at t = ")
+    assert exc.value.reason == "MuJoCo warning mjWARN_BADQVEL (info 1)"
 
 
 def test_unstable_gains_are_caught() -> None:
+    """Torque saturation keeps the chattering arm bounded; the safety limit stops it."""
     cell = WipingCell(
-        CellConfig(impedance=ImpedanceParams(stiffness_pos=(1e6, 1e6, 1e6)), physics_hz=250.0)
+        CellConfig(
+            control=ControlParams(stiffness_n_per_m=(1e6, 1e6, 1e6), physics_hz=250.0),
+            safety_limit_n=100.0,
+        )
     )
     goal = cell.tool_tip_pos() + np.array([0.02, 0.0, 0.0])
     with pytest.raises(DivergenceError):
@@ -198,11 +205,27 @@ def test_unstable_gains_are_caught() -> None:
             "setpoint_mode must be one of 'interpolate', 'hold', got 'spline'",
         ),
         ({"dynamics_every": 0}, "dynamics_every must be in [1, 1000], got 0"),
-        ({"force_limit_n": 0.0}, "force_limit_n must be > 0, got 0"),
+        ({"ik": {"posture_cost": 1.0}}, "ik must be an IKParams, got dict"),
+    ],
+)
+def test_bad_control_params(kwargs: dict[str, object], message: str) -> None:
+    with pytest.raises(ConfigError) as exc:
+        ControlParams(**kwargs)  # type: ignore[arg-type]
+    assert str(exc.value) == message
+
+
+@pytest.mark.parametrize(
+    ("kwargs", "message"),
+    [
+        ({"safety_limit_n": 0.0}, "safety_limit_n must be > 0, got 0.0"),
         ({"seed": -1}, "seed must be >= 0, got -1"),
         (
-            {"impedance": {"stiffness_pos": (1, 1, 1)}},
-            "impedance must be of type ImpedanceParams, got dict",
+            {"control": {"stiffness_n_per_m": (1, 1, 1)}},
+            "control must be of type ControlParams, got dict",
+        ),
+        (
+            {"control": ControlParams(physics_hz=30.0, task_hz=30.0)},
+            "sensor.filter_hz must be < control.physics_hz / 2 (15 Hz), got 20",
         ),
     ],
 )

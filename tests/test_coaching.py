@@ -7,8 +7,8 @@ import pytest
 
 from wiping import ConfigError
 from wiping.adaptation.base import Observation
-from wiping.coaching.force import ForceCoaching, dead_zone
-from wiping.coaching.gesture import RADIUS_M, GestureCoaching, gesture_error
+from wiping.coaching.force import ForceCoaching, ForceCoachingGains, dead_zone
+from wiping.coaching.gesture import RADIUS_M, GestureCoaching, GestureGains, gesture_error
 
 
 def make_obs(force=(0.0, 0.0, 6.0), markers=None, tool=(0.0, 0.0, 0.0)) -> Observation:  # type: ignore[no-untyped-def]
@@ -33,7 +33,7 @@ def test_dead_zone_is_continuous_and_odd() -> None:
 
 
 def test_force_coaching_ignores_friction_and_follows_a_push() -> None:
-    law = ForceCoaching(kF=0.02, dead_zone_n=4.0)
+    law = ForceCoaching(ForceCoachingGains(kF=0.02, dead_zone_n=4.0))
     # friction-sized lateral force and the normal force: no learning
     assert law.step(make_obs(force=(1.8, 0.5, 6.0))).error == 0.0
     # a 10 N push in +x: e = kF * (10 - 4)
@@ -58,7 +58,7 @@ def test_gesture_error_saturates_at_small_distance() -> None:
 
 
 def test_gesture_law_uses_closest_marker_and_height_order() -> None:
-    law = GestureCoaching(gain=1.0)
+    law = GestureCoaching(GestureGains(gain=1.0))
     markers = [[0.05, 0.0, 0.0], [0.05, 0.0, 0.02]]  # marker2 above marker1: negative branch
     step = law.step(make_obs(markers=markers))
     assert step.signal == pytest.approx(0.05)
@@ -68,7 +68,9 @@ def test_gesture_law_uses_closest_marker_and_height_order() -> None:
 
 
 def test_bad_coaching_gains() -> None:
-    with pytest.raises(ConfigError, match=r"^kF must be >= 0, got -1$"):
-        ForceCoaching(kF=-1.0)
+    with pytest.raises(ConfigError, match=r"^kF must be in \[0, 10\], got -1$"):
+        ForceCoachingGains(kF=-1.0)
     with pytest.raises(ConfigError, match=r"^p_min must be in \(0, 0.1\), got 0.2$"):
-        GestureCoaching(p_min=0.2)
+        GestureGains(p_min=0.2)
+    with pytest.raises(ConfigError, match=r"^axis must be a unit vector, got \[1.0, 1.0, 0.0\]$"):
+        ForceCoaching(axis=(1.0, 1.0, 0.0))

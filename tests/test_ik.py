@@ -14,8 +14,17 @@ from wiping.errors import ConfigError
 from wiping.scene.builder import SceneParams, build_model
 from wiping.scene.robots import get_robot
 
+from helpers import joint_state
+
 STROKE_M = 0.12
 FREQ_HZ = 0.5
+
+
+def _ik(robot: str = "iiwa14", **kwargs: object) -> TaskIK:
+    """An IK on a fresh scene of ``robot``, with its spec's joints, limits and home."""
+    spec = get_robot(robot)
+    model = build_model(SceneParams(robot=robot))
+    return TaskIK(model, spec.joint_names, spec.qd_max, spec.home, IKParams(**kwargs))  # type: ignore[arg-type]
 
 
 def _stroke(centre: np.ndarray, t: float) -> np.ndarray:
@@ -41,8 +50,8 @@ def test_free_space_stroke_is_tracked_within_limits(robot: str) -> None:
         target = centre + ramp * (_stroke(centre, t) - centre)
         cell.set_target(target)
         cell.step_task()
-        q, qd = cell.joint_positions(), cell.joint_velocities()
-        q_ref, qd_ref = cell.reference_joint_positions(), cell.ik.qd_ref
+        q, qd = joint_state(cell)
+        q_ref, qd_ref = np.array(cell.ik.q), np.array(cell.ik.qd_ref)
         assert np.all(q > q_min) and np.all(q < q_max)
         assert np.all(q_ref > q_min) and np.all(q_ref < q_max)
         assert np.all(np.abs(qd_ref) <= qd_max + 1e-9)
@@ -53,31 +62,29 @@ def test_free_space_stroke_is_tracked_within_limits(robot: str) -> None:
 
 
 def test_bounds_backend_matches_mink_solve_ik() -> None:
-    model = build_model(SceneParams())
-    spec = get_robot("iiwa14")
-    fast = TaskIK(model, spec, IKParams())
-    ref = TaskIK(model, spec, IKParams(backend="solve_ik"))
+    fast = _ik()
+    ref = _ik(backend="solve_ik")
     centre = np.array(fast.site_pose(fast.frame_site_id)[0]) + np.array([0.0, 0.0, 0.02])
     dt = 0.004
     for k in range(150):
         target = _stroke(centre, k * dt) if k > 20 else centre
-        v_fast = fast.solve(target, None, dt).copy()
-        v_ref = ref.solve(target, None, dt).copy()
+        v_fast = fast.solve(target, None, dt).qd
+        v_ref = ref.solve(target, None, dt).qd
         np.testing.assert_allclose(v_fast, v_ref, atol=1e-6)
     np.testing.assert_allclose(fast.q, ref.q, atol=1e-8)
 
 
 def test_velocity_limit_spreads_a_jump_and_the_sponge_stays_frozen() -> None:
-    model = build_model(SceneParams())
     spec = get_robot("iiwa14")
-    ik = TaskIK(model, spec, IKParams(velocity_scale=0.5))
+    ik = _ik(velocity_scale=0.5)
+    model = ik.model
     start = np.array(ik.site_pose(ik.frame_site_id)[0])
     target = start + np.array([0.0, 0.15, 0.0])
     dt = 0.004
     qd_max = 0.5 * np.array(spec.qd_max)
     saturated = 0
     for _ in range(200):
-        qd = ik.solve(target, None, dt)
+        qd = ik.solve(target, None, dt).qd
         assert np.all(np.abs(qd) <= qd_max + 1e-9)
         saturated += int(np.any(np.abs(qd) > qd_max - 1e-6))
         assert ik.cfg.data.qpos[model.joint("sponge_joint").qposadr[0]] == 0.0
@@ -86,8 +93,7 @@ def test_velocity_limit_spreads_a_jump_and_the_sponge_stays_frozen() -> None:
 
 
 def test_default_orientation_keeps_the_tool_pointing_down() -> None:
-    model = build_model(SceneParams())
-    ik = TaskIK(model, get_robot("iiwa14"), IKParams())
+    ik = _ik()
     centre = np.array(ik.site_pose(ik.frame_site_id)[0])
     for k in range(300):
         ik.solve(_stroke(centre, k * 0.004) if k else centre, None, 0.004)
@@ -96,9 +102,8 @@ def test_default_orientation_keeps_the_tool_pointing_down() -> None:
 
 
 def test_configuration_limit_holds_for_an_unreachable_target() -> None:
-    model = build_model(SceneParams())
     spec = get_robot("iiwa14")
-    ik = TaskIK(model, spec, IKParams())
+    ik = _ik()
     far = np.array([1.5, 0.8, 0.2])
     for _ in range(500):
         ik.solve(far, None, 0.004)
@@ -120,3 +125,22 @@ def test_bad_ik_params(kwargs: dict[str, object], message: str) -> None:
     with pytest.raises(ConfigError) as exc:
         IKParams(**kwargs)  # type: ignore[arg-type]
     assert str(exc.value) == message
+
+
+def test_the_reference_is_a_value() -> None:
+    """The IK returns copies: a later step does not change an earlier reference."""
+    ik = _ik()
+    centre = ik.site_pose(ik.frame_site_id)[0]
+    first = ik.solve(centre + np.array([0.01, 0.0, 0.0]), None, 0.004)
+    q_first = first.q.copy()
+    ik.solve(centre + np.array([0.02, 0.0, 0.0]), None, 0.004)
+    np.testing.assert_array_equal(first.q, q_first)
+    assert not np.array_equal(first.q, ik.q)
+
+
+def test_joint_lists_must_match() -> None:
+    spec = get_robot("iiwa14")
+    model = build_model(SceneParams())
+    with pytest.raises(ConfigError) as exc:
+        TaskIK(model, spec.joint_names, spec.qd_max[:6], spec.home, IKParams())
+    assert str(exc.value) == "qd_max and home must have one entry per joint (7), got 6 and 7"

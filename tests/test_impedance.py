@@ -19,6 +19,8 @@ from wiping.control.impedance import (
 from wiping.errors import ConfigError
 from wiping.scene.builder import SceneParams, build_model
 
+from helpers import tcp_pos
+
 
 def _home_data() -> tuple[mujoco.MjModel, mujoco.MjData]:
     model = build_model(SceneParams())
@@ -32,13 +34,13 @@ def _home_data() -> tuple[mujoco.MjModel, mujoco.MjData]:
 def test_gravity_compensation_holds_home(robot: str) -> None:
     """Issue 2: a fixed target at home drifts < 1 mm over 5 s."""
     cell = WipingCell(CellConfig(scene=SceneParams(robot=robot)))
-    start = cell.tcp_pos()
+    start = tcp_pos(cell)
     target = cell.ik.site_pose(cell.ik.frame_site_id)[0].copy()
     drift = 0.0
     for _ in range(round(5.0 / cell.task_dt)):
         cell.set_target(target)
         cell.step_task()
-        drift = max(drift, float(np.linalg.norm(cell.tcp_pos() - start)))
+        drift = max(drift, float(np.linalg.norm(tcp_pos(cell) - start)))
     assert drift < 1e-3
 
 
@@ -51,14 +53,14 @@ def test_static_offset_renders_the_stiffness(axis: int) -> None:
     """
     cell = WipingCell(CellConfig())
     target = cell.ik.site_pose(cell.ik.frame_site_id)[0].copy()
-    k = cell.config.impedance.stiffness_pos[axis]
+    k = cell.config.control.stiffness_n_per_m[axis]
     push = np.zeros(3)
     push[axis] = 0.01 * k
     cell.apply_tool_force(push)
     for _ in range(round(3.0 / cell.task_dt)):
         cell.set_target(target)
         cell.step_task()
-    offset = cell.tcp_pos() - target
+    offset = tcp_pos(cell) - target
     assert abs(offset[axis] - 0.01) <= 0.03 * 0.01
     others = [i for i in range(3) if i != axis]
     assert np.all(np.abs(offset[others]) < 3e-4)
@@ -70,7 +72,7 @@ def test_damping_and_projectors_match_their_definitions() -> None:
     model, data = _home_data()
     for kind in ("dynamic", "pseudoinverse"):
         params = ImpedanceParams(
-            projector=kind, damping_ratio=0.8, damping_ratio_rot=1.2, lambda_regularization=0.0
+            projector=kind, damping_ratio=0.8, rot_damping_ratio=1.2, lambda_regularization=0.0
         )
         imp = CartesianImpedance(model, data, params)
         imp.update_dynamics()
@@ -92,9 +94,16 @@ def test_damping_and_projectors_match_their_definitions() -> None:
         np.testing.assert_allclose(NT @ NT, NT, atol=1e-9)
         n = model.nu
         np.testing.assert_allclose(
-            imp._NG[:, :n], NT[:n, :n] * params.nullspace_stiffness, rtol=1e-9, atol=1e-12
+            imp._NG[:, :n],
+            NT[:n, :n] * params.nullspace_stiffness_nm_per_rad,
+            rtol=1e-9,
+            atol=1e-12,
         )
-        dn = 2 * params.nullspace_damping_ratio * np.sqrt(params.nullspace_stiffness * np.diag(M))
+        dn = (
+            2
+            * params.nullspace_damping_ratio
+            * np.sqrt(params.nullspace_stiffness_nm_per_rad * np.diag(M))
+        )
         np.testing.assert_allclose(imp.nullspace_damping, dn[:n], rtol=1e-9)
 
 
@@ -131,7 +140,7 @@ def test_orientation_error_map_is_sin_theta_times_axis() -> None:
 
 def test_torques_are_clipped_to_the_actuator_limits() -> None:
     model, data = _home_data()
-    imp = CartesianImpedance(model, data, ImpedanceParams(stiffness_pos=(1e5, 1e5, 1e5)))
+    imp = CartesianImpedance(model, data, ImpedanceParams(stiffness_n_per_m=(1e5, 1e5, 1e5)))
     x = data.site_xpos[model.site("tcp").id] + np.array([1.0, -1.0, 1.0])
     imp.set_reference(x, np.eye(3), np.zeros(6), data.qpos[:7], np.zeros(7))
     imp.update_dynamics()
@@ -144,7 +153,7 @@ def test_torques_are_clipped_to_the_actuator_limits() -> None:
 
 def test_compute_renders_k_e_minus_d_velocity_error() -> None:
     model, data = _home_data()
-    params = ImpedanceParams(nullspace_stiffness=0.0, feedforward=False)
+    params = ImpedanceParams(nullspace_stiffness_nm_per_rad=0.0, feedforward=False)
     imp = CartesianImpedance(model, data, params)
     imp.update_dynamics()
     x = data.site_xpos[model.site("tcp").id].copy()
@@ -160,14 +169,27 @@ def test_compute_renders_k_e_minus_d_velocity_error() -> None:
 @pytest.mark.parametrize(
     ("kwargs", "message"),
     [
-        ({"stiffness_pos": (1000.0, -5.0, 2000.0)}, "stiffness_pos must be >= 0, got -5"),
-        ({"stiffness_rot": (1.0, 1.0)}, "stiffness_rot must have 3 elements, got 2"),
+        (
+            {"stiffness_n_per_m": (1000.0, -5.0, 2000.0)},
+            "stiffness_n_per_m must be in (0, 1e+06], got -5",
+        ),
+        (
+            {"stiffness_n_per_m": (1000.0, 1000.0, 0.0)},
+            "stiffness_n_per_m must be in (0, 1e+06], got 0",
+        ),
+        (
+            {"rot_stiffness_nm_per_rad": (1.0, 1.0)},
+            "rot_stiffness_nm_per_rad must have 3 elements, got 2",
+        ),
         ({"damping_ratio": -0.1}, "damping_ratio must be in [0, 10], got -0.1"),
-        ({"damping_ratio_rot": 11.0}, "damping_ratio_rot must be in [0, 10], got 11"),
-        ({"nullspace_stiffness": -1.0}, "nullspace_stiffness must be >= 0, got -1"),
+        ({"rot_damping_ratio": 11.0}, "rot_damping_ratio must be in [0, 10], got 11"),
+        (
+            {"nullspace_stiffness_nm_per_rad": -1.0},
+            "nullspace_stiffness_nm_per_rad must be in [0, 10000], got -1",
+        ),
         ({"nullspace_damping_ratio": 20.0}, "nullspace_damping_ratio must be in [0, 10], got 20"),
         ({"projector": "svd"}, "projector must be one of 'dynamic', 'pseudoinverse', got 'svd'"),
-        ({"lambda_regularization": -1e-3}, "lambda_regularization must be >= 0, got -0.001"),
+        ({"lambda_regularization": -1e-3}, "lambda_regularization must be in [0, 1], got -0.001"),
         ({"feedforward": 1}, "feedforward must be true or false, got 1"),
     ],
 )

@@ -19,7 +19,7 @@ from wiping.scene.robots import (
 )
 
 # ---------------------------------------------------------------------------------------------
-# Independent forward kinematics from the SIM_NOTES tables (numpy only, no MuJoCo).
+# Independent forward kinematics from the published link tables (numpy only, no MuJoCo).
 
 # iiwa 14: (pos in parent, quat wxyz unnormalised) of link1..link7, then the flange offset in link7.
 IIWA_TABLE = [

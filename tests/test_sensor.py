@@ -20,6 +20,10 @@ from wiping.control.sensor import (
 from wiping.errors import ConfigError
 from wiping.scene.builder import SceneParams, build_model
 
+from helpers import in_contact, sponge_compression
+
+NOISELESS = SensorParams(noise_std_n=0.0)
+"""The default sensor has 0.2 N of noise; the tests of compensation and sign need none."""
 K_ENV = 3000.0
 K_Z = 2000.0
 TABLE_Z = 0.35
@@ -81,7 +85,7 @@ def test_sensor_block_processing_equals_single_samples() -> None:
     model = build_model(SceneParams())
     data = mujoco.MjData(model)
     mujoco.mj_forward(model, data)
-    params = SensorParams(cutoff_hz=30.0, filter_order=2)
+    params = SensorParams(noise_std_n=0.0, filter_hz=30.0, filter_order=2)
     a = FTSensor(model, data, params, 1e-3, np.random.default_rng(0), block=4)
     b = FTSensor(model, data, params, 1e-3, np.random.default_rng(0), block=4)
     rng = np.random.default_rng(2)
@@ -99,7 +103,7 @@ def test_sensor_block_processing_equals_single_samples() -> None:
 
 
 def test_weight_is_removed_in_free_space_at_any_orientation() -> None:
-    cell = WipingCell(CellConfig())
+    cell = WipingCell(CellConfig(sensor=NOISELESS))
     tip = cell.tool_tip_pos()
     for _ in range(100):
         cell.set_target(tip)
@@ -121,7 +125,7 @@ def test_weight_is_removed_in_free_space_at_any_orientation() -> None:
 
 
 def test_without_model_compensation_the_weight_shows_and_tare_removes_it() -> None:
-    cell = WipingCell(CellConfig(sensor=SensorParams(weight_compensation="none")))
+    cell = WipingCell(CellConfig(sensor=SensorParams(noise_std_n=0.0, weight_compensation="none")))
     tip = cell.tool_tip_pos()
     for _ in range(100):
         cell.set_target(tip)
@@ -137,12 +141,12 @@ def test_without_model_compensation_the_weight_shows_and_tare_removes_it() -> No
 
 def test_static_press_sensor_matches_ground_truth_and_sponge() -> None:
     """Issue 2: sensor = mj_contactForce within 2 %, = k_env x compression within 2 %."""
-    cell = WipingCell(CellConfig())
+    cell = WipingCell(CellConfig(sensor=NOISELESS))
     _press(cell, 10.0)
-    assert cell.in_contact()
+    assert in_contact(cell)
     measured = cell.measured_force_world()
     truth = cell.true_contact_force_world()
-    spring = cell.k_env * cell.sponge_compression()
+    spring = cell.k_env * sponge_compression(cell)
     assert truth[2] > 5.0
     assert abs(measured[2] - truth[2]) <= 0.02 * truth[2]
     assert abs(spring - truth[2]) <= 0.02 * truth[2]
@@ -150,19 +154,19 @@ def test_static_press_sensor_matches_ground_truth_and_sponge() -> None:
     # sign convention: the table pushes the tool up (world +z); the tool points down, so in the
     # tool (site) frame the same force is along -z
     assert measured[2] > 0.0
-    assert cell.measured_force_tool()[2] < 0.0
+    assert cell.sensor.force_site[2] < 0.0
 
 
 def test_ground_truth_is_zero_without_contact() -> None:
-    cell = WipingCell(CellConfig())
+    cell = WipingCell(CellConfig(sensor=NOISELESS))
     cell.step_task()
-    assert not cell.in_contact()
+    assert not in_contact(cell)
     f = pad_contact_force_world(cell.model, cell.data, cell.model.geom("pad").id)
     np.testing.assert_array_equal(f, 0.0)
 
 
 def test_external_push_below_the_sensor_is_measured() -> None:
-    cell = WipingCell(CellConfig())
+    cell = WipingCell(CellConfig(sensor=NOISELESS))
     tip = cell.tool_tip_pos()
     push = np.array([5.0, 0.0, 0.0])
     cell.apply_tool_force(push)
@@ -187,7 +191,7 @@ def _free_space_samples(params: SensorParams, seed: int, n: int) -> np.ndarray:
 
 
 def test_noise_is_seeded_gaussian_and_bias_shifts_the_estimate() -> None:
-    params = SensorParams(noise_std_force=0.2, bias_force=(0.5, 0.0, -1.0), filter_order=0)
+    params = SensorParams(noise_std_n=0.2, bias_n=(0.5, 0.0, -1.0), filter_order=0)
     a = _free_space_samples(params, 3, 1500)
     b = _free_space_samples(params, 3, 1500)
     c = _free_space_samples(params, 4, 1500)
@@ -198,8 +202,8 @@ def test_noise_is_seeded_gaussian_and_bias_shifts_the_estimate() -> None:
 
 
 def test_filter_reduces_noise() -> None:
-    raw = _free_space_samples(SensorParams(noise_std_force=0.2, filter_order=0), 5, 600)
-    cell = WipingCell(CellConfig(sensor=SensorParams(noise_std_force=0.2, cutoff_hz=20.0), seed=5))
+    raw = _free_space_samples(SensorParams(noise_std_n=0.2, filter_order=0), 5, 600)
+    cell = WipingCell(CellConfig(sensor=SensorParams(noise_std_n=0.2, filter_hz=20.0), seed=5))
     tip = cell.tool_tip_pos()
     filt = np.zeros((600, 3))
     for i in range(600):
@@ -215,10 +219,11 @@ def test_filter_reduces_noise() -> None:
 @pytest.mark.parametrize(
     ("kwargs", "message"),
     [
-        ({"noise_std_force": -0.1}, "noise_std_force must be >= 0, got -0.1"),
-        ({"noise_std_torque": -1.0}, "noise_std_torque must be >= 0, got -1"),
-        ({"bias_force": (0.0, 1.0)}, "bias_force must have 3 elements, got 2"),
-        ({"cutoff_hz": 0.0}, "cutoff_hz must be in (0, inf), got 0"),
+        ({"noise_std_n": -0.1}, "noise_std_n must be in [0, 10], got -0.1"),
+        ({"noise_std_nm": -1.0}, "noise_std_nm must be in [0, 10], got -1"),
+        ({"bias_n": (0.0, 1.0)}, "bias_n must have 3 elements, got 2"),
+        ({"bias_n": (0.0, 11.0, 0.0)}, "bias_n must be in [-10, 10], got 11"),
+        ({"filter_hz": 0.0}, "filter_hz must be in (0, inf), got 0"),
         ({"filter_order": 3}, "filter_order must be in [0, 2], got 3"),
         (
             {"weight_compensation": "tare"},
@@ -234,5 +239,5 @@ def test_bad_sensor_params(kwargs: dict[str, object], message: str) -> None:
 
 def test_cutoff_above_nyquist_is_rejected() -> None:
     with pytest.raises(ConfigError) as exc:
-        WipingCell(CellConfig(sensor=SensorParams(cutoff_hz=600.0)))
-    assert str(exc.value) == "cutoff_hz must be in (0, 500), got 600"
+        WipingCell(CellConfig(sensor=SensorParams(filter_hz=600.0)))
+    assert str(exc.value) == "sensor.filter_hz must be < control.physics_hz / 2 (500 Hz), got 600"

@@ -1,39 +1,38 @@
 """The wiping cell: one MuJoCo scene, its F/T sensor, Cartesian impedance and mink IK, stepped at
 two rates.
 
-One task tick (``task_hz``, default 250 Hz) of :meth:`WipingCell.step_task`::
+One task tick (``control.task_hz``, default 250 Hz) of :meth:`WipingCell.step_task` is the control
+chain, each stage handing a value to the next::
 
-    target (set_target) ──► IK (mink, dt = T) ──► q_ref(k+1), q̇_ref, FK pose x_ref(k+1), R_ref
-    then physics_hz / task_hz times (default 4):
-        mj_step1 ──► impedance τ (1 kHz) ──► mj_step2 ──► F/T sample
+    target pose ──► IK (mink) ──► JointReference ──► Setpoint ──► impedance τ ──► physics
+    (set_target)    one QP        q_ref(k+1), q̇_ref   x_ref, ω_ref,  at 1 kHz       (mj_step)
+                                                       q̈_ref        ×  physics_hz / task_hz
 
 The target given before a tick is the pose the reference reaches at the *end* of that tick (the IK
-runs one tick ahead of the physics). ``setpoint_mode``:
+runs one tick ahead of the physics). :mod:`wiping.control.setpoint` turns the joint reference into
+the impedance's setpoint (twist by finite difference, ``q̈_ref`` from the change of ``q̇_ref``).
+``control.setpoint_mode``:
 
 * ``"interpolate"`` (default): the impedance setpoint ``x_ref`` and the posture reference ``q_ref``
-  move linearly from the previous IK solution to the new one over the tick;
-* ``"hold"``: the new solution is applied at the start of the tick and held.
+  move linearly from the previous setpoint to the new one over the tick;
+* ``"hold"``: the new setpoint is applied at the start of the tick and held.
 
-Either way the damping reference is ``ẋ_ref = (x_ref(k+1) − x_ref(k)) / T`` (or the target
-velocity passed to :meth:`WipingCell.set_target`), ``ω_ref`` from the orientation change, ``q̇_ref``
-from the IK, and the feedforward ``q̈_ref`` is the change of ``q̇_ref`` over the tick.
-The orientation setpoint is the new IK orientation, held over the tick (it barely changes while
-wiping). ``Λ``, ``D`` and the nullspace projector are refreshed at the first physics step of every
-``dynamics_every``-th tick (default every 4th) and held in between.
+The orientation setpoint is the new one, held over the tick (it barely changes while wiping).
+``Λ``, ``D`` and the nullspace projector are refreshed at the first physics step of every
+``control.dynamics_every``-th tick (default every 4th) and held in between.
 
 Stability: after every tick the cell raises :class:`~wiping.errors.DivergenceError` (with a
-one-line ``reason``) if MuJoCo raised any warning since :meth:`WipingCell.reset` (bad
-qpos/qvel/qacc, which MuJoCo also uses for non-finite states, contact buffer full, ...), the
-velocity is not finite, or the sensor's unfiltered contact force at the tick's last sample exceeds
-``force_limit_n``.
+one-line ``reason``; the run adds the time) if MuJoCo raised any warning since
+:meth:`WipingCell.reset` (bad qpos/qvel/qacc, which MuJoCo also uses for non-finite states, contact
+buffer full, ...), the velocity is not finite, or the sensor's unfiltered contact force at the
+tick's last sample exceeds ``safety_limit_n``.
 
 Forces: :meth:`WipingCell.measured_force_world` (F/T estimate, filtered) and
 :meth:`WipingCell.true_contact_force_world` (``mj_contactForce``) are the force the environment
 exerts on the tool: pressing down on a table (z up) gives a positive z component. Positions:
-:meth:`WipingCell.tool_tip_pos` is the pad bottom (moves with the sponge); targets and
-:meth:`WipingCell.tcp_pos` refer to the pad bottom at zero compression (rigid ``tcp`` site). In a
-static contact the TCP sits ``F (1/k_env + 1/K_z)`` below the contact point (plus the soft
-contact's ≈ 0.5 mm penetration).
+:meth:`WipingCell.tool_tip_pos` is the pad bottom (moves with the sponge); targets refer to the pad
+bottom at zero compression (the rigid ``tcp`` site). In a static contact the TCP sits
+``F (1/k_env + 1/K_z)`` below the contact point (plus the soft contact's ≈ 0.5 mm penetration).
 
 No module-level state: every cell owns its model, data, sensor noise generator, IK configuration and
 buffers, so several cells can live in one process.
@@ -42,7 +41,7 @@ buffers, so several cells can live in one process.
 from __future__ import annotations
 
 import math
-from dataclasses import dataclass, field, replace
+from dataclasses import dataclass, field
 
 import mujoco
 import numpy as np
@@ -57,9 +56,10 @@ from wiping._validation import (
 )
 from wiping.control.ik import IKParams, TaskIK
 from wiping.control.impedance import CartesianImpedance, ImpedanceParams
-from wiping.control.sensor import FTSensor, SensorParams, pad_contact_force_world
+from wiping.control.sensor import FTSensor, SensorParams, check_filter_rate, pad_contact_force_world
+from wiping.control.setpoint import Setpoint, next_setpoint
 from wiping.errors import ConfigError, DivergenceError, ModelError
-from wiping.scene import builder
+from wiping.scene import builder, tool
 from wiping.scene.builder import SceneParams, build_model
 from wiping.scene.robots import RobotSpec, get_robot
 from wiping.scene.surface import SurfaceParams
@@ -69,66 +69,84 @@ MAX_PHYSICS_HZ = 20000.0
 
 
 @dataclass(frozen=True)
-class CellConfig:
-    """Everything that defines one cell.
+class ControlParams(ImpedanceParams):
+    """The controller: rates, the Cartesian impedance's gains (inherited from
+    :class:`~wiping.control.impedance.ImpedanceParams`) and the IK; also the ``control`` section
+    of a scenario.
 
     Attributes:
-        scene: robot, table surface, tool and contact parameters
-            (:class:`~wiping.scene.builder.SceneParams`; its ``timestep_s`` is replaced by
-            ``1 / physics_hz``).
-        impedance: Cartesian impedance gains (:class:`~wiping.control.impedance.ImpedanceParams`).
-        ik: differential IK weights and limits (:class:`~wiping.control.ik.IKParams`).
-        sensor: F/T noise, bias and filter (:class:`~wiping.control.sensor.SensorParams`).
         physics_hz: physics and impedance rate, Hz, in (0, 20000].
-        task_hz: task (IK) rate, Hz, in (0, physics_hz], with physics_hz / task_hz an integer.
+        task_hz: task (IK, DMP, laws) rate, Hz, in (0, physics_hz], with physics_hz / task_hz an
+            integer.
         setpoint_mode: ``"interpolate"`` or ``"hold"`` (module docstring).
         dynamics_every: refresh ``Λ``, ``D`` and the nullspace projector every this many task
             ticks, in [1, 1000] (default 4: 62.5 Hz at the default rates; the configuration moves
             a few milliradians in that time).
-        force_limit_n: safety limit on the measured contact force, N, > 0.
-        seed: seed of the sensor-noise generator, >= 0.
+        ik: the differential IK's weights and limits (:class:`~wiping.control.ik.IKParams`).
     """
 
-    scene: SceneParams = field(default_factory=SceneParams)
-    impedance: ImpedanceParams = field(default_factory=ImpedanceParams)
-    ik: IKParams = field(default_factory=IKParams)
-    sensor: SensorParams = field(default_factory=SensorParams)
     physics_hz: float = 1000.0
     task_hz: float = 250.0
     setpoint_mode: str = "interpolate"
     dynamics_every: int = 4
-    force_limit_n: float = 100.0
+    ik: IKParams = field(default_factory=IKParams)
+
+    def __post_init__(self) -> None:
+        super().__post_init__()
+        check_range("physics_hz", self.physics_hz, 0.0, MAX_PHYSICS_HZ, lo_open=True)
+        check_range("task_hz", self.task_hz, 0.0, self.physics_hz, lo_open=True)
+        check_task_rate(self.task_hz, self.physics_hz)
+        check_choice("setpoint_mode", self.setpoint_mode, SETPOINT_MODES)
+        check_int("dynamics_every", self.dynamics_every, 1, 1000)
+        if not isinstance(self.ik, IKParams):
+            raise ConfigError(f"ik must be an IKParams, got {type(self.ik).__name__}")
+
+    @property
+    def substeps(self) -> int:
+        """Physics steps per task tick."""
+        return round(self.physics_hz / self.task_hz)
+
+
+@dataclass(frozen=True)
+class CellConfig:
+    """Everything that defines one cell.
+
+    Attributes:
+        scene: robot, table surface, tool (:class:`~wiping.scene.builder.SceneParams`).
+        sensor: F/T noise, bias and filter (:class:`~wiping.control.sensor.SensorParams`).
+        control: rates, impedance gains, IK (:class:`ControlParams`).
+        safety_limit_n: the cell stops (:class:`~wiping.errors.DivergenceError`) when the measured
+            contact force exceeds this, N, > 0 (default: no limit; a scenario sets
+            ``force.safety_limit_n``).
+        seed: seed of the sensor-noise generator, >= 0.
+    """
+
+    scene: SceneParams = field(default_factory=SceneParams)
+    sensor: SensorParams = field(default_factory=SensorParams)
+    control: ControlParams = field(default_factory=ControlParams)
+    safety_limit_n: float = math.inf
     seed: int = 0
 
     def __post_init__(self) -> None:
         for name, cls in (
             ("scene", SceneParams),
-            ("impedance", ImpedanceParams),
-            ("ik", IKParams),
             ("sensor", SensorParams),
+            ("control", ControlParams),
         ):
             value = getattr(self, name)
             if not isinstance(value, cls):
                 raise ConfigError(
                     f"{name} must be of type {cls.__name__}, got {type(value).__name__}"
                 )
-        check_range("physics_hz", self.physics_hz, 0.0, MAX_PHYSICS_HZ, lo_open=True)
-        check_range("task_hz", self.task_hz, 0.0, self.physics_hz, lo_open=True)
-        check_task_rate(self.task_hz, self.physics_hz)
-        check_choice("setpoint_mode", self.setpoint_mode, SETPOINT_MODES)
-        check_int("dynamics_every", self.dynamics_every, 1, 1000)
-        check_positive("force_limit_n", self.force_limit_n)
+        check_filter_rate(self.sensor.filter_hz, self.control.physics_hz)
+        if not self.safety_limit_n > 0.0:
+            raise ConfigError(f"safety_limit_n must be > 0, got {self.safety_limit_n!r}")
         check_int("seed", self.seed, 0)
 
     @property
     def robot(self) -> str:
         """Robot name (``scene.robot``)."""
         return self.scene.robot
-
-    @property
-    def substeps(self) -> int:
-        """Physics steps per task tick."""
-        return round(self.physics_hz / self.task_hz)
 
 
 class WipingCell:
@@ -138,20 +156,21 @@ class WipingCell:
         if not isinstance(config, CellConfig):
             raise ConfigError(f"config must be a CellConfig, got {config!r}")
         self.config = config
+        ctl = config.control
         self.robot: RobotSpec = get_robot(config.scene.robot)
-        self.physics_dt = 1.0 / config.physics_hz
-        self.task_dt = 1.0 / config.task_hz
-        self.substeps = config.substeps
-        self.model = build_model(replace(config.scene, timestep_s=self.physics_dt))
+        self.physics_dt = 1.0 / ctl.physics_hz
+        self.task_dt = 1.0 / ctl.task_hz
+        self.substeps = ctl.substeps
+        self.model = build_model(config.scene, timestep_s=self.physics_dt)
         self.data = mujoco.MjData(self.model)
         m, d = self.model, self.data
         self.rng = np.random.default_rng(config.seed)
         try:
-            self._tip_id = m.site(builder.TOOL_TIP_SITE).id
+            self._tip_id = m.site(tool.TOOL_TIP_SITE).id
             self._tcp_id = m.site(builder.TCP_SITE).id
-            self._pad_id = m.geom(builder.PAD_GEOM).id
-            self._sponge_body = m.body(builder.SPONGE_BODY).id
-            sponge_jnt = m.joint(builder.SPONGE_JOINT).id
+            self._pad_id = m.geom(tool.PAD_GEOM).id
+            self._sponge_body = m.body(tool.SPONGE_BODY).id
+            sponge_jnt = m.joint(tool.SPONGE_JOINT).id
             self._home_key = m.key(builder.HOME_KEY).id
         except KeyError as exc:
             raise ModelError(f"scene lacks a contract element: {exc}") from exc
@@ -164,36 +183,24 @@ class WipingCell:
             bid = mujoco.mj_name2id(m, mujoco.mjtObj.mjOBJ_BODY, name)
             if bid >= 0 and m.body_mocapid[bid] >= 0:
                 self._markers.append(int(m.body_mocapid[bid]))
-        self.impedance = CartesianImpedance(m, d, config.impedance, site=builder.TCP_SITE)
-        self.ik = TaskIK(m, self.robot, config.ik)
+        self.impedance = CartesianImpedance(m, d, ctl, site=builder.TCP_SITE)
+        robot = self.robot
+        self.ik = TaskIK(m, robot.joint_names, robot.qd_max, robot.home, ctl.ik)
         self.sensor = FTSensor(m, d, config.sensor, self.physics_dt, self.rng, block=self.substeps)
-        n = self.robot.ndof
         self._target_pos = np.zeros(3)
         self._target_quat = np.zeros(4)
         self._target_vel = np.zeros(3)
         self._has_quat = False
         self._has_vel = False
-        self._x_prev = np.zeros(3)
-        self._R_prev = np.eye(3)
-        self._q_prev = np.zeros(n)
-        self._qd_prev = np.zeros(n)
-        self._qdd = np.zeros(n)
-        self._xd = np.zeros(6)
-        self._xd_lin = self._xd[:3]
-        self._interpolate = config.setpoint_mode == "interpolate"
-        self._ref_x, self._ref_R = self.ik.site_pose(self._tcp_id)
+        self._interpolate = ctl.setpoint_mode == "interpolate"
+        self._setpoint = Setpoint.at_rest(np.zeros(3), np.eye(3), np.zeros(robot.ndof))
         self._raw_force = self.sensor.raw_wrench_site[:3]
-        self._dyn_every = config.dynamics_every
-        self._force_limit_sq = config.force_limit_n**2
+        self._dyn_every = ctl.dynamics_every
+        self._force_limit_sq = config.safety_limit_n**2
         self._fresh = True
         self._vel6 = np.zeros(6)
         self._f_true = np.zeros(3)
-        self._sponge_sign = 1.0
         self.reset()
-        # Compression is positive when the pad is pushed toward the flange.
-        axis = d.xaxis[sponge_jnt]
-        tool_dir = d.site_xpos[self._tip_id] - d.site_xpos[m.site(builder.FT_SITE).id]
-        self._sponge_sign = 1.0 if float(axis @ tool_dir) < 0.0 else -1.0
 
     # -- lifecycle -------------------------------------------------------------------------
 
@@ -206,15 +213,13 @@ class WipingCell:
         mujoco.mj_forward(m, d)
         d.qpos[self._sponge_q] = self._sponge_free_q()
         mujoco.mj_forward(m, d)
-        q_home = np.array(d.qpos[: self.robot.ndof])
+        n = self.robot.ndof
+        q_home = np.array(d.qpos[:n])
         self.ik.reset(q_home)
         x, R = self.ik.site_pose(self._tcp_id)
-        self._x_prev[:] = x
-        self._R_prev[:] = R
-        self._q_prev[:] = q_home
-        self.impedance.set_reference(x, R, np.zeros(6), q_home, np.zeros(self.robot.ndof))
-        self.impedance.set_feedforward(np.zeros(self.robot.ndof), np.zeros(self.robot.ndof))
-        self._qd_prev[:] = 0.0
+        self._setpoint = Setpoint.at_rest(x, R, q_home)
+        self.impedance.set_reference(x, R, np.zeros(6), q_home, np.zeros(n))
+        self.impedance.set_feedforward(np.zeros(n), np.zeros(n))
         self.impedance.update_dynamics()
         self.sensor.reset()
         tip, _ = self.ik.site_pose(self.ik.frame_site_id)
@@ -288,37 +293,27 @@ class WipingCell:
             self.set_target(start + s * (goal - start), quat=_slerp(q0, q1, s))
             self.step_task()
 
-    def _ik_tick(self) -> None:
-        """IK to the target, then the impedance setpoint of this tick (module docstring)."""
-        T = self.task_dt
+    def _command(self) -> None:
+        """The control chain of one tick up to the torque law: target → IK → setpoint →
+        impedance reference (module docstring)."""
         ik, imp = self.ik, self.impedance
-        ik.solve(self._target_pos, self._target_quat if self._has_quat else None, T)
-        x1, R1, q1 = self._ref_x, self._ref_R, ik.q
-        x0, q0 = self._x_prev, self._q_prev
-        xd = self._xd
-        if self._has_vel:
-            np.copyto(self._xd_lin, self._target_vel)
-        else:
-            np.subtract(x1, x0, out=self._xd_lin)
-            self._xd_lin *= self.config.task_hz
+        quat = self._target_quat if self._has_quat else None
+        ref = ik.solve(self._target_pos, quat, self.task_dt)
+        x, R = ik.site_pose(self._tcp_id)
+        velocity = self._target_vel if self._has_vel else None
+        prev = self._setpoint
+        new = next_setpoint(prev, ref, x, R, self.task_dt, velocity)
+        start = prev if self._interpolate else new
+        imp.set_reference(start.x, new.R, new.twist, start.q, new.qd)
         if self._interpolate:
-            imp.set_reference(x0, R1, xd, q0, ik.qd_ref)
-            imp.interpolate_to(x1, q1, self.substeps)
-        else:
-            imp.set_reference(x1, R1, xd, q1, ik.qd_ref)
-        imp.angular_velocity_from(self._R_prev, T, out=imp.xd_ref[3:])
-        np.subtract(ik.qd_ref, self._qd_prev, out=self._qdd)
-        self._qdd *= self.config.task_hz
-        imp.set_feedforward(self._qdd, ik.qd_ref)
-        np.copyto(self._qd_prev, ik.qd_ref)
-        np.copyto(x0, x1)
-        np.copyto(self._R_prev, R1)
-        np.copyto(q0, q1)
+            imp.interpolate_to(new.x, new.q, self.substeps)
+        imp.set_feedforward(new.qdd, new.qd)
+        self._setpoint = new
 
     def step_task(self) -> None:
-        """One task tick: IK, then ``substeps`` physics steps with the impedance at the physics
-        rate and one F/T sample per step; then the stability check."""
-        self._ik_tick()
+        """One task tick: IK and setpoint, then ``substeps`` physics steps with the impedance at
+        the physics rate and one F/T sample per step; then the stability check."""
+        self._command()
         m, d = self.model, self.data
         step1, step2 = mujoco.mj_step1, mujoco.mj_step2
         imp = self.impedance
@@ -343,23 +338,23 @@ class WipingCell:
     def _check(self) -> None:
         """Raise :class:`DivergenceError` on a MuJoCo warning (the counters are zeroed by
         :meth:`reset`), a non-finite velocity (MuJoCo itself flags non-finite qpos/qvel/qacc) or a
-        measured contact force above ``force_limit_n`` (last sample of the tick)."""
+        measured contact force above ``safety_limit_n`` (last sample of the tick). The reason
+        carries no time: the caller knows its own clock."""
         d = self.data
         counts = d.warning.number
         if counts.any():
             i = int(np.flatnonzero(counts)[0])
             raise DivergenceError(
-                f"MuJoCo warning {mujoco.mjtWarning(i).name} (info {d.warning[i].lastinfo}) "
-                f"at t = {d.time:.3f} s"
+                f"MuJoCo warning {mujoco.mjtWarning(i).name} (info {d.warning[i].lastinfo})"
             )
         qv = d.qvel
         if not math.isfinite(float(qv @ qv)):
-            raise DivergenceError(f"non-finite state at t = {d.time:.3f} s")
+            raise DivergenceError("non-finite state")
         f = self._raw_force
         if not float(f @ f) <= self._force_limit_sq:
             raise DivergenceError(
                 f"measured contact force {math.sqrt(float(f @ f)):.1f} N exceeds the safety "
-                f"limit of {self.config.force_limit_n:g} N at t = {d.time:.3f} s"
+                f"limit of {self.config.safety_limit_n:g} N"
             )
 
     # -- external inputs ---------------------------------------------------------------------
@@ -406,11 +401,6 @@ class WipingCell:
         self._refresh()
         return np.array(self.data.site_xpos[self._tip_id])
 
-    def tcp_pos(self) -> np.ndarray:
-        """Position of the rigid ``tcp`` site (tool tip at zero compression), world, m."""
-        self._refresh()
-        return np.array(self.data.site_xpos[self._tcp_id])
-
     def tool_tip_vel(self) -> np.ndarray:
         """Linear velocity of the ``tool_tip`` site, world, m/s."""
         self._refresh()
@@ -419,40 +409,14 @@ class WipingCell:
         )
         return self._vel6[3:].copy()
 
-    def joint_positions(self) -> np.ndarray:
-        """Arm joint angles, rad."""
-        return np.array(self.data.qpos[: self.robot.ndof])
-
-    def joint_velocities(self) -> np.ndarray:
-        """Arm joint velocities, rad/s."""
-        return np.array(self.data.qvel[: self.robot.ndof])
-
-    def reference_joint_positions(self) -> np.ndarray:
-        """The IK's joint reference ``q_ref`` at the end of the last tick, rad."""
-        return np.array(self.ik.q)
-
     def measured_force_world(self) -> np.ndarray:
         """Filtered F/T estimate of the contact force on the tool, world frame, N."""
         return self.sensor.force_world()
-
-    def measured_force_tool(self) -> np.ndarray:
-        """Filtered F/T estimate of the contact force on the tool, ``ft_site`` frame, N."""
-        return self.sensor.force_site.copy()
 
     def true_contact_force_world(self) -> np.ndarray:
         """Ground truth: sum of ``mj_contactForce`` over the pad's contacts, force on the pad,
         world frame, N (of the last physics step, like the sensor's last sample)."""
         return pad_contact_force_world(self.model, self.data, self._pad_id, self._f_true).copy()
-
-    def in_contact(self) -> bool:
-        """Whether the pad touched anything in the last physics step."""
-        d = self.data
-        pad = self._pad_id
-        for i in range(d.ncon):
-            c = d.contact[i]
-            if c.geom1 == pad or c.geom2 == pad:
-                return True
-        return False
 
     def _sponge_free_q(self) -> float:
         """Sponge coordinate where the spring carries the sponge's own weight (no contact)."""
@@ -461,13 +425,6 @@ class WipingCell:
         g_along = float(np.dot(m.opt.gravity, axis))
         q_spring = float(m.qpos_spring[self._sponge_q])
         return q_spring + self._sponge_mass * g_along / self.k_env
-
-    def sponge_compression(self) -> float:
-        """Compression of the sponge from its free-hanging rest, m (positive: pad pushed toward the
-        flange). In a static contact ``k_env × compression`` is the pad's normal contact force."""
-        self._refresh()
-        q = float(self.data.qpos[self._sponge_q])
-        return self._sponge_sign * (q - self._sponge_free_q())
 
 
 def _slerp(q0: np.ndarray, q1: np.ndarray, s: float) -> np.ndarray:

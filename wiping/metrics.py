@@ -10,8 +10,12 @@ from __future__ import annotations
 import itertools
 import math
 from dataclasses import dataclass
+from typing import TYPE_CHECKING, Any
 
 import numpy as np
+
+if TYPE_CHECKING:
+    from wiping.scenario import Scenario
 
 TWO_PI = 2.0 * math.pi
 
@@ -128,3 +132,75 @@ def path_change(before: np.ndarray, after: np.ndarray, *, window: float = 0.8) -
 def drift_per_period(paths: list[np.ndarray]) -> list[float]:
     """max_φ |x_k(φ) − x_{k−1}(φ)| for consecutive phase-binned paths."""
     return [float(np.nanmax(np.abs(b - a))) for a, b in itertools.pairwise(paths)]
+
+
+# ------------------------------------------------------------------------------ per run
+
+
+def run_metrics(
+    scenario: Scenario, series: dict[str, np.ndarray], coached_periods: tuple[int, ...] = ()
+) -> dict[str, Any]:
+    """The metrics of ``metrics.json`` for one run, from its series.
+
+    ``force_rms_per_period`` (true normal force against F0(φ), per adaptation period),
+    ``hysteresis`` (last period, central 80 % of the stroke), ``contact_fraction``,
+    ``periods_to_1N``, the last period's mean force, RMS and contact share, and for coached
+    runs the path-change figures of :func:`coaching_metrics`.
+    """
+    s = series
+    period = s["period"]
+    fz = s["force_true"][:, 2]
+    rms = force_rms_per_period(period, fz, s["force_ref"])
+    out: dict[str, Any] = {
+        "force_rms_per_period": rms,
+        "hysteresis": None,
+        "contact_fraction": contact_fraction(period, fz) if period.size else 0.0,
+        "periods_to_1N": periods_to(rms, 1.0),
+    }
+    if rms:
+        last = period == period.max()
+        out["hysteresis"] = hysteresis(
+            s["tool_pos"][last, 0],
+            s["tool_vel"][last, 0],
+            fz[last],
+            center=scenario.surface.work_x_m,
+            half_stroke=scenario.task.stroke_m,
+        )
+        out["mean_force_last_period"] = float(np.mean(fz[last]))
+        out["force_rms_last_period"] = rms[-1]
+        out["contact_fraction_last_period"] = float(np.mean(fz[last] > 0.05))
+    if scenario.coaching.mode != "none" and coached_periods and rms:
+        out.update(coaching_metrics(series, coached_periods))
+    return out
+
+
+def coaching_metrics(
+    series: dict[str, np.ndarray], coached_periods: tuple[int, ...]
+) -> dict[str, Any]:
+    """Path change, its phase and locality, drift after coaching, z-force band during it."""
+    s = series
+    period, phase, x = s["period"], s["phase"], s["target"][:, 0]
+    first, last_coached = coached_periods[0], coached_periods[-1]
+    k_max = int(period.max())
+    before_k = max(first - 1, 1)
+    if k_max <= last_coached:  # the run ended before coaching did
+        return {}
+    paths = {
+        k: path_by_phase(phase[period == k], x[period == k])
+        for k in range(1, k_max + 1)
+        if np.any(period == k)
+    }
+    change = path_change(paths[before_k], paths[k_max])
+    after = [paths[k] for k in range(last_coached + 2, k_max + 1) if k in paths]
+    drift = drift_per_period(after) if len(after) > 1 else []
+    during = np.isin(period, coached_periods)
+    fz = s["force_true"][during, 2]
+    return {
+        "path_change_m": change.largest_m,
+        "path_change_signed_m": change.largest_signed_m,
+        "path_change_phase_rad": change.phase_rad,
+        "path_change_share_outside": change.share_outside,
+        "drift_per_period_m": max(drift) if drift else None,
+        "coaching_force_z_min_n": float(fz.min()) if fz.size else None,
+        "coaching_force_z_max_n": float(fz.max()) if fz.size else None,
+    }

@@ -3,8 +3,10 @@
 A scenario is one experiment of the paper: a cell (robot, table, tool, sensor,
 controller), a task (period, stroke, number of periods, how it starts), a force
 reference, DMP settings, the gains of each law, a tutor, and the list of methods to
-run (each method is one run of the same cell). Every field validates itself; the
-TOML loader (:mod:`wiping.config_io`) reports errors with the field's dotted path.
+run (each method is one run of the same cell). The sections are the parts' own parameter
+classes, so there is one schema; every field validates itself, and :class:`Scenario` checks
+what couples sections. The TOML loader (:mod:`wiping.config_io`) reports errors with the
+field's dotted path.
 
 Units are SI and appear in the field names (``_m``, ``_s``, ``_n``, ``_hz``, ``_deg``).
 """
@@ -17,15 +19,19 @@ from dataclasses import dataclass, field
 from pathlib import Path
 from typing import Literal
 
-from wiping._validation import (
-    check_choice,
-    check_int,
-    check_nonnegative,
-    check_positive,
-    check_range,
-    check_task_rate,
-)
+from wiping._validation import check_choice, check_int, check_range
+from wiping.adaptation.diff import DiffGains
+from wiping.adaptation.direct import DirectGains
+from wiping.adaptation.velocity_resolved import VelocityResolvedGains
+from wiping.cell import ControlParams
+from wiping.coaching.force import ForceCoachingGains
+from wiping.coaching.gesture import GestureGains
+from wiping.control.sensor import SensorParams, check_filter_rate
+from wiping.dmp.params import DMPParams, euler_step_limit
 from wiping.errors import ConfigError
+from wiping.scene.robots import robot_names
+from wiping.scene.surface import SurfaceParams
+from wiping.scene.tool import ToolParams
 from wiping.tutor import Push
 
 SCENARIO_DIR = Path(
@@ -56,14 +62,28 @@ def resolve_scenario(name_or_path: str | os.PathLike[str]) -> Path:
     raise ConfigError(f"unknown scenario {arg!r}; available: {names}")
 
 
-ROBOTS = ("iiwa14", "lwr4")
 METHODS = ("velocity_resolved", "direct", "diff")
-"""Force-adaptation laws on the z DOF (see :mod:`wiping.adaptation`)."""
+"""Force-adaptation laws on the DOF along the surface normal (see :mod:`wiping.adaptation`)."""
 
 
 @dataclass(frozen=True)
 class TaskSection:
-    """The wiping task. Adaptation periods are counted from 1 after the demonstration."""
+    """The wiping task. Adaptation periods are counted from 1 after the demonstration.
+
+    The stroke is centred on the surface's work point (``surface.work_x_m``, ``work_y_m``).
+
+    Attributes:
+        period_s: stroke period T, s, in [0.2, 20], a whole number of task steps.
+        stroke_m: half stroke (amplitude along x), m, in (0, 0.2].
+        periods: adaptation periods, in [1, 10000].
+        demo_periods: demonstration periods, in [0, 100] (at least 1 for ``demo = "online"``).
+        demo: ``"batch"`` (the DMP is fitted to the demonstration before the run) or
+            ``"online"`` (the robot follows the demonstration while the DMP learns it).
+        start: ``"contact"`` (start pressing with about F0) or ``"above"`` (start
+            ``start_height_m`` above the surface).
+        start_height_m: m, in [0, 0.2].
+        variability: relative slow amplitude variation of the demonstration, in [0, 0.2].
+    """
 
     period_s: float = 2.0
     stroke_m: float = 0.12
@@ -72,7 +92,6 @@ class TaskSection:
     demo: Literal["online", "batch"] = "batch"
     start: Literal["contact", "above"] = "contact"
     start_height_m: float = 0.03
-    center_x_m: float = 0.55
     variability: float = 0.0
 
     def __post_init__(self) -> None:
@@ -83,7 +102,6 @@ class TaskSection:
         check_choice("demo", self.demo, ("online", "batch"))
         check_choice("start", self.start, ("contact", "above"))
         check_range("start_height_m", self.start_height_m, 0.0, 0.2)
-        check_range("center_x_m", self.center_x_m, 0.35, 0.75)
         check_range("variability", self.variability, 0.0, 0.2)
         if self.demo == "online" and self.demo_periods < 1:
             raise ConfigError("demo_periods must be >= 1 when demo = 'online', got 0")
@@ -91,7 +109,15 @@ class TaskSection:
 
 @dataclass(frozen=True)
 class ForceSection:
-    """Desired contact force F0(φ) = target_n (+ amplitude_n · sin φ when sinusoidal)."""
+    """Desired contact force F0(φ) = target_n (+ amplitude_n · sin φ when sinusoidal).
+
+    Attributes:
+        target_n: F0, N, in (0, 50].
+        profile: ``"constant"`` or ``"sinusoidal"``.
+        amplitude_n: amplitude of the sinusoidal profile, N, in [0, 20], below target_n.
+        safety_limit_n: a run stops (``diverged``) when the measured contact force exceeds this,
+            N, in [10, 1000].
+    """
 
     target_n: float = 6.0
     profile: Literal["constant", "sinusoidal"] = "constant"
@@ -117,146 +143,12 @@ class ForceSection:
 
 
 @dataclass(frozen=True)
-class SurfaceSection:
-    """Table top: flat, tilted about the world y axis, or sinusoidal along x."""
-
-    kind: Literal["flat", "tilted", "sinusoidal"] = "flat"
-    tilt_deg: float = 0.0
-    amplitude_m: float = 0.005
-    wavelength_m: float = 0.16
-
-    def __post_init__(self) -> None:
-        check_choice("kind", self.kind, ("flat", "tilted", "sinusoidal"))
-        check_range("tilt_deg", self.tilt_deg, 0.0, 45.0, hi_open=True)
-        check_range("amplitude_m", self.amplitude_m, 0.0, 0.05)
-        check_range("wavelength_m", self.wavelength_m, 0.0, 2.0, lo_open=True)
-
-
-@dataclass(frozen=True)
-class ToolSection:
-    """The compliant sponge (slide joint) and the pad."""
-
-    k_env_n_per_m: float = 3000.0
-    damping_n_s_per_m: float = 30.0
-    friction: float = 0.3
-
-    def __post_init__(self) -> None:
-        check_range("k_env_n_per_m", self.k_env_n_per_m, 0.0, 1e5, lo_open=True)
-        check_nonnegative("damping_n_s_per_m", self.damping_n_s_per_m)
-        check_range("friction", self.friction, 0.0, 2.0)
-
-
-@dataclass(frozen=True)
-class SensorSection:
-    """F/T sensor noise, bias and low-pass filter."""
-
-    noise_std_n: float = 0.2
-    bias_n: float = 0.0
-    filter_hz: float = 20.0
-
-    def __post_init__(self) -> None:
-        check_range("noise_std_n", self.noise_std_n, 0.0, 10.0)
-        check_range("bias_n", self.bias_n, -10.0, 10.0)
-        check_range("filter_hz", self.filter_hz, 0.0, 500.0, lo_open=True)
-
-
-@dataclass(frozen=True)
-class ControlSection:
-    """Rates and Cartesian impedance gains."""
-
-    physics_hz: float = 1000.0
-    task_hz: float = 250.0
-    stiffness_n_per_m: tuple[float, float, float] = (1000.0, 1000.0, 2000.0)
-    rot_stiffness_nm_per_rad: float = 100.0
-    damping_ratio: float = 1.0
-
-    def __post_init__(self) -> None:
-        check_range("physics_hz", self.physics_hz, 0.0, 10000.0, lo_open=True)
-        check_range("task_hz", self.task_hz, 0.0, self.physics_hz, lo_open=True)
-        check_task_rate(self.task_hz, self.physics_hz)
-        for k in self.stiffness_n_per_m:
-            check_range("stiffness_n_per_m", k, 0.0, 20000.0)
-        check_range("rot_stiffness_nm_per_rad", self.rot_stiffness_nm_per_rad, 0.0, 2000.0)
-        check_range("damping_ratio", self.damping_ratio, 0.0, 5.0)
-
-
-@dataclass(frozen=True)
-class DMPSection:
-    """Periodic DMP settings, eqs. (1)–(9)."""
-
-    n_kernels: int = 25
-    alpha_z: float = 8.0
-    beta_z: float = 2.0
-    forgetting: float = 0.9995
-    p_min: float = 0.05
-    p_max: float = 1.0
-
-    def __post_init__(self) -> None:
-        check_int("n_kernels", self.n_kernels, 2, 500)
-        check_positive("alpha_z", self.alpha_z)
-        check_positive("beta_z", self.beta_z)
-        check_range("forgetting", self.forgetting, 0.0, 1.0, lo_open=True)
-        check_positive("p_min", self.p_min)
-        check_range("p_max", self.p_max, self.p_min, 1e6)
-
-
-@dataclass(frozen=True)
-class VelocityResolvedGains:
-    kp: float = 0.02
-    kd: float = 0.0
-
-    def __post_init__(self) -> None:
-        check_range("kp", self.kp, 0.0, 1.0)
-        check_range("kd", self.kd, 0.0, 1.0)
-
-
-@dataclass(frozen=True)
-class DirectGains:
-    kl: float = 0.004
-    kfb: float = 0.0
-
-    def __post_init__(self) -> None:
-        check_range("kl", self.kl, 0.0, 1.0)
-        check_range("kfb", self.kfb, 0.0, 10.0)
-
-
-@dataclass(frozen=True)
-class DiffGains:
-    kl: float = 0.0362
-    filter_hz: float = 8.0
-
-    def __post_init__(self) -> None:
-        check_range("kl", self.kl, 0.0, 1.0)
-        check_range("filter_hz", self.filter_hz, 0.0, 100.0, lo_open=True)
-
-
-@dataclass(frozen=True)
-class ForceCoachingGains:
-    kF: float = 0.06
-    dead_zone_n: float = 4.0
-
-    def __post_init__(self) -> None:
-        check_range("kF", self.kF, 0.0, 10.0)
-        check_range("dead_zone_n", self.dead_zone_n, 0.0, 50.0)
-
-
-@dataclass(frozen=True)
-class GestureGains:
-    gain: float = 10.0
-    p_min: float = 0.01
-
-    def __post_init__(self) -> None:
-        check_range("gain", self.gain, 0.0, 1e4, lo_open=True)
-        check_range("p_min", self.p_min, 0.0, 0.1, lo_open=True, hi_open=True)
-
-
-@dataclass(frozen=True)
 class GainsSection:
-    """One gain set per law, for every scenario.
+    """One gain set per law, for every scenario (each law's defaults live with the law).
 
     The force-law defaults are the *fair gains* of ``wiping sweep`` (half of each law's
     largest gain without error growth over 60 periods on the 5° tilt; see
-    :mod:`wiping.sweep` and the README): kp = 0.02, kl(Direct) = 0.004, kl(Diff) = 0.0362.
+    :mod:`wiping.sweep` and ``docs/method.md``).
     """
 
     velocity_resolved: VelocityResolvedGains = field(default_factory=VelocityResolvedGains)
@@ -300,32 +192,51 @@ class CoachingSection:
 
 @dataclass(frozen=True)
 class Scenario:
-    """A complete experiment: one cell, one task, several methods (one run each)."""
+    """A complete experiment: one cell, one task, several methods (one run each).
+
+    Each section is the parameter class of the part it configures (``surface``:
+    :class:`~wiping.scene.surface.SurfaceParams`, ``tool``: :class:`~wiping.scene.tool.ToolParams`,
+    ``sensor``: :class:`~wiping.control.sensor.SensorParams`, ``control``:
+    :class:`~wiping.cell.ControlParams`, ``dmp``: :class:`~wiping.dmp.params.DMPParams`,
+    ``gains.<law>``: the law's gains class), so every default and range is written once, there.
+    What couples two sections is checked here, with the scenario keys in the message: a scenario
+    that loads runs.
+    """
 
     name: str = "custom"
     description: str = ""
-    robot: Literal["iiwa14", "lwr4"] = "iiwa14"
+    robot: str = "iiwa14"
     seed: int = 0
     methods: list[str] = field(default_factory=lambda: ["velocity_resolved"])
     task: TaskSection = field(default_factory=TaskSection)
     force: ForceSection = field(default_factory=ForceSection)
-    surface: SurfaceSection = field(default_factory=SurfaceSection)
-    tool: ToolSection = field(default_factory=ToolSection)
-    sensor: SensorSection = field(default_factory=SensorSection)
-    control: ControlSection = field(default_factory=ControlSection)
-    dmp: DMPSection = field(default_factory=DMPSection)
+    surface: SurfaceParams = field(default_factory=SurfaceParams)
+    tool: ToolParams = field(default_factory=ToolParams)
+    sensor: SensorParams = field(default_factory=SensorParams)
+    control: ControlParams = field(default_factory=ControlParams)
+    dmp: DMPParams = field(default_factory=DMPParams)
     gains: GainsSection = field(default_factory=GainsSection)
     coaching: CoachingSection = field(default_factory=CoachingSection)
 
     def __post_init__(self) -> None:
-        check_choice("robot", self.robot, ROBOTS)
-        check_int("seed", self.seed, 0)
+        check_choice("robot", self.robot, robot_names())
+        check_int("seed", self.seed, 0, 2**32 - 1)
         if not self.methods:
             raise ConfigError("methods must list at least one of " + ", ".join(METHODS))
         for m in self.methods:
             check_choice("methods", m, METHODS)
         if len(set(self.methods)) != len(self.methods):
             raise ConfigError(f"methods must not repeat a method, got {self.methods}")
+        self._check_rates()
+        check_filter_rate(self.sensor.filter_hz, self.control.physics_hz)
+        self._check_dmp_step()
+        if self.force.target_n >= self.force.safety_limit_n:
+            raise ConfigError(
+                f"force.target_n must be < force.safety_limit_n ({self.force.safety_limit_n:g}), "
+                f"got {self.force.target_n:g}"
+            )
+
+    def _check_rates(self) -> None:
         task_dt = 1.0 / self.control.task_hz
         if self.task.period_s < 10 * task_dt:
             raise ConfigError(
@@ -337,4 +248,18 @@ class Scenario:
             raise ConfigError(
                 f"task.period_s must be a whole number of task steps (1 / control.task_hz = "
                 f"{task_dt:g} s), got {self.task.period_s:g}"
+            )
+
+    def _check_dmp_step(self) -> None:
+        """The DMP's Euler step Ω·dt must be below its stability limit (eq. (1)–(2))."""
+        if self.dmp.integrator != "euler":
+            return
+        tau = 2.0 * math.pi / self.task.period_s / self.control.task_hz
+        limit = euler_step_limit(self.dmp)
+        if not tau < limit:
+            raise ConfigError(
+                f"dmp.alpha_z, dmp.beta_z: the Euler step 2π / (task.period_s · control.task_hz) "
+                f"= {tau:g} must be < {limit:g} (the stability limit for alpha_z = "
+                f"{self.dmp.alpha_z:g}, beta_z = {self.dmp.beta:g}); lower them, raise "
+                f"control.task_hz, or set dmp.integrator = 'exact'"
             )

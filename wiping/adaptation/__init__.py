@@ -1,23 +1,28 @@
-"""Force-adaptation laws on the surface-normal DOF.
+"""Force-adaptation laws on the DOF along the surface normal.
 
 Velocity-resolved, eqs. (10)–(13); Direct, eqs. (14)–(15); Diff, eq. (16).
 
-Each law is a small object with the one interface of :class:`AdaptationLaw`; coaching
-laws (:mod:`wiping.coaching`) share it.
+Each law is a small object with the one interface of :class:`AdaptationLaw`, configured by a
+frozen gains dataclass (the scenario's ``gains.<law>`` section); coaching laws
+(:mod:`wiping.coaching`) share the interface.
 """
 
-from wiping.adaptation.base import AdaptationLaw, LawStep, Observation
-from wiping.adaptation.diff import Diff
-from wiping.adaptation.direct import Direct
+from wiping.adaptation.base import SIGN, AdaptationLaw, LawStep, Observation
+from wiping.adaptation.diff import Diff, DiffGains
+from wiping.adaptation.direct import Direct, DirectGains
 from wiping.adaptation.filters import StateVariableFilter
-from wiping.adaptation.velocity_resolved import VelocityResolved
+from wiping.adaptation.velocity_resolved import VelocityResolved, VelocityResolvedGains
 
 __all__ = [
+    "SIGN",
     "AdaptationLaw",
     "Diff",
+    "DiffGains",
     "Direct",
+    "DirectGains",
     "LawStep",
     "Observation",
     "StateVariableFilter",
     "VelocityResolved",
+    "VelocityResolvedGains",
 ]

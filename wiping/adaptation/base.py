@@ -1,13 +1,20 @@
 """The one interface every adaptation or coaching law implements.
 
-A law owns one DMP degree of freedom. Once per task tick the runner hands it an
-:class:`Observation` (what the sensors and the tutor show at that instant) and the
-law answers with a :class:`LawStep`: either an error for the DMP's weight update
-with an external error (eqs. (7)–(8) fed by eqs. (14), (16), (17)–(19)), or a new
-reference trajectory sample to be learned through eqs. (6)–(9) (the
-velocity-resolved baseline), plus an optional acceleration-level coupling term
-(eq. 15). The runner collects the steps of all laws and applies them to the DMP
-in one update, so that every kernel's P is updated exactly once per tick.
+A law owns one DMP degree of freedom. When adaptation starts the law takes the DMP over on that
+DOF (:meth:`AdaptationLaw.start`: the DOF's learning mode, a fresh covariance row Pi(0), and the
+law's own state from the DMP's αz, βz, Ω and output). Then, once per task tick, the runner hands
+it an :class:`Observation` (what the sensors and the tutor show at that instant) and the law
+answers with a :class:`LawStep`: either an error for the DMP's weight update with an external
+error (eqs. (7)–(8) fed by eqs. (14), (16), (17)–(19)), or a new reference trajectory sample to
+be learned through eqs. (6)–(9) (the velocity-resolved baseline), plus an optional
+acceleration-level coupling term (eq. 15). The runner collects the steps of all laws into one
+:class:`~wiping.dmp.primitive.DMPUpdate`, which the DMP applies in one update, so that every
+kernel's P is updated exactly once per tick.
+
+Force laws control the force along an explicit unit vector, :attr:`Observation.direction`
+(world z on a flat or tilted table), and move their DOF along it: the DOF's positive sense points
+away from the surface, so too little force must lower it, ``e = −k (F0 − F)`` with
+``F = force · direction``.
 
 Adding a law means subclassing :class:`AdaptationLaw`; the runner does not change.
 """
@@ -16,11 +23,18 @@ from __future__ import annotations
 
 from abc import ABC, abstractmethod
 from dataclasses import dataclass, field
-from typing import ClassVar, Literal
+from typing import TYPE_CHECKING, ClassVar, Literal
 
 import numpy as np
 
+from wiping._validation import check_int
+
+if TYPE_CHECKING:
+    from wiping.dmp.primitive import PeriodicDMP
+
 Mode = Literal["learn", "adapt"]
+SIGN = -1.0
+"""The sign of every force law: the adapted DOF points away from the surface (module docstring)."""
 
 
 @dataclass
@@ -36,6 +50,8 @@ class Observation:
             F/T sensor after tare and filtering (N). Pressing down on a table gives
             ``force[2] > 0``.
         force_ref: Desired contact force F0(φ) (N), positive = pressing.
+        direction: Unit vector along which the force is controlled (out of the surface;
+            world z today).
         tool_pos: Tool-tip position (m).
         markers: Positions of the gesture markers, shape (k, 3), or ``None``.
     """
@@ -47,7 +63,12 @@ class Observation:
     force: np.ndarray
     force_ref: float
     tool_pos: np.ndarray
+    direction: np.ndarray = field(default_factory=lambda: np.array([0.0, 0.0, 1.0]))
     markers: np.ndarray | None = None
+
+    def normal_force(self) -> float:
+        """The measured force along :attr:`direction`, N."""
+        return float(self.force @ self.direction)
 
 
 @dataclass
@@ -67,24 +88,30 @@ class LawStep:
     signal: float = 0.0
 
 
-@dataclass
 class AdaptationLaw(ABC):
     """Base class: a law acting on DMP degree of freedom ``dof``.
 
-    Subclasses set the class variable ``mode`` (the DMP learning mode the DOF is put in
-    while the law is active) and implement :meth:`step`. :meth:`start` is called once
-    when the law becomes active, with the DMP's current output on that DOF, so that
-    laws with internal state (integrators, filters) start without a jump.
+    Subclasses set the class variables ``mode`` (the DMP learning mode the DOF is put in while the
+    law is active) and ``name``, and implement :meth:`step`; laws with internal state
+    (integrators, filters) override :meth:`reset`, which :meth:`start` calls so that they start
+    without a jump.
     """
 
-    dof: int = 2
     mode: ClassVar[Mode] = "adapt"
     name: ClassVar[str] = "law"
-    _started: bool = field(default=False, init=False, repr=False)
 
-    def start(self, y0: float, omega: float, alpha_z: float, beta_z: float) -> None:
-        """Initialise internal state; ``y0`` is the DMP output on :attr:`dof`."""
-        self._started = True
+    def __init__(self, dof: int) -> None:
+        self.dof = check_int("dof", dof, 0)
+
+    def start(self, dmp: PeriodicDMP) -> None:
+        """Take the DMP over on :attr:`dof`: put it in :attr:`mode` with a fresh covariance
+        Pi(0), then :meth:`reset` from the DMP's output, Ω, αz and βz."""
+        dmp.restart_learning([self.dof], self.mode)
+        p = dmp.params
+        self.reset(float(dmp.y[self.dof]), dmp.omega, p.alpha_z, p.beta)
+
+    def reset(self, y0: float, omega: float, alpha_z: float, beta_z: float) -> None:  # noqa: B027
+        """Initialise internal state; ``y0`` is the DMP output on :attr:`dof` (no state here)."""
 
     @abstractmethod
     def step(self, obs: Observation) -> LawStep:

@@ -7,49 +7,62 @@ for the DMP's spring–damper system, i.e. eq. (6) applied to ε with the goal t
     ε = s · kl (F0 − F)
     (16)  e = ε̈ / Ω² + αz βz ε + (αz / Ω) ε̇
 
-``s = −1`` for a z axis pointing up (too little force drives the tool down). ε̇ and ε̈
-come from a critically damped state-variable filter of ε.
+with F the force along the controlled direction and ``s = −1`` (the DOF points away from
+the surface, :data:`~wiping.adaptation.base.SIGN`). ε̇ and ε̈ come from a critically
+damped state-variable filter of ε.
 
-Interpretation (see ``PAPER.md``): the printed eq. (16) carries a "(g − k2 y)" term;
+Interpretation (``docs/method.md``): the printed eq. (16) carries a "(g − k2 y)" term;
 taken literally a non-zero g would pin the force to a wrong offset, so g = 0 here.
 """
 
 from __future__ import annotations
 
-from dataclasses import dataclass, field
+from dataclasses import dataclass
 from typing import ClassVar
 
-from wiping._validation import check_nonnegative, check_positive
-from wiping.adaptation.base import AdaptationLaw, LawStep, Mode, Observation
+from wiping._validation import check_range
+from wiping.adaptation.base import SIGN, AdaptationLaw, LawStep, Mode, Observation
 from wiping.adaptation.filters import StateVariableFilter
 
 
-@dataclass
-class Diff(AdaptationLaw):
-    """Eq. (16). ``kl`` in m/N; ``filter_hz`` is the cutoff of the ε filter."""
+@dataclass(frozen=True)
+class DiffGains:
+    """Gains of eq. (16); also the scenario's ``gains.diff`` section.
+
+    Attributes:
+        kl: gain, m/N, in [0, 1]. The default is the fair gain of ``wiping sweep`` (half the
+            critical gain; ``docs/method.md``).
+        filter_hz: cut-off of the state-variable filter that gives ε̇ and ε̈, Hz, in (0, 100].
+    """
 
     kl: float = 0.0362
-    sign: float = -1.0
     filter_hz: float = 8.0
-    mode: ClassVar[Mode] = "adapt"
-    name: ClassVar[str] = "diff"
-    _filter: StateVariableFilter = field(init=False, repr=False)
-    _alpha_z: float = field(default=8.0, init=False, repr=False)
-    _beta_z: float = field(default=2.0, init=False, repr=False)
 
     def __post_init__(self) -> None:
-        check_nonnegative("kl", self.kl)
-        check_positive("filter_hz", self.filter_hz)
-        self._filter = StateVariableFilter(self.filter_hz)
+        check_range("kl", self.kl, 0.0, 1.0)
+        check_range("filter_hz", self.filter_hz, 0.0, 100.0, lo_open=True)
 
-    def start(self, y0: float, omega: float, alpha_z: float, beta_z: float) -> None:
-        super().start(y0, omega, alpha_z, beta_z)
+
+class Diff(AdaptationLaw):
+    """Eq. (16) on DMP DOF ``dof``."""
+
+    mode: ClassVar[Mode] = "adapt"
+    name: ClassVar[str] = "diff"
+
+    def __init__(self, gains: DiffGains | None = None, dof: int = 2) -> None:
+        super().__init__(dof)
+        self.gains = DiffGains() if gains is None else gains
+        self._filter = StateVariableFilter(self.gains.filter_hz)
+        self._alpha_z = 8.0
+        self._beta_z = 2.0
+
+    def reset(self, y0: float, omega: float, alpha_z: float, beta_z: float) -> None:
         self._alpha_z, self._beta_z = alpha_z, beta_z
         self._filter.reset(0.0)
 
     def step(self, obs: Observation) -> LawStep:
-        err = obs.force_ref - float(obs.force[2])
-        eps = self.sign * self.kl * err
+        err = obs.force_ref - obs.normal_force()
+        eps = SIGN * self.gains.kl * err
         f = self._filter
         f.update(eps, obs.dt)
         w = obs.omega

@@ -6,9 +6,10 @@ kernel of the DOF::
     (14)  e = s · kl (F0 − F)
     (15)  dz/dt = Ω ( αz (βz (g − y) − z) + f(φ) + d ),   d = s · kfb (F0 − F)
 
-``s = −1`` for a z axis pointing up out of the table. The DMP integrates f twice, so the
-method lags slightly; at high gain it can go unstable at the 4th–5th harmonic of Ω
-when αz = 8.
+with F the force along the controlled direction and ``s = −1`` (the DOF points away from
+the surface, :data:`~wiping.adaptation.base.SIGN`). The DMP integrates f twice, so the
+method lags slightly; at high gain it can go unstable at the 4th–5th harmonic of Ω when
+αz = 8.
 """
 
 from __future__ import annotations
@@ -16,29 +17,40 @@ from __future__ import annotations
 from dataclasses import dataclass
 from typing import ClassVar
 
-from wiping._validation import check_nonnegative
-from wiping.adaptation.base import AdaptationLaw, LawStep, Mode, Observation
+from wiping._validation import check_range
+from wiping.adaptation.base import SIGN, AdaptationLaw, LawStep, Mode, Observation
 
 
-@dataclass
-class Direct(AdaptationLaw):
-    """Eq. (14) (+ eq. (15) when ``kfb > 0``). ``kl`` and ``kfb`` in m/N: e and d are in the
-    units of the forcing term f, which are those of y (eq. (1): z = ẏ/Ω is in m)."""
+@dataclass(frozen=True)
+class DirectGains:
+    """Gains of eqs. (14)–(15); also the scenario's ``gains.direct`` section.
+
+    Attributes:
+        kl: learning gain, m/N, in [0, 1]: e and d are in the units of the forcing term f,
+            which are those of y (eq. (1): z = ẏ/Ω is in m). The default is the fair gain of
+            ``wiping sweep`` (half the critical gain; ``docs/method.md``).
+        kfb: feedback gain of eq. (15), m/N, in [0, 10] (0: no feedback term).
+    """
 
     kl: float = 0.004
     kfb: float = 0.0
-    sign: float = -1.0
+
+    def __post_init__(self) -> None:
+        check_range("kl", self.kl, 0.0, 1.0)
+        check_range("kfb", self.kfb, 0.0, 10.0)
+
+
+class Direct(AdaptationLaw):
+    """Eq. (14) (+ eq. (15) when ``kfb > 0``) on DMP DOF ``dof``."""
+
     mode: ClassVar[Mode] = "adapt"
     name: ClassVar[str] = "direct"
 
-    def __post_init__(self) -> None:
-        check_nonnegative("kl", self.kl)
-        check_nonnegative("kfb", self.kfb)
+    def __init__(self, gains: DirectGains | None = None, dof: int = 2) -> None:
+        super().__init__(dof)
+        self.gains = DirectGains() if gains is None else gains
 
     def step(self, obs: Observation) -> LawStep:
-        err = obs.force_ref - float(obs.force[2])
-        return LawStep(
-            error=self.sign * self.kl * err,
-            coupling=self.sign * self.kfb * err,
-            signal=err,
-        )
+        err = obs.force_ref - obs.normal_force()
+        g = self.gains
+        return LawStep(error=SIGN * g.kl * err, coupling=SIGN * g.kfb * err, signal=err)

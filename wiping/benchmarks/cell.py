@@ -38,9 +38,9 @@ FORCE_N = 6.0
 def _wiping_cell() -> tuple[WipingCell, np.ndarray]:
     cell = WipingCell(CellConfig())
     params = cell.config.scene
-    k_z = cell.config.impedance.stiffness_pos[2]
+    k_z = cell.config.control.stiffness_n_per_m[2]
     centre = np.array(params.work_point, dtype=float)
-    centre[2] -= FORCE_N * (1.0 / params.k_env_n_per_m + 1.0 / k_z)
+    centre[2] -= FORCE_N * (1.0 / params.tool.k_env_n_per_m + 1.0 / k_z)
     return cell, centre
 
 

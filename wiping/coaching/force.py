@@ -7,23 +7,28 @@ an external error proportional to the force the tutor applies::
     (18)  e = kF · F_human
 
 The F/T sensor measures the tutor's push together with the contact forces. They are
-separated by direction (only the coached axis' component is used; the normal force
-adapts the z DOF) and by a dead zone that ignores friction and inertial forces::
+separated by direction (only the component along the coached axis is used; the normal
+force adapts another DOF) and by a dead zone that ignores friction and inertial forces::
 
     F_human = sign(F_c) · max(|F_c| − F_dz, 0)
 
-with F_c the measured force on the coached axis and F_dz the dead zone (3–5 N; the
-sliding friction is μ·F0 ≈ 1.8 N at μ = 0.3, F0 = 6 N). Subtracting the dead zone,
-rather than gating on it, keeps e continuous.
+with F_c = force · axis the measured force along the coached axis and F_dz the dead zone
+(3–5 N; the sliding friction is μ·F0 ≈ 1.8 N at μ = 0.3, F0 = 6 N). Subtracting the dead
+zone, rather than gating on it, keeps e continuous.
 """
 
 from __future__ import annotations
 
+import math
+from collections.abc import Sequence
 from dataclasses import dataclass
 from typing import ClassVar
 
-from wiping._validation import check_nonnegative
+import numpy as np
+
+from wiping._validation import check_range, check_vector
 from wiping.adaptation.base import AdaptationLaw, LawStep, Mode, Observation
+from wiping.errors import ConfigError
 
 
 def dead_zone(value: float, width: float) -> float:
@@ -35,20 +40,42 @@ def dead_zone(value: float, width: float) -> float:
     return 0.0
 
 
-@dataclass
-class ForceCoaching(AdaptationLaw):
-    """Eq. (18) on DOF ``dof`` (default 0 = x). ``kF`` in 1/N, ``dead_zone_n`` in N."""
+@dataclass(frozen=True)
+class ForceCoachingGains:
+    """Gains of eq. (18); also the scenario's ``gains.force_coaching`` section.
 
-    dof: int = 0
+    Attributes:
+        kF: gain, 1/N, in [0, 10].
+        dead_zone_n: dead zone F_dz, N, in [0, 50].
+    """
+
     kF: float = 0.06
     dead_zone_n: float = 4.0
+
+    def __post_init__(self) -> None:
+        check_range("kF", self.kF, 0.0, 10.0)
+        check_range("dead_zone_n", self.dead_zone_n, 0.0, 50.0)
+
+
+class ForceCoaching(AdaptationLaw):
+    """Eq. (18) on DMP DOF ``dof`` (default 0 = x) from the force along ``axis`` (world, unit)."""
+
     mode: ClassVar[Mode] = "adapt"
     name: ClassVar[str] = "force_coaching"
 
-    def __post_init__(self) -> None:
-        check_nonnegative("kF", self.kF)
-        check_nonnegative("dead_zone_n", self.dead_zone_n)
+    def __init__(
+        self,
+        gains: ForceCoachingGains | None = None,
+        dof: int = 0,
+        axis: Sequence[float] = (1.0, 0.0, 0.0),
+    ) -> None:
+        super().__init__(dof)
+        self.gains = ForceCoachingGains() if gains is None else gains
+        a = check_vector("axis", axis, 3)
+        if not math.isclose(float(np.linalg.norm(a)), 1.0, rel_tol=1e-9):
+            raise ConfigError(f"axis must be a unit vector, got {a.tolist()}")
+        self.axis = a
 
     def step(self, obs: Observation) -> LawStep:
-        f_h = dead_zone(float(obs.force[self.dof]), self.dead_zone_n)
-        return LawStep(error=self.kF * f_h, signal=f_h)
+        f_h = dead_zone(float(obs.force @ self.axis), self.gains.dead_zone_n)
+        return LawStep(error=self.gains.kF * f_h, signal=f_h)

@@ -20,7 +20,7 @@ from typing import ClassVar
 
 import numpy as np
 
-from wiping._validation import check_positive, check_range
+from wiping._validation import check_range
 from wiping.adaptation.base import AdaptationLaw, LawStep, Mode, Observation
 from wiping.errors import ConfigError
 
@@ -37,19 +37,32 @@ def gesture_error(p: float, up: bool, p_min: float = 0.01) -> float:
     return mag if up else -mag
 
 
-@dataclass
-class GestureCoaching(AdaptationLaw):
-    """Eq. (19) on DOF ``dof`` (default 0 = x) from two markers in ``Observation.markers``."""
+@dataclass(frozen=True)
+class GestureGains:
+    """Gains of eq. (19); also the scenario's ``gains.gesture`` section.
 
-    dof: int = 0
+    Attributes:
+        gain: scale of e, in (0, 1e4] (eq. (19) is written for the paper's P and kernel count).
+        p_min: the distance below which |e| saturates, m, in (0, 0.1).
+    """
+
     gain: float = 10.0
     p_min: float = 0.01
+
+    def __post_init__(self) -> None:
+        check_range("gain", self.gain, 0.0, 1e4, lo_open=True)
+        check_range("p_min", self.p_min, 0.0, RADIUS_M, lo_open=True, hi_open=True)
+
+
+class GestureCoaching(AdaptationLaw):
+    """Eq. (19) on DMP DOF ``dof`` (default 0 = x) from two markers in ``Observation.markers``."""
+
     mode: ClassVar[Mode] = "adapt"
     name: ClassVar[str] = "gesture_coaching"
 
-    def __post_init__(self) -> None:
-        check_positive("gain", self.gain)
-        check_range("p_min", self.p_min, 0.0, RADIUS_M, lo_open=True, hi_open=True)
+    def __init__(self, gains: GestureGains | None = None, dof: int = 0) -> None:
+        super().__init__(dof)
+        self.gains = GestureGains() if gains is None else gains
 
     def step(self, obs: Observation) -> LawStep:
         m = obs.markers
@@ -57,5 +70,6 @@ class GestureCoaching(AdaptationLaw):
             raise ConfigError("gesture coaching needs two markers (marker1, marker2) in the scene")
         d = np.linalg.norm(m[:2] - obs.tool_pos, axis=1)
         p = float(d.min())
-        e = self.gain * gesture_error(p, up=bool(m[0, 2] > m[1, 2]), p_min=self.p_min)
+        g = self.gains
+        e = g.gain * gesture_error(p, up=bool(m[0, 2] > m[1, 2]), p_min=g.p_min)
         return LawStep(error=e, signal=p)

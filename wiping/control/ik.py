@@ -29,6 +29,7 @@ reference stays feasible and smooth while the arm is held back by contact.
 
 from __future__ import annotations
 
+from collections.abc import Sequence
 from ctypes import c_int
 from dataclasses import dataclass
 
@@ -38,8 +39,7 @@ import mujoco
 import numpy as np
 
 from wiping._validation import check_choice, check_nonnegative, check_range
-from wiping.errors import DivergenceError, ModelError
-from wiping.scene.robots import RobotSpec
+from wiping.errors import ConfigError, DivergenceError, ModelError
 
 BACKENDS: tuple[str, ...] = ("bounds", "solve_ik")
 
@@ -87,14 +87,48 @@ class IKParams:
         check_choice("backend", self.backend, BACKENDS)
 
 
-class TaskIK:
-    """Differential IK of one arm on its own :class:`mink.Configuration` (own MjData)."""
+@dataclass(frozen=True)
+class JointReference:
+    """What one IK step produces: the arm's reference configuration and its velocity.
 
-    def __init__(self, model: mujoco.MjModel, robot: RobotSpec, params: IKParams) -> None:
+    Attributes:
+        q: joint positions ``q_ref`` of the arm, rad (a copy).
+        qd: joint velocities ``q̇_ref = Δq / dt``, rad/s (a copy).
+    """
+
+    q: np.ndarray
+    qd: np.ndarray
+
+
+class TaskIK:
+    """Differential IK of one arm on its own :class:`mink.Configuration` (own MjData).
+
+    Args:
+        model: the scene; the arm's joints must be hinges occupying qpos/dofs ``0 .. n-1``.
+        joint_names: the arm's joints, in dof order.
+        qd_max: the arm's joint velocity limits, rad/s (the IK uses ``velocity_scale`` of them).
+        home: the arm's rest posture (posture-task target and start), rad.
+        params: weights and limits.
+    """
+
+    def __init__(
+        self,
+        model: mujoco.MjModel,
+        joint_names: Sequence[str],
+        qd_max: Sequence[float],
+        home: Sequence[float],
+        params: IKParams,
+    ) -> None:
         self.params = params
         self.model = model
+        names = tuple(joint_names)
+        if len(qd_max) != len(names) or len(home) != len(names):
+            raise ConfigError(
+                f"qd_max and home must have one entry per joint ({len(names)}), "
+                f"got {len(qd_max)} and {len(home)}"
+            )
         jids = []
-        for name in robot.joint_names:
+        for name in names:
             try:
                 jids.append(model.joint(name).id)
             except KeyError as exc:
@@ -112,7 +146,7 @@ class TaskIK:
         self.n = n
         self.frozen = list(range(n, model.nv))
         self.q_rest = np.zeros(model.nq)
-        self.q_rest[:n] = robot.home
+        self.q_rest[:n] = home
         self.cfg = mink.Configuration(model, self.q_rest.copy())
         self.frame = mink.FrameTask(
             params.frame_site,
@@ -124,21 +158,20 @@ class TaskIK:
         self.posture = mink.PostureTask(model, cost=params.posture_cost)
         self.posture.set_target(self.q_rest)
         self.config_limit = mink.ConfigurationLimit(model, gain=params.limit_gain)
-        self.qd_max = np.array(robot.qd_max) * params.velocity_scale
+        self.qd_max = np.array(qd_max, dtype=float) * params.velocity_scale
         self.velocity_limit = mink.VelocityLimit(
-            model, {name: float(v) for name, v in zip(robot.joint_names, self.qd_max, strict=True)}
+            model, {name: float(v) for name, v in zip(names, self.qd_max, strict=True)}
         )
         self._freeze = mink.DofFreezingTask(model, self.frozen) if self.frozen else None
         try:
             self.frame_site_id = model.site(params.frame_site).id
         except KeyError as exc:
             raise ModelError(f"model has no site {params.frame_site!r}") from exc
-        self.frame.set_target(self.cfg.get_transform_frame_to_world(params.frame_site, "site"))
-        target = self.frame.transform_target_to_world
-        assert target is not None
-        self._target = target.wxyz_xyz  # updated in place
+        home_pose = self.cfg.get_transform_frame_to_world(params.frame_site, "site")
+        self.frame.set_target(home_pose)
         # Home orientation of the frame site (tool pointing down).
-        self.home_quat = np.array(self._target[:4])
+        self.home_quat = np.array(home_pose.wxyz_xyz[:4])
+        self._target = np.array(home_pose.wxyz_xyz)  # the next target (wxyz, xyz), our own buffer
         # Bounds.
         self._lower = np.array(self.config_limit.lower[:n])
         self._upper = np.array(self.config_limit.upper[:n])
@@ -183,22 +216,22 @@ class TaskIK:
         self._v[:] = 0.0
 
     def site_pose(self, site_id: int) -> tuple[np.ndarray, np.ndarray]:
-        """Position and 3 × 3 orientation of a site at the reference configuration (views)."""
+        """Position and 3 × 3 orientation of a site at the reference configuration (copies)."""
         d = self.cfg.data
-        return d.site_xpos[site_id], d.site_xmat[site_id].reshape(3, 3)
+        return np.array(d.site_xpos[site_id]), np.array(d.site_xmat[site_id]).reshape(3, 3)
 
-    def solve(self, pos: np.ndarray, quat: np.ndarray | None, dt: float) -> np.ndarray:
+    def solve(self, pos: np.ndarray, quat: np.ndarray | None, dt: float) -> JointReference:
         """One IK step toward the target pose (``quat`` wxyz; ``None``: tool pointing down).
 
-        Integrates the reference configuration by ``Δq`` and returns ``q̇_ref = Δq/dt`` for the arm
-        (a view, valid until the next call).
+        Integrates the reference configuration by ``Δq`` and returns it with ``q̇_ref = Δq/dt``.
         """
         tgt = self._target
         tgt[:4] = self.home_quat if quat is None else quat
         tgt[4:] = pos
+        self.frame.set_target(mink.SE3(wxyz_xyz=tgt))
         v = self._solve_mink(dt) if self.params.backend == "solve_ik" else self._solve_bounds(dt)
         self.cfg.integrate_inplace(v, dt)
-        return self.qd_ref
+        return JointReference(q=np.array(self.q), qd=np.array(self.qd_ref))
 
     def _solve_mink(self, dt: float) -> np.ndarray:
         p = self.params
@@ -262,11 +295,4 @@ class TaskIK:
         return self._v
 
 
-def quat_from_mat(R: np.ndarray) -> np.ndarray:
-    """Unit quaternion (w, x, y, z) of a rotation matrix."""
-    q = np.zeros(4)
-    mujoco.mju_mat2Quat(q, np.ascontiguousarray(R, dtype=float).reshape(9))
-    return q
-
-
-__all__ = ["BACKENDS", "IKParams", "TaskIK", "quat_from_mat"]
+__all__ = ["BACKENDS", "IKParams", "JointReference", "TaskIK"]

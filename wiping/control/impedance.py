@@ -11,8 +11,8 @@ Control law (joint torques of the arm, every physics step)::
   zero sponge compression, so the sponge's slide joint does not move it); ``J`` = ``mj_jacSite``
   (world-aligned, 6 × nv; its sponge column is zero). ``ẋ = J q̇``.
 * ``K = diag(K_x, K_y, K_z, K_rx, K_ry, K_rz)`` in N/m and N m/rad: the rendered static stiffness
-  (``F = K e`` at equilibrium). No inertia shaping (contrast ``shared/SIM_NOTES.md``: acceleration
-  gains would render ``Λ K``).
+  (``F = K e`` at equilibrium). No inertia shaping: gains on an acceleration (as in
+  operational-space control) would render ``Λ K`` instead.
 * ``D = diag(2 ζ √(K_i Λ_ii))`` with the task-space inertia ``Λ = (J M⁻¹ Jᵀ)⁻¹`` (per world axis).
   Damping acts on the velocity *error* so that a moving reference is tracked without lag.
 * ``Nᵀ`` projects the posture torque into the task's nullspace, either dynamically consistent,
@@ -38,7 +38,7 @@ from dataclasses import dataclass
 import mujoco
 import numpy as np
 
-from wiping._validation import check_choice, check_nonnegative, check_range, check_vector
+from wiping._validation import check_choice, check_range, check_vector
 from wiping.errors import ConfigError, ModelError
 
 PROJECTORS: tuple[str, ...] = ("dynamic", "pseudoinverse")
@@ -52,45 +52,52 @@ _VEE_B = np.array([1, 2, 0])
 class ImpedanceParams:
     """Gains of the Cartesian impedance (physical units).
 
+    These fields are also keys of a scenario's ``control`` section
+    (:class:`~wiping.cell.ControlParams` extends this class with the rates).
+
     Attributes:
-        stiffness_pos: translational stiffness (x, y, z world axes), N/m, each >= 0.
-        stiffness_rot: rotational stiffness about the world axes, N m/rad, each >= 0.
+        stiffness_n_per_m: translational stiffness K (x, y, z world axes), N/m, each in
+            (0, 1e6].
+        rot_stiffness_nm_per_rad: rotational stiffness about the world axes, N m/rad, each in
+            [0, 1e5].
         damping_ratio: ζ of the translational axes, in [0, 10]: ``D_i = 2 ζ √(K_i Λ_ii)``.
-        damping_ratio_rot: ζ of the rotational axes, in [0, 10].
-        nullspace_stiffness: posture stiffness K_n toward the IK reference, N m/rad, >= 0.
+        rot_damping_ratio: ζ of the rotational axes, in [0, 10].
+        nullspace_stiffness_nm_per_rad: posture stiffness K_n toward the IK reference, N m/rad,
+            in [0, 1e4].
         nullspace_damping_ratio: ζ_n of the posture term, in [0, 10].
         projector: ``"dynamic"`` (dynamically consistent) or ``"pseudoinverse"`` nullspace.
-        lambda_regularization: added to ``J M⁻¹ Jᵀ`` before inversion (units 1/kg), >= 0; keeps
-            ``Λ`` finite near singularities.
+        lambda_regularization: added to ``J M⁻¹ Jᵀ`` before inversion (units 1/kg), in [0, 1];
+            keeps ``Λ`` finite near singularities.
         feedforward: add the reference's inertial torque ``M q̈_ref`` (see the module docstring).
     """
 
-    stiffness_pos: tuple[float, float, float] = (1000.0, 1000.0, 2000.0)
-    stiffness_rot: tuple[float, float, float] = (100.0, 100.0, 100.0)
+    stiffness_n_per_m: tuple[float, float, float] = (1000.0, 1000.0, 2000.0)
+    rot_stiffness_nm_per_rad: tuple[float, float, float] = (100.0, 100.0, 100.0)
     damping_ratio: float = 1.0
-    damping_ratio_rot: float = 1.0
-    nullspace_stiffness: float = 10.0
+    rot_damping_ratio: float = 1.0
+    nullspace_stiffness_nm_per_rad: float = 10.0
     nullspace_damping_ratio: float = 1.0
     projector: str = "dynamic"
     lambda_regularization: float = 1e-6
     feedforward: bool = True
 
     def __post_init__(self) -> None:
-        for name in ("stiffness_pos", "stiffness_rot"):
-            for k in check_vector(name, getattr(self, name), 3):
-                check_nonnegative(name, k)
-        for name in ("damping_ratio", "damping_ratio_rot", "nullspace_damping_ratio"):
+        for k in check_vector("stiffness_n_per_m", self.stiffness_n_per_m, 3):
+            check_range("stiffness_n_per_m", k, 0.0, 1e6, lo_open=True)
+        for k in check_vector("rot_stiffness_nm_per_rad", self.rot_stiffness_nm_per_rad, 3):
+            check_range("rot_stiffness_nm_per_rad", k, 0.0, 1e5)
+        for name in ("damping_ratio", "rot_damping_ratio", "nullspace_damping_ratio"):
             check_range(name, getattr(self, name), 0.0, 10.0)
-        check_nonnegative("nullspace_stiffness", self.nullspace_stiffness)
+        check_range("nullspace_stiffness_nm_per_rad", self.nullspace_stiffness_nm_per_rad, 0.0, 1e4)
         check_choice("projector", self.projector, PROJECTORS)
-        check_nonnegative("lambda_regularization", self.lambda_regularization)
+        check_range("lambda_regularization", self.lambda_regularization, 0.0, 1.0)
         if not isinstance(self.feedforward, bool):
             raise ConfigError(f"feedforward must be true or false, got {self.feedforward!r}")
 
     @property
     def stiffness(self) -> np.ndarray:
         """``diag K`` as a 6-vector (translation, rotation)."""
-        return np.array([*self.stiffness_pos, *self.stiffness_rot], dtype=float)
+        return np.array([*self.stiffness_n_per_m, *self.rot_stiffness_nm_per_rad], dtype=float)
 
 
 # --------------------------------------------------------------------------------------------------
@@ -162,7 +169,7 @@ class CartesianImpedance:
     contract's models); other dofs (the sponge) follow.
 
     Per step: :meth:`compute`. Per task tick: :meth:`set_reference` (setpoint pose, twist, joint
-    reference), optionally :meth:`set_increments` (linear interpolation until the next tick) and
+    reference), optionally :meth:`interpolate_to` (linear interpolation until the next tick) and
     :meth:`update_dynamics`. All buffers are preallocated; the per-step path does not allocate.
     """
 
@@ -189,8 +196,8 @@ class CartesianImpedance:
             raise ModelError("actuator i must be a gear-1 motor on dof i (arm dofs first)")
         self.n = n = nu
         self.K = params.stiffness
-        self._two_zeta = 2.0 * np.array([params.damping_ratio] * 3 + [params.damping_ratio_rot] * 3)
-        self._kn = np.full(n, params.nullspace_stiffness)
+        self._two_zeta = 2.0 * np.array([params.damping_ratio] * 3 + [params.rot_damping_ratio] * 3)
+        self._kn = np.full(n, params.nullspace_stiffness_nm_per_rad)
         self._m2zeta_n = -2.0 * params.nullspace_damping_ratio
         self._reg = float(params.lambda_regularization)
         self._dynamic = params.projector == "dynamic"
@@ -308,13 +315,6 @@ class CartesianImpedance:
         self.dq *= inv
         self._interp = True
 
-    def set_increments(self, dx: np.ndarray, dq: np.ndarray) -> None:
-        """Advance ``x_ref`` by ``dx`` and ``q_ref`` by ``dq`` after every :meth:`compute` call
-        (linear interpolation of the setpoint between task ticks)."""
-        np.copyto(self.dx, dx)
-        np.copyto(self.dq, dq)
-        self._interp = True
-
     # -- slowly varying terms ----------------------------------------------------------------
 
     def update_dynamics(self) -> None:
@@ -387,9 +387,3 @@ class CartesianImpedance:
             x_ref += dx
             q_ref += dq
         return ctrl
-
-    # -- diagnostics -------------------------------------------------------------------------
-
-    def pose_error(self) -> np.ndarray:
-        """The last 6-D error ``e`` (position m, orientation rad) used by :meth:`compute`."""
-        return self._ev[:6].copy()

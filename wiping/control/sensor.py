@@ -16,8 +16,8 @@ Contact wrench (static balance of the subtree, inertia neglected)
     ``f_c`` is the force **the environment exerts on the tool** (pressing the pad down on a table
     with z up gives ``f_c,world ≈ (0, 0, +F_n)``; with the tool pointing down,
     ``f_c,site,z = −F_n``). In the world frame ``f_c,W = R f_c``. Pressing down with site z along
-    the tool axis, the raw sensor reads ``f_s,z = F_n − m g`` (``shared/SIM_NOTES.md``), which this
-    removes.
+    the tool axis, the raw sensor reads ``f_s,z = F_n − m g`` (with the 0.45 kg tool, 10 N of
+    contact reads ≈ 5.6 N), which this removes.
 
     ``weight_compensation = "none"`` skips the model-based terms (then :meth:`FTSensor.tare` at rest
     removes the weight at the current orientation only). :meth:`FTSensor.tare` in either mode stores
@@ -56,44 +56,63 @@ from dataclasses import dataclass
 import mujoco
 import numpy as np
 
-from wiping._validation import check_choice, check_int, check_nonnegative, check_range, check_vector
-from wiping.errors import ModelError
+from wiping._validation import check_choice, check_int, check_range, check_vector
+from wiping.errors import ConfigError, ModelError
 
 WEIGHT_MODES: tuple[str, ...] = ("model", "none")
 
 
 @dataclass(frozen=True)
 class SensorParams:
-    """F/T sensor model.
+    """F/T sensor model; also the ``sensor`` section of a scenario.
 
     Attributes:
-        noise_std_force: standard deviation of the force noise per axis, N, >= 0.
-        noise_std_torque: standard deviation of the torque noise per axis, N m, >= 0.
-        bias_force: constant force bias added to the raw reading (site frame), N.
-        bias_torque: constant torque bias added to the raw reading (site frame), N m.
-        cutoff_hz: low-pass cut-off frequency f_c, Hz, > 0 (below the Nyquist frequency of the
-            physics rate; checked when the sensor is built).
+        noise_std_n: standard deviation of the force noise per axis, N, in [0, 10].
+        bias_n: constant force bias added to the raw reading (sensor frame), N, each in
+            [-10, 10]. It appears with the opposite sign in the contact-force estimate.
+        filter_hz: low-pass cut-off frequency f_c, Hz, > 0; it must lie below half the physics
+            rate (checked where the rate is known: :class:`~wiping.cell.CellConfig` and the
+            scenario).
         filter_order: 0 (no filter), 1 (first order) or 2 (second-order Butterworth).
+        noise_std_nm: standard deviation of the torque noise per axis, N m, in [0, 10].
+        bias_nm: constant torque bias added to the raw reading (sensor frame), N m, each in
+            [-10, 10].
         weight_compensation: ``"model"`` (remove the tool's weight from its mass and centre of
             mass, rotated into the site frame) or ``"none"`` (use :meth:`FTSensor.tare` at rest).
     """
 
-    noise_std_force: float = 0.0
-    noise_std_torque: float = 0.0
-    bias_force: tuple[float, float, float] = (0.0, 0.0, 0.0)
-    bias_torque: tuple[float, float, float] = (0.0, 0.0, 0.0)
-    cutoff_hz: float = 20.0
+    noise_std_n: float = 0.2
+    bias_n: tuple[float, float, float] = (0.0, 0.0, 0.0)
+    filter_hz: float = 20.0
     filter_order: int = 1
+    noise_std_nm: float = 0.0
+    bias_nm: tuple[float, float, float] = (0.0, 0.0, 0.0)
     weight_compensation: str = "model"
 
     def __post_init__(self) -> None:
-        check_nonnegative("noise_std_force", self.noise_std_force)
-        check_nonnegative("noise_std_torque", self.noise_std_torque)
-        check_vector("bias_force", self.bias_force, 3)
-        check_vector("bias_torque", self.bias_torque, 3)
-        check_range("cutoff_hz", self.cutoff_hz, 0.0, math.inf, lo_open=True, hi_open=True)
+        check_range("noise_std_n", self.noise_std_n, 0.0, 10.0)
+        for b in check_vector("bias_n", self.bias_n, 3):
+            check_range("bias_n", b, -10.0, 10.0)
+        check_range("filter_hz", self.filter_hz, 0.0, math.inf, lo_open=True, hi_open=True)
         check_int("filter_order", self.filter_order, 0, 2)
+        check_range("noise_std_nm", self.noise_std_nm, 0.0, 10.0)
+        for b in check_vector("bias_nm", self.bias_nm, 3):
+            check_range("bias_nm", b, -10.0, 10.0)
         check_choice("weight_compensation", self.weight_compensation, WEIGHT_MODES)
+
+
+def check_filter_rate(filter_hz: float, physics_hz: float) -> None:
+    """Raise :class:`~wiping.errors.ConfigError` unless ``filter_hz < physics_hz / 2``.
+
+    The filter runs at the physics rate, so its cut-off must lie below that rate's Nyquist
+    frequency. The message names the scenario keys (``sensor.filter_hz``, ``control.physics_hz``),
+    which are also the field paths of :class:`~wiping.cell.CellConfig`.
+    """
+    nyquist = 0.5 * physics_hz
+    if not filter_hz < nyquist:
+        raise ConfigError(
+            f"sensor.filter_hz must be < control.physics_hz / 2 ({nyquist:g} Hz), got {filter_hz:g}"
+        )
 
 
 # --------------------------------------------------------------------------------------------------
@@ -221,8 +240,7 @@ class FTSensor:
     Per physics step call :meth:`record` (copies the raw reading and the site orientation into row
     ``i`` of a block), then :meth:`process` once for the block; :meth:`update` does both for one
     sample. Results: :attr:`force_site`, :meth:`force_world`, :attr:`torque_site` (filtered),
-    :attr:`raw_force_site` and :meth:`raw_force_norm` (weight-compensated, noisy, unfiltered, last
-    sample).
+    :attr:`raw_force_site` (weight-compensated, noisy, unfiltered, last sample).
     """
 
     def __init__(
@@ -238,7 +256,7 @@ class FTSensor:
         torque_sensor: str = "ft_torque",
         block: int = 1,
     ) -> None:
-        check_range("cutoff_hz", params.cutoff_hz, 0.0, 0.5 / dt, lo_open=True, hi_open=True)
+        check_filter_rate(params.filter_hz, 1.0 / dt)
         self.params = params
         self.dt = float(dt)
         self._rng = rng
@@ -265,11 +283,11 @@ class FTSensor:
         else:
             self._raw_views = (data.sensordata[fadr : fadr + 3], data.sensordata[tadr : tadr + 3])
         self._xmat_view = data.site_xmat[self.site_id]
-        self._std = np.array([params.noise_std_force] * 3 + [params.noise_std_torque] * 3)
-        self._bias = np.concatenate([params.bias_force, params.bias_torque]).astype(float)
+        self._std = np.array([params.noise_std_n] * 3 + [params.noise_std_nm] * 3)
+        self._bias = np.concatenate([params.bias_n, params.bias_nm]).astype(float)
         self._noisy = bool(np.any(self._std > 0.0))
         self._A, self._B, self._C, self._D = lowpass_state_space(
-            params.filter_order, params.cutoff_hz, dt
+            params.filter_order, params.filter_hz, dt
         )
         self._WT = np.ascontiguousarray(self._W.T)
         self._filtered = self._A.shape[0] > 0
@@ -401,12 +419,3 @@ class FTSensor:
     def force_world(self) -> np.ndarray:
         """Filtered contact force on the tool, world frame, N (``R f_c``)."""
         return self.xmat @ self.wrench_site[:3]
-
-    def torque_world(self) -> np.ndarray:
-        """Filtered contact torque about the site origin, world frame, N m."""
-        return self.xmat @ self.wrench_site[3:]
-
-    def raw_force_norm(self) -> float:
-        """``|f_c|`` of the last unfiltered sample, N (for safety checks)."""
-        f = self.raw_wrench_site[:3]
-        return math.sqrt(float(f @ f))

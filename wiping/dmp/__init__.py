@@ -1,4 +1,6 @@
-"""Periodic dynamic movement primitives with incremental learning (eqs. (1)–(9) of PAPER.md).
+"""Periodic dynamic movement primitives with incremental learning, eqs. (1)–(9).
+
+The equations as implemented are in ``docs/method.md``.
 
 - :class:`DMPParams` — configuration (αz, βz, N, hi, r, λ, P bounds, integrator).
 - :class:`PeriodicDMP` — n DOFs sharing one phase; :meth:`~PeriodicDMP.step`,

@@ -446,7 +446,31 @@ class PeriodicDMP:
         np.multiply(ev, self._inv_r0, out=t)
         self._rls.adapt(sel.tiled(bank.gamma_row, phase), sel.lam, t)
 
+    def update(self, y_ref: ArrayLike, yd_ref: ArrayLike, ydd_ref: ArrayLike, e: ArrayLike) -> None:
+        """One RLS update of every DOF by its mode, at the current phase.
+
+        DOFs in "learn" learn the reference through eqs. (6)–(9)
+        (:meth:`learn_from_reference`), DOFs in "adapt" take the external error ``e`` through
+        eqs. (7)–(8) (:meth:`update_from_error`), DOFs in "repeat" are left alone. Every
+        argument has one entry per DOF; the entries a DOF's mode does not use are ignored but
+        must be finite.
+        """
+        if self._learn_sel.any:
+            self.learn_from_reference(y_ref, yd_ref, ydd_ref)
+        if self._adapt_sel.any:
+            self.update_from_error(e)
+
     # ================================================================== modes
+    def restart_learning(self, dofs: Iterable[int], mode: Mode | str) -> None:
+        """Put ``dofs`` in ``mode`` with a fresh covariance Pi(0) = ``params.p_init`` on every
+        kernel: what a law does when it takes a DOF over (weights are kept)."""
+        rows = list(dofs)
+        for d in rows:
+            check_int("dof", d, 0, self._n - 1)
+        self._P[rows] = self.params.p_init
+        self._rls.reset_bounds()
+        self.set_mode(rows, mode)
+
     def set_mode(self, dof_or_dofs: int | Iterable[int], mode: Mode | str) -> None:
         """Put one DOF or several in ``mode``: "learn", "adapt" or "repeat" (frozen)."""
         check_choice("mode", mode, MODES)

@@ -31,30 +31,31 @@ from pathlib import Path
 import mujoco
 import numpy as np
 
-from wiping._validation import check_nonnegative, check_positive, check_range, check_vector
+from wiping._validation import check_positive
 from wiping.errors import ConfigError, ModelError
-from wiping.scene.robots import MODELS_DIR, TOOL_LENGTH_M, get_robot
+from wiping.scene.robots import MODELS_DIR, get_robot
 from wiping.scene.surface import SurfaceParams, hfield_spacing, surface_height
+from wiping.scene.tool import (
+    ToolParams,
+    configure_tool,
+)
 
 WORLD_XML: Path = MODELS_DIR / "world.xml"
 TOOL_XML: Path = MODELS_DIR / "tool.xml"
 
 ATTACHMENT_SITE = "attachment_site"
 TOOL_BODY = "tool"
-SPONGE_BODY = "sponge"
-SPONGE_JOINT = "sponge_joint"
-PAD_GEOM = "pad"
-PAD_VISUAL_GEOM = "pad_visual"
 FT_SITE = "ft_site"
 FT_FORCE_SENSOR = "ft_force"
 FT_TORQUE_SENSOR = "ft_torque"
-TOOL_TIP_SITE = "tool_tip"
 TCP_SITE = "tcp"
 TABLE_BODY = "table"
 SURFACE_GEOM = "surface"
 SURFACE_HFIELD = "surface_hfield"
 MARKER_BODIES: tuple[str, str] = ("marker1", "marker2")
 HOME_KEY = "home"
+DEFAULT_TIMESTEP_S = 0.001
+"""Physics step of a scene built without an explicit one (the static scene files)."""
 
 #: Half extents of the table top (x, y) and half thickness of the box top, m.
 TABLE_HALF_X_M = 0.30
@@ -83,48 +84,23 @@ class SceneParams:
     """Everything that defines one wiping scene.
 
     Attributes:
-        robot: ``"iiwa14"`` or ``"lwr4"``.
+        robot: a registered robot name (:func:`~wiping.scene.robots.get_robot`).
         surface: the table top (:class:`~wiping.scene.surface.SurfaceParams`).
-        k_env_n_per_m: sponge (environment) stiffness k_env, N/m, > 0.
-        sponge_damping_n_s_per_m: sponge damping c, N s/m, >= 0.
-        friction_mu: sliding friction coefficient of the pad, >= 0.
-        pad_radius_m: radius of the spherical pad, m, in [0.01, 0.04]; the pad's lowest point stays
-            at the tool tip (flange to tip :data:`~wiping.scene.robots.TOOL_LENGTH_M`).
-        contact_solimp: pad contact ``solimp`` (dmin, dmax, width, midpoint, power).
-        contact_solref: pad contact ``solref`` (time constant s, damping ratio).
-        timestep_s: physics time step, s, > 0.
+        tool: the sponge and pad (:class:`~wiping.scene.tool.ToolParams`).
         markers: add the mocap marker bodies ``marker1``, ``marker2`` (gesture coaching).
     """
 
     robot: str = "iiwa14"
     surface: SurfaceParams = field(default_factory=SurfaceParams)
-    k_env_n_per_m: float = 3000.0
-    sponge_damping_n_s_per_m: float = 30.0
-    friction_mu: float = 0.3
-    pad_radius_m: float = 0.025
-    contact_solimp: tuple[float, float, float, float, float] = (0.1, 0.95, 0.002, 0.5, 2.0)
-    contact_solref: tuple[float, float] = (0.004, 1.0)
-    timestep_s: float = 0.001
+    tool: ToolParams = field(default_factory=ToolParams)
     markers: bool = False
 
     def __post_init__(self) -> None:
         get_robot(self.robot)
-        check_positive("k_env_n_per_m", self.k_env_n_per_m)
-        check_nonnegative("sponge_damping_n_s_per_m", self.sponge_damping_n_s_per_m)
-        check_nonnegative("friction_mu", self.friction_mu)
-        check_range("pad_radius_m", self.pad_radius_m, 0.01, 0.04)
-        imp = check_vector("contact_solimp", self.contact_solimp, 5)
-        check_range("contact_solimp[0]", imp[0], 0.0, 1.0, lo_open=True, hi_open=True)
-        check_range("contact_solimp[1]", imp[1], 0.0, 1.0, lo_open=True, hi_open=True)
-        check_positive("contact_solimp[2]", imp[2])
-        check_range("contact_solimp[3]", imp[3], 0.0, 1.0, lo_open=True, hi_open=True)
-        check_range("contact_solimp[4]", imp[4], 1.0, math.inf)
-        ref = check_vector("contact_solref", self.contact_solref, 2)
-        check_positive("contact_solref[0]", ref[0])
-        check_positive("contact_solref[1]", ref[1])
-        check_positive("timestep_s", self.timestep_s)
         if not isinstance(self.surface, SurfaceParams):
             raise ConfigError(f"surface must be a SurfaceParams, got {type(self.surface).__name__}")
+        if not isinstance(self.tool, ToolParams):
+            raise ConfigError(f"tool must be a ToolParams, got {type(self.tool).__name__}")
         if not isinstance(self.markers, bool):
             raise ConfigError(f"markers must be a bool, got {self.markers!r}")
 
@@ -209,31 +185,6 @@ def _quat_about_y(angle_rad: float) -> list[float]:
     return [math.cos(angle_rad / 2.0), 0.0, math.sin(angle_rad / 2.0), 0.0]
 
 
-def sponge_preload_m(sponge_mass_kg: float, k_env_n_per_m: float, g: float = 9.81) -> float:
-    """Spring reference of ``sponge_joint``: ``q_ref = m g / k_env`` (m)."""
-    return sponge_mass_kg * g / k_env_n_per_m
-
-
-def _configure_tool(spec: mujoco.MjSpec, params: SceneParams) -> None:
-    joint = spec.joint(SPONGE_JOINT)
-    joint.stiffness = [params.k_env_n_per_m, 0.0, 0.0]  # linear term only (mujoco 4: polynomial)
-    joint.damping = [params.sponge_damping_n_s_per_m, 0.0, 0.0]
-    # Pre-load the spring by the sponge's weight: with the tool pointing down the sponge hangs at
-    # q = 0 in free air, and in contact F_n = k_env q exactly (F_n - m g - k (q - q_ref) = 0).
-    joint.springref = sponge_preload_m(float(spec.body(SPONGE_BODY).mass), params.k_env_n_per_m)
-    tip = spec.site(TOOL_TIP_SITE)
-    tip_z = float(tip.pos[2])
-    r = params.pad_radius_m
-    for name in (PAD_GEOM, PAD_VISUAL_GEOM):
-        geom = spec.geom(name)
-        geom.size = [r, 0.0, 0.0]
-        geom.pos = [0.0, 0.0, tip_z - r]
-    pad = spec.geom(PAD_GEOM)
-    pad.friction = [params.friction_mu, 0.005, 0.0001]
-    pad.solimp = list(params.contact_solimp)
-    pad.solref = list(params.contact_solref)
-
-
 def _add_table(spec: mujoco.MjSpec, params: SceneParams) -> None:
     """Table body ``table`` with the ``surface`` geom (formulas in :mod:`wiping.scene.surface`)."""
     surface = params.surface
@@ -261,7 +212,7 @@ def _add_table(spec: mujoco.MjSpec, params: SceneParams) -> None:
             ncol=ncol,
             userdata=((z - zmin) / span).ravel().tolist(),
         )
-        solimp = list(params.contact_solimp)
+        solimp = list(params.tool.contact_solimp)
         solimp[0] /= HFIELD_DMIN_DIVISOR
         table.add_geom(
             name=SURFACE_GEOM,
@@ -270,8 +221,8 @@ def _add_table(spec: mujoco.MjSpec, params: SceneParams) -> None:
             pos=[0.0, 0.0, zmin],
             material="table_top",
             priority=2,
-            friction=[params.friction_mu, 0.005, 0.0001],
-            solref=list(params.contact_solref),
+            friction=[params.tool.friction, 0.005, 0.0001],
+            solref=list(params.tool.contact_solref),
             solimp=solimp,
             **common,
         )
@@ -325,12 +276,18 @@ def _add_markers(spec: mujoco.MjSpec) -> None:
         )
 
 
-def build_spec(params: SceneParams) -> mujoco.MjSpec:
-    """The uncompiled :class:`mujoco.MjSpec` of the scene (see the module docstring)."""
+def build_spec(params: SceneParams, timestep_s: float = DEFAULT_TIMESTEP_S) -> mujoco.MjSpec:
+    """The uncompiled :class:`mujoco.MjSpec` of the scene (see the module docstring).
+
+    Args:
+        params: the scene.
+        timestep_s: the physics time step, s, > 0 (the cell passes ``1 / control.physics_hz``).
+    """
+    check_positive("timestep_s", timestep_s)
     robot = get_robot(params.robot)
     spec = mujoco.MjSpec.from_string(_composed_xml(robot.xml_path))
-    spec.option.timestep = params.timestep_s
-    _configure_tool(spec, params)
+    spec.option.timestep = timestep_s
+    configure_tool(spec, params.tool)
     _add_table(spec, params)
     if params.markers:
         _add_markers(spec)
@@ -340,10 +297,10 @@ def build_spec(params: SceneParams) -> mujoco.MjSpec:
     return spec
 
 
-def build_model(params: SceneParams) -> mujoco.MjModel:
+def build_model(params: SceneParams, timestep_s: float = DEFAULT_TIMESTEP_S) -> mujoco.MjModel:
     """Compile the scene described by ``params`` (keyframe ``home``: arm at ``RobotSpec.home``,
-    sponge at 0)."""
-    spec = build_spec(params)
+    sponge at 0); ``timestep_s`` as in :func:`build_spec`."""
+    spec = build_spec(params, timestep_s)
     try:
         return spec.compile()
     except ValueError as exc:  # mujoco reports compile errors as ValueError
@@ -376,11 +333,6 @@ def tool_com_in_ft_frame(model: mujoco.MjModel) -> np.ndarray:
 def home_qpos(model: mujoco.MjModel) -> np.ndarray:
     """A copy of the ``home`` keyframe's qpos."""
     return np.array(model.key(HOME_KEY).qpos)
-
-
-def tool_length_m() -> float:
-    """Flange to pad bottom at zero sponge compression, m."""
-    return TOOL_LENGTH_M
 
 
 #: Static scene files written by ``python -m wiping.scene``.

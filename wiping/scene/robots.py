@@ -114,3 +114,8 @@ def get_robot(name: str) -> RobotSpec:
     """
     check_choice("robot", name, ROBOT_NAMES)
     return _ROBOTS[name]
+
+
+def robot_names() -> tuple[str, ...]:
+    """The names of the registered robots."""
+    return ROBOT_NAMES

@@ -1,7 +1,7 @@
 """The table surface: parameters and its analytic height and normal.
 
 World frame: z up, the wiping stroke along x, centred at the work point ``(x_w, y_w)``; ``h`` is the
-table-top height there. Three kinds (``shared`` CONTRACT, "World and geometry"):
+table-top height there. Three kinds:
 
 * ``flat``:        ``z(x, y) = h``, normal ``n = (0, 0, 1)``.
 * ``tilted``:      the flat top rotated by ``θ = tilt_deg`` about the world y axis through the
@@ -43,7 +43,10 @@ HFIELD_TOLERANCE_M: float = 5e-5
 
 @dataclass(frozen=True)
 class SurfaceParams:
-    """Shape of the table top.
+    """Shape and place of the table top; also the ``surface`` section of a scenario.
+
+    The work point is the centre of the wiping stroke: the table is centred on it and tilts about
+    it.
 
     Attributes:
         kind: ``"flat"``, ``"tilted"`` or ``"sinusoidal"``.
@@ -53,7 +56,8 @@ class SurfaceParams:
         amplitude_m: sinusoid amplitude A, m, in [0, 0.02] (> 0 for ``"sinusoidal"``).
         wavelength_m: sinusoid wavelength λ, m, > 0.
         direction_deg: direction ψ of the sinusoid's coordinate s in the x-y plane, deg from +x.
-        work_x_m, work_y_m: the work point, m.
+        work_x_m, work_y_m: the work point, m, x in [0.35, 0.75], y in [-0.2, 0.2] (in front of
+            the robot base, within reach of a ±0.12 m stroke).
     """
 
     kind: str = "flat"
@@ -74,8 +78,8 @@ class SurfaceParams:
             check_positive("amplitude_m", self.amplitude_m)
         check_positive("wavelength_m", self.wavelength_m)
         check_finite("direction_deg", self.direction_deg)
-        check_range("work_x_m", self.work_x_m, 0.3, 0.8)
-        check_range("work_y_m", self.work_y_m, -0.3, 0.3)
+        check_range("work_x_m", self.work_x_m, 0.35, 0.75)
+        check_range("work_y_m", self.work_y_m, -0.2, 0.2)
 
     @property
     def work_point(self) -> np.ndarray:

@@ -1,0 +1,49 @@
+"""Test helpers: looks into a :class:`~wiping.cell.WipingCell` that only the tests need.
+
+The cell's own API is what the runner uses (targets, pushes, markers, tool pose and forces); these
+read the rest straight from the MuJoCo model and data.
+"""
+
+from __future__ import annotations
+
+import mujoco
+import numpy as np
+
+from wiping.cell import WipingCell
+from wiping.scene import builder, tool
+
+
+def in_contact(cell: WipingCell) -> bool:
+    """Whether the pad touched anything in the last physics step."""
+    m, d = cell.model, cell.data
+    pad = m.geom(tool.PAD_GEOM).id
+    return any(d.contact[i].geom1 == pad or d.contact[i].geom2 == pad for i in range(d.ncon))
+
+
+def tcp_pos(cell: WipingCell) -> np.ndarray:
+    """Position of the rigid ``tcp`` site (tool tip at zero compression), world, m."""
+    mujoco.mj_kinematics(cell.model, cell.data)
+    return np.array(cell.data.site(builder.TCP_SITE).xpos)
+
+
+def sponge_compression(cell: WipingCell) -> float:
+    """Compression of the sponge from its free-hanging rest, m (positive: pad pushed toward the
+    flange). In a static contact ``k_env × compression`` is the pad's normal contact force."""
+    m, d = cell.model, cell.data
+    mujoco.mj_kinematics(m, d)
+    j = m.joint(tool.SPONGE_JOINT).id
+    axis = d.xaxis[j]
+    tip = d.site(tool.TOOL_TIP_SITE).xpos
+    flange = d.site(builder.FT_SITE).xpos
+    sign = 1.0 if float(axis @ (tip - flange)) < 0.0 else -1.0
+    q = float(d.qpos[m.jnt_qposadr[j]])
+    mass = float(m.body_subtreemass[m.body(tool.SPONGE_BODY).id])
+    k = float(np.ravel(m.jnt_stiffness[j])[0])
+    free = float(m.qpos_spring[m.jnt_qposadr[j]]) + mass * float(m.opt.gravity @ axis) / k
+    return sign * (q - free)
+
+
+def joint_state(cell: WipingCell) -> tuple[np.ndarray, np.ndarray]:
+    """The arm's joint angles (rad) and velocities (rad/s)."""
+    n = cell.robot.ndof
+    return np.array(cell.data.qpos[:n]), np.array(cell.data.qvel[:n])

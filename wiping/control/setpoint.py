@@ -1,0 +1,96 @@
+"""From the IK's joint reference to the impedance's setpoint of one task tick (pure functions).
+
+The IK (:class:`~wiping.control.ik.TaskIK`) runs once per task tick of length ``T`` and gives the
+reference configuration ``q_ref(k+1)`` at the *end* of the tick and ``q̇_ref = Δq / T``. The
+impedance (:class:`~wiping.control.impedance.CartesianImpedance`) needs, for the tick, a pose of
+its site, a twist to damp against, the joint reference for its posture term and the feed-forward's
+joint acceleration. With the forward kinematics of the reference, ``x_ref(k+1)`` and
+``R_ref(k+1)``::
+
+    v_ref  = (x_ref(k+1) − x_ref(k)) / T        (or the target velocity, when the task gives one)
+    ω_ref  = ½ vee(R_ref(k+1) R_ref(k)ᵀ − R_ref(k) R_ref(k+1)ᵀ) / T
+    q̈_ref  = (q̇_ref(k+1) − q̇_ref(k)) / T
+
+A :class:`Setpoint` holds these numbers for the end of one tick; :func:`next_setpoint` derives the
+next one from the previous one and a new joint reference. Nothing here writes into another
+object's buffers: the cell hands the values to the impedance.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+import numpy as np
+
+from wiping.control.ik import JointReference
+from wiping.control.impedance import orientation_error_map
+
+
+@dataclass(frozen=True)
+class Setpoint:
+    """The impedance's reference at the end of one task tick (world frame, SI units).
+
+    Attributes:
+        x: position of the impedance's site, m.
+        R: its orientation (3 × 3).
+        q: the arm's joint reference, rad.
+        qd: the arm's joint reference velocity over the tick, rad/s.
+        twist: ``(v, ω)``, the velocity the damping term tracks over the tick, m/s and rad/s.
+        qdd: the joint reference acceleration of the feed-forward term, rad/s².
+    """
+
+    x: np.ndarray
+    R: np.ndarray
+    q: np.ndarray
+    qd: np.ndarray
+    twist: np.ndarray
+    qdd: np.ndarray
+
+    @classmethod
+    def at_rest(cls, x: np.ndarray, R: np.ndarray, q: np.ndarray) -> Setpoint:
+        """A setpoint holding pose ``(x, R)`` and configuration ``q`` with zero velocities."""
+        n = np.shape(q)[0]
+        return cls(
+            x=np.array(x, dtype=float),
+            R=np.array(R, dtype=float),
+            q=np.array(q, dtype=float),
+            qd=np.zeros(n),
+            twist=np.zeros(6),
+            qdd=np.zeros(n),
+        )
+
+
+def next_setpoint(
+    prev: Setpoint,
+    ref: JointReference,
+    x: np.ndarray,
+    R: np.ndarray,
+    dt: float,
+    velocity: np.ndarray | None = None,
+) -> Setpoint:
+    """The setpoint at the end of a tick of length ``dt`` (module docstring).
+
+    Args:
+        prev: the setpoint at the end of the previous tick.
+        ref: the IK's joint reference at the end of this tick.
+        x: forward kinematics of ``ref.q``: the site position, m.
+        R: forward kinematics of ``ref.q``: the site orientation (3 × 3).
+        dt: the tick length ``T``, s.
+        velocity: the target's translational velocity, m/s, to damp against instead of the
+            finite difference of the reference positions (``None``: the finite difference).
+    """
+    rate = 1.0 / dt
+    twist = np.zeros(6)
+    if velocity is None:
+        np.subtract(x, prev.x, out=twist[:3])
+        twist[:3] *= rate
+    else:
+        twist[:3] = velocity
+    twist[3:] = orientation_error_map(R) @ np.ravel(prev.R)
+    twist[3:] /= dt
+    qdd = ref.qd - prev.qd
+    qdd *= rate
+    return Setpoint(x=np.array(x), R=np.array(R), q=ref.q, qd=ref.qd, twist=twist, qdd=qdd)
+
+
+__all__ = ["Setpoint", "next_setpoint"]

@@ -1,0 +1,205 @@
+"""Assembly: from a scenario and a method to the parts of one run.
+
+Every part is built from its own section of the scenario (the sections are the parts' parameter
+classes), so the translation is a handful of lines: the cell from ``robot``, ``surface``, ``tool``,
+``sensor``, ``control``; the DMP from ``dmp`` and the demonstration; the force law from
+``gains.<method>``; the coaching law from ``coaching.mode`` and ``gains``; the tutor from
+``coaching``.
+"""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass
+
+import numpy as np
+
+from wiping.adaptation.base import AdaptationLaw
+from wiping.adaptation.diff import Diff
+from wiping.adaptation.direct import Direct
+from wiping.adaptation.velocity_resolved import VelocityResolved
+from wiping.cell import CellConfig, WipingCell
+from wiping.coaching.force import ForceCoaching
+from wiping.coaching.gesture import GestureCoaching
+from wiping.demonstration import Demonstration
+from wiping.dmp import PeriodicDMP
+from wiping.scenario import Scenario
+from wiping.scene.builder import SceneParams
+from wiping.scene.surface import surface_height
+from wiping.tutor import MarkerHold, Tutor
+
+CONTACT_PENETRATION_M = 0.0005
+"""Steady penetration of the pad into the table with the default ``solimp`` (≈ 0.5 mm)."""
+Z_DOF = 2
+"""The DMP DOF along the surface normal, adapted by the force law (x = 0, y = 1, z = 2)."""
+X_DOF = 0
+"""The DMP DOF along the stroke, coached by the tutor."""
+
+
+def cell_config(scenario: Scenario) -> CellConfig:
+    """The cell of a scenario: robot, table, tool, sensor and controller settings."""
+    return CellConfig(
+        scene=SceneParams(
+            robot=scenario.robot,
+            surface=scenario.surface,
+            tool=scenario.tool,
+            markers=scenario.coaching.mode == "gesture",
+        ),
+        sensor=scenario.sensor,
+        control=scenario.control,
+        safety_limit_n=scenario.force.safety_limit_n,
+        seed=scenario.seed,
+    )
+
+
+def start_height(scenario: Scenario, surface_z: float) -> float:
+    """Tool-tip target height at the start: above the surface, or pressing with about F0.
+
+    In contact the target lies below the surface by F0 (1/k_env + 1/K_z) (the sponge and
+    the impedance's z spring in series) plus the pad's steady contact penetration.
+    """
+    task = scenario.task
+    if task.start == "above":
+        return surface_z + task.start_height_m
+    kz = scenario.control.stiffness_n_per_m[2]
+    depth = scenario.force.reference(0.0) * (1.0 / scenario.tool.k_env_n_per_m + 1.0 / kz)
+    return surface_z - depth - CONTACT_PENETRATION_M
+
+
+def make_demonstration(scenario: Scenario) -> Demonstration:
+    """The demonstrated stroke of a scenario, centred on the surface's work point."""
+    task, surface = scenario.task, scenario.surface
+    return Demonstration(
+        period_s=task.period_s,
+        stroke_m=task.stroke_m,
+        center=(surface.work_x_m, surface.work_y_m),
+        variability=task.variability,
+        seed=scenario.seed,
+    )
+
+
+def make_dmp(scenario: Scenario, demo: Demonstration, goal: np.ndarray, dt: float) -> PeriodicDMP:
+    """The 3-DOF (x, y, z) DMP at ``goal``, ready for the demonstration stage.
+
+    With ``task.demo = "batch"`` x and y are fitted to ``task.demo_periods`` periods of the
+    demonstration (sampled at ``dt``), z to a constant at ``goal[2]``, and every DOF repeats;
+    with ``"online"`` x and y are in learning mode (the runner feeds the demonstration).
+    """
+    task = scenario.task
+    dmp = PeriodicDMP(scenario.dmp, goal=goal, omega=demo.omega, y0=goal.copy())
+    if task.demo == "batch":
+        periods = max(task.demo_periods, 1)
+        t_fit = np.arange(periods * round(task.period_s / dt)) * dt
+        pos, _, _ = demo.sample(t_fit)
+        pos[:, Z_DOF] = goal[Z_DOF]
+        dmp.fit_batch(t_fit, pos, n_periods=periods)
+        dmp.set_mode([0, 1, 2], "repeat")
+    else:
+        dmp.set_mode([0, 1], "learn")
+        dmp.set_mode([Z_DOF], "repeat")
+    return dmp
+
+
+def make_force_law(scenario: Scenario, method: str) -> AdaptationLaw:
+    """The law of ``method`` on the normal DOF, with the scenario's gains."""
+    g = scenario.gains
+    if method == "velocity_resolved":
+        return VelocityResolved(g.velocity_resolved, dof=Z_DOF)
+    if method == "direct":
+        return Direct(g.direct, dof=Z_DOF)
+    if method == "diff":
+        return Diff(g.diff, dof=Z_DOF)
+    raise ValueError(method)  # unreachable: Scenario validates methods
+
+
+def make_coaching_law(scenario: Scenario) -> AdaptationLaw | None:
+    """The coaching law on the stroke DOF, or ``None``."""
+    mode, g = scenario.coaching.mode, scenario.gains
+    if mode == "force":
+        return ForceCoaching(g.force_coaching, dof=X_DOF)
+    if mode == "gesture":
+        return GestureCoaching(g.gesture, dof=X_DOF)
+    return None
+
+
+def make_tutor(scenario: Scenario, surface_z: float) -> Tutor:
+    """The simulated tutor of a scenario (marker heights relative to the surface if asked)."""
+    c = scenario.coaching
+    hold = None
+    if c.marker is not None:
+        m = c.marker
+        pos = np.array(m.position, dtype=float)
+        if m.relative_to_surface:
+            pos[2] += surface_z
+        hold = MarkerHold(
+            (float(pos[0]), float(pos[1]), float(pos[2])),
+            m.first_period,
+            m.last_period,
+            up=m.up,
+            spacing_m=m.spacing_m,
+        )
+    return Tutor(pushes=tuple(c.pushes), markers=hold)
+
+
+@dataclass
+class Parts:
+    """The assembled parts of one run (see :func:`assemble`).
+
+    Attributes:
+        scenario: the scenario.
+        method: the force law's name.
+        cell: the simulated cell.
+        demo: the demonstrated stroke.
+        dmp: the 3-DOF DMP, ready for the demonstration stage.
+        laws: the force law on the normal DOF, then the coaching law if any.
+        tutor: the simulated person.
+        surface_z: the table height under the work point, m.
+        omega: the stroke frequency Ω = 2π / T, rad/s.
+        ticks_per_period: task ticks per stroke period.
+        demo_ticks: task ticks of the online demonstration (0 for a batch fit).
+    """
+
+    scenario: Scenario
+    method: str
+    cell: WipingCell
+    demo: Demonstration
+    dmp: PeriodicDMP
+    laws: list[AdaptationLaw]
+    tutor: Tutor
+    surface_z: float
+    omega: float
+    ticks_per_period: int
+    demo_ticks: int
+
+    @property
+    def n_ticks(self) -> int:
+        """Task ticks of the recorded stages: demonstration and adaptation."""
+        return self.demo_ticks + self.scenario.task.periods * self.ticks_per_period
+
+
+def assemble(scenario: Scenario, method: str) -> Parts:
+    """Build the cell, demonstration, DMP, laws and tutor of one run of ``scenario``."""
+    task = scenario.task
+    cell = WipingCell(cell_config(scenario))
+    dt = cell.task_dt
+    surface = scenario.surface
+    h0 = float(surface_height(surface, surface.work_x_m, surface.work_y_m))
+    demo = make_demonstration(scenario)
+    goal = np.array([surface.work_x_m, surface.work_y_m, start_height(scenario, h0)])
+    dmp = make_dmp(scenario, demo, goal, dt)
+    coach = make_coaching_law(scenario)
+    laws = [make_force_law(scenario, method)] + ([] if coach is None else [coach])
+    ticks_per_period = round(task.period_s / dt)
+    return Parts(
+        scenario=scenario,
+        method=method,
+        cell=cell,
+        demo=demo,
+        dmp=dmp,
+        laws=laws,
+        tutor=make_tutor(scenario, h0),
+        surface_z=h0,
+        omega=2.0 * math.pi / task.period_s,
+        ticks_per_period=ticks_per_period,
+        demo_ticks=task.demo_periods * ticks_per_period if task.demo == "online" else 0,
+    )

@@ -1,0 +1,88 @@
+"""What a run produces: its time series at the task rate, per-period DMP snapshots and metrics.
+
+``RunResult.series`` holds, one row per task tick of the demonstration and adaptation stages:
+
+* 3-vectors (world frame, SI units; :data:`SERIES_3D`): ``tool_pos``, ``tool_vel`` (tool tip),
+  ``target``, ``target_vel`` (the DMP's target), ``force_meas`` (F/T estimate), ``force_true``
+  (``mj_contactForce``), ``push_force`` (the tutor's push);
+* scalars (:data:`SERIES_1D`): ``t`` (the run's clock, 0 at the first recorded tick), ``phase``,
+  ``force_ref`` (F0(φ)), ``signal`` (the force law's error signal), ``error`` (its DMP error),
+  ``coach_error``, ``surface_z`` (the table under the tool), ``marker_dist``;
+* ``period`` (int): the DMP period, from 1 in adaptation (demonstration periods are ≤ 0);
+
+and, once per period, snapshots at the end of each adaptation period: ``weights`` and ``P``
+(shape (K, n_dofs, N)) and ``weights_period`` (K,), the first (period 0) being the state
+adaptation starts from.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass, field
+from typing import Any
+
+import numpy as np
+
+from wiping.scene.surface import SurfaceParams, surface_height
+
+SERIES_3D = (
+    "tool_pos",
+    "tool_vel",
+    "target",
+    "target_vel",
+    "force_meas",
+    "force_true",
+    "push_force",
+)
+SERIES_1D = (
+    "t",
+    "phase",
+    "force_ref",
+    "signal",
+    "error",
+    "coach_error",
+    "surface_z",
+    "marker_dist",
+)
+
+
+@dataclass
+class RunResult:
+    """One run: its time series (task rate), per-period weights and metrics (module docstring)."""
+
+    name: str
+    method: str
+    status: str = "ok"
+    reason: str | None = None
+    series: dict[str, np.ndarray] = field(default_factory=dict)
+    metrics: dict[str, Any] = field(default_factory=dict)
+    coached_periods: tuple[int, ...] = ()
+
+    def summary(self) -> dict[str, Any]:
+        """The run's entry in ``metrics.json``."""
+        return {"method": self.method, "status": self.status, "reason": self.reason, **self.metrics}
+
+
+class Series:
+    """Preallocated task-rate time series of one run, filled row by row."""
+
+    def __init__(self, n: int) -> None:
+        self.n = 0
+        self.data: dict[str, np.ndarray] = {k: np.zeros((n, 3)) for k in SERIES_3D}
+        self.data.update({k: np.zeros(n) for k in SERIES_1D})
+        self.data["period"] = np.zeros(n, dtype=np.int64)
+        self._snapshots: list[tuple[int, np.ndarray, np.ndarray]] = []
+
+    def snapshot(self, period: int, weights: np.ndarray, P: np.ndarray) -> None:
+        """Keep a copy of the DMP's weights and covariances at the end of ``period``."""
+        self._snapshots.append((period, np.array(weights), np.array(P)))
+
+    def finish(self, surface: SurfaceParams) -> dict[str, np.ndarray]:
+        """The recorded rows (copies), the surface height under the tool and the snapshots."""
+        out = {k: v[: self.n].copy() for k, v in self.data.items()}
+        tool = out["tool_pos"]
+        out["surface_z"] = np.asarray(surface_height(surface, tool[:, 0], tool[:, 1]))
+        if self._snapshots:
+            out["weights_period"] = np.array([k for k, _, _ in self._snapshots], dtype=np.int64)
+            out["weights"] = np.stack([w for _, w, _ in self._snapshots])
+            out["P"] = np.stack([p for _, _, p in self._snapshots])
+        return out

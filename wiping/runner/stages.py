@@ -1,0 +1,82 @@
+"""The stages of a run, in order.
+
+1. :func:`settle` (not recorded): the arm moves from ``home`` to the start pose — above the
+   table, or in contact at the depth that gives about F0 — and holds it.
+2. :func:`warm_up` (not recorded, batch-fitted DMPs only): one period along the fitted DMP with no
+   law active, so that the arm and the DMP (which starts off its limit cycle) reach steady wiping.
+3. :func:`demonstrate` (``task.demo = "online"``: ``task.demo_periods`` periods): the robot
+   follows the demonstration while the DMP's x and y learn it through eqs. (6)–(9); at the end
+   they repeat what they learned.
+4. :func:`adapt` (periods 1..``task.periods``): the laws take their DOFs over
+   (:meth:`~wiping.adaptation.base.AdaptationLaw.start`), then the robot follows the DMP, whose
+   normal DOF the force law adapts and whose stroke DOF the coaching law reshapes.
+"""
+
+from __future__ import annotations
+
+from collections.abc import Callable
+
+from wiping.runner.assembly import Parts
+from wiping.runner.loop import ClosedLoop
+
+SETTLE_S = 1.5
+"""Duration of the settle stage (s): ramp to the start pose, then hold."""
+SETTLE_RAMP_SHARE = 0.6
+"""Share of the settle stage spent ramping (the rest holds the start pose)."""
+
+Progress = Callable[[float], None]
+"""Called with the completed fraction (0..1) of the recorded ticks, about 100 times per run."""
+
+
+def _smoothstep(s: float) -> float:
+    s = min(max(s, 0.0), 1.0)
+    return s * s * (3.0 - 2.0 * s)
+
+
+def settle(parts: Parts) -> None:
+    """Reset the cell and move the tool from ``home`` to the DMP's (or the demonstration's)
+    first point, then hold it there."""
+    cell, dmp = parts.cell, parts.dmp
+    cell.reset()
+    start = cell.tool_tip_pos().copy()
+    first = dmp.y.copy()
+    if parts.demo_ticks:
+        first[:2] = parts.demo.sample(0.0)[0][:2]
+    ticks = round(SETTLE_S / cell.task_dt)
+    for i in range(ticks):
+        s = _smoothstep(i / (SETTLE_RAMP_SHARE * ticks))
+        cell.set_target(start + s * (first - start))
+        cell.step_task()
+
+
+def warm_up(parts: Parts) -> None:
+    """One period along the fitted DMP with no law active (module docstring)."""
+    cell, dmp = parts.cell, parts.dmp
+    for _ in range(parts.ticks_per_period):
+        dmp.step(cell.task_dt)
+        cell.set_target(dmp.y, dmp.yd)
+        cell.step_task()
+
+
+def _ticks(loop: ClosedLoop, count: int, in_demo: bool, progress: Progress | None) -> None:
+    total = loop.parts.n_ticks
+    every = max(total // 100, 1)
+    for _ in range(count):
+        if progress is not None and loop.tick_index % every == 0:
+            progress(loop.tick_index / total)
+        loop.tick(in_demo)
+
+
+def demonstrate(loop: ClosedLoop, progress: Progress | None = None) -> None:
+    """The online demonstration (module docstring); x and y repeat afterwards."""
+    _ticks(loop, loop.parts.demo_ticks, True, progress)
+    loop.parts.dmp.set_mode([0, 1], "repeat")
+
+
+def adapt(loop: ClosedLoop, progress: Progress | None = None) -> None:
+    """The adaptation periods: every law takes its DOF over, then the loop runs."""
+    parts = loop.parts
+    for law in parts.laws:
+        law.start(parts.dmp)
+    loop.series.snapshot(0, parts.dmp.weights, parts.dmp.P)
+    _ticks(loop, parts.scenario.task.periods * parts.ticks_per_period, False, progress)

@@ -1,0 +1,97 @@
+"""The wiping tool's parameters and how they are written into the scene.
+
+The tool (``models/tool.xml``) is flange → F/T sensor (``ft_site``) → holder → a light sponge body
+on a sprung slide joint (``sponge_joint``, stiffness k_env, damping c) → a spherical pad. The sponge
+is the environment's compliance made explicit: in a static contact the pad's normal force is exactly
+``k_env × compression`` (see ``docs/simulation.md``). :func:`configure_tool` writes the parameters
+below into a :class:`mujoco.MjSpec` that already contains the tool.
+
+:class:`ToolParams` is also the ``tool`` section of a scenario: its defaults and ranges are the
+scenario's.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+import mujoco
+
+from wiping._validation import check_positive, check_range, check_vector
+
+SPONGE_BODY = "sponge"
+SPONGE_JOINT = "sponge_joint"
+PAD_GEOM = "pad"
+PAD_VISUAL_GEOM = "pad_visual"
+TOOL_TIP_SITE = "tool_tip"
+GRAVITY_M_S2 = 9.81
+"""Gravity used for the sponge's spring pre-load (the model's own gravity is 9.81 m/s²)."""
+
+
+@dataclass(frozen=True)
+class ToolParams:
+    """The compliant sponge and the pad's contact.
+
+    Attributes:
+        k_env_n_per_m: sponge (environment) stiffness k_env, N/m, in (0, 1e5].
+        damping_n_s_per_m: sponge damping c, N s/m, in [0, 1e4].
+        friction: sliding friction coefficient μ of the pad, in [0, 2].
+        pad_radius_m: radius of the spherical pad, m, in [0.01, 0.04]; its lowest point stays at the
+            tool tip (flange to tip 0.13 m).
+        contact_solimp: the pad contact's ``solimp`` (dmin, dmax, width, midpoint, power). The
+            default dmin = 0.1 lets the pad sit ≈ 0.5 mm deep instead of at distance 0, which stops
+            it popping off the table while sliding.
+        contact_solref: the pad contact's ``solref`` (time constant s, damping ratio).
+    """
+
+    k_env_n_per_m: float = 3000.0
+    damping_n_s_per_m: float = 30.0
+    friction: float = 0.3
+    pad_radius_m: float = 0.025
+    contact_solimp: tuple[float, float, float, float, float] = (0.1, 0.95, 0.002, 0.5, 2.0)
+    contact_solref: tuple[float, float] = (0.004, 1.0)
+
+    def __post_init__(self) -> None:
+        check_range("k_env_n_per_m", self.k_env_n_per_m, 0.0, 1e5, lo_open=True)
+        check_range("damping_n_s_per_m", self.damping_n_s_per_m, 0.0, 1e4)
+        check_range("friction", self.friction, 0.0, 2.0)
+        check_range("pad_radius_m", self.pad_radius_m, 0.01, 0.04)
+        imp = check_vector("contact_solimp", self.contact_solimp, 5)
+        check_range("contact_solimp[0]", imp[0], 0.0, 1.0, lo_open=True, hi_open=True)
+        check_range("contact_solimp[1]", imp[1], 0.0, 1.0, lo_open=True, hi_open=True)
+        check_range("contact_solimp[2]", imp[2], 0.0, 0.1, lo_open=True)
+        check_range("contact_solimp[3]", imp[3], 0.0, 1.0, lo_open=True, hi_open=True)
+        check_range("contact_solimp[4]", imp[4], 1.0, 10.0)
+        ref = check_vector("contact_solref", self.contact_solref, 2)
+        check_range("contact_solref[0]", ref[0], 0.0, 1.0, lo_open=True)
+        check_positive("contact_solref[1]", ref[1])
+
+
+def sponge_preload_m(sponge_mass_kg: float, k_env_n_per_m: float) -> float:
+    """Spring reference of ``sponge_joint``: ``q_ref = m g / k_env`` (m).
+
+    With the tool pointing down the sponge then hangs at q = 0 in free air, and in a static contact
+    ``F_n − m g − k (q − q_ref) = 0`` gives ``F_n = k_env q`` exactly.
+    """
+    return sponge_mass_kg * GRAVITY_M_S2 / k_env_n_per_m
+
+
+def configure_tool(spec: mujoco.MjSpec, tool: ToolParams) -> None:
+    """Write ``tool`` into ``spec``: sponge stiffness, damping and pre-load, pad size, friction and
+    contact parameters (the pad's lowest point stays at the ``tool_tip`` site)."""
+    joint = spec.joint(SPONGE_JOINT)
+    joint.stiffness = [tool.k_env_n_per_m, 0.0, 0.0]  # linear term only (mujoco 4: polynomial)
+    joint.damping = [tool.damping_n_s_per_m, 0.0, 0.0]
+    joint.springref = sponge_preload_m(float(spec.body(SPONGE_BODY).mass), tool.k_env_n_per_m)
+    tip_z = float(spec.site(TOOL_TIP_SITE).pos[2])
+    r = tool.pad_radius_m
+    for name in (PAD_GEOM, PAD_VISUAL_GEOM):
+        geom = spec.geom(name)
+        geom.size = [r, 0.0, 0.0]
+        geom.pos = [0.0, 0.0, tip_z - r]
+    pad = spec.geom(PAD_GEOM)
+    pad.friction = [tool.friction, 0.005, 0.0001]
+    pad.solimp = list(tool.contact_solimp)
+    pad.solref = list(tool.contact_solref)
+
+
+__all__ = ["ToolParams", "configure_tool", "sponge_preload_m"]
