@@ -28,24 +28,18 @@ Progress = Callable[[float], None]
 """Called with the completed fraction (0..1) of the recorded ticks, about 100 times per run."""
 
 
-def _smoothstep(s: float) -> float:
-    s = min(max(s, 0.0), 1.0)
-    return s * s * (3.0 - 2.0 * s)
-
-
 def settle(parts: Parts) -> None:
     """Reset the cell and move the tool from ``home`` to the DMP's (or the demonstration's)
-    first point, then hold it there."""
+    first point (:meth:`~wiping.cell.WipingCell.move_to`, a smoothstep ramp), then hold it."""
     cell, dmp = parts.cell, parts.dmp
     cell.reset()
-    start = cell.tool_tip_pos().copy()
     first = dmp.y.copy()
     if parts.demo_ticks:
         first[:2] = parts.demo.sample(0.0)[0][:2]
-    ticks = round(SETTLE_S / cell.task_dt)
-    for i in range(ticks):
-        s = _smoothstep(i / (SETTLE_RAMP_SHARE * ticks))
-        cell.set_target(start + s * (first - start))
+    ramp = round(SETTLE_RAMP_SHARE * SETTLE_S / cell.task_dt)
+    cell.move_to(first, ramp * cell.task_dt)
+    for _ in range(round(SETTLE_S / cell.task_dt) - ramp):
+        cell.set_target(first)
         cell.step_task()
 
 
