@@ -1,7 +1,7 @@
 <!--
   KUKA LBR iiwa 14 R820, primitive geometry (no meshes are available offline).
 
-  Kinematics, masses, centres of mass and diagonal inertias: the body table in shared/SIM_NOTES.md
+  Kinematics, masses, centres of mass and diagonal inertias: the public body table of the iiwa 14
   (MuJoCo Menagerie kuka_iiwa_14 / Drake URDF numbers). Every joint is a hinge about its body's local z;
   at q = 0 the world axes are z, +y, z, -y, z, +y, z. d1 = 0.36, d3 = 0.42, d5 = 0.40, flange 0.126 m.
   Joint ranges +-170/120/170/120/170/120/175 deg (in radians below), spec torque limits

@@ -1,7 +1,7 @@
 <!--
   KUKA LWR 4+ (the paper's robot), primitive geometry.
 
-  Kinematics from the DH numbers in shared/SIM_NOTES.md: d1 = 0.3105, d3 = 0.40, d5 = 0.39, d7 = 0.078 m,
+  Kinematics from the published DH numbers: d1 = 0.3105, d3 = 0.40, d5 = 0.39, d7 = 0.078 m,
   all a = 0, twists of +-pi/2, written here as an equivalent chain of body frames that are all aligned with
   the world at q = 0, each hinge given by its axis: z, -y, z, +y, z, -y, z. Joint 1, 3, 5 and 7 sit at
   convenient heights on their (vertical) axes; joints 2, 4 and 6 at the DH heights 0.3105, 0.7105 and

@@ -5,14 +5,16 @@
   pad. Flange to pad bottom (site tool_tip at zero compression, and the rigid site tcp): 0.13 m.
   - tool (0.4 kg): F/T sensor disk, holder. Sensors ft_force / ft_torque at ft_site report, in the
     ft_site frame, the wrench the flange applies to the tool subtree (tool + sponge): pressing down with
-    the tool vertical, F_z = F_contact - m_subtree g (see shared/SIM_NOTES.md).
+    the tool vertical, F_z = F_contact - m_subtree g (docs/simulation.md).
   - sponge (0.05 kg) on slide joint sponge_joint, axis -z: the joint coordinate is the sponge
     COMPRESSION (positive when the pad is pushed toward the flange). Stiffness = k_env (3000 N/m
     here; wiping.scene.builder sets it), damping 30 N s/m, range -5 mm .. +20 mm. springref =
     m_sponge g / k_env (0.05 * 9.81 / 3000 here) pre-loads the spring by the sponge's weight, so with
     the tool pointing down the sponge hangs at q = 0 in free air and the contact force is exactly
     k_env * q.
-    A light sprung pad between the sensor and the contact removes the friction chatter of a rigid pad.
+    A light sprung pad between the sensor and the contact lowers the force ripple while sliding and makes
+    k_env an explicit parameter (the pad contact's solimp below is what stops the contact chattering;
+    docs/simulation.md).
   - pad: sphere of radius 25 mm (the sponge's rounded bottom), friction mu = 0.3, priority 1 so its
     friction and solver parameters decide the pad contact. solimp 0.1 0.95 0.002 lets the contact sit
     at about 0.5 mm penetration instead of at distance 0, which stops it popping off while sliding.

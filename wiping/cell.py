@@ -31,8 +31,10 @@ Forces: :meth:`WipingCell.measured_force_world` (F/T estimate, filtered) and
 :meth:`WipingCell.true_contact_force_world` (``mj_contactForce``) are the force the environment
 exerts on the tool: pressing down on a table (z up) gives a positive z component. Positions:
 :meth:`WipingCell.tool_tip_pos` is the pad bottom (moves with the sponge); targets refer to the pad
-bottom at zero compression (the rigid ``tcp`` site). In a static contact the TCP sits
-``F (1/k_env + 1/K_z)`` below the contact point (plus the soft contact's ≈ 0.5 mm penetration).
+bottom at zero compression (the rigid ``tcp`` site). In a static contact the TCP sits ``F / k_env``
+below the contact point (the sponge's compression) and the target ``F (1/k_env + 1/K_z)`` below it
+(the sponge and the impedance's z spring in series), plus the soft contact's ≈ 0.5 mm
+penetration.
 
 No module-level state: every cell owns its model, data, sensor noise generator, IK configuration and
 buffers, so several cells can live in one process.

@@ -8,8 +8,9 @@ kernel of the DOF::
 
 with F the force along the controlled direction and ``s = −1`` (the DOF points away from
 the surface, :data:`~wiping.adaptation.base.SIGN`). The DMP integrates f twice, so the
-method lags slightly; at high gain it can go unstable at the 4th–5th harmonic of Ω when
-αz = 8.
+method lags slightly; at high gain it goes unstable at a harmonic of Ω (the paper's 1-D
+model: the 4th–5th at αz = 8; in this cell the growth shows at the 8th–9th, near the arm's
+vertical mode in contact, ``docs/method.md``).
 """
 
 from __future__ import annotations

@@ -45,7 +45,7 @@ class ForceCoachingGains:
     """Gains of eq. (18); also the scenario's ``gains.force_coaching`` section.
 
     Attributes:
-        kF: gain, 1/N, in [0, 10].
+        kF: gain, m/N, in [0, 10] (e is in the forcing term's units, those of y).
         dead_zone_n: dead zone F_dz, N, in [0, 50].
     """
 
@@ -58,7 +58,8 @@ class ForceCoachingGains:
 
 
 class ForceCoaching(AdaptationLaw):
-    """Eq. (18) on DMP DOF ``dof`` (default 0 = x) from the force along ``axis`` (world, unit)."""
+    """Eq. (18) on DMP DOF ``dof`` (default 0 = x) from the force along ``axis`` (world, unit); the
+    error is in the forcing term's units (m), so kF is in m/N."""
 
     mode: ClassVar[Mode] = "adapt"
     name: ClassVar[str] = "force_coaching"

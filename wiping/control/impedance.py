@@ -2,7 +2,7 @@
 
 Control law (joint torques of the arm, every physics step)::
 
-    τ = Jᵀ F + Nᵀ τ₀ + M q̈_ref + b(q, q̇),                clipped to the actuator ctrlrange
+    τ = Jᵀ F + Nᵀ τ₀ + τ_ff + b(q, q̇),                   clipped to the actuator ctrlrange
     F  = K e − D (ẋ − ẋ_ref)                             (task wrench at the TCP, world axes)
     e  = (x_ref − x,  ½ vee(R_ref Rᵀ − R R_refᵀ))         (position; orientation ≈ θ·axis, world)
     τ₀ = K_n (q_ref − q) − D_n (q̇ − q̇_ref)               (posture pull toward the IK reference)
@@ -19,14 +19,16 @@ Control law (joint torques of the arm, every physics step)::
   ``Nᵀ = I − Jᵀ Λ J M⁻¹``, or with the pseudo-inverse, ``Nᵀ = I − Jᵀ (J Jᵀ)⁻¹ J``.
   ``D_n,i = 2 ζ_n √(K_n M_ii)``.
 * ``b = qfrc_bias`` (gravity, Coriolis and centrifugal terms, including the tool and sponge).
-* ``M q̈_ref`` (``feedforward = True``, default): the inertial torque of the reference motion, with
-  ``q̈_ref`` the change of the IK's ``q̇_ref`` over a task tick. Without it the TCP lags a moving
+* ``τ_ff = M q̈_ref + B q̇_ref`` (``feedforward = True``, default; not projected): the inertial
+  torque of the reference motion and the joints' passive damping ``B`` at the reference velocity,
+  with ``q̈_ref`` the change of the IK's ``q̇_ref`` over a task tick. Without it the TCP lags a moving
   reference by ``Λ ẍ_ref / K`` (about 17 mm for the 0.5 Hz ±0.12 m stroke at K = 1000 N/m and
   Λ_x ≈ 14 kg); with it the free-space tracking error is below 1 mm. It is zero at rest, so the
   static stiffness is still exactly ``K``. ``feedforward = False`` gives the plain law.
 
 Rates: ``Λ``, ``D``, ``Nᵀ`` and ``D_n`` change slowly and are refreshed by :meth:`update_dynamics`
-(once per task tick in :class:`wiping.cell.WipingCell`); ``J``, ``x``, ``R``, ``q``, ``q̇`` and ``b``
+(every ``control.dynamics_every`` task ticks in :class:`wiping.cell.WipingCell`, default 4);
+``τ_ff`` once per task tick; ``J``, ``x``, ``R``, ``q``, ``q̇`` and ``b``
 are read every step. Call :meth:`compute` between ``mj_step1`` and ``mj_step2`` so that it sees the
 kinematics, ``qfrc_bias`` and the mass-matrix factorisation of the current state.
 """
@@ -68,7 +70,7 @@ class ImpedanceParams:
         projector: ``"dynamic"`` (dynamically consistent) or ``"pseudoinverse"`` nullspace.
         lambda_regularization: added to ``J M⁻¹ Jᵀ`` before inversion (units 1/kg), in [0, 1];
             keeps ``Λ`` finite near singularities.
-        feedforward: add the reference's inertial torque ``M q̈_ref`` (see the module docstring).
+        feedforward: add ``τ_ff = M q̈_ref + B q̇_ref`` (see the module docstring).
     """
 
     stiffness_n_per_m: tuple[float, float, float] = (1000.0, 1000.0, 2000.0)

@@ -1,6 +1,6 @@
 """Robot specifications: joint names, limits and the ``home`` posture of the two KUKA arms.
 
-The numbers are the public spec values collected in ``shared/SIM_NOTES.md``; the MJCF files in
+The numbers are public spec values (see ``docs/simulation.md``); the MJCF files in
 ``models/`` carry the same ranges (radians) and torque limits (motor ``ctrlrange``), which
 ``tests/test_robots.py`` checks. Velocity limits exist only here (MuJoCo has no joint velocity
 limit); the IK layer uses them.

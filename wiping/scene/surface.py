@@ -137,7 +137,8 @@ def hfield_spacing(params: SurfaceParams) -> float:
     Linear interpolation over a triangle with longest edge ``√2 δ`` (a grid cell's diagonal)
     misses a function with curvature bound ``κ = A (2π/λ)²`` by at most ``κ (√2 δ)² / 8``.
     Solving for a tolerance of :data:`HFIELD_TOLERANCE_M` gives ``δ = sqrt(4 tol / κ)``, capped at
-    :data:`HFIELD_MAX_SPACING_M` (5 mm: 0.02 mm error for A = 5 mm, λ = 0.16 m) and floored at 1 mm.
+    :data:`HFIELD_MAX_SPACING_M` and floored at 1 mm. For A = 5 mm, λ = 0.16 m the cap holds and the
+    bound is κ (√2 · 5 mm)² / 8 = 0.048 mm (0.024 mm along x alone).
     """
     kappa = params.amplitude_m * (2.0 * math.pi / params.wavelength_m) ** 2
     if kappa <= 0.0:
