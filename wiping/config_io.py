@@ -17,8 +17,7 @@ that names the offending key by its full dotted path (list elements as ``runs[0]
 - malformed ``--set``:
   ``--set expects KEY=VALUE with a dotted KEY (e.g. force.target_n=12), got 'x'``
 
-Convention for schema authors
------------------------------
+Convention for schema authors:
 Range and consistency checks live in each dataclass's ``__post_init__`` and use the
 :mod:`wiping._validation` helpers with the **bare field name** as ``name``
 (``check_range("tilt_deg", ...)``), so the message starts with that field name.

@@ -26,16 +26,15 @@ def _isatty(stream: TextIO) -> bool:
 class Progress:
     """Progress of ``total`` units of work (steps, or simulated seconds).
 
-    Parameters
-    ----------
-    total: amount of work at 100 % (``0`` shows 100 % at once).
-    label: text in front of the bar.
-    enabled: draw or not; ``None`` (default) draws only if ``stream`` is a TTY.
-    quiet: if true, never draw (overrides ``enabled``).
-    stream: where to draw; ``None`` means ``sys.stderr`` at construction time.
-    width: number of bar cells.
-    max_rate_hz: redraw at most this often; 100 % and :meth:`close` always draw.
-    clock: seconds source for the elapsed time and the throttle (injectable for tests).
+    Args:
+        total: amount of work at 100 % (``0`` shows 100 % at once).
+        label: text in front of the bar.
+        enabled: draw or not; ``None`` (default) draws only if ``stream`` is a TTY.
+        quiet: if true, never draw (overrides ``enabled``).
+        stream: where to draw; ``None`` means ``sys.stderr`` at construction time.
+        width: number of bar cells.
+        max_rate_hz: redraw at most this often; 100 % and :meth:`close` always draw.
+        clock: seconds source for the elapsed time and the throttle (injectable for tests).
     """
 
     def __init__(
