@@ -15,6 +15,7 @@ from wiping.scene.builder import (
     FT_SITE,
     FT_TORQUE_SENSOR,
     HFIELD_DMIN_DIVISOR,
+    HOME_KEY,
     MARKER_BODIES,
     PAD_GEOM,
     SPONGE_BODY,
@@ -32,10 +33,11 @@ from wiping.scene.builder import (
     tool_com_in_ft_frame,
     tool_mass,
 )
-from wiping.scene.robots import MODELS_DIR, ROBOT_NAMES, TOOL_LENGTH_M, get_robot
+from wiping.scene.robots import MODELS_DIR, TOOL_LENGTH_M, get_robot
 from wiping.scene.surface import SurfaceParams, surface_height, surface_normal
 
 G = 9.81
+ROBOTS = ["iiwa14", "lwr4"]
 
 
 def _home_data(model: mujoco.MjModel) -> mujoco.MjData:
@@ -89,30 +91,43 @@ def _pad_contacts(model: mujoco.MjModel, data: mujoco.MjData) -> list[tuple[int,
 # ---------------------------------------------------------------------------------------------
 
 
-@pytest.mark.parametrize("robot", ROBOT_NAMES)
+@pytest.mark.parametrize("robot", ROBOTS)
 def test_names_and_structure(robot: str) -> None:
+    """The contract elements, the same for every robot: arm dofs first with actuator i a gear-1
+    motor on dof i, the sponge's slide joint after them, the tool on the flange body."""
+    spec = get_robot(robot)
+    n = spec.ndof
     model = build_model(SceneParams(robot=robot))
-    for body in ("base", *(f"link{i}" for i in range(1, 8)), TOOL_BODY, SPONGE_BODY, TABLE_BODY):
+    for body in (TOOL_BODY, SPONGE_BODY, TABLE_BODY):
         model.body(body)
-    assert model.body(TOOL_BODY).parentid[0] == model.body("link7").id
+    flange = model.site(spec.attachment_site).bodyid[0]
+    assert flange == model.jnt_bodyid[n - 1]  # the last arm link
+    assert model.body(TOOL_BODY).parentid[0] == flange
     assert model.body(SPONGE_BODY).parentid[0] == model.body(TOOL_BODY).id
-    for site in ("attachment_site", FT_SITE, TOOL_TIP_SITE, TCP_SITE):
+    for site in (FT_SITE, TOOL_TIP_SITE, TCP_SITE):
         model.site(site)
     assert model.site(FT_SITE).bodyid[0] == model.body(TOOL_BODY).id
     assert model.site(TOOL_TIP_SITE).bodyid[0] == model.body(SPONGE_BODY).id
-    assert model.nq == 8 and model.nv == 8 and model.nu == 7
+    assert model.nq == n + 1 and model.nv == n + 1 and model.nu == n
+    assert [model.joint(i).name for i in range(n)] == list(spec.joint_names)
+    assert np.array_equal(model.jnt_dofadr[:n], np.arange(n))
+    assert np.array_equal(model.actuator_trnid[:, 0], np.arange(n))
+    assert np.all(model.actuator_gear[:, 0] == 1.0)
+    assert np.allclose(model.actuator_ctrlrange[:, 1], spec.tau_max)
+    assert model.joint(SPONGE_JOINT).id == n and model.jnt_dofadr[n] == n
     assert model.joint(SPONGE_JOINT).type[0] == mujoco.mjtJoint.mjJNT_SLIDE
     assert model.geom(PAD_GEOM).bodyid[0] == model.body(SPONGE_BODY).id
     assert model.geom(SURFACE_GEOM).bodyid[0] == model.body(TABLE_BODY).id
     assert model.sensor(FT_FORCE_SENSOR).type[0] == mujoco.mjtSensor.mjSENS_FORCE
     assert model.sensor(FT_TORQUE_SENSOR).type[0] == mujoco.mjtSensor.mjSENS_TORQUE
     assert model.sensor(FT_FORCE_SENSOR).objid[0] == model.site(FT_SITE).id
-    assert [model.actuator(i).name for i in range(7)] == [f"actuator{i}" for i in range(1, 8)]
+    assert [model.actuator(i).name for i in range(n)] == list(spec.actuator_names)
     assert tool_mass(model) == pytest.approx(0.45)
+    assert model.key(HOME_KEY).id == 0 and model.nkey == 1
     assert model.opt.integrator == mujoco.mjtIntegrator.mjINT_IMPLICITFAST
 
 
-@pytest.mark.parametrize("robot", ROBOT_NAMES)
+@pytest.mark.parametrize("robot", ROBOTS)
 def test_home_keyframe(robot: str) -> None:
     model = build_model(SceneParams(robot=robot))
     assert np.allclose(home_qpos(model), [*get_robot(robot).home, 0.0])
@@ -122,9 +137,29 @@ def test_home_keyframe(robot: str) -> None:
     assert math.degrees(math.acos(-axis[2])) < 1.0
     assert np.allclose(tip.xpos, [0.55, 0.0, 0.38], atol=1e-3)
     assert np.allclose(data.site(TCP_SITE).xpos, tip.xpos)
-    flange = data.site("attachment_site").xpos
-    assert np.linalg.norm(tip.xpos - flange) == pytest.approx(TOOL_LENGTH_M, abs=1e-9)
+    flange = data.site(get_robot(robot).attachment_site)
+    assert np.linalg.norm(tip.xpos - flange.xpos) == pytest.approx(TOOL_LENGTH_M, abs=1e-9)
+    # The tool axis is the flange's +z axis.
+    assert np.allclose(flange.xmat.reshape(3, 3)[:, 2], axis, atol=1e-12)
     assert data.ncon == 0
+
+
+@pytest.mark.parametrize("robot", ROBOTS)
+def test_holds_home_under_gravity_compensation(robot: str) -> None:
+    """ctrl = qfrc_bias (gravity; Coriolis is zero at rest) for 2 s: the arm stays at home
+    (joints within 1e-6 rad, tip within 1 µm) and the gravity torques are within the limits."""
+    model = build_model(SceneParams(robot=robot))
+    data = _home_data(model)
+    n = model.nu
+    tip0 = data.site(TOOL_TIP_SITE).xpos.copy()
+    hi = model.actuator_ctrlrange[:, 1]
+    assert np.all(np.abs(data.qfrc_bias[:n]) < 0.5 * hi)
+    for _ in range(2000):
+        data.ctrl[:] = data.qfrc_bias[:n]
+        mujoco.mj_step(model, data)
+    assert np.abs(data.qpos[:n] - home_qpos(model)[:n]).max() < 1e-6
+    assert np.linalg.norm(data.site(TOOL_TIP_SITE).xpos - tip0) < 1e-6
+    assert data.warning[mujoco.mjtWarning.mjWARN_BADQACC].number == 0
 
 
 def test_parameters_are_applied() -> None:
@@ -175,7 +210,7 @@ def test_markers() -> None:
     assert model.nmocap == 2 and model.nq == 8
 
 
-@pytest.mark.parametrize("robot", ROBOT_NAMES)
+@pytest.mark.parametrize("robot", ROBOTS)
 def test_contact_filtering(robot: str) -> None:
     """Visual geoms never collide; the pad touches only the table; arm and tool never touch."""
     model = build_model(SceneParams(robot=robot, markers=True))
@@ -261,7 +296,7 @@ def test_static_scene_files_are_up_to_date(filename: str, params: SceneParams) -
     assert static.opt.integrator == built.opt.integrator
 
 
-@pytest.mark.parametrize("robot", ROBOT_NAMES)
+@pytest.mark.parametrize("robot", ROBOTS)
 def test_static_press_on_flat_table(robot: str) -> None:
     """Tool tip commanded 1 cm into the table: one pad contact, normal force = k_env x compression
     (the spring is pre-loaded by the sponge's weight), the F/T sensor reads it minus the tool

@@ -1,7 +1,9 @@
-"""Robot specs and the robot MJCF files: kinematics against the published tables, limits."""
+"""The robot registry, specs and robot models: kinematics against the published tables, limits,
+geometry classes, inertia plausibility."""
 
 from __future__ import annotations
 
+import dataclasses
 import math
 
 import mujoco
@@ -9,14 +11,20 @@ import numpy as np
 import pytest
 
 from wiping.errors import ConfigError
+from wiping.scene import robots
+from wiping.scene.inertia import check_body
 from wiping.scene.robots import (
-    ACTUATOR_NAMES,
-    JOINT_NAMES,
+    KUKA_ACTUATOR_NAMES,
+    KUKA_JOINT_NAMES,
     MODELS_DIR,
-    ROBOT_NAMES,
     TOOL_LENGTH_M,
     get_robot,
+    register_robot,
+    robot_names,
 )
+
+KUKA = ("iiwa14", "lwr4")
+ALL = list(KUKA)
 
 # ---------------------------------------------------------------------------------------------
 # Independent forward kinematics from the SIM_NOTES tables (numpy only, no MuJoCo).
@@ -88,12 +96,12 @@ EXPECTED_FK = {"iiwa14": iiwa_flange, "lwr4": lwr_flange}
 
 
 def _load(name: str) -> mujoco.MjModel:
-    return mujoco.MjModel.from_xml_path(str(get_robot(name).xml_path))
+    return mujoco.MjModel.from_xml_string(get_robot(name).mjcf())
 
 
 def _flange(model: mujoco.MjModel, q: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
     data = mujoco.MjData(model)
-    data.qpos[:7] = q
+    data.qpos[: len(q)] = q
     mujoco.mj_kinematics(model, data)
     site = data.site("attachment_site")
     return site.xpos.copy(), site.xmat.reshape(3, 3).copy()
@@ -103,20 +111,50 @@ def _flange(model: mujoco.MjModel, q: np.ndarray) -> tuple[np.ndarray, np.ndarra
 
 
 def test_get_robot_names_and_error() -> None:
-    assert ROBOT_NAMES == ("iiwa14", "lwr4")
+    assert robot_names() == ("iiwa14", "lwr4")
     assert get_robot("lwr4").name == "lwr4"
     with pytest.raises(ConfigError) as exc:
         get_robot("xyz")
     assert str(exc.value) == "robot must be one of 'iiwa14', 'lwr4', got 'xyz'"
 
 
-@pytest.mark.parametrize("name", ROBOT_NAMES)
+def test_register_robot(monkeypatch: pytest.MonkeyPatch) -> None:
+    """A robot is a model plus a spec: a registered copy of the LWR builds under its new name."""
+    monkeypatch.setattr(robots, "_ROBOTS", dict(robots._ROBOTS))
+    spec = dataclasses.replace(get_robot("lwr4"), name="lwr4_copy")
+    assert register_robot(spec) is spec
+    assert robot_names()[-1] == "lwr4_copy"
+    with pytest.raises(ConfigError) as exc:
+        register_robot(spec)
+    assert str(exc.value) == "robot 'lwr4_copy' is already registered"
+    register_robot(spec, replace=True)
+    with pytest.raises(ConfigError) as exc:
+        register_robot("lwr4")  # type: ignore[arg-type]
+    assert str(exc.value) == "spec must be a RobotSpec, got str"
+
+
+@pytest.mark.parametrize(
+    ("change", "message"),
+    [
+        ({"home": (0.0,) * 6}, "robot 'lwr4': home must have 7 entries (one per joint), got 6"),
+        ({"home": (3.0,) * 7}, "robot 'lwr4': need q_min < q_max and home within them"),
+        ({"qd_max": (0.0,) * 7}, "robot 'lwr4': qd_max and tau_max must be > 0"),
+    ],
+)
+def test_robot_spec_validation(change: dict[str, object], message: str) -> None:
+    with pytest.raises(ConfigError) as exc:
+        dataclasses.replace(get_robot("lwr4"), **change)  # type: ignore[arg-type]
+    assert str(exc.value) == message
+
+
+@pytest.mark.parametrize("name", ALL)
 def test_fk_matches_tables(name: str) -> None:
     model = _load(name)
     spec = get_robot(name)
     rng = np.random.default_rng(7)
-    qs = [np.zeros(7), np.array(spec.home)]
+    qs = [np.array(spec.home)]
     qs += [rng.uniform(np.array(spec.q_min), np.array(spec.q_max)) for _ in range(3)]
+    qs += [np.zeros(7)]
     for q in qs:
         p, r = _flange(model, q)
         p_ref, r_ref = EXPECTED_FK[name](q)
@@ -148,7 +186,7 @@ def test_joint_axes_at_zero(name: str, axes: list[str]) -> None:
         assert np.allclose(data.xaxis[j], vec[axis], atol=1e-9)
 
 
-@pytest.mark.parametrize("name", ROBOT_NAMES)
+@pytest.mark.parametrize("name", ALL)
 def test_home_points_tool_down_over_work_point(name: str) -> None:
     """At home the flange z axis points down (< 1 deg), tool tip 3 cm over (0.55, 0, 0.35)."""
     p, r = _flange(_load(name), np.array(get_robot(name).home))
@@ -158,30 +196,44 @@ def test_home_points_tool_down_over_work_point(name: str) -> None:
     assert np.allclose(tip, [0.55, 0.0, 0.38], atol=1e-3)
 
 
-@pytest.mark.parametrize("name", ROBOT_NAMES)
+@pytest.mark.parametrize("name", ALL)
 def test_model_matches_spec(name: str) -> None:
     model = _load(name)
     spec = get_robot(name)
-    assert model.nq == 7 and model.nu == 7
+    assert spec.ndof == 7
+    assert model.nq == model.nv == model.nu == spec.ndof
     assert model.opt.integrator == mujoco.mjtIntegrator.mjINT_IMPLICITFAST
-    for i, (jname, aname) in enumerate(zip(JOINT_NAMES, ACTUATOR_NAMES, strict=True)):
+    for i, (jname, aname) in enumerate(zip(spec.joint_names, spec.actuator_names, strict=True)):
         assert model.joint(i).name == jname
+        assert model.jnt_type[i] == mujoco.mjtJoint.mjJNT_HINGE
+        assert model.jnt_dofadr[i] == i
         assert model.actuator(i).name == aname
         assert model.actuator_trnid[i, 0] == i
-    for b in ("base", *(f"link{i}" for i in range(1, 8))):
-        model.body(b)
-    assert model.site("attachment_site").bodyid[0] == model.body("link7").id
+        assert model.actuator_trntype[i] == mujoco.mjtTrn.mjTRN_JOINT
+    # The flange site is on the last link: the body of the last joint.
+    flange_body = model.site(spec.attachment_site).bodyid[0]
+    assert flange_body == model.jnt_bodyid[spec.ndof - 1]
     # Radians (a degree-interpreted range would be ~50x smaller) and spec values.
     assert np.all(model.jnt_limited)
     assert np.allclose(model.jnt_range[:, 0], spec.q_min, atol=1e-5)
     assert np.allclose(model.jnt_range[:, 1], spec.q_max, atol=1e-5)
-    assert np.all(np.abs(model.jnt_range) > 2.0)
+    assert np.all(np.diff(model.jnt_range, axis=1) > 2.0)
     assert np.all(model.actuator_ctrllimited)
     assert np.allclose(model.actuator_ctrlrange[:, 1], spec.tau_max)
     assert np.allclose(model.actuator_ctrlrange[:, 0], -np.array(spec.tau_max))
     assert np.allclose(model.actuator_gear[:, 0], 1.0)
     assert np.allclose(model.key("home").qpos, spec.home)
     assert len(spec.qd_max) == 7 and all(0.0 < v < 4.0 for v in spec.qd_max)
+
+
+def test_kuka_bodies() -> None:
+    for name in KUKA:
+        model = _load(name)
+        assert [model.joint(i).name for i in range(7)] == list(KUKA_JOINT_NAMES)
+        assert [model.actuator(i).name for i in range(7)] == list(KUKA_ACTUATOR_NAMES)
+        for b in ("base", *(f"link{i}" for i in range(1, 8))):
+            model.body(b)
+        assert model.site("attachment_site").bodyid[0] == model.body("link7").id
 
 
 def test_masses() -> None:
@@ -192,7 +244,7 @@ def test_masses() -> None:
     assert np.allclose(lwr.body_mass[1:], [2.0, 2.35, 2.35, 2.35, 2.35, 2.35, 1.1, 0.25])
 
 
-@pytest.mark.parametrize("name", ROBOT_NAMES)
+@pytest.mark.parametrize("name", ALL)
 def test_geom_classes(name: str) -> None:
     """Visual geoms: group 2, no contacts. Collision geoms: group 3, never collide mutually."""
     model = _load(name)
@@ -214,3 +266,57 @@ def test_model_file_loads_alone(filename: str) -> None:
     text = (MODELS_DIR / filename).read_text()
     assert '<compiler angle="radian" autolimits="true"/>' in text
     assert '<option integrator="implicitfast"' in text
+
+
+def _tip_ik(model: mujoco.MjModel, q0: np.ndarray, target: np.ndarray) -> np.ndarray:
+    """Joint angles putting the tool tip (flange + TOOL_LENGTH_M along its z) at ``target`` with
+    the tool axis straight down: damped least squares from ``q0`` (minimum-norm steps)."""
+    data = mujoco.MjData(model)
+    site = model.site("attachment_site").id
+    jp, jr = np.zeros((3, model.nv)), np.zeros((3, model.nv))
+    q = q0.copy()
+    for _ in range(50):
+        data.qpos[:] = q
+        mujoco.mj_kinematics(model, data)
+        mujoco.mj_comPos(model, data)
+        rot = data.site_xmat[site].reshape(3, 3)
+        tip = data.site_xpos[site] + TOOL_LENGTH_M * rot[:, 2]
+        err = np.r_[target - tip, np.cross(rot[:, 2], [0.0, 0.0, -1.0])]
+        mujoco.mj_jacSite(model, data, jp, jr, site)
+        jac = np.vstack([jp + TOOL_LENGTH_M * np.cross(rot[:, 2], jr.T).T, jr])
+        q += jac.T @ np.linalg.solve(jac @ jac.T + 1e-9 * np.eye(6), err)
+    return q
+
+
+@pytest.mark.parametrize("name", ALL)
+def test_stroke_stays_away_from_limits_and_singularities(name: str) -> None:
+    """Tool down 3 cm over the table along x in [0.40, 0.70] m: every joint at least 10 deg from
+    its limits (measured minima: iiwa 12.6, LWR 16.1 deg, both at x = 0.40), and the tool-tip
+    Jacobian's smallest singular value above 0.09 (m or rad per rad; a stretched arm or aligned
+    wrist axes would take it to 0; minima at x = 0.70: 0.133, 0.098)."""
+    model = _load(name)
+    spec = get_robot(name)
+    data = mujoco.MjData(model)
+    lo, hi = np.array(spec.q_min), np.array(spec.q_max)
+    q = np.array(spec.home)
+    for x in np.linspace(0.40, 0.70, 13):
+        q = _tip_ik(model, q, np.array([x, 0.0, 0.38]))
+        margin = np.degrees(np.minimum(q - lo, hi - q))
+        assert margin.min() > 10.0, (x, margin)
+        data.qpos[:] = q
+        mujoco.mj_kinematics(model, data)
+        mujoco.mj_comPos(model, data)
+        jp, jr = np.zeros((3, 7)), np.zeros((3, 7))
+        mujoco.mj_jacSite(model, data, jp, jr, model.site("attachment_site").id)
+        axis = data.site("attachment_site").xmat.reshape(3, 3)[:, 2]
+        jac = np.vstack([jp + TOOL_LENGTH_M * np.cross(axis, jr.T).T, jr])
+        assert np.linalg.svd(jac, compute_uv=False).min() > 0.09, x
+
+
+@pytest.mark.parametrize("name", ALL)
+def test_inertias_are_plausible(name: str) -> None:
+    """Every body of every arm passes the bound and triangle checks of wiping.scene.inertia."""
+    model = _load(name)
+    for b in range(1, model.nbody):
+        check = check_body(model, b)
+        assert check.plausible, check

@@ -26,6 +26,7 @@ from wiping._validation import (
     check_task_rate,
 )
 from wiping.errors import ConfigError
+from wiping.scene.robots import robot_names
 from wiping.tutor import Push
 
 SCENARIO_DIR = Path(
@@ -56,7 +57,6 @@ def resolve_scenario(name_or_path: str | os.PathLike[str]) -> Path:
     raise ConfigError(f"unknown scenario {arg!r}; available: {names}")
 
 
-ROBOTS = ("iiwa14", "lwr4")
 METHODS = ("velocity_resolved", "direct", "diff")
 """Force-adaptation laws on the z DOF (see :mod:`wiping.adaptation`)."""
 
@@ -304,7 +304,7 @@ class Scenario:
 
     name: str = "custom"
     description: str = ""
-    robot: Literal["iiwa14", "lwr4"] = "iiwa14"
+    robot: str = "iiwa14"
     seed: int = 0
     methods: list[str] = field(default_factory=lambda: ["velocity_resolved"])
     task: TaskSection = field(default_factory=TaskSection)
@@ -318,7 +318,7 @@ class Scenario:
     coaching: CoachingSection = field(default_factory=CoachingSection)
 
     def __post_init__(self) -> None:
-        check_choice("robot", self.robot, ROBOTS)
+        check_choice("robot", self.robot, robot_names())
         check_int("seed", self.seed, 0)
         if not self.methods:
             raise ConfigError("methods must list at least one of " + ", ".join(METHODS))

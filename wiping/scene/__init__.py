@@ -1,7 +1,7 @@
-"""The wiping cell's MuJoCo scene: robot specs, table surfaces and the model builder."""
+"""The wiping cell's MuJoCo scene: the robot registry, table surfaces and the model builder."""
 
 from wiping.scene.builder import SceneParams, build_model, build_spec
-from wiping.scene.robots import RobotSpec, get_robot
+from wiping.scene.robots import RobotSpec, get_robot, register_robot, robot_names
 from wiping.scene.surface import SurfaceParams, surface_height, surface_normal
 
 __all__ = [
@@ -11,6 +11,8 @@ __all__ = [
     "build_model",
     "build_spec",
     "get_robot",
+    "register_robot",
+    "robot_names",
     "surface_height",
     "surface_normal",
 ]

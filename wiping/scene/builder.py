@@ -3,10 +3,11 @@
 Composition (the single source of truth for every scene; ``models/scene*.xml`` are generated from it
 by ``python -m wiping.scene``):
 
-1. ``models/world.xml`` (floor, lights, pedestal), the robot's MJCF (``models/iiwa14.xml`` or
-   ``models/lwr4.xml``) and ``models/tool.xml`` are merged as XML: the tool's ``tool`` body is
-   placed in ``link7`` at the robot's ``attachment_site`` (same pose), and the defaults, assets,
-   actuators, sensors and keyframes are concatenated. (``MjSpec.attach`` with an empty name prefix
+1. ``models/world.xml`` (floor, lights, pedestal), the robot's MJCF (``RobotSpec.mjcf()`` of the
+   registered robot, :mod:`wiping.scene.robots`) and ``models/tool.xml`` are merged as XML: the
+   tool's ``tool`` body is placed in the body holding the robot's attachment site
+   (``RobotSpec.attachment_site``, same pose), and the defaults, assets, actuators, sensors and
+   keyframes are concatenated. (``MjSpec.attach`` with an empty name prefix
    would do the same but prints a warning on every build; the contract fixes the names, so the
    merge is done here.)
 2. The merged XML is parsed with :meth:`mujoco.MjSpec.from_string`, then edited through ``MjSpec``:
@@ -39,7 +40,6 @@ from wiping.scene.surface import SurfaceParams, hfield_spacing, surface_height
 WORLD_XML: Path = MODELS_DIR / "world.xml"
 TOOL_XML: Path = MODELS_DIR / "tool.xml"
 
-ATTACHMENT_SITE = "attachment_site"
 TOOL_BODY = "tool"
 SPONGE_BODY = "sponge"
 SPONGE_JOINT = "sponge_joint"
@@ -83,7 +83,8 @@ class SceneParams:
     """Everything that defines one wiping scene.
 
     Attributes:
-        robot: ``"iiwa14"`` or ``"lwr4"``.
+        robot: a registered robot (:func:`~wiping.scene.robots.robot_names`: ``"iiwa14"``,
+            ``"lwr4"``, ...).
         surface: the table top (:class:`~wiping.scene.surface.SurfaceParams`).
         k_env_n_per_m: sponge (environment) stiffness k_env, N/m, > 0.
         sponge_damping_n_s_per_m: sponge damping c, N s/m, >= 0.
@@ -156,15 +157,15 @@ def _merge_into(root: ET.Element, other: ET.Element) -> None:
             _section(root, tag).extend(copy.deepcopy(list(sec)))
 
 
-def _place_tool(robot_root: ET.Element, tool_root: ET.Element) -> None:
+def _place_tool(robot_root: ET.Element, tool_root: ET.Element, attachment_site: str) -> None:
     """Put the tool's top body into the body holding ``attachment_site``, at the site's pose."""
     parent_of = {child: parent for parent in robot_root.iter() for child in parent}
     site = next(
-        (s for s in robot_root.iter("site") if s.get("name") == ATTACHMENT_SITE),
+        (s for s in robot_root.iter("site") if s.get("name") == attachment_site),
         None,
     )
     if site is None:
-        raise ModelError(f"robot model has no site {ATTACHMENT_SITE!r}")
+        raise ModelError(f"robot model has no site {attachment_site!r}")
     tool_wb = tool_root.find("worldbody")
     tool_body = None if tool_wb is None else tool_wb.find("body")
     if tool_body is None or tool_body.get("name") != TOOL_BODY:
@@ -179,17 +180,21 @@ def _place_tool(robot_root: ET.Element, tool_root: ET.Element) -> None:
     parent_of[site].append(body)
 
 
-@functools.cache
-def _composed_xml(robot_xml: Path) -> str:
-    """World + robot + tool as one MJCF string (pure function of the files; cached)."""
+@functools.lru_cache(maxsize=16)
+def _composed_xml(robot_mjcf: str, attachment_site: str) -> str:
+    """World + robot (its MJCF text) + tool as one MJCF string (pure function of the arguments and
+    the files; cached)."""
     world = ET.parse(WORLD_XML).getroot()
-    robot = ET.parse(robot_xml).getroot()
+    try:
+        robot = ET.fromstring(robot_mjcf)
+    except ET.ParseError as exc:
+        raise ModelError(f"robot MJCF is not valid XML: {exc}") from exc
     tool = ET.parse(TOOL_XML).getroot()
     for part in (robot, tool):
         compiler = part.find("compiler")
         if compiler is None or compiler.get("angle") != "radian":
             raise ModelError('every model file must declare <compiler angle="radian" .../>')
-    _place_tool(robot, tool)
+    _place_tool(robot, tool, attachment_site)
     for default in tool.findall("default"):
         _section(robot, "default").extend(copy.deepcopy(list(default)))
     for tag in ("asset", "sensor"):
@@ -328,7 +333,7 @@ def _add_markers(spec: mujoco.MjSpec) -> None:
 def build_spec(params: SceneParams) -> mujoco.MjSpec:
     """The uncompiled :class:`mujoco.MjSpec` of the scene (see the module docstring)."""
     robot = get_robot(params.robot)
-    spec = mujoco.MjSpec.from_string(_composed_xml(robot.xml_path))
+    spec = mujoco.MjSpec.from_string(_composed_xml(robot.mjcf(), robot.attachment_site))
     spec.option.timestep = params.timestep_s
     _configure_tool(spec, params)
     _add_table(spec, params)
