@@ -1,4 +1,6 @@
 # Two entry points on a fresh machine:  `make demo`  and  `make test`.
+# `make test` installs the optional extra `robots` (example-robot-data, the Panda's URDF) so that
+# CI tests the Panda too.
 PYTHON ?= python3
 VENV   ?= .venv
 BIN    := $(VENV)/bin
@@ -10,7 +12,7 @@ export MUJOCO_GL ?= egl
 $(STAMP): pyproject.toml
 	test -x $(BIN)/python || $(PYTHON) -m venv $(VENV)
 	$(BIN)/python -m pip install -q --upgrade pip
-	$(BIN)/python -m pip install -q -e '.[dev]'
+	$(BIN)/python -m pip install -q -e '.[dev,robots]'
 	touch $(STAMP)
 
 demo: $(STAMP)

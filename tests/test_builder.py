@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+import importlib.metadata
 import math
 from pathlib import Path
 
@@ -9,7 +10,8 @@ import mujoco
 import numpy as np
 import pytest
 
-from wiping.errors import ConfigError
+from wiping.errors import ConfigError, ModelError
+from wiping.scene import panda
 from wiping.scene.builder import (
     FT_FORCE_SENSOR,
     FT_SITE,
@@ -37,7 +39,10 @@ from wiping.scene.robots import MODELS_DIR, TOOL_LENGTH_M, get_robot
 from wiping.scene.surface import SurfaceParams, surface_height, surface_normal
 
 G = 9.81
-ROBOTS = ["iiwa14", "lwr4"]
+needs_panda = pytest.mark.skipif(
+    not panda.available(), reason="example-robot-data (extra 'robots') is not installed"
+)
+ROBOTS = ["iiwa14", "lwr4", pytest.param("panda", marks=needs_panda)]
 
 
 def _home_data(model: mujoco.MjModel) -> mujoco.MjData:
@@ -239,7 +244,7 @@ def test_contact_filtering(robot: str) -> None:
 @pytest.mark.parametrize(
     ("kwargs", "message"),
     [
-        ({"robot": "xyz"}, "robot must be one of 'iiwa14', 'lwr4', got 'xyz'"),
+        ({"robot": "xyz"}, "robot must be one of 'iiwa14', 'lwr4', 'panda', got 'xyz'"),
         ({"k_env_n_per_m": -5.0}, "k_env_n_per_m must be > 0, got -5"),
         ({"k_env_n_per_m": 0.0}, "k_env_n_per_m must be > 0, got 0"),
         ({"sponge_damping_n_s_per_m": -1.0}, "sponge_damping_n_s_per_m must be >= 0, got -1"),
@@ -260,6 +265,21 @@ def test_bad_input(kwargs: dict[str, object], message: str) -> None:
     with pytest.raises(ConfigError) as exc:
         SceneParams(**kwargs)  # type: ignore[arg-type]
     assert str(exc.value) == message
+
+
+def test_panda_without_the_extra(monkeypatch: pytest.MonkeyPatch) -> None:
+    """The scene of a robot whose optional package is missing: one line naming the extra."""
+
+    def missing(name: str) -> importlib.metadata.Distribution:
+        raise importlib.metadata.PackageNotFoundError(name)
+
+    monkeypatch.setattr(importlib.metadata, "distribution", missing)
+    params = SceneParams(robot="panda")  # the name is valid; the model is what is missing
+    with pytest.raises(ModelError) as exc:
+        build_model(params)
+    assert str(exc.value) == (
+        "robot 'panda' needs the optional extra 'robots': pip install -e '.[robots]'"
+    )
 
 
 @pytest.mark.parametrize(("filename", "params"), list(STATIC_SCENES.items()))

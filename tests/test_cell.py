@@ -215,4 +215,4 @@ def test_bad_cell_config(kwargs: dict[str, object], message: str) -> None:
 def test_unknown_robot_is_rejected() -> None:
     with pytest.raises(ConfigError) as exc:
         CellConfig(scene=SceneParams(robot="ur5"))
-    assert str(exc.value) == "robot must be one of 'iiwa14', 'lwr4', got 'ur5'"
+    assert str(exc.value) == "robot must be one of 'iiwa14', 'lwr4', 'panda', got 'ur5'"

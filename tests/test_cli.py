@@ -158,9 +158,31 @@ def test_wrong_type_and_out_of_range_name_key_and_range() -> None:
     line = one_line_error(wiping("run", "flat_acquire", "--set", "surface.tilt_deg=50"))
     assert "surface.tilt_deg must be in [0, 45), got 50" in line
     line = one_line_error(wiping("run", "flat_acquire", "--set", "robot=ur5"))
-    assert "robot must be one of 'iiwa14', 'lwr4', got 'ur5'" in line
+    assert "robot must be one of 'iiwa14', 'lwr4', 'panda', got 'ur5'" in line
     line = one_line_error(wiping("run", "flat_acquire", "--set", "task.periods=0"))
     assert "task.periods must be in [1, 10000], got 0" in line
+
+
+def test_robot_without_its_optional_extra_exits_2(
+    tmp_path: Path, monkeypatch: pytest.MonkeyPatch, capsys: pytest.CaptureFixture[str]
+) -> None:
+    """robot=panda without example-robot-data (simulated): one line naming the extra, exit 2."""
+    import importlib.metadata
+
+    def missing(name: str) -> importlib.metadata.Distribution:
+        raise importlib.metadata.PackageNotFoundError(name)
+
+    monkeypatch.setattr(importlib.metadata, "distribution", missing)
+    code = cli.main(
+        ["run", "tilted_compare", "--set", "robot=panda", *SHORT, "--out", str(tmp_path)]
+    )
+    assert code == 2
+    err = capsys.readouterr().err
+    assert err == (
+        "wiping: error: robot 'panda' needs the optional extra 'robots': "
+        "pip install -e '.[robots]'\n"
+    )
+    assert not (tmp_path / "metrics.json").exists()
 
 
 def test_interrupted_run_leaves_no_metrics_file(

@@ -1,17 +1,21 @@
 """The robot registry, specs and robot models: kinematics against the published tables, limits,
-geometry classes, inertia plausibility."""
+geometry classes, inertia plausibility; the Panda from example-robot-data (extra ``robots``)."""
 
 from __future__ import annotations
 
 import dataclasses
+import importlib.metadata
 import math
+import xml.etree.ElementTree as ET
+from pathlib import Path
+from typing import ClassVar
 
 import mujoco
 import numpy as np
 import pytest
 
-from wiping.errors import ConfigError
-from wiping.scene import robots
+from wiping.errors import ConfigError, ModelError
+from wiping.scene import panda, robots
 from wiping.scene.inertia import check_body
 from wiping.scene.robots import (
     KUKA_ACTUATOR_NAMES,
@@ -23,8 +27,11 @@ from wiping.scene.robots import (
     robot_names,
 )
 
+needs_panda = pytest.mark.skipif(
+    not panda.available(), reason="example-robot-data (extra 'robots') is not installed"
+)
 KUKA = ("iiwa14", "lwr4")
-ALL = list(KUKA)
+ALL = [*KUKA, pytest.param("panda", marks=needs_panda)]
 
 # ---------------------------------------------------------------------------------------------
 # Independent forward kinematics from the SIM_NOTES tables (numpy only, no MuJoCo).
@@ -92,7 +99,31 @@ def lwr_flange(q: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
     return p, r
 
 
-EXPECTED_FK = {"iiwa14": iiwa_flange, "lwr4": lwr_flange}
+# Panda: Franka's published modified (Craig) DH table, (a, d, alpha) per joint, then the flange.
+PANDA_MDH = [
+    (0.0, 0.333, 0.0),
+    (0.0, 0.0, -math.pi / 2),
+    (0.0, 0.316, math.pi / 2),
+    (0.0825, 0.0, math.pi / 2),
+    (-0.0825, 0.384, -math.pi / 2),
+    (0.0, 0.0, math.pi / 2),
+    (0.088, 0.0, math.pi / 2),
+]
+PANDA_FLANGE_D = 0.107
+
+
+def panda_flange(q: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+    """Flange pose from modified DH: T = prod(Rx(alpha_i) Tx(a_i) Rz(q_i) Tz(d_i)) Tz(d_F)."""
+    p, r = np.zeros(3), np.eye(3)
+    for (a, d, alpha), qi in zip(PANDA_MDH, q, strict=True):
+        r = r @ _rot(0, alpha)
+        p = p + r @ np.array([a, 0.0, 0.0])
+        r = r @ _rot(2, qi)
+        p = p + r @ np.array([0.0, 0.0, d])
+    return p + r @ np.array([0.0, 0.0, PANDA_FLANGE_D]), r
+
+
+EXPECTED_FK = {"iiwa14": iiwa_flange, "lwr4": lwr_flange, "panda": panda_flange}
 
 
 def _load(name: str) -> mujoco.MjModel:
@@ -111,11 +142,11 @@ def _flange(model: mujoco.MjModel, q: np.ndarray) -> tuple[np.ndarray, np.ndarra
 
 
 def test_get_robot_names_and_error() -> None:
-    assert robot_names() == ("iiwa14", "lwr4")
+    assert robot_names() == ("iiwa14", "lwr4", "panda")
     assert get_robot("lwr4").name == "lwr4"
     with pytest.raises(ConfigError) as exc:
         get_robot("xyz")
-    assert str(exc.value) == "robot must be one of 'iiwa14', 'lwr4', got 'xyz'"
+    assert str(exc.value) == "robot must be one of 'iiwa14', 'lwr4', 'panda', got 'xyz'"
 
 
 def test_register_robot(monkeypatch: pytest.MonkeyPatch) -> None:
@@ -154,7 +185,7 @@ def test_fk_matches_tables(name: str) -> None:
     rng = np.random.default_rng(7)
     qs = [np.array(spec.home)]
     qs += [rng.uniform(np.array(spec.q_min), np.array(spec.q_max)) for _ in range(3)]
-    qs += [np.zeros(7)]
+    qs += [np.zeros(7)] if name in KUKA else []  # the Panda's joint 4 range excludes 0
     for q in qs:
         p, r = _flange(model, q)
         p_ref, r_ref = EXPECTED_FK[name](q)
@@ -170,18 +201,28 @@ def test_zero_pose_lengths() -> None:
     assert np.allclose(p, [0.0, 0.0, 0.3105 + 0.40 + 0.39 + 0.078], atol=1e-9)
 
 
+@needs_panda
+def test_panda_zero_pose() -> None:
+    """q = 0 (outside joint 4's range, kinematics only): the offsets of links 4 and 5 cancel, the
+    flange points down 0.088 m in front of the base axis."""
+    p, r = _flange(_load("panda"), np.zeros(7))
+    assert np.allclose(p, [0.088, 0.0, 0.333 + 0.316 + 0.384 - 0.107], atol=1e-9)
+    assert np.allclose(r[:, 2], [0.0, 0.0, -1.0], atol=1e-9)
+
+
 @pytest.mark.parametrize(
     ("name", "axes"),
     [
         ("iiwa14", ["z", "+y", "z", "-y", "z", "+y", "z"]),
         ("lwr4", ["z", "-y", "z", "+y", "z", "-y", "z"]),
+        pytest.param("panda", ["z", "+y", "z", "-y", "z", "-y", "-z"], marks=needs_panda),
     ],
 )
 def test_joint_axes_at_zero(name: str, axes: list[str]) -> None:
     model = _load(name)
     data = mujoco.MjData(model)
     mujoco.mj_kinematics(model, data)
-    vec = {"z": [0, 0, 1], "+y": [0, 1, 0], "-y": [0, -1, 0]}
+    vec = {"z": [0, 0, 1], "-z": [0, 0, -1], "+y": [0, 1, 0], "-y": [0, -1, 0]}
     for j, axis in enumerate(axes):
         assert np.allclose(data.xaxis[j], vec[axis], atol=1e-9)
 
@@ -291,9 +332,9 @@ def _tip_ik(model: mujoco.MjModel, q0: np.ndarray, target: np.ndarray) -> np.nda
 @pytest.mark.parametrize("name", ALL)
 def test_stroke_stays_away_from_limits_and_singularities(name: str) -> None:
     """Tool down 3 cm over the table along x in [0.40, 0.70] m: every joint at least 10 deg from
-    its limits (measured minima: iiwa 12.6, LWR 16.1 deg, both at x = 0.40), and the tool-tip
-    Jacobian's smallest singular value above 0.09 (m or rad per rad; a stretched arm or aligned
-    wrist axes would take it to 0; minima at x = 0.70: 0.133, 0.098)."""
+    its limits (measured minima: iiwa 12.6, LWR 16.1, Panda 40.4 deg, all at x = 0.40), and the
+    tool-tip Jacobian's smallest singular value above 0.09 (m or rad per rad; a stretched arm or
+    aligned wrist axes would take it to 0; minima at x = 0.70: 0.133, 0.098, 0.101)."""
     model = _load(name)
     spec = get_robot(name)
     data = mujoco.MjData(model)
@@ -320,3 +361,127 @@ def test_inertias_are_plausible(name: str) -> None:
     for b in range(1, model.nbody):
         check = check_body(model, b)
         assert check.plausible, check
+
+
+# ---------------------------------------------------------------------------------------------
+# The Panda
+
+
+def _raw_panda() -> mujoco.MjModel:
+    """The URDF as MuJoCo compiles it (after the text edits and the geometry classes)."""
+    urdf, _, _ = panda.prepared_urdf(panda.share_dir())
+    spec = mujoco.MjSpec.from_string(urdf)
+    panda._add_geometry(spec)
+    return spec.compile()
+
+
+@needs_panda
+def test_panda_urdf_agrees_with_the_public_limits() -> None:
+    root = ET.parse(panda.share_dir() / panda.URDF_RELATIVE).getroot()
+    joints = {j.get("name"): j for j in root.findall("joint")}
+    for i, name in enumerate(panda.JOINT_NAMES):
+        limit = joints[name].find("limit")
+        assert limit is not None
+        assert float(limit.get("lower", "nan")) == pytest.approx(panda.Q_MIN[i])
+        assert float(limit.get("upper", "nan")) == pytest.approx(panda.Q_MAX[i])
+        assert float(limit.get("effort", "nan")) == pytest.approx(panda.TAU_MAX[i])
+        assert float(limit.get("velocity", "nan")) == pytest.approx(panda.QD_MAX[i])
+
+
+@needs_panda
+def test_panda_drives() -> None:
+    model = _load("panda")
+    assert np.allclose(model.dof_armature, panda.ARMATURE)
+    assert np.allclose(model.dof_damping, panda.DAMPING)
+    assert np.all(model.dof_frictionloss == 0.0)
+    assert np.all(model.jnt_actfrclimited)
+    assert np.allclose(model.jnt_actfrcrange[:, 1], panda.TAU_MAX)
+    assert np.allclose(model.jnt_actfrcrange[:, 0], -np.array(panda.TAU_MAX))
+
+
+@needs_panda
+def test_panda_urdf_preparation() -> None:
+    """Visuals dropped explicitly, hand and fingers removed, package:// resolved; one collision
+    and one visual copy of each link's STL mesh; the flange site at panda_joint8's origin."""
+    share = panda.share_dir()
+    urdf, pos, quat = panda.prepared_urdf(share)
+    root = ET.fromstring(urdf)
+    assert not list(root.iter("visual"))
+    assert "package://" not in urdf and ".dae" not in urdf
+    assert {link.get("name") for link in root.findall("link")} == set(panda.LINK_NAMES)
+    assert len(root.findall("joint")) == 7
+    for mesh in root.iter("mesh"):
+        path = Path(mesh.get("filename", ""))
+        assert path.is_absolute() and path.is_file() and path.suffix == ".stl"
+    assert np.allclose(pos, [0.0, 0.0, 0.107]) and np.allclose(quat, [1.0, 0.0, 0.0, 0.0])
+    model = _load("panda")
+    assert model.nbody == 9 and model.nmesh == 8
+    assert [model.body(i).name for i in range(1, 9)] == list(panda.LINK_NAMES)
+    for link in panda.LINK_NAMES:
+        col, vis = model.geom(f"{link}_collision"), model.geom(f"{link}_visual")
+        assert col.bodyid[0] == vis.bodyid[0] == model.body(link).id
+        assert col.dataid[0] == vis.dataid[0]
+        assert (col.group[0], col.contype[0], col.conaffinity[0]) == (3, 2, 0)
+        assert (vis.group[0], vis.contype[0], vis.conaffinity[0]) == (2, 0, 0)
+    assert model.ngeom == 16
+    site = model.site("attachment_site")
+    assert site.bodyid[0] == model.body("panda_link7").id
+    assert np.allclose(site.pos, [0.0, 0.0, 0.107]) and np.allclose(site.quat, [1, 0, 0, 0])
+
+
+@needs_panda
+def test_panda_inertia_corrections() -> None:
+    """Exactly links 1, 2 and 7 fail the plausibility check as shipped; they are replaced by
+    the uniform solid of their collision mesh; masses and centres of mass are kept."""
+    raw, model = _raw_panda(), _load("panda")
+    failing = {n for n in panda.LINK_NAMES if not check_body(raw, raw.body(n).id).plausible}
+    assert failing == {"panda_link1", "panda_link2", "panda_link7"}
+    corrections = panda.inertia_corrections()
+    assert set(corrections) == failing
+    assert check_body(raw, raw.body("panda_link1").id).worst_ratio == pytest.approx(5.88, abs=0.01)
+    for name, (before, after) in corrections.items():
+        assert np.allclose(before, raw.body(name).inertia)
+        assert np.allclose(np.sort(after), np.sort(model.body(name).inertia))
+    for name in panda.LINK_NAMES:
+        # (the MJCF text keeps 6 significant digits)
+        assert model.body(name).mass[0] == pytest.approx(raw.body(name).mass[0], rel=1e-5)
+        assert np.allclose(model.body(name).ipos, raw.body(name).ipos, rtol=1e-5, atol=1e-9)
+        if name not in failing:
+            assert np.allclose(model.body(name).inertia, raw.body(name).inertia, rtol=1e-5)
+    # The moving links' total mass (URDF).
+    assert sum(model.body(n).mass[0] for n in panda.LINK_NAMES[1:]) == pytest.approx(
+        16.06, abs=0.01
+    )
+
+
+def test_panda_missing_extra_names_it(monkeypatch: pytest.MonkeyPatch) -> None:
+    def missing(name: str) -> importlib.metadata.Distribution:
+        raise importlib.metadata.PackageNotFoundError(name)
+
+    monkeypatch.setattr(importlib.metadata, "distribution", missing)
+    with pytest.raises(ModelError) as exc:
+        get_robot("panda").mjcf()
+    assert str(exc.value) == (
+        "robot 'panda' needs the optional extra 'robots': pip install -e '.[robots]'"
+    )
+
+
+def test_panda_package_without_urdf(monkeypatch: pytest.MonkeyPatch) -> None:
+    class Empty:
+        files: ClassVar[list[object]] = []
+
+    monkeypatch.setattr(importlib.metadata, "distribution", lambda name: Empty())
+    with pytest.raises(ModelError) as exc:
+        panda.share_dir()
+    assert str(exc.value) == (
+        "example-robot-data is installed without robots/panda_description/urdf/panda.urdf; "
+        "reinstall it: pip install -e '.[robots]'"
+    )
+
+
+def test_urdf_rpy_quaternion() -> None:
+    """URDF rpy is R = Rz(yaw) Ry(pitch) Rx(roll)."""
+    rng = np.random.default_rng(11)
+    for roll, pitch, yaw in rng.uniform(-math.pi, math.pi, size=(5, 3)):
+        quat = panda._rpy_quat((roll, pitch, yaw))
+        assert np.allclose(_quat_to_mat(tuple(quat)), _rot(2, yaw) @ _rot(1, pitch) @ _rot(0, roll))

@@ -18,6 +18,7 @@ import pytest
 from wiping import metrics
 from wiping.experiment import ScenarioResult, load_scenario, run
 from wiping.scenario import CoachingSection
+from wiping.scene import panda
 
 SCENARIOS = Path(__file__).resolve().parents[1] / "scenarios"
 
@@ -174,15 +175,38 @@ def test_sinusoidal_surface_diff() -> None:
     assert rms("sinusoidal_surface", "diff")[19] < 1.0
 
 
-# --- every scenario also runs with the LWR 4+ -------------------------------------------------
+# --- every scenario also runs with the LWR 4+ and the Panda ------------------------------------
+
+needs_panda = pytest.mark.skipif(
+    not panda.available(), reason="example-robot-data (extra 'robots') is not installed"
+)
 
 
+@pytest.mark.parametrize("robot", ["lwr4", pytest.param("panda", marks=needs_panda)])
 @pytest.mark.parametrize("name", sorted(p.stem for p in SCENARIOS.glob("*.toml")))
-def test_every_scenario_runs_with_lwr4(name: str) -> None:
-    sc = load_scenario(SCENARIOS / f"{name}.toml", ["robot=lwr4", "task.periods=3"])
+def test_every_scenario_runs_with_other_robots(name: str, robot: str) -> None:
+    sc = load_scenario(SCENARIOS / f"{name}.toml", [f"robot={robot}", "task.periods=3"])
     out = run(sc)
     for r in out.runs.values():
         assert r.status == "ok", (name, r.name, r.reason)
         assert r.metrics["contact_fraction"] > 0.5
         x = r.series["tool_pos"][:, 0]
         assert x.max() - x.min() > 0.2  # it wipes the whole ±0.12 m stroke
+
+
+@needs_panda
+def test_tilted_compare_with_the_panda() -> None:
+    """Fig. 4 on the Panda (60 periods): Diff below 0.5 N at period 20, Direct ends below the
+    velocity-resolved baseline, hysteresis ordered as on the iiwa. (H(diff) and H(direct) are both
+    at the noise floor, 0.048 N here; their order is that of this seed, not a margin.)"""
+    res = run(load_scenario(SCENARIOS / "tilted_compare.toml", ["robot=panda"]))
+    r = {m: res.runs[m] for m in ("velocity_resolved", "direct", "diff")}
+    for run_ in r.values():
+        assert run_.status == "ok", run_.reason
+    vr, di, df = (list(r[m].metrics["force_rms_per_period"]) for m in r)
+    assert len(di) == 60
+    assert df[19] < 0.5
+    assert di[59] < vr[59]
+    h = {m: r[m].metrics["hysteresis"] for m in r}
+    assert h["diff"] <= h["direct"] < h["velocity_resolved"]
+    assert h["velocity_resolved"] > 1.0

@@ -12,7 +12,7 @@ that names the offending key by its full dotted path (list elements as ``runs[0]
 - unknown ``--set`` key: ``unknown key 'force.targt_n' in --set; did you mean 'force.target_n'?``
 - missing required key: ``missing key 'runs[0].name'``
 - wrong type: ``force.target_n must be a number, got 'abc'``
-- bad choice: ``robot must be one of 'iiwa14', 'lwr4', got 'ur5'``
+- bad choice: ``robot must be one of 'iiwa14', 'lwr4', 'panda', got 'ur5'``
 - out of range: ``surface.tilt_deg must be in [0, 45), got 50``
 - malformed ``--set``:
   ``--set expects KEY=VALUE with a dotted KEY (e.g. force.target_n=12), got 'x'``

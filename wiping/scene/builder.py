@@ -84,7 +84,7 @@ class SceneParams:
 
     Attributes:
         robot: a registered robot (:func:`~wiping.scene.robots.robot_names`: ``"iiwa14"``,
-            ``"lwr4"``, ...).
+            ``"lwr4"``, ``"panda"``, ...).
         surface: the table top (:class:`~wiping.scene.surface.SurfaceParams`).
         k_env_n_per_m: sponge (environment) stiffness k_env, N/m, > 0.
         sponge_damping_n_s_per_m: sponge damping c, N s/m, >= 0.

@@ -1,9 +1,9 @@
 """The robot registry: a robot is a way to get its MJCF plus a small :class:`RobotSpec`.
 
-Nothing outside the robot definitions (this module and the MJCF files in ``models/``) knows a
-joint name or a particular arm: the scene builder, the controllers and the scenario schema take
-everything from the spec of the robot named in the configuration (:func:`get_robot`,
-:func:`robot_names`).
+Nothing outside the robot definitions (this module, :mod:`wiping.scene.panda` and the MJCF files in
+``models/``) knows a joint name or a particular arm: the scene builder, the controllers and the
+scenario schema take everything from the spec of the robot named in the configuration
+(:func:`get_robot`, :func:`robot_names`).
 
 What every robot's MJCF must provide (the scene builder, impedance and IK rely on it):
 
@@ -28,6 +28,9 @@ the default table top (z = 0.35 m), joints 1, 3, 5, 7 at 0. Over the stroke x in
 KUKA elbow (joint 4) then stays between about 45 and 110 deg of bend and the wrist (joint 6) between
 60 and 95 deg: away from the limits (120 deg) and from the stretched-arm and wrist (joint 6 = 0)
 singularities.
+
+The Franka Emika Panda (``panda``) is compiled from the URDF of the optional package
+``example-robot-data`` (extra ``robots``); see :mod:`wiping.scene.panda`.
 """
 
 from __future__ import annotations
@@ -42,6 +45,7 @@ import numpy as np
 
 from wiping._validation import check_choice
 from wiping.errors import ConfigError
+from wiping.scene import panda
 
 #: Directory holding the MJCF files (``<repo>/models``).
 MODELS_DIR: Path = Path(__file__).resolve().parents[2] / "models"
@@ -70,7 +74,7 @@ class RobotSpec:
     """Static description of one arm (all angles in rad, velocities in rad/s, torques in N m).
 
     Attributes:
-        name: registry name (``"iiwa14"``, ``"lwr4"``, ...).
+        name: registry name (``"iiwa14"``, ``"lwr4"``, ``"panda"``, ...).
         mjcf: zero-argument callable returning the arm's MJCF text (the module docstring lists
             what it must contain); it may raise :class:`~wiping.errors.ModelError` when the model
             cannot be obtained (e.g. an optional package is missing).
@@ -154,7 +158,7 @@ def get_robot(name: str) -> RobotSpec:
     """Return the :class:`RobotSpec` called ``name``.
 
     Raises:
-        ConfigError: ``robot must be one of 'iiwa14', 'lwr4', got 'xyz'``.
+        ConfigError: ``robot must be one of 'iiwa14', 'lwr4', 'panda', got 'xyz'``.
     """
     check_choice("robot", name, robot_names())
     return _ROBOTS[name]
@@ -184,5 +188,19 @@ register_robot(
         qd_max=_deg((110.0, 110.0, 128.0, 128.0, 204.0, 184.0, 184.0)),
         tau_max=(176.0, 176.0, 100.0, 100.0, 100.0, 38.0, 38.0),
         home=(0.0, -0.4372, 0.0, 1.353, 0.0, -1.3514, 0.0),
+    )
+)
+register_robot(
+    RobotSpec(
+        name=panda.NAME,
+        mjcf=panda.mjcf,
+        joint_names=panda.JOINT_NAMES,
+        actuator_names=panda.ACTUATOR_NAMES,
+        q_min=panda.Q_MIN,
+        q_max=panda.Q_MAX,
+        qd_max=panda.QD_MAX,
+        tau_max=panda.TAU_MAX,
+        home=panda.HOME,
+        attachment_site=ATTACHMENT_SITE,
     )
 )
