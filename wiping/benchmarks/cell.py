@@ -1,8 +1,8 @@
 """Benchmark of the wiping cell: bare ``mj_step`` against one physics step of the full closed loop.
 
-``run()`` (used by ``wiping bench``) builds the default cell (iiwa 14, flat table, 1 kHz physics,
-250 Hz task layer), presses the pad on the table at about 6 N and wipes ±0.12 m at 0.5 Hz. Then, in
-alternating chunks so that both see the same machine load:
+``run()`` (used by ``wiping bench``) builds the default cell (iiwa 14, or ``run(robot=...)``; flat
+table, 1 kHz physics, 250 Hz task layer), presses the pad on the table at about 6 N and wipes
+±0.12 m at 0.5 Hz. Then, in alternating chunks so that both see the same machine load:
 
 * ``loop_us``: wall time of :meth:`~wiping.cell.WipingCell.step_task` (IK + 4 × (``mj_step1``,
   impedance, ``mj_step2``, F/T sample) + sensor processing + stability check) plus the target
@@ -29,14 +29,15 @@ import mujoco
 import numpy as np
 
 from wiping.cell import CellConfig, WipingCell
+from wiping.scene.builder import SceneParams
 
 STROKE_M = 0.12
 PERIOD_S = 2.0
 FORCE_N = 6.0
 
 
-def _wiping_cell() -> tuple[WipingCell, np.ndarray]:
-    cell = WipingCell(CellConfig())
+def _wiping_cell(robot: str = "iiwa14") -> tuple[WipingCell, np.ndarray]:
+    cell = WipingCell(CellConfig(scene=SceneParams(robot=robot)))
     params = cell.config.scene
     k_z = cell.config.impedance.stiffness_pos[2]
     centre = np.array(params.work_point, dtype=float)
@@ -98,9 +99,12 @@ def _time_call(fn: object, calls: int) -> float:
     return (time.perf_counter() - start) / calls * 1e6
 
 
-def run(chunks: int = 15, chunk_ticks: int = 125, burst: int = 50) -> dict[str, float]:
-    """Measure the figures described in the module docstring (about 10 s of wall time)."""
-    cell, centre = _wiping_cell()
+def run(
+    chunks: int = 15, chunk_ticks: int = 125, burst: int = 50, robot: str = "iiwa14"
+) -> dict[str, float]:
+    """Measure the figures described in the module docstring (about 10 s of wall time) on the
+    cell of ``robot``."""
+    cell, centre = _wiping_cell(robot)
     m, d = cell.model, cell.data
     _approach(cell, centre, 1.5)
     t = 0.0
