@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+import importlib.metadata
 import math
 from pathlib import Path
 
@@ -9,12 +10,14 @@ import mujoco
 import numpy as np
 import pytest
 
-from wiping.errors import ConfigError
+from wiping.errors import ConfigError, ModelError
+from wiping.scene import panda
 from wiping.scene.builder import (
     FT_FORCE_SENSOR,
     FT_SITE,
     FT_TORQUE_SENSOR,
     HFIELD_DMIN_DIVISOR,
+    HOME_KEY,
     MARKER_BODIES,
     STATIC_SCENES,
     SURFACE_GEOM,
@@ -28,7 +31,7 @@ from wiping.scene.builder import (
     tool_com_in_ft_frame,
     tool_mass,
 )
-from wiping.scene.robots import MODELS_DIR, ROBOT_NAMES, TOOL_LENGTH_M, get_robot
+from wiping.scene.robots import MODELS_DIR, TOOL_LENGTH_M, get_robot
 from wiping.scene.surface import SurfaceParams, surface_height, surface_normal
 from wiping.scene.tool import (
     PAD_GEOM,
@@ -39,6 +42,10 @@ from wiping.scene.tool import (
 )
 
 G = 9.81
+needs_panda = pytest.mark.skipif(
+    not panda.available(), reason="example-robot-data (extra 'robots') is not installed"
+)
+ROBOTS = ["iiwa14", "lwr4", pytest.param("panda", marks=needs_panda)]
 
 
 def _home_data(model: mujoco.MjModel) -> mujoco.MjData:
@@ -92,30 +99,43 @@ def _pad_contacts(model: mujoco.MjModel, data: mujoco.MjData) -> list[tuple[int,
 # ---------------------------------------------------------------------------------------------
 
 
-@pytest.mark.parametrize("robot", ROBOT_NAMES)
+@pytest.mark.parametrize("robot", ROBOTS)
 def test_names_and_structure(robot: str) -> None:
+    """The contract elements, the same for every robot: arm dofs first with actuator i a gear-1
+    motor on dof i, the sponge's slide joint after them, the tool on the flange body."""
+    spec = get_robot(robot)
+    n = spec.ndof
     model = build_model(SceneParams(robot=robot))
-    for body in ("base", *(f"link{i}" for i in range(1, 8)), TOOL_BODY, SPONGE_BODY, TABLE_BODY):
+    for body in (TOOL_BODY, SPONGE_BODY, TABLE_BODY):
         model.body(body)
-    assert model.body(TOOL_BODY).parentid[0] == model.body("link7").id
+    flange = model.site(spec.attachment_site).bodyid[0]
+    assert flange == model.jnt_bodyid[n - 1]  # the last arm link
+    assert model.body(TOOL_BODY).parentid[0] == flange
     assert model.body(SPONGE_BODY).parentid[0] == model.body(TOOL_BODY).id
-    for site in ("attachment_site", FT_SITE, TOOL_TIP_SITE, TCP_SITE):
+    for site in (FT_SITE, TOOL_TIP_SITE, TCP_SITE):
         model.site(site)
     assert model.site(FT_SITE).bodyid[0] == model.body(TOOL_BODY).id
     assert model.site(TOOL_TIP_SITE).bodyid[0] == model.body(SPONGE_BODY).id
-    assert model.nq == 8 and model.nv == 8 and model.nu == 7
+    assert model.nq == n + 1 and model.nv == n + 1 and model.nu == n
+    assert [model.joint(i).name for i in range(n)] == list(spec.joint_names)
+    assert np.array_equal(model.jnt_dofadr[:n], np.arange(n))
+    assert np.array_equal(model.actuator_trnid[:, 0], np.arange(n))
+    assert np.all(model.actuator_gear[:, 0] == 1.0)
+    assert np.allclose(model.actuator_ctrlrange[:, 1], spec.tau_max)
+    assert model.joint(SPONGE_JOINT).id == n and model.jnt_dofadr[n] == n
     assert model.joint(SPONGE_JOINT).type[0] == mujoco.mjtJoint.mjJNT_SLIDE
     assert model.geom(PAD_GEOM).bodyid[0] == model.body(SPONGE_BODY).id
     assert model.geom(SURFACE_GEOM).bodyid[0] == model.body(TABLE_BODY).id
     assert model.sensor(FT_FORCE_SENSOR).type[0] == mujoco.mjtSensor.mjSENS_FORCE
     assert model.sensor(FT_TORQUE_SENSOR).type[0] == mujoco.mjtSensor.mjSENS_TORQUE
     assert model.sensor(FT_FORCE_SENSOR).objid[0] == model.site(FT_SITE).id
-    assert [model.actuator(i).name for i in range(7)] == [f"actuator{i}" for i in range(1, 8)]
+    assert [model.actuator(i).name for i in range(n)] == list(spec.actuator_names)
     assert tool_mass(model) == pytest.approx(0.45)
+    assert model.key(HOME_KEY).id == 0 and model.nkey == 1
     assert model.opt.integrator == mujoco.mjtIntegrator.mjINT_IMPLICITFAST
 
 
-@pytest.mark.parametrize("robot", ROBOT_NAMES)
+@pytest.mark.parametrize("robot", ROBOTS)
 def test_home_keyframe(robot: str) -> None:
     model = build_model(SceneParams(robot=robot))
     assert np.allclose(home_qpos(model), [*get_robot(robot).home, 0.0])
@@ -125,9 +145,29 @@ def test_home_keyframe(robot: str) -> None:
     assert math.degrees(math.acos(-axis[2])) < 1.0
     assert np.allclose(tip.xpos, [0.55, 0.0, 0.38], atol=1e-3)
     assert np.allclose(data.site(TCP_SITE).xpos, tip.xpos)
-    flange = data.site("attachment_site").xpos
-    assert np.linalg.norm(tip.xpos - flange) == pytest.approx(TOOL_LENGTH_M, abs=1e-9)
+    flange = data.site(get_robot(robot).attachment_site)
+    assert np.linalg.norm(tip.xpos - flange.xpos) == pytest.approx(TOOL_LENGTH_M, abs=1e-9)
+    # The tool axis is the flange's +z axis.
+    assert np.allclose(flange.xmat.reshape(3, 3)[:, 2], axis, atol=1e-12)
     assert data.ncon == 0
+
+
+@pytest.mark.parametrize("robot", ROBOTS)
+def test_holds_home_under_gravity_compensation(robot: str) -> None:
+    """ctrl = qfrc_bias (gravity; Coriolis is zero at rest) for 2 s: the arm stays at home
+    (joints within 1e-6 rad, tip within 1 µm) and the gravity torques are within the limits."""
+    model = build_model(SceneParams(robot=robot))
+    data = _home_data(model)
+    n = model.nu
+    tip0 = data.site(TOOL_TIP_SITE).xpos.copy()
+    hi = model.actuator_ctrlrange[:, 1]
+    assert np.all(np.abs(data.qfrc_bias[:n]) < 0.5 * hi)
+    for _ in range(2000):
+        data.ctrl[:] = data.qfrc_bias[:n]
+        mujoco.mj_step(model, data)
+    assert np.abs(data.qpos[:n] - home_qpos(model)[:n]).max() < 1e-6
+    assert np.linalg.norm(data.site(TOOL_TIP_SITE).xpos - tip0) < 1e-6
+    assert data.warning[mujoco.mjtWarning.mjWARN_BADQACC].number == 0
 
 
 def test_parameters_are_applied() -> None:
@@ -181,7 +221,7 @@ def test_markers() -> None:
     assert model.nmocap == 2 and model.nq == 8
 
 
-@pytest.mark.parametrize("robot", ROBOT_NAMES)
+@pytest.mark.parametrize("robot", ROBOTS)
 def test_contact_filtering(robot: str) -> None:
     """Visual geoms never collide; the pad touches only the table; arm and tool never touch."""
     model = build_model(SceneParams(robot=robot, markers=True))
@@ -210,7 +250,7 @@ def test_contact_filtering(robot: str) -> None:
 @pytest.mark.parametrize(
     ("kwargs", "message"),
     [
-        ({"robot": "xyz"}, "robot must be one of 'iiwa14', 'lwr4', got 'xyz'"),
+        ({"robot": "xyz"}, "robot must be one of 'iiwa14', 'lwr4', 'panda', got 'xyz'"),
         ({"markers": 1}, "markers must be a bool, got 1"),
         ({"surface": "flat"}, "surface must be a SurfaceParams, got str"),
         ({"tool": "sponge"}, "tool must be a ToolParams, got str"),
@@ -227,6 +267,21 @@ def test_bad_timestep(timestep: float) -> None:
     with pytest.raises(ConfigError) as exc:
         build_model(SceneParams(), timestep_s=timestep)
     assert str(exc.value) == f"timestep_s must be > 0, got {timestep:g}"
+
+
+def test_panda_without_the_extra(monkeypatch: pytest.MonkeyPatch) -> None:
+    """The scene of a robot whose optional package is missing: one line naming the extra."""
+
+    def missing(name: str) -> importlib.metadata.Distribution:
+        raise importlib.metadata.PackageNotFoundError(name)
+
+    monkeypatch.setattr(importlib.metadata, "distribution", missing)
+    params = SceneParams(robot="panda")  # the name is valid; the model is what is missing
+    with pytest.raises(ModelError) as exc:
+        build_model(params)
+    assert str(exc.value) == (
+        "robot 'panda' needs the optional extra 'robots': pip install -e '.[robots]'"
+    )
 
 
 @pytest.mark.parametrize(("filename", "params"), list(STATIC_SCENES.items()))
@@ -263,7 +318,7 @@ def test_static_scene_files_are_up_to_date(filename: str, params: SceneParams) -
     assert static.opt.integrator == built.opt.integrator
 
 
-@pytest.mark.parametrize("robot", ROBOT_NAMES)
+@pytest.mark.parametrize("robot", ROBOTS)
 def test_static_press_on_flat_table(robot: str) -> None:
     """Tool tip commanded 1 cm into the table: one pad contact, normal force = k_env x compression
     (the spring is pre-loaded by the sponge's weight), the F/T sensor reads it minus the tool
