@@ -18,6 +18,10 @@ if TYPE_CHECKING:
     from wiping.scenario import Scenario
 
 TWO_PI = 2.0 * math.pi
+HYSTERESIS_PERIODS = 5
+"""Adaptation periods pooled for the hysteresis (the last ones): with Direct and Diff the
+up/down difference of one period is mostly sensor noise (≈ 0.05 N); pooled, its systematic part
+shows (≈ 0.02 N for Diff against ≈ 0.05 N for Direct on the 5° tilt)."""
 
 
 def force_rms_per_period(
@@ -143,7 +147,8 @@ def run_metrics(
     """The metrics of ``metrics.json`` for one run, from its series.
 
     ``force_rms_per_period`` (true normal force against F0(φ), per adaptation period),
-    ``hysteresis`` (last period, central 80 % of the stroke), ``contact_fraction``,
+    ``hysteresis`` (central 80 % of the stroke, the samples of the last
+    :data:`HYSTERESIS_PERIODS` periods pooled), ``contact_fraction``,
     ``periods_to_1N``, the last period's mean force, RMS and contact share, and for coached
     runs the path-change figures of :func:`coaching_metrics`.
     """
@@ -159,10 +164,11 @@ def run_metrics(
     }
     if rms:
         last = period == period.max()
+        pooled = (period >= 1) & (period > period.max() - HYSTERESIS_PERIODS)
         out["hysteresis"] = hysteresis(
-            s["tool_pos"][last, 0],
-            s["tool_vel"][last, 0],
-            fz[last],
+            s["tool_pos"][pooled, 0],
+            s["tool_vel"][pooled, 0],
+            fz[pooled],
             center=scenario.surface.work_x_m,
             half_stroke=scenario.task.stroke_m,
         )
