@@ -44,10 +44,20 @@ def settle(parts: Parts) -> None:
 
 
 def warm_up(parts: Parts) -> None:
-    """One period along the fitted DMP with no law active (module docstring)."""
+    """One period of phase along the fitted DMP with no law active (module docstring).
+
+    The arm waits at rest on the DMP's first point, where the DMP's own velocity is the stroke's:
+    so that the target does not jump to it in one tick, the phase speed ramps up linearly over the
+    first quarter period (2R ticks, Ω_k = Ω (k + ½) / 2R, which advance the phase by Ω dt R) and
+    the warm-up then runs at Ω until the phase has turned once, ending at phase 0 as before. In
+    phase time the DMP is autonomous, so it stays on its limit cycle while Ω ramps.
+    """
     cell, dmp = parts.cell, parts.dmp
-    for _ in range(parts.ticks_per_period):
-        dmp.step(cell.task_dt)
+    omega, dt = dmp.omega, cell.task_dt
+    ramp = 2 * (parts.ticks_per_period // 8)
+    for k in range(ramp + parts.ticks_per_period - ramp // 2):
+        dmp.omega = omega * min((k + 0.5) / ramp, 1.0) if k < ramp else omega
+        dmp.step(dt)
         cell.set_target(dmp.y, dmp.yd)
         cell.step_task()
 
