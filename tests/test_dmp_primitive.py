@@ -27,6 +27,7 @@ from wiping.dmp import (
     batch_rls,
     forcing_target,
 )
+from wiping.dmp.rls import KernelRLS
 
 OMEGA = math.pi
 T = 2.0
@@ -438,8 +439,17 @@ def test_state_accessors() -> None:
     assert "PeriodicDMP(n_dofs=2" in repr(dmp)
 
 
-def test_hot_path_allocates_nothing() -> None:
-    dmp = PeriodicDMP(learning_params(), CENTRE, OMEGA)
+@pytest.mark.parametrize(
+    "params",
+    [
+        learning_params(),  # the P floor never bites
+        DMPParams(),  # the package default p_min = 0.05: the floor bites on every update
+        DMPParams(r=1.7, p_max=3.0, forgetting=0.999, learning_error="global"),
+    ],
+    ids=["floor-idle", "default", "global"],
+)
+def test_hot_path_allocates_nothing(params: DMPParams) -> None:
+    dmp = PeriodicDMP(params, CENTRE, OMEGA)
     dmp.set_mode(2, "adapt")
     y, yd, ydd = (np.ascontiguousarray(a[0]) for a in demo(np.zeros(1)))
     e = np.array([0.0, 0.0, 0.1])
@@ -470,6 +480,76 @@ def test_hot_path_allocates_nothing() -> None:
 
     # an array temporary would cost >= 100 bytes per call (header) and 600 for (3, 25)
     assert peak(tick) <= peak(empty) + 64
+
+
+def _old_clipped(self: KernelRLS) -> bool:
+    """``KernelRLS._clipped`` as it was before it became allocation-free (the reference)."""
+    lam = self.lam
+    maybe = False
+    if self._track_floor:
+        lo = self.lo
+        lo_next = lo / (lam + self.r2 * lo)
+        if lo_next < lo:
+            lo = lo_next
+        if lo < self.p_min:
+            maybe = True
+        self.lo = lo
+    if lam != 1.0:
+        self.hi /= lam
+        if self.hi > self.p_max:
+            maybe = True
+    if not maybe:
+        return False
+    p = self.p
+    lo, hi = float(p.min()), float(p.max())
+    self.lo, self.hi = max(lo, self.p_min), min(hi, self.p_max)
+    if lo >= self.p_min and hi <= self.p_max:
+        return False
+    np.maximum(p, self._p_min_full, out=p)
+    np.minimum(p, self._p_max_full, out=p)
+    return True
+
+
+def _long_run(params: DMPParams) -> tuple[np.ndarray, np.ndarray, np.ndarray, list[float]]:
+    """4000 ticks of learn + adapt + step with mode changes: (y per tick, w, P, bounds)."""
+    dmp = PeriodicDMP(params, CENTRE, OMEGA, phase=0.3)
+    n = 4000
+    y, yd, ydd = demo(np.arange(n) * DT)
+    out = np.empty((n, 3))
+    bounds = []
+    for k in range(n):
+        if k == 1500:
+            dmp.set_mode([1, 2], "adapt")
+        if k == 3000:
+            dmp.set_mode(1, "repeat")
+        dmp.learn_from_reference(y[k], yd[k], ydd[k])
+        dmp.update_from_error(np.array([0.0, 0.2 * math.sin(0.01 * k), 0.5 * math.cos(0.003 * k)]))
+        out[k] = dmp.step(DT)
+        bounds += [dmp._rls.lo, dmp._rls.hi]
+    return out, dmp.weights.copy(), dmp.P.copy(), bounds
+
+
+@pytest.mark.parametrize(
+    "params",
+    [
+        DMPParams(),
+        DMPParams(r=1.7, p_max=3.0, forgetting=0.999),
+        DMPParams(learning_error="global", integrator="exact", p_min=0.2),
+        DMPParams(forgetting=1.0),
+    ],
+    ids=["default", "r-pmax", "global-exact", "lambda-1"],
+)
+def test_allocation_free_clipping_is_bit_identical(
+    params: DMPParams, monkeypatch: pytest.MonkeyPatch
+) -> None:
+    """The P floor and ceiling decide and clip exactly as the reductions p.min()/p.max() did."""
+    new = _long_run(params)
+    monkeypatch.setattr(KernelRLS, "_clipped", _old_clipped)
+    old = _long_run(params)
+    for a, b in zip(new[:3], old[:3], strict=True):
+        assert np.array_equal(a, b)
+    assert new[3] == old[3]  # the same bounds, so the same updates inspect P
+    assert new[2].min() == params.p_min  # the floor did bite
 
 
 # ------------------------------------------------------------------ unknown period

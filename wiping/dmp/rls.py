@@ -134,6 +134,13 @@ class KernelRLS:
         # full-shape bounds: a 0-d operand would make the ufunc broadcast (and allocate)
         self._p_min_full = np.full((n, nk), self.p_min)
         self._p_max_full = np.full((n, nk), self.p_max)
+        # min and max of P without numpy's reductions (p.min() allocates ≈ 1 KB per call):
+        # argmin/argmax of a flat view into preallocated 0-d indices allocate nothing
+        if not p.flags.c_contiguous:
+            raise ValueError("KernelRLS needs a C-contiguous P (it reads it through a flat view)")
+        self._p_flat = p.reshape(-1)
+        self._i_min = np.zeros((), dtype=np.intp)
+        self._i_max = np.zeros((), dtype=np.intp)
         self.lo = 0.0
         self.hi = math.inf
         self.r2 = 1.0
@@ -155,8 +162,7 @@ class KernelRLS:
 
     def reset_bounds(self) -> None:
         """Bounds from the actual P."""
-        self.lo = float(self.p.min())
-        self.hi = float(self.p.max())
+        self.lo, self.hi = self._min_max()
         if self.lo < self.p_min:
             self._track_floor = True
 
@@ -231,13 +237,23 @@ class KernelRLS:
         if not maybe:
             return False
         p = self.p
-        lo, hi = float(p.min()), float(p.max())
+        lo, hi = self._min_max()
         self.lo, self.hi = max(lo, self.p_min), min(hi, self.p_max)
         if lo >= self.p_min and hi <= self.p_max:
             return False
         np.maximum(p, self._p_min_full, out=p)
         np.minimum(p, self._p_max_full, out=p)
         return True
+
+    def _min_max(self) -> tuple[float, float]:
+        """(min P, max P): the values of ``p.min()``, ``p.max()`` (NaN too), allocating nothing.
+
+        argmin/argmax give the first NaN if there is one, as min/max propagate it.
+        """
+        flat = self._p_flat
+        flat.argmin(out=self._i_min)
+        flat.argmax(out=self._i_max)
+        return flat.item(self._i_min.item()), flat.item(self._i_max.item())
 
 
 # --------------------------------------------------------------------------- batch forms
