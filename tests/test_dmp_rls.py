@@ -42,7 +42,7 @@ def _printed_eqs(
     p_min: float,
     p_max: float,
 ) -> tuple[np.ndarray, np.ndarray]:
-    """Eqs. (7)–(9) exactly as printed in PAPER.md, kernel by kernel, clipping every step."""
+    """Eqs. (7)–(9) exactly as printed (docs/method.md), kernel by kernel, clipping every step."""
     n, nk = targets.shape[1], gammas.shape[1]
     w = np.zeros((n, nk))
     p = np.full((n, nk), p_init)

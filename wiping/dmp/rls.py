@@ -52,7 +52,20 @@ def forcing_target(
     alpha_z: float,
     beta_z: float,
 ) -> FloatArray:
-    """f_targ of eq. (6), elementwise (any broadcastable shapes)."""
+    """f_targ of eq. (6), elementwise.
+
+    Args:
+        y_ref: reference position (any shape broadcastable with the others).
+        yd_ref: reference velocity.
+        ydd_ref: reference acceleration.
+        goal: g.
+        omega: Ω (rad/s), > 0.
+        alpha_z: αz of eq. (1).
+        beta_z: βz of eq. (1).
+
+    Returns:
+        ÿ_ref/Ω² − αz (βz (g − y_ref) − ẏ_ref/Ω), broadcast over the arguments.
+    """
     return np.asarray(
         ydd_ref / omega**2 - alpha_z * (beta_z * (goal - y_ref) - yd_ref / omega), dtype=float
     )
@@ -61,10 +74,16 @@ def forcing_target(
 class RowSelection:
     """The DOFs one kind of update touches, in the form the allocation-free updates need.
 
-    ``selected`` (n_dofs,) booleans. Instead of masked (``where=``) or broadcasting ufuncs,
-    which allocate iterator buffers, the updates use same-shape arrays: Γ r² tiled into the
-    selected rows only (``gm``: zero rows elsewhere, so q = 0 there) and a matrix ``lam``
-    holding λ in selected rows and 1 elsewhere (so D = 1 and P, w stay exactly unchanged).
+    Instead of masked (``where=``) or broadcasting ufuncs, which allocate iterator buffers,
+    the updates use same-shape arrays: Γ r² tiled into the selected rows only (``gm``: zero
+    rows elsewhere, so q = 0 there) and a matrix ``lam`` holding λ in selected rows and 1
+    elsewhere (so D = 1 and P, w stay exactly unchanged).
+
+    Args:
+        selected: (n_dofs,) booleans, True for the DOFs to update.
+        n_kernels: N.
+        lam: the forgetting factor λ.
+        r2: r², the squared amplitude.
     """
 
     def __init__(self, selected: NDArray[np.bool_], n_kernels: int, lam: float, r2: float) -> None:
@@ -79,7 +98,15 @@ class RowSelection:
         self._phase = math.nan
 
     def tiled(self, gamma_row: FloatArray, phase: float) -> FloatArray:
-        """Γ(φ) r² in the selected rows, 0 elsewhere (cached per phase); ``gamma_row`` (1, N)."""
+        """Γ(φ) r² in the selected rows, 0 elsewhere (cached per phase).
+
+        Args:
+            gamma_row: Γ(φ), shape (1, N).
+            phase: φ, the cache key.
+
+        Returns:
+            The (n_dofs, N) buffer :attr:`gm` (owned by the selection).
+        """
         if phase != self._phase:
             np.dot(self.mask_r2, gamma_row, out=self.gm)
             self._phase = phase
@@ -101,10 +128,23 @@ class KernelRLS:
     and ``hi ← hi / λ``; P is inspected (and, if needed, clipped, with the form of (7) that
     uses the clipped P) only when a bound crosses p_min or p_max. Whether P is clipped
     depends on P alone, so results do not depend on the bounds' history (a reloaded DMP
-    continues bit for bit). The lower recursion never crosses
-    its fixed point (1 − λ)/r², so when that is above p_min (the defaults: 5e-4 > 1e-4) the
-    floor can never bite and is not tracked. Call :meth:`reset_bounds` whenever P is written
-    from outside.
+    continues bit for bit). The lower recursion never crosses its fixed point (1 − λ)/r², so
+    when that is above p_min (e.g. 5e-4 at λ = 0.9995, r = 1, above p_min = 1e-4) the floor
+    can never bite and is not tracked. With the package default p_min = 0.05 it bites on
+    every update once the kernels have converged, so P is inspected every update: that
+    inspection allocates nothing either (:meth:`_min_max`). Call :meth:`reset_bounds`
+    whenever P is written from outside.
+
+    Args:
+        w: the weights, (n_dofs, N), updated in place.
+        p: the covariances P, (n_dofs, N), C-contiguous, updated in place.
+        forgetting: λ in (0, 1].
+        p_min: the floor on P.
+        p_max: the ceiling on P.
+        r: the amplitude r of eq. (3).
+
+    Raises:
+        ValueError: if ``p`` is not C-contiguous.
     """
 
     def __init__(
@@ -148,20 +188,30 @@ class KernelRLS:
         self.set_amplitude(r)
 
     def set_amplitude(self, r: float) -> None:
-        """r of eq. (3) (Γ r² <= r² enters the P bounds); resets the bounds.
+        """Set r of eq. (3) (Γ r² <= r² enters the P bounds) and reset the bounds.
 
         Selections made before must be rebuilt (:meth:`selection`): they hold Γ r².
+
+        Args:
+            r: the amplitude, > 0.
         """
         self.r2 = float(r) * float(r)
         self._track_floor = (1.0 - self.lam) < self.p_min * self.r2
         self.reset_bounds()
 
     def selection(self, selected: NDArray[np.bool_]) -> RowSelection:
-        """A :class:`RowSelection` of these DOFs for the current λ and r."""
+        """A :class:`RowSelection` of these DOFs for the current λ and r.
+
+        Args:
+            selected: (n_dofs,) booleans, True for the DOFs to update.
+
+        Returns:
+            The selection.
+        """
         return RowSelection(selected, self.n_kernels, self.lam, self.r2)
 
     def reset_bounds(self) -> None:
-        """Bounds from the actual P."""
+        """Recompute the scalar bounds on P from the actual P (call after writing P)."""
         self.lo, self.hi = self._min_max()
         if self.lo < self.p_min:
             self._track_floor = True
@@ -199,8 +249,12 @@ class KernelRLS:
     def adapt(self, gm: FloatArray, lam: FloatArray, error_over_r: FloatArray) -> None:
         """Eqs. (7)–(8) with an error e per DOF, the same for every kernel.
 
-        ``w ← w + Γ P r e`` with the updated (and clipped) P, i.e. ``w ← w + (q / D) e / r``;
-        ``error_over_r`` is e / r per DOF (n_dofs,); other arguments as :meth:`learn`.
+        ``w ← w + Γ P r e`` with the updated (and clipped) P, i.e. ``w ← w + (q / D) e / r``.
+
+        Args:
+            gm: Γ(φ) r² in the rows to update, 0 elsewhere (:meth:`RowSelection.tiled`).
+            lam: λ in the rows to update, 1 elsewhere (:attr:`RowSelection.lam`).
+            error_over_r: e / r per DOF, shape (n_dofs,).
         """
         q, d, t, p = self._q, self._d, self._t, self.p
         np.multiply(p, gm, out=q)
@@ -215,10 +269,14 @@ class KernelRLS:
         np.add(self.w, t, out=self.w)  # (7)
 
     def _clipped(self) -> bool:
-        """Apply the floor and ceiling to the new P; True if they changed it.
+        """Apply the floor and ceiling to the new P.
 
         The scalar bounds decide whether P has to be inspected at all; whether it is
         clipped depends on P alone, so the result does not depend on the bounds' history.
+        The inspection allocates nothing (:meth:`_min_max`).
+
+        Returns:
+            True if the floor or the ceiling changed P.
         """
         lam = self.lam
         maybe = False
@@ -265,7 +323,9 @@ def batch_rls(
     forgetting: float = 1.0,
     w_init: FloatArray | None = None,
 ) -> tuple[FloatArray, FloatArray]:
-    """The closed-form result of K steps of :func:`local_update` (no floor/ceiling active).
+    """The closed-form result of K steps of :meth:`KernelRLS.learn` with λ (no floor/ceiling).
+
+    Valid as long as neither the floor nor the ceiling on P is reached.
 
     Args:
         gammas: Γ(φk), shape (K, N), in the order the samples were learned.
@@ -292,7 +352,16 @@ def batch_rls(
 
 
 def batch_lwr(gammas: FloatArray, targets: FloatArray, r: float) -> FloatArray:
-    """Locally weighted regression wi = Σk Γik f_k / (r Σk Γik), shape (n_dofs, N)."""
+    """Locally weighted regression wi = Σk Γik f_k / (r Σk Γik).
+
+    Args:
+        gammas: Γ(φk), shape (K, N).
+        targets: f_targ,k, shape (K, n_dofs).
+        r: amplitude.
+
+    Returns:
+        The weights, shape (n_dofs, N).
+    """
     g = np.asarray(gammas, dtype=float)
     f = np.asarray(targets, dtype=float)
     return np.asarray((f.T @ g) / (r * g.sum(axis=0)))
@@ -302,7 +371,15 @@ def batch_ls(gammas: FloatArray, targets: FloatArray, r: float) -> FloatArray:
     """Global least squares: w minimising Σk (f_k − r Σi ψik wi)², ψik = Γik / Σj Γjk.
 
     This is the regression eq. (3) is evaluated with, so the reproduced forcing term is the
-    best the N kernels can do (no smoothing bias); shape (n_dofs, N).
+    best the N kernels can do (no smoothing bias).
+
+    Args:
+        gammas: Γ(φk), shape (K, N).
+        targets: f_targ,k, shape (K, n_dofs).
+        r: amplitude.
+
+    Returns:
+        The weights, shape (n_dofs, N).
     """
     g = np.asarray(gammas, dtype=float)
     f = np.asarray(targets, dtype=float)
