@@ -16,6 +16,9 @@ from typing import Any
 
 import numpy as np
 import pytest
+from hypothesis import HealthCheck, given, settings
+from hypothesis import strategies as st
+from hypothesis.extra import numpy as hnp
 
 import wiping.atomic
 import wiping.dmp.state as state_module
@@ -23,6 +26,7 @@ from wiping import ConfigError, StateFileError
 from wiping.dmp import (
     SCHEMA_VERSION,
     AdaptiveFrequencyOscillator,
+    AFOParams,
     DMPParams,
     DMPState,
     PeriodicDMP,
@@ -827,3 +831,178 @@ def test_state_files_go_through_the_package_atomic_writer(
         assert synced[-1].parent == tmp_path and synced[-1].name.startswith(".s.")
         assert synced[-1].suffix == suffix and path.exists()
     assert not hasattr(state_module, "_atomic_write")
+
+
+def test_to_dict_shares_nothing_with_the_state() -> None:
+    """Found by the property test below: to_dict() handed out the state's own phase_source."""
+    state = _state()
+    d = state.to_dict()
+    d["phase_source"]["params"]["coupling"] = -1.0
+    d["phase_source"]["alpha"][0] = "x"
+    assert state.phase_source["params"]["coupling"] == 20.0
+    assert state.to_dict()["phase_source"]["alpha"][0] != "x"
+
+
+# ------------------------------------------------------------------ property: mutations
+def _small_states() -> list[DMPState]:
+    """Two small valid states: an adaptive oscillator with M = 2, and a constant phase."""
+    afo = PeriodicDMP(
+        DMPParams(n_kernels=4),
+        [0.1, -0.2],
+        2.0,
+        phase_source=AdaptiveFrequencyOscillator(2.0, AFOParams(n_harmonics=2)),
+    )
+    const = PeriodicDMP(DMPParams(n_kernels=3, r=2.0, p_max=3.0), [0.5], 1.0, phase=-1.0)
+    for k in range(50):
+        afo.learn_from_reference([0.1, 0.2], [0.0, 1.0], [1.0, 0.0])
+        afo.step(0.01, signal=math.sin(0.02 * k))
+        const.update_from_error([0.3])
+        const.step(0.01)
+    afo.set_mode(1, "repeat")
+    const.set_mode(0, "adapt")
+    return [afo.state(), const.state()]
+
+
+STATES = _small_states()
+_NOTABLE = [0, 1, -1, 3, 2**62 + 1, 10**400, 0.0, -0.0, 1e-300, 1e300, 0.05, 1.0, 2.5]
+_NOTABLE += [2 * math.pi, "learn", "afo", "constant", "exact", [], {}]
+JSON_SCALARS = (
+    st.none()
+    | st.booleans()
+    | st.integers(-(2**70), 2**70)
+    | st.floats(allow_nan=True, allow_infinity=True)
+    | st.text(max_size=6)
+    | st.sampled_from(_NOTABLE)
+)
+JSON_VALUES = st.recursive(
+    JSON_SCALARS,
+    lambda inner: (
+        st.lists(inner, max_size=4) | st.dictionaries(st.text(max_size=5), inner, max_size=3)
+    ),
+    max_leaves=8,
+)
+
+
+def _paths(node: Any, prefix: tuple[Any, ...] = ()) -> list[tuple[Any, ...]]:
+    """Every key path into a parsed JSON document (not the root)."""
+    out: list[tuple[Any, ...]] = []
+    items = (
+        node.items()
+        if isinstance(node, dict)
+        else enumerate(node)
+        if isinstance(node, list)
+        else []
+    )
+    for key, child in items:
+        out.append((*prefix, key))
+        out += _paths(child, (*prefix, key))
+    return out
+
+
+def _mutate_document(data: st.DataObject, doc: dict[str, Any]) -> None:
+    """Replace, delete or add one value somewhere in ``doc``, in place."""
+    path = data.draw(st.sampled_from(_paths(doc)))
+    parent: Any = doc
+    for key in path[:-1]:
+        parent = parent[key]
+    action = data.draw(st.sampled_from(["replace", "nudge", "nudge", "delete", "add"]))
+    if action == "nudge":  # another number of the same magnitude: often still a valid state
+        old = parent[path[-1]]
+        scale = abs(old) if isinstance(old, float) and math.isfinite(old) else 1.0
+        parent[path[-1]] = data.draw(st.integers(-3, 3) | st.floats(-2 * scale, 2 * scale))
+    elif action == "replace":
+        parent[path[-1]] = data.draw(JSON_VALUES)
+    elif action == "delete":
+        del parent[path[-1]]
+    elif isinstance(parent, dict):
+        parent[data.draw(st.text(max_size=5))] = data.draw(JSON_VALUES)
+    else:
+        parent.insert(path[-1], data.draw(JSON_VALUES))
+
+
+def _mutate_bytes(data: st.DataObject, raw: bytes) -> bytes:
+    """Truncate, overwrite or insert random bytes."""
+    action = data.draw(st.sampled_from(["truncate", "overwrite", "insert"]))
+    at = data.draw(st.integers(0, len(raw)))
+    if action == "truncate":
+        return raw[:at]
+    chunk = data.draw(st.binary(min_size=1, max_size=8))
+    return raw[:at] + chunk + raw[at + len(chunk) * (action == "overwrite") :]
+
+
+NPY_DTYPES = ["<f8", ">f8", "<f4", "<i8", "|b1", "<c16", "<U3", "|O"]
+
+
+@st.composite
+def _npy_entries(draw: st.DrawFn) -> bytes:
+    """A .npy of a random dtype and shape (object arrays pickled, as np.save does)."""
+    dtype = np.dtype(draw(st.sampled_from(NPY_DTYPES)))
+    shape = draw(hnp.array_shapes(min_dims=0, max_dims=3, min_side=0, max_side=4))
+    if dtype.kind == "O":
+        arr = np.empty(shape, dtype=object)
+        arr.fill(draw(JSON_SCALARS))
+    else:
+        arr = draw(hnp.arrays(dtype, shape))
+    return _npy(arr)
+
+
+def _assert_reads_back_or_refuses(path: Path, tmp: Path) -> None:
+    try:
+        state = read_state(path)
+    except StateFileError as exc:
+        message = str(exc)
+        assert message.startswith(f"DMP state file {path}: ") and "\n" not in message
+        return
+    again = read_state(write_state(state, tmp / f"again{path.suffix}"))
+    _assert_same(again, state)
+    PeriodicDMP.from_state(state)  # and it is usable
+
+
+@settings(
+    derandomize=True,
+    max_examples=400,
+    deadline=None,
+    suppress_health_check=[HealthCheck.function_scoped_fixture],
+)
+@given(data=st.data())
+def test_property_mutated_json_files_read_back_or_refuse(
+    tmp_path: Path, data: st.DataObject
+) -> None:
+    doc = data.draw(st.sampled_from(STATES)).to_dict()
+    if data.draw(st.booleans()):
+        _mutate_document(data, doc)
+        raw = json.dumps(doc).encode()
+    else:
+        raw = _mutate_bytes(data, json.dumps(doc, indent=1).encode())
+    path = tmp_path / "s.json"
+    path.write_bytes(raw)
+    _assert_reads_back_or_refuses(path, tmp_path)
+
+
+@settings(
+    derandomize=True,
+    max_examples=400,
+    deadline=None,
+    suppress_health_check=[HealthCheck.function_scoped_fixture],
+)
+@given(data=st.data())
+def test_property_mutated_npz_files_read_back_or_refuse(
+    tmp_path: Path, data: st.DataObject
+) -> None:
+    state = data.draw(st.sampled_from(STATES))
+    members = _members(state)
+    path = tmp_path / "s.npz"
+    kind = data.draw(st.sampled_from(["meta", "entry", "delete", "bytes"]))
+    if kind == "meta":
+        meta = json.loads(str(_npz_entries(state)["meta"]))
+        _mutate_document(data, meta)
+        members["meta.npy"] = _npy(np.array(json.dumps(meta)))
+    elif kind == "entry":
+        name = data.draw(st.sampled_from([*members, "extra.npy", "goal"]))
+        members[name] = data.draw(_npy_entries() | st.binary(max_size=64))
+    elif kind == "delete":
+        del members[data.draw(st.sampled_from(sorted(members)))]
+    _zip(path, members, compress=data.draw(st.booleans()))
+    if kind == "bytes":
+        path.write_bytes(_mutate_bytes(data, path.read_bytes()))
+    _assert_reads_back_or_refuses(path, tmp_path)

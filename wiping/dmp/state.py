@@ -23,6 +23,7 @@ written with the package's atomic writer (:mod:`wiping.atomic`).
 
 from __future__ import annotations
 
+import copy
 import io
 import json
 import math
@@ -381,7 +382,7 @@ class DMPState:
             "params": self.params.to_dict(),
             "amplitude": float(self.amplitude),
             "modes": list(self.modes),
-            "phase_source": self.phase_source,
+            "phase_source": copy.deepcopy(self.phase_source),  # not shared with the state
         }
 
     def to_dict(self) -> dict[str, Any]:
