@@ -43,6 +43,7 @@ from numpy.typing import ArrayLike, NDArray
 
 from wiping._validation import check_choice, check_int, check_positive, check_vector
 from wiping.dmp import rls
+from wiping.dmp.derivatives import METHODS as DERIVATIVE_METHODS
 from wiping.dmp.derivatives import periodic_derivatives
 from wiping.dmp.integrators import step_matrix
 from wiping.dmp.kernels import KernelBank, activations
@@ -56,6 +57,10 @@ _F64 = np.dtype(np.float64)
 _INF = math.inf
 Mode = Literal["learn", "adapt", "repeat"]
 FitMethod = Literal["lwr", "ls"]
+# fit_batch's sane ranges: t in seconds, sampled at 1 GHz at most; positions (m, rad)
+_T_LIMIT = 1e12
+_DT_MIN = 1e-9
+_Y_LIMIT = 1e100
 
 
 @dataclass(frozen=True)
@@ -73,6 +78,17 @@ class BatchFit:
     period: float
     dt: float
     residual_rms: FloatArray
+
+
+def _real_array(name: str, value: ArrayLike) -> FloatArray:
+    """``value`` as a float64 array if it holds real numbers (no bools, strings, complex)."""
+    try:
+        arr = np.asarray(value)
+    except (TypeError, ValueError):  # ragged nesting
+        raise ConfigError(f"{name} must be an array of real numbers") from None
+    if arr.dtype.kind not in "iuf":
+        raise ConfigError(f"{name} must be an array of real numbers")
+    return np.asarray(arr, dtype=np.float64)
 
 
 def _readonly(a: FloatArray) -> FloatArray:
@@ -520,9 +536,11 @@ class PeriodicDMP:
         the demonstration, so online learning or adaptation can continue from the fit.
 
         Args:
-            t: sample times (s), shape (K,).
-            y_demo: positions, shape (K, n_dofs) (or (K,) for one DOF).
-            n_periods: number of whole periods in the record.
+            t: sample times (s), shape (K,), K >= 5, within ±1e12 s, spaced by at least
+                1e-9 s.
+            y_demo: positions, shape (K, n_dofs) (or (K,) for one DOF), within ±1e100.
+            n_periods: number of whole periods in the record, at most K/2 (at least two
+                samples per period).
             method: "lwr" or "ls".
             derivative: "fft" (spectral) or "central" (4th-order periodic differences).
             set_goal: set g to the mean of the demonstration first.
@@ -531,51 +549,90 @@ class PeriodicDMP:
 
         Returns:
             :class:`BatchFit` (Ω, period, dt, residual of the forcing fit).
+
+        Raises:
+            ConfigError: one line naming the argument, for inputs out of these ranges, not
+                real numbers, not uniformly spaced, a kernel that no sample reaches, or a fit
+                that would not be finite (e.g. overflow with a tiny amplitude r). The DMP is
+                changed only when the fit succeeds.
         """
         check_choice("method", method, ("lwr", "ls"))
-        periods = check_int("n_periods", n_periods, 1)
-        ts = np.asarray(t, dtype=float).reshape(-1)
+        check_choice("derivative", derivative, DERIVATIVE_METHODS)
+        ts = _real_array("t", t).reshape(-1)
         k = ts.size
         if k < 5:
             raise ConfigError(f"t must have at least 5 samples, got {k}")
+        periods = check_int("n_periods", n_periods, 1, k // 2)  # >= 2 samples per period
         if not np.all(np.isfinite(ts)):
             raise ConfigError("t must be finite")
+        t_far = float(ts[np.argmax(np.abs(ts))])
+        if abs(t_far) > _T_LIMIT:
+            raise ConfigError(f"t must lie in [{-_T_LIMIT:g}, {_T_LIMIT:g}] s, got {t_far:g}")
         diffs = np.diff(ts)
         dt = float((ts[-1] - ts[0]) / (k - 1))
         if dt <= 0.0 or np.any(diffs <= 0.0):
             raise ConfigError("t must be strictly increasing")
+        if dt < _DT_MIN:
+            raise ConfigError(f"t must be spaced by at least {_DT_MIN:g} s, got dt = {dt:g}")
         if float(np.max(np.abs(diffs - dt))) > 1e-6 * dt:
             raise ConfigError("t must be uniformly spaced")
-        y = np.asarray(y_demo, dtype=float)
+        y = _real_array("y_demo", y_demo)
         if y.ndim == 1 and self._n == 1:
             y = y.reshape(-1, 1)
         if y.shape != (k, self._n):
             raise ConfigError(f"y_demo must have shape ({k}, {self._n}), got {y.shape}")
         if not np.all(np.isfinite(y)):
             raise ConfigError("y_demo must be finite")
+        y_far = float(y.flat[np.argmax(np.abs(y))])
+        if abs(y_far) > _Y_LIMIT:
+            raise ConfigError(f"y_demo must lie in [{-_Y_LIMIT:g}, {_Y_LIMIT:g}], got {y_far:g}")
 
         period = k * dt / periods
         omega = 2.0 * math.pi / period
-        yd, ydd = periodic_derivatives(y, dt, derivative)
-        if set_goal:
-            self.goal = y.mean(axis=0)
-        phases = self._phase_source.phase + omega * (ts - ts[0])
-        p = self.params
-        gam = activations(phases, p.n_kernels, p.width)
-        f = rls.forcing_target(y, yd, ydd, self._goal, omega, self._alpha, self._beta)
-        r = self._r
-        w = rls.batch_lwr(gam, f, r) if method == "lwr" else rls.batch_ls(gam, f, r)
-        precision = 1.0 / p.p_init + r * r * gam.sum(axis=0)
-        self._w[:] = w
-        self._P[:] = np.clip(1.0 / precision, self._p_min, self._p_max)
-        self._rls.reset_bounds()
-        recon = r * (gam @ w.T) / gam.sum(axis=1, keepdims=True)
-        residual = np.sqrt(np.mean((recon - f) ** 2, axis=0))
+        src = self._phase_source
         if update_omega:
-            self._phase_source.omega = omega
+            src._check_omega(omega)  # before anything changes (an oscillator's bounds)
+        p = self.params
+        r = self._r
+        # Nothing is changed until every number is known to be finite.
+        with np.errstate(over="raise", invalid="raise", divide="raise", under="ignore"):
+            try:
+                yd, ydd = periodic_derivatives(y, dt, derivative)
+                goal = check_vector("goal", y.mean(axis=0), self._n) if set_goal else self._goal
+                phases = src.phase + omega * (ts - ts[0])
+                gam = activations(phases, p.n_kernels, p.width)
+                seen = gam.sum(axis=0)
+                if not np.all(seen > 0.0):  # Σk Γik = 0: eq. (3) would divide 0 by 0
+                    i = int(np.argmin(seen > 0.0))
+                    raise ConfigError(
+                        f"t must sample every kernel: kernel {i + 1} of {p.n_kernels} is never "
+                        "active (use more samples or wider kernels)"
+                    )
+                f = rls.forcing_target(y, yd, ydd, goal, omega, self._alpha, self._beta)
+                w = rls.batch_lwr(gam, f, r) if method == "lwr" else rls.batch_ls(gam, f, r)
+                precision = 1.0 / p.p_init + r * r * seen
+                p_new = np.clip(1.0 / precision, self._p_min, self._p_max)
+                recon = r * (gam @ w.T) / gam.sum(axis=1, keepdims=True)
+                residual = np.sqrt(np.mean((recon - f) ** 2, axis=0))
+                z0 = yd[0] / omega
+                finite = all(np.all(np.isfinite(a)) for a in (w, p_new, residual, z0))
+            except FloatingPointError:
+                finite = False
+        if not finite:
+            raise ConfigError(
+                f"y_demo cannot be fitted: the fit overflows (max |y_demo| = {abs(y_far):g}, "
+                f"dt = {dt:g} s, amplitude r = {r:g})"
+            )
+        if set_goal:
+            self.goal = goal
+        self._w[:] = w
+        self._P[:] = p_new
+        self._rls.reset_bounds()
+        if update_omega:
+            src.omega = omega
         if reset_state:
             self._y[:] = y[0]
-            self._z[:] = yd[0] / omega
+            self._z[:] = z0
         return BatchFit(omega=omega, period=period, dt=dt, residual_rms=residual)
 
     # ================================================================== state and files
