@@ -651,6 +651,34 @@ def test_huge_declared_array_is_refused_before_allocating(tmp_path: Path) -> Non
     )
 
 
+@pytest.mark.parametrize("shape", [(0, 10**30), (0, 2**62, 2**62), (-1, 3), (2, -1)])
+def test_impossible_npy_shapes(tmp_path: Path, shape: tuple[int, ...]) -> None:
+    buf = io.BytesIO()
+    np.lib.format.write_array_header_1_0(
+        buf, {"descr": "<f8", "fortran_order": False, "shape": shape}
+    )
+    path = tmp_path / "s.npz"
+    _zip(path, {**_members(_state()), "goal.npy": buf.getvalue()})
+    assert _refusal(path) == (
+        f"DMP state file {path}: goal is not a NumPy array: invalid shape {shape}"
+    )
+
+
+@pytest.mark.parametrize(
+    ("descr", "shape"), [("<U0", ()), ("|V0", (3,)), ("<U0", (2**70,)), ("<f8", (0, 2**70))]
+)
+def test_zero_size_npy_entries(tmp_path: Path, descr: str, shape: tuple[int, ...]) -> None:
+    """Found by the property test: np.frombuffer/reshape refused these with other errors."""
+    buf = io.BytesIO()
+    np.lib.format.write_array_header_1_0(
+        buf, {"descr": descr, "fortran_order": False, "shape": shape}
+    )
+    path = tmp_path / "s.npz"
+    _zip(path, {**_members(_state()), "meta.npy": buf.getvalue()})
+    expected = f"dtype {np.dtype(descr)} has size 0" if descr != "<f8" else f"invalid shape {shape}"
+    assert _refusal(path) == f"DMP state file {path}: meta is not a NumPy array: {expected}"
+
+
 def test_too_large_files(tmp_path: Path, monkeypatch: pytest.MonkeyPatch) -> None:
     limit = state_module.MAX_STATE_BYTES
     assert limit == 64 * 2**20
@@ -946,6 +974,17 @@ def _npy_entries(draw: st.DrawFn) -> bytes:
     return _npy(arr)
 
 
+@st.composite
+def _npy_headers(draw: st.DrawFn) -> bytes:
+    """A .npy header of any shape (negative, huge) and dtype, followed by random bytes."""
+    descr = draw(st.sampled_from(["<f8", ">f8", "<f2", "|O", "|V8", "<U0", "<M8[s]", "<c8"]))
+    shape = tuple(draw(st.lists(st.integers(-2, 2**70) | st.integers(0, 4), max_size=3)))
+    buf = io.BytesIO()
+    header = {"descr": descr, "fortran_order": draw(st.booleans()), "shape": shape}
+    np.lib.format.write_array_header_1_0(buf, header)
+    return buf.getvalue() + draw(st.binary(max_size=48))
+
+
 def _assert_reads_back_or_refuses(path: Path, tmp: Path) -> None:
     try:
         state = read_state(path)
@@ -999,7 +1038,7 @@ def test_property_mutated_npz_files_read_back_or_refuse(
         members["meta.npy"] = _npy(np.array(json.dumps(meta)))
     elif kind == "entry":
         name = data.draw(st.sampled_from([*members, "extra.npy", "goal"]))
-        members[name] = data.draw(_npy_entries() | st.binary(max_size=64))
+        members[name] = data.draw(_npy_entries() | _npy_headers() | st.binary(max_size=64))
     elif kind == "delete":
         del members[data.draw(st.sampled_from(sorted(members)))]
     _zip(path, members, compress=data.draw(st.booleans()))

@@ -547,14 +547,26 @@ def _npy(raw: bytes, name: str, where: str) -> np.ndarray:
         raise StateFileError(f"{where}: {name} is not a NumPy array: {exc}") from None
     if dtype.hasobject:
         raise StateFileError(f"{where}: {name} is an object array (not allowed)")
+    if any(n < 0 for n in shape):
+        raise StateFileError(f"{where}: {name} is not a NumPy array: invalid shape {shape}")
+    if dtype.itemsize == 0:
+        raise StateFileError(f"{where}: {name} is not a NumPy array: dtype {dtype} has size 0")
     count = math.prod(shape)
     need, have = count * dtype.itemsize, len(raw) - fp.tell()
     if need != have:
         raise StateFileError(
             f"{where}: {name} is not a NumPy array: expected {need} bytes of data, got {have}"
         )
-    flat = np.frombuffer(raw, dtype=dtype, count=count, offset=fp.tell())
-    return flat.reshape(shape, order="F" if fortran else "C")
+    try:
+        flat = np.frombuffer(raw, dtype=dtype, count=count, offset=fp.tell())
+    except (ValueError, OverflowError) as exc:
+        raise StateFileError(f"{where}: {name} is not a NumPy array: {exc}") from None
+    try:
+        return flat.reshape(shape, order="F" if fortran else "C")
+    except (ValueError, OverflowError):  # dimensions too large (with a zero among them)
+        raise StateFileError(
+            f"{where}: {name} is not a NumPy array: invalid shape {shape}"
+        ) from None
 
 
 def _unpack_npz(raw: bytes, where: str) -> dict[str, Any]:
