@@ -168,3 +168,15 @@ def test_batch_ls_reproduces_a_representable_forcing_term() -> None:
 def test_forcing_target_eq6() -> None:
     f = forcing_target(np.array(0.1), np.array(0.4), np.array(-2.0), np.array(0.05), 2.0, 8.0, 2.0)
     assert f == pytest.approx(-2.0 / 4.0 - 8.0 * (2.0 * (0.05 - 0.1) - 0.4 / 2.0))
+
+
+def test_kernel_rls_reads_p_through_a_flat_view() -> None:
+    """The allocation-free min/max of P needs P contiguous; a strided P is refused up front."""
+    p = np.ones((4, 3)).T  # shape (3, 4), Fortran order
+    with pytest.raises(ValueError, match=r"^KernelRLS needs a C-contiguous P"):
+        KernelRLS(np.zeros((3, 4)), p, 0.99, 0.05, 1.0)
+    q = np.full((2, 5), 0.5)
+    core = KernelRLS(np.zeros((2, 5)), q, 0.99, 0.05, 1.0)
+    q[1, 3] = 0.06  # written from outside, then reset_bounds
+    core.reset_bounds()
+    assert (core.lo, core.hi) == (0.06, 0.5)
