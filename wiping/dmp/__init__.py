@@ -1,4 +1,4 @@
-"""Periodic dynamic movement primitives with incremental learning (eqs. (1)–(9) of PAPER.md).
+"""Periodic dynamic movement primitives with incremental learning, eqs. (1)–(9) (docs/method.md).
 
 - :class:`DMPParams` — configuration (αz, βz, N, hi, r, λ, P bounds, integrator).
 - :class:`PeriodicDMP` — n DOFs sharing one phase; :meth:`~PeriodicDMP.step`,

@@ -380,9 +380,16 @@ class PeriodicDMP:
     def learn_from_reference(self, y_ref: ArrayLike, yd_ref: ArrayLike, ydd_ref: ArrayLike) -> None:
         """One RLS update, eqs. (6)–(9), at the current phase, of the DOFs in mode "learn".
 
+        Entries of DOFs not in "learn" are ignored but must be finite.
+
         Args:
-            y_ref, yd_ref, ydd_ref: reference position, velocity and acceleration per DOF
-                (all DOFs; entries of DOFs not in "learn" are ignored but must be finite).
+            y_ref: reference position per DOF.
+            yd_ref: reference velocity per DOF.
+            ydd_ref: reference acceleration per DOF.
+
+        Raises:
+            ConfigError: a reference of the wrong length or not finite, or a forcing target
+                that overflows.
         """
         # the stack [ÿ_ref; y_ref; ẏ_ref; αz βz g / r] of eq. (6)
         shape = self._shape
@@ -449,7 +456,10 @@ class PeriodicDMP:
         mode "adapt", wi ← wi + Γi Pi r e with Pi updated by (8). Other DOFs are untouched.
 
         Args:
-            e: error per DOF (forcing units); must be finite (NaN/inf → ConfigError).
+            e: error per DOF (forcing units).
+
+        Raises:
+            ConfigError: ``e`` of the wrong length or not finite (NaN/inf).
         """
         ev = self._vector("e", e)
         sel = self._adapt_sel
@@ -464,7 +474,15 @@ class PeriodicDMP:
 
     # ================================================================== modes
     def set_mode(self, dof_or_dofs: int | Iterable[int], mode: Mode | str) -> None:
-        """Put one DOF or several in ``mode``: "learn", "adapt" or "repeat" (frozen)."""
+        """Put one DOF or several in ``mode``.
+
+        Args:
+            dof_or_dofs: a DOF index or several.
+            mode: "learn", "adapt" or "repeat" (frozen).
+
+        Raises:
+            ConfigError: an unknown mode or a DOF out of range (then nothing changes).
+        """
         check_choice("mode", mode, MODES)
         if isinstance(dof_or_dofs, (int, np.integer)):
             dofs: Sequence[int] = [int(dof_or_dofs)]
@@ -483,7 +501,15 @@ class PeriodicDMP:
 
     # ================================================================== direct access
     def set_weights(self, weights: ArrayLike, P: ArrayLike | None = None) -> None:
-        """Overwrite w (and optionally P) with arrays of shape (n_dofs, N)."""
+        """Overwrite w (and optionally P).
+
+        Args:
+            weights: w, shape (n_dofs, N), finite.
+            P: the covariances, shape (n_dofs, N), within [p_min, p_max]; ``None`` keeps P.
+
+        Raises:
+            ConfigError: a wrong shape, non-finite weights or P out of its bounds.
+        """
         shape = self._w.shape
         w = np.asarray(weights, dtype=float)
         if w.shape != shape:
@@ -501,7 +527,12 @@ class PeriodicDMP:
         self._w[:] = w
 
     def reset_state(self, y: ArrayLike | None = None, z: ArrayLike | None = None) -> None:
-        """Set y (default: the goal) and z (default: 0); weights and phase are kept."""
+        """Set y and z; weights and phase are kept.
+
+        Args:
+            y: the position per DOF (default: the goal).
+            z: the scaled velocity per DOF (default: 0).
+        """
         self._y[:] = self._goal if y is None else check_vector("y", y, self._n)
         self._z[:] = 0.0 if z is None else check_vector("z", z, self._n)
 
@@ -637,7 +668,11 @@ class PeriodicDMP:
 
     # ================================================================== state and files
     def state(self) -> DMPState:
-        """A snapshot of everything needed to continue exactly (arrays are copies)."""
+        """A snapshot of everything needed to continue exactly.
+
+        Returns:
+            The :class:`DMPState` (arrays are copies).
+        """
         return DMPState(
             params=self.params,
             goal=self._goal.copy(),
@@ -652,7 +687,18 @@ class PeriodicDMP:
 
     @classmethod
     def from_state(cls, state: DMPState, where: str = "DMP state") -> PeriodicDMP:
-        """A DMP that continues exactly from ``state`` (StateFileError if it does not fit)."""
+        """A DMP that continues exactly from ``state``.
+
+        Args:
+            state: a snapshot (:meth:`state` or :func:`~wiping.dmp.state.read_state`).
+            where: the prefix of error messages.
+
+        Returns:
+            The DMP.
+
+        Raises:
+            StateFileError: if the state does not pass :meth:`DMPState.check`.
+        """
         state.check(where)
         try:
             src = phase_source_from_state(state.phase_source)
@@ -674,12 +720,30 @@ class PeriodicDMP:
         return dmp
 
     def save(self, path: str | os.PathLike[str]) -> None:
-        """Write :meth:`state` to ``path`` (``.json`` or ``.npz``, with schema_version)."""
+        """Write :meth:`state` to ``path`` (:func:`~wiping.dmp.state.write_state`).
+
+        Args:
+            path: ``*.json`` for JSON, any other name for ``.npz``.
+
+        Raises:
+            StateFileError: if the state would not be readable (e.g. NaN weights); the
+                file is then not touched.
+        """
         write_state(self.state(), path)
 
     @classmethod
     def load(cls, path: str | os.PathLike[str]) -> PeriodicDMP:
-        """Read a file written by :meth:`save` (StateFileError on version/shape problems)."""
+        """Read a file written by :meth:`save`.
+
+        Args:
+            path: the file.
+
+        Returns:
+            A DMP that continues exactly where the saved one stopped.
+
+        Raises:
+            StateFileError: on any problem with the file (one line naming it).
+        """
         return cls.from_state(read_state(path), f"DMP state file {path}")
 
     def __repr__(self) -> str:

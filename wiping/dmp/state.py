@@ -127,6 +127,7 @@ def _is_number(value: object) -> TypeGuard[int | float]:
 
 
 def _is_int(value: object) -> TypeGuard[int]:
+    """A JSON integer: int, not a bool."""
     return isinstance(value, int) and not isinstance(value, bool)
 
 
@@ -165,6 +166,7 @@ def _entries(
 
 
 def _check_version(version: object, where: str) -> int:
+    """``version`` if it is a readable schema version, else StateFileError."""
     if not _is_int(version):
         raise StateFileError(f"{where}: schema_version must be an integer, got {_show(version)}")
     if version not in READABLE_VERSIONS:
@@ -177,6 +179,7 @@ def _check_version(version: object, where: str) -> int:
 
 
 def _number_list(name: str, value: object) -> list[float]:
+    """A list of JSON numbers as floats, else ConfigError."""
     if not isinstance(value, list | tuple) or not all(_is_number(v) for v in value):
         raise ConfigError(f"{name} is not a list of numbers")
     return [_as_float(v) for v in value]
@@ -237,6 +240,7 @@ def _restore_phase_source(raw: Mapping[Any, Any]) -> dict[str, Any]:
 
 
 def _params(raw: object, version: int, n_dofs: int | None, where: str) -> DMPParams:
+    """The params entry, strictly typed and validated by DMPParams, else StateFileError."""
     if not isinstance(raw, Mapping):
         raise StateFileError(f"{where}: params must be a mapping, got {_show(raw)}")
     data = dict(raw)
