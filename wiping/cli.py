@@ -26,6 +26,15 @@ def _parser() -> argparse.ArgumentParser:
     run.add_argument("--set", dest="sets", action="append", default=[], metavar="KEY=VALUE")
     run.add_argument("--out", type=Path, default=None, help="output directory (default out/<name>)")
     run.add_argument("--rerun", choices=("save", "spawn", "serve"), default=None)
+    run.add_argument(
+        "--rerun-host", default=None, metavar="IP", help="serve: address to bind (127.0.0.1)"
+    )
+    run.add_argument(
+        "--rerun-port", default=None, metavar="PORT", help="serve: gRPC port; spawn: viewer port"
+    )
+    run.add_argument(
+        "--rerun-web-port", default=None, metavar="PORT", help="serve: web viewer port (9090)"
+    )
     run.add_argument("--video", type=Path, default=None, metavar="FILE.mp4")
     run.add_argument(
         "--viewer", action="store_true", help="MuJoCo passive viewer; push with the mouse"
@@ -82,6 +91,9 @@ def cmd_run(args: argparse.Namespace) -> int:
         sets=args.sets,
         out=args.out,
         rerun=args.rerun,
+        rerun_host=args.rerun_host,
+        rerun_port=args.rerun_port,
+        rerun_web_port=args.rerun_web_port,
         video=args.video,
         viewer=args.viewer,
         quiet=args.quiet,

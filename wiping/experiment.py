@@ -9,7 +9,6 @@ from __future__ import annotations
 
 import dataclasses
 import sys
-import time
 from collections.abc import Sequence
 from dataclasses import dataclass, field
 from pathlib import Path
@@ -116,6 +115,9 @@ def run_cli(
     sets: Sequence[str] = (),
     out: Path | None = None,
     rerun: str | None = None,
+    rerun_host: str | None = None,
+    rerun_port: str | None = None,
+    rerun_web_port: str | None = None,
     video: Path | None = None,
     viewer: bool = False,
     quiet: bool = False,
@@ -123,7 +125,7 @@ def run_cli(
 ) -> int:
     """``wiping run``: returns the exit code (0 ok, 1 a run diverged)."""
     from wiping.progress import Progress
-    from wiping.taps import RerunTap, Tap, VideoTap, ViewerTap
+    from wiping.taps import RerunSession, Tap, VideoTap, ViewerTap
 
     scenario = load_scenario(path, sets)
     if viewer:
@@ -133,16 +135,17 @@ def run_cli(
             scenario, coaching=dataclasses.replace(scenario.coaching, pushes=[])
         )
     out = out or Path("out") / scenario.name
+    # checks the --rerun* options (and serve's ports) before anything runs
+    session = RerunSession.open(
+        rerun, out, host=rerun_host, port=rerun_port, web_port=rerun_web_port
+    )
     out.mkdir(parents=True, exist_ok=True)
     result = ScenarioResult(scenario)
-    rerun_seconds = 0.0
-    serve_url: str | None = None
     several = len(scenario.methods) > 1
     for method in scenario.methods:
         taps: list[Tap] = []
-        if rerun is not None:
-            rrd = out / f"{method}.rrd" if rerun == "save" else None
-            taps.append(RerunTap(rerun, method, rrd, serve_url))
+        if session is not None:
+            taps.append(session.tap(method))
         if video is not None:
             vpath = video.with_name(f"{video.stem}_{method}{video.suffix}") if several else video
             taps.append(VideoTap(vpath))
@@ -170,22 +173,14 @@ def run_cli(
         result.runs[method] = run_result
         for tap in taps:
             tap.finish(run_result)
-            if isinstance(tap, RerunTap):
-                rerun_seconds += tap.seconds
-                serve_url = serve_url or tap.url
     write_outputs(result, out, figures=figures)
     if not quiet:
         print(format_table(result))
-        if rerun is not None:
-            print(f"rerun: {rerun_seconds:.2f} s spent recording")
+        if session is not None:
+            print(f"rerun: {session.seconds:.2f} s spent recording")
         print(f"outputs in {out}")
-    if rerun == "serve" and serve_url is not None:
-        print(f"rerun: serving at {serve_url}; press Ctrl-C to stop", file=sys.stderr)
-        try:
-            while True:
-                time.sleep(3600)
-        except KeyboardInterrupt:
-            pass
+    if session is not None:
+        session.wait()  # serve: until Ctrl-C
     for name, r in result.runs.items():
         if r.status != "ok":
             print(f"wiping: run {name!r} diverged: {r.reason}", file=sys.stderr)

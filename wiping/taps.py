@@ -5,22 +5,29 @@ A tap sees the cell after every task tick and must not change it. Three exist:
 contact-force arrow, then the time series and the DMP path per period in batches at the
 end), :class:`VideoTap` (offscreen MP4), and :class:`ViewerTap` (MuJoCo's passive viewer,
 paced to real time; the mouse pushes on the tool are the coaching input).
+:class:`RerunSession` turns the command line's ``--rerun*`` options into one
+:class:`RerunTap` per run (and, for ``--rerun serve``, runs the served viewer).
 """
 
 from __future__ import annotations
 
 import os
+import signal
+import sys
+import threading
 import time
 from pathlib import Path
 from typing import TYPE_CHECKING, Any
 
 import numpy as np
 
-from wiping.errors import WipingError
+from wiping.errors import ConfigError, WipingError
 
 if TYPE_CHECKING:
     from wiping.cell import WipingCell
     from wiping.runner import RunResult
+    from wiping.viz.recorder import RerunParams, RerunRecorder
+    from wiping.viz.server import RerunServer, ServeParams
 
 
 class Tap:
@@ -34,37 +41,36 @@ class Tap:
 
 
 class RerunTap(Tap):
-    """Streams one run to Rerun (``mode`` save | spawn | serve | memory)."""
+    """Records one run to Rerun (:class:`wiping.viz.recorder.RerunRecorder`).
 
-    def __init__(self, mode: str, run_name: str, path: Path | None, serve_url: str | None = None):
-        self.mode, self.run_name, self.path, self.serve_url = mode, run_name, path, serve_url
-        self.recorder: Any = None
-        self._next_t = -1.0
+    On the first tick it opens the recording (geometry, blueprint); on each tick the recorder's
+    display-rate throttle decides whether to take a frame (body poses and the contact-force
+    arrow), and between frames the tick returns after one comparison; ``finish`` sends the six
+    time series and the DMP path of every period, and closes the recording.
+
+    Args:
+        params: Sink and rates (``RerunParams``).
+        run_name: The recording id (the run's name).
+    """
+
+    def __init__(self, params: RerunParams, run_name: str) -> None:
+        self.params, self.run_name = params, run_name
+        self.recorder: RerunRecorder | None = None
         self.seconds = 0.0
         """Wall time spent in this tap (s), to report what recording costs."""
 
     def tick(self, cell: WipingCell, t: float) -> None:
-        if t < self._next_t:  # between display frames: nothing to do
+        if self.recorder is not None and not self.recorder.frame_due(t):
             return
         t0 = time.perf_counter()
         if self.recorder is None:
-            from wiping.viz.rerun_log import RerunRecorder
+            from wiping.viz.recorder import RerunRecorder
 
-            kwargs: dict[str, Any] = {"path": self.path}
-            if self.serve_url is not None:
-                kwargs["serve_url"] = self.serve_url
-            self.recorder = RerunRecorder(
-                cell.model,
-                "wiping",
-                self.mode,
-                recording_id=self.run_name,
-                **kwargs,
-            )
-            self.recorder.log_static()
-        rec = self.recorder
-        self._next_t = t + 1.0 / rec.params.rate_hz - 1e-9
-        rec.record_frame(t, cell.data)
-        rec.record_force_arrow(t, cell.tool_tip_pos(), cell.true_contact_force_world())
+            self.recorder = RerunRecorder(cell.model, self.params, recording_id=self.run_name)
+            self.recorder.frame_due(t)  # the first frame
+        self.recorder.record_frame(
+            t, cell.data, cell.tool_tip_pos(), cell.true_contact_force_world()
+        )
         self.seconds += time.perf_counter() - t0
 
     def finish(self, result: RunResult) -> None:
@@ -72,7 +78,7 @@ class RerunTap(Tap):
             return
         t0 = time.perf_counter()
         s = result.series
-        self.recorder.record_scalar_block(
+        self.recorder.record_series(
             s["t"],
             force_measured=s["force_meas"][:, 2],
             force_reference=s["force_ref"],
@@ -89,9 +95,136 @@ class RerunTap(Tap):
         self.recorder.close()
         self.seconds += time.perf_counter() - t0
 
+
+class RerunSession:
+    """The Rerun side of ``wiping run --rerun MODE``: one :class:`RerunTap` per run.
+
+    ``save`` writes ``OUT/<run>.rrd``; ``spawn`` streams into a native viewer (on ``port``);
+    ``serve`` starts one :class:`~wiping.viz.server.RerunServer` before the first run, says where
+    to look, streams every run into it as its own recording, and after the runs serves until
+    Ctrl-C (or SIGTERM).
+
+    Build it with :meth:`open`, which checks the options and, for ``serve``, the ports, before
+    any run starts.
+    """
+
+    def __init__(self, mode: str, out: Path, serve: ServeParams | None, port: int) -> None:
+        self.mode, self.out, self.serve, self.port = mode, out, serve, port
+        self.server: RerunServer | None = None
+        self.taps: list[RerunTap] = []
+        self.import_seconds = 0.0
+        """Wall time of importing the Rerun SDK (s), counted in :attr:`seconds`."""
+        self._sigterm: Any = None
+
+    @classmethod
+    def open(
+        cls,
+        mode: str | None,
+        out: Path,
+        *,
+        host: str | None = None,
+        port: str | None = None,
+        web_port: str | None = None,
+    ) -> RerunSession | None:
+        """Check the ``--rerun*`` options and, for ``serve``, start the server.
+
+        Args:
+            mode: ``--rerun`` (save, spawn, serve) or None.
+            out: The output folder (``save`` writes ``<run>.rrd`` into it).
+            host: ``--rerun-host`` (serve only).
+            port: ``--rerun-port`` (serve: the gRPC port; spawn: the native viewer's).
+            web_port: ``--rerun-web-port`` (serve only).
+
+        Returns:
+            The session, or None without ``--rerun``.
+
+        Raises:
+            ConfigError: An option that the mode does not take, a bad value, a busy port.
+            WipingError: The server could not start.
+        """
+        if mode != "serve":
+            for option, value in (("--rerun-host", host), ("--rerun-web-port", web_port)):
+                if value is not None:
+                    raise ConfigError(f"{option} needs --rerun serve")
+        if mode not in ("serve", "spawn") and port is not None:
+            raise ConfigError("--rerun-port needs --rerun serve or --rerun spawn")
+        if mode is None:
+            return None
+        from wiping.viz.server import ServeParams, parse_port
+
+        serve = ServeParams.parse(host, port, web_port) if mode == "serve" else None
+        spawn_port = parse_port("--rerun-port", port) if port is not None else 9876
+        session = cls(mode, out, serve, spawn_port)
+        t0 = time.perf_counter()
+        import wiping.viz.recorder  # noqa: F401 - importing the SDK is part of the cost
+
+        session.import_seconds = time.perf_counter() - t0
+        if serve is not None:
+            session._start_server(serve)
+        return session
+
+    def _start_server(self, serve: ServeParams) -> None:
+        from wiping.viz.server import RerunServer
+
+        self.server = RerunServer(serve)
+        self.server.start()
+        if threading.current_thread() is threading.main_thread():
+            self._sigterm = signal.signal(signal.SIGTERM, _sigterm_as_interrupt)
+        print(f"rerun: web viewer at {serve.web_url}", file=sys.stderr)
+        print(f"rerun: native viewer: {serve.connect_command}", file=sys.stderr)
+
+    def tap(self, run_name: str) -> RerunTap:
+        """The tap that records run ``run_name`` (recording id ``run_name``)."""
+        from wiping.viz.recorder import RerunParams
+
+        if self.mode == "save":
+            params = RerunParams(mode="save", path=self.out / f"{run_name}.rrd")
+        elif self.mode == "spawn":
+            params = RerunParams(mode="spawn", port=self.port)
+        else:
+            assert self.serve is not None
+            params = RerunParams(mode="serve", url=self.serve.url)
+        tap = RerunTap(params, run_name)
+        self.taps.append(tap)
+        return tap
+
     @property
-    def url(self) -> str | None:
-        return None if self.recorder is None else self.recorder.url
+    def seconds(self) -> float:
+        """Wall time spent recording (s): importing the SDK and every run's tap."""
+        return self.import_seconds + sum(tap.seconds for tap in self.taps)
+
+    def wait(self) -> None:
+        """``serve``: keep serving until Ctrl-C, SIGTERM or the server's end, then stop it.
+        Other modes return at once."""
+        if self.server is None or self.serve is None:
+            return
+        names = ", ".join(tap.run_name for tap in self.taps)
+        print(
+            f"rerun: serving {len(self.taps)} recording(s) ({names}) at {self.serve.web_url}; "
+            "press Ctrl-C to stop",
+            file=sys.stderr,
+        )
+        try:
+            while self.server.running():
+                time.sleep(0.2)
+            print("rerun: the server stopped", file=sys.stderr)
+        except KeyboardInterrupt:
+            pass
+        finally:
+            self.close()
+
+    def close(self) -> None:
+        """Stop the server, if any (idempotent)."""
+        if self.server is not None:
+            self.server.stop()
+            self.server = None
+        if self._sigterm is not None:
+            signal.signal(signal.SIGTERM, self._sigterm)
+            self._sigterm = None
+
+
+def _sigterm_as_interrupt(signum: int, frame: object) -> None:
+    raise KeyboardInterrupt
 
 
 class VideoTap(Tap):

@@ -1,6 +1,12 @@
-"""Visualisation: Rerun recordings (:mod:`wiping.viz.rerun_log`) and offscreen MP4 video
-(:mod:`wiping.viz.video`).
+"""Visualisation: Rerun recordings and offscreen MP4 video.
 
-Both are imported lazily by the runner; importing :mod:`wiping.viz` itself pulls in neither
+- :mod:`wiping.viz.geometry`: a MuJoCo model's geoms as Rerun archetypes and entity paths;
+- :mod:`wiping.viz.recorder`: :class:`~wiping.viz.recorder.RerunRecorder`, one run as one
+  recording (``.rrd`` file, native viewer, or a running server);
+- :mod:`wiping.viz.server`: the served gRPC proxy and web viewer of ``--rerun serve``;
+- :mod:`wiping.viz.video`: offscreen MP4;
+- :mod:`wiping.viz.bench`: what recording costs a 1 kHz loop.
+
+They are imported lazily by the taps; importing :mod:`wiping.viz` itself pulls in neither
 ``rerun`` nor the video encoder.
 """

@@ -1,0 +1,420 @@
+"""Rerun recording of a MuJoCo run: geometry, body poses, contact force, DMP paths, plots.
+
+One :class:`RerunRecorder` writes one recording (its own :class:`rerun.RecordingStream`; the
+global stream is never used, so recorders in one process never mix). Entity paths::
+
+    world                         ViewCoordinates RIGHT_HAND_Z_UP (static)
+    world/bodies/<body>           Transform3D of the body in the world: static for bodies welded
+                                  to the world, one row per display frame for moving bodies
+    world/bodies/<body>/<geom>    static Transform3D of the geom in its body and its shape
+                                  (see :mod:`wiping.viz.geometry`)
+    world/contact_force           Arrows3D: the contact force at the tool tip, per display frame
+    world/dmp_path/<name>         LineStrips3D: a DMP target path (the tap logs one per period,
+                                  ``period_<k>``, at the period's last time)
+    plots/force/measured          Scalars (series ``force_measured``)
+    plots/force/reference         Scalars (``force_reference``)
+    plots/force/true              Scalars (``force_true``)
+    plots/error                   Scalars (``error``: the adaptation law's error signal)
+    plots/tool_height             Scalars (``tool_height``)
+    plots/tutor_force             Scalars (``tutor_force``)
+
+Time is the duration timeline ``sim_time`` (simulated seconds); log time is not recorded, so the
+same run gives the same ``.rrd``. The blueprint puts the 3-D view of ``world`` beside a column of
+four plots (force, error, tool height, tutor force).
+
+Cost model. ``rr.log`` costs about 90 µs a call, far too much for a loop at 250 Hz or 1 kHz, so:
+
+1. The recorder alone decides the display rate: :meth:`RerunRecorder.frame_due` is true for the
+   first call at least ``1/rate_hz`` after the previous frame (at most ``rate_hz`` frames a
+   second; with 250 Hz task ticks and the default 30 Hz that is every 9th tick, 27.8 Hz).
+   Between frames the caller pays one comparison and skips gathering the frame's data.
+2. :meth:`RerunRecorder.record_frame` copies the moving bodies' poses and the force arrow into
+   preallocated NumPy buffers; full buffers (``buffer_frames``) go out as columns with
+   ``send_columns``, one call per entity, not per frame.
+3. Time series are sent whole, once, by :meth:`RerunRecorder.record_series` (one
+   ``send_columns`` per series), and DMP paths with one ``rr.log`` each.
+
+What remains is a fixed set-up cost (geometry conversion, opening the sink: a few tenths of a
+second) plus about 1 ms per simulated second for a 12-body scene at 30 Hz. ``python -m
+wiping.viz.bench`` measures it against stand-in loops; ``wiping run ... --rerun save`` prints
+the time it spent recording.
+"""
+
+from __future__ import annotations
+
+import os
+import sys
+import uuid
+from collections.abc import Sequence
+from dataclasses import dataclass
+from pathlib import Path
+
+import mujoco
+import numpy as np
+import rerun as rr
+import rerun.blueprint as rrb
+
+from wiping._validation import check_choice, check_int, check_positive
+from wiping.errors import ConfigError, WipingError
+from wiping.viz.geometry import (
+    WORLD,
+    GeomEntity,
+    body_path,
+    entity_name,
+    model_geometry,
+    posed_bodies,
+    wxyz_to_xyzw,
+)
+
+TIMELINE = "sim_time"
+CONTACT_FORCE = "world/contact_force"
+DMP_PATH = "world/dmp_path"
+PLOT_FORCE = "plots/force"
+FORCE_MEASURED = "plots/force/measured"
+FORCE_REFERENCE = "plots/force/reference"
+FORCE_TRUE = "plots/force/true"
+ERROR = "plots/error"
+TOOL_HEIGHT = "plots/tool_height"
+TUTOR_FORCE = "plots/tutor_force"
+
+#: Series name (keyword of :meth:`RerunRecorder.record_series`) -> entity path.
+SERIES: dict[str, str] = {
+    "force_measured": FORCE_MEASURED,
+    "force_reference": FORCE_REFERENCE,
+    "force_true": FORCE_TRUE,
+    "error": ERROR,
+    "tool_height": TOOL_HEIGHT,
+    "tutor_force": TUTOR_FORCE,
+}
+
+# Legend name and colour of each series.
+_SERIES_STYLE: dict[str, tuple[str, tuple[int, int, int]]] = {
+    FORCE_MEASURED: ("measured", (31, 119, 180)),
+    FORCE_REFERENCE: ("reference", (214, 39, 40)),
+    FORCE_TRUE: ("true", (44, 160, 44)),
+    ERROR: ("error signal", (148, 103, 189)),
+    TOOL_HEIGHT: ("tool height", (255, 127, 14)),
+    TUTOR_FORCE: ("tutor force", (140, 86, 75)),
+}
+
+#: Where a recording goes: an ``.rrd`` file, a native viewer started for it, or a running server.
+MODES = ("save", "spawn", "serve")
+
+_URL_SCHEMES = ("rerun://", "rerun+http://", "rerun+https://")
+
+
+@dataclass(frozen=True)
+class RerunParams:
+    """Options of :class:`RerunRecorder`, validated on construction.
+
+    Attributes:
+        mode: ``save`` (write ``path``), ``spawn`` (start a native viewer on ``port``; needs a
+            display) or ``serve`` (stream to the running server at ``url``, e.g.
+            :attr:`wiping.viz.server.RerunServer.url`).
+        path: ``save``: the ``.rrd`` file to write (its folder is created).
+        url: ``serve``: the server's ``rerun+http://HOST:PORT/proxy`` address.
+        port: ``spawn``: the port the native viewer listens on.
+        rate_hz: Display rate of body poses and the force arrow [Hz] (an upper bound; see the
+            module's cost model).
+        force_scale: Length of the force arrow per newton [m/N].
+        groups: MuJoCo geom groups to draw (3, collision-only by convention, is left out).
+        buffer_frames: Display frames buffered before they are sent.
+
+    Raises:
+        ConfigError: A value is out of range, ``save`` has no ``.rrd`` path or ``serve`` no
+            server address.
+    """
+
+    mode: str = "save"
+    path: str | os.PathLike[str] | None = None
+    url: str | None = None
+    port: int = 9876
+    rate_hz: float = 30.0
+    force_scale: float = 0.01
+    groups: tuple[int, ...] = (0, 1, 2)
+    buffer_frames: int = 256
+
+    def __post_init__(self) -> None:
+        check_choice("mode", self.mode, MODES)
+        if self.mode == "save" and (self.path is None or not os.fspath(self.path).endswith(".rrd")):
+            raise ConfigError(f"path must be a file name ending in .rrd, got {self.path!r}")
+        if self.mode == "serve" and not (self.url or "").startswith(_URL_SCHEMES):
+            raise ConfigError(
+                f"url must be a running server's rerun+http://HOST:PORT/proxy address, "
+                f"got {self.url!r}"
+            )
+        check_int("port", self.port, 1, 65535)
+        check_positive("rate_hz", self.rate_hz)
+        check_positive("force_scale", self.force_scale)
+        check_int("buffer_frames", self.buffer_frames, 1)
+
+
+def blueprint() -> rrb.Blueprint:
+    """The layout a recording opens with.
+
+    Returns:
+        The 3-D view of ``world`` (3/5 of the width) beside a column of plots: force (measured,
+        reference, true), error signal, tool height, tutor force.
+    """
+    return rrb.Blueprint(
+        rrb.Horizontal(
+            rrb.Spatial3DView(origin=WORLD, name="Scene"),
+            rrb.Vertical(
+                rrb.TimeSeriesView(origin=PLOT_FORCE, name="Force [N]"),
+                rrb.TimeSeriesView(origin=ERROR, name="Error signal"),
+                rrb.TimeSeriesView(origin=TOOL_HEIGHT, name="Tool height [m]"),
+                rrb.TimeSeriesView(origin=TUTOR_FORCE, name="Tutor force [N]"),
+            ),
+            column_shares=[3, 2],
+        ),
+    )
+
+
+def _has_display() -> bool:
+    return bool(os.environ.get("DISPLAY") or os.environ.get("WAYLAND_DISPLAY"))
+
+
+class RerunRecorder:
+    """Records one MuJoCo run to Rerun.
+
+    Construction opens the sink and logs everything static (geometry, the poses of the bodies
+    welded to the world, series styles, the blueprint); then, per task tick::
+
+        if rec.frame_due(t):                       # the display-rate throttle
+            rec.record_frame(t, data, tip, force)  # poses + force arrow, buffered
+        ...
+        rec.record_series(t_all, force_measured=f, error=e, ...)  # whole arrays, once
+        rec.record_path("period_3", points, t=t_end)
+        rec.close()
+
+    Args:
+        model: The model; it fixes which bodies get poses (the moving ones with drawn geometry)
+            and must be the model of every ``data`` passed to :meth:`record_frame`.
+        params: Sink and rates.
+        application_id: Rerun application id (recordings of one application share a blueprint).
+        recording_id: Rerun recording id (default: a fresh UUID). The CLI uses the run's name, so
+            a server holding several runs lists them by name.
+
+    Raises:
+        WipingError: ``spawn`` without a display.
+    """
+
+    def __init__(
+        self,
+        model: mujoco.MjModel,
+        params: RerunParams,
+        *,
+        application_id: str = "wiping",
+        recording_id: str | None = None,
+    ) -> None:
+        self.model = model
+        self.params = params
+        self._closed = False
+        p = params
+        if p.mode == "spawn" and sys.platform.startswith("linux") and not _has_display():
+            raise WipingError(
+                "rerun mode 'spawn' needs a display (no DISPLAY/WAYLAND_DISPLAY); "
+                "use mode 'save' or 'serve'"
+            )
+        geoms = model_geometry(model, p.groups)
+        self._bodies = posed_bodies(model, geoms)
+        self._body_paths = [body_path(model, int(b)) for b in self._bodies]
+        nb, nf = len(self._bodies), p.buffer_frames
+        self._period = 1.0 / p.rate_hz
+        self.next_frame_t = -np.inf
+        """Earliest time of the next display frame (read by :meth:`frame_due`)."""
+        self._t = np.zeros(nf)
+        self._pos = np.zeros((nf, nb, 3))
+        self._quat = np.zeros((nf, nb, 4))
+        self._arrow_o = np.zeros((nf, 3))
+        self._arrow_v = np.zeros((nf, 3))
+        self._n = 0
+        self.rec = rr.RecordingStream(
+            application_id, recording_id=recording_id or str(uuid.uuid4())
+        )
+        self.rec.set_log_time_enabled(False)
+        if p.mode == "save":
+            assert p.path is not None
+            path = Path(p.path)
+            path.parent.mkdir(parents=True, exist_ok=True)
+            self.rec.save(path)
+        elif p.mode == "spawn":
+            self.rec.spawn(port=p.port)
+        else:
+            assert p.url is not None
+            self.rec.connect_grpc(p.url)
+        self._log_static(geoms)
+
+    def _log_static(self, geoms: list[GeomEntity]) -> None:
+        rec, model = self.rec, self.model
+        rec.log(WORLD, rr.ViewCoordinates.RIGHT_HAND_Z_UP, static=True)
+        data = mujoco.MjData(model)
+        mujoco.mj_kinematics(model, data)
+        moving = set(self._bodies.tolist())
+        for b in sorted({ge.body for ge in geoms} - moving):
+            rec.log(
+                body_path(model, b),
+                rr.Transform3D(
+                    translation=np.array(data.xpos[b]),
+                    quaternion=rr.Quaternion(xyzw=wxyz_to_xyzw(data.xquat[b])),
+                ),
+                static=True,
+            )
+        for ge in geoms:
+            rec.log(ge.path, ge.transform, static=True)
+            rec.log(ge.path, ge.shape, static=True)
+        for path, (name, color) in _SERIES_STYLE.items():
+            rec.log(path, rr.SeriesLines(names=[name], colors=[color]), static=True)
+        rec.log(
+            CONTACT_FORCE,
+            rr.Arrows3D.from_fields(colors=[(230, 30, 30)], radii=[0.004]),
+            static=True,
+        )
+        rec.send_blueprint(blueprint())
+
+    # -- per tick --------------------------------------------------------------------------------
+
+    def frame_due(self, t: float) -> bool:
+        """Whether time ``t`` starts a new display frame; if so, the next one is due ``1/rate_hz``
+        later.
+
+        Args:
+            t: Simulated time [s], non-decreasing from call to call.
+
+        Returns:
+            True for the first call and then for the first call at least ``1/rate_hz`` after the
+            previous frame (minus 1 ns, against rounding).
+        """
+        if t < self.next_frame_t:
+            return False
+        self.next_frame_t = t + self._period - 1e-9
+        return True
+
+    def record_frame(
+        self,
+        t: float,
+        data: mujoco.MjData,
+        force_origin: Sequence[float] | np.ndarray,
+        force: Sequence[float] | np.ndarray,
+    ) -> None:
+        """Buffer one display frame: the moving bodies' world poses and the force arrow.
+
+        Call it when :meth:`frame_due` said so; it does not check the rate itself.
+
+        Args:
+            t: Simulated time [s].
+            data: The simulation state (``xpos``, ``xquat`` are read).
+            force_origin: Where the arrow starts (the tool tip), world [m].
+            force: The contact force, world [N]; drawn ``force_scale`` m per newton.
+        """
+        i = self._n
+        self._t[i] = t
+        np.take(data.xpos, self._bodies, axis=0, out=self._pos[i])
+        np.take(data.xquat, self._bodies, axis=0, out=self._quat[i])
+        self._arrow_o[i] = force_origin
+        np.multiply(force, self.params.force_scale, out=self._arrow_v[i])
+        self._n = i + 1
+        if self._n == self.params.buffer_frames:
+            self._send_frames()
+
+    def _send_frames(self) -> None:
+        n = self._n
+        if n == 0:
+            return
+        times = [rr.TimeColumn(TIMELINE, duration=self._t[:n].copy())]
+        quat = self._quat[:n][..., [1, 2, 3, 0]]
+        for j, path in enumerate(self._body_paths):
+            self.rec.send_columns(
+                path,
+                indexes=times,
+                columns=rr.Transform3D.columns(
+                    translation=self._pos[:n, j].copy(), quaternion=quat[:, j].copy()
+                ),
+            )
+        self.rec.send_columns(
+            CONTACT_FORCE,
+            indexes=[rr.TimeColumn(TIMELINE, duration=self._t[:n].copy())],
+            columns=rr.Arrows3D.columns(
+                origins=self._arrow_o[:n].copy(), vectors=self._arrow_v[:n].copy()
+            ),
+        )
+        self._n = 0
+
+    # -- whole series and paths ------------------------------------------------------------------
+
+    def record_series(self, t: Sequence[float] | np.ndarray, **series: np.ndarray) -> None:
+        """Send whole time series, one ``send_columns`` each.
+
+        Args:
+            t: Sample times [s], shape (n,).
+            **series: Per series name (a key of :data:`SERIES`), its (n,) values.
+
+        Raises:
+            ConfigError: An unknown series name, or values whose length differs from ``t``'s.
+        """
+        tt = np.array(t, dtype=float).reshape(-1)
+        checked: dict[str, np.ndarray] = {}
+        for key, col in series.items():
+            if key not in SERIES:
+                raise ConfigError(f"series must be one of {', '.join(SERIES)}, got {key!r}")
+            arr = np.array(col, dtype=float).reshape(-1)
+            if arr.shape != tt.shape:
+                raise ConfigError(f"{key} must have {tt.size} values like t, got {arr.size}")
+            checked[key] = arr
+        if tt.size == 0:
+            return
+        for key, arr in checked.items():
+            self.rec.send_columns(
+                SERIES[key],
+                indexes=[rr.TimeColumn(TIMELINE, duration=tt)],
+                columns=rr.Scalars.columns(scalars=np.ascontiguousarray(arr)),
+            )
+
+    def record_path(
+        self,
+        name: str,
+        points: Sequence[Sequence[float]] | np.ndarray,
+        t: float,
+        color: tuple[int, int, int] = (0, 160, 255),
+    ) -> None:
+        """Log a DMP target path as a line strip at ``world/dmp_path/<name>``.
+
+        Args:
+            name: The path's name (sanitised by :func:`~wiping.viz.geometry.entity_name`).
+            points: (N, 3) world positions [m], N >= 2, finite.
+            t: Simulated time [s] the path is shown from.
+            color: RGB of the line.
+
+        Raises:
+            ConfigError: ``points`` is not a finite (N >= 2, 3) array.
+        """
+        arr = np.asarray(points, dtype=float)
+        if arr.ndim != 2 or arr.shape[1] != 3 or not np.all(np.isfinite(arr)):
+            raise ConfigError(f"points must be a finite (N, 3) array, got shape {arr.shape}")
+        if arr.shape[0] < 2:
+            raise ConfigError(f"points must have at least 2 rows, got {arr.shape[0]}")
+        self.rec.set_time(TIMELINE, duration=t)
+        self.rec.log(
+            f"{DMP_PATH}/{entity_name(name, 'path')}",
+            rr.LineStrips3D([arr], colors=[color], radii=[0.002]),
+        )
+
+    def close(self) -> None:
+        """Send what is buffered, wait until the sink has it, and end the recording.
+
+        Afterwards a ``save`` file is complete, and a server (``serve``) or viewer (``spawn``)
+        holds the whole recording. Idempotent.
+
+        Raises:
+            WipingError: The data could not be delivered (e.g. the server went away).
+        """
+        if self._closed:
+            return
+        self._closed = True
+        self._send_frames()
+        try:
+            self.rec.flush(timeout_sec=10.0)
+        except RuntimeError as exc:
+            where = self.params.url if self.params.mode == "serve" else self.params.mode
+            raise WipingError(f"rerun: could not deliver the recording to {where} ({exc})") from exc
+        self.rec.disconnect()
