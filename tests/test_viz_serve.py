@@ -337,24 +337,12 @@ def test_web_viewer_renders_a_served_run_in_chromium(served_flat: Served) -> Non
             page.goto(web_url)
             blank = page.screenshot()
             deadline = time.monotonic() + 300
-            state = ""
-            while time.monotonic() < deadline:
-                state = _viewer_state(page)
-                if "recording_id=velocity_resolved" in state and "plots/force" in state:
-                    break
-                time.sleep(2)
+            state, paths = _wait_for_recording(page, Path(profile) / "held.rrd", deadline)
             assert "recording_id=velocity_resolved" in state, "the recording never arrived"
             # the blueprint's views, by their entities
             for origin in ("plots/force", "plots/error", "plots/tool_height", "plots/tutor_force"):
                 assert origin in state, origin
-            # the recording as the viewer holds it: the run's entities
-            held = Path(profile) / "held.rrd"
-            held.write_bytes(
-                bytes(page.evaluate("() => Array.from(window._handle.save_recording())"))
-            )
-            paths = {c.entity_path for c in _reader(held).stream().to_chunks()}
-            for p in ("/plots/force/measured", "/world/bodies/link7", "/world/contact_force"):
-                assert p in paths, p
+            assert set(EXPECTED) <= paths, sorted(set(EXPECTED) - paths)
             shot = _wait_for_scene(page, deadline)
             assert shot is not None, "the 3-D view stayed blank"
             assert shot != blank
@@ -362,6 +350,27 @@ def test_web_viewer_renders_a_served_run_in_chromium(served_flat: Served) -> Non
             context.close()
     print(f"browser test: {time.monotonic() - t_start:.0f} s", file=sys.stderr)
     assert served_flat.stop() == 0
+
+
+EXPECTED = ("/plots/force/measured", "/plots/tutor_force", "/world/bodies/link7",
+            "/world/contact_force", "/world/dmp_path/period_1")  # fmt: skip
+
+
+def _wait_for_recording(page: object, held: Path, deadline: float) -> tuple[str, set[str]]:
+    """Poll until the viewer holds the run: its state names the recording and the views, and
+    its own save of the recording (its JS handle) has every entity of :data:`EXPECTED` (the
+    data stream in for a while). Returns the last state and entity paths seen."""
+    state, paths = "", set[str]()
+    while time.monotonic() < deadline:
+        state = _viewer_state(page)
+        if "recording_id=velocity_resolved" in state:
+            raw = page.evaluate("() => Array.from(window._handle.save_recording())")  # type: ignore[attr-defined]
+            held.write_bytes(bytes(raw))
+            paths = {c.entity_path for c in _reader(held).stream().to_chunks()}
+            if set(EXPECTED) <= paths:
+                break
+        time.sleep(2)
+    return state, paths
 
 
 def _scene_pixels(png: bytes) -> tuple[int, int]:
