@@ -108,6 +108,19 @@ def test_cli_rejects_misplaced_or_bad_rerun_options(
     assert not out.exists()
 
 
+def test_spawn_without_display_fails_before_the_run(
+    tmp_path: Path, monkeypatch: pytest.MonkeyPatch, capsys: pytest.CaptureFixture[str]
+) -> None:
+    if not sys.platform.startswith("linux"):
+        pytest.skip("display detection is Linux-only")
+    monkeypatch.delenv("DISPLAY", raising=False)
+    monkeypatch.delenv("WAYLAND_DISPLAY", raising=False)
+    out = tmp_path / "out"
+    assert cli.main(["run", "flat_acquire", "--quiet", "--out", str(out), "--rerun", "spawn"]) == 2
+    assert _one_error_line(capsys).startswith("wiping: error: rerun mode 'spawn' needs a display")
+    assert not out.exists()
+
+
 @pytest.mark.parametrize("busy", ["--rerun-port", "--rerun-web-port"])
 def test_a_busy_port_is_one_line_before_the_run(
     busy: str, tmp_path: Path, capsys: pytest.CaptureFixture[str]

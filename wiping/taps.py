@@ -140,7 +140,7 @@ class RerunSession:
 
         Raises:
             ConfigError: An option that the mode does not take, a bad value, a busy port.
-            WipingError: The server could not start.
+            WipingError: ``spawn`` without a display, or the server could not start.
         """
         if mode != "serve":
             for option, value in (("--rerun-host", host), ("--rerun-web-port", web_port)):
@@ -156,9 +156,11 @@ class RerunSession:
         spawn_port = parse_port("--rerun-port", port) if port is not None else 9876
         session = cls(mode, out, serve, spawn_port)
         t0 = time.perf_counter()
-        import wiping.viz.recorder  # noqa: F401 - importing the SDK is part of the cost
+        from wiping.viz.recorder import check_can_spawn  # importing the SDK: part of the cost
 
         session.import_seconds = time.perf_counter() - t0
+        if mode == "spawn":
+            check_can_spawn()  # before the run, not at its first tick
         if serve is not None:
             session._start_server(serve)
         return session

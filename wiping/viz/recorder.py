@@ -170,8 +170,18 @@ def blueprint() -> rrb.Blueprint:
     )
 
 
-def _has_display() -> bool:
-    return bool(os.environ.get("DISPLAY") or os.environ.get("WAYLAND_DISPLAY"))
+def check_can_spawn() -> None:
+    """Check that ``spawn`` can open a native viewer window.
+
+    Raises:
+        WipingError: On Linux without a display (neither DISPLAY nor WAYLAND_DISPLAY is set).
+    """
+    has_display = bool(os.environ.get("DISPLAY") or os.environ.get("WAYLAND_DISPLAY"))
+    if sys.platform.startswith("linux") and not has_display:
+        raise WipingError(
+            "rerun mode 'spawn' needs a display (no DISPLAY/WAYLAND_DISPLAY); "
+            "use mode 'save' or 'serve'"
+        )
 
 
 class RerunRecorder:
@@ -211,11 +221,8 @@ class RerunRecorder:
         self.params = params
         self._closed = False
         p = params
-        if p.mode == "spawn" and sys.platform.startswith("linux") and not _has_display():
-            raise WipingError(
-                "rerun mode 'spawn' needs a display (no DISPLAY/WAYLAND_DISPLAY); "
-                "use mode 'save' or 'serve'"
-            )
+        if p.mode == "spawn":
+            check_can_spawn()
         geoms = model_geometry(model, p.groups)
         self._bodies = posed_bodies(model, geoms)
         self._body_paths = [body_path(model, int(b)) for b in self._bodies]
