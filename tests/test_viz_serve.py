@@ -373,13 +373,21 @@ def _wait_for_recording(page: object, held: Path, deadline: float) -> tuple[str,
     """Poll until the viewer holds the run: its state names the recording and the views, and
     its own save of the recording (its JS handle) has every entity of :data:`EXPECTED` (the
     data stream in for a while). Returns the last state and entity paths seen."""
+    from playwright.sync_api import Error as PlaywrightError
+
     state, paths = "", set[str]()
     while time.monotonic() < deadline:
         state = _viewer_state(page)
         if "recording_id=velocity_resolved" in state:
-            raw = page.evaluate("() => Array.from(window._handle.save_recording())")  # type: ignore[attr-defined]
+            try:
+                raw = page.evaluate("() => Array.from(window._handle.save_recording())")  # type: ignore[attr-defined]
+            except PlaywrightError:  # no active recording yet
+                raw = []
             held.write_bytes(bytes(raw))
-            paths = {c.entity_path for c in _reader(held).stream().to_chunks()}
+            try:
+                paths = {c.entity_path for c in _reader(held).stream().to_chunks()}
+            except ValueError:  # the viewer knows of the recording but holds no data yet
+                paths = set()
             if set(EXPECTED) <= paths:
                 break
         time.sleep(2)

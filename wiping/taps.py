@@ -106,6 +106,12 @@ class RerunSession:
 
     Build it with :meth:`open`, which checks the options and, for ``serve``, the ports, before
     any run starts.
+
+    Args:
+        mode: ``save``, ``spawn`` or ``serve``.
+        out: The output folder.
+        serve: ``serve``: the server's address and ports.
+        port: ``spawn``: the native viewer's port.
     """
 
     def __init__(self, mode: str, out: Path, serve: ServeParams | None, port: int) -> None:
