@@ -6,6 +6,7 @@ Everything listens on 127.0.0.1 only, on ports the OS says are free.
 
 from __future__ import annotations
 
+import ipaddress
 import os
 import queue
 import signal
@@ -219,6 +220,24 @@ def served_flat(tmp_path: Path, env: dict[str, str]) -> Iterator[Served]:
     served.stop()
 
 
+def _listening(port: int) -> set[str]:
+    """The addresses a TCP port listens on, from /proc/net/tcp and tcp6 (Linux)."""
+    found = set()
+    for table in ("/proc/net/tcp", "/proc/net/tcp6"):
+        if not Path(table).exists():
+            continue
+        for row in Path(table).read_text().splitlines()[1:]:
+            local, state = row.split()[1], row.split()[3]
+            addr, hexport = local.split(":")
+            if state != "0A" or int(hexport, 16) != port:  # 0A: LISTEN
+                continue
+            raw = bytes.fromhex(addr)
+            # the kernel prints each 32-bit word in host (little-endian) order
+            words = b"".join(raw[i : i + 4][::-1] for i in range(0, len(raw), 4))
+            found.add(str(ipaddress.ip_address(words)))
+    return found
+
+
 def _reader(path: Path) -> RrdReader:
     with warnings.catch_warnings():
         warnings.simplefilter("ignore")  # a downloaded live stream has no footer
@@ -266,6 +285,8 @@ def test_every_run_of_a_multi_run_scenario_is_served(tmp_path: Path, env: dict[s
         assert native == (
             f"rerun: native viewer: rerun --connect rerun+http://127.0.0.1:{served.grpc}/proxy"
         )
+        if Path("/proc/net/tcp").exists():  # Linux: what the two ports listen on
+            assert _listening(served.grpc) == _listening(served.web) == {"127.0.0.1"}
         serving = served.wait_for("rerun: serving ", 600)
         assert "3 recording(s) (velocity_resolved, direct, diff)" in serving
         url = f"rerun+http://127.0.0.1:{served.grpc}/proxy"
@@ -277,7 +298,15 @@ def test_every_run_of_a_multi_run_scenario_is_served(tmp_path: Path, env: dict[s
             assert sorted(entries) == ["diff", "direct", "velocity_resolved"]
             for entry in entries.values():
                 assert entry.application_id == "wiping"
-                paths = {c.entity_path for c in reader.stream(store=entry).to_chunks()}
+                chunks = list(reader.stream(store=entry).to_chunks())
+                paths = {c.entity_path for c in chunks}
+                names = [
+                    c.to_record_batch().column("RecordingInfo:name").to_pylist()
+                    for c in chunks
+                    if c.entity_path == "/__properties"
+                    and "RecordingInfo:name" in c.to_record_batch().schema.names
+                ]
+                assert names == [[[entry.recording_id]]], names  # listed by the run's name
                 for p in ("/world/bodies/link7", "/world/contact_force", "/plots/force/measured",
                           "/plots/tutor_force", "/world/dmp_path/period_1"):  # fmt: skip
                     assert p in paths, (entry.recording_id, p)

@@ -202,8 +202,9 @@ class RerunRecorder:
             and must be the model of every ``data`` passed to :meth:`record_frame`.
         params: Sink and rates.
         application_id: Rerun application id (recordings of one application share a blueprint).
-        recording_id: Rerun recording id (default: a fresh UUID). The CLI uses the run's name, so
-            a server holding several runs lists them by name.
+        recording_id: Rerun recording id (default: a fresh UUID). The CLI uses the run's name;
+            a streamed recording (``spawn``, ``serve``) also gets it as its name, which the viewer
+            lists it by (a saved one is known by its file name).
 
     Raises:
         WipingError: ``spawn`` without a display.
@@ -250,6 +251,9 @@ class RerunRecorder:
         else:
             assert p.url is not None
             self.rec.connect_grpc(p.url)
+        if p.mode != "save" and recording_id is not None:
+            # a streamed recording has no file name: the viewer lists it by this name
+            self.rec.send_recording_name(recording_id)
         self._log_static(geoms)
 
     def _log_static(self, geoms: list[GeomEntity]) -> None:
