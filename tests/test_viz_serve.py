@@ -189,10 +189,10 @@ class Served:
                 return line
         raise AssertionError(f"no line starting {prefix!r}; stderr so far: {self.seen}")
 
-    def stop(self) -> int:
-        """Ctrl-C, as a person would; the exit code."""
+    def stop(self, sig: int = signal.SIGINT) -> int:
+        """Ctrl-C (by default), as a person would; the exit code."""
         if self.proc.poll() is None:
-            self.proc.send_signal(signal.SIGINT)
+            self.proc.send_signal(sig)
         try:
             return self.proc.wait(timeout=30)
         finally:
@@ -391,7 +391,7 @@ def test_web_viewer_renders_a_served_run_in_chromium(served_flat: Served) -> Non
         finally:
             context.close()
     print(f"browser test: {time.monotonic() - t_start:.0f} s", file=sys.stderr)
-    assert served_flat.stop() == 0
+    assert served_flat.stop(signal.SIGTERM) == 0  # a service manager's stop: a clean exit too
 
 
 EXPECTED = ("/plots/force/measured", "/plots/tutor_force", "/world/bodies/link7",
