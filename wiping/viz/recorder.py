@@ -34,10 +34,12 @@ Cost model. ``rr.log`` costs about 90 µs a call, far too much for a loop at 250
 3. Time series are sent whole, once, by :meth:`RerunRecorder.record_series` (one
    ``send_columns`` per series), and DMP paths with one ``rr.log`` each.
 
-What remains is a fixed set-up cost (geometry conversion, opening the sink: a few tenths of a
-second) plus about 1 ms per simulated second for a 12-body scene at 30 Hz. ``python -m
-wiping.viz.bench`` measures it against stand-in loops; ``wiping run ... --rerun save`` prints
-the time it spent recording.
+Measured on the iiwa cell (``flat_acquire``, 46 s simulated, 250 Hz ticks): importing the SDK
+takes about 0.3 s, constructing the recorder (geometry, sink, static data) about 0.015 s, and
+recording about 1.4 ms per simulated second (display frames about 0.9 ms, the series and paths
+at the end about 0.5 ms). ``python -m wiping.viz.bench`` measures the recorder against stand-in
+1 kHz loops; ``wiping run ... --rerun save`` prints the time it spent recording, SDK import
+included.
 """
 
 from __future__ import annotations
