@@ -1,34 +1,43 @@
 # Two entry points on a fresh machine:  `make demo`  and  `make test`.
-# `make test` installs the optional extra `robots` (example-robot-data, the Panda's URDF) so that
-# CI tests the Panda too.
+# `make demo` installs the package alone; `make test` adds the extras the tests need: `dev` (test
+# and lint tools) and `robots` (example-robot-data, the Panda's URDF, about 440 MB) so that CI tests
+# the Panda too.
 PYTHON ?= python3
 VENV   ?= .venv
 BIN    := $(VENV)/bin
 STAMP  := $(VENV)/.installed
+TEST_STAMP := $(VENV)/.installed-test
+TEST_EXTRAS ?= dev,robots
 export MUJOCO_GL ?= egl
 
 .PHONY: demo test lint typecheck bench clean
 
-$(STAMP): pyproject.toml
-	test -x $(BIN)/python || $(PYTHON) -m venv $(VENV)
+$(BIN)/python:
+	$(PYTHON) -m venv $(VENV)
 	$(BIN)/python -m pip install -q --upgrade pip
-	$(BIN)/python -m pip install -q -e '.[dev,robots]'
+
+$(STAMP): pyproject.toml | $(BIN)/python
+	$(BIN)/python -m pip install -q -e .
 	touch $(STAMP)
+
+$(TEST_STAMP): pyproject.toml | $(BIN)/python
+	$(BIN)/python -m pip install -q -e '.[$(TEST_EXTRAS)]'
+	touch $(STAMP) $(TEST_STAMP)
 
 demo: $(STAMP)
 	$(BIN)/wiping run flat_acquire --out out/flat_acquire
 
-lint: $(STAMP)
+lint: $(TEST_STAMP)
 	$(BIN)/ruff check .
 	$(BIN)/ruff format --check .
 
-typecheck: $(STAMP)
+typecheck: $(TEST_STAMP)
 	$(BIN)/mypy
 
 test: lint typecheck
 	$(BIN)/python -m pytest -q tests
 
-bench: $(STAMP)
+bench: $(TEST_STAMP)
 	$(BIN)/wiping bench
 
 clean:
