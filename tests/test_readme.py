@@ -1,0 +1,28 @@
+"""The README's code: its custom-law example is real code that runs."""
+
+from __future__ import annotations
+
+import math
+import re
+from pathlib import Path
+
+import numpy as np
+
+from wiping.adaptation import AdaptationLaw, Observation
+
+README = Path(__file__).resolve().parents[1] / "README.md"
+
+
+def _blocks() -> list[str]:
+    return re.findall(r"```python\n(.*?)```", README.read_text(), flags=re.S)
+
+
+def test_the_custom_law_example_runs() -> None:
+    (code,) = [b for b in _blocks() if "class Proportional" in b]
+    namespace: dict[str, object] = {}
+    exec(compile(code, str(README), "exec"), namespace)
+    law = namespace["Proportional"](k=0.01)  # type: ignore[operator]
+    assert isinstance(law, AdaptationLaw)
+    obs = Observation(0.0, 0.004, 0.0, math.pi, np.array([0.0, 0.0, 5.0]), 6.0, np.zeros(3))
+    step = law.step(obs)
+    assert step.error == -0.01 and step.signal == 1.0
