@@ -613,48 +613,51 @@ class PeriodicDMP:
         """
         check_choice("method", method, ("lwr", "ls"))
         check_choice("derivative", derivative, DERIVATIVE_METHODS)
-        ts = _real_array("t", t).reshape(-1)
+        ts, y, dt, periods = _demonstration(t, y_demo, self._n, n_periods)
         k = ts.size
-        if k < 5:
-            raise ConfigError(f"t must have at least 5 samples, got {k}")
-        periods = check_int("n_periods", n_periods, 1, k // 2)  # >= 2 samples per period
-        if not np.all(np.isfinite(ts)):
-            raise ConfigError("t must be finite")
-        t_far = float(ts[np.argmax(np.abs(ts))])
-        if abs(t_far) > _T_LIMIT:
-            raise ConfigError(f"t must lie in [{-_T_LIMIT:g}, {_T_LIMIT:g}] s, got {t_far:g}")
-        diffs = np.diff(ts)
-        dt = float((ts[-1] - ts[0]) / (k - 1))
-        if dt <= 0.0 or np.any(diffs <= 0.0):
-            raise ConfigError("t must be strictly increasing")
-        if dt < _DT_MIN:
-            raise ConfigError(f"t must be spaced by at least {_DT_MIN:g} s, got dt = {dt:g}")
-        if float(np.max(np.abs(diffs - dt))) > 1e-6 * dt:
-            raise ConfigError("t must be uniformly spaced")
-        y = _real_array("y_demo", y_demo)
-        if y.ndim == 1 and self._n == 1:
-            y = y.reshape(-1, 1)
-        if y.shape != (k, self._n):
-            raise ConfigError(f"y_demo must have shape ({k}, {self._n}), got {y.shape}")
-        if not np.all(np.isfinite(y)):
-            raise ConfigError("y_demo must be finite")
         y_far = float(y.flat[np.argmax(np.abs(y))])
-        if abs(y_far) > _Y_LIMIT:
-            raise ConfigError(f"y_demo must lie in [{-_Y_LIMIT:g}, {_Y_LIMIT:g}], got {y_far:g}")
-
         period = k * dt / periods
         omega = 2.0 * math.pi / period
         src = self._phase_source
         if update_omega:
             src._check_omega(omega)  # before anything changes (an oscillator's bounds)
-        p = self.params
-        r = self._r
-        # Nothing is changed until every number is known to be finite.
+        fit = self._fit_numbers(ts, y, dt, omega, method, derivative, set_goal)
+        if fit is None:
+            raise ConfigError(
+                f"y_demo cannot be fitted: the fit overflows (max |y_demo| = {abs(y_far):g}, "
+                f"dt = {dt:g} s, amplitude r = {self._r:g})"
+            )
+        goal, w, p_new, residual, z0 = fit
+        if set_goal:
+            self.goal = goal
+        self._w[:] = w
+        self._P[:] = p_new
+        self._rls.reset_bounds()
+        if update_omega:
+            src.omega = omega
+        if reset_state:
+            self._y[:] = y[0]
+            self._z[:] = z0
+        return BatchFit(omega=omega, period=period, dt=dt, residual_rms=residual)
+
+    def _fit_numbers(
+        self,
+        ts: FloatArray,
+        y: FloatArray,
+        dt: float,
+        omega: float,
+        method: str,
+        derivative: str,
+        set_goal: bool,
+    ) -> tuple[FloatArray, FloatArray, FloatArray, FloatArray, FloatArray] | None:
+        """The numbers of :meth:`fit_batch`: (goal, w, P, residual, z0), or ``None`` when one of
+        them would not be finite. Nothing is changed here."""
+        p, r = self.params, self._r
         with np.errstate(over="raise", invalid="raise", divide="raise", under="ignore"):
             try:
                 yd, ydd = periodic_derivatives(y, dt, derivative)
                 goal = check_vector("goal", y.mean(axis=0), self._n) if set_goal else self._goal
-                phases = src.phase + omega * (ts - ts[0])
+                phases = self._phase_source.phase + omega * (ts - ts[0])
                 gam = activations(phases, p.n_kernels, p.width)
                 seen = gam.sum(axis=0)
                 if not np.all(seen > 0.0):  # Σk Γik = 0: eq. (3) would divide 0 by 0
@@ -670,25 +673,11 @@ class PeriodicDMP:
                 recon = r * (gam @ w.T) / gam.sum(axis=1, keepdims=True)
                 residual = np.sqrt(np.mean((recon - f) ** 2, axis=0))
                 z0 = yd[0] / omega
-                finite = all(np.all(np.isfinite(a)) for a in (w, p_new, residual, z0))
             except FloatingPointError:
-                finite = False
-        if not finite:
-            raise ConfigError(
-                f"y_demo cannot be fitted: the fit overflows (max |y_demo| = {abs(y_far):g}, "
-                f"dt = {dt:g} s, amplitude r = {r:g})"
-            )
-        if set_goal:
-            self.goal = goal
-        self._w[:] = w
-        self._P[:] = p_new
-        self._rls.reset_bounds()
-        if update_omega:
-            src.omega = omega
-        if reset_state:
-            self._y[:] = y[0]
-            self._z[:] = z0
-        return BatchFit(omega=omega, period=period, dt=dt, residual_rms=residual)
+                return None
+        if not all(np.all(np.isfinite(a)) for a in (w, p_new, residual, z0)):
+            return None
+        return goal, w, p_new, residual, z0
 
     # ================================================================== state and files
     def state(self) -> DMPState:
@@ -776,3 +765,39 @@ class PeriodicDMP:
             f"PeriodicDMP(n_dofs={self._n}, n_kernels={p.n_kernels}, omega={self.omega:g}, "
             f"phase={self.phase:.4f}, period_index={self.period_index}, modes={self.modes})"
         )
+
+
+def _demonstration(
+    t: ArrayLike, y_demo: ArrayLike, n_dofs: int, n_periods: int
+) -> tuple[FloatArray, FloatArray, float, int]:
+    """The checks of :meth:`PeriodicDMP.fit_batch` on its samples: ``(t, y, dt, n_periods)``
+    with ``t`` (K,) uniform and ``y`` (K, n_dofs), or a one-line :class:`ConfigError`."""
+    ts = _real_array("t", t).reshape(-1)
+    k = ts.size
+    if k < 5:
+        raise ConfigError(f"t must have at least 5 samples, got {k}")
+    periods = check_int("n_periods", n_periods, 1, k // 2)  # >= 2 samples per period
+    if not np.all(np.isfinite(ts)):
+        raise ConfigError("t must be finite")
+    t_far = float(ts[np.argmax(np.abs(ts))])
+    if abs(t_far) > _T_LIMIT:
+        raise ConfigError(f"t must lie in [{-_T_LIMIT:g}, {_T_LIMIT:g}] s, got {t_far:g}")
+    diffs = np.diff(ts)
+    dt = float((ts[-1] - ts[0]) / (k - 1))
+    if dt <= 0.0 or np.any(diffs <= 0.0):
+        raise ConfigError("t must be strictly increasing")
+    if dt < _DT_MIN:
+        raise ConfigError(f"t must be spaced by at least {_DT_MIN:g} s, got dt = {dt:g}")
+    if float(np.max(np.abs(diffs - dt))) > 1e-6 * dt:
+        raise ConfigError("t must be uniformly spaced")
+    y = _real_array("y_demo", y_demo)
+    if y.ndim == 1 and n_dofs == 1:
+        y = y.reshape(-1, 1)
+    if y.shape != (k, n_dofs):
+        raise ConfigError(f"y_demo must have shape ({k}, {n_dofs}), got {y.shape}")
+    if not np.all(np.isfinite(y)):
+        raise ConfigError("y_demo must be finite")
+    y_far = float(y.flat[np.argmax(np.abs(y))])
+    if abs(y_far) > _Y_LIMIT:
+        raise ConfigError(f"y_demo must lie in [{-_Y_LIMIT:g}, {_Y_LIMIT:g}], got {y_far:g}")
+    return ts, y, dt, periods
