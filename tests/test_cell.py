@@ -190,11 +190,12 @@ def test_unstable_gains_are_caught() -> None:
 @pytest.mark.parametrize(
     ("kwargs", "message"),
     [
-        ({"physics_hz": 0.0}, "physics_hz must be in (0, 20000], got 0"),
-        ({"physics_hz": -1000.0}, "physics_hz must be in (0, 20000], got -1000"),
-        ({"task_hz": 0.0}, "task_hz must be in (0, 1000], got 0"),
-        ({"task_hz": -250.0}, "task_hz must be in (0, 1000], got -250"),
-        ({"task_hz": 2000.0}, "task_hz must be in (0, 1000], got 2000"),
+        ({"physics_hz": 0.0}, "physics_hz must be in [0.5, 20000], got 0"),
+        ({"physics_hz": -1000.0}, "physics_hz must be in [0.5, 20000], got -1000"),
+        ({"task_hz": 0.0}, "task_hz must be in [0.5, physics_hz (1000)], got 0"),
+        ({"task_hz": -250.0}, "task_hz must be in [0.5, physics_hz (1000)], got -250"),
+        ({"task_hz": 2000.0}, "task_hz must be in [0.5, physics_hz (1000)], got 2000"),
+        ({"task_hz": 5e-324}, "task_hz must be in [0.5, physics_hz (1000)], got 4.94066e-324"),
         (
             {"task_hz": 300.0},
             "task_hz must divide physics_hz (1000) into a whole number of physics steps, "

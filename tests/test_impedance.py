@@ -171,11 +171,11 @@ def test_compute_renders_k_e_minus_d_velocity_error() -> None:
     [
         (
             {"stiffness_n_per_m": (1000.0, -5.0, 2000.0)},
-            "stiffness_n_per_m must be in (0, 1e+06], got -5",
+            "stiffness_n_per_m must be in [10, 1e+06], got -5",
         ),
         (
             {"stiffness_n_per_m": (1000.0, 1000.0, 0.0)},
-            "stiffness_n_per_m must be in (0, 1e+06], got 0",
+            "stiffness_n_per_m must be in [10, 1e+06], got 0",
         ),
         (
             {"rot_stiffness_nm_per_rad": (1.0, 1.0)},

@@ -74,11 +74,11 @@ def test_load_scenario_takes_a_bundled_name() -> None:
         (["surface.amplitude_m=0.03"], "surface.amplitude_m must be in [0, 0.02], got 0.03"),
         (
             ["control.stiffness_n_per_m=[1000,1000,0]"],
-            "control.stiffness_n_per_m must be in (0, 1e+06], got 0",
+            "control.stiffness_n_per_m must be in [10, 1e+06], got 0",
         ),
-        (["dmp.p_min=2", "dmp.p_max=3"], "dmp.p_min must be in [0, 1], got 2"),
-        (["dmp.alpha_z=1e308"], "dmp.alpha_z must be in (0, 1000], got 1e+308"),
-        (["dmp.beta_z=1e300"], "dmp.beta_z must be in (0, 1000], got 1e+300"),
+        (["dmp.p_min=2", "dmp.p_max=3"], "dmp.p_min must be in [0, p_init (1)], got 2"),
+        (["dmp.alpha_z=1e308"], "dmp.alpha_z must be in [0.01, 1000], got 1e+308"),
+        (["dmp.beta_z=1e300"], "dmp.beta_z must be in [0.0025, 1000], got 1e+300"),
         (
             ["dmp.alpha_z=1000"],
             "dmp.alpha_z, dmp.beta_z: the Euler step 2π / (task.period_s · control.task_hz) = "

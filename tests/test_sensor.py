@@ -223,7 +223,8 @@ def test_filter_reduces_noise() -> None:
         ({"noise_std_nm": -1.0}, "noise_std_nm must be in [0, 10], got -1"),
         ({"bias_n": (0.0, 1.0)}, "bias_n must have 3 elements, got 2"),
         ({"bias_n": (0.0, 11.0, 0.0)}, "bias_n must be in [-10, 10], got 11"),
-        ({"filter_hz": 0.0}, "filter_hz must be in (0, inf), got 0"),
+        ({"filter_hz": 0.0}, "filter_hz must be in [0.01, inf), got 0"),
+        ({"filter_hz": 5e-324}, "filter_hz must be in [0.01, inf), got 4.94066e-324"),
         ({"filter_order": 3}, "filter_order must be in [0, 2], got 3"),
         (
             {"weight_compensation": "tare"},

@@ -11,9 +11,9 @@ from wiping.scene.tool import GRAVITY_M_S2, ToolParams, sponge_preload_m
 @pytest.mark.parametrize(
     ("kwargs", "message"),
     [
-        ({"k_env_n_per_m": -5.0}, "k_env_n_per_m must be in (0, 100000], got -5"),
-        ({"k_env_n_per_m": 0.0}, "k_env_n_per_m must be in (0, 100000], got 0"),
-        ({"k_env_n_per_m": 2e5}, "k_env_n_per_m must be in (0, 100000], got 200000"),
+        ({"k_env_n_per_m": -5.0}, "k_env_n_per_m must be in [100, 100000], got -5"),
+        ({"k_env_n_per_m": 0.0}, "k_env_n_per_m must be in [100, 100000], got 0"),
+        ({"k_env_n_per_m": 2e5}, "k_env_n_per_m must be in [100, 100000], got 200000"),
         ({"damping_n_s_per_m": -1.0}, "damping_n_s_per_m must be in [0, 10000], got -1"),
         ({"friction": -0.1}, "friction must be in [0, 2], got -0.1"),
         ({"friction": 2.5}, "friction must be in [0, 2], got 2.5"),

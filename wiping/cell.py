@@ -48,6 +48,7 @@ import numpy as np
 
 from wiping._validation import (
     check_choice,
+    check_finite,
     check_int,
     check_positive,
     check_range,
@@ -65,7 +66,11 @@ from wiping.scene.robots import RobotSpec, get_robot
 from wiping.scene.surface import SurfaceParams
 
 SETPOINT_MODES: tuple[str, ...] = ("interpolate", "hold")
+FRAME_SITES: tuple[str, ...] = (tool.TOOL_TIP_SITE, builder.TCP_SITE)
+"""Sites of the cell's tool the IK may position: the pad's lowest point, or the rigid tool tip."""
 MAX_PHYSICS_HZ = 20000.0
+MIN_RATE_HZ = 0.5
+"""Lowest physics and task rate, Hz: a period (at most 20 s) needs at least 10 task steps."""
 
 
 @dataclass(frozen=True)
@@ -75,14 +80,15 @@ class ControlParams(ImpedanceParams):
     of a scenario.
 
     Attributes:
-        physics_hz: physics and impedance rate, Hz, in (0, 20000].
-        task_hz: task (IK, DMP, laws) rate, Hz, in (0, physics_hz], with physics_hz / task_hz an
+        physics_hz: physics and impedance rate, Hz, in [0.5, 20000].
+        task_hz: task (IK, DMP, laws) rate, Hz, in [0.5, physics_hz], with physics_hz / task_hz an
             integer.
         setpoint_mode: ``"interpolate"`` or ``"hold"`` (module docstring).
         dynamics_every: refresh ``Λ``, ``D`` and the nullspace projector every this many task
             ticks, in [1, 1000] (default 4: 62.5 Hz at the default rates; the configuration moves
             a few milliradians in that time).
-        ik: the differential IK's weights and limits (:class:`~wiping.control.ik.IKParams`).
+        ik: the differential IK's weights and limits (:class:`~wiping.control.ik.IKParams`);
+            its ``frame_site`` is the point the cell positions, one of :data:`FRAME_SITES`.
     """
 
     physics_hz: float = 1000.0
@@ -93,13 +99,18 @@ class ControlParams(ImpedanceParams):
 
     def __post_init__(self) -> None:
         super().__post_init__()
-        check_range("physics_hz", self.physics_hz, 0.0, MAX_PHYSICS_HZ, lo_open=True)
-        check_range("task_hz", self.task_hz, 0.0, self.physics_hz, lo_open=True)
+        physics = check_range("physics_hz", self.physics_hz, MIN_RATE_HZ, MAX_PHYSICS_HZ)
+        task = check_finite("task_hz", self.task_hz)
+        if not MIN_RATE_HZ <= task <= physics:
+            raise ConfigError(
+                f"task_hz must be in [{MIN_RATE_HZ:g}, physics_hz ({physics:g})], got {task:g}"
+            )
         check_task_rate(self.task_hz, self.physics_hz)
         check_choice("setpoint_mode", self.setpoint_mode, SETPOINT_MODES)
         check_int("dynamics_every", self.dynamics_every, 1, 1000)
         if not isinstance(self.ik, IKParams):
             raise ConfigError(f"ik must be an IKParams, got {type(self.ik).__name__}")
+        check_choice("ik.frame_site", self.ik.frame_site, FRAME_SITES)
 
     @property
     def substeps(self) -> int:

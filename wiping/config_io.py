@@ -361,11 +361,11 @@ def apply_overrides(data: Mapping[str, Any], overrides: Sequence[str], cls: type
         keys, value = parse_override(text)
         _check_override_key(cls, keys)
         node = out
-        for k in keys[:-1]:
-            child = node.get(k)
-            if not isinstance(child, dict):
-                child = {}
-                node[k] = child
+        for i, k in enumerate(keys[:-1]):
+            child = node.setdefault(k, {})
+            if not isinstance(child, dict):  # what the file (or an earlier --set) says is wrong
+                where = ".".join(keys[: i + 1])
+                raise ConfigError(f"{where} must be a table, got {_show(child)}")
             node = child
         node[keys[-1]] = value
     return out

@@ -170,8 +170,10 @@ class MarkerSection:
     spacing_m: float = 0.02
 
     def __post_init__(self) -> None:
-        check_int("first_period", self.first_period, 1)
-        check_int("last_period", self.last_period, self.first_period)
+        first = check_int("first_period", self.first_period, 1, 10000)
+        last = check_int("last_period", self.last_period, 1, 10000)
+        if last < first:
+            raise ConfigError(f"last_period must be >= first_period ({first}), got {last}")
         check_range("spacing_m", self.spacing_m, 0.0, 0.1, lo_open=True)
 
 

@@ -12,7 +12,13 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from wiping._validation import check_int, check_nonnegative, check_positive, check_range
+from wiping._validation import (
+    check_int,
+    check_nonnegative,
+    check_positive,
+    check_range,
+    check_vector,
+)
 from wiping.errors import ConfigError
 
 
@@ -41,7 +47,8 @@ class Push:
         check_range("phase_rad", self.phase_rad, 0.0, 2 * math.pi, hi_open=True)
         check_nonnegative("peak_n", self.peak_n)
         check_positive("duration_s", self.duration_s)
-        if not math.isclose(float(np.linalg.norm(self.direction)), 1.0, rel_tol=1e-6):
+        direction = check_vector("direction", self.direction, 3)
+        if not math.isclose(math.hypot(*direction), 1.0, rel_tol=1e-6):
             raise ConfigError(f"direction must be a unit vector, got {list(self.direction)}")
 
     def magnitude(self, period: int, phase: float, omega: float) -> float:

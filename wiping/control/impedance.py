@@ -57,7 +57,7 @@ class ImpedanceParams:
 
     Attributes:
         stiffness_n_per_m: translational stiffness K (x, y, z world axes), N/m, each in
-            (0, 1e6].
+            [10, 1e6].
         rot_stiffness_nm_per_rad: rotational stiffness about the world axes, N m/rad, each in
             [0, 1e5].
         damping_ratio: ζ of the translational axes, in [0, 10]: ``D_i = 2 ζ √(K_i Λ_ii)``.
@@ -83,7 +83,7 @@ class ImpedanceParams:
 
     def __post_init__(self) -> None:
         for k in check_vector("stiffness_n_per_m", self.stiffness_n_per_m, 3):
-            check_range("stiffness_n_per_m", k, 0.0, 1e6, lo_open=True)
+            check_range("stiffness_n_per_m", k, 10.0, 1e6)
         for k in check_vector("rot_stiffness_nm_per_rad", self.rot_stiffness_nm_per_rad, 3):
             check_range("rot_stiffness_nm_per_rad", k, 0.0, 1e5)
         for name in ("damping_ratio", "rot_damping_ratio", "nullspace_damping_ratio"):

@@ -70,7 +70,7 @@ class SensorParams:
         noise_std_n: standard deviation of the force noise per axis, N, in [0, 10].
         bias_n: constant force bias added to the raw reading (sensor frame), N, each in
             [-10, 10]. It appears with the opposite sign in the contact-force estimate.
-        filter_hz: low-pass cut-off frequency f_c, Hz, > 0; it must lie below half the physics
+        filter_hz: low-pass cut-off frequency f_c, Hz, >= 0.01; it must lie below half the physics
             rate (checked where the rate is known: :class:`~wiping.cell.CellConfig` and the
             scenario).
         filter_order: 0 (no filter), 1 (first order) or 2 (second-order Butterworth).
@@ -93,7 +93,7 @@ class SensorParams:
         check_range("noise_std_n", self.noise_std_n, 0.0, 10.0)
         for b in check_vector("bias_n", self.bias_n, 3):
             check_range("bias_n", b, -10.0, 10.0)
-        check_range("filter_hz", self.filter_hz, 0.0, math.inf, lo_open=True, hi_open=True)
+        check_range("filter_hz", self.filter_hz, 0.01, math.inf, hi_open=True)
         check_int("filter_order", self.filter_order, 0, 2)
         check_range("noise_std_nm", self.noise_std_nm, 0.0, 10.0)
         for b in check_vector("bias_nm", self.bias_nm, 3):

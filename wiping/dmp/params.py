@@ -43,8 +43,8 @@ class DMPParams:
 
     Attributes:
         n_kernels: N, in [2, 500], the number of von Mises kernels (>= 2), centres ci = 2π(i−1)/N.
-        alpha_z: αz of eq. (1), in (0, 1000].
-        beta_z: βz of eq. (1), in (0, 1000]; ``None`` gives αz/4 (critical damping).
+        alpha_z: αz of eq. (1), in [0.01, 1000].
+        beta_z: βz of eq. (1), in [0.0025, 1000]; ``None`` gives αz/4 (critical damping).
         width_factor: hi = width_factor · N for every kernel, eq. (4), in (0, 100] (the
             group's default 2.5).
         r: amplitude r of eq. (3), in (0, 1000]; the DMP's initial
@@ -83,12 +83,12 @@ class DMPParams:
     def __post_init__(self) -> None:
         set_ = object.__setattr__
         set_(self, "n_kernels", check_int("n_kernels", self.n_kernels, 2, 500))
-        alpha = check_range("alpha_z", self.alpha_z, 0.0, 1000.0, lo_open=True)
+        alpha = check_range("alpha_z", self.alpha_z, 0.01, 1000.0)
         set_(self, "alpha_z", alpha)
         if self.beta_z is None:
             beta = alpha / 4.0
         else:
-            beta = check_range("beta_z", self.beta_z, 0.0, 1000.0, lo_open=True)
+            beta = check_range("beta_z", self.beta_z, 0.0025, 1000.0)
         set_(self, "beta_z", beta)
         set_(
             self,
@@ -100,7 +100,10 @@ class DMPParams:
         set_(self, "forgetting", lam)
         p_init = check_range("p_init", self.p_init, 0.0, 1000.0, lo_open=True)
         set_(self, "p_init", p_init)
-        set_(self, "p_min", check_range("p_min", self.p_min, 0.0, p_init))
+        p_min = check_finite("p_min", self.p_min)
+        if not 0.0 <= p_min <= p_init:
+            raise ConfigError(f"p_min must be in [0, p_init ({p_init:g})], got {p_min:g}")
+        set_(self, "p_min", p_min)
         if self.p_max is None:
             p_max = p_init
         else:

@@ -15,10 +15,18 @@ adaptation), :mod:`~wiping.runner.loop` is one tick, :mod:`~wiping.runner.result
 series; the per-run metrics come from :func:`wiping.metrics.run_metrics`.
 
 A run that goes unstable stops, is marked ``diverged`` with the reason and the time on the run's
-clock, and keeps the data recorded until then.
+clock, and keeps the data recorded until then. Unstable means: the cell's checks (NaN, the force
+limit, a MuJoCo warning, no IK solution; :class:`~wiping.errors.DivergenceError`) or a
+floating-point overflow, division by zero or invalid operation anywhere in the loop (numpy's
+errors are raised, not warned, while a run steps, and a :class:`RuntimeWarning` or Python's
+:class:`OverflowError` counts the same), so that no warning reaches the console.
 """
 
 from __future__ import annotations
+
+import warnings
+
+import numpy as np
 
 from wiping import metrics
 from wiping.errors import DivergenceError
@@ -54,20 +62,27 @@ def run_method(
     result = RunResult(name=name or method, method=method, coached_periods=coached(parts))
     loop = ClosedLoop(parts, on_tick)
     stage = "settle"
+    reason: str | None = None
     try:
-        settle(parts)
-        stage = "demonstration"
-        if parts.demo_ticks:
-            demonstrate(loop, progress)
-        else:
-            stage = "warm-up"
-            warm_up(parts)
-        stage = "adaptation"
-        adapt(loop, progress)
+        with np.errstate(over="raise", divide="raise", invalid="raise"), warnings.catch_warnings():
+            warnings.simplefilter("error", RuntimeWarning)
+            settle(parts)
+            stage = "demonstration"
+            if parts.demo_ticks:
+                demonstrate(loop, progress)
+            else:
+                stage = "warm-up"
+                warm_up(parts)
+            stage = "adaptation"
+            adapt(loop, progress)
     except DivergenceError as exc:
+        reason = exc.reason
+    except (FloatingPointError, OverflowError, RuntimeWarning) as exc:
+        reason = f"floating-point error ({exc})"
+    if reason is not None:
         result.status = "diverged"
         where = f"at t = {loop.t:.3f} s" if stage in ("demonstration", "adaptation") else ""
-        result.reason = f"{exc.reason} {where or f'during the {stage} stage'}"
+        result.reason = f"{reason} {where or f'during the {stage} stage'}"
     if progress is not None:
         progress(1.0)
     result.series = loop.series.finish(scenario.surface)

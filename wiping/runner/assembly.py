@@ -123,10 +123,15 @@ def make_coaching_law(scenario: Scenario) -> AdaptationLaw | None:
 
 
 def make_tutor(scenario: Scenario, surface_z: float) -> Tutor:
-    """The simulated tutor of a scenario (marker heights relative to the surface if asked)."""
+    """The simulated tutor of a scenario (marker heights relative to the surface if asked).
+
+    The pointing hand (``coaching.marker``) exists only with ``coaching.mode = "gesture"``, the
+    one scene with markers; in the other modes the section is ignored (so that a gesture scenario
+    can be run with ``--set coaching.mode=none`` for comparison).
+    """
     c = scenario.coaching
     hold = None
-    if c.marker is not None:
+    if c.marker is not None and c.mode == "gesture":
         m = c.marker
         pos = np.array(m.position, dtype=float)
         if m.relative_to_surface:

@@ -32,7 +32,8 @@ class ToolParams:
     """The compliant sponge and the pad's contact.
 
     Attributes:
-        k_env_n_per_m: sponge (environment) stiffness k_env, N/m, in (0, 1e5].
+        k_env_n_per_m: sponge (environment) stiffness k_env, N/m, in [100, 1e5] (the sponge's
+            20 mm travel holds 2 N at 100 N/m).
         damping_n_s_per_m: sponge damping c, N s/m, in [0, 1e4].
         friction: sliding friction coefficient μ of the pad, in [0, 2].
         pad_radius_m: radius of the spherical pad, m, in [0.01, 0.04]; its lowest point stays at the
@@ -51,7 +52,7 @@ class ToolParams:
     contact_solref: tuple[float, float] = (0.004, 1.0)
 
     def __post_init__(self) -> None:
-        check_range("k_env_n_per_m", self.k_env_n_per_m, 0.0, 1e5, lo_open=True)
+        check_range("k_env_n_per_m", self.k_env_n_per_m, 100.0, 1e5)
         check_range("damping_n_s_per_m", self.damping_n_s_per_m, 0.0, 1e4)
         check_range("friction", self.friction, 0.0, 2.0)
         check_range("pad_radius_m", self.pad_radius_m, 0.01, 0.04)

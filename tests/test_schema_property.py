@@ -1,0 +1,166 @@
+"""Property tests over the whole scenario schema: a scenario either fails to load with one line
+naming the key, or it runs (a 1-period run) to the end, at worst with a recorded divergence.
+
+The keys and their ranges come from the schema itself (:mod:`schema_strategies`): every leaf of
+:class:`wiping.scenario.Scenario` can be drawn, with values in and out of range, at the ends of
+the range, NaN, ±inf, huge and tiny numbers, and wrong types, set with ``--set KEY=VALUE`` text on
+a bundled scenario as the command line does.
+"""
+
+from __future__ import annotations
+
+import re
+import warnings
+from typing import Any
+
+import numpy as np
+import pytest
+from hypothesis import HealthCheck, assume, given, settings
+from hypothesis import strategies as st
+from schema_strategies import (
+    GARBAGE,
+    Leaf,
+    all_keys,
+    any_value,
+    dotted,
+    leaves,
+    sections,
+    toml_value,
+    valid_value,
+)
+
+from wiping.atomic import dumps_json
+from wiping.config_io import from_mapping, to_mapping
+from wiping.errors import ConfigError
+from wiping.experiment import load_scenario
+from wiping.runner import run_method
+from wiping.runner.stages import SETTLE_S
+from wiping.scenario import Scenario, bundled_scenarios
+
+BASES = sorted(bundled_scenarios())
+LEAVES = leaves()
+KEYS = all_keys()
+_PART = r"[A-Za-z_][A-Za-z0-9_]*(?:\[\d+\])?"
+_LEADING_KEY = re.compile(rf"^({_PART}(?:\.{_PART})*)(?: must |: |, | is )")
+_MISSING = re.compile(r"^missing key '([^']+)'$")
+_UNKNOWN = re.compile(r"^unknown key '([^']+)'")
+_REASON = re.compile(r" at t = (\d+\.\d{3}) s$| during the [a-z-]+ stage$")
+
+
+@st.composite
+def scenario_sets(
+    draw: st.DrawFn, value: Any, max_keys: int, garbage_sections: int = 4
+) -> tuple[str, list[str], list[str]]:
+    """A bundled scenario, ``--set`` texts for 1..max_keys drawn keys, and those keys; one time
+    in ten also a whole section, an inline table or (one time in ``garbage_sections``) not."""
+    base = draw(st.sampled_from(BASES))
+    chosen: list[Leaf] = draw(
+        st.lists(st.sampled_from(LEAVES), min_size=1, max_size=max_keys, unique_by=id)
+    )
+    sets, keys = [], []
+    for leaf in chosen:
+        v = draw(value(leaf))
+        if v is None:  # TOML has no null: leaving the key out is what a file can say
+            continue
+        sets.append(f"{leaf.key}={toml_value(v)}")
+        keys.append(leaf.key)
+    if draw(st.integers(0, 9)) == 0:  # a whole section: not a table, or an inline table
+        section = draw(st.sampled_from(sections()))
+        inside = [x for x in LEAVES if x.path[: len(section)] == section]
+        table = st.fixed_dictionaries(
+            {}, optional={dotted(x.path[len(section) :]): value(x) for x in inside[:6]}
+        ).map(lambda d: {k: v for k, v in d.items() if v is not None and "." not in k})
+        wrong = draw(st.integers(1, garbage_sections)) == 1
+        sets.append(f"{dotted(section)}={toml_value(draw(GARBAGE if wrong else table))}")
+        keys.append(dotted(section))
+    return base, sets, keys
+
+
+def check_message(message: str, changed: list[str]) -> None:
+    """One line, starting with a scenario key (or ``missing key '<key>'``), naming a changed key
+    (at least its last component)."""
+    assert "\n" not in message, message
+    if m := _UNKNOWN.match(message):  # a table drawn with a key it does not have
+        key = re.sub(r"\[\d+\]", "", m[1]).rpartition(".")[0]
+        assert key in KEYS, message
+        return
+    m = _LEADING_KEY.match(message) or _MISSING.match(message)
+    assert m is not None, f"message does not start with a key: {message!r}"
+    key = re.sub(r"\[\d+\]", "", m[1])
+    assert key in KEYS, f"{key!r} is not a scenario key: {message!r}"
+    names = {k.rsplit(".", 1)[-1] for k in changed} | set(changed)
+    assert any(n in message for n in names), f"{message!r} names none of {changed}"
+
+
+def load(base: str, sets: list[str]) -> Scenario | None:
+    """The scenario, or ``None`` after checking the one-line error; no warning either way."""
+    with warnings.catch_warnings():
+        warnings.simplefilter("error")
+        try:
+            sc = load_scenario(base, sets)
+        except ConfigError as exc:
+            check_message(str(exc), [s.split("=", 1)[0] for s in sets])
+            return None
+    assert from_mapping(Scenario, to_mapping(sc)) == sc
+    return sc
+
+
+@settings(max_examples=1500, deadline=None, derandomize=True, database=None)
+@given(example=scenario_sets(lambda leaf: st.one_of(any_value(leaf), valid_value(leaf)), 4))
+def test_any_value_of_any_key_loads_or_fails_with_one_line_naming_the_key(
+    example: tuple[str, list[str], list[str]],
+) -> None:
+    base, sets, _ = example
+    load(base, sets)
+
+
+def physics_steps(sc: Scenario) -> float:
+    """Physics steps of a 1-period run: settle, warm-up or demonstration, one period."""
+    demo = sc.task.demo_periods if sc.task.demo == "online" else 1
+    return (SETTLE_S + (demo + 1) * sc.task.period_s) * sc.control.physics_hz
+
+
+RUN_EXAMPLES = 30
+
+
+@settings(
+    max_examples=RUN_EXAMPLES,
+    deadline=None,
+    derandomize=True,
+    database=None,
+    suppress_health_check=[
+        HealthCheck.function_scoped_fixture,
+        HealthCheck.too_slow,
+        HealthCheck.filter_too_much,
+    ],
+)
+@given(example=scenario_sets(valid_value, 4, garbage_sections=20), data=st.data())
+def test_a_scenario_that_loads_runs_to_the_end_or_records_a_divergence(
+    example: tuple[str, list[str], list[str]],
+    data: st.DataObject,
+    capfd: pytest.CaptureFixture[str],
+) -> None:
+    base, sets, _ = example
+    sc = load(base, [*sets, "task.periods=1", "task.demo_periods=1"])
+    if sc is None:
+        return
+    assume(physics_steps(sc) <= 60_000)  # about a second of wall time
+    method = data.draw(st.sampled_from(sc.methods))
+    capfd.readouterr()
+    with warnings.catch_warnings(record=True) as caught:
+        warnings.simplefilter("always")
+        result = run_method(sc, method)
+    out, err = capfd.readouterr()
+    assert not caught, [str(w.message) for w in caught]
+    assert err == "" and out == ""
+    assert result.status in ("ok", "diverged")
+    if result.status == "diverged":
+        m = _REASON.search(result.reason or "")
+        assert m is not None, result.reason
+        t = result.series["t"]
+        if m[1] is not None and t.size:
+            assert t[0] - 1e-9 <= float(m[1]) <= t[-1] + 1.0 / sc.control.task_hz + 1e-9
+    else:
+        assert result.reason is None
+        assert np.all(np.isfinite(result.series["tool_pos"]))
+    dumps_json(result.summary())
