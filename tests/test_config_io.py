@@ -213,7 +213,7 @@ def test_missing_required_key() -> None:
         ({"surface": {"normal": [0, 1]}}, "surface.normal must have 3 elements, got 2"),
         ({"surface": {"normal": "up"}}, "surface.normal must be a list of 3 numbers, got 'up'"),
         ({"surface": {"normal": [0, "a", 1]}}, "surface.normal[1] must be a number, got 'a'"),
-        ({"force": {"gains": 1.0}}, "force.gains must be a list of numbers, got 1"),
+        ({"force": {"gains": 1.0}}, "force.gains must be a list of numbers, got 1.0"),
         ({"runs": {"name": "a"}}, "runs must be a list of tables, got {'name': 'a'}"),
         ({"tags": ["a", 2]}, "tags[1] must be a string, got 2"),
         ({"weights": {"a": "heavy"}}, "weights.a must be a number, got 'heavy'"),
@@ -375,3 +375,52 @@ def test_messages_are_one_line(tmp_path: Path) -> None:
     p = tmp_path / "m.toml"
     p.write_text("a = [1,\n2,,]\n")
     assert not re.search(r"\n", err(load_toml, p))
+
+
+# ------------------------------------------------------------------- odd inputs (one line each)
+
+
+def test_set_below_a_key_the_file_has_as_a_scalar_is_an_error() -> None:
+    """``task = 5`` in the file is wrong even when ``--set task.periods=1`` follows."""
+    assert err(apply_overrides, {"surface": 5}, ["surface.tilt_deg=3"], Scenario) == (
+        "surface must be a table, got 5"
+    )
+
+
+def test_set_of_a_whole_table_merges_into_the_file_table() -> None:
+    data = {"surface": {"kind": "tilted", "tilt_deg": 3}}
+    out = apply_overrides(data, ["surface={tilt_deg = 10}"], Scenario)
+    assert out == {"surface": {"kind": "tilted", "tilt_deg": 10}}
+    deeper = apply_overrides({"coach": {"gain": 2.0}}, ["coach={window = 3}"], Scenario)
+    assert deeper == {"coach": {"gain": 2.0, "window": 3}}
+
+
+def test_overrides_as_one_string_none_or_non_strings() -> None:
+    assert apply_overrides({}, "seed=3", Scenario) == {"seed": 3}  # type: ignore[arg-type]
+    assert apply_overrides({"seed": 1}, None, Scenario) == {"seed": 1}  # type: ignore[arg-type]
+    assert err(apply_overrides, {}, [5], Scenario) == (
+        "--set expects KEY=VALUE text (e.g. force.target_n=12), got 5"
+    )
+    assert err(apply_overrides, {}, 5, Scenario) == (
+        "--set expects KEY=VALUE text or a list of them, got 5"
+    )
+
+
+def test_a_float_for_an_integer_is_shown_as_a_float() -> None:
+    data = apply_overrides({}, ["seed=2.0"], Scenario)
+    assert err(from_mapping, Scenario, data) == "seed must be an integer, got 2.0"
+
+
+def test_utf8_bom_is_accepted(tmp_path: Path) -> None:
+    p = tmp_path / "bom.toml"
+    p.write_bytes(b"\xef\xbb\xbfrobot = 'lwr4'\n[surface]\ntilt_deg = 5\n")
+    assert load_toml(p) == {"robot": "lwr4", "surface": {"tilt_deg": 5}}
+
+
+def test_a_file_over_1_mb_is_refused(tmp_path: Path) -> None:
+    p = tmp_path / "big.toml"
+    p.write_bytes(b"# " + b"x" * 1_000_000 + b"\n")
+    assert err(load_toml, p) == f"{p}: not read: larger than 1 MB, too large for a scenario file"
+    assert err(load_toml, "/dev/zero") == (
+        "/dev/zero: not read: larger than 1 MB, too large for a scenario file"
+    )

@@ -102,3 +102,53 @@ def test_cross_field_constraints_name_the_scenario_keys(sets: list[str], message
 def test_the_exact_integrator_lifts_the_euler_limit() -> None:
     sc = wiping.load_scenario("tilted_compare", ["dmp.alpha_z=1000", "dmp.integrator=exact"])
     assert sc.dmp.alpha_z == 1000.0
+
+
+@pytest.mark.parametrize(
+    "name",
+    ["../../escaped", "/an/absolute/path", "", ".hidden", "a/b", "x" * 101, "a b", "..", "-x"],
+)
+def test_the_name_is_one_safe_path_component(name: str) -> None:
+    """The name is the default output folder (``out/<name>``): it cannot leave ``out/``."""
+    with pytest.raises(ConfigError) as exc:
+        wiping.load_scenario("flat_acquire", [f"name={name!r}"])
+    assert str(exc.value) == (
+        "name must be 1 to 100 letters, digits, '_', '.' or '-', starting with a letter or a "
+        f"digit (it names the output folder), got {name!r}"
+    )
+
+
+def test_names_that_are_fine() -> None:
+    for name in ("flat_acquire", "run-2.v1", "A", "x" * 100):
+        assert wiping.load_scenario("flat_acquire", [f"name={name!r}"]).name == name
+
+
+def test_load_scenario_takes_one_override_as_a_string() -> None:
+    assert wiping.load_scenario("flat_acquire", "seed=5").seed == 5
+    assert wiping.load_scenario("flat_acquire", None).seed == 0  # type: ignore[arg-type]
+    with pytest.raises(ConfigError) as exc:
+        wiping.load_scenario("flat_acquire", [5])  # type: ignore[list-item]
+    assert str(exc.value) == "--set expects KEY=VALUE text (e.g. force.target_n=12), got 5"
+
+
+def test_a_task_that_is_not_a_table_is_not_masked_by_a_set(tmp_path: Path) -> None:
+    p = tmp_path / "bad.toml"
+    p.write_text("task = 5\n")
+    with pytest.raises(ConfigError) as exc:
+        wiping.load_scenario(p, ["task.periods=1"])
+    assert str(exc.value) == "task must be a table, got 5"
+
+
+def test_set_of_a_whole_section_keeps_the_file_keys() -> None:
+    sc = wiping.load_scenario("flat_acquire", ["task={periods=1}"])
+    assert sc.task.periods == 1
+    assert (sc.task.demo, sc.task.start, sc.task.variability) == ("online", "above", 0.02)
+
+
+def test_bundled_scenarios_are_files_only(monkeypatch: pytest.MonkeyPatch, tmp_path: Path) -> None:
+    import wiping.scenario as scenario
+
+    (tmp_path / "real.toml").write_text('name = "real"\n')
+    (tmp_path / "folder.toml").mkdir()
+    monkeypatch.setattr(scenario, "SCENARIO_DIR", tmp_path)
+    assert list(scenario.bundled_scenarios()) == ["real"]

@@ -4,14 +4,17 @@ The schema is a tree of frozen dataclasses; this module knows nothing about spec
 Every problem with the input raises :class:`~wiping.errors.ConfigError` with a one-line message
 that names the offending key by its full dotted path (list elements as ``runs[0].method``):
 
-- malformed TOML: ``<file>:<line>:<col>: invalid TOML: <reason>``
-- missing file: ``scenario file not found: <path>``
+- malformed TOML: ``<file>:<line>:<col>: invalid TOML: <reason>`` (UTF-8, a byte-order mark
+  allowed)
+- missing file: ``scenario file not found: <path>``; one over 1 MB:
+  ``<path>: not read: larger than 1 MB, too large for a scenario file``
 - unknown key: ``unknown key 'surface.tilt_dg'; did you mean 'surface.tilt_deg'?``;
   a key at the wrong level: ``unknown key 'tilt_deg'; did you mean 'surface.tilt_deg'?``;
   no close match: ``unknown key 'surface.zzz'; valid keys in 'surface': kind, tilt_deg``
 - unknown ``--set`` key: ``unknown key 'force.targt_n' in --set; did you mean 'force.target_n'?``
 - missing required key: ``missing key 'runs[0].name'``
-- wrong type: ``force.target_n must be a number, got 'abc'``
+- wrong type: ``force.target_n must be a number, got 'abc'``; ``seed must be an integer, got
+  2.0``; a ``--set`` below a key the file has as a non-table: ``task must be a table, got 5``
 - bad choice: ``robot must be one of 'iiwa14', 'lwr4', got 'ur5'``
 - out of range: ``surface.tilt_deg must be in [0, 45), got 50``
 - malformed ``--set``:
@@ -34,6 +37,7 @@ nested dataclasses, ``X | None`` and ``Any``.
 
 from __future__ import annotations
 
+import codecs
 import copy
 import dataclasses
 import datetime
@@ -58,21 +62,33 @@ _POS_RE = re.compile(
 )
 _FIELD_RE = re.compile(r"^[A-Za-z_][A-Za-z0-9_]*")
 _KEY_RE = re.compile(r"^[A-Za-z0-9_-]+(\.[A-Za-z0-9_-]+)*$")
-_SET_FORM = "--set expects KEY=VALUE with a dotted KEY (e.g. force.target_n=12)"
+_SET_EXAMPLE = "force.target_n=12"
+_SET_FORM = f"--set expects KEY=VALUE with a dotted KEY (e.g. {_SET_EXAMPLE})"
 
 
 # ----------------------------------------------------------------------------------------- TOML
 
 
+MAX_FILE_BYTES = 1_000_000
+"""The largest scenario file read (1 MB); a longer one (or ``/dev/zero``) is refused."""
+
+
 def load_toml(path: str | Path) -> dict[str, Any]:
-    """Read a TOML file into a dict; any problem becomes a one-line :class:`ConfigError`."""
+    """Read a TOML file into a dict; any problem becomes a one-line :class:`ConfigError`.
+
+    The text is UTF-8, with or without a byte-order mark, of at most :data:`MAX_FILE_BYTES`.
+    """
     p = Path(path)
     try:
-        raw = p.read_bytes()
+        with open(p, "rb") as f:
+            raw = f.read(MAX_FILE_BYTES + 1)
     except FileNotFoundError:
         raise ConfigError(f"scenario file not found: {p}") from None
     except OSError as exc:
         raise ConfigError(f"cannot read scenario file {p}: {exc.strerror or exc}") from None
+    if len(raw) > MAX_FILE_BYTES:
+        raise ConfigError(f"{p}: not read: larger than 1 MB, too large for a scenario file")
+    raw = raw.removeprefix(codecs.BOM_UTF8)
     try:
         text = raw.decode("utf-8")
     except UnicodeDecodeError as exc:
@@ -115,7 +131,8 @@ def _show(value: object) -> str:
     if isinstance(value, bool):
         return "true" if value else "false"
     if isinstance(value, float):
-        return f"{value:g}"
+        text = f"{value:g}"
+        return f"{text}.0" if value.is_integer() and text.lstrip("-").isdigit() else text
     return repr(value)
 
 
@@ -349,15 +366,28 @@ def parse_override(text: str) -> tuple[list[str], object]:
     return key.split("."), parsed["v"]
 
 
-def apply_overrides(data: Mapping[str, Any], overrides: Sequence[str], cls: type) -> dict[str, Any]:
+def apply_overrides(
+    data: Mapping[str, Any], overrides: Sequence[str] | str | None, cls: type
+) -> dict[str, Any]:
     """A copy of ``data`` with each ``KEY=VALUE`` of ``overrides`` set at its dotted key.
 
-    Keys are checked against the dataclass schema ``cls`` (through nested and optional nested
-    dataclasses; below a ``dict[str, X]`` field any key is allowed). Types and ranges are left to
-    the :func:`from_mapping` call that follows.
+    ``overrides`` is a list of ``KEY=VALUE`` texts, one such text, or ``None`` (none). Keys are
+    checked against the dataclass schema ``cls`` (through nested and optional nested dataclasses;
+    below a ``dict[str, X]`` field any key is allowed). A table value (``task={periods=1}``) is
+    merged into the table ``data`` has there, key by key, as the dotted keys would be. Types and
+    ranges are left to the :func:`from_mapping` call that follows, except that a key ``data``
+    has as a non-table cannot be set below (``task = 5`` and ``--set task.periods=1``).
     """
+    if overrides is None:
+        overrides = ()
+    elif isinstance(overrides, str):
+        overrides = (overrides,)
+    elif not isinstance(overrides, Sequence):
+        raise ConfigError(f"--set expects KEY=VALUE text or a list of them, got {_show(overrides)}")
     out: dict[str, Any] = copy.deepcopy(dict(data))
     for text in overrides:
+        if not isinstance(text, str):
+            raise ConfigError(f"--set expects KEY=VALUE text (e.g. {_SET_EXAMPLE}), got {text!r}")
         keys, value = parse_override(text)
         _check_override_key(cls, keys)
         node = out
@@ -367,8 +397,18 @@ def apply_overrides(data: Mapping[str, Any], overrides: Sequence[str], cls: type
                 where = ".".join(keys[: i + 1])
                 raise ConfigError(f"{where} must be a table, got {_show(child)}")
             node = child
-        node[keys[-1]] = value
+        _merge(node, keys[-1], value)
     return out
+
+
+def _merge(node: dict[str, Any], key: str, value: Any) -> None:
+    """``node[key] = value``, except that a table merges into the table already there."""
+    old = node.get(key)
+    if isinstance(value, dict) and isinstance(old, dict):
+        for k, v in value.items():
+            _merge(old, k, v)
+    else:
+        node[key] = value
 
 
 def _check_override_key(cls: type, keys: list[str]) -> None:

@@ -26,9 +26,10 @@ if TYPE_CHECKING:
     from wiping.cell import WipingCell
 
 
-def load_scenario(path: str | Path, sets: Sequence[str] = ()) -> Scenario:
+def load_scenario(path: str | Path, sets: Sequence[str] | str | None = ()) -> Scenario:
     """Read a scenario (a bundled name such as ``"flat_acquire"`` or a TOML path), apply
-    ``--set``-style ``KEY=VALUE`` overrides, validate."""
+    ``--set``-style ``KEY=VALUE`` overrides (a list of them, one as a string, or ``None``),
+    validate."""
     data = load_toml(resolve_scenario(path))
     data = apply_overrides(data, sets, Scenario)
     return from_mapping(Scenario, data)
@@ -54,7 +55,9 @@ class ScenarioResult:
         }
 
 
-def run(scenario: Scenario | str | Path, sets: Sequence[str] = (), **kwargs: Any) -> ScenarioResult:
+def run(
+    scenario: Scenario | str | Path, sets: Sequence[str] | str | None = (), **kwargs: Any
+) -> ScenarioResult:
     """Run every method of ``scenario`` (a :class:`Scenario`, or a TOML path plus overrides).
 
     Extra keyword arguments go to :func:`wiping.runner.run_method`.

@@ -15,6 +15,7 @@ from __future__ import annotations
 
 import math
 import os
+import re
 from dataclasses import dataclass, field
 from pathlib import Path
 from typing import Literal
@@ -44,7 +45,7 @@ def bundled_scenarios() -> dict[str, Path]:
     """Name → path of every bundled scenario TOML."""
     if not SCENARIO_DIR.is_dir():
         return {}
-    return {p.stem: p for p in sorted(SCENARIO_DIR.glob("*.toml"))}
+    return {p.stem: p for p in sorted(SCENARIO_DIR.glob("*.toml")) if p.is_file()}
 
 
 def resolve_scenario(name_or_path: str | os.PathLike[str]) -> Path:
@@ -61,6 +62,9 @@ def resolve_scenario(name_or_path: str | os.PathLike[str]) -> Path:
     names = ", ".join(bundled) or "(none found)"
     raise ConfigError(f"unknown scenario {arg!r}; available: {names}")
 
+
+NAME_RE = re.compile(r"[A-Za-z0-9][A-Za-z0-9_.-]{0,99}")
+"""A scenario name: one safe path component (it is the default output folder ``out/<name>``)."""
 
 METHODS = ("velocity_resolved", "direct", "diff")
 """Force-adaptation laws on the DOF along the surface normal (see :mod:`wiping.adaptation`)."""
@@ -201,6 +205,7 @@ class Scenario:
     ``sensor``: :class:`~wiping.control.sensor.SensorParams`, ``control``:
     :class:`~wiping.cell.ControlParams`, ``dmp``: :class:`~wiping.dmp.params.DMPParams`,
     ``gains.<law>``: the law's gains class), so every default and range is written once, there.
+    ``name`` (:data:`NAME_RE`) is one path component, as it names the default output folder.
     What couples two sections is checked here, with the scenario keys in the message: a scenario
     that loads runs.
     """
@@ -221,6 +226,11 @@ class Scenario:
     coaching: CoachingSection = field(default_factory=CoachingSection)
 
     def __post_init__(self) -> None:
+        if not (isinstance(self.name, str) and NAME_RE.fullmatch(self.name)):
+            raise ConfigError(
+                "name must be 1 to 100 letters, digits, '_', '.' or '-', starting with a letter or "
+                f"a digit (it names the output folder), got {self.name!r}"
+            )
         check_choice("robot", self.robot, robot_names())
         check_int("seed", self.seed, 0, 2**32 - 1)
         if not self.methods:
