@@ -3,6 +3,15 @@
 ``wiping.run(scenario)`` is the library entry point; :func:`run_cli` adds the command
 line's outputs: ``metrics.json``, one ``<run>.npz`` per run, figures, and optionally a
 Rerun recording, a video, or MuJoCo's interactive viewer.
+
+Outputs are one set (:mod:`wiping.outputs`): the files of a run (``metrics.json``, the
+``.npz`` series, the figures, ``--rerun save`` recordings and a ``--video`` inside the folder)
+are written into a hidden staging folder next to the output folder and swapped in as a whole
+when everything is written, so that after an interruption (Ctrl-C, SIGKILL) or a race the
+folder holds either the complete old set or the complete new one. The output folder is checked
+and locked before the first run starts: a second run into the same folder is refused at once
+(one line, exit 2), as is a folder that is not writable or holds files other than outputs. A
+``--video`` outside the folder is staged too and moved into place right after the swap.
 """
 
 from __future__ import annotations
@@ -19,6 +28,8 @@ import numpy as np
 
 from wiping.atomic import atomic_save_npz, dump_json
 from wiping.config_io import apply_overrides, from_mapping, load_toml, to_mapping
+from wiping.errors import WipingError
+from wiping.outputs import OutputSet, check_new_file
 from wiping.runner import RunResult, run_method
 from wiping.scenario import Scenario, resolve_scenario
 
@@ -96,21 +107,36 @@ def format_table(result: ScenarioResult) -> str:
     return "\n".join(lines)
 
 
-def write_outputs(result: ScenarioResult, out: Path, figures: bool = True) -> list[Path]:
-    """``metrics.json``, ``<run>.npz`` per run, and figures, each written atomically."""
-    out.mkdir(parents=True, exist_ok=True)
-    written = []
+def write_files(result: ScenarioResult, folder: Path, figures: bool = True) -> None:
+    """``metrics.json``, ``<run>.npz`` per run, and figures, into ``folder`` (as they are)."""
     for name, r in result.runs.items():
         arrays = {k: np.asarray(v) for k, v in r.series.items()}
-        atomic_save_npz(out / f"{name}.npz", **arrays)
-        written.append(out / f"{name}.npz")
+        atomic_save_npz(folder / f"{name}.npz", **arrays)
     if figures:
         from wiping.figures import make_figures
 
-        written += make_figures(result.scenario, result.runs, out)
-    dump_json(out / "metrics.json", result.metrics())
-    written.append(out / "metrics.json")
-    return written
+        make_figures(result.scenario, result.runs, folder)
+    dump_json(folder / "metrics.json", result.metrics())
+
+
+def write_outputs(result: ScenarioResult, out: Path, figures: bool = True) -> list[Path]:
+    """``metrics.json``, ``<run>.npz`` per run, and figures, as one set replacing the folder
+    ``out`` (module docstring); returns the paths written."""
+    with OutputSet.open(out, label="output folder") as outputs:
+        write_files(result, outputs.staging, figures)
+        return outputs.commit(command="write_outputs", scenario=result.scenario.name)
+
+
+def video_paths(video: Path, methods: Sequence[str]) -> dict[str, Path]:
+    """The video file of each method: ``video`` itself for one, ``<stem>_<method>.mp4`` for
+    several; each checked before the run (:func:`wiping.outputs.check_new_file`)."""
+    if video.suffix.lower() != ".mp4":
+        raise WipingError(f"--video must be a file name ending in .mp4, got {str(video)!r}")
+    several = len(methods) > 1
+    paths = {
+        m: video.with_name(f"{video.stem}_{m}{video.suffix}") if several else video for m in methods
+    }
+    return {m: check_new_file(p, "--video") for m, p in paths.items()}
 
 
 def run_cli(
@@ -136,19 +162,18 @@ def run_cli(
             scenario, coaching=dataclasses.replace(scenario.coaching, pushes=[])
         )
     out = out or Path("out") / scenario.name
-    out.mkdir(parents=True, exist_ok=True)
+    videos = video_paths(video, scenario.methods) if video is not None else {}
+    outputs = OutputSet.open(out)  # checked and locked before anything runs (module docstring)
     result = ScenarioResult(scenario)
     rerun_seconds = 0.0
     serve_url: str | None = None
-    several = len(scenario.methods) > 1
     for method in scenario.methods:
         taps: list[Tap] = []
         if rerun is not None:
-            rrd = out / f"{method}.rrd" if rerun == "save" else None
+            rrd = outputs.place(f"{method}.rrd") if rerun == "save" else None
             taps.append(RerunTap(rerun, method, rrd, serve_url))
         if video is not None:
-            vpath = video.with_name(f"{video.stem}_{method}{video.suffix}") if several else video
-            taps.append(VideoTap(vpath))
+            taps.append(VideoTap(outputs.place(videos[method])))
         if viewer:
             taps.append(ViewerTap())
 
@@ -176,7 +201,9 @@ def run_cli(
             if isinstance(tap, RerunTap):
                 rerun_seconds += tap.seconds
                 serve_url = serve_url or tap.url
-    write_outputs(result, out, figures=figures)
+    write_files(result, outputs.staging, figures=figures)
+    outputs.commit(command="run", scenario=scenario.name)
+    outputs.close()
     if not quiet:
         print(format_table(result))
         if rerun is not None:
