@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 import json
+import os
 import subprocess
 import sys
 from pathlib import Path
@@ -168,17 +169,20 @@ def test_interrupted_run_leaves_no_metrics_file(
 ) -> None:
     import wiping.experiment as experiment
 
-    old = tmp_path / "metrics.json"
+    out = tmp_path / "out"
+    out.mkdir()
+    old = out / "metrics.json"
     old.write_text('{"old": true}\n')
 
     def interrupted(*args: object, **kwargs: object) -> None:
         raise KeyboardInterrupt
 
     monkeypatch.setattr(experiment, "run_method", interrupted)
-    code = cli.main(["run", "flat_acquire", *SHORT, "--out", str(tmp_path)])
+    code = cli.main(["run", "flat_acquire", *SHORT, "--out", str(out)])
     assert code == 130
     assert old.read_text() == '{"old": true}\n'
-    assert sorted(p.name for p in tmp_path.iterdir()) == ["metrics.json"]
+    assert sorted(p.name for p in out.iterdir()) == ["metrics.json"]
+    assert sorted(p.name for p in tmp_path.iterdir()) == ["out"]  # no staging folder left
 
 
 def test_video_renders_a_run_to_mp4(tmp_path: Path) -> None:
@@ -204,3 +208,207 @@ def test_an_output_directory_that_cannot_be_made_is_one_line(tmp_path: Path) -> 
 def test_task_rate_must_divide_the_physics_rate() -> None:
     line = one_line_error(wiping("run", "flat_acquire", "--set", "control.task_hz=300"))
     assert "control.task_hz must divide physics_hz (1000) into a whole number" in line
+
+
+# ------------------------------------------------------------ checked before anything runs
+
+
+def nothing_runs(monkeypatch: pytest.MonkeyPatch) -> None:
+    """Make any run (or sweep job) fail the test: the error must come before it."""
+    import wiping.experiment as experiment
+    import wiping.sweep as sweep
+
+    def must_not_run(*args: object, **kwargs: object) -> None:
+        raise AssertionError("a run started")
+
+    monkeypatch.setattr(experiment, "run_method", must_not_run)
+    monkeypatch.setattr(sweep, "sweep", must_not_run)
+
+
+def main_error(args: list[str], capsys: pytest.CaptureFixture[str]) -> str:
+    """``cli.main(args)`` in this process: exit 2 and one line on stderr, returned."""
+    assert cli.main(args) == 2
+    err = capsys.readouterr().err
+    assert err.count("\n") == 1, err
+    return err.rstrip("\n")
+
+
+@pytest.mark.parametrize(
+    ("args", "message"),
+    [
+        (["--workers", "0"], "wiping: error: --workers must be in [1, 64], got 0"),
+        (["--periods", "5"], "wiping: error: --periods must be in [14, 10000], got 5"),
+        (["--periods", "13"], "wiping: error: --periods must be in [14, 10000], got 13"),
+    ],
+)
+def test_sweep_options_are_checked_before_any_job(
+    monkeypatch: pytest.MonkeyPatch,
+    capsys: pytest.CaptureFixture[str],
+    tmp_path: Path,
+    args: list[str],
+    message: str,
+) -> None:
+    nothing_runs(monkeypatch)
+    assert main_error(["sweep", *args, "--out", str(tmp_path / "s")], capsys) == message
+    assert list(tmp_path.iterdir()) == []
+
+
+def test_sweep_out_that_cannot_be_written_is_found_before_any_job(
+    monkeypatch: pytest.MonkeyPatch, capsys: pytest.CaptureFixture[str], tmp_path: Path
+) -> None:
+    nothing_runs(monkeypatch)
+    blocker = tmp_path / "file"
+    blocker.write_text("x")
+    line = main_error(["sweep", "--out", str(blocker / "s")], capsys)
+    assert line == f"wiping: error: --out {blocker / 's'}: {blocker} is not a folder"
+
+
+@pytest.mark.parametrize(
+    ("args", "message"),
+    [
+        (
+            ["run", "x", "--rerun", "bogus"],
+            "wiping: error: argument --rerun: invalid choice: 'bogus' (choose from 'save', "
+            "'spawn', 'serve') (see 'wiping run --help')",
+        ),
+        (
+            ["run", "flat_acquire", "--set"],
+            "wiping: error: argument --set: expected one argument (see 'wiping run --help')",
+        ),
+        (
+            ["run"],
+            "wiping: error: the following arguments are required: scenario "
+            "(see 'wiping run --help')",
+        ),
+        (
+            ["bogus"],
+            "wiping: error: argument command: invalid choice: 'bogus' (choose from 'list', "
+            "'run', 'sweep', 'bench') (see 'wiping --help')",
+        ),
+        (
+            ["bench", "--only", "xyz"],
+            "wiping: error: argument --only: invalid choice: 'xyz' (choose from 'cell', 'dmp', "
+            "'runner') (see 'wiping bench --help')",
+        ),
+        (
+            ["run", "flat_acquire", "--frobnicate"],
+            "wiping: error: unrecognized arguments: --frobnicate (see 'wiping --help')",
+        ),
+        ([], "wiping: error: the following arguments are required: command (see 'wiping --help')"),
+        (
+            ["sweep", "--workers", "two"],
+            "wiping: error: argument --workers: invalid int value: 'two' "
+            "(see 'wiping sweep --help')",
+        ),
+        (
+            ["run", "flat_acquire", "--out", ""],
+            "wiping: error: argument --out: must name a folder, got '' (see 'wiping run --help')",
+        ),
+    ],
+)
+def test_command_line_errors_are_one_line(args: list[str], message: str) -> None:
+    out = wiping(*args)
+    assert one_line_error(out) == message
+
+
+def test_help_still_works() -> None:
+    for args in (["--help"], ["run", "--help"]):
+        out = wiping(*args)
+        assert out.returncode == 0 and out.stderr == ""
+        assert out.stdout.startswith("usage: wiping") and out.stdout.count("\n") > 5
+
+
+@pytest.mark.parametrize("name", ["../../escaped", "/an/absolute/path", ""])
+def test_a_name_that_would_leave_out_is_refused(tmp_path: Path, name: str) -> None:
+    line = one_line_error(wiping("run", "flat_acquire", "--set", f"name={name}", cwd=tmp_path))
+    assert line == (
+        "wiping: error: name must be 1 to 100 letters, digits, '_', '.' or '-', starting with a "
+        f"letter or a digit (it names the output folder), got {name!r}"
+    )
+    assert list(tmp_path.iterdir()) == []
+
+
+def test_a_read_only_out_is_found_before_the_run(
+    monkeypatch: pytest.MonkeyPatch, capsys: pytest.CaptureFixture[str], tmp_path: Path
+) -> None:
+    nothing_runs(monkeypatch)
+    out = tmp_path / "out"
+    out.mkdir()
+    real = os.access
+    monkeypatch.setattr(os, "access", lambda p, mode: real(p, mode) and Path(p) != out)
+    line = main_error(["run", "flat_acquire", "--out", str(out)], capsys)
+    assert line == f"wiping: error: --out {out}: not writable (permission denied)"
+
+
+@pytest.mark.skipif(os.geteuid() == 0, reason="root writes into read-only folders")
+def test_a_really_read_only_out_is_found_before_the_run(tmp_path: Path) -> None:
+    out = tmp_path / "out"
+    out.mkdir()
+    out.chmod(0o555)
+    try:
+        line = one_line_error(wiping("run", "flat_acquire", *SHORT, "--out", str(out)))
+    finally:
+        out.chmod(0o755)
+    assert line == f"wiping: error: --out {out}: not writable (permission denied)"
+
+
+def test_an_out_with_other_files_is_refused(tmp_path: Path) -> None:
+    (tmp_path / "README.md").write_text("mine")
+    line = one_line_error(wiping("run", "flat_acquire", *SHORT, "--out", str(tmp_path)))
+    assert line == (
+        f"wiping: error: --out {tmp_path}: holds 'README.md', which is not a wiping output; "
+        "choose a new or empty folder (the whole folder is replaced by the new outputs)"
+    )
+
+
+@pytest.mark.parametrize(
+    ("video", "message"),
+    [
+        ("x.avi", "--video must be a file name ending in .mp4, got '{d}/x.avi'"),
+        (
+            "a" * 300 + ".mp4",
+            "--video {d}/" + "a" * 300 + ".mp4: file name too long (304 bytes; at most 255 here)",
+        ),
+        ("folder.mp4", "--video {d}/folder.mp4: is a folder, not a file"),
+        ("file/x.mp4", "--video {d}/file/x.mp4: {d}/file is not a folder"),
+        ("ro/x.mp4", "--video {d}/ro/x.mp4: permission denied in {d}/ro"),
+    ],
+)
+def test_video_path_errors_name_the_path_before_the_run(
+    monkeypatch: pytest.MonkeyPatch,
+    capsys: pytest.CaptureFixture[str],
+    tmp_path: Path,
+    video: str,
+    message: str,
+) -> None:
+    nothing_runs(monkeypatch)
+    (tmp_path / "folder.mp4").mkdir()
+    (tmp_path / "file").write_text("x")
+    (tmp_path / "ro").mkdir()
+    real = os.access
+    monkeypatch.setattr(os, "access", lambda p, m: real(p, m) and Path(p) != tmp_path / "ro")
+    args = ["run", "flat_acquire", "--out", str(tmp_path / "out"), "--video", f"{tmp_path}/{video}"]
+    assert main_error(args, capsys) == "wiping: error: " + message.format(d=tmp_path)
+    assert sorted(p.name for p in tmp_path.iterdir()) == ["file", "folder.mp4", "ro"]
+
+
+def test_list_skips_a_folder_named_like_a_scenario(tmp_path: Path) -> None:
+    (tmp_path / "real.toml").write_text('description = "a real one"\n')
+    (tmp_path / "folder.toml").mkdir()
+    out = subprocess.run(
+        [sys.executable, "-m", "wiping", "list"],
+        capture_output=True, text=True, cwd=ROOT, timeout=60,
+        env={**os.environ, "WIPING_SCENARIOS": str(tmp_path)},
+    )  # fmt: skip
+    assert out.returncode == 0, out.stderr
+    assert out.stdout.split() == ["real", "a", "real", "one"]
+
+
+def test_odd_scenario_files_are_one_line() -> None:
+    line = one_line_error(wiping("run", "/dev/zero"))
+    assert (
+        line
+        == "wiping: error: /dev/zero: not read: larger than 1 MB, too large for a scenario file"
+    )
+    line = one_line_error(wiping("run", "flat_acquire", "--set", "task.periods=2.0"))
+    assert line == "wiping: error: task.periods must be an integer, got 2.0"

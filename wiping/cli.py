@@ -1,7 +1,8 @@
 """The ``wiping`` command: ``list``, ``run``, ``sweep`` and ``bench``.
 
 Exit codes: 0 success, 1 a run diverged (the other runs still complete), 2 bad input
-(one line on stderr, no traceback).
+(one line on stderr, no traceback: also for the command line itself, such as an unknown
+command or option, a missing argument or value), 130 interrupted.
 """
 
 from __future__ import annotations
@@ -12,19 +13,37 @@ import os
 import sys
 from collections.abc import Sequence
 from pathlib import Path
+from typing import NoReturn
 
 from wiping.errors import ConfigError, WipingError
 from wiping.scenario import bundled_scenarios, resolve_scenario
 
 
+class _Parser(argparse.ArgumentParser):
+    """argparse, but a command-line error is one line, like every other bad input."""
+
+    def error(self, message: str) -> NoReturn:
+        text = " ".join(message.split())
+        self.exit(2, f"wiping: error: {text} (see '{self.prog} --help')\n")
+
+
+def _folder(text: str) -> Path:
+    """An ``--out`` folder: any path but the empty one (which would mean the current folder)."""
+    if not text.strip():
+        raise argparse.ArgumentTypeError("must name a folder, got ''")
+    return Path(text)
+
+
 def _parser() -> argparse.ArgumentParser:
-    ap = argparse.ArgumentParser(prog="wiping", description=__doc__.splitlines()[0])
+    ap = _Parser(prog="wiping", description=__doc__.splitlines()[0])
     sub = ap.add_subparsers(dest="command", required=True)
     sub.add_parser("list", help="list the bundled scenarios")
     run = sub.add_parser("run", help="run a scenario headless and write metrics, series, figures")
     run.add_argument("scenario", help="a bundled scenario name or a path to a TOML file")
     run.add_argument("--set", dest="sets", action="append", default=[], metavar="KEY=VALUE")
-    run.add_argument("--out", type=Path, default=None, help="output directory (default out/<name>)")
+    run.add_argument(
+        "--out", type=_folder, default=None, help="output directory (default out/<name>)"
+    )
     run.add_argument("--rerun", choices=("save", "spawn", "serve"), default=None)
     run.add_argument("--video", type=Path, default=None, metavar="FILE.mp4")
     run.add_argument(
@@ -34,7 +53,7 @@ def _parser() -> argparse.ArgumentParser:
     run.add_argument("--no-figures", action="store_true")
     sw = sub.add_parser("sweep", help="the fair-gain sweep on the tilted table (a few minutes)")
     sw.add_argument("--periods", type=int, default=60)
-    sw.add_argument("--out", type=Path, default=Path("out/sweep"))
+    sw.add_argument("--out", type=_folder, default=Path("out/sweep"))
     sw.add_argument("--workers", type=int, default=2)
     bench = sub.add_parser("bench", help="print benchmark figures as JSON")
     bench.add_argument("--only", choices=("cell", "dmp", "runner"), default=None)
@@ -63,12 +82,17 @@ def cmd_bench(only: str | None) -> int:
 def cmd_sweep(periods: int, out: Path, workers: int) -> int:
     from wiping.atomic import dump_json
     from wiping.experiment import load_scenario
-    from wiping.sweep import plot, sweep
+    from wiping.outputs import OutputSet
+    from wiping.sweep import check_sweep, plot, sweep
 
-    result = sweep(load_scenario(resolve_scenario("tilted_compare")), periods, workers=workers)
-    out.mkdir(parents=True, exist_ok=True)
-    dump_json(out / "sweep.json", result)
-    plot(result, out / "sweep.png")
+    check_sweep(periods, workers, "--")
+    scenario = load_scenario(resolve_scenario("tilted_compare"))
+    outputs = OutputSet.open(out)  # checked and locked before the first job
+    result = sweep(scenario, periods, workers=workers)
+    dump_json(outputs.place("sweep.json"), result)
+    plot(result, outputs.place("sweep.png"))
+    outputs.commit(command="sweep")
+    outputs.close()
     for method, info in result["laws"].items():
         print(f"{method:18s} critical {info['critical_gain']}  fair {info['fair_gain']}")
     return 0
@@ -104,9 +128,10 @@ def main(argv: Sequence[str] | None = None) -> int:
     except WipingError as exc:
         print(f"wiping: error: {exc}", file=sys.stderr)
         return 2
-    except OSError as exc:  # e.g. --out that cannot be created or written
-        where = f": {exc.filename}" if exc.filename else ""
-        print(f"wiping: error: {exc.strerror or exc}{where}", file=sys.stderr)
+    except OSError as exc:  # e.g. a full disk while writing the outputs
+        from wiping.outputs import describe_error
+
+        print(f"wiping: error: {describe_error(exc)}", file=sys.stderr)
         return 2
     except KeyboardInterrupt:
         print("wiping: interrupted", file=sys.stderr)

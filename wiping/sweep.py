@@ -26,6 +26,7 @@ from typing import Any
 
 import numpy as np
 
+from wiping._validation import check_int
 from wiping.scenario import Scenario
 
 GAIN_FIELDS = {"velocity_resolved": "kp", "direct": "kl", "diff": "kl"}
@@ -79,6 +80,18 @@ def critical_gain(runs: Sequence[dict[str, Any]]) -> float | None:
     return critical
 
 
+MIN_PERIODS = 14
+"""The criteria compare 5-period means from period 10 on: at least 14 periods."""
+MAX_WORKERS = 64
+
+
+def check_sweep(periods: int, workers: int, prefix: str = "") -> None:
+    """Raise :class:`~wiping.errors.ConfigError` unless ``periods`` and ``workers`` can make a
+    sweep (``prefix`` ``"--"`` names them as the command's options)."""
+    check_int(f"{prefix}periods", periods, MIN_PERIODS, 10000)
+    check_int(f"{prefix}workers", workers, 1, MAX_WORKERS)
+
+
 def _one(args: tuple[Scenario, str, float, int]) -> dict[str, Any]:
     from wiping.runner import run_method
 
@@ -101,7 +114,12 @@ def sweep(
     methods: Sequence[str] = tuple(GRIDS),
     workers: int = 2,
 ) -> dict[str, Any]:
-    """Run the grid; returns per-law results, critical gains and fair defaults."""
+    """Run the grid; returns per-law results, critical gains and fair defaults.
+
+    ``periods`` is in [14, 10000] (the growth criterion needs 5-period means from period 10 on),
+    ``workers`` in [1, 64]; both are checked before any job starts.
+    """
+    check_sweep(periods, workers)
     jobs = [(scenario, m, g, periods) for m in methods for g in GRIDS[m]]
     with ProcessPoolExecutor(max_workers=workers) as pool:
         rows = list(pool.map(_one, jobs))
