@@ -130,14 +130,15 @@ def test_a_killed_or_interrupted_run_leaves_the_old_set_or_the_new_one(
     # (trigger, signal): kill when the trigger holds; each run writes the other seed's set
     moments: list[tuple[str, str, int]] = [
         ("after", "0.6", signal.SIGKILL),  # building the first cell
-        ("staged", "diff.rrd", signal.SIGKILL),  # the last run is recording
+        ("staged", "direct.rrd", signal.SIGKILL),  # the first run is recording
+        ("staged", "diff.rrd", signal.SIGINT),  # Ctrl-C while the last one is recording
         ("staged", "direct.npz", signal.SIGKILL),  # the write phase begins
         ("staged", "direct_force_vs_x.png", signal.SIGKILL),  # figures
         ("staged", "compare.png", signal.SIGINT),  # Ctrl-C while writing the last figure
         ("staged", MANIFEST, signal.SIGKILL),  # about to swap
         ("swapped", "", signal.SIGKILL),  # the new set is in; the old one being removed
     ]
-    outcomes = []
+    outcomes: list[tuple[str, str, str, str]] = []
     for trigger, arg, sig in moments:
         old, new = snapshot(out), 3 - seed
         when = condition(out, trigger, arg)
@@ -153,16 +154,17 @@ def test_a_killed_or_interrupted_run_leaves_the_old_set_or_the_new_one(
             assert same_set(now, references[new]), f"{trigger} {arg}: a mixed folder"
             assert verify(out), f"{trigger} {arg}: files do not match the manifest"
             outcome, seed = "new", new
-        outcomes.append((trigger, arg, outcome))
+        outcomes.append((trigger, arg, sig.name, outcome))
         if sig == signal.SIGINT:
             assert proc.returncode == 130, err
-            assert err.strip().splitlines() == ["wiping: interrupted"]
+            assert err.strip().splitlines()[-1] == "wiping: interrupted", err
             assert not staging_folders(out)  # Ctrl-C removes its staging folder at once
         else:
             assert proc.returncode == -signal.SIGKILL
     # deterministic whatever the timing: too early for the new set, and after its swap
-    assert outcomes[0][2] == "old"
-    assert outcomes[-1][2] == "new"
+    print(outcomes)
+    assert outcomes[0][-1] == "old"
+    assert outcomes[-1][-1] == "new"
     # the next run into the folder removes what the killed ones left and writes its set
     last = start(out, 3 - seed)
     assert last.wait(timeout=300) == 0

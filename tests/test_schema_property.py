@@ -15,7 +15,7 @@ from typing import Any
 
 import numpy as np
 import pytest
-from hypothesis import HealthCheck, assume, given, settings
+from hypothesis import HealthCheck, assume, event, given, settings
 from hypothesis import strategies as st
 from schema_strategies import (
     GARBAGE,
@@ -100,6 +100,7 @@ def load(base: str, sets: list[str]) -> Scenario | None:
             sc = load_scenario(base, sets)
         except ConfigError as exc:
             check_message(str(exc), [s.split("=", 1)[0] for s in sets])
+            event("refused with one line")
             return None
     assert from_mapping(Scenario, to_mapping(sc)) == sc
     return sc
@@ -120,7 +121,7 @@ def physics_steps(sc: Scenario) -> float:
     return (SETTLE_S + (demo + 1) * sc.task.period_s) * sc.control.physics_hz
 
 
-RUN_EXAMPLES = 30
+RUN_EXAMPLES = 40
 
 
 @settings(
@@ -154,6 +155,7 @@ def test_a_scenario_that_loads_runs_to_the_end_or_records_a_divergence(
     assert not caught, [str(w.message) for w in caught]
     assert err == "" and out == ""
     assert result.status in ("ok", "diverged")
+    event(f"ran: {result.status}")
     if result.status == "diverged":
         m = _REASON.search(result.reason or "")
         assert m is not None, result.reason
