@@ -234,3 +234,32 @@ def test_check_new_file(tmp_path: Path, monkeypatch: pytest.MonkeyPatch) -> None
         check_new_file(tmp_path / "v.mp4")
     assert str(info.value) == f"--video {tmp_path / 'v.mp4'}: permission denied in {tmp_path}"
     assert sorted(p.name for p in tmp_path.iterdir()) == ["d.mp4"]
+
+
+def test_a_forked_child_does_not_keep_the_folder_locked(tmp_path: Path) -> None:
+    """A sweep's worker processes are forked while the folder is locked; a worker that outlives
+    its killed parent must not block the next run."""
+    target = tmp_path / "out"
+    out = OutputSet.open(target)
+    read, write = os.pipe()
+    ready_read, ready_write = os.pipe()
+    pid = os.fork()
+    if pid == 0:  # the child: say it runs, wait until the parent has tried again, leave
+        os.write(ready_write, b"r")
+        os.read(read, 1)
+        os._exit(0)
+    os.close(read)
+    os.read(ready_read, 1)
+    try:
+        # the parent dies (SIGKILL): the kernel closes its descriptor, nothing else happens
+        (fd,) = outputs_mod._HELD
+        out._finalizer.detach()
+        outputs_mod._HELD.discard(fd)
+        os.close(fd)
+        with OutputSet.open(target):  # not refused although the child still runs
+            pass
+    finally:
+        os.write(write, b"x")
+        os.waitpid(pid, 0)
+        for end in (write, ready_read, ready_write):
+            os.close(end)

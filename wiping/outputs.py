@@ -315,6 +315,7 @@ class OutputSet:
             if same:
                 os.ftruncate(fd, 0)
                 os.pwrite(fd, f"{os.getpid()}\n".encode(), 0)
+                _HELD.add(fd)
                 return fd
             os.close(fd)
         raise _fail(label, given, f"cannot take the lock {path}")
@@ -325,6 +326,7 @@ class OutputSet:
             return
         with contextlib.suppress(OSError):
             path.unlink()  # while still holding it: the next run locks a new file
+        _HELD.discard(fd)
         os.close(fd)
 
     @staticmethod
@@ -448,6 +450,21 @@ def _release(staging: Path, external: Path, lock_fd: int | None, lock_path: Path
     shutil.rmtree(external, ignore_errors=True)
     OutputSet._unlock(lock_fd, lock_path)
 
+
+_HELD: set[int] = set()
+"""The lock descriptors this process holds."""
+
+
+def _drop_locks_in_child() -> None:
+    """A forked child (a sweep worker) must not keep a folder locked after its parent is gone."""
+    for fd in _HELD:
+        with contextlib.suppress(OSError):
+            os.close(fd)
+    _HELD.clear()
+
+
+if hasattr(os, "register_at_fork"):
+    os.register_at_fork(after_in_child=_drop_locks_in_child)
 
 _OPEN: weakref.WeakSet[OutputSet] = weakref.WeakSet()
 """The sets of this process not yet closed (to name their files in error messages)."""
