@@ -205,7 +205,7 @@ def minimal_element(owner: Leaf) -> dict[str, Any]:
 def probe_range(leaf: Leaf, container: Path = ()) -> Range:
     """The valid range of a numeric leaf, read from the schema's own range messages."""
     base, path = _probe_base(leaf, container)
-    size = _tuple_size(leaf.tp)
+    size = tuple_size(leaf.tp)
     lo, hi, lo_open, hi_open = -math.inf, math.inf, False, False
     probes: tuple[float, ...] = (2**200, -(2**200)) if leaf.tp is int else (1e300, -1e300)
     for probe in probes:
@@ -235,7 +235,7 @@ def probe_choices(leaf: Leaf, container: Path = ()) -> tuple[str, ...]:
     return tuple(re.findall(r"'([^']*)'", m[1])) if m else ()
 
 
-def _tuple_size(tp: Any) -> int | None:
+def tuple_size(tp: Any) -> int | None:
     if typing.get_origin(tp) is tuple:
         args = typing.get_args(tp)
         if not (len(args) == 2 and args[1] is Ellipsis):
@@ -343,7 +343,7 @@ def value_of(
         return st.one_of(_float_in(probe_range(leaf, container), default, valid_only), garbage)
     if tp is int:
         return st.one_of(_int_in(probe_range(leaf, container), default, valid_only), garbage)
-    size = _tuple_size(tp)
+    size = tuple_size(tp)
     if size is not None:
         elems = [
             st.one_of(st.just(d), _float_in(probe_range(leaf, container), d, valid_only))

@@ -78,3 +78,45 @@ def test_the_command_prints_the_divergence_and_no_warning(
         "wiping: run 'direct' diverged: floating-point error (overflow encountered in scalar "
         "multiply) at t = 0.100 s\n"
     )
+
+
+def test_an_overflow_while_setting_up_is_a_recorded_divergence(
+    monkeypatch: pytest.MonkeyPatch,
+) -> None:
+    import wiping.runner as runner
+
+    real = runner.assemble
+
+    def overflowing(*args: object, **kwargs: object) -> object:
+        _ = np.float64(1e308) * 10.0  # the overflow is the point
+        return real(*args, **kwargs)  # type: ignore[arg-type]
+
+    monkeypatch.setattr(runner, "assemble", overflowing)
+    sc = wiping.load_scenario("tilted_compare", ["task.periods=1", "methods=['direct']"])
+    with warnings.catch_warnings(record=True) as caught:
+        warnings.simplefilter("always")
+        r = run_method(sc, "direct")
+    assert [str(w.message) for w in caught] == []
+    assert (r.status, r.reason) == (
+        "diverged",
+        "floating-point error (overflow encountered in scalar multiply) during the set-up",
+    )
+    assert r.series["t"].size == 0
+
+
+def test_mujoco_warnings_are_a_divergence_not_console_output(
+    monkeypatch: pytest.MonkeyPatch, capfd: pytest.CaptureFixture[str], tmp_path: object
+) -> None:
+    from wiping.cell import WipingCell
+
+    real = WipingCell.apply_tool_force
+    monkeypatch.setattr(WipingCell, "apply_tool_force", lambda self, f: real(self, f * 1e300))
+    monkeypatch.chdir(tmp_path)  # MuJoCo's default handler would write MUJOCO_LOG.TXT here
+    sets = ["task.periods=1", "coaching.pushes=[{period = 1, peak_n = 12.0}]"]
+    sc = wiping.load_scenario("coaching_force", sets)
+    capfd.readouterr()
+    r = run_method(sc, "diff")
+    assert r.status == "diverged"
+    assert r.reason is not None and r.reason.startswith("MuJoCo warning mjWARN_BAD"), r.reason
+    assert capfd.readouterr() == ("", "")
+    assert list(tmp_path.iterdir()) == []  # type: ignore[attr-defined]

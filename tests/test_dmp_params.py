@@ -45,7 +45,7 @@ def test_round_trip_dict() -> None:
         ({"alpha_z": 1e308}, "alpha_z must be in [0.01, 1000], got 1e+308"),
         ({"beta_z": 0.0}, "beta_z must be in [0.0025, 1000], got 0"),
         ({"width_factor": 0.0}, "width_factor must be in (0, 100], got 0"),
-        ({"r": 0.0}, "r must be in (0, 1000], got 0"),
+        ({"r": 0.0}, "r must be in [0.001, 1000], got 0"),
         ({"p_init": -1.0}, "p_init must be in (0, 1000], got -1"),
         ({"p_min": 2.0}, "p_min must be in [0, p_init (1)], got 2"),
         ({"p_min": -0.1}, "p_min must be in [0, p_init (1)], got -0.1"),

@@ -9,13 +9,14 @@ a bundled scenario as the command line does.
 
 from __future__ import annotations
 
+import math
 import re
 import warnings
 from typing import Any
 
 import numpy as np
 import pytest
-from hypothesis import HealthCheck, assume, event, given, settings
+from hypothesis import HealthCheck, assume, currently_in_test_context, event, given, settings
 from hypothesis import strategies as st
 from schema_strategies import (
     GARBAGE,
@@ -24,13 +25,16 @@ from schema_strategies import (
     any_value,
     dotted,
     leaves,
+    minimal_element,
+    probe_range,
     sections,
     toml_value,
+    tuple_size,
     valid_value,
 )
 
 from wiping.atomic import dumps_json
-from wiping.config_io import from_mapping, to_mapping
+from wiping.config_io import from_mapping, load_toml, to_mapping
 from wiping.errors import ConfigError
 from wiping.experiment import load_scenario
 from wiping.runner import run_method
@@ -100,7 +104,8 @@ def load(base: str, sets: list[str]) -> Scenario | None:
             sc = load_scenario(base, sets)
         except ConfigError as exc:
             check_message(str(exc), [s.split("=", 1)[0] for s in sets])
-            event("refused with one line")
+            if currently_in_test_context():
+                event("refused with one line")
             return None
     assert from_mapping(Scenario, to_mapping(sc)) == sc
     return sc
@@ -115,10 +120,10 @@ def test_any_value_of_any_key_loads_or_fails_with_one_line_naming_the_key(
     load(base, sets)
 
 
-def physics_steps(sc: Scenario) -> float:
-    """Physics steps of a 1-period run: settle, warm-up or demonstration, one period."""
+def physics_steps(sc: Scenario, settle_s: float = SETTLE_S) -> float:
+    """Physics steps of a run: settle, warm-up or demonstration, the periods."""
     demo = sc.task.demo_periods if sc.task.demo == "online" else 1
-    return (SETTLE_S + (demo + 1) * sc.task.period_s) * sc.control.physics_hz
+    return (settle_s + (demo + sc.task.periods) * sc.task.period_s) * sc.control.physics_hz
 
 
 RUN_EXAMPLES = 40
@@ -146,7 +151,13 @@ def test_a_scenario_that_loads_runs_to_the_end_or_records_a_divergence(
     if sc is None:
         return
     assume(physics_steps(sc) <= 60_000)  # about a second of wall time
-    method = data.draw(st.sampled_from(sc.methods))
+    status = check_run(sc, data.draw(st.sampled_from(sc.methods)), capfd)
+    event(f"ran: {status}")
+
+
+def check_run(sc: Scenario, method: str, capfd: pytest.CaptureFixture[str]) -> str:
+    """Run ``method`` of ``sc``: it ends, ok or with a recorded divergence on the run's clock,
+    without an exception, a warning, or anything printed (MuJoCo's own warnings included)."""
     capfd.readouterr()
     with warnings.catch_warnings(record=True) as caught:
         warnings.simplefilter("always")
@@ -155,7 +166,6 @@ def test_a_scenario_that_loads_runs_to_the_end_or_records_a_divergence(
     assert not caught, [str(w.message) for w in caught]
     assert err == "" and out == ""
     assert result.status in ("ok", "diverged")
-    event(f"ran: {result.status}")
     if result.status == "diverged":
         m = _REASON.search(result.reason or "")
         assert m is not None, result.reason
@@ -166,3 +176,95 @@ def test_a_scenario_that_loads_runs_to_the_end_or_records_a_divergence(
         assert result.reason is None
         assert np.all(np.isfinite(result.series["tool_pos"]))
     dumps_json(result.summary())
+    return result.status
+
+
+# ------------------------------------------- every key at both ends of its range, each run
+
+
+def _flat_keys(data: Any, prefix: str = "") -> list[str]:
+    """The dotted keys a scenario file sets (list-of-table keys without the index)."""
+    if isinstance(data, list) and data and all(isinstance(x, dict) for x in data):
+        return [k for x in data for k in _flat_keys(x, prefix)]
+    if not isinstance(data, dict):
+        return [prefix]
+    return [k for name, v in data.items() for k in _flat_keys(v, f"{prefix}{name}.")]
+
+
+def base_for(key: str) -> str:
+    """The bundled scenario that sets the most keys nearest to ``key`` (the one where it matters:
+    ``surface.wavelength_m`` on the sinusoidal table, ``coaching.pushes.*`` with pushes); ties go
+    to the one with the most methods, then by name."""
+    parts = key.split(".")
+
+    def score(name: str) -> tuple[int, int, int]:
+        data = load_toml(bundled_scenarios()[name])
+        keys = _flat_keys(data)
+        for depth in range(len(parts) - 1, 0, -1):
+            prefix = ".".join(parts[:depth]) + "."
+            n = sum(k.startswith(prefix) for k in keys)
+            if n:
+                return depth, n, len(data.get("methods", []))
+        return 0, 0, len(data.get("methods", []))
+
+    return max(BASES, key=score)
+
+
+def edges() -> list[tuple[str, str]]:
+    """``(key, TOML value)`` for both ends of every numeric key's range (just inside an open end;
+    ±1e300 for an unbounded one), from the schema's own range messages."""
+    out = []
+    for leaf in LEAVES:
+        for key, sub, container in [(leaf.key, leaf, ())] + [
+            (f"{leaf.key}.{e.key}", e, leaf.path) for e in leaf.element
+        ]:
+            size = tuple_size(sub.tp)
+            if sub.tp not in (int, float, float | None) and size is None:
+                continue
+            r = probe_range(sub, container)
+            if sub.tp is int:
+                ends = [r.lo if math.isfinite(r.lo) else -(10**9), r.hi if r.hi < 10**9 else 10**9]
+            else:
+                lo = math.nextafter(r.lo, math.inf) if r.lo_open else r.lo
+                hi = math.nextafter(r.hi, -math.inf) if r.hi_open else r.hi
+                ends = [lo if math.isfinite(lo) else -1e300, hi if math.isfinite(hi) else 1e300]
+            for end in ends:
+                value: Any = int(end) if sub.tp is int else end
+                if size is not None:
+                    value = [value, *list(sub.default)[1:]]
+                out.append((key, toml_value(value)))
+    return out
+
+
+def edge_sets(key: str, value: str) -> list[str]:
+    """``--set`` texts for ``key`` at ``value`` (a list-of-tables key as a one-element list)."""
+    head, _, leaf = key.rpartition(".")
+    owner = next((x for x in LEAVES if x.key == head and x.element), None)
+    if owner is None:
+        return [f"{key}={value}"]
+    element = {**minimal_element(owner), leaf: "@"}
+    text = toml_value(element).replace('"@"', value)
+    return [f"{head}=[{text}]"]
+
+
+SHORT_RUN = ["task.periods=1", "task.demo_periods=1", "task.period_s=0.2"]
+
+
+@pytest.mark.parametrize(("key", "value"), edges(), ids=lambda x: str(x)[:40])
+def test_every_key_at_each_end_of_its_range_loads_and_runs(
+    key: str, value: str, capfd: pytest.CaptureFixture[str], monkeypatch: pytest.MonkeyPatch
+) -> None:
+    """The ends of a range are where a part breaks: every one is loaded and run (briefly: one
+    0.2 s period after a 0.2 s settle, where the key is not one of those)."""
+    import wiping.runner.stages as stages
+
+    monkeypatch.setattr(stages, "SETTLE_S", 0.2)
+    base, sets = base_for(key), edge_sets(key, value)
+    short = [s for s in SHORT_RUN if s.split("=")[0] != key]
+    sc = load(base, [*sets, *short]) or load(base, [*sets, *short[:-1]])
+    if sc is None:  # refused with one line naming the key (checked by load)
+        return
+    if physics_steps(sc, stages.SETTLE_S) > 30_000:
+        pytest.skip("too long a run for this test (the load is checked)")
+    methods = [m for m in sc.methods if m in key] or sc.methods
+    check_run(sc, methods[0], capfd)

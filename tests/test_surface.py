@@ -133,8 +133,9 @@ def test_hfield_spacing() -> None:
     [
         ({"tilt_deg": 45.0, "kind": "tilted"}, "tilt_deg must be in [0, 45), got 45"),
         ({"tilt_deg": -1.0}, "tilt_deg must be in [0, 45), got -1"),
-        ({"wavelength_m": 0.0}, "wavelength_m must be > 0, got 0"),
-        ({"wavelength_m": -0.1}, "wavelength_m must be > 0, got -0.1"),
+        ({"wavelength_m": 0.0}, "wavelength_m must be in [0.01, 100], got 0"),
+        ({"wavelength_m": -0.1}, "wavelength_m must be in [0.01, 100], got -0.1"),
+        ({"wavelength_m": 5e-324}, "wavelength_m must be in [0.01, 100], got 4.94066e-324"),
         ({"kind": "wavy"}, "kind must be one of 'flat', 'tilted', 'sinusoidal', got 'wavy'"),
         ({"kind": "sinusoidal", "amplitude_m": 0.0}, "amplitude_m must be > 0, got 0"),
         ({"amplitude_m": 0.05}, "amplitude_m must be in [0, 0.02], got 0.05"),

@@ -25,7 +25,9 @@ Stability: after every tick the cell raises :class:`~wiping.errors.DivergenceErr
 one-line ``reason``; the run adds the time) if MuJoCo raised any warning since
 :meth:`WipingCell.reset` (bad qpos/qvel/qacc, which MuJoCo also uses for non-finite states, contact
 buffer full, ...), the velocity is not finite, or the sensor's unfiltered contact force at the
-tick's last sample exceeds ``safety_limit_n``.
+tick's last sample exceeds ``safety_limit_n``. MuJoCo's own printing of its warnings (to the
+console and a ``MUJOCO_LOG.TXT`` in the current folder) is replaced, once a cell is made, by a
+handler that logs them at ``INFO`` level (logger ``wiping.cell``): the divergence reports them.
 
 Forces: :meth:`WipingCell.measured_force_world` (F/T estimate, filtered) and
 :meth:`WipingCell.true_contact_force_world` (``mj_contactForce``) are the force the environment
@@ -34,12 +36,14 @@ exerts on the tool: pressing down on a table (z up) gives a positive z component
 bottom at zero compression (the rigid ``tcp`` site). In a static contact the TCP sits
 ``F (1/k_env + 1/K_z)`` below the contact point (plus the soft contact's ≈ 0.5 mm penetration).
 
-No module-level state: every cell owns its model, data, sensor noise generator, IK configuration and
-buffers, so several cells can live in one process.
+No module-level state (but MuJoCo's warning handler, which is the process's): every cell owns its
+model, data, sensor noise generator, IK configuration and buffers, so several cells can live in one
+process.
 """
 
 from __future__ import annotations
 
+import logging
 import math
 from dataclasses import dataclass, field
 
@@ -160,12 +164,21 @@ class CellConfig:
         return self.scene.robot
 
 
+_log = logging.getLogger(__name__)
+
+
+def _mujoco_warning(message: str) -> None:
+    """MuJoCo's warning handler while cells exist: the log, not the console (module docstring)."""
+    _log.info("MuJoCo: %s", " ".join(message.split()))
+
+
 class WipingCell:
     """A simulated wiping cell (see the module docstring)."""
 
     def __init__(self, config: CellConfig) -> None:
         if not isinstance(config, CellConfig):
             raise ConfigError(f"config must be a CellConfig, got {config!r}")
+        mujoco.set_mju_user_warning(_mujoco_warning)
         self.config = config
         ctl = config.control
         self.robot: RobotSpec = get_robot(config.scene.robot)

@@ -20,7 +20,7 @@ from dataclasses import dataclass, field
 from pathlib import Path
 from typing import Literal
 
-from wiping._validation import check_choice, check_int, check_range
+from wiping._validation import check_choice, check_int, check_range, check_vector
 from wiping.adaptation.diff import DiffGains
 from wiping.adaptation.direct import DirectGains
 from wiping.adaptation.velocity_resolved import VelocityResolvedGains
@@ -164,7 +164,12 @@ class GainsSection:
 
 @dataclass(frozen=True)
 class MarkerSection:
-    """A pointing hand held near the path (see :class:`wiping.tutor.MarkerHold`)."""
+    """A pointing hand held near the path (see :class:`wiping.tutor.MarkerHold`).
+
+    ``position`` (m, each coordinate in [-2, 2]; its z above the surface when
+    ``relative_to_surface``), ``first_period`` <= ``last_period`` in [1, 10000], ``spacing_m``
+    in (0, 0.1].
+    """
 
     position: tuple[float, float, float] = (0.72, 0.0, 0.0)
     relative_to_surface: bool = True
@@ -174,6 +179,8 @@ class MarkerSection:
     spacing_m: float = 0.02
 
     def __post_init__(self) -> None:
+        for x in check_vector("position", self.position, 3):
+            check_range("position", x, -2.0, 2.0)
         first = check_int("first_period", self.first_period, 1, 10000)
         last = check_int("last_period", self.last_period, 1, 10000)
         if last < first:

@@ -14,12 +14,14 @@ import numpy as np
 
 from wiping._validation import (
     check_int,
-    check_nonnegative,
     check_positive,
     check_range,
     check_vector,
 )
 from wiping.errors import ConfigError
+
+MAX_PUSH_N = 200.0
+"""The strongest push a tutor gives, N (a firm human push is a few tens of newtons)."""
 
 
 def wrap_angle(a: float) -> float:
@@ -33,7 +35,9 @@ class Push:
 
     The force is ``peak_n · cos²(π s) · direction`` for ``|s| ≤ 1/2`` with
     ``s = wrap(φ − phase_rad) / (Ω · duration_s)``, zero otherwise. Being defined in
-    phase, the push lands at the same place on the path whatever the period.
+    phase, the push lands at the same place on the path whatever the period. ``period`` >= 1,
+    ``phase_rad`` in [0, 2π), ``peak_n`` in [0, 200] N (:data:`MAX_PUSH_N`), ``duration_s`` in
+    (0, 10] s, ``direction`` a unit vector.
     """
 
     period: int
@@ -45,8 +49,8 @@ class Push:
     def __post_init__(self) -> None:
         check_int("period", self.period, 1)
         check_range("phase_rad", self.phase_rad, 0.0, 2 * math.pi, hi_open=True)
-        check_nonnegative("peak_n", self.peak_n)
-        check_positive("duration_s", self.duration_s)
+        check_range("peak_n", self.peak_n, 0.0, MAX_PUSH_N)
+        check_range("duration_s", self.duration_s, 0.0, 10.0, lo_open=True)
         direction = check_vector("direction", self.direction, 3)
         if not math.isclose(math.hypot(*direction), 1.0, rel_tol=1e-6):
             raise ConfigError(f"direction must be a unit vector, got {list(self.direction)}")

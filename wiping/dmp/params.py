@@ -47,7 +47,7 @@ class DMPParams:
         beta_z: βz of eq. (1), in [0.0025, 1000]; ``None`` gives αz/4 (critical damping).
         width_factor: hi = width_factor · N for every kernel, eq. (4), in (0, 100] (the
             group's default 2.5).
-        r: amplitude r of eq. (3), in (0, 1000]; the DMP's initial
+        r: amplitude r of eq. (3), in [0.001, 1000] (the weights are f / r); the DMP's initial
             :attr:`PeriodicDMP.amplitude`.
         forgetting: λ in (0, 1] of eq. (8). λ = 1 never forgets. Scale it with the sample
             rate: (1 − λ)·(samples per period) ≈ 0.25–0.5, e.g. 0.9995 at 500 Hz and T = 2 s.
@@ -95,7 +95,7 @@ class DMPParams:
             "width_factor",
             check_range("width_factor", self.width_factor, 0.0, 100.0, lo_open=True),
         )
-        set_(self, "r", check_range("r", self.r, 0.0, 1000.0, lo_open=True))
+        set_(self, "r", check_range("r", self.r, 0.001, 1000.0))
         lam = check_range("forgetting", self.forgetting, 0.0, 1.0, lo_open=True)
         set_(self, "forgetting", lam)
         p_init = check_range("p_init", self.p_init, 0.0, 1000.0, lo_open=True)

@@ -24,7 +24,9 @@ errors are raised, not warned, while a run steps, and a :class:`RuntimeWarning` 
 
 from __future__ import annotations
 
+import contextlib
 import warnings
+from collections.abc import Iterator
 
 import numpy as np
 
@@ -32,7 +34,7 @@ from wiping import metrics
 from wiping.errors import DivergenceError
 from wiping.runner.assembly import Parts, assemble
 from wiping.runner.loop import ClosedLoop, OnTick
-from wiping.runner.result import SERIES_1D, SERIES_3D, RunResult
+from wiping.runner.result import SERIES_1D, SERIES_3D, RunResult, Series
 from wiping.runner.stages import Progress, adapt, demonstrate, settle, warm_up
 from wiping.scenario import Scenario
 
@@ -58,14 +60,21 @@ def run_method(
     Returns:
         The run's series, metrics and status.
     """
-    parts = assemble(scenario, method)
+    try:
+        with _numeric_errors_raised():  # the set-up computes too (the DMP's batch fit)
+            parts = assemble(scenario, method)
+    except NUMERIC_ERRORS as exc:
+        result = RunResult(name=name or method, method=method, status="diverged")
+        result.reason = f"floating-point error ({exc}) during the set-up"
+        result.series = Series(0).finish(scenario.surface)
+        result.metrics = metrics.run_metrics(scenario, result.series, ())
+        return result
     result = RunResult(name=name or method, method=method, coached_periods=coached(parts))
     loop = ClosedLoop(parts, on_tick)
     stage = "settle"
     reason: str | None = None
     try:
-        with np.errstate(over="raise", divide="raise", invalid="raise"), warnings.catch_warnings():
-            warnings.simplefilter("error", RuntimeWarning)
+        with _numeric_errors_raised():
             settle(parts)
             stage = "demonstration"
             if parts.demo_ticks:
@@ -77,7 +86,7 @@ def run_method(
             adapt(loop, progress)
     except DivergenceError as exc:
         reason = exc.reason
-    except (FloatingPointError, OverflowError, RuntimeWarning) as exc:
+    except NUMERIC_ERRORS as exc:
         reason = f"floating-point error ({exc})"
     if reason is not None:
         result.status = "diverged"
@@ -88,6 +97,18 @@ def run_method(
     result.series = loop.series.finish(scenario.surface)
     result.metrics = metrics.run_metrics(scenario, result.series, result.coached_periods)
     return result
+
+
+NUMERIC_ERRORS = (FloatingPointError, OverflowError, RuntimeWarning)
+"""What a floating-point overflow, invalid operation or division by zero raises in a run."""
+
+
+@contextlib.contextmanager
+def _numeric_errors_raised() -> Iterator[None]:
+    """numpy's floating-point errors and any :class:`RuntimeWarning` raised, not printed."""
+    with np.errstate(over="raise", divide="raise", invalid="raise"), warnings.catch_warnings():
+        warnings.simplefilter("error", RuntimeWarning)
+        yield
 
 
 def coached(parts: Parts) -> tuple[int, ...]:

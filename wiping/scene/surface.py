@@ -54,7 +54,7 @@ class SurfaceParams:
             pointing down over the stroke; the robots' ``home`` assumes the default 0.35).
         tilt_deg: tilt about the world y axis, deg, in [0, 45) (used by ``"tilted"``).
         amplitude_m: sinusoid amplitude A, m, in [0, 0.02] (> 0 for ``"sinusoidal"``).
-        wavelength_m: sinusoid wavelength λ, m, > 0.
+        wavelength_m: sinusoid wavelength λ, m, in [0.01, 100].
         direction_deg: direction ψ of the sinusoid's coordinate s in the x-y plane, deg from +x.
         work_x_m, work_y_m: the work point, m, x in [0.35, 0.75], y in [-0.2, 0.2] (in front of
             the robot base, within reach of a ±0.12 m stroke).
@@ -76,7 +76,7 @@ class SurfaceParams:
         check_range("amplitude_m", self.amplitude_m, 0.0, 0.02)
         if self.kind == "sinusoidal":
             check_positive("amplitude_m", self.amplitude_m)
-        check_positive("wavelength_m", self.wavelength_m)
+        check_range("wavelength_m", self.wavelength_m, 0.01, 100.0)
         check_finite("direction_deg", self.direction_deg)
         check_range("work_x_m", self.work_x_m, 0.35, 0.75)
         check_range("work_y_m", self.work_y_m, -0.2, 0.2)
