@@ -27,14 +27,8 @@ from wiping.outputs import MANIFEST, verify
 
 ROOT = Path(__file__).resolve().parents[1]
 BASE = ["run", "tilted_compare", "--quiet", "--rerun", "save"]
-SHORT = [
-    "--set",
-    "task.periods=1",
-    "--set",
-    "task.demo_periods=1",
-    "--set",
-    "methods=['direct','diff']",
-]
+SETS = ["task.periods=1", "task.period_s=1.0", "task.demo_periods=1", "methods=['direct','diff']"]
+SHORT = [arg for s in SETS for arg in ("--set", s)]
 
 Snapshot = dict[str, bytes]
 
