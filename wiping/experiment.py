@@ -128,8 +128,19 @@ def write_outputs(result: ScenarioResult, out: Path, figures: bool = True) -> li
 
 
 def video_paths(video: Path, methods: Sequence[str]) -> dict[str, Path]:
-    """The video file of each method: ``video`` itself for one, ``<stem>_<method>.mp4`` for
-    several; each checked before the run (:func:`wiping.outputs.check_new_file`)."""
+    """The video file of each method, checked before the run.
+
+    Args:
+        video: the ``--video`` path (``.mp4``).
+        methods: the scenario's methods.
+
+    Returns:
+        Method → absolute path: ``video`` itself for one method, ``<stem>_<method>.mp4`` for
+        several.
+
+    Raises:
+        WipingError: not an ``.mp4``, or not writable (:func:`wiping.outputs.check_new_file`).
+    """
     if video.suffix.lower() != ".mp4":
         raise WipingError(f"--video must be a file name ending in .mp4, got {str(video)!r}")
     several = len(methods) > 1

@@ -166,10 +166,20 @@ def _foreign_entry(target: Path) -> str | None:
 
 
 def check_new_file(path: Path, label: str = "--video") -> Path:
-    """Check, before a run, that a file can be written at ``path``; returns it as an absolute path.
+    """Check, before a run, that a file can be written at ``path``.
 
-    The file's folder (or the nearest existing one above it) must be a writable folder, the name
-    must fit the file system's limit, and ``path`` must not be a folder.
+    The file's folder (or the nearest existing one above it) must be a writable folder, each name
+    on the way must fit the file system's limit, and ``path`` must not be a folder.
+
+    Args:
+        path: the file to be written (its folders may not exist yet).
+        label: how messages name it (the command's option).
+
+    Returns:
+        ``path`` as an absolute path.
+
+    Raises:
+        WipingError: one line naming ``label`` and ``path``.
     """
     p = Path(os.path.abspath(path))
     above = p
@@ -240,8 +250,19 @@ class OutputSet:
     @classmethod
     def open(cls, target: str | os.PathLike[str], *, label: str = "--out") -> OutputSet:
         """Check ``target``, take its lock, clean what a killed run left, create the staging
-        folder. Every problem is a one-line :class:`~wiping.errors.WipingError` naming
-        ``label`` and the folder."""
+        folder (module docstring, step 1).
+
+        Args:
+            target: the output folder (it and its parents may not exist yet).
+            label: how messages name it (the command's option).
+
+        Returns:
+            The open set; :meth:`commit` makes it the folder, :meth:`close` releases it.
+
+        Raises:
+            WipingError: one line naming ``label`` and the folder: it is not a folder, not
+                writable, in use by another run, or holds files other than outputs.
+        """
         given = Path(target)
         if str(target) == "":
             raise WipingError(f"{label} must name a folder, got ''")
@@ -346,8 +367,12 @@ class OutputSet:
     def place(self, final: str | os.PathLike[str]) -> Path:
         """Where to write the file that :meth:`commit` puts at ``final``.
 
-        A path inside the set's folder (or a bare name) is a file of the set; any other path is
-        staged here too and moved into place by :meth:`commit` after the folder.
+        Args:
+            final: a bare file name or a path inside the set's folder (a file of the set), or any
+                other path (staged too, and moved into place by :meth:`commit` after the folder).
+
+        Returns:
+            The staged path to write (its folder exists).
         """
         f = Path(final)
         if not f.is_absolute() and f.parent == Path("."):
@@ -376,9 +401,13 @@ class OutputSet:
             return s
 
     def commit(self, **info: Any) -> list[Path]:
-        """Make the staged files the set (module docstring); returns their final paths.
+        """Make the staged files the set (module docstring, step 3).
 
-        Keyword arguments go into the manifest (e.g. ``command``, ``scenario``).
+        Args:
+            **info: recorded in the manifest (e.g. ``command``, ``scenario``).
+
+        Returns:
+            The final paths of the files written.
         """
         if self.committed:
             raise WipingError(f"the outputs in {self.target} are committed already")
