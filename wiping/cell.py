@@ -25,7 +25,9 @@ Stability: after every tick the cell raises :class:`~wiping.errors.DivergenceErr
 one-line ``reason``; the run adds the time) if MuJoCo raised any warning since
 :meth:`WipingCell.reset` (bad qpos/qvel/qacc, which MuJoCo also uses for non-finite states, contact
 buffer full, ...), the velocity is not finite, or the sensor's unfiltered contact force at the
-tick's last sample exceeds ``safety_limit_n``.
+tick's last sample exceeds ``safety_limit_n``. MuJoCo's own printing of its warnings (to the
+console and a ``MUJOCO_LOG.TXT`` in the current folder) is replaced, once a cell is made, by a
+handler that logs them at ``INFO`` level (logger ``wiping.cell``): the divergence reports them.
 
 Forces: :meth:`WipingCell.measured_force_world` (F/T estimate, filtered) and
 :meth:`WipingCell.true_contact_force_world` (``mj_contactForce``) are the force the environment
@@ -36,12 +38,14 @@ below the contact point (the sponge's compression) and the target ``F (1/k_env +
 (the sponge and the impedance's z spring in series), plus the soft contact's ≈ 0.5 mm
 penetration.
 
-No module-level state: every cell owns its model, data, sensor noise generator, IK configuration and
-buffers, so several cells can live in one process.
+No module-level state (but MuJoCo's warning handler, which is the process's): every cell owns its
+model, data, sensor noise generator, IK configuration and buffers, so several cells can live in one
+process.
 """
 
 from __future__ import annotations
 
+import logging
 import math
 from dataclasses import dataclass, field
 
@@ -50,6 +54,7 @@ import numpy as np
 
 from wiping._validation import (
     check_choice,
+    check_finite,
     check_int,
     check_positive,
     check_range,
@@ -67,7 +72,11 @@ from wiping.scene.robots import RobotSpec, get_robot
 from wiping.scene.surface import SurfaceParams
 
 SETPOINT_MODES: tuple[str, ...] = ("interpolate", "hold")
+FRAME_SITES: tuple[str, ...] = (tool.TOOL_TIP_SITE, builder.TCP_SITE)
+"""Sites of the cell's tool the IK may position: the pad's lowest point, or the rigid tool tip."""
 MAX_PHYSICS_HZ = 20000.0
+MIN_RATE_HZ = 0.5
+"""Lowest physics and task rate, Hz: a period (at most 20 s) needs at least 10 task steps."""
 
 
 @dataclass(frozen=True)
@@ -77,14 +86,15 @@ class ControlParams(ImpedanceParams):
     of a scenario.
 
     Attributes:
-        physics_hz: physics and impedance rate, Hz, in (0, 20000].
-        task_hz: task (IK, DMP, laws) rate, Hz, in (0, physics_hz], with physics_hz / task_hz an
+        physics_hz: physics and impedance rate, Hz, in [0.5, 20000].
+        task_hz: task (IK, DMP, laws) rate, Hz, in [0.5, physics_hz], with physics_hz / task_hz an
             integer.
         setpoint_mode: ``"interpolate"`` or ``"hold"`` (module docstring).
         dynamics_every: refresh ``Λ``, ``D`` and the nullspace projector every this many task
             ticks, in [1, 1000] (default 4: 62.5 Hz at the default rates; the configuration moves
             a few milliradians in that time).
-        ik: the differential IK's weights and limits (:class:`~wiping.control.ik.IKParams`).
+        ik: the differential IK's weights and limits (:class:`~wiping.control.ik.IKParams`);
+            its ``frame_site`` is the point the cell positions, one of :data:`FRAME_SITES`.
     """
 
     physics_hz: float = 1000.0
@@ -95,13 +105,18 @@ class ControlParams(ImpedanceParams):
 
     def __post_init__(self) -> None:
         super().__post_init__()
-        check_range("physics_hz", self.physics_hz, 0.0, MAX_PHYSICS_HZ, lo_open=True)
-        check_range("task_hz", self.task_hz, 0.0, self.physics_hz, lo_open=True)
+        physics = check_range("physics_hz", self.physics_hz, MIN_RATE_HZ, MAX_PHYSICS_HZ)
+        task = check_finite("task_hz", self.task_hz)
+        if not MIN_RATE_HZ <= task <= physics:
+            raise ConfigError(
+                f"task_hz must be in [{MIN_RATE_HZ:g}, physics_hz ({physics:g})], got {task:g}"
+            )
         check_task_rate(self.task_hz, self.physics_hz)
         check_choice("setpoint_mode", self.setpoint_mode, SETPOINT_MODES)
         check_int("dynamics_every", self.dynamics_every, 1, 1000)
         if not isinstance(self.ik, IKParams):
             raise ConfigError(f"ik must be an IKParams, got {type(self.ik).__name__}")
+        check_choice("ik.frame_site", self.ik.frame_site, FRAME_SITES)
 
     @property
     def substeps(self) -> int:
@@ -151,12 +166,21 @@ class CellConfig:
         return self.scene.robot
 
 
+_log = logging.getLogger(__name__)
+
+
+def _mujoco_warning(message: str) -> None:
+    """MuJoCo's warning handler while cells exist: the log, not the console (module docstring)."""
+    _log.info("MuJoCo: %s", " ".join(message.split()))
+
+
 class WipingCell:
     """A simulated wiping cell (see the module docstring)."""
 
     def __init__(self, config: CellConfig) -> None:
         if not isinstance(config, CellConfig):
             raise ConfigError(f"config must be a CellConfig, got {config!r}")
+        mujoco.set_mju_user_warning(_mujoco_warning)
         self.config = config
         ctl = config.control
         self.robot: RobotSpec = get_robot(config.scene.robot)
