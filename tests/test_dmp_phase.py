@@ -80,7 +80,7 @@ def test_oscillator_free_runs_without_input() -> None:
 def test_oscillator_validation() -> None:
     with pytest.raises(ConfigError, match=r"^coupling must be > 0, got 0$"):
         AFOParams(coupling=0.0)
-    with pytest.raises(ConfigError, match=r"^n_harmonics must be >= 1, got 0$"):
+    with pytest.raises(ConfigError, match=r"^n_harmonics must be in \[1, 50\], got 0$"):
         AFOParams(n_harmonics=0)
     with pytest.raises(ConfigError, match=r"^omega_max must be > omega_min \(2\), got 1$"):
         AFOParams(omega_min=2.0, omega_max=1.0)

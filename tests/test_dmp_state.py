@@ -466,10 +466,10 @@ BAD_JSON_FIELDS = [
         "invalid phase source: omega_max must be > omega_min (0.314159), got 0.1",
     ),
     (
-        # a huge n_harmonics must not allocate its series before the lengths are compared
+        # a huge n_harmonics must not allocate its series: AFOParams bounds it
         "afo-param-huge-harmonics",
         _set("phase_source", "params", "n_harmonics", value=10**12),
-        "invalid phase source: alpha must have 1000000000001 elements, got 2",
+        "invalid phase source: n_harmonics must be in [1, 50], got 1000000000000",
     ),
     (
         "afo-param-unknown",

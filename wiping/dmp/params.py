@@ -16,7 +16,7 @@ with the covariance P of every kernel kept in ``[p_min, p_max]``.
 from __future__ import annotations
 
 import math
-from dataclasses import asdict, dataclass
+from dataclasses import asdict, dataclass, field
 from typing import Any, Literal
 
 from wiping._validation import (
@@ -25,13 +25,16 @@ from wiping._validation import (
     check_int,
     check_range,
 )
+from wiping.dmp.phase import AFOParams
 from wiping.errors import ConfigError
 
 Integrator = Literal["euler", "exact"]
 LearningError = Literal["local", "global"]
+PhaseSourceKind = Literal["constant", "afo"]
 
 INTEGRATORS: tuple[str, ...] = ("euler", "exact")
 LEARNING_ERRORS: tuple[str, ...] = ("local", "global")
+PHASE_SOURCES: tuple[str, ...] = ("constant", "afo")
 
 
 @dataclass(frozen=True)
@@ -66,6 +69,12 @@ class DMPParams:
             error for every kernel: locally weighted regression) or ``"global"`` (not in the
             paper: e = f_targ − f(φ), the same error for every kernel, which removes the
             smoothing bias of locally weighted regression; see :mod:`wiping.dmp.rls`).
+        phase_source: what drives φ and Ω, eq. (5), when a DMP is built without an explicit
+            phase source: ``"constant"`` (:class:`~wiping.dmp.phase.ConstantPhase`, Ω as
+            given) or ``"afo"`` (an :class:`~wiping.dmp.phase.AdaptiveFrequencyOscillator`
+            with the parameters ``afo``, starting from the given Ω, which then estimates Ω
+            from the input passed to :meth:`~wiping.dmp.primitive.PeriodicDMP.step`).
+        afo: the oscillator's parameters (used with ``phase_source = "afo"``).
     """
 
     n_kernels: int = 25
@@ -79,6 +88,8 @@ class DMPParams:
     p_max: float | None = None
     integrator: Integrator | str = "euler"
     learning_error: LearningError | str = "local"
+    phase_source: PhaseSourceKind | str = "constant"
+    afo: AFOParams = field(default_factory=AFOParams)
 
     def __post_init__(self) -> None:
         set_ = object.__setattr__
@@ -110,6 +121,9 @@ class DMPParams:
         set_(self, "p_max", p_max)
         check_choice("integrator", self.integrator, INTEGRATORS)
         check_choice("learning_error", self.learning_error, LEARNING_ERRORS)
+        check_choice("phase_source", self.phase_source, PHASE_SOURCES)
+        if not isinstance(self.afo, AFOParams):
+            raise ConfigError(f"afo must be an AFOParams, got {type(self.afo).__name__}")
 
     # ----------------------------------------------------------------- derived numbers
     @property
@@ -145,7 +159,14 @@ class DMPParams:
         unknown = sorted(set(data) - known)
         if unknown:
             raise ConfigError(f"DMPParams got unknown keys {unknown}")
-        return cls(**data)
+        values = dict(data)
+        afo = values.get("afo")
+        if isinstance(afo, dict):
+            bad = sorted(set(afo) - set(AFOParams.__dataclass_fields__))
+            if bad:
+                raise ConfigError(f"DMPParams got unknown keys {['afo.' + k for k in bad]}")
+            values["afo"] = AFOParams(**afo)
+        return cls(**values)
 
 
 def euler_step_limit(params: DMPParams) -> float:

@@ -34,15 +34,17 @@ from __future__ import annotations
 
 import math
 from abc import ABC, abstractmethod
-from dataclasses import asdict, dataclass
+from dataclasses import asdict, dataclass, replace
 from typing import Any, ClassVar
 
 import numpy as np
 
-from wiping._validation import check_finite, check_int, check_positive
+from wiping._validation import check_finite, check_int, check_nonnegative, check_positive
 from wiping.errors import ConfigError
 
 TWO_PI = 2.0 * math.pi
+MAX_HARMONICS = 50
+"""Largest number of harmonics M of the oscillator's Fourier series."""
 
 
 class PhaseSource(ABC):
@@ -162,11 +164,17 @@ class ConstantPhase(PhaseSource):
 class AFOParams:
     """Parameters of :class:`AdaptiveFrequencyOscillator`.
 
+    This is also the ``dmp.afo`` section of a scenario (used with ``dmp.phase_source =
+    "afo"``): every default and range here is the scenario's.
+
     Attributes:
         coupling: K > 0 (1/s per unit of normalised input).
-        learning_rate: η > 0 of the Fourier series (1/s).
-        n_harmonics: M >= 1, harmonics of the series (plus the constant term). M = 1 is the
-            robust default (locks a sinusoid between 0.3 and 1.5 Hz from 0.67 Hz within
+        learning_rate: η >= 0 of the Fourier series (1/s). η = 0 keeps the series fixed: with
+            the series at zero that is Righetti and Ijspeert's oscillator driven by the input
+            itself; with a learned series it is a fixed template the oscillator locks to
+            (:meth:`AdaptiveFrequencyOscillator.freeze_series`).
+        n_harmonics: M in [1, 50], harmonics of the series (plus the constant term). M = 1 is
+            the robust default (locks a sinusoid between 0.3 and 1.5 Hz from 0.67 Hz within
             20 s); higher M removes the frequency ripple that the harmonics of a non-sinusoidal
             input cause once locked, but makes locking from far away slower.
         input_scale: s > 0, the input is divided by it: set it to the signal's amplitude so
@@ -184,8 +192,8 @@ class AFOParams:
     def __post_init__(self) -> None:
         set_ = object.__setattr__
         set_(self, "coupling", check_positive("coupling", self.coupling))
-        set_(self, "learning_rate", check_positive("learning_rate", self.learning_rate))
-        set_(self, "n_harmonics", check_int("n_harmonics", self.n_harmonics, 1))
+        set_(self, "learning_rate", check_nonnegative("learning_rate", self.learning_rate))
+        set_(self, "n_harmonics", check_int("n_harmonics", self.n_harmonics, 1, MAX_HARMONICS))
         set_(self, "input_scale", check_positive("input_scale", self.input_scale))
         lo = check_positive("omega_min", self.omega_min)
         hi = check_finite("omega_max", self.omega_max)
@@ -225,6 +233,18 @@ class AdaptiveFrequencyOscillator(PhaseSource):
             raise ConfigError(
                 f"omega must be in [{p.omega_min:g}, {p.omega_max:g}] (AFO bounds), got {omega:g}"
             )
+
+    def freeze_series(self) -> None:
+        """Stop learning the Fourier series (η = 0 from now on); φ and Ω keep adapting.
+
+        The learned series becomes a fixed template of the input. Locked to it, the oscillator
+        is a phase-locked loop: e = u/s − ŷ(φ) vanishes only where the input's shape meets the
+        template, so after a change of the input's frequency φ returns to the same offset from
+        the input's own phase as before (a learning series would absorb part of the phase
+        change instead, and the offset would move). What a DMP learned on φ then stays aligned
+        with the input.
+        """
+        self.params = replace(self.params, learning_rate=0.0)
 
     def estimate(self) -> float:
         """ŷ · s: the Fourier series' estimate of the input at the current phase."""

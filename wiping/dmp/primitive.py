@@ -48,7 +48,12 @@ from wiping.dmp.derivatives import periodic_derivatives
 from wiping.dmp.integrators import step_matrix
 from wiping.dmp.kernels import KernelBank, activations
 from wiping.dmp.params import DMPParams, euler_step_limit
-from wiping.dmp.phase import ConstantPhase, PhaseSource, phase_source_from_state
+from wiping.dmp.phase import (
+    AdaptiveFrequencyOscillator,
+    ConstantPhase,
+    PhaseSource,
+    phase_source_from_state,
+)
 from wiping.dmp.state import MODES, DMPState, read_state, write_state
 from wiping.errors import ConfigError, StateFileError
 
@@ -108,9 +113,10 @@ class PeriodicDMP:
             ``None`` keeps the source's own Ω.
         y0: initial y (default: the goal); z starts at 0.
         phase: initial φ (rad; wrapped to [0, 2π), the period counter starts at 0).
-        phase_source: default :class:`ConstantPhase`; e.g. an
-            :class:`~wiping.dmp.phase.AdaptiveFrequencyOscillator` to learn a
-            demonstration of unknown period (pass its input as ``step(dt, signal=u)``).
+        phase_source: default: the one ``params.phase_source`` names, a
+            :class:`ConstantPhase` or an
+            :class:`~wiping.dmp.phase.AdaptiveFrequencyOscillator` with ``params.afo`` (to learn
+            a demonstration of unknown period: pass its input as ``step(dt, signal=u)``).
     """
 
     def __init__(
@@ -133,7 +139,10 @@ class PeriodicDMP:
         if phase_source is None:
             if omega is None:
                 raise ConfigError("omega must be > 0, got None")
-            phase_source = ConstantPhase(omega, phase)
+            if params.phase_source == "afo":
+                phase_source = AdaptiveFrequencyOscillator(omega, params.afo, phase)
+            else:
+                phase_source = ConstantPhase(omega, phase)
         elif not isinstance(phase_source, PhaseSource):
             raise ConfigError(
                 f"phase_source must be a PhaseSource, got {type(phase_source).__name__}"

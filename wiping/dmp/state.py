@@ -383,7 +383,9 @@ class DMPState:
     def _meta(self) -> dict[str, Any]:
         return {
             "schema_version": self.schema_version,
-            "params": self.params.to_dict(),
+            # the phase source is stored whole below; params' phase_source and afo only choose
+            # the source a DMP builds when it is given none, and are not stored
+            "params": {k: v for k, v in self.params.to_dict().items() if k in _PARAM_TYPES},
             "amplitude": float(self.amplitude),
             "modes": list(self.modes),
             "phase_source": copy.deepcopy(self.phase_source),  # not shared with the state
