@@ -11,6 +11,10 @@ where n normalises the bracket to a peak of 1 (so x stays within x_c ± A) and t
 defaults a2 = 0.12 (asymmetry), a3 = −0.08 (flatter turning points), B = 0.01 m. A slow,
 seeded amplitude variation of ``variability`` (relative) makes successive periods of the
 demonstration differ slightly, as a human's do. Velocities and accelerations are exact.
+
+:meth:`Demonstration.sample` gives the stroke at the constant tempo φ = Ω t;
+:meth:`Demonstration.at_phase` gives it along any phase θ(t) with its rate θ̇ and θ̈ (a person
+who changes tempo): ẋ = x'(θ) θ̇, ẍ = x''(θ) θ̇² + x'(θ) θ̈.
 """
 
 from __future__ import annotations
@@ -86,3 +90,38 @@ class Demonstration:
         vel = np.stack([xd, yd, zero], axis=-1)
         acc = np.stack([xdd, ydd, zero], axis=-1)
         return pos, vel, acc
+
+    def at_phase(
+        self, theta: float, theta_dot: float, theta_ddot: float = 0.0
+    ) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+        """Position, velocity and acceleration (each shape (3,), z = 0) at stroke phase ``theta``
+        moving at ``theta_dot`` rad/s and accelerating at ``theta_ddot`` rad/s².
+
+        The shape is that of :meth:`sample` (whose phase is θ = Ω t, with the amplitude
+        modulation a function of θ), differentiated along θ(t) by the chain rule.
+        """
+        th, w, a = float(theta), float(theta_dot), float(theta_ddot)
+        A = self.stroke_m / self._norm
+        s = math.sin(th) + self.a2 * math.sin(2 * th) + self.a3 * math.sin(3 * th)
+        s1 = math.cos(th) + 2 * self.a2 * math.cos(2 * th) + 3 * self.a3 * math.cos(3 * th)
+        s2 = -math.sin(th) - 4 * self.a2 * math.sin(2 * th) - 9 * self.a3 * math.sin(3 * th)
+        k, psi = self._mod
+        v = self.variability
+        m = 1.0 + v * math.sin(k * th + psi)
+        m1 = v * k * math.cos(k * th + psi)
+        m2 = -v * k * k * math.sin(k * th + psi)
+        x1 = A * (m1 * s + m * s1)  # dx/dθ
+        x2 = A * (m2 * s + 2 * m1 * s1 + m * s2)  # d²x/dθ²
+        B = self.lateral_m
+        y1, y2 = 2 * B * math.cos(2 * th), -4 * B * math.sin(2 * th)
+        pos = np.array([self.center[0] + A * m * s, self.center[1] + B * math.sin(2 * th), 0.0])
+        vel = np.array([x1 * w, y1 * w, 0.0])
+        acc = np.array([x2 * w * w + x1 * a, y2 * w * w + y1 * a, 0.0])
+        return pos, vel, acc
+
+    def nominal_x(self, theta: np.ndarray) -> np.ndarray:
+        """x(θ) of the stroke without the amplitude variation: x_c + A s(θ) / n (m)."""
+        th = np.asarray(theta, dtype=float)
+        A = self.stroke_m / self._norm
+        s = np.sin(th) + self.a2 * np.sin(2 * th) + self.a3 * np.sin(3 * th)
+        return np.asarray(self.center[0] + A * s)

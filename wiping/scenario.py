@@ -32,6 +32,7 @@ from wiping.errors import ConfigError
 from wiping.scene.robots import robot_names
 from wiping.scene.surface import SurfaceParams
 from wiping.scene.tool import ToolParams
+from wiping.tempo import TempoParams
 from wiping.tutor import Push
 
 SCENARIO_DIR = Path(
@@ -198,7 +199,8 @@ class Scenario:
     :class:`~wiping.scene.surface.SurfaceParams`, ``tool``: :class:`~wiping.scene.tool.ToolParams`,
     ``sensor``: :class:`~wiping.control.sensor.SensorParams`, ``control``:
     :class:`~wiping.cell.ControlParams`, ``dmp``: :class:`~wiping.dmp.params.DMPParams`,
-    ``gains.<law>``: the law's gains class), so every default and range is written once, there.
+    ``gains.<law>``: the law's gains class, ``tempo``: :class:`~wiping.tempo.TempoParams`), so
+    every default and range is written once, there.
     What couples two sections is checked here, with the scenario keys in the message: a scenario
     that loads runs.
     """
@@ -217,6 +219,7 @@ class Scenario:
     dmp: DMPParams = field(default_factory=DMPParams)
     gains: GainsSection = field(default_factory=GainsSection)
     coaching: CoachingSection = field(default_factory=CoachingSection)
+    tempo: TempoParams = field(default_factory=TempoParams)
 
     def __post_init__(self) -> None:
         check_choice("robot", self.robot, robot_names())
@@ -230,6 +233,8 @@ class Scenario:
         self._check_rates()
         check_filter_rate(self.sensor.filter_hz, self.control.physics_hz)
         self._check_dmp_step()
+        self._check_oscillator()
+        self._check_tempo()
         if self.force.target_n >= self.force.safety_limit_n:
             raise ConfigError(
                 f"force.target_n must be < force.safety_limit_n ({self.force.safety_limit_n:g}), "
@@ -262,4 +267,57 @@ class Scenario:
                 f"= {tau:g} must be < {limit:g} (the stability limit for alpha_z = "
                 f"{self.dmp.alpha_z:g}, beta_z = {self.dmp.beta:g}); lower them, raise "
                 f"control.task_hz, or set dmp.integrator = 'exact'"
+            )
+
+    def _check_oscillator(self) -> None:
+        """With ``dmp.phase_source = "afo"``: an online demonstration to lock to, Ω bounds that
+        hold the nominal Ω and keep the DMP's Euler step stable, and an Euler step of the
+        oscillator that does not overshoot at the task rate (``docs/method.md``, section 11)."""
+        if self.dmp.phase_source != "afo":
+            return
+        if self.task.demo != "online":
+            raise ConfigError(
+                "dmp.phase_source = 'afo' needs task.demo = 'online' (the oscillator locks to the "
+                "demonstration as it is shown; a batch fit is given the period), got task.demo = "
+                f"{self.task.demo!r}"
+            )
+        afo, hz = self.dmp.afo, self.control.task_hz
+        nominal = 2.0 * math.pi / self.task.period_s
+        where = f"2π / task.period_s = {nominal:g} rad/s (the nominal Ω, the oscillator's guess)"
+        if afo.omega_min > nominal:
+            raise ConfigError(f"dmp.afo.omega_min must be <= {where}, got {afo.omega_min:g}")
+        if afo.omega_max < nominal:
+            raise ConfigError(f"dmp.afo.omega_max must be >= {where}, got {afo.omega_max:g}")
+        if self.dmp.integrator == "euler":
+            top = euler_step_limit(self.dmp) * hz
+            if not afo.omega_max < top:
+                raise ConfigError(
+                    f"dmp.afo.omega_max must be < {top:g} rad/s (the DMP's Euler step limit "
+                    f"times control.task_hz; or set dmp.integrator = 'exact'), got "
+                    f"{afo.omega_max:g}"
+                )
+        regressors = afo.n_harmonics + 1
+        eta_max = 2.0 * hz / regressors
+        if not afo.learning_rate < eta_max:
+            raise ConfigError(
+                f"dmp.afo.learning_rate must be < 2 · control.task_hz / (dmp.afo.n_harmonics + 1)"
+                f" = {eta_max:g} (above it the series' Euler step overshoots), got "
+                f"{afo.learning_rate:g}"
+            )
+        k_max = 2.0 * hz - regressors * afo.learning_rate
+        if not afo.coupling < k_max:
+            raise ConfigError(
+                f"dmp.afo.coupling must be < 2 · control.task_hz − (dmp.afo.n_harmonics + 1) · "
+                f"dmp.afo.learning_rate = {k_max:g} (above it the oscillator's Euler step "
+                f"overshoots and cannot converge at the task rate), got {afo.coupling:g}"
+            )
+
+    def _check_tempo(self) -> None:
+        """The person's own demonstration period needs an online demonstration (a lead that
+        reaches beyond ``task.periods`` is cut where the run ends, so that a short run of a
+        scenario, ``--set task.periods=3``, still loads)."""
+        if self.tempo.demo_period_s is not None and self.task.demo != "online":
+            raise ConfigError(
+                "tempo.demo_period_s needs task.demo = 'online' (a batch fit is cut into whole "
+                f"periods, so it is given the period), got task.demo = {self.task.demo!r}"
             )

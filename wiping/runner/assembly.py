@@ -4,7 +4,10 @@ Every part is built from its own section of the scenario (the sections are the p
 classes), so the translation is a handful of lines: the cell from ``robot``, ``surface``, ``tool``,
 ``sensor``, ``control``; the DMP from ``dmp`` and the demonstration; the force law from
 ``gains.<method>``; the coaching law from ``coaching.mode`` and ``gains``; the tutor from
-``coaching``.
+``coaching``; the person's tempo from ``tempo``.
+
+The DMP starts at the nominal Ω = 2π / ``task.period_s``, the only period the robot is told; the
+demonstration runs at ``tempo.demo_period_s`` when that is given.
 """
 
 from __future__ import annotations
@@ -26,6 +29,7 @@ from wiping.dmp import PeriodicDMP
 from wiping.scenario import Scenario
 from wiping.scene.builder import SceneParams
 from wiping.scene.surface import surface_height
+from wiping.tempo import PersonTempo
 from wiping.tutor import MarkerHold, Tutor
 
 CONTACT_PENETRATION_M = 0.0005
@@ -67,10 +71,12 @@ def start_height(scenario: Scenario, surface_z: float) -> float:
 
 
 def make_demonstration(scenario: Scenario) -> Demonstration:
-    """The demonstrated stroke of a scenario, centred on the surface's work point."""
+    """The demonstrated stroke of a scenario, centred on the surface's work point, at the
+    person's period (``tempo.demo_period_s``, by default ``task.period_s``)."""
     task, surface = scenario.task, scenario.surface
+    period = scenario.tempo.demo_period_s
     return Demonstration(
-        period_s=task.period_s,
+        period_s=task.period_s if period is None else period,
         stroke_m=task.stroke_m,
         center=(surface.work_x_m, surface.work_y_m),
         variability=task.variability,
@@ -83,10 +89,12 @@ def make_dmp(scenario: Scenario, demo: Demonstration, goal: np.ndarray, dt: floa
 
     With ``task.demo = "batch"`` x and y are fitted to ``task.demo_periods`` periods of the
     demonstration (sampled at ``dt``), z to a constant at ``goal[2]``, and every DOF repeats;
-    with ``"online"`` x and y are in learning mode (the runner feeds the demonstration).
+    with ``"online"`` x and y are in learning mode (the runner feeds the demonstration). The
+    phase source is ``dmp.phase_source``'s, at the nominal Ω = 2π / ``task.period_s``.
     """
     task = scenario.task
-    dmp = PeriodicDMP(scenario.dmp, goal=goal, omega=demo.omega, y0=goal.copy())
+    omega = 2.0 * math.pi / task.period_s
+    dmp = PeriodicDMP(scenario.dmp, goal=goal, omega=omega, y0=goal.copy())
     if task.demo == "batch":
         periods = max(task.demo_periods, 1)
         t_fit = np.arange(periods * round(task.period_s / dt)) * dt
@@ -154,9 +162,13 @@ class Parts:
         laws: the force law on the normal DOF, then the coaching law if any.
         tutor: the simulated person.
         surface_z: the table height under the work point, m.
-        omega: the stroke frequency Ω = 2π / T, rad/s.
-        ticks_per_period: task ticks per stroke period.
-        demo_ticks: task ticks of the online demonstration (0 for a batch fit).
+        omega: the nominal stroke frequency Ω = 2π / ``task.period_s``, rad/s (the DMP's Ω
+            throughout with a constant phase; the oscillator's first guess with ``"afo"``).
+        ticks_per_period: task ticks per nominal stroke period.
+        demo_ticks: nominal task ticks of the online demonstration (0 for a batch fit); the
+            stages count periods by the DMP's phase wraps, which with a constant Ω are exactly
+            these numbers of ticks.
+        person: the person's tempo (the demonstration's period, a lead).
     """
 
     scenario: Scenario
@@ -170,10 +182,12 @@ class Parts:
     omega: float
     ticks_per_period: int
     demo_ticks: int
+    person: PersonTempo
 
     @property
     def n_ticks(self) -> int:
-        """Task ticks of the recorded stages: demonstration and adaptation."""
+        """Nominal task ticks of the recorded stages, demonstration and adaptation (exact with a
+        constant Ω)."""
         return self.demo_ticks + self.scenario.task.periods * self.ticks_per_period
 
 
@@ -202,4 +216,5 @@ def assemble(scenario: Scenario, method: str) -> Parts:
         omega=2.0 * math.pi / task.period_s,
         ticks_per_period=ticks_per_period,
         demo_ticks=task.demo_periods * ticks_per_period if task.demo == "online" else 0,
+        person=PersonTempo(scenario.tempo, demo),
     )

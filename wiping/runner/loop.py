@@ -6,20 +6,35 @@
                                                                                          physics
 
 During the online demonstration the laws are replaced by the demonstrated reference (x, y learn
-it through eqs. (6)–(9)) and the target's x, y are the demonstration's. :class:`ClosedLoop` holds
-the buffers of one run and records every tick into a :class:`~wiping.runner.result.Series`.
+it through eqs. (6)–(9)) and the target's x, y are the demonstration's. While the person leads the
+tool in adaptation (:mod:`wiping.tempo`) the laws act as always, but the target's x, y are the
+person's hand. In both cases the DMP's phase source is fed the tool's x, normalised to
+u = (x − x_c) / A (x_c the work point, A = ``task.stroke_m``): an adaptive frequency oscillator
+adapts Ω and φ to it, a constant phase ignores it; otherwise the phase runs free.
+
+Periods are counted by the wraps of the DMP's phase (:meth:`ClosedLoop.period`), not by ticks, so
+that they follow a varying Ω; with a constant Ω a period is exactly ``ticks_per_period`` ticks.
+:class:`ClosedLoop` holds the buffers of one run and records every tick into a
+:class:`~wiping.runner.result.Series`.
 """
 
 from __future__ import annotations
 
+import math
 from collections.abc import Callable
 
 import numpy as np
 
 from wiping.adaptation.base import LawStep, Observation
 from wiping.cell import WipingCell
+from wiping.dmp.phase import AdaptiveFrequencyOscillator
+from wiping.errors import DivergenceError
 from wiping.runner.assembly import Parts
 from wiping.runner.result import Series
+
+TWO_PI = 2.0 * math.pi
+Motion = tuple[np.ndarray, np.ndarray]
+"""A position and a velocity (the demonstration's or the leading hand's), each shape (3,)."""
 
 OnTick = Callable[[WipingCell, float], None]
 """Called after every recorded tick with the cell and the run time; must not change the cell."""
@@ -42,6 +57,21 @@ class ClosedLoop:
         self.target, self.target_vel = np.zeros(3), np.zeros(3)
         self.obs = Observation(0.0, self.dt, 0.0, parts.omega, np.zeros(3), 0.0, np.zeros(3))
         self._signal = self._err_force = self._err_coach = 0.0
+        self.dmp_pos = np.zeros(3)
+        self._omega = parts.omega
+        surface, task = parts.scenario.surface, parts.scenario.task
+        self._u_center, self._u_scale = surface.work_x_m, 1.0 / task.stroke_m
+        self._first_period = 1 - task.demo_periods if parts.demo_ticks else 1
+        self._turn_base: int | None = None
+        self._period = -(2**62)
+        self.period_start_tick = 0
+        """The tick at which the current period began."""
+        src = parts.dmp.phase_source
+        slowest = src.omega
+        if isinstance(src, AdaptiveFrequencyOscillator):
+            slowest = src.params.omega_min
+        self.max_period_ticks = 2 * math.ceil(TWO_PI / (slowest * self.dt))
+        """A period that lasts longer (twice the slowest the phase source allows) has stalled."""
 
     @property
     def t(self) -> float:
@@ -49,22 +79,50 @@ class ClosedLoop:
         return self.tick_index * self.dt
 
     def period(self) -> int:
-        """The DMP period of the current tick: ≤ 0 in the demonstration, from 1 in adaptation."""
-        p = self.parts
-        demo_periods = p.scenario.task.demo_periods if p.demo_ticks else 0
-        return self.tick_index // p.ticks_per_period - demo_periods + 1
+        """The DMP period of the current tick: ≤ 0 in the demonstration, from 1 in adaptation.
+
+        A period is one turn of the DMP's phase: with Φ its unwrapped phase, the turns are
+        ⌊(Φ + Ω dt / 2) / 2π⌋ (a phase within half a tick of a wrap counts as wrapped, so the
+        rounding of Φ never moves a tick to the neighbouring period), numbered so that the first
+        recorded tick is in the first demonstration period (or period 1 without one). The count
+        never goes back (an oscillator's phase may step back across a wrap).
+        """
+        dmp = self.parts.dmp
+        turns = math.floor((dmp.phase_unwrapped + 0.5 * dmp.omega * self.dt) / TWO_PI)
+        if self._turn_base is None:
+            self._turn_base = turns - self._first_period
+        k = turns - self._turn_base
+        if k > self._period:
+            self._period = k
+            self.period_start_tick = self.tick_index
+        return self._period
+
+    def check_stall(self) -> None:
+        """Raise :class:`~wiping.errors.DivergenceError` when the current period has lasted more
+        than :attr:`max_period_ticks` (the phase has stopped advancing)."""
+        if self.tick_index - self.period_start_tick > self.max_period_ticks:
+            raise DivergenceError(
+                f"the DMP's phase stalled: period {self._period} lasted more than "
+                f"{self.max_period_ticks * self.dt:g} s"
+            )
 
     # -- one tick --------------------------------------------------------------------------
 
     def tick(self, in_demo: bool) -> None:
         """One task tick of the demonstration (``in_demo``) or of adaptation."""
-        period, phase = self.period(), self.parts.dmp.phase
+        dmp = self.parts.dmp
+        period, phase = self.period(), dmp.phase
+        self._omega = dmp.omega
+        self.dmp_pos[:] = dmp.y
         obs = self._sense(period, phase)
         if in_demo:
-            demo = self._learn_demonstration()
+            hand: Motion | None = self._learn_demonstration()
         else:
             self._learn_from_laws(obs)
-        self._act(demo if in_demo else None)
+            hand = self._lead(period)
+        # the phase source's input while the person moves the tool: its x, normalised
+        signal = None if hand is None else (obs.tool_pos[0] - self._u_center) * self._u_scale
+        self._act(hand, signal)
         self._record(period, phase)
 
     def _sense(self, period: int, phase: float) -> Observation:
@@ -77,15 +135,15 @@ class ClosedLoop:
             cell.set_marker(1, mk[1])
             obs.markers = mk
         if tutor.pushes:  # otherwise leave xfrc_applied alone (a viewer may push)
-            tutor.push_force(period, phase, p.omega, self.push)
+            tutor.push_force(period, phase, self._omega, self.push)
             cell.apply_tool_force(self.push)
-        obs.t, obs.phase = self.t, phase
+        obs.t, obs.phase, obs.omega = self.t, phase, self._omega
         obs.force = cell.measured_force_world()
         obs.force_ref = p.scenario.force.reference(phase)
         obs.tool_pos = cell.tool_tip_pos()
         return obs
 
-    def _learn_demonstration(self) -> tuple[np.ndarray, np.ndarray]:
+    def _learn_demonstration(self) -> Motion:
         """x, y learn the demonstrated reference; returns its position and velocity."""
         pos, vel, acc = self.parts.demo.sample(self.t)
         self.y_ref[:2], self.yd_ref[:2], self.ydd_ref[:2] = pos[:2], vel[:2], acc[:2]
@@ -107,6 +165,14 @@ class ClosedLoop:
                 self._err_coach = st.error
         self.parts.dmp.update(self.y_ref, self.yd_ref, self.ydd_ref, self.error)
 
+    def _lead(self, period: int) -> Motion | None:
+        """The person's hand while they lead the tool in this period, else ``None``."""
+        person = self.parts.person
+        if not person.leads(period):
+            return None
+        pos, vel, _ = person.hand(self.t, self.parts.dmp.phase_unwrapped)
+        return pos, vel
+
     def _put(self, dof: int, st: LawStep) -> None:
         """A law's answer into the DMP update: a reference to learn, or an external error."""
         self.coupling[dof] = st.coupling
@@ -115,20 +181,22 @@ class ClosedLoop:
         else:
             self.error[dof] = st.error
 
-    def _act(self, demo: tuple[np.ndarray, np.ndarray] | None) -> None:
-        """The DMP steps; its output (x, y from the demonstration while it runs) is the cell's
-        target for the next tick."""
+    def _act(self, hand: Motion | None, signal: float | None) -> None:
+        """The DMP steps (its phase source with the input ``signal``); its output (x, y from the
+        demonstration or the leading hand while the person moves the tool) is the cell's target
+        for the next tick."""
         dmp, cell = self.parts.dmp, self.parts.cell
-        dmp.step(self.dt, self.coupling)
+        dmp.step(self.dt, self.coupling, signal)
         self.target[:] = dmp.y
         self.target_vel[:] = dmp.yd
-        if demo is not None:
-            self.target[:2], self.target_vel[:2] = demo[0][:2], demo[1][:2]
+        if hand is not None:
+            self.target[:2], self.target_vel[:2] = hand[0][:2], hand[1][:2]
         cell.set_target(self.target, self.target_vel)
         cell.step_task()
 
     def _record(self, period: int, phase: float) -> None:
         s, cell, obs = self.series, self.parts.cell, self.obs
+        s.make_room()
         i, r = s.n, s.data
         r["t"][i] = self.t
         r["phase"][i] = phase
@@ -144,13 +212,16 @@ class ClosedLoop:
         r["signal"][i] = self._signal
         r["error"][i] = self._err_force
         r["coach_error"][i] = self._err_coach
+        r["dmp_pos"][i] = self.dmp_pos
+        r["omega"][i] = self._omega
+        r["omega_true"][i] = self.parts.person.omega_true(self.t)
         if obs.markers is not None:
             r["marker_dist"][i] = float(
                 np.min(np.linalg.norm(obs.markers - r["tool_pos"][i], axis=1))
             )
         s.n += 1
         self.tick_index += 1
-        if self.tick_index % self.parts.ticks_per_period == 0 and period >= 1:
+        if period >= 1 and self.period() > period:  # the phase wrapped: period ended
             dmp = self.parts.dmp
             s.snapshot(period, dmp.weights, dmp.P)
         if self.on_tick is not None:

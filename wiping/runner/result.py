@@ -4,11 +4,15 @@
 
 * 3-vectors (world frame, SI units; :data:`SERIES_3D`): ``tool_pos``, ``tool_vel`` (tool tip),
   ``target``, ``target_vel`` (the DMP's target), ``force_meas`` (F/T estimate), ``force_true``
-  (``mj_contactForce``), ``push_force`` (the tutor's push);
+  (``mj_contactForce``), ``push_force`` (the tutor's push), ``dmp_pos`` (the DMP's own output
+  y at the tick's phase, before its step: the target but while the person leads the tool);
 * scalars (:data:`SERIES_1D`): ``t`` (the run's clock, 0 at the first recorded tick), ``phase``,
   ``force_ref`` (F0(φ)), ``signal`` (the force law's error signal), ``error`` (its DMP error),
-  ``coach_error``, ``surface_z`` (the table under the tool), ``marker_dist``;
-* ``period`` (int): the DMP period, from 1 in adaptation (demonstration periods are ≤ 0);
+  ``coach_error``, ``surface_z`` (the table under the tool), ``marker_dist``, ``omega`` (the
+  DMP's Ω at the tick, rad/s: constant, or the oscillator's estimate Ω̂), ``omega_true`` (the
+  person's frequency, :meth:`wiping.tempo.PersonTempo.omega_true`; never shown to the robot);
+* ``period`` (int): the DMP period, from 1 in adaptation (demonstration periods are ≤ 0),
+  counted by the wraps of the DMP's phase;
 
 and, once per period, snapshots at the end of each adaptation period: ``weights`` and ``P``
 (shape (K, n_dofs, N)) and ``weights_period`` (K,), the first (period 0) being the state
@@ -32,6 +36,7 @@ SERIES_3D = (
     "force_meas",
     "force_true",
     "push_force",
+    "dmp_pos",
 )
 SERIES_1D = (
     "t",
@@ -42,6 +47,8 @@ SERIES_1D = (
     "coach_error",
     "surface_z",
     "marker_dist",
+    "omega",
+    "omega_true",
 )
 
 
@@ -63,7 +70,11 @@ class RunResult:
 
 
 class Series:
-    """Preallocated task-rate time series of one run, filled row by row."""
+    """Preallocated task-rate time series of one run, filled row by row.
+
+    ``n`` rows are allocated first (the nominal length of the run); :meth:`make_room` doubles
+    the buffers when a run with a varying Ω needs more.
+    """
 
     def __init__(self, n: int) -> None:
         self.n = 0
@@ -71,6 +82,17 @@ class Series:
         self.data.update({k: np.zeros(n) for k in SERIES_1D})
         self.data["period"] = np.zeros(n, dtype=np.int64)
         self._snapshots: list[tuple[int, np.ndarray, np.ndarray]] = []
+
+    def make_room(self) -> None:
+        """Make sure that row :attr:`n` exists (doubling every buffer when it does not)."""
+        size = self.data["t"].shape[0]
+        if self.n < size:
+            return
+        new = max(2 * size, 1)
+        for k, v in self.data.items():
+            grown = np.zeros((new, *v.shape[1:]), dtype=v.dtype)
+            grown[:size] = v
+            self.data[k] = grown
 
     def snapshot(self, period: int, weights: np.ndarray, P: np.ndarray) -> None:
         """Keep a copy of the DMP's weights and covariances at the end of ``period``."""

@@ -5,17 +5,24 @@
 2. :func:`warm_up` (not recorded, batch-fitted DMPs only): one period along the fitted DMP with no
    law active, so that the arm and the DMP (which starts off its limit cycle) reach steady wiping.
 3. :func:`demonstrate` (``task.demo = "online"``: ``task.demo_periods`` periods): the robot
-   follows the demonstration while the DMP's x and y learn it through eqs. (6)–(9); at the end
-   they repeat what they learned.
+   follows the demonstration while the DMP's x and y learn it through eqs. (6)–(9) (and an
+   adaptive frequency oscillator finds its Ω); at the end they repeat what they learned, and the
+   oscillator keeps its series as the stroke's template.
 4. :func:`adapt` (periods 1..``task.periods``): the laws take their DOFs over
    (:meth:`~wiping.adaptation.base.AdaptationLaw.start`), then the robot follows the DMP, whose
-   normal DOF the force law adapts and whose stroke DOF the coaching law reshapes.
+   normal DOF the force law adapts and whose stroke DOF the coaching law reshapes (or the person,
+   who may lead the tool for some periods, :mod:`wiping.tempo`).
+
+The recorded stages run by periods of the DMP's phase (:meth:`ClosedLoop.period`): with a
+constant Ω that is ``ticks_per_period`` ticks a period, with an oscillator as long as its phase
+takes to turn.
 """
 
 from __future__ import annotations
 
 from collections.abc import Callable
 
+from wiping.dmp.phase import AdaptiveFrequencyOscillator
 from wiping.runner.assembly import Parts
 from wiping.runner.loop import ClosedLoop
 
@@ -62,19 +69,29 @@ def warm_up(parts: Parts) -> None:
         cell.step_task()
 
 
-def _ticks(loop: ClosedLoop, count: int, in_demo: bool, progress: Progress | None) -> None:
+def _ticks(loop: ClosedLoop, last_period: int, in_demo: bool, progress: Progress | None) -> None:
+    """Tick until the DMP's phase enters period ``last_period + 1`` (a stalled phase raises
+    :class:`~wiping.errors.DivergenceError`)."""
     total = loop.parts.n_ticks
     every = max(total // 100, 1)
-    for _ in range(count):
+    while loop.period() <= last_period:
         if progress is not None and loop.tick_index % every == 0:
-            progress(loop.tick_index / total)
+            progress(min(loop.tick_index / total, 1.0))
+        loop.check_stall()
         loop.tick(in_demo)
 
 
 def demonstrate(loop: ClosedLoop, progress: Progress | None = None) -> None:
-    """The online demonstration (module docstring); x and y repeat afterwards."""
-    _ticks(loop, loop.parts.demo_ticks, True, progress)
-    loop.parts.dmp.set_mode([0, 1], "repeat")
+    """The online demonstration (module docstring); x and y repeat afterwards, an oscillator
+    keeps its series as the template it locks to, and the person notes how their phase leads
+    the DMP's (:meth:`wiping.tempo.PersonTempo.end_demonstration`)."""
+    _ticks(loop, 0, True, progress)
+    dmp = loop.parts.dmp
+    dmp.set_mode([0, 1], "repeat")
+    src = dmp.phase_source
+    if isinstance(src, AdaptiveFrequencyOscillator):
+        src.freeze_series()
+    loop.parts.person.end_demonstration(loop.t, dmp.phase_unwrapped)
 
 
 def adapt(loop: ClosedLoop, progress: Progress | None = None) -> None:
@@ -83,4 +100,4 @@ def adapt(loop: ClosedLoop, progress: Progress | None = None) -> None:
     for law in parts.laws:
         law.start(parts.dmp)
     loop.series.snapshot(0, parts.dmp.weights, parts.dmp.P)
-    _ticks(loop, parts.scenario.task.periods * parts.ticks_per_period, False, progress)
+    _ticks(loop, parts.scenario.task.periods, False, progress)
