@@ -51,6 +51,8 @@ def test_rerun_save_records_the_cell_the_path_and_the_plots(tmp_path: Path) -> N
     for series in ("force/measured", "force/reference", "force/true", "error", "tool_height"):
         assert rows[f"/plots/{series}"] == 1000, series
     assert rows["/plots/tutor_force"] == 1000
+    # the DMP's Ω and the person's, one row a tick
+    assert rows["/plots/omega/estimate"] == rows["/plots/omega/true"] == 1000
 
 
 def test_viewer_without_display_says_so(monkeypatch: pytest.MonkeyPatch) -> None:

@@ -224,7 +224,7 @@ def test_record_series_copies_and_checks_names_and_lengths(
         rec.record_series(t, phase=buf)
     assert str(err.value) == (
         "series must be one of force_measured, force_reference, force_true, error, "
-        "tool_height, tutor_force, got 'phase'"
+        "tool_height, tutor_force, omega_estimate, omega_true, got 'phase'"
     )
     rec.record_series(t, force_measured=buf, error=-buf)
     buf[:] = 99.0  # the recorder has sent its own copy

@@ -4,7 +4,8 @@ Each function takes run results (see :class:`wiping.runner.RunResult`) and retur
 ``matplotlib.figure.Figure``; :func:`make_figures` picks those that fit a scenario and
 saves them. The numbering follows the paper: Fig. 1 height and force against time,
 Fig. 3 force against x up and down a slope, Fig. 4 the three laws compared, Fig. 5 a
-sinusoidal force reference, Figs. 6–7 coaching.
+sinusoidal force reference, Figs. 6–7 coaching; :func:`fig_tempo` (not in the paper) the
+DMP's frequency against the person's.
 """
 
 from __future__ import annotations
@@ -153,6 +154,56 @@ def fig_coaching_time(run: RunResult) -> Figure:
     return fig
 
 
+def fig_tempo(run: RunResult, scenario: Scenario) -> Figure:
+    """Ω̂ against the person's frequency over time, and the relative error.
+
+    Top: the DMP's Ω (the oscillator's estimate, or the constant Ω) and the person's
+    frequency, in Hz, with the demonstration and the lead shaded. Bottom: 100 |Ω̂ − Ω| / Ω (%)
+    on a log scale, with the 1 % and 2 % lock thresholds of the metrics.
+    """
+    from wiping.metrics import OMEGA_DEMO_PCT, OMEGA_LEAD_PCT, omega_error_pct
+
+    s = run.series
+    t, period = s["t"], s["period"]
+    two_pi = 2.0 * np.pi
+    fig, (ax1, ax2) = plt.subplots(2, 1, sharex=True, figsize=(9, 5.5), constrained_layout=True)
+    spans = [("demonstration", period <= 0, "tab:gray")]
+    tempo = scenario.tempo
+    if tempo.leads:
+        lead = (period >= tempo.lead_first_period) & (period <= tempo.last_lead_period)
+        spans.append(("person leads", lead, "tab:orange"))
+    for label, sel, color in spans:
+        if np.any(sel):
+            for ax in (ax1, ax2):
+                ax.axvspan(t[sel][0], t[sel][-1], color=color, alpha=0.12, lw=0)
+            ax1.text(
+                t[sel][0],
+                1.0,
+                f" {label}",
+                transform=ax1.get_xaxis_transform(),
+                va="top",
+                fontsize=8,
+            )
+    ax1.plot(t, s["omega_true"] / two_pi, "k--", lw=1.0, label="person's frequency")
+    ax1.plot(t, s["omega"] / two_pi, color="tab:blue", lw=1.0, label="DMP's Ω̂")
+    ax1.set_ylabel("frequency (Hz)")
+    ax1.legend(loc="lower right", fontsize=8)
+    err = np.maximum(omega_error_pct(s["omega"], s["omega_true"]), 1e-4)
+    ax2.semilogy(t, err, color="tab:blue", lw=0.8)
+    for pct in (OMEGA_DEMO_PCT, OMEGA_LEAD_PCT):
+        ax2.axhline(pct, color="k", ls=":", lw=0.8)
+    ax2.set_ylabel("|Ω̂ − Ω| / Ω (%)")
+    ax2.set_xlabel("time (s)")
+    told = scenario.task.period_s
+    shown = tempo.demo_period_s or told
+    title = f"{run.name}: phase source {scenario.dmp.phase_source!r}, told T = {told:g} s, "
+    title += f"demonstrated at {shown:g} s"
+    if tempo.lead_period_s is not None:
+        title += f", led at {tempo.lead_period_s:g} s"
+    fig.suptitle(title, fontsize=10)
+    return fig
+
+
 def save(fig: Figure, path: Path) -> Path:
     """Write ``fig`` to ``path`` atomically and close it."""
     with atomic_path(path) as tmp:
@@ -176,6 +227,8 @@ def make_figures(scenario: Scenario, runs: Mapping[str, RunResult], out_dir: Pat
         if scenario.coaching.mode != "none":
             paths.append(save(fig_coaching_path(run), out_dir / f"{name}_coaching_path.png"))
             paths.append(save(fig_coaching_time(run), out_dir / f"{name}_coaching_time.png"))
+        if scenario.tempo.active or scenario.dmp.phase_source == "afo":
+            paths.append(save(fig_tempo(run, scenario), out_dir / f"{name}_tempo.png"))
     ok = {
         k: r
         for k, r in runs.items()

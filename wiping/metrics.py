@@ -9,6 +9,7 @@ from __future__ import annotations
 
 import itertools
 import math
+from collections.abc import Callable
 from dataclasses import dataclass
 from typing import TYPE_CHECKING, Any
 
@@ -149,8 +150,9 @@ def run_metrics(
     ``force_rms_per_period`` (true normal force against F0(φ), per adaptation period),
     ``hysteresis`` (central 80 % of the stroke, the samples of the last
     :data:`HYSTERESIS_PERIODS` periods pooled), ``contact_fraction``,
-    ``periods_to_1N``, the last period's mean force, RMS and contact share, and for coached
-    runs the path-change figures of :func:`coaching_metrics`.
+    ``periods_to_1N``, the last period's mean force, RMS and contact share, for coached
+    runs the path-change figures of :func:`coaching_metrics`, and where the person's tempo is
+    part of the scenario (or an oscillator drives the phase) those of :func:`tempo_metrics`.
     """
     s = series
     period = s["period"]
@@ -177,6 +179,8 @@ def run_metrics(
         out["contact_fraction_last_period"] = float(np.mean(fz[last] > 0.05))
     if scenario.coaching.mode != "none" and coached_periods and rms:
         out.update(coaching_metrics(series, coached_periods))
+    if scenario.tempo.active or scenario.dmp.phase_source == "afo":
+        out.update(tempo_metrics(scenario, series))
     return out
 
 
@@ -209,4 +213,110 @@ def coaching_metrics(
         "drift_per_period_m": max(drift) if drift else None,
         "coaching_force_z_min_n": float(fz.min()) if fz.size else None,
         "coaching_force_z_max_n": float(fz.max()) if fz.size else None,
+    }
+
+
+# ------------------------------------------------------------------------------ tempo
+
+OMEGA_DEMO_PCT = 1.0
+"""Ω̂ must lock within this relative error (%) to the demonstration's frequency."""
+OMEGA_LEAD_PCT = 2.0
+"""... and within this one (%) to the person's new frequency after a change of tempo."""
+
+
+def omega_error_pct(omega: np.ndarray, omega_true: np.ndarray) -> np.ndarray:
+    """100 |Ω̂ − Ω| / Ω per sample (%)."""
+    return np.asarray(100.0 * np.abs(omega - omega_true) / omega_true)
+
+
+def max_per_period(period: np.ndarray, values: np.ndarray, periods: range) -> list[float]:
+    """max of ``values`` over the samples of each period in ``periods`` that has samples."""
+    return [float(values[period == k].max()) for k in periods if np.any(period == k)]
+
+
+def lock_time(t: np.ndarray, error: np.ndarray, threshold: float) -> float | None:
+    """How long after ``t[0]`` the error falls below ``threshold`` for good (to the last
+    sample), s; ``None`` when the last sample is not below it."""
+    if t.size == 0 or not error[-1] < threshold:
+        return None
+    above = np.nonzero(~(error < threshold))[0]
+    first = 0 if above.size == 0 else int(above[-1]) + 1
+    return float(t[first] - t[0])
+
+
+def shape_error(
+    phase: np.ndarray, x: np.ndarray, reference: Callable[[np.ndarray], np.ndarray]
+) -> float:
+    """max_i |x_i − x_ref(φ_i + ψ*)| (m), the path's deviation from a reference shape x_ref(θ)
+    whose phase origin is free: ψ* minimises the RMS of the same difference.
+
+    ψ* is found on a 1° grid from the path binned in phase (90 bins), then refined on the
+    samples by golden-section search within ±1°. The phase origin is free because a phase
+    learned by an oscillator starts where the oscillator locked, not at the demonstration's 0.
+    """
+    path = path_by_phase(phase, x, bins=90)
+    ok = np.isfinite(path)
+    centers = ((np.arange(90) + 0.5) * TWO_PI / 90)[ok]
+    step = TWO_PI / 360
+    shifts = np.arange(360) * step
+    cost = np.mean((reference(centers[None, :] + shifts[:, None]) - path[ok]) ** 2, axis=1)
+    lo = float(shifts[int(np.argmin(cost))]) - step
+    hi = lo + 2 * step
+
+    def rms2(psi: float) -> float:
+        return float(np.mean((x - reference(phase + psi)) ** 2))
+
+    g = (math.sqrt(5.0) - 1.0) / 2.0
+    for _ in range(40):  # (1 − g)^40 · 2° < 1e-8 rad
+        a, b = hi - g * (hi - lo), lo + g * (hi - lo)
+        if rms2(a) < rms2(b):
+            hi = b
+        else:
+            lo = a
+    psi = 0.5 * (lo + hi)
+    return float(np.max(np.abs(x - reference(phase + psi))))
+
+
+def tempo_metrics(scenario: Scenario, series: dict[str, np.ndarray]) -> dict[str, Any]:
+    """How the DMP's phase follows the person's tempo (``docs/method.md``, section 11).
+
+    ``omega_error_pct_per_demo_period`` / ``omega_error_pct_per_period``: per demonstration /
+    adaptation period, the largest 100 |Ω̂ − Ω| / Ω (%), Ω the person's frequency
+    (``omega_true``); ``omega_lock_1pct_demo_periods``: how long after the start of the
+    demonstration Ω̂ is within :data:`OMEGA_DEMO_PCT` for good (to its end), in demonstrated
+    periods; ``omega_lock_2pct_lead_periods``: the same from the start of the lead to the end of
+    the run within :data:`OMEGA_LEAD_PCT`, in periods of the lead; ``shape_error_m_per_demo_period``
+    / ``shape_error_m_per_period``: the :func:`shape_error` of the DMP's own x(φ) (``dmp_pos``)
+    against the demonstrated stroke, per period.
+    """
+    from wiping.demonstration import Demonstration  # the stroke's nominal shape
+
+    s, task, tempo = series, scenario.task, scenario.tempo
+    period, t = s["period"], s["t"]
+    err = omega_error_pct(s["omega"], s["omega_true"])
+    demo = period <= 0
+    k_max = int(period.max()) if period.size else 0
+    demo_periods = range(int(period.min()), 1) if np.any(demo) else range(0)
+    shape = Demonstration(
+        stroke_m=task.stroke_m, center=(scenario.surface.work_x_m, scenario.surface.work_y_m)
+    ).nominal_x
+
+    def shapes(periods: range) -> list[float]:
+        x, phase = s["dmp_pos"][:, 0], s["phase"]
+        return [shape_error(phase[period == k], x[period == k], shape) for k in periods]
+
+    demo_period_s = tempo.demo_period_s or task.period_s
+    lock_demo = lock_time(t[demo], err[demo], OMEGA_DEMO_PCT) if np.any(demo) else None
+    lock_lead = None
+    lead = period >= tempo.lead_first_period
+    if tempo.lead_period_s is not None and np.any(lead):
+        lock = lock_time(t[lead], err[lead], OMEGA_LEAD_PCT)
+        lock_lead = None if lock is None else lock / tempo.lead_period_s
+    return {
+        "omega_error_pct_per_demo_period": max_per_period(period, err, demo_periods),
+        "omega_error_pct_per_period": max_per_period(period, err, range(1, k_max + 1)),
+        "omega_lock_1pct_demo_periods": None if lock_demo is None else lock_demo / demo_period_s,
+        "omega_lock_2pct_lead_periods": lock_lead,
+        "shape_error_m_per_demo_period": shapes(demo_periods),
+        "shape_error_m_per_period": shapes(range(1, k_max + 1)),
     }

@@ -45,7 +45,7 @@ class RerunTap(Tap):
 
     On the first tick it opens the recording (geometry, blueprint); on each tick the recorder's
     display-rate throttle decides whether to take a frame (body poses and the contact-force
-    arrow), and between frames the tick returns after one comparison; ``finish`` sends the six
+    arrow), and between frames the tick returns after one comparison; ``finish`` sends the eight
     time series and the DMP path of every period, and closes the recording.
 
     Args:
@@ -86,6 +86,8 @@ class RerunTap(Tap):
             error=s["signal"],
             tool_height=s["tool_pos"][:, 2],
             tutor_force=s["push_force"][:, 0],
+            omega_estimate=s["omega"],
+            omega_true=s["omega_true"],
         )
         for k in np.unique(s["period"]):
             sel = s["period"] == k

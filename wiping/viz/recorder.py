@@ -17,10 +17,12 @@ global stream is never used, so recorders in one process never mix). Entity path
     plots/error                   Scalars (``error``: the adaptation law's error signal)
     plots/tool_height             Scalars (``tool_height``)
     plots/tutor_force             Scalars (``tutor_force``)
+    plots/omega/estimate          Scalars (``omega_estimate``: the DMP's Ω, the oscillator's Ω̂)
+    plots/omega/true              Scalars (``omega_true``: the person's frequency)
 
 Time is the duration timeline ``sim_time`` (simulated seconds); log time is not recorded, so the
 same run gives the same ``.rrd``. The blueprint puts the 3-D view of ``world`` beside a column of
-four plots (force, error, tool height, tutor force).
+five plots (force, error, tool height, tutor force, Ω).
 
 Cost model. ``rr.log`` costs about 90 µs a call, far too much for a loop at 250 Hz or 1 kHz, so:
 
@@ -78,6 +80,9 @@ FORCE_TRUE = "plots/force/true"
 ERROR = "plots/error"
 TOOL_HEIGHT = "plots/tool_height"
 TUTOR_FORCE = "plots/tutor_force"
+PLOT_OMEGA = "plots/omega"
+OMEGA_ESTIMATE = "plots/omega/estimate"
+OMEGA_TRUE = "plots/omega/true"
 
 #: Series name (keyword of :meth:`RerunRecorder.record_series`) -> entity path.
 SERIES: dict[str, str] = {
@@ -87,6 +92,8 @@ SERIES: dict[str, str] = {
     "error": ERROR,
     "tool_height": TOOL_HEIGHT,
     "tutor_force": TUTOR_FORCE,
+    "omega_estimate": OMEGA_ESTIMATE,
+    "omega_true": OMEGA_TRUE,
 }
 
 # Legend name and colour of each series.
@@ -97,6 +104,8 @@ _SERIES_STYLE: dict[str, tuple[str, tuple[int, int, int]]] = {
     ERROR: ("error signal", (148, 103, 189)),
     TOOL_HEIGHT: ("tool height", (255, 127, 14)),
     TUTOR_FORCE: ("tutor force", (140, 86, 75)),
+    OMEGA_ESTIMATE: ("DMP's Ω̂", (31, 119, 180)),
+    OMEGA_TRUE: ("person's Ω", (60, 60, 60)),
 }
 
 #: Where a recording goes: an ``.rrd`` file, a native viewer started for it, or a running server.
@@ -156,7 +165,8 @@ def blueprint() -> rrb.Blueprint:
 
     Returns:
         The 3-D view of ``world`` (3/5 of the width) beside a column of plots: force (measured,
-        reference, true), error signal, tool height, tutor force.
+        reference, true), error signal, tool height, tutor force, Ω (the DMP's and the
+        person's).
     """
     return rrb.Blueprint(
         rrb.Horizontal(
@@ -166,6 +176,7 @@ def blueprint() -> rrb.Blueprint:
                 rrb.TimeSeriesView(origin=ERROR, name="Error signal"),
                 rrb.TimeSeriesView(origin=TOOL_HEIGHT, name="Tool height [m]"),
                 rrb.TimeSeriesView(origin=TUTOR_FORCE, name="Tutor force [N]"),
+                rrb.TimeSeriesView(origin=PLOT_OMEGA, name="Ω [rad/s]"),
             ),
             column_shares=[3, 2],
         ),
