@@ -37,6 +37,7 @@ def test_list_shows_every_bundled_scenario_on_one_line() -> None:
             "flat_acquire",
             "sinusoidal_force",
             "sinusoidal_surface",
+            "tempo_follow",
             "tilted_compare",
             "tilted_velocity_resolved",
         ]
@@ -226,3 +227,34 @@ def test_an_output_directory_that_cannot_be_made_is_one_line(tmp_path: Path) -> 
 def test_task_rate_must_divide_the_physics_rate() -> None:
     line = one_line_error(wiping("run", "flat_acquire", "--set", "control.task_hz=300"))
     assert "control.task_hz must divide physics_hz (1000) into a whole number" in line
+
+
+def test_tempo_follow_writes_the_tempo_figure_and_metrics(tmp_path: Path) -> None:
+    out = wiping(
+        "run",
+        "tempo_follow",
+        "--set",
+        "task.periods=1",
+        "--set",
+        "task.demo_periods=2",
+        "--quiet",
+        "--out",
+        str(tmp_path),
+    )
+    assert out.returncode == 0, out.stderr
+    assert (tmp_path / "diff_tempo.png").stat().st_size > 10_000
+    run = json.loads((tmp_path / "metrics.json").read_text())["runs"]["diff"]
+    assert len(run["omega_error_pct_per_demo_period"]) == 2
+    assert len(run["shape_error_m_per_period"]) == 1
+    series = np.load(tmp_path / "diff.npz")
+    assert series["omega"][0] == pytest.approx(3.14159265)  # the told period, not the shown one
+
+
+def test_a_bad_oscillator_gain_is_one_line_and_exit_2() -> None:
+    out = wiping("run", "tempo_follow", "--set", "dmp.afo.coupling=600", "--quiet")
+    assert out.returncode == 2
+    assert out.stderr.strip().splitlines() == [
+        "wiping: error: dmp.afo.coupling must be < 2 · control.task_hz − (dmp.afo.n_harmonics + 1)"
+        " · dmp.afo.learning_rate = 495 (above it the oscillator's Euler step overshoots and "
+        "cannot converge at the task rate), got 600"
+    ]

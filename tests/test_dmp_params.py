@@ -8,7 +8,7 @@ import numpy as np
 import pytest
 
 from wiping import ConfigError
-from wiping.dmp import DMPParams, euler_step_limit
+from wiping.dmp import AFOParams, DMPParams, euler_step_limit
 from wiping.dmp.integrators import euler_matrix
 
 
@@ -33,6 +33,16 @@ def test_round_trip_dict() -> None:
         DMPParams.from_dict({"n_kernels": 10, "tau": 2.0})
 
 
+def test_phase_source_and_oscillator_round_trip() -> None:
+    p = DMPParams(phase_source="afo", afo=AFOParams(coupling=2.0, n_harmonics=4))
+    d = p.to_dict()
+    assert d["phase_source"] == "afo" and d["afo"]["n_harmonics"] == 4
+    assert DMPParams.from_dict(d) == p
+    assert DMPParams().phase_source == "constant" and DMPParams().afo == AFOParams()
+    with pytest.raises(ConfigError, match=r"^DMPParams got unknown keys \['afo.k'\]$"):
+        DMPParams.from_dict({"afo": {"k": 1.0}})
+
+
 @pytest.mark.parametrize(
     ("kwargs", "message"),
     [
@@ -52,6 +62,8 @@ def test_round_trip_dict() -> None:
         ({"p_max": 0.5}, "p_max must be in [p_init (1), 1e+12], got 0.5"),
         ({"integrator": "rk4"}, "integrator must be one of 'euler', 'exact', got 'rk4'"),
         ({"learning_error": "x"}, "learning_error must be one of 'local', 'global', got 'x'"),
+        ({"phase_source": "hopf"}, "phase_source must be one of 'constant', 'afo', got 'hopf'"),
+        ({"afo": {"coupling": 2.0}}, "afo must be an AFOParams, got dict"),
     ],
 )
 def test_validation_messages(kwargs: dict[str, object], message: str) -> None:

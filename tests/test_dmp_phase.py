@@ -80,6 +80,10 @@ def test_oscillator_free_runs_without_input() -> None:
 def test_oscillator_validation() -> None:
     with pytest.raises(ConfigError, match=r"^coupling must be > 0, got 0$"):
         AFOParams(coupling=0.0)
+    with pytest.raises(ConfigError, match=r"^learning_rate must be >= 0, got -1$"):
+        AFOParams(learning_rate=-1.0)
+    with pytest.raises(ConfigError, match=r"^n_harmonics must be in \[1, 50\], got 51$"):
+        AFOParams(n_harmonics=51)
     with pytest.raises(ConfigError, match=r"^n_harmonics must be in \[1, 50\], got 0$"):
         AFOParams(n_harmonics=0)
     with pytest.raises(ConfigError, match=r"^omega_max must be > omega_min \(2\), got 1$"):
@@ -89,6 +93,44 @@ def test_oscillator_validation() -> None:
     afo = AdaptiveFrequencyOscillator(1.0)
     with pytest.raises(ConfigError, match=r"^signal must be finite, got nan$"):
         afo.step(0.01, math.nan)
+
+
+def _stroke(theta: np.ndarray) -> np.ndarray:
+    """A two-harmonic stroke of amplitude about 1 (normalised)."""
+    return np.sin(theta) + 0.12 * np.sin(2 * theta) - 0.08 * np.sin(3 * theta)
+
+
+@pytest.mark.parametrize("frozen", [False, True])
+def test_a_frozen_series_keeps_the_phase_offset_through_a_tempo_change(frozen: bool) -> None:
+    """Learned at 2.4 s, then the input speeds up to 1.8 s: locked to its frozen series the
+    oscillator returns to the same offset from the input's phase (a learning series absorbs part
+    of the change and the offset moves by about 0.5 rad); both find the new frequency."""
+    dt = 0.004
+    afo = AdaptiveFrequencyOscillator(math.pi, AFOParams(2.0, 1.0, 4, omega_min=1.0))
+    w1, w2 = TWO_PI / 2.4, TWO_PI / 1.8
+    theta = 0.0
+
+    def offset() -> float:
+        return math.remainder(theta - afo.phase_unwrapped, TWO_PI)
+
+    for _ in range(round(24.0 / dt)):  # 10 periods at 2.4 s
+        afo.step(dt, float(_stroke(np.array(theta))))
+        theta += w1 * dt
+    assert afo.omega == pytest.approx(w1, rel=1e-3)
+    before = offset()
+    if frozen:
+        afo.freeze_series()
+        assert afo.params.learning_rate == 0.0
+    alpha = afo.alpha.copy()
+    for _ in range(round(27.0 / dt)):  # 15 periods at 1.8 s
+        afo.step(dt, float(_stroke(np.array(theta))))
+        theta += w2 * dt
+    assert afo.omega == pytest.approx(w2, rel=1e-3)
+    if frozen:
+        assert abs(offset() - before) < 0.01
+        assert np.array_equal(afo.alpha, alpha)  # the template did not change
+    else:
+        assert abs(offset() - before) > 0.3
 
 
 def test_state_round_trip_is_exact() -> None:

@@ -573,6 +573,29 @@ def test_learns_a_demonstration_of_unknown_period_with_the_oscillator() -> None:
     assert np.all(err < 0.01), err
 
 
+def test_params_choose_the_oscillator_and_a_saved_dmp_keeps_it(tmp_path: Path) -> None:
+    """``phase_source = "afo"`` builds the oscillator of ``params.afo`` at the given Ω; the state
+    file stores the oscillator itself (not the params' choice), so a loaded DMP continues it."""
+    afo = AFOParams(coupling=2.0, learning_rate=1.0, n_harmonics=4, input_scale=0.12)
+    params = learning_params(phase_source="afo", afo=afo)
+    dmp = PeriodicDMP(params, CENTRE, 2.5)
+    src = dmp.phase_source
+    assert isinstance(src, AdaptiveFrequencyOscillator) and src.params == afo
+    assert dmp.omega == 2.5
+    assert isinstance(PeriodicDMP(learning_params(), CENTRE, 2.5).phase_source, ConstantPhase)
+    t = np.arange(2 * PER) * DT
+    y, _, _ = demo(t)
+    for k in range(PER):
+        dmp.step(DT, signal=float(y[k, 0] - CENTRE[0]))
+    dmp.save(tmp_path / "afo.json")
+    loaded = PeriodicDMP.load(tmp_path / "afo.json")
+    assert isinstance(loaded.phase_source, AdaptiveFrequencyOscillator)
+    for k in range(PER, 2 * PER):
+        u = float(y[k, 0] - CENTRE[0])
+        assert np.array_equal(dmp.step(DT, signal=u), loaded.step(DT, signal=u))
+    assert (loaded.omega, loaded.phase) == (dmp.omega, dmp.phase)
+
+
 # --------------------------------------------------------------------------- errors
 def test_bad_inputs_raise_config_errors() -> None:
     p = learning_params()

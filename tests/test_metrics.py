@@ -45,3 +45,37 @@ def test_path_change_localised_bump() -> None:
     assert ch.phase_rad == pytest.approx(1.5, abs=0.05)
     assert ch.share_outside < 0.01
     assert metrics.drift_per_period([before, after]) == [pytest.approx(ch.largest_m)]
+
+
+def test_omega_error_and_its_maximum_per_period() -> None:
+    period = np.array([-1, -1, 0, 0, 1, 1, 1])
+    omega = np.array([2.0, 2.2, 2.0, 2.0, 3.0, 3.3, 2.97])
+    err = metrics.omega_error_pct(omega, np.full(7, 2.0) * np.array([1, 1, 1, 1, 1.5, 1.5, 1.5]))
+    np.testing.assert_allclose(err, [0, 10, 0, 0, 0, 10, 1])
+    assert metrics.max_per_period(period, err, range(-1, 2)) == pytest.approx([10, 0, 10])
+    assert metrics.max_per_period(period, err, range(2, 4)) == []
+
+
+def test_lock_time_is_when_the_error_stays_below() -> None:
+    t = np.arange(10) * 0.5 + 3.0
+    err = np.array([9, 5, 0.5, 2, 0.9, 0.8, 0.7, 0.1, 0.2, 0.3])
+    assert metrics.lock_time(t, err, 1.0) == pytest.approx(2.0)  # from the 5th sample on
+    assert metrics.lock_time(t, err, 10.0) == 0.0
+    assert metrics.lock_time(t, np.append(err[:-1], 1.5), 1.0) is None
+    assert metrics.lock_time(t[:0], err[:0], 1.0) is None
+
+
+def test_shape_error_frees_the_phase_origin() -> None:
+    def ref(theta: np.ndarray) -> np.ndarray:
+        return 0.55 + 0.1 * (np.sin(theta) + 0.12 * np.sin(2 * theta))
+
+    phase = np.sort(np.random.default_rng(0).uniform(0, 2 * math.pi, 600))
+    shifted = ref(phase + 1.2345)
+    assert metrics.shape_error(phase, shifted, ref) < 1e-7
+    # a bump of 3 mm at one place is what remains, whatever the shift (the RMS-best alignment
+    # leans a little into the bump: never more than the bump)
+    bump = 0.003 * np.exp(-(((phase - 2.0) / 0.2) ** 2))
+    assert 0.0027 < metrics.shape_error(phase, shifted + bump, ref) <= 0.003
+    # a smaller stroke (98 %) is 2 % of the amplitude off at the ends
+    smaller = 0.55 + 0.98 * (shifted - 0.55)
+    assert metrics.shape_error(phase, smaller, ref) == pytest.approx(0.02 * 0.1076, rel=0.05)

@@ -102,3 +102,91 @@ def test_cross_field_constraints_name_the_scenario_keys(sets: list[str], message
 def test_the_exact_integrator_lifts_the_euler_limit() -> None:
     sc = wiping.load_scenario("tilted_compare", ["dmp.alpha_z=1000", "dmp.integrator=exact"])
     assert sc.dmp.alpha_z == 1000.0
+
+
+@pytest.mark.parametrize(
+    ("name", "sets", "message"),
+    [
+        (
+            "tilted_compare",
+            ["dmp.phase_source=afo"],
+            "dmp.phase_source = 'afo' needs task.demo = 'online' (the oscillator locks to the "
+            "demonstration as it is shown; a batch fit is given the period), got task.demo = "
+            "'batch'",
+        ),
+        (
+            "tilted_compare",
+            ["tempo.demo_period_s=2.4"],
+            "tempo.demo_period_s needs task.demo = 'online' (a batch fit is cut into whole "
+            "periods, so it is given the period), got task.demo = 'batch'",
+        ),
+        (
+            "tempo_follow",
+            ["dmp.afo.omega_min=4"],
+            "dmp.afo.omega_min must be <= 2π / task.period_s = 3.14159 rad/s (the nominal Ω, the "
+            "oscillator's guess), got 4",
+        ),
+        (
+            "tempo_follow",
+            ["dmp.afo.omega_max=3"],
+            "dmp.afo.omega_max must be >= 2π / task.period_s = 3.14159 rad/s (the nominal Ω, the "
+            "oscillator's guess), got 3",
+        ),
+        (
+            "tempo_follow",
+            ["dmp.afo.omega_max=60"],
+            "dmp.afo.omega_max must be < 51.7767 rad/s (the DMP's Euler step limit times "
+            "control.task_hz; or set dmp.integrator = 'exact'), got 60",
+        ),
+        (
+            "tempo_follow",
+            ["dmp.afo.learning_rate=100"],
+            "dmp.afo.learning_rate must be < 2 · control.task_hz / (dmp.afo.n_harmonics + 1) = "
+            "100 (above it the series' Euler step overshoots), got 100",
+        ),
+        (
+            "tempo_follow",
+            ["dmp.afo.coupling=600"],
+            "dmp.afo.coupling must be < 2 · control.task_hz − (dmp.afo.n_harmonics + 1) · "
+            "dmp.afo.learning_rate = 495 (above it the oscillator's Euler step overshoots and "
+            "cannot converge at the task rate), got 600",
+        ),
+        (
+            "tempo_follow",
+            ["control.task_hz=100", "control.physics_hz=1000", "dmp.afo.coupling=196"],
+            "dmp.afo.coupling must be < 2 · control.task_hz − (dmp.afo.n_harmonics + 1) · "
+            "dmp.afo.learning_rate = 195 (above it the oscillator's Euler step overshoots and "
+            "cannot converge at the task rate), got 196",
+        ),
+        ("tempo_follow", ["dmp.afo.coupling=0"], "dmp.afo.coupling must be > 0, got 0"),
+        (
+            "tempo_follow",
+            ["dmp.afo.n_harmonics=0"],
+            "dmp.afo.n_harmonics must be in [1, 50], got 0",
+        ),
+        (
+            "tempo_follow",
+            ["dmp.phase_source=hopf"],
+            "dmp.phase_source must be one of 'constant', 'afo', got 'hopf'",
+        ),
+        (
+            "tempo_follow",
+            ["tempo.lead_period_s=0.1"],
+            "tempo.lead_period_s must be in [0.2, 20], got 0.1",
+        ),
+    ],
+)
+def test_oscillator_and_tempo_checks_name_the_scenario_keys(
+    name: str, sets: list[str], message: str
+) -> None:
+    """Bad oscillator parameters (a gain whose Euler step cannot converge at the task rate, Ω
+    bounds that exclude the nominal or exceed the DMP's step) are one line naming the key."""
+    with pytest.raises(ConfigError) as exc:
+        wiping.load_scenario(name, sets)
+    assert str(exc.value) == message
+
+
+def test_the_oscillator_gains_at_the_edge_load() -> None:
+    sc = wiping.load_scenario("tempo_follow", ["dmp.afo.coupling=494.9", "dmp.afo.omega_max=51"])
+    assert sc.dmp.phase_source == "afo" and sc.dmp.afo.coupling == 494.9
+    assert wiping.load_scenario("tempo_follow", ["task.periods=3"]).task.periods == 3  # lead cut

@@ -175,6 +175,66 @@ def test_sinusoidal_surface_diff() -> None:
     assert rms("sinusoidal_surface", "diff")[19] < 1.0
 
 
+# --- tempo_follow: the person's tempo (docs/method.md, section 11) ------------------------------
+
+
+def tempo_run(name: str = "tempo_follow", sets: tuple[str, ...] = ()) -> dict:
+    r = run(load_scenario(SCENARIOS / f"{name}.toml", list(sets))).runs["diff"]
+    assert r.status == "ok", r.reason
+    return r.metrics
+
+
+@cache
+def tempo_metrics(phase_source: str = "afo") -> dict:
+    return tempo_run(sets=(f"dmp.phase_source={phase_source}",))
+
+
+def test_tempo_follow_finds_the_demonstrated_frequency_within_5_periods() -> None:
+    """Told 2 s, shown 2.4 s: Ω̂ within 1 % for good within 5 demonstrated periods, and it keeps
+    that estimate until the person changes tempo."""
+    sc = load_scenario(SCENARIOS / "tempo_follow.toml")
+    assert (sc.task.period_s, sc.tempo.demo_period_s) == (2.0, 2.4)
+    m = tempo_metrics()
+    assert m["omega_lock_1pct_demo_periods"] <= 5.0
+    assert m["omega_error_pct_per_demo_period"][-1] < 1.0
+    before = m["omega_error_pct_per_period"][: sc.tempo.lead_first_period - 1]
+    assert max(before) < 1.0
+
+
+def test_tempo_follow_follows_the_new_tempo_within_5_periods() -> None:
+    """The person leads at 1.8 s from period 9: Ω̂ within 2 % for good within 5 periods of the
+    new tempo, and in every DMP period from the 5th after the change on."""
+    first = load_scenario(SCENARIOS / "tempo_follow.toml").tempo.lead_first_period
+    m = tempo_metrics()
+    assert m["omega_lock_2pct_lead_periods"] <= 5.0
+    assert max(m["omega_error_pct_per_period"][first + 3 :]) < 2.0
+
+
+def test_tempo_follow_keeps_the_shape_and_the_force() -> None:
+    """The learned x(φ) within 5 mm of the demonstrated stroke once the phase is locked (the last
+    demonstration period, the periods before the change and from the 5th after it); the force
+    RMS below 0.5 N from the 5th period after the change on."""
+    first = load_scenario(SCENARIOS / "tempo_follow.toml").tempo.lead_first_period
+    m = tempo_metrics()
+    shape = m["shape_error_m_per_period"]
+    assert m["shape_error_m_per_demo_period"][-1] < 0.005
+    assert max(shape[: first - 1]) < 0.005
+    assert max(shape[first + 3 :]) < 0.005
+    assert max(m["force_rms_per_period"][first + 3 :]) < 0.5
+
+
+def test_tempo_follow_with_a_constant_phase_at_the_told_period_fails() -> None:
+    """The same scenario with Ω fixed at the told 2π / 2 s: the DMP learns a smeared stroke, its
+    Ω is 20 % off (10 % after the change), and the force goes off when the person lets go."""
+    first = load_scenario(SCENARIOS / "tempo_follow.toml").tempo.lead_first_period
+    m = tempo_metrics("constant")
+    assert m["omega_lock_1pct_demo_periods"] is None
+    assert min(m["omega_error_pct_per_demo_period"]) == pytest.approx(20.0)
+    assert min(m["omega_error_pct_per_period"][first:]) == pytest.approx(10.0)
+    assert min(m["shape_error_m_per_period"]) > 0.02
+    assert max(m["force_rms_per_period"][first + 3 :]) > 0.5
+
+
 # --- every scenario also runs with the LWR 4+ and the Panda ------------------------------------
 
 needs_panda = pytest.mark.skipif(

@@ -1,0 +1,59 @@
+"""The closed loop's period count: the wraps of the DMP's phase, with a constant Ω and with the
+adaptive frequency oscillator; a stalled phase is a divergence."""
+
+from __future__ import annotations
+
+import math
+
+import numpy as np
+import pytest
+
+from wiping import load_scenario
+from wiping.errors import DivergenceError
+from wiping.runner import ClosedLoop, assemble, run_method
+
+TWO_PI = 2.0 * math.pi
+
+
+def test_with_a_constant_omega_a_period_is_500_ticks() -> None:
+    r = run_method(load_scenario("flat_acquire", ["task.periods=2"]), "velocity_resolved")
+    s = r.series
+    periods, counts = np.unique(s["period"], return_counts=True)
+    assert list(periods) == [-2, -1, 0, 1, 2] and set(counts) == {500}
+    assert list(s["weights_period"]) == [0, 1, 2]
+    assert np.all(s["omega"] == math.pi) and np.all(s["omega_true"] == math.pi)
+    # the DMP's own output at a tick is the target of the tick before, but in the demonstration
+    adapt = np.nonzero(s["period"] >= 1)[0][1:]
+    np.testing.assert_array_equal(s["dmp_pos"][adapt], s["target"][adapt - 1])
+    assert not np.array_equal(s["dmp_pos"][1:1500, 0], s["target"][:1499, 0])
+
+
+def test_with_the_oscillator_periods_are_the_turns_of_its_phase() -> None:
+    sc = load_scenario("tempo_follow", ["task.periods=2", "task.demo_periods=3"])
+    r = run_method(sc, "diff")
+    assert r.status == "ok", r.reason
+    s = r.series
+    periods, counts = np.unique(s["period"], return_counts=True)
+    assert list(periods) == [-2, -1, 0, 1, 2]
+    assert sum(counts) > assemble(sc, "diff").n_ticks  # longer than nominal: the series grew
+    assert all(c > 550 for c in counts[1:])  # 2.4 s demonstrated, not the nominal 2 s
+    dt = s["t"][1] - s["t"][0]
+    for k in periods[1:]:  # every period after the first starts at a wrap and ends before the next
+        ph = s["phase"][s["period"] == k]
+        step = s["omega"][s["period"] == k] * dt
+        assert abs(math.remainder(ph[0], TWO_PI)) < step[0]  # within a tick of the wrap
+        assert 0.0 < math.remainder(-ph[-1], TWO_PI) < 1.5 * step[-1]
+    assert list(s["weights_period"]) == [0, 1, 2]
+    # the oscillator starts at the nominal Ω and ends near the demonstrated one
+    assert s["omega"][0] == pytest.approx(math.pi)
+    assert s["omega"][-1] == pytest.approx(TWO_PI / 2.4, rel=0.01)
+
+
+def test_a_stalled_phase_is_a_divergence() -> None:
+    loop = ClosedLoop(assemble(load_scenario("tempo_follow"), "diff"))
+    assert loop.max_period_ticks == 2 * math.ceil(TWO_PI / (1.5708 * 0.004))
+    loop.period()
+    loop.tick_index = loop.max_period_ticks + 1
+    with pytest.raises(DivergenceError) as exc:
+        loop.check_stall()
+    assert exc.value.reason == "the DMP's phase stalled: period -7 lasted more than 8 s"
