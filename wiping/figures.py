@@ -192,6 +192,7 @@ def fig_tempo(run: RunResult, scenario: Scenario) -> Figure:
     ax2.semilogy(t, err, color="tab:blue", lw=0.8)
     for pct in (OMEGA_DEMO_PCT, OMEGA_LEAD_PCT):
         ax2.axhline(pct, color="k", ls=":", lw=0.8)
+        ax2.text(t[-1], pct, f"{pct:g} %", va="bottom", ha="right", fontsize=7)
     ax2.set_ylabel("|Ω̂ − Ω| / Ω (%)")
     ax2.set_xlabel("time (s)")
     told = scenario.task.period_s

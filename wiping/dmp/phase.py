@@ -26,6 +26,12 @@ is kept **wrapped** to [0, 2π); :attr:`PhaseSource.period_index` counts the com
   M >= 2 and smaller gains (K = 5, η = 0.5, M = 4 locks the two-harmonic stroke at 0.5 Hz
   to 0.3 % within 20 s), at the price of a narrower capture range.
 
+  :meth:`AdaptiveFrequencyOscillator.freeze_series` stops the series' learning (η = 0): the
+  series is then a fixed template, and the oscillator a phase-locked loop that follows a change
+  of the input's frequency while keeping its phase offset to the input. Averaged over a period,
+  with ε the phase error and k = K α1 / 2, it obeys ε'' + k ε' + k ε = 0 (``docs/method.md``,
+  section 11).
+
 Every source supports :meth:`PhaseSource.get_state` / :func:`phase_source_from_state`, which
 restore it exactly (bit for bit), so a DMP can be saved and resumed.
 """
