@@ -79,3 +79,23 @@ def test_shape_error_frees_the_phase_origin() -> None:
     # a smaller stroke (98 %) is 2 % of the amplitude off at the ends
     smaller = 0.55 + 0.98 * (shifted - 0.55)
     assert metrics.shape_error(phase, smaller, ref) == pytest.approx(0.02 * 0.1076, rel=0.05)
+
+
+def test_tempo_metrics_of_a_run_that_stopped_in_the_demonstration() -> None:
+    from wiping import load_scenario
+
+    n = 50
+    phase = np.linspace(0.0, 1.0, n)
+    series = {
+        "t": np.arange(n) * 0.004,
+        "period": np.full(n, -7),
+        "phase": phase,
+        "omega": np.full(n, math.pi),
+        "omega_true": np.full(n, 2 * math.pi / 2.4),
+        "dmp_pos": np.zeros((n, 3)) + 0.55,
+    }
+    m = metrics.tempo_metrics(load_scenario("tempo_follow"), series)
+    assert m["omega_error_pct_per_demo_period"] == [pytest.approx(20.0)]
+    assert m["omega_lock_1pct_demo_periods"] is None and m["omega_lock_2pct_lead_periods"] is None
+    assert m["omega_error_pct_per_period"] == m["shape_error_m_per_period"] == []
+    assert len(m["shape_error_m_per_demo_period"]) == 1

@@ -9,7 +9,7 @@ from __future__ import annotations
 
 import itertools
 import math
-from collections.abc import Callable
+from collections.abc import Callable, Iterable
 from dataclasses import dataclass
 from typing import TYPE_CHECKING, Any
 
@@ -229,7 +229,7 @@ def omega_error_pct(omega: np.ndarray, omega_true: np.ndarray) -> np.ndarray:
     return np.asarray(100.0 * np.abs(omega - omega_true) / omega_true)
 
 
-def max_per_period(period: np.ndarray, values: np.ndarray, periods: range) -> list[float]:
+def max_per_period(period: np.ndarray, values: np.ndarray, periods: Iterable[int]) -> list[float]:
     """max of ``values`` over the samples of each period in ``periods`` that has samples."""
     return [float(values[period == k].max()) for k in periods if np.any(period == k)]
 
@@ -295,13 +295,14 @@ def tempo_metrics(scenario: Scenario, series: dict[str, np.ndarray]) -> dict[str
     period, t = s["period"], s["t"]
     err = omega_error_pct(s["omega"], s["omega_true"])
     demo = period <= 0
-    k_max = int(period.max()) if period.size else 0
-    demo_periods = range(int(period.min()), 1) if np.any(demo) else range(0)
+    present = [int(k) for k in np.unique(period)]  # a run that diverged may end in any stage
+    demo_periods = [k for k in present if k <= 0]
+    adapt_periods = [k for k in present if k >= 1]
     shape = Demonstration(
         stroke_m=task.stroke_m, center=(scenario.surface.work_x_m, scenario.surface.work_y_m)
     ).nominal_x
 
-    def shapes(periods: range) -> list[float]:
+    def shapes(periods: list[int]) -> list[float]:
         x, phase = s["dmp_pos"][:, 0], s["phase"]
         return [shape_error(phase[period == k], x[period == k], shape) for k in periods]
 
@@ -314,9 +315,9 @@ def tempo_metrics(scenario: Scenario, series: dict[str, np.ndarray]) -> dict[str
         lock_lead = None if lock is None else lock / tempo.lead_period_s
     return {
         "omega_error_pct_per_demo_period": max_per_period(period, err, demo_periods),
-        "omega_error_pct_per_period": max_per_period(period, err, range(1, k_max + 1)),
+        "omega_error_pct_per_period": max_per_period(period, err, adapt_periods),
         "omega_lock_1pct_demo_periods": None if lock_demo is None else lock_demo / demo_period_s,
         "omega_lock_2pct_lead_periods": lock_lead,
         "shape_error_m_per_demo_period": shapes(demo_periods),
-        "shape_error_m_per_period": shapes(range(1, k_max + 1)),
+        "shape_error_m_per_period": shapes(adapt_periods),
     }
