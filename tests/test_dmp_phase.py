@@ -78,9 +78,9 @@ def test_oscillator_free_runs_without_input() -> None:
 
 
 def test_oscillator_validation() -> None:
-    with pytest.raises(ConfigError, match=r"^coupling must be > 0, got 0$"):
+    with pytest.raises(ConfigError, match=r"^coupling must be in \(0, 10000\], got 0$"):
         AFOParams(coupling=0.0)
-    with pytest.raises(ConfigError, match=r"^learning_rate must be >= 0, got -1$"):
+    with pytest.raises(ConfigError, match=r"^learning_rate must be in \[0, 10000\], got -1$"):
         AFOParams(learning_rate=-1.0)
     with pytest.raises(ConfigError, match=r"^n_harmonics must be in \[1, 50\], got 51$"):
         AFOParams(n_harmonics=51)

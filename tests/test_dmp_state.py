@@ -458,7 +458,7 @@ BAD_JSON_FIELDS = [
     (
         "afo-param-negative",
         _set("phase_source", "params", "coupling", value=-1),
-        "invalid phase source: coupling must be > 0, got -1",
+        "invalid phase source: coupling must be in (0, 10000], got -1",
     ),
     (
         "afo-param-order",

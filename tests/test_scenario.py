@@ -160,15 +160,15 @@ def test_bundled_scenarios_are_files_only(monkeypatch: pytest.MonkeyPatch, tmp_p
         (
             "tilted_compare",
             ["dmp.phase_source=afo"],
-            "dmp.phase_source = 'afo' needs task.demo = 'online' (the oscillator locks to the "
-            "demonstration as it is shown; a batch fit is given the period), got task.demo = "
-            "'batch'",
+            "dmp.phase_source must be 'constant' with task.demo = 'batch' (the oscillator locks "
+            "to the demonstration as it is shown, task.demo = 'online'; a batch fit is given the "
+            "period), got 'afo'",
         ),
         (
             "tilted_compare",
             ["tempo.demo_period_s=2.4"],
-            "tempo.demo_period_s needs task.demo = 'online' (a batch fit is cut into whole "
-            "periods, so it is given the period), got task.demo = 'batch'",
+            "tempo.demo_period_s must be unset with task.demo = 'batch' (a batch fit is cut into "
+            "whole periods, so it is given the period; use task.demo = 'online'), got 2.4",
         ),
         (
             "tempo_follow",
@@ -185,8 +185,8 @@ def test_bundled_scenarios_are_files_only(monkeypatch: pytest.MonkeyPatch, tmp_p
         (
             "tempo_follow",
             ["dmp.afo.omega_max=60"],
-            "dmp.afo.omega_max must be < 51.7767 rad/s (the DMP's Euler step limit times "
-            "control.task_hz; or set dmp.integrator = 'exact'), got 60",
+            "dmp.afo.omega_max must be < 51.7767 rad/s (the Euler step limit of dmp.alpha_z, "
+            "dmp.beta_z times control.task_hz; or set dmp.integrator = 'exact'), got 60",
         ),
         (
             "tempo_follow",
@@ -208,7 +208,7 @@ def test_bundled_scenarios_are_files_only(monkeypatch: pytest.MonkeyPatch, tmp_p
             "dmp.afo.learning_rate = 195 (above it the oscillator's Euler step overshoots and "
             "cannot converge at the task rate), got 196",
         ),
-        ("tempo_follow", ["dmp.afo.coupling=0"], "dmp.afo.coupling must be > 0, got 0"),
+        ("tempo_follow", ["dmp.afo.coupling=0"], "dmp.afo.coupling must be in (0, 10000], got 0"),
         (
             "tempo_follow",
             ["dmp.afo.n_harmonics=0"],

@@ -154,6 +154,14 @@ def run_metrics(
     runs the path-change figures of :func:`coaching_metrics`, and where the person's tempo is
     part of the scenario (or an oscillator drives the phase) those of :func:`tempo_metrics`.
     """
+    with np.errstate(over="ignore", invalid="ignore", divide="ignore"):
+        # a diverged run's last samples may be huge: its metrics are then inf or NaN (JSON null)
+        return _run_metrics(scenario, series, coached_periods)
+
+
+def _run_metrics(
+    scenario: Scenario, series: dict[str, np.ndarray], coached_periods: tuple[int, ...]
+) -> dict[str, Any]:
     s = series
     period = s["period"]
     fz = s["force_true"][:, 2]

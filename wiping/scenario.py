@@ -296,9 +296,9 @@ class Scenario:
             return
         if self.task.demo != "online":
             raise ConfigError(
-                "dmp.phase_source = 'afo' needs task.demo = 'online' (the oscillator locks to the "
-                "demonstration as it is shown; a batch fit is given the period), got task.demo = "
-                f"{self.task.demo!r}"
+                f"dmp.phase_source must be 'constant' with task.demo = {self.task.demo!r} (the "
+                "oscillator locks to the demonstration as it is shown, task.demo = 'online'; a "
+                "batch fit is given the period), got 'afo'"
             )
         afo, hz = self.dmp.afo, self.control.task_hz
         nominal = 2.0 * math.pi / self.task.period_s
@@ -311,9 +311,9 @@ class Scenario:
             top = euler_step_limit(self.dmp) * hz
             if not afo.omega_max < top:
                 raise ConfigError(
-                    f"dmp.afo.omega_max must be < {top:g} rad/s (the DMP's Euler step limit "
-                    f"times control.task_hz; or set dmp.integrator = 'exact'), got "
-                    f"{afo.omega_max:g}"
+                    f"dmp.afo.omega_max must be < {top:g} rad/s (the Euler step limit of "
+                    f"dmp.alpha_z, dmp.beta_z times control.task_hz; or set dmp.integrator = "
+                    f"'exact'), got {afo.omega_max:g}"
                 )
         regressors = afo.n_harmonics + 1
         eta_max = 2.0 * hz / regressors
@@ -337,6 +337,7 @@ class Scenario:
         scenario, ``--set task.periods=3``, still loads)."""
         if self.tempo.demo_period_s is not None and self.task.demo != "online":
             raise ConfigError(
-                "tempo.demo_period_s needs task.demo = 'online' (a batch fit is cut into whole "
-                f"periods, so it is given the period), got task.demo = {self.task.demo!r}"
+                f"tempo.demo_period_s must be unset with task.demo = {self.task.demo!r} (a batch "
+                "fit is cut into whole periods, so it is given the period; use task.demo = "
+                f"'online'), got {self.tempo.demo_period_s:g}"
             )

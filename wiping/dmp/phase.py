@@ -45,7 +45,12 @@ from typing import Any, ClassVar
 
 import numpy as np
 
-from wiping._validation import check_finite, check_int, check_nonnegative, check_positive
+from wiping._validation import (
+    check_finite,
+    check_int,
+    check_positive,
+    check_range,
+)
 from wiping.errors import ConfigError
 
 TWO_PI = 2.0 * math.pi
@@ -183,9 +188,9 @@ class AFOParams:
             the robust default (locks a sinusoid between 0.3 and 1.5 Hz from 0.67 Hz within
             20 s); higher M removes the frequency ripple that the harmonics of a non-sinusoidal
             input cause once locked, but makes locking from far away slower.
-        input_scale: s > 0, the input is divided by it: set it to the signal's amplitude so
-            that K and η mean the same for a 0.1 m stroke and a 1 rad joint swing.
-        omega_min, omega_max: bounds on Ω (rad/s), 0 < omega_min < omega_max.
+        input_scale: s in [1e-6, 1e6], the input is divided by it: set it to the signal's
+            amplitude so that K and η mean the same for a 0.1 m stroke and a 1 rad joint swing.
+        omega_min, omega_max: bounds on Ω (rad/s), 0.001 <= omega_min < omega_max <= 1e4.
     """
 
     coupling: float = 20.0
@@ -197,12 +202,12 @@ class AFOParams:
 
     def __post_init__(self) -> None:
         set_ = object.__setattr__
-        set_(self, "coupling", check_positive("coupling", self.coupling))
-        set_(self, "learning_rate", check_nonnegative("learning_rate", self.learning_rate))
+        set_(self, "coupling", check_range("coupling", self.coupling, 0.0, 1e4, lo_open=True))
+        set_(self, "learning_rate", check_range("learning_rate", self.learning_rate, 0.0, 1e4))
         set_(self, "n_harmonics", check_int("n_harmonics", self.n_harmonics, 1, MAX_HARMONICS))
-        set_(self, "input_scale", check_positive("input_scale", self.input_scale))
-        lo = check_positive("omega_min", self.omega_min)
-        hi = check_finite("omega_max", self.omega_max)
+        set_(self, "input_scale", check_range("input_scale", self.input_scale, 1e-6, 1e6))
+        lo = check_range("omega_min", self.omega_min, 1e-3, 1e4)
+        hi = check_range("omega_max", self.omega_max, 1e-3, 1e4)
         if hi <= lo:
             raise ConfigError(f"omega_max must be > omega_min ({lo:g}), got {hi:g}")
         set_(self, "omega_min", lo)
