@@ -12,6 +12,10 @@ from wiping.adaptation.direct import Direct, DirectGains
 from wiping.adaptation.filters import StateVariableFilter
 from wiping.adaptation.velocity_resolved import VelocityResolved, VelocityResolvedGains
 from wiping.dmp import DMPParams, PeriodicDMP
+from wiping.dmp.rls import mean_activation, pass_gain
+
+G_NOMINAL = pass_gain(62.5, 500, 0.9995, 0.05, 1.0)
+"""G at the default DMP, T = 2 s and 250 Hz (n_T = 500): about r² p_min n_T Γ̄."""
 
 
 def obs(force_z: float, ref: float = 6.0, dt: float = 0.004, omega: float = math.pi) -> Observation:
@@ -29,8 +33,8 @@ def obs(force_z: float, ref: float = 6.0, dt: float = 0.004, omega: float = math
 def test_direct_eq14_sign_lowers_the_tool_when_force_is_too_small() -> None:
     law = Direct(DirectGains(kl=0.01, kfb=0.5))
     step = law.step(obs(4.0))
-    # e = -kl (F0 - F) = -0.01 * 2
-    assert step.error == pytest.approx(-0.02)
+    # e = -kl_tick (F0 - F), kl_tick = kl αz βz / G = 0.01 * 16 / G
+    assert step.error == pytest.approx(-0.01 * 16.0 / G_NOMINAL * 2.0)
     assert step.coupling == pytest.approx(-1.0)
     assert step.signal == pytest.approx(2.0)
     assert law.mode == "adapt"
@@ -64,8 +68,8 @@ def test_diff_eq16_steady_state_is_alpha_beta_epsilon() -> None:
     law.reset(y0=0.0, omega=math.pi, alpha_z=8.0, beta_z=2.0)
     for _ in range(2000):
         step = law.step(obs(5.0))
-    # constant error: eps = -kl * 1 N, derivatives vanish, e = alpha*beta*eps
-    assert step.error == pytest.approx(8.0 * 2.0 * -1e-3, rel=1e-6)
+    # constant error: eps = -kl/G * 1 N, derivatives vanish, e = alpha*beta*eps
+    assert step.error == pytest.approx(8.0 * 2.0 * -1e-3 / G_NOMINAL, rel=1e-6)
 
 
 def test_diff_uses_derivatives_of_a_ramp() -> None:
@@ -77,7 +81,9 @@ def test_diff_uses_derivatives_of_a_ramp() -> None:
         step = law.step(obs(force, dt=dt, omega=2.0))
     t = 4999 * dt
     lag = 2.0 / (2 * math.pi * 20.0)  # a critically damped 2nd-order filter lags a ramp by 2/w
-    expected = 8.0 * 2.0 * 0.5 * (t - lag) + 8.0 / 2.0 * 0.5
+    expected = (8.0 * 2.0 * 0.5 * (t - lag) + 8.0 / 2.0 * 0.5) / law.pass_gain(
+        obs(0.0, 0.0, dt, 2.0)
+    )
     assert step.error == pytest.approx(expected, rel=1e-3)
 
 
@@ -159,3 +165,59 @@ def test_start_takes_the_dmp_over_on_its_dof() -> None:
     diff = Diff(dof=2)
     diff.start(dmp)
     assert dmp.modes[2] == "adapt"
+
+
+def test_pass_gain_is_r2_p_floor_ticks_mean_activation() -> None:
+    """G = r² p̄ n_T Γ̄ with Γ̄ → I0(h) e^(−h), and p̄ the floor while it is above RLS's own P."""
+    gbar = mean_activation(62.5, 500)
+    assert gbar == pytest.approx(float(np.i0(62.5)) * math.exp(-62.5), rel=1e-12)
+    assert pytest.approx(0.05 * 500 * gbar, rel=0.02) == G_NOMINAL  # + the wind-up of P
+    # the floor in P = 0.05 r² scales with 1 / r²: G is the same
+    assert pass_gain(62.5, 500, 0.9995, 0.05 / 4, 1.0, r=2.0) == pytest.approx(G_NOMINAL, rel=1e-9)
+    # no floor: P settles where forgetting balances excitation, p̄ = (1 − λ)/(r² Γ̄), G = (1 − λ) n_T
+    assert pass_gain(62.5, 500, 0.999, 0.0, 1.0) == pytest.approx(0.001 * 500, rel=0.01)
+    with pytest.raises(ConfigError, match=r"p_min must be > 0 or dmp\.forgetting < 1"):
+        pass_gain(62.5, 500, 1.0, 0.0, 1.0)
+
+
+def test_pass_gain_matches_the_rls_over_one_period() -> None:
+    """A constant external error for one period moves the forcing term by about G e: the
+    number agrees with the DMP's own recursion."""
+    dmp = PeriodicDMP(DMPParams(), goal=[0.0], omega=math.pi)
+    dmp.restart_learning([0], "adapt")
+    for _ in range(3 * 500):  # P reaches its periodic steady state
+        dmp.update_from_error([0.0])
+        dmp.step(0.004)
+    w0 = np.array(dmp.weights)
+    for _ in range(500):
+        dmp.update_from_error([1e-3])
+        dmp.step(0.004)
+    gain = (np.array(dmp.weights) - w0).mean() / 1e-3
+    assert gain == pytest.approx(G_NOMINAL, rel=0.005)
+
+
+@pytest.mark.parametrize(
+    ("period_s", "task_hz", "n_kernels"),
+    [(2.0, 250.0, 25), (1.5, 250.0, 25), (3.0, 500.0, 25), (2.0, 250.0, 50)],
+)
+def test_gains_are_depth_per_newton_per_period(
+    period_s: float, task_hz: float, n_kernels: int
+) -> None:
+    """A 1 N force error held for one period moves the DMP's steady output by kl metres, for
+    Direct and Diff alike, whatever the period, the task rate or the kernels (measured over the
+    second period of the error, once Diff's filter has settled)."""
+    params = DMPParams(n_kernels=n_kernels)
+    omega, dt = 2 * math.pi / period_s, 1.0 / task_hz
+    ticks = round(period_s * task_hz)
+    for law in (Direct(DirectGains(kl=1e-3)), Diff(DiffGains(kl=1e-3))):
+        dmp = PeriodicDMP(params, goal=[0.0], omega=omega)
+        law.dof = 0
+        law.start(dmp)
+        for i in range(4 * ticks):  # P to its periodic steady state, then 1 N too much force
+            if i == 3 * ticks:
+                w0 = np.array(dmp.weights)
+            force = 6.0 if i < 2 * ticks else 7.0
+            dmp.update_from_error([law.step(obs(force, dt=dt, omega=omega)).error])
+            dmp.step(dt)
+        rise = float((np.array(dmp.weights) - w0).mean()) / params.stiffness
+        assert rise == pytest.approx(1e-3, rel=0.01), (law.name, rise)

@@ -17,10 +17,17 @@ away from the surface, so too little force must lower it, ``e = −k (F0 − F)`
 ``F = force · direction``.
 
 Adding a law means subclassing :class:`AdaptationLaw`; the runner does not change.
+
+Gains per period. A law in mode "adapt" feeds an error into eq. (7) at every tick, so what a
+per-tick gain does over a stroke depends on the number of ticks per period, the kernels and the
+floor on P. :meth:`AdaptationLaw.pass_gain` gives the DMP's gain per period G
+(:func:`wiping.dmp.rls.pass_gain`) for the Ω and dt of an observation; the force laws state their
+gains per period and divide by it (``docs/method.md``, section 9).
 """
 
 from __future__ import annotations
 
+import math
 from abc import ABC, abstractmethod
 from dataclasses import dataclass, field
 from typing import TYPE_CHECKING, ClassVar, Literal
@@ -28,6 +35,8 @@ from typing import TYPE_CHECKING, ClassVar, Literal
 import numpy as np
 
 from wiping._validation import check_int
+from wiping.dmp.params import DMPParams
+from wiping.dmp.rls import pass_gain
 
 if TYPE_CHECKING:
     from wiping.dmp.primitive import PeriodicDMP
@@ -102,13 +111,34 @@ class AdaptationLaw(ABC):
 
     def __init__(self, dof: int) -> None:
         self.dof = check_int("dof", dof, 0)
+        self._learning: tuple[DMPParams, float] = (DMPParams(), 1.0)
+        self._gain_key = (math.nan, math.nan)
+        self._gain = math.nan
 
     def start(self, dmp: PeriodicDMP) -> None:
         """Take the DMP over on :attr:`dof`: put it in :attr:`mode` with a fresh covariance
-        Pi(0), then :meth:`reset` from the DMP's output, Ω, αz and βz."""
+        Pi(0), then :meth:`reset` from the DMP's output, Ω, αz and βz. The DMP's parameters and
+        amplitude r are kept for :meth:`pass_gain`."""
         dmp.restart_learning([self.dof], self.mode)
         p = dmp.params
+        self._learning = (p, dmp.amplitude)
+        self._gain_key = (math.nan, math.nan)
         self.reset(float(dmp.y[self.dof]), dmp.omega, p.alpha_z, p.beta)
+
+    def pass_gain(self, obs: Observation) -> float:
+        """G = r² p̄ n_T Γ̄ of the DMP this law drives, with n_T = 2π / (Ω dt) from ``obs``.
+
+        The share of a constant error e that a weight (and the forcing term) takes up in one
+        period (:func:`wiping.dmp.rls.pass_gain`); cached while Ω and dt stay the same. Before
+        :meth:`start` the DMP is taken to have the default :class:`~wiping.dmp.params.DMPParams`.
+        """
+        key = (obs.omega, obs.dt)
+        if key != self._gain_key:
+            p, r = self._learning
+            n_t = 2.0 * math.pi / (obs.omega * obs.dt)
+            self._gain = pass_gain(p.width, n_t, p.forgetting, p.p_min, p.p_ceiling, r)
+            self._gain_key = key
+        return self._gain
 
     def reset(self, y0: float, omega: float, alpha_z: float, beta_z: float) -> None:  # noqa: B027
         """Initialise internal state; ``y0`` is the DMP output on :attr:`dof` (no state here)."""

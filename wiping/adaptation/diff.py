@@ -11,6 +11,15 @@ with F the force along the controlled direction and ``s = −1`` (the DOF points
 the surface, :data:`~wiping.adaptation.base.SIGN`). ε̇ and ε̈ come from a critically
 damped state-variable filter of ε.
 
+The gain is given per period, as Direct's: ``kl`` (:class:`DiffGains`) is the depth, in metres,
+by which a constant force error of 1 N moves the commanded path in one period. For a constant
+error (16) is e = αz βz ε, one period adds G e to the forcing term and moves the DMP's steady
+output by G e / (αz βz) = G ε, so the per-tick gain of (16a) is
+
+    kl_tick = kl / G,      G = r² p̄ n_T Γ̄   (:meth:`AdaptationLaw.pass_gain`)
+
+and the two laws have the same static effect per period at the same ``kl``.
+
 Interpretation (``docs/method.md``): the printed eq. (16) carries a "(g − k2 y)" term;
 taken literally a non-zero g would pin the force to a wrong offset, so g = 0 here.
 """
@@ -30,17 +39,24 @@ class DiffGains:
     """Gains of eq. (16); also the scenario's ``gains.diff`` section.
 
     Attributes:
-        kl: gain, m/N, in [0, 1]. The default is the fair gain of ``wiping sweep`` (half the
-            critical gain; ``docs/method.md``).
+        kl: gain per period, m/(N·period), in [0, 1]: the change of the commanded depth per
+            newton of constant force error and per period (module docstring). The per-tick gain
+            of (16a) is kl / G (:meth:`per_tick`). The default is the robust fair gain of
+            ``wiping sweep`` (half the smallest critical gain on the envelope's hard conditions;
+            ``docs/method.md``).
         filter_hz: cut-off of the state-variable filter that gives ε̇ and ε̈, Hz, in (0, 100].
     """
 
-    kl: float = 0.0362
+    kl: float = 0.0465451
     filter_hz: float = 8.0
 
     def __post_init__(self) -> None:
         check_range("kl", self.kl, 0.0, 1.0)
         check_range("filter_hz", self.filter_hz, 0.0, 100.0, lo_open=True)
+
+    def per_tick(self, pass_gain: float) -> float:
+        """kl_tick = kl / G, the gain of eq. (16a) in m/N."""
+        return self.kl / pass_gain
 
 
 class Diff(AdaptationLaw):
@@ -62,7 +78,7 @@ class Diff(AdaptationLaw):
 
     def step(self, obs: Observation) -> LawStep:
         err = obs.force_ref - obs.normal_force()
-        eps = SIGN * self.gains.kl * err
+        eps = SIGN * self.gains.per_tick(self.pass_gain(obs)) * err
         f = self._filter
         f.update(eps, obs.dt)
         w = obs.omega

@@ -39,6 +39,8 @@ import math
 import numpy as np
 from numpy.typing import NDArray
 
+from wiping.errors import ConfigError
+
 FloatArray = NDArray[np.float64]
 BoolArray = NDArray[np.bool_]
 
@@ -293,3 +295,76 @@ def batch_ls(gammas: FloatArray, targets: FloatArray, r: float) -> FloatArray:
     psi = r * g / g.sum(axis=1, keepdims=True)
     sol, *_ = np.linalg.lstsq(psi, f, rcond=None)
     return np.asarray(sol.T)
+
+
+# ------------------------------------------------------------------------ gain per period
+def mean_activation(width: float, samples: float) -> float:
+    """Γ̄, a kernel's mean activation over one period sampled ``samples`` times.
+
+    Γ̄ = (1/n) Σ_k exp( h (cos(2π k / n) − 1) ), k = 0..n−1: the mean of eq. (4) over the phases
+    the RLS sees in one period (the same for every kernel while n ≫ N; → I0(h) e^(−h) ≈ 1/√(2πh)
+    for large n and h). Computed as the sampled sum, which cannot overflow for any h.
+    """
+    n = max(round(samples), 1)
+    phases = 2.0 * math.pi * np.arange(n) / n
+    return float(np.mean(np.exp(width * (np.cos(phases) - 1.0))))
+
+
+def pass_gain(
+    width: float,
+    ticks_per_period: float,
+    forgetting: float,
+    p_min: float,
+    p_max: float,
+    r: float = 1.0,
+) -> float:
+    """G, the share of an external error one kernel's weight takes up in one period.
+
+    In mode "adapt" every tick adds Γi Pi r e to wi (eq. (7)). Over one period of n_T ticks a
+    kernel collects
+
+        G = Σk Γi(φk) Pk r²                                               (dimensionless)
+
+    of a constant error e (in forcing units, through f = r Σ ψ w), and so does the forcing term,
+    which averages neighbouring kernels. Pk is the periodic steady state of (8) with the floor and
+    ceiling, computed here for one kernel sampled n_T times per period. While a kernel is excited
+    its P sits at p̄ = min(max(p_min, (1 − λ)/(r² Γ̄)), p_max) — the floor, or the fixed point of
+    (8) under periodic excitation if that is higher — so that
+
+        G ≈ r² p̄ n_T Γ̄                       (Γ̄ from :func:`mean_activation`)
+
+    (1.264 for N = 25, h = 62.5, n_T = 500, p_min = 0.05, λ = 0.9995; the exact G is 1.7 % higher,
+    from the wind-up of P between passes, 4.7 % at n_T = 1500). A constant forcing change Δf moves
+    the DMP's steady output by Δf / (αz βz), so a constant error e moves it by G e / (αz βz) per
+    period.
+
+    Args:
+        width: h of eq. (4).
+        ticks_per_period: n_T = T · task rate = 2π / (Ω dt) (rounded to whole ticks).
+        forgetting: λ of eq. (8).
+        p_min, p_max: the bounds on P.
+        r: the amplitude r of eq. (3).
+
+    Raises:
+        ConfigError: when λ = 1 and p_min = 0 (P decays to 0: the weights would stop adapting).
+    """
+    if forgetting >= 1.0 and p_min <= 0.0:
+        raise ConfigError(
+            "dmp.p_min must be > 0 or dmp.forgetting < 1 for an adapting law (P would reach 0)"
+        )
+    n = max(round(ticks_per_period), 1)
+    r2 = r * r
+    # one kernel, from the far side of the circle (phase π from its centre)
+    gamma_r2 = (
+        r2 * np.exp(width * (np.cos(math.pi + 2.0 * math.pi * np.arange(n) / n) - 1.0))
+    ).tolist()
+    p = p_max
+    total = 0.0
+    for _ in range(1000):
+        start, total = p, 0.0
+        for q in gamma_r2:
+            p = min(max(p / (forgetting + q * p), p_min), p_max)
+            total += q * p
+        if abs(p - start) <= 1e-12 * p:
+            break
+    return total
