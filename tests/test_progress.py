@@ -111,3 +111,17 @@ def test_invalid_arguments() -> None:
         Progress(-1, "r")
     with pytest.raises(ConfigError, match=r"^width must be >= 1, got 0$"):
         Progress(1, "r", width=0)
+
+
+def test_eta_and_note() -> None:
+    clock = FakeClock()
+    bar = Progress(
+        100, "envelope", enabled=True, stream=io.StringIO(), width=10, clock=clock, eta=True
+    )
+    assert bar.render() == "envelope [----------]   0% 0.0 s, ETA ?"
+    bar.note = "1/4 conditions"
+    bar.update(25)
+    clock.t = 30.0
+    assert bar.render() == "envelope [##--------]  25% 30.0 s, ETA 1 min 30 s | 1/4 conditions"
+    bar.update(75)
+    assert bar.render() == "envelope [##########] 100% 30.0 s | 1/4 conditions"

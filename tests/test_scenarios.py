@@ -16,6 +16,7 @@ import numpy as np
 import pytest
 
 from wiping import metrics
+from wiping.envelope.claims import CLAIMS, Outcome
 from wiping.experiment import ScenarioResult, load_scenario, run
 from wiping.scenario import CoachingSection
 
@@ -95,6 +96,45 @@ def test_tilted_hysteresis_ordering() -> None:
     h = {m: runs[m].metrics["hysteresis"] for m in runs}
     assert h["diff"] <= h["direct"] < h["velocity_resolved"]
     assert h["velocity_resolved"] > 1.0
+
+
+# --- the same claims at other stroke periods and task rates ------------------------------------
+# The gains are per period (docs/method.md, section 9), so the defaults must hold the Fig. 4
+# claims at T = 1.5, 2, 3 s and at task rates of 250 and 500 Hz (physics stays at 1 kHz). The
+# claims are those of the tests above (wiping.envelope.claims, one function per test).
+
+PERIODS_S = (1.5, 2.0, 3.0)
+TASK_HZ = (250.0, 500.0)
+
+
+@cache
+def tilted(period_s: float, task_hz: float) -> Outcome:
+    if (period_s, task_hz) == (2.0, 250.0):
+        res = result("tilted_compare")
+    else:
+        sets = [f"task.period_s={period_s}", f"control.task_hz={task_hz}"]
+        res = run(load_scenario(SCENARIOS / "tilted_compare.toml", sets))
+    runs = {
+        m: {
+            "status": r.status,
+            "reason": r.reason,
+            "rms": r.metrics["force_rms_per_period"],
+            "hysteresis": r.metrics["hysteresis"],
+        }
+        for m, r in res.runs.items()
+    }
+    return Outcome(runs, res.scenario.task.periods)
+
+
+@pytest.mark.slow
+@pytest.mark.parametrize("claim", list(CLAIMS))
+@pytest.mark.parametrize("task_hz", TASK_HZ)
+@pytest.mark.parametrize("period_s", PERIODS_S)
+def test_tilted_compare_claims_hold_across_period_and_task_rate(
+    period_s: float, task_hz: float, claim: str
+) -> None:
+    verdict = CLAIMS[claim](tilted(period_s, task_hz))
+    assert verdict.holds, verdict.reason
 
 
 def test_tilted_velocity_resolved_shows_hysteresis() -> None:

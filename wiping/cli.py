@@ -1,4 +1,4 @@
-"""The ``wiping`` command: ``list``, ``run``, ``sweep`` and ``bench``.
+"""The ``wiping`` command: ``list``, ``run``, ``envelope``, ``sweep`` and ``bench``.
 
 Exit codes: 0 success, 1 a run diverged (the other runs still complete), 2 bad input
 (one line on stderr, no traceback).
@@ -32,13 +32,64 @@ def _parser() -> argparse.ArgumentParser:
     )
     run.add_argument("--quiet", action="store_true")
     run.add_argument("--no-figures", action="store_true")
-    sw = sub.add_parser("sweep", help="the fair-gain sweep on the tilted table (a few minutes)")
+    env = sub.add_parser(
+        "envelope", help="the Fig. 4 claims over an envelope of conditions, on Dask"
+    )
+    env.add_argument(
+        "envelope", nargs="?", default="default", help="a bundled envelope name or a TOML path"
+    )
+    env.add_argument(
+        "--out", type=Path, default=None, help="output directory (out/envelope/<name>)"
+    )
+    _add_engine_options(env)
+    env.add_argument("--periods", type=int, default=None, help="adaptation periods per run")
+    env.add_argument("--quiet", action="store_true")
+    env.add_argument("--no-figures", action="store_true")
+    sw = sub.add_parser(
+        "sweep", help="the robust fair-gain sweep on the envelope's hard conditions, on Dask"
+    )
     sw.add_argument("--periods", type=int, default=60)
     sw.add_argument("--out", type=Path, default=Path("out/sweep"))
-    sw.add_argument("--workers", type=int, default=2)
+    sw.add_argument(
+        "--envelope", default="default", help="the envelope whose [sweep] hard conditions to use"
+    )
+    _add_engine_options(sw)
+    sw.add_argument("--quiet", action="store_true")
     bench = sub.add_parser("bench", help="print benchmark figures as JSON")
-    bench.add_argument("--only", choices=("cell", "dmp", "runner"), default=None)
+    bench.add_argument("--only", choices=("cell", "dmp", "runner", "envelope"), default=None)
     return ap
+
+
+def _add_engine_options(p: argparse.ArgumentParser) -> None:
+    p.add_argument(
+        "--scheduler",
+        default=None,
+        metavar="ADDRESS",
+        help="tcp://HOST:PORT of a Dask scheduler (default $DASK_SCHEDULER_ADDRESS, else a local "
+        "cluster)",
+    )
+    p.add_argument(
+        "--workers", type=int, default=None, help="local cluster processes (default: all cores)"
+    )
+
+
+def cmd_envelope(args: argparse.Namespace) -> int:
+    from wiping.envelope import format_claims, load_envelope, run_envelope
+
+    env = load_envelope(args.envelope, periods=args.periods)
+    out = args.out or Path("out") / "envelope" / env.name
+    summary = run_envelope(
+        env,
+        out,
+        scheduler=args.scheduler,
+        workers=args.workers,
+        quiet=args.quiet,
+        figures=not args.no_figures,
+    )
+    if not args.quiet:
+        print(format_claims(summary))
+        print(f"outputs in {out}")
+    return 0 if not summary["diverged"] else 1
 
 
 def cmd_list() -> int:
@@ -60,15 +111,23 @@ def cmd_bench(only: str | None) -> int:
     return 0
 
 
-def cmd_sweep(periods: int, out: Path, workers: int) -> int:
+def cmd_sweep(args: argparse.Namespace) -> int:
     from wiping.atomic import dump_json
-    from wiping.experiment import load_scenario
-    from wiping.sweep import plot, sweep
+    from wiping.envelope import check_writable, load_envelope
+    from wiping.sweep import hard_conditions, plot, sweep
 
-    result = sweep(load_scenario(resolve_scenario("tilted_compare")), periods, workers=workers)
-    out.mkdir(parents=True, exist_ok=True)
-    dump_json(out / "sweep.json", result)
-    plot(result, out / "sweep.png")
+    conditions = hard_conditions(load_envelope(args.envelope, periods=args.periods))
+    check_writable(args.out)
+    result = sweep(
+        conditions,
+        args.periods,
+        cache_dir=args.out,
+        scheduler=args.scheduler,
+        workers=args.workers,
+        quiet=args.quiet,
+    )
+    dump_json(args.out / "sweep.json", result)
+    plot(result, args.out / "sweep.png")
     for method, info in result["laws"].items():
         print(f"{method:18s} critical {info['critical_gain']}  fair {info['fair_gain']}")
     return 0
@@ -99,7 +158,9 @@ def main(argv: Sequence[str] | None = None) -> int:
         if args.command == "bench":
             return cmd_bench(args.only)
         if args.command == "sweep":
-            return cmd_sweep(args.periods, args.out, args.workers)
+            return cmd_sweep(args)
+        if args.command == "envelope":
+            return cmd_envelope(args)
         return cmd_run(args)
     except WipingError as exc:
         print(f"wiping: error: {exc}", file=sys.stderr)

@@ -371,7 +371,13 @@ def apply_overrides(data: Mapping[str, Any], overrides: Sequence[str], cls: type
     return out
 
 
-def _check_override_key(cls: type, keys: list[str]) -> None:
+def check_key(cls: type, key: str, *, where: str = "") -> None:
+    """Raise the closest-key :class:`ConfigError` unless the dotted ``key`` is a path of the
+    schema ``cls`` (``where`` is inserted after the key in the message, e.g. ``" in --set"``)."""
+    _check_override_key(cls, key.split("."), where=where)
+
+
+def _check_override_key(cls: type, keys: list[str], *, where: str = " in --set") -> None:
     """Raise the closest-key message if ``keys`` is not a path of the schema ``cls``."""
     tp: Any = cls
     for i, k in enumerate(keys):
@@ -380,7 +386,7 @@ def _check_override_key(cls: type, keys: list[str]) -> None:
         if sub is not None:
             fields = {name: t for name, t, _ in _schema(sub)}
             if k not in fields:
-                raise _unknown_key(sub, prefix, k, where=" in --set")
+                raise _unknown_key(sub, prefix, k, where=where)
             tp = fields[k]
         elif tp is Any:
             return
@@ -388,6 +394,5 @@ def _check_override_key(cls: type, keys: list[str]) -> None:
             tp = typing.get_args(tp)[1] if typing.get_args(tp) else Any
         else:
             raise ConfigError(
-                f"unknown key '{'.'.join(keys)}' in --set; '{prefix}' is {_describe(tp)}, "
-                "not a table"
+                f"unknown key '{'.'.join(keys)}'{where}; '{prefix}' is {_describe(tp)}, not a table"
             )

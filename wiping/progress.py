@@ -1,5 +1,9 @@
 """A dependency-free text progress bar: ``label [#####-----] 42% 12.3 s``.
 
+With ``eta=True`` it adds the estimated time left from the rate so far,
+``label [#####-----] 42% 12.3 s, ETA 17 s``, and any :attr:`Progress.note` follows
+(``| 6/20 conditions``): ``wiping envelope`` and ``wiping sweep`` show conditions done/total there.
+
 Drawn in place with a carriage return, at most ``max_rate_hz`` (10) redraws a second, and finished
 with a newline on :meth:`Progress.close`. By default it is shown only when the stream is a
 terminal, so logs and pipes stay clean; ``quiet=True`` or ``enabled=False`` silences it.
@@ -23,6 +27,16 @@ def _isatty(stream: TextIO) -> bool:
         return False
 
 
+def _duration(seconds: float) -> str:
+    """``42 s``, ``3 min 05 s`` or ``2 h 07 min``."""
+    s = round(seconds)
+    if s < 60:
+        return f"{s} s"
+    if s < 3600:
+        return f"{s // 60} min {s % 60:02d} s"
+    return f"{s // 3600} h {s % 3600 // 60:02d} min"
+
+
 class Progress:
     """Progress of ``total`` units of work (steps, or simulated seconds).
 
@@ -36,6 +50,7 @@ class Progress:
     width: number of bar cells.
     max_rate_hz: redraw at most this often; 100 % and :meth:`close` always draw.
     clock: seconds source for the elapsed time and the throttle (injectable for tests).
+    eta: show the time left, elapsed · (1 − f) / f at fraction f (``ETA ?`` before any work).
     """
 
     def __init__(
@@ -49,6 +64,7 @@ class Progress:
         width: int = 30,
         max_rate_hz: float = 10.0,
         clock: Callable[[], float] = time.monotonic,
+        eta: bool = False,
     ) -> None:
         self.total = check_nonnegative("total", total)
         self.label = label
@@ -63,6 +79,9 @@ class Progress:
         self._drew_full = False
         self.count = 0.0
         self.closed = False
+        self.eta = eta
+        self.note = ""
+        """Text shown after the bar (e.g. ``3/20 conditions``)."""
 
     @property
     def fraction(self) -> float:
@@ -77,7 +96,10 @@ class Progress:
         filled = int(frac * self.width + 1e-9)
         bar = "#" * filled + "-" * (self.width - filled)
         elapsed = self._clock() - self._start
-        return f"{self.label} [{bar}] {int(frac * 100 + 1e-9):3d}% {elapsed:.1f} s"
+        line = f"{self.label} [{bar}] {int(frac * 100 + 1e-9):3d}% {elapsed:.1f} s"
+        if self.eta and frac < 1.0:
+            line += f", ETA {_duration(elapsed * (1.0 - frac) / frac) if frac > 0.0 else '?'}"
+        return f"{line} | {self.note}" if self.note else line
 
     def update(self, n: float = 1) -> None:
         """Add ``n`` units of work done; redraws if enough time has passed or at 100 %."""

@@ -1,7 +1,10 @@
-"""The fair-gain sweep: for each law, the largest gain without error growth on the tilted table.
+"""The robust fair-gain sweep: for each law, the largest gain without error growth on every one of
+a set of hard conditions.
 
-Every law runs ``periods`` (default 60) periods of the ``tilted_compare`` scenario for each
-gain of a geometric grid (steps of √2). A gain *passes* when
+The conditions are the ``[sweep] hard`` list of an envelope file (``envelopes/default.toml``:
+conditions of the ``tilted_compare`` envelope where the laws are closest to instability). In every
+one of them every law runs ``periods`` (default 60) periods for each gain of a geometric grid
+(steps of √2, in the laws' per-period units, ``docs/method.md``). A gain *passes* when
 
 1. the run does not diverge;
 2. its error does not grow within the run: the mean force RMS of the last 5 periods is at
@@ -10,29 +13,34 @@ gain of a geometric grid (steps of √2). A gain *passes* when
    at most ``1.5 ×`` that of the next smaller grid gain, plus 0.05 N (an instability that
    sets in at once, such as a limit cycle from the first period, shows only this way).
 
-The *critical gain* is the largest grid gain that passes together with every smaller one;
-the fair default is half of it. ``wiping sweep`` writes ``sweep.json`` and ``sweep.png``
-(force RMS at periods 10, 20 and the last against gain, per law).
+A law's *critical gain* in one condition is the largest grid gain that passes together with every
+smaller one; its critical gain is the smallest over the conditions, and the fair default is half of
+that. The runs go through the envelope's engine (:mod:`wiping.envelope.engine`: Dask, cached under
+the output folder, resumable). ``wiping sweep`` writes ``sweep.json`` and ``sweep.png`` (force RMS
+at period 20 and the last period against gain, per law and condition).
 """
 
 from __future__ import annotations
 
 import dataclasses
 import math
-from collections.abc import Sequence
-from concurrent.futures import ProcessPoolExecutor
+from collections.abc import Mapping, Sequence
 from pathlib import Path
-from typing import Any
+from typing import TYPE_CHECKING, Any
 
 import numpy as np
 
 from wiping.scenario import Scenario
 
+if TYPE_CHECKING:
+    from wiping.envelope import Envelope
+    from wiping.envelope.engine import Engine
+
 GAIN_FIELDS = {"velocity_resolved": "kp", "direct": "kl", "diff": "kl"}
 GRIDS: dict[str, list[float]] = {
-    "velocity_resolved": [0.0025 * 2 ** (k / 2) for k in range(10)],
-    "direct": [0.0005 * 2 ** (k / 2) for k in range(10)],
-    "diff": [0.0001 * 2 ** (k / 2) for k in range(26)],
+    "velocity_resolved": [0.0025 * 2 ** (k / 2) for k in range(10)],  # kp, m/(N·s)
+    "direct": [2e-5 * 2 ** (k / 2) for k in range(13)],  # kl, m/(N·period)
+    "diff": [1e-3 * 2 ** (k / 2) for k in range(17)],  # kl, m/(N·period)
 }
 
 
@@ -79,47 +87,86 @@ def critical_gain(runs: Sequence[dict[str, Any]]) -> float | None:
     return critical
 
 
-def _one(args: tuple[Scenario, str, float, int]) -> dict[str, Any]:
-    from wiping.runner import run_method
+def hard_conditions(env: Envelope) -> dict[str, Scenario]:
+    """The envelope's ``[sweep] hard`` conditions, name → scenario."""
+    from wiping.errors import ConfigError
 
-    scenario, method, gain, periods = args
-    r = run_method(with_gain(scenario, method, gain, periods), method)
-    rms = r.metrics["force_rms_per_period"]
+    if not env.hard:
+        raise ConfigError(f"{env.path}: [sweep] hard lists no conditions")
+    return {name: env.condition(name).scenario for name in env.hard}
+
+
+def _law_summary(method: str, by_condition: dict[str, list[dict[str, Any]]]) -> dict[str, Any]:
+    per: dict[str, Any] = {}
+    for cond, runs in by_condition.items():
+        per[cond] = {"runs": runs, "critical_gain": critical_gain(runs)}
+    criticals = [v["critical_gain"] for v in per.values()]
+    critical = None if any(c is None for c in criticals) else min(criticals)
+    limiting = [c for c, v in per.items() if v["critical_gain"] == critical] if critical else []
     return {
-        "method": method,
-        "gain": gain,
-        "status": r.status,
-        "reason": r.reason,
-        "rms": rms,
-        "grows": grows(rms, r.status, periods),
+        "gain_name": GAIN_FIELDS[method],
+        "conditions": per,
+        "critical_gain": critical,
+        "limiting_conditions": limiting,
+        "fair_gain": None if critical is None else critical / 2,
     }
 
 
 def sweep(
-    scenario: Scenario,
+    conditions: Mapping[str, Scenario] | Scenario,
     periods: int = 60,
     methods: Sequence[str] = tuple(GRIDS),
-    workers: int = 2,
+    *,
+    cache_dir: Path = Path("out/sweep"),
+    scheduler: str | None = None,
+    workers: int | None = None,
+    quiet: bool = True,
+    engine: Engine | None = None,
 ) -> dict[str, Any]:
-    """Run the grid; returns per-law results, critical gains and fair defaults."""
-    jobs = [(scenario, m, g, periods) for m in methods for g in GRIDS[m]]
-    with ProcessPoolExecutor(max_workers=workers) as pool:
-        rows = list(pool.map(_one, jobs))
-    out: dict[str, Any] = {"periods": periods, "laws": {}}
+    """Run every grid gain of every law in every condition; returns per law and condition the
+    runs and critical gains, the law's critical gain (the smallest), the conditions that set it,
+    and the fair default (half of it).
+
+    ``conditions`` is name → scenario (or one scenario, named ``nominal``); the runs go to
+    ``engine`` (or a new :class:`~wiping.envelope.engine.Engine` from ``scheduler``/``workers``)
+    and are cached under ``cache_dir``.
+    """
+    from wiping.envelope.engine import Cache, Engine, Job
+
+    if isinstance(conditions, Scenario):
+        conditions = {"nominal": conditions}
+    keys = [(c, m, g) for m in methods for c in conditions for g in GRIDS[m]]
+    jobs = [Job(with_gain(conditions[c], m, g, periods), m, group=f"{m}/{c}") for c, m, g in keys]
+    cache = Cache(cache_dir)
+    if engine is None:
+        with Engine(scheduler, workers) as eng:
+            done = eng.run(jobs, cache, label="sweep", quiet=quiet)
+    else:
+        done = engine.run(jobs, cache, label="sweep", quiet=quiet)
+    out: dict[str, Any] = {"periods": periods, "conditions": list(conditions), "laws": {}}
     for m in methods:
-        mine = sorted((r for r in rows if r["method"] == m), key=lambda r: r["gain"])
-        critical = critical_gain(mine)
-        out["laws"][m] = {
-            "gain_name": GAIN_FIELDS[m],
-            "runs": mine,
-            "critical_gain": critical,
-            "fair_gain": None if critical is None else critical / 2,
-        }
+        by_condition: dict[str, list[dict[str, Any]]] = {}
+        for (c, mm, g), job in zip(keys, jobs, strict=True):
+            if mm != m:
+                continue
+            r = done[job.digest]
+            rms = list(r.get("rms") or [])
+            by_condition.setdefault(c, []).append(
+                {
+                    "gain": g,
+                    "status": r["status"],
+                    "reason": r.get("reason"),
+                    "rms": rms,
+                    "grows": grows(rms, r["status"], periods),
+                }
+            )
+        out["laws"][m] = _law_summary(m, by_condition)
     return out
 
 
 def plot(result: dict[str, Any], path: Path) -> Path:
-    """Force RMS at periods 10, 20 and the last against gain, one panel per law."""
+    """Force RMS at period 20 (dashed) and the last period (solid) against gain, one panel per
+    law, one colour per condition; the critical gain of each condition (tick), the fair gain."""
     import matplotlib
 
     matplotlib.use("Agg")
@@ -129,22 +176,26 @@ def plot(result: dict[str, Any], path: Path) -> Path:
     from wiping.figures import save
 
     laws = result["laws"]
-    fig, axes = plt.subplots(1, len(laws), figsize=(4.2 * len(laws), 3.6), constrained_layout=True)
+    k_last = result["periods"]
+    fig, axes = plt.subplots(1, len(laws), figsize=(4.4 * len(laws), 3.8), constrained_layout=True)
     for ax, (m, info) in zip(np.atleast_1d(axes), laws.items(), strict=True):
-        gains = [r["gain"] for r in info["runs"]]
-        for k in (10, 20, result["periods"]):
-            vals = [r["rms"][k - 1] if len(r["rms"]) >= k else math.nan for r in info["runs"]]
-            ax.loglog(gains, vals, "o-", ms=3, label=f"period {k}")
-        diverged = [r["gain"] for r in info["runs"] if r["status"] != "ok"]
-        if diverged:
-            ax.plot(diverged, [ax.get_ylim()[1]] * len(diverged), "rx", label="diverged")
+        for i, (cond, per) in enumerate(info["conditions"].items()):
+            runs = per["runs"]
+            gains = [r["gain"] for r in runs]
+            colour = f"C{i}"
+            for k, ls in ((20, "--"), (k_last, "-")):
+                vals = [r["rms"][k - 1] if len(r["rms"]) >= k else math.nan for r in runs]
+                ax.loglog(gains, vals, ls, color=colour, lw=1, label=cond if k == k_last else None)
+            bad = [r["gain"] for r in runs if r["status"] != "ok"]
+            if bad:
+                ax.plot(bad, [ax.get_ylim()[1]] * len(bad), "x", color=colour)
+            if per["critical_gain"]:
+                ax.axvline(per["critical_gain"], color=colour, lw=0.8, alpha=0.5)
         ax.xaxis.set_minor_formatter(NullFormatter())
-        if info["critical_gain"]:
-            ax.axvspan(info["critical_gain"] * 1.01, gains[-1] * 1.2, color="red", alpha=0.07, lw=0)
         if info["fair_gain"]:
-            ax.axvline(info["fair_gain"], color="k", ls="--", lw=1, label="fair gain")
-        ax.set_title(m)
+            ax.axvline(info["fair_gain"], color="k", ls="--", lw=1.2, label="fair gain")
+        ax.set_title(f"{m}: critical {info['critical_gain'] or 0:.3g}")
         ax.set_xlabel(info["gain_name"])
-        ax.set_ylabel("force RMS (N)")
-        ax.legend(fontsize=7)
+        ax.set_ylabel(f"force RMS (N), period {k_last} (solid), 20 (dashed)")
+        ax.legend(fontsize=6)
     return save(fig, path)
