@@ -185,7 +185,16 @@ def plot(result: dict[str, Any], path: Path) -> Path:
             colour = f"C{i}"
             for k, ls in ((20, "--"), (k_last, "-")):
                 vals = [r["rms"][k - 1] if len(r["rms"]) >= k else math.nan for r in runs]
-                ax.loglog(gains, vals, ls, color=colour, lw=1, label=cond if k == k_last else None)
+                ax.loglog(
+                    gains,
+                    vals,
+                    ls,
+                    color=colour,
+                    lw=1,
+                    marker="o",
+                    ms=2,
+                    label=cond if k == k_last else None,
+                )
             bad = [r["gain"] for r in runs if r["status"] != "ok"]
             if bad:
                 ax.plot(bad, [ax.get_ylim()[1]] * len(bad), "x", color=colour)

@@ -46,7 +46,7 @@ class DirectGains:
             the kernels; its steady effect on the path is kfb / (αz βz) metres per newton.
     """
 
-    kl: float = 3.21444e-4
+    kl: float = 1.6e-4
     kfb: float = 0.0
 
     def __post_init__(self) -> None:

@@ -35,7 +35,7 @@ class VelocityResolvedGains:
             and ÿ_r), Hz, in (0, 100].
     """
 
-    kp: float = 0.02
+    kp: float = 0.01
     kd: float = 0.0
     filter_hz: float = 10.0
 

@@ -80,9 +80,11 @@ def run_envelope(
     else:
         done = engine.run([j for _, _, j in jobs], cache, label=f"envelope {env.name}", quiet=quiet)
     results: dict[str, dict[str, Result]] = {}
+    digests: dict[str, dict[str, str]] = {}
     for c, m, j in jobs:
         results.setdefault(c.name, {})[m] = done[j.digest]
-    return write_outputs(env, out, results, figures=figures)
+        digests.setdefault(c.name, {})[m] = j.digest
+    return write_outputs(env, out, results, figures=figures, digests=digests)
 
 
 def format_claims(summary: dict[str, Any]) -> str:

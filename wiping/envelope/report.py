@@ -9,7 +9,8 @@ digits; a missing one (a period the run did not reach) is empty.
 
 ``claims.json``: for each Fig. 4 claim (:mod:`wiping.envelope.claims`) the number of conditions
 where it holds, out of how many it was evaluated in, and every condition where it fails with the
-reason; the runs that diverged; and every claim's verdict per condition.
+reason; the runs that diverged; every claim's verdict per condition; and each run's cache digest
+(:func:`~wiping.envelope.engine.job_digest`: scenario, method, package version).
 
 ``rms20_by_factor.png``: RMS at period 20 against each factor's levels, one line per law through the
 one-factor conditions (the nominal included), the corners as open markers. ``claims_map.png``: the
@@ -106,8 +107,11 @@ def claims_summary(
     env: Envelope,
     results: Mapping[str, Mapping[str, Mapping[str, Any]]],
     table: Mapping[str, Mapping[str, Verdict]],
+    digests: Mapping[str, Mapping[str, str]] | None = None,
 ) -> dict[str, Any]:
-    """The content of ``claims.json`` (module docstring)."""
+    """The content of ``claims.json`` (module docstring); ``digests`` (condition → method → the
+    run's cache digest) is recorded so that a stored result can be matched to the scenarios, gains
+    and package version that produced it."""
     claims: dict[str, Any] = {}
     for name in CLAIMS:
         evaluated = [(c, table[c][name]) for c in table if table[c][name].holds is not None]
@@ -141,12 +145,13 @@ def write_outputs(
     out: Path,
     results: Mapping[str, Mapping[str, Mapping[str, Any]]],
     figures: bool = True,
+    digests: Mapping[str, Mapping[str, str]] | None = None,
 ) -> dict[str, Any]:
     """Write ``envelope.csv``, ``claims.json`` and (``figures``) the figures; returns the claims."""
     rows = [row(env, c, m, results[c.name][m]) for c in env.conditions for m in env.methods]
     atomic_write_text(out / "envelope.csv", csv_text(env, rows))
     table = verdicts(env, results)
-    summary = claims_summary(env, results, table)
+    summary = claims_summary(env, results, table, digests)
     dump_json(out / "claims.json", summary)
     if figures:
         plot_by_factor(env, rows, out / "rms20_by_factor.png")
