@@ -40,7 +40,7 @@ GAIN_FIELDS = {"velocity_resolved": "kp", "direct": "kl", "diff": "kl"}
 GRIDS: dict[str, list[float]] = {
     "velocity_resolved": [0.0025 * 2 ** (k / 2) for k in range(10)],  # kp, m/(N·s)
     "direct": [2e-5 * 2 ** (k / 2) for k in range(13)],  # kl, m/(N·period)
-    "diff": [1e-3 * 2 ** (k / 2) for k in range(17)],  # kl, m/(N·period)
+    "diff": [2.5e-4 * 2 ** (k / 2) for k in range(21)],  # kl, m/(N·period)
 }
 
 

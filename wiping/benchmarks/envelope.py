@@ -2,9 +2,10 @@
 
 The envelope is :data:`CONDITIONS` conditions of ``tilted_compare`` (tilt 1°–8°) with the Diff law,
 :data:`PERIODS` periods each: equal jobs of about 1.5 s, an even number, so that two workers can
-share them evenly. For 1 and for 2 workers a :class:`~wiping.envelope.engine.Engine` (a local
-Dask cluster) is started, every worker imports the package and builds a cell once (untimed), and
-then the envelope runs into an empty cache (timed from the first submission to the last result).
+share them evenly. Two :class:`~wiping.envelope.engine.Engine` (local Dask clusters of 1 and
+2 workers) are started, every worker imports the package and builds a cell once (untimed), and
+then the envelope runs into an empty cache on each in turn (timed from the first submission to the
+last result), twice; the best time of each counts.
 
 ``envelope_wall_1w_s``, ``envelope_wall_2w_s``: those wall times; ``envelope_speedup_2w``: their
 ratio (2 at best; the engine's own cost is the distance to 2 when the two cores are free — on a
@@ -44,22 +45,28 @@ def _warm() -> bool:
     return True
 
 
-def _wall(workers: int, jobs: list[Job]) -> float:
-    with Engine(workers=workers) as eng, tempfile.TemporaryDirectory() as tmp:
-        eng.client.wait_for_workers(workers)
-        eng.client.run(_warm)
+def _wall(engine: Engine, jobs: list[Job]) -> float:
+    with tempfile.TemporaryDirectory() as tmp:
         t0 = time.perf_counter()
-        eng.run(jobs, Cache(Path(tmp)), quiet=True)
+        engine.run(jobs, Cache(Path(tmp)), quiet=True)
         return time.perf_counter() - t0
 
 
-def run() -> dict[str, float]:
-    """Figures of the module docstring."""
+def run(repeats: int = 2) -> dict[str, float]:
+    """Figures of the module docstring: the best of ``repeats`` runs for each worker count, the
+    two alternating so that both see the same machine load."""
     jobs = _jobs()
-    one = _wall(1, jobs)
-    two = _wall(2, jobs)
+    walls: dict[int, list[float]] = {1: [], 2: []}
+    with Engine(workers=1) as one, Engine(workers=2) as two:
+        for eng, n in ((one, 1), (two, 2)):
+            eng.client.wait_for_workers(n)
+            eng.client.run(_warm)
+        for _ in range(repeats):
+            for eng, n in ((one, 1), (two, 2)):
+                walls[n].append(_wall(eng, jobs))
+    best = {n: min(w) for n, w in walls.items()}
     return {
-        "envelope_wall_1w_s": one,
-        "envelope_wall_2w_s": two,
-        "envelope_speedup_2w": one / two,
+        "envelope_wall_1w_s": best[1],
+        "envelope_wall_2w_s": best[2],
+        "envelope_speedup_2w": best[1] / best[2],
     }

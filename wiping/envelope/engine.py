@@ -3,9 +3,9 @@
 A job is one :func:`wiping.runner.run_method` call. It depends only on its scenario (seeded), so
 it gives the same numbers on any worker, in any order and for any worker count. The client — not
 the workers — writes every finished job to ``DIR/runs/<digest>.json`` (atomically), where the
-digest is a SHA-256 of the resolved scenario, the method and the package version
-(:func:`job_digest`); jobs whose file exists are not submitted again, so an interrupted envelope
-or sweep resumes where it stopped and workers need no shared file system.
+digest is a SHA-256 of what the run reads of the resolved scenario, the method and the package
+version (:func:`job_digest`); jobs whose file exists are not submitted again, so an interrupted
+envelope or sweep resumes where it stopped, and workers need no shared file system.
 
 Where the jobs run (:class:`Engine`):
 
@@ -40,7 +40,7 @@ from wiping.atomic import dump_json, dumps_json, to_json_value
 from wiping.config_io import to_mapping
 from wiping.errors import ConfigError, WipingError
 from wiping.progress import Progress
-from wiping.scenario import Scenario
+from wiping.scenario import METHODS, Scenario
 
 RETRIES = 2
 """How often a job that raised is resubmitted before it counts as failed."""
@@ -55,10 +55,20 @@ class SchedulerError(WipingError):
     """The Dask scheduler cannot be reached (or a local cluster cannot be started)."""
 
 
+def run_mapping(scenario: Scenario, method: str) -> dict[str, Any]:
+    """What one run of ``method`` reads of the resolved ``scenario``: everything except its
+    ``name``, ``description`` and ``methods`` and the gains of the other force laws."""
+    data = to_mapping(scenario)
+    for key in ("name", "description", "methods"):
+        data.pop(key, None)
+    data["gains"] = {k: v for k, v in data["gains"].items() if k == method or k not in METHODS}
+    return data
+
+
 def job_digest(scenario: Scenario, method: str) -> str:
-    """SHA-256 (hex) of the resolved scenario, the method and the package version: a job's
+    """SHA-256 (hex) of :func:`run_mapping`, the method and the package version: a job's
     identity, and the name of its cache file."""
-    payload = {"scenario": to_mapping(scenario), "method": method, "version": __version__}
+    payload = {"run": run_mapping(scenario, method), "method": method, "version": __version__}
     return hashlib.sha256(dumps_json(payload).encode()).hexdigest()
 
 

@@ -137,6 +137,7 @@ def claims_summary(
         "claims": claims,
         "diverged": diverged,
         "by_condition": {c: {name: v.holds for name, v in cl.items()} for c, cl in table.items()},
+        "digests": {c: dict(d) for c, d in (digests or {}).items()},
     }
 
 
