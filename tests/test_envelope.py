@@ -390,10 +390,13 @@ def test_external_scheduler_and_worker(tmp_path: Path) -> None:
         for c in ("nominal", "surface.tilt_deg=0")
         for m in ("velocity_resolved", "direct", "diff")
     ]
-    assert all(r["status"] == "ok" and float(r["rms_1"]) > 0 for r in rows)
-    assert float(next(r for r in rows if r["method"] == "diff")["rms_1"]) == pytest.approx(
-        0.44108, abs=1e-5
-    )
+    assert all(r["status"] == "ok" for r in rows)
+    # the same numbers as the local cluster's (the recorded default envelope has both conditions)
+    recorded_rows = csv.DictReader(io.StringIO((ROOT / "docs/envelope/envelope.csv").read_text()))
+    first = {(r["condition"], r["method"]): r["rms_1"] for r in recorded_rows}
+    assert {(r["condition"], r["method"]): r["rms_1"] for r in rows} == {
+        k: first[k] for k in ((r["condition"], r["method"]) for r in rows)
+    }
 
 
 def _start(cmd: list[str], env: dict[str, str], log: Path) -> subprocess.Popen[bytes]:

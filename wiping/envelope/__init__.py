@@ -72,13 +72,13 @@ def run_envelope(
     check_writable(out)
     jobs = envelope_jobs(env)
     cache = Cache(out)
+    label = f"envelope {env.name}"
+    todo = [j for _, _, j in jobs]
     if engine is None:
         with Engine(scheduler, workers) as eng:
-            done = eng.run(
-                [j for _, _, j in jobs], cache, label=f"envelope {env.name}", quiet=quiet
-            )
+            done = eng.run(todo, cache, label=label, quiet=quiet, on_done=on_done)
     else:
-        done = engine.run([j for _, _, j in jobs], cache, label=f"envelope {env.name}", quiet=quiet)
+        done = engine.run(todo, cache, label=label, quiet=quiet, on_done=on_done)
     results: dict[str, dict[str, Result]] = {}
     digests: dict[str, dict[str, str]] = {}
     for c, m, j in jobs:

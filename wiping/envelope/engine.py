@@ -195,6 +195,8 @@ class Engine:
                     dashboard_address=None,
                     host="127.0.0.1",
                     silence_logs=logging.ERROR,
+                    # the scheduler's HTTP routes (health, metrics) on a free port, not 8787
+                    scheduler_kwargs={"dashboard": False, "dashboard_address": "127.0.0.1:0"},
                 )
                 self._stack.enter_context(cluster)
                 self.client = self._stack.enter_context(Client(cluster))
