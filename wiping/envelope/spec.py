@@ -177,8 +177,11 @@ def flatten(table: Mapping[str, Any], prefix: str = "") -> dict[str, Any]:
 
 
 def value_at(obj: Any, key: str) -> Any:
-    """The value at dotted ``key`` of a scenario (tuples as lists)."""
+    """The value at dotted ``key`` of a scenario (tuples as lists; ``None`` below an optional
+    section that is not set)."""
     for part in key.split("."):
+        if obj is None:
+            return None
         obj = getattr(obj, part)
     return list(obj) if isinstance(obj, tuple) else obj
 
