@@ -146,9 +146,10 @@ class ForceSection:
 class GainsSection:
     """One gain set per law, for every scenario (each law's defaults live with the law).
 
-    The force-law defaults are the *fair gains* of ``wiping sweep`` (half of each law's
-    largest gain without error growth over 60 periods on the 5° tilt; see
-    :mod:`wiping.sweep` and ``docs/method.md``).
+    The force-law defaults are the *fair gains* of ``wiping sweep`` (half of each law's smallest
+    critical gain — the largest without error growth over 60 periods — over the default
+    envelope's hard conditions; see :mod:`wiping.sweep` and ``docs/method.md``). Direct's and
+    Diff's ``kl`` are per period (m/(N·period)), the velocity-resolved ``kp`` in m/(N·s).
     """
 
     velocity_resolved: VelocityResolvedGains = field(default_factory=VelocityResolvedGains)
