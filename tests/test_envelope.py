@@ -483,3 +483,14 @@ def test_each_claim_holds_in_95_percent_of_the_default_envelope(claim: str) -> N
     c = recorded()["claims"][claim]
     assert c["of"] == 21 and c["not_evaluated"] == 0
     assert c["holds"] >= 0.95 * c["of"], c["fails"]
+
+
+def test_progress_counts_conditions_and_runs() -> None:
+    from wiping.envelope.engine import _Tracker
+
+    jobs = [Job(replace(Scenario(), seed=s), "diff", group=f"c{s // 2}") for s in range(4)]
+    tracker = _Tracker(jobs, {jobs[0].digest}, "envelope", quiet=True)
+    assert tracker.bar.eta and tracker.bar.note == "0/2 conditions, 1/4 runs"
+    tracker.done(jobs[1])
+    assert tracker.bar.note == "1/2 conditions, 2/4 runs"
+    assert tracker.bar.fraction == pytest.approx(1 / 3)
