@@ -16,6 +16,7 @@ import numpy as np
 import pytest
 
 from wiping import metrics
+from wiping.envelope.claims import CLAIMS, Outcome
 from wiping.experiment import ScenarioResult, load_scenario, run
 from wiping.scenario import CoachingSection
 from wiping.scene import panda
@@ -96,6 +97,65 @@ def test_tilted_hysteresis_ordering() -> None:
     h = {m: runs[m].metrics["hysteresis"] for m in runs}
     assert h["diff"] <= h["direct"] < h["velocity_resolved"]
     assert h["velocity_resolved"] > 1.0
+
+
+# --- the same claims at other stroke periods and task rates ------------------------------------
+# The gains are per period (docs/method.md, section 9), so the defaults must hold the Fig. 4
+# claims at T = 1.5, 2, 3 s and at task rates of 250 and 500 Hz (physics stays at 1 kHz). The
+# claims are those of the tests above (wiping.envelope.claims, one function per test).
+
+PERIODS_S = (1.5, 2.0, 3.0)
+TASK_HZ = (250.0, 500.0)
+
+
+@cache
+def tilted(period_s: float, task_hz: float) -> Outcome:
+    if (period_s, task_hz) == (2.0, 250.0):
+        res = result("tilted_compare")
+    else:
+        sets = [f"task.period_s={period_s}", f"control.task_hz={task_hz}"]
+        res = run(load_scenario(SCENARIOS / "tilted_compare.toml", sets))
+    runs = {
+        m: {
+            "status": r.status,
+            "reason": r.reason,
+            "rms": r.metrics["force_rms_per_period"],
+            "hysteresis": r.metrics["hysteresis"],
+        }
+        for m, r in res.runs.items()
+    }
+    return Outcome(runs, res.scenario.task.periods)
+
+
+POPS = (
+    "Diff's RMS at period 20 is {} N (>= 0.5 N): at T = 1.5 s the pad pops off the table for "
+    "single samples every period (contact 99.4 %; each lost sample is an error of F0 = 6 N), for "
+    "every law and gain; without the pops Diff's error is 0.28 N (measured at 10 N)"
+)
+KNOWN = {
+    (1.5, 250.0, "diff_best_at_20"): POPS.format("0.607"),
+    (1.5, 500.0, "diff_best_at_20"): POPS.format("0.522"),
+}
+
+
+def _cells() -> list[object]:
+    out: list[object] = []
+    for period_s in PERIODS_S:
+        for task_hz in TASK_HZ:
+            for claim in CLAIMS:
+                reason = KNOWN.get((period_s, task_hz, claim))
+                marks = [pytest.mark.xfail(strict=True, reason=reason)] if reason else []
+                out.append(pytest.param(period_s, task_hz, claim, marks=marks))
+    return out
+
+
+@pytest.mark.slow
+@pytest.mark.parametrize(("period_s", "task_hz", "claim"), _cells())
+def test_tilted_compare_claims_hold_across_period_and_task_rate(
+    period_s: float, task_hz: float, claim: str
+) -> None:
+    verdict = CLAIMS[claim](tilted(period_s, task_hz))
+    assert verdict.holds, verdict.reason
 
 
 def test_tilted_velocity_resolved_shows_hysteresis() -> None:
