@@ -306,12 +306,12 @@ def test_sweep_out_that_cannot_be_written_is_found_before_any_job(
         (
             ["bogus"],
             "wiping: error: argument command: invalid choice: 'bogus' (choose from 'list', "
-            "'run', 'sweep', 'bench') (see 'wiping --help')",
+            "'run', 'envelope', 'sweep', 'bench') (see 'wiping --help')",
         ),
         (
             ["bench", "--only", "xyz"],
             "wiping: error: argument --only: invalid choice: 'xyz' (choose from 'cell', 'dmp', "
-            "'runner') (see 'wiping bench --help')",
+            "'runner', 'envelope') (see 'wiping bench --help')",
         ),
         (
             ["run", "flat_acquire", "--frobnicate"],

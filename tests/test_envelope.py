@@ -186,7 +186,7 @@ def test_cli_unwritable_out_is_one_line_exit_2(tmp_path: Path) -> None:
     line = one_line_error(
         wiping("envelope", str(envelope_file(tmp_path)), "--out", str(blocker / "out"))
     )
-    assert line == f"wiping: error: Not a directory: {blocker / 'out'}"
+    assert line == f"wiping: error: --out {blocker / 'out'}: {blocker} is not a folder"
 
 
 def test_cli_unknown_bundled_envelope() -> None:

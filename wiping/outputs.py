@@ -165,6 +165,48 @@ def _foreign_entry(target: Path) -> str | None:
     return None
 
 
+def check_folder(target: str | os.PathLike[str], label: str = "--out") -> Path:
+    """Check, before anything runs, that ``target`` can be an output folder: its parent is (or
+    can be created as) a writable folder, and it is absent or a writable folder.
+
+    Args:
+        target: the folder (it and its parents may not exist yet; the parents are created).
+        label: how messages name it (the command's option).
+
+    Returns:
+        The resolved folder.
+
+    Raises:
+        WipingError: one line naming ``label`` and the folder.
+    """
+    given = Path(target)
+    if str(target) == "":
+        raise WipingError(f"{label} must name a folder, got ''")
+    t = given.resolve()
+    if t.name in ("", ".", ".."):
+        raise WipingError(f"{label} {given}: cannot be an output folder")
+    parent = t.parent
+    above = parent
+    while not (above.exists() or above.is_symlink()):
+        above = above.parent
+    if not above.is_dir():
+        raise _fail(label, given, f"{above} is not a folder")
+    try:
+        parent.mkdir(parents=True, exist_ok=True)
+    except OSError as exc:
+        raise _fail(
+            label, given, f"cannot create {exc.filename or parent}: {_reason(exc)}"
+        ) from None
+    if t.exists() or t.is_symlink():
+        if not t.is_dir():
+            raise _fail(label, given, "exists and is not a folder")
+        if not _writable_dir(t):
+            raise _fail(label, given, "not writable (permission denied)")
+    if not _writable_dir(parent):
+        raise _fail(label, given, f"permission denied in {parent}")
+    return t
+
+
 def check_new_file(path: Path, label: str = "--video") -> Path:
     """Check, before a run, that a file can be written at ``path``.
 
@@ -264,30 +306,8 @@ class OutputSet:
                 writable, in use by another run, or holds files other than outputs.
         """
         given = Path(target)
-        if str(target) == "":
-            raise WipingError(f"{label} must name a folder, got ''")
-        t = given.resolve()
-        if t.name in ("", ".", ".."):
-            raise WipingError(f"{label} {given}: cannot be an output folder")
+        t = check_folder(target, label)
         parent = t.parent
-        above = parent
-        while not (above.exists() or above.is_symlink()):
-            above = above.parent
-        if not above.is_dir():
-            raise _fail(label, given, f"{above} is not a folder")
-        try:
-            parent.mkdir(parents=True, exist_ok=True)
-        except OSError as exc:
-            raise _fail(
-                label, given, f"cannot create {exc.filename or parent}: {_reason(exc)}"
-            ) from None
-        if t.exists() or t.is_symlink():
-            if not t.is_dir():
-                raise _fail(label, given, "exists and is not a folder")
-            if not _writable_dir(t):
-                raise _fail(label, given, "not writable (permission denied)")
-        if not _writable_dir(parent):
-            raise _fail(label, given, f"permission denied in {parent}")
         lock_path = parent / f".{t.name}.lock"
         lock_fd = cls._lock(lock_path, label, given)
         try:

@@ -43,7 +43,11 @@ def envelope_jobs(env: Envelope) -> list[tuple[Condition, str, Job]]:
 
 
 def check_writable(out: Path) -> None:
-    """Create ``out`` and write (then remove) a probe file in it; OSError if that fails."""
+    """Check ``out`` as an output folder (:func:`wiping.outputs.check_folder`: one-line
+    :class:`~wiping.errors.WipingError`), create it and write (then remove) a probe file in it."""
+    from wiping.outputs import check_folder
+
+    check_folder(out)
     out.mkdir(parents=True, exist_ok=True)
     probe = out / ".write-probe"
     atomic_write_text(probe, "")
