@@ -121,9 +121,9 @@ def test_vectorized_broadcasting() -> None:
 
 def test_hfield_spacing() -> None:
     assert hfield_spacing(SurfaceParams(kind="sinusoidal")) == pytest.approx(0.005)
-    fine = SurfaceParams(kind="sinusoidal", amplitude_m=0.01, wavelength_m=0.05)
+    fine = SurfaceParams(kind="sinusoidal", amplitude_m=0.0035, wavelength_m=0.05)
     delta = hfield_spacing(fine)
-    kappa = 0.01 * (2 * math.pi / 0.05) ** 2
+    kappa = 0.0035 * (2 * math.pi / 0.05) ** 2
     assert delta < 0.005
     assert kappa * 2 * delta**2 / 8 <= 5e-5 + 1e-12
 
@@ -131,13 +131,22 @@ def test_hfield_spacing() -> None:
 @pytest.mark.parametrize(
     ("kwargs", "message"),
     [
-        ({"tilt_deg": 45.0, "kind": "tilted"}, "tilt_deg must be in [0, 45), got 45"),
-        ({"tilt_deg": -1.0}, "tilt_deg must be in [0, 45), got -1"),
+        ({"tilt_deg": 26.0, "kind": "tilted"}, "tilt_deg must be in [0, 25], got 26"),
+        ({"tilt_deg": -1.0}, "tilt_deg must be in [0, 25], got -1"),
         ({"wavelength_m": 0.0}, "wavelength_m must be > 0, got 0"),
         ({"wavelength_m": -0.1}, "wavelength_m must be > 0, got -0.1"),
-        ({"kind": "wavy"}, "kind must be one of 'flat', 'tilted', 'sinusoidal', got 'wavy'"),
+        (
+            {"kind": "wavy"},
+            "kind must be one of 'flat', 'tilted', 'sinusoidal', 'cylinder', 'bowl', got 'wavy'",
+        ),
         ({"kind": "sinusoidal", "amplitude_m": 0.0}, "amplitude_m must be > 0, got 0"),
-        ({"amplitude_m": 0.05}, "amplitude_m must be in [0, 0.02], got 0.05"),
+        ({"amplitude_m": 0.05}, "amplitude_m must be in [0, 0.015], got 0.05"),
+        (
+            {"kind": "sinusoidal", "amplitude_m": 0.012, "wavelength_m": 0.16},
+            "amplitude_m must be in (0, 0.0119366] for wavelength_m = 0.16 (the steepest slope "
+            "2π amplitude_m / wavelength_m within tan 25°), got 0.012",
+        ),
+        ({"radius_m": 0.0}, "radius_m must be in (0, 2], got 0"),
         ({"height_m": 1.0}, "height_m must be in [0.25, 0.45], got 1"),
         ({"direction_deg": math.nan}, "direction_deg must be finite, got nan"),
     ],

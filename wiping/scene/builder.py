@@ -12,8 +12,9 @@ by ``python -m wiping.scene``):
    merge is done here.)
 2. The merged XML is parsed with :meth:`mujoco.MjSpec.from_string`, then edited through ``MjSpec``:
    sponge stiffness ``k_env`` and damping, pad radius, friction μ and contact ``solimp``/``solref``,
-   time step, the table body with its ``surface`` geom (box for flat/tilted, height field for
-   sinusoidal, see :mod:`wiping.scene.surface`), optional mocap markers, and the ``home`` keyframe
+   time step, the table body with its ``surface`` geom (box for flat/tilted, cylinder primitive for
+   the cylinder, height field for the sinusoid and the bowl, see :mod:`wiping.scene.surface`),
+   optional mocap markers, and the ``home`` keyframe
    (arm ``RobotSpec.home``, sponge 0).
 
 Names the rest of the package relies on are module constants (``TOOL_BODY``, ``FT_SITE``, ...).
@@ -35,7 +36,7 @@ import numpy as np
 from wiping._validation import check_positive
 from wiping.errors import ConfigError, ModelError
 from wiping.scene.robots import MODELS_DIR, get_robot
-from wiping.scene.surface import SurfaceParams, hfield_spacing, surface_height
+from wiping.scene.surface import HFIELD_KINDS, SurfaceParams, hfield_spacing, surface_height
 from wiping.scene.tool import (
     ToolParams,
     configure_tool,
@@ -200,7 +201,7 @@ def _add_table(spec: mujoco.MjSpec, params: SceneParams) -> None:
     material.reflectance = 0.05
     spec.add_material(name="table_frame", rgba=[0.35, 0.3, 0.26, 1.0])
     common = {"contype": 1, "conaffinity": 3, "condim": 3}
-    if surface.kind == "sinusoidal":
+    if surface.kind in HFIELD_KINDS:
         delta = hfield_spacing(surface)
         ncol = 2 * math.ceil(hx / delta) + 1
         nrow = 2 * math.ceil(hy / delta) + 1
@@ -232,6 +233,20 @@ def _add_table(spec: mujoco.MjSpec, params: SceneParams) -> None:
             **common,
         )
         bottom = zmin - HFIELD_BASE_M
+    elif surface.kind == "cylinder":
+        # A cylinder primitive: sphere-cylinder contact is exact, with the pad's own contact
+        # parameters as on the box. Its axis (geom z) along world y, its top at the work point.
+        radius = surface.radius_m
+        table.add_geom(
+            name=SURFACE_GEOM,
+            type=mujoco.mjtGeom.mjGEOM_CYLINDER,
+            size=[radius, hy, 0.0],
+            pos=[0.0, 0.0, h - radius],
+            quat=[math.sqrt(0.5), math.sqrt(0.5), 0.0, 0.0],
+            material="table_top",
+            **common,
+        )
+        return  # a drum standing on the floor: no apron, no legs
     else:
         theta = math.radians(surface.tilt_deg) if surface.kind == "tilted" else 0.0
         normal = np.array([math.sin(theta), 0.0, math.cos(theta)])
