@@ -156,7 +156,7 @@ def test_wrong_type_and_out_of_range_name_key_and_range() -> None:
     line = one_line_error(wiping("run", "flat_acquire", "--set", "force.target_n=abc"))
     assert "force.target_n must be a number, got 'abc'" in line
     line = one_line_error(wiping("run", "flat_acquire", "--set", "surface.tilt_deg=50"))
-    assert "surface.tilt_deg must be in [0, 45), got 50" in line
+    assert "surface.tilt_deg must be in [0, 25], got 50" in line
     line = one_line_error(wiping("run", "flat_acquire", "--set", "robot=ur5"))
     assert "robot must be one of 'iiwa14', 'lwr4', 'panda', got 'ur5'" in line
     line = one_line_error(wiping("run", "flat_acquire", "--set", "task.periods=0"))

@@ -71,7 +71,7 @@ def test_load_scenario_takes_a_bundled_name() -> None:
             ["control.physics_hz=0.5", "control.task_hz=0.5", "task.period_s=20"],
             "sensor.filter_hz must be < control.physics_hz / 2 (0.25 Hz), got 20",
         ),
-        (["surface.amplitude_m=0.03"], "surface.amplitude_m must be in [0, 0.02], got 0.03"),
+        (["surface.amplitude_m=0.03"], "surface.amplitude_m must be in [0, 0.015], got 0.03"),
         (
             ["control.stiffness_n_per_m=[1000,1000,0]"],
             "control.stiffness_n_per_m must be in (0, 1e+06], got 0",

@@ -411,6 +411,25 @@ class WipingCell:
         )
         return self._vel6[3:].copy()
 
+    def tcp_twist(self) -> tuple[np.ndarray, np.ndarray]:
+        """Angular and linear velocity of the rigid ``tcp`` site (the pad bottom at zero
+        compression), world, rad/s and m/s: joint kinematics only (what encoders measure)."""
+        self._refresh()
+        mujoco.mj_objectVelocity(
+            self.model, self.data, mujoco.mjtObj.mjOBJ_SITE, self._tcp_id, self._vel6, 0
+        )
+        return self._vel6[:3].copy(), self._vel6[3:].copy()
+
+    def tool_axis(self) -> np.ndarray:
+        """Unit tool axis, from the flange toward the pad (``tcp``'s z axis), world."""
+        self._refresh()
+        return np.array(self.data.site_xmat[self._tcp_id][[2, 5, 8]])
+
+    def pad_center(self) -> np.ndarray:
+        """Centre of the spherical pad (moves with the sponge), world, m."""
+        self._refresh()
+        return np.array(self.data.geom_xpos[self._pad_id])
+
     def measured_force_world(self) -> np.ndarray:
         """Filtered F/T estimate of the contact force on the tool, world frame, N."""
         return self.sensor.force_world()

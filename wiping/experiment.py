@@ -19,7 +19,7 @@ import numpy as np
 from wiping.atomic import atomic_save_npz, dump_json
 from wiping.config_io import apply_overrides, from_mapping, load_toml, to_mapping
 from wiping.runner import RunResult, run_method
-from wiping.scenario import Scenario, resolve_scenario
+from wiping.scenario import Scenario, resolve_scenario, scenario_runs
 
 if TYPE_CHECKING:
     from wiping.cell import WipingCell
@@ -61,8 +61,8 @@ def run(scenario: Scenario | str | Path, sets: Sequence[str] = (), **kwargs: Any
     if not isinstance(scenario, Scenario):
         scenario = load_scenario(scenario, sets)
     result = ScenarioResult(scenario)
-    for method in scenario.methods:
-        result.runs[method] = run_method(scenario, method, name=method, **kwargs)
+    for name, method, run_scenario in scenario_runs(scenario):
+        result.runs[name] = run_method(run_scenario, method, name=name, **kwargs)
     return result
 
 
@@ -141,13 +141,16 @@ def run_cli(
     )
     out.mkdir(parents=True, exist_ok=True)
     result = ScenarioResult(scenario)
-    several = len(scenario.methods) > 1
-    for method in scenario.methods:
+    runs = scenario_runs(scenario)
+    several = len(runs) > 1
+    for method_name, method, run_scenario in runs:
         taps: list[Tap] = []
         if session is not None:
-            taps.append(session.tap(method))
+            taps.append(session.tap(method_name))
         if video is not None:
-            vpath = video.with_name(f"{video.stem}_{method}{video.suffix}") if several else video
+            vpath = (
+                video.with_name(f"{video.stem}_{method_name}{video.suffix}") if several else video
+            )
             taps.append(VideoTap(vpath))
         if viewer:
             taps.append(ViewerTap())
@@ -156,7 +159,7 @@ def run_cli(
             for tap in taps:
                 tap.tick(cell, t)
 
-        with Progress(1.0, f"{scenario.name}/{method}", quiet=quiet) as bar:
+        with Progress(1.0, f"{scenario.name}/{method_name}", quiet=quiet) as bar:
             last = [0.0]
 
             def progress(frac: float, bar: Progress = bar, last: list[float] = last) -> None:
@@ -164,13 +167,13 @@ def run_cli(
                 last[0] = frac
 
             run_result = run_method(
-                scenario,
+                run_scenario,
                 method,
-                name=method,
+                name=method_name,
                 progress=progress,
                 on_tick=on_tick if taps else None,
             )
-        result.runs[method] = run_result
+        result.runs[method_name] = run_result
         for tap in taps:
             tap.finish(run_result)
     write_outputs(result, out, figures=figures)

@@ -150,7 +150,8 @@ def run_metrics(
     ``hysteresis`` (central 80 % of the stroke, the samples of the last
     :data:`HYSTERESIS_PERIODS` periods pooled), ``contact_fraction``,
     ``periods_to_1N``, the last period's mean force, RMS and contact share, and for coached
-    runs the path-change figures of :func:`coaching_metrics`.
+    runs the path-change figures of :func:`coaching_metrics`; and the per-period figures of
+    surface-normal following (:func:`wiping.metrics_normal.normal_metrics`).
     """
     s = series
     period = s["period"]
@@ -177,6 +178,10 @@ def run_metrics(
         out["contact_fraction_last_period"] = float(np.mean(fz[last] > 0.05))
     if scenario.coaching.mode != "none" and coached_periods and rms:
         out.update(coaching_metrics(series, coached_periods))
+    if "normal_true" in s:  # surface-normal following (wiping.metrics_normal)
+        from wiping.metrics_normal import normal_metrics
+
+        out.update(normal_metrics(s))
     return out
 
 

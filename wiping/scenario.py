@@ -13,6 +13,7 @@ Units are SI and appear in the field names (``_m``, ``_s``, ``_n``, ``_hz``, ``_
 
 from __future__ import annotations
 
+import dataclasses
 import math
 import os
 from dataclasses import dataclass, field
@@ -22,6 +23,7 @@ from typing import Literal
 from wiping._validation import check_choice, check_int, check_range
 from wiping.adaptation.diff import DiffGains
 from wiping.adaptation.direct import DirectGains
+from wiping.adaptation.normal import OrientationParams
 from wiping.adaptation.velocity_resolved import VelocityResolvedGains
 from wiping.cell import ControlParams
 from wiping.coaching.force import ForceCoachingGains
@@ -30,7 +32,7 @@ from wiping.control.sensor import SensorParams, check_filter_rate
 from wiping.dmp.params import DMPParams, euler_step_limit
 from wiping.errors import ConfigError
 from wiping.scene.robots import robot_names
-from wiping.scene.surface import SurfaceParams
+from wiping.scene.surface import MAX_SLOPE_DEG, SurfaceParams, max_curvature
 from wiping.scene.tool import ToolParams
 from wiping.tutor import Push
 
@@ -64,6 +66,9 @@ def resolve_scenario(name_or_path: str | os.PathLike[str]) -> Path:
 
 METHODS = ("velocity_resolved", "direct", "diff")
 """Force-adaptation laws on the DOF along the surface normal (see :mod:`wiping.adaptation`)."""
+
+FIXED_SUFFIX = "_fixed"
+"""Name suffix of the run without orientation following that ``orientation.compare`` adds."""
 
 
 @dataclass(frozen=True)
@@ -198,7 +203,9 @@ class Scenario:
     :class:`~wiping.scene.surface.SurfaceParams`, ``tool``: :class:`~wiping.scene.tool.ToolParams`,
     ``sensor``: :class:`~wiping.control.sensor.SensorParams`, ``control``:
     :class:`~wiping.cell.ControlParams`, ``dmp``: :class:`~wiping.dmp.params.DMPParams`,
-    ``gains.<law>``: the law's gains class), so every default and range is written once, there.
+    ``gains.<law>``: the law's gains class, ``orientation``:
+    :class:`~wiping.adaptation.normal.OrientationParams`), so every default and range is written
+    once, there.
     What couples two sections is checked here, with the scenario keys in the message: a scenario
     that loads runs.
     """
@@ -217,6 +224,7 @@ class Scenario:
     dmp: DMPParams = field(default_factory=DMPParams)
     gains: GainsSection = field(default_factory=GainsSection)
     coaching: CoachingSection = field(default_factory=CoachingSection)
+    orientation: OrientationParams = field(default_factory=OrientationParams)
 
     def __post_init__(self) -> None:
         check_choice("robot", self.robot, robot_names())
@@ -230,6 +238,7 @@ class Scenario:
         self._check_rates()
         check_filter_rate(self.sensor.filter_hz, self.control.physics_hz)
         self._check_dmp_step()
+        self._check_surface_fits()
         if self.force.target_n >= self.force.safety_limit_n:
             raise ConfigError(
                 f"force.target_n must be < force.safety_limit_n ({self.force.safety_limit_n:g}), "
@@ -250,6 +259,30 @@ class Scenario:
                 f"{task_dt:g} s), got {self.task.period_s:g}"
             )
 
+    def _check_surface_fits(self) -> None:
+        """A curved top must keep its normal within 25° of vertical over the stroke and be
+        curved at most half as much as the pad (so the pad touches it at one point and keeps
+        contact in its hollows)."""
+        surface, pad = self.surface, self.tool.pad_radius_m
+        if surface.kind in ("cylinder", "bowl"):
+            r_min = max(self.task.stroke_m / math.sin(math.radians(MAX_SLOPE_DEG)), 2.0 * pad)
+            if surface.radius_m < r_min:
+                raise ConfigError(
+                    f"surface.radius_m must be in [{r_min:.4g}, 2] for a {surface.kind} with "
+                    f"task.stroke_m = {self.task.stroke_m:g} and tool.pad_radius_m = {pad:g} "
+                    f"(the normal within {MAX_SLOPE_DEG:g}° of vertical over the stroke, the "
+                    f"radius at least twice the pad's), got {surface.radius_m:g}"
+                )
+        if surface.kind == "sinusoidal" and max_curvature(surface) * 2.0 * pad > 1.0:
+            k = 2.0 * math.pi / surface.wavelength_m
+            a_max = 1.0 / (2.0 * pad * k * k)
+            raise ConfigError(
+                f"surface.amplitude_m must be in (0, {a_max:.4g}] for surface.wavelength_m = "
+                f"{surface.wavelength_m:g} and tool.pad_radius_m = {pad:g} (the hollows' radius "
+                f"of curvature 1 / (amplitude_m (2π / wavelength_m)²) at least twice the pad's, "
+                f"so that the pad keeps contact), got {surface.amplitude_m:g}"
+            )
+
     def _check_dmp_step(self) -> None:
         """The DMP's Euler step Ω·dt must be below its stability limit (eq. (1)–(2))."""
         if self.dmp.integrator != "euler":
@@ -263,3 +296,22 @@ class Scenario:
                 f"{self.dmp.alpha_z:g}, beta_z = {self.dmp.beta:g}); lower them, raise "
                 f"control.task_hz, or set dmp.integrator = 'exact'"
             )
+
+
+def scenario_runs(scenario: Scenario) -> list[tuple[str, str, Scenario]]:
+    """The runs of a scenario, in order: ``(run name, method, scenario of the run)``.
+
+    One run per method, named by it; with ``orientation.compare`` each is followed by its twin
+    without orientation following (``orientation.follow = false``), named
+    ``<method>_fixed`` (:data:`FIXED_SUFFIX`).
+    """
+    out: list[tuple[str, str, Scenario]] = []
+    fixed = None
+    if scenario.orientation.compare:
+        o = dataclasses.replace(scenario.orientation, follow=False, compare=False)
+        fixed = dataclasses.replace(scenario, orientation=o)
+    for method in scenario.methods:
+        out.append((method, method, scenario))
+        if fixed is not None:
+            out.append((method + FIXED_SUFFIX, method, fixed))
+    return out

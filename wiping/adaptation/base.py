@@ -12,8 +12,8 @@ acceleration-level coupling term (eq. 15). The runner collects the steps of all 
 kernel's P is updated exactly once per tick.
 
 Force laws control the force along an explicit unit vector, :attr:`Observation.direction`
-(world z on a flat or tilted table), and move their DOF along it: the DOF's positive sense points
-away from the surface, so too little force must lower it, ``e = −k (F0 − F)`` with
+(world z, or the estimated surface normal), and move their DOF along it: the DOF's positive sense
+points away from the surface, so too little force must lower it, ``e = −k (F0 − F)`` with
 ``F = force · direction``.
 
 Adding a law means subclassing :class:`AdaptationLaw`; the runner does not change.
@@ -50,10 +50,12 @@ class Observation:
             F/T sensor after tare and filtering (N). Pressing down on a table gives
             ``force[2] > 0``.
         force_ref: Desired contact force F0(φ) (N), positive = pressing.
-        direction: Unit vector along which the force is controlled (out of the surface;
-            world z today).
+        direction: Unit vector along which the force is controlled (out of the surface): world
+            z, or the estimated surface normal (:mod:`wiping.adaptation.normal`).
         tool_pos: Tool-tip position (m).
         markers: Positions of the gesture markers, shape (k, 3), or ``None``.
+        in_contact: Whether the normal estimate saw the pad pressing at this tick (always true
+            when the normal is world z).
     """
 
     t: float
@@ -65,6 +67,7 @@ class Observation:
     tool_pos: np.ndarray
     direction: np.ndarray = field(default_factory=lambda: np.array([0.0, 0.0, 1.0]))
     markers: np.ndarray | None = None
+    in_contact: bool = True
 
     def normal_force(self) -> float:
         """The measured force along :attr:`direction`, N."""

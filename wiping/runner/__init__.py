@@ -52,6 +52,7 @@ def run_method(
     """
     parts = assemble(scenario, method)
     result = RunResult(name=name or method, method=method, coached_periods=coached(parts))
+    result.normal_estimated = scenario.orientation.estimated
     loop = ClosedLoop(parts, on_tick)
     stage = "settle"
     try:

@@ -10,21 +10,25 @@ classes), so the translation is a handful of lines: the cell from ``robot``, ``s
 from __future__ import annotations
 
 import math
-from dataclasses import dataclass
+from dataclasses import dataclass, field
 
 import numpy as np
 
 from wiping.adaptation.base import AdaptationLaw
 from wiping.adaptation.diff import Diff
 from wiping.adaptation.direct import Direct
+from wiping.adaptation.normal import estimate_delay
+from wiping.adaptation.tilt import TiltLearning
 from wiping.adaptation.velocity_resolved import VelocityResolved
 from wiping.cell import CellConfig, WipingCell
 from wiping.coaching.force import ForceCoaching
 from wiping.coaching.gesture import GestureCoaching
+from wiping.control.sensor import SensorParams
 from wiping.demonstration import Demonstration
 from wiping.dmp import PeriodicDMP
+from wiping.runner.surface_frame import TILT_DOFS, SurfaceFrame
 from wiping.scenario import Scenario
-from wiping.scene.builder import SceneParams
+from wiping.scene.builder import TCP_SITE, SceneParams, tool_com_in_ft_frame, tool_mass
 from wiping.scene.surface import surface_height
 from wiping.tutor import MarkerHold, Tutor
 
@@ -79,24 +83,29 @@ def make_demonstration(scenario: Scenario) -> Demonstration:
 
 
 def make_dmp(scenario: Scenario, demo: Demonstration, goal: np.ndarray, dt: float) -> PeriodicDMP:
-    """The 3-DOF (x, y, z) DMP at ``goal``, ready for the demonstration stage.
+    """The (x, y, z) DMP at ``goal`` — (x, y, z, r_x, r_y) when ``goal`` has five entries (the
+    tilt DOFs of an estimated normal) — ready for the demonstration stage.
 
     With ``task.demo = "batch"`` x and y are fitted to ``task.demo_periods`` periods of the
-    demonstration (sampled at ``dt``), z to a constant at ``goal[2]``, and every DOF repeats;
-    with ``"online"`` x and y are in learning mode (the runner feeds the demonstration).
+    demonstration (sampled at ``dt``), z and the tilt to constants at their goals, and every DOF
+    repeats; with ``"online"`` x and y are in learning mode (the runner feeds the
+    demonstration).
     """
     task = scenario.task
+    n = goal.size
     dmp = PeriodicDMP(scenario.dmp, goal=goal, omega=demo.omega, y0=goal.copy())
     if task.demo == "batch":
         periods = max(task.demo_periods, 1)
         t_fit = np.arange(periods * round(task.period_s / dt)) * dt
         pos, _, _ = demo.sample(t_fit)
         pos[:, Z_DOF] = goal[Z_DOF]
+        if n > 3:
+            pos = np.hstack([pos, np.tile(goal[3:], (pos.shape[0], 1))])
         dmp.fit_batch(t_fit, pos, n_periods=periods)
-        dmp.set_mode([0, 1, 2], "repeat")
+        dmp.set_mode(range(n), "repeat")
     else:
         dmp.set_mode([0, 1], "learn")
-        dmp.set_mode([Z_DOF], "repeat")
+        dmp.set_mode(range(Z_DOF, n), "repeat")
     return dmp
 
 
@@ -120,6 +129,24 @@ def make_coaching_law(scenario: Scenario) -> AdaptationLaw | None:
     if mode == "gesture":
         return GestureCoaching(g.gesture, dof=X_DOF)
     return None
+
+
+def sensor_delay(sensor: SensorParams) -> float | None:
+    """The F/T filter's cut-off as seen by :func:`~wiping.adaptation.normal.estimate_delay`:
+    ``None`` without a filter; a second-order Butterworth's low-frequency group delay √2/(2π f_c)
+    is that of a first-order filter at f_c/√2."""
+    if sensor.filter_order == 0:
+        return None
+    return sensor.filter_hz if sensor.filter_order == 1 else sensor.filter_hz / math.sqrt(2.0)
+
+
+def make_tilt_laws(scenario: Scenario) -> list[AdaptationLaw]:
+    """The laws of the tilt DOFs (eq. (24)) when the normal is estimated, else none."""
+    o = scenario.orientation
+    if not o.estimated:
+        return []
+    lead = estimate_delay(o, sensor_delay(scenario.sensor)) if o.lag_compensation else 0.0
+    return [TiltLearning(o, k, dof, lead) for k, dof in enumerate(TILT_DOFS)]
 
 
 def make_tutor(scenario: Scenario, surface_z: float) -> Tutor:
@@ -157,6 +184,9 @@ class Parts:
         omega: the stroke frequency Ω = 2π / T, rad/s.
         ticks_per_period: task ticks per stroke period.
         demo_ticks: task ticks of the online demonstration (0 for a batch fit).
+        tilt_laws: the laws of the tilt DOFs (an estimated normal), else empty.
+        frame: the surface frame (eq. (25), the normal estimate) when the normal is estimated,
+            else ``None`` (the DMP's x, y, z are the target).
     """
 
     scenario: Scenario
@@ -170,6 +200,8 @@ class Parts:
     omega: float
     ticks_per_period: int
     demo_ticks: int
+    tilt_laws: list[AdaptationLaw] = field(default_factory=list)
+    frame: SurfaceFrame | None = None
 
     @property
     def n_ticks(self) -> int:
@@ -186,6 +218,13 @@ def assemble(scenario: Scenario, method: str) -> Parts:
     h0 = float(surface_height(surface, surface.work_x_m, surface.work_y_m))
     demo = make_demonstration(scenario)
     goal = np.array([surface.work_x_m, surface.work_y_m, start_height(scenario, h0)])
+    frame = None
+    if scenario.orientation.estimated:
+        goal = np.concatenate([goal, np.zeros(len(TILT_DOFS))])
+        o, r = scenario.orientation, scenario.tool.pad_radius_m
+        com = float(tool_com_in_ft_frame(cell.model)[2] - cell.model.site(TCP_SITE).pos[2])
+        f_s = sensor_delay(scenario.sensor)
+        frame = SurfaceFrame(o, h0, cell.ik.home_quat, r, dt, tool_mass(cell.model), com, f_s)
     dmp = make_dmp(scenario, demo, goal, dt)
     coach = make_coaching_law(scenario)
     laws = [make_force_law(scenario, method)] + ([] if coach is None else [coach])
@@ -202,4 +241,6 @@ def assemble(scenario: Scenario, method: str) -> Parts:
         omega=2.0 * math.pi / task.period_s,
         ticks_per_period=ticks_per_period,
         demo_ticks=task.demo_periods * ticks_per_period if task.demo == "online" else 0,
+        tilt_laws=make_tilt_laws(scenario),
+        frame=frame,
     )

@@ -8,6 +8,10 @@
 During the online demonstration the laws are replaced by the demonstrated reference (x, y learn
 it through eqs. (6)–(9)) and the target's x, y are the demonstration's. :class:`ClosedLoop` holds
 the buffers of one run and records every tick into a :class:`~wiping.runner.result.Series`.
+
+With an estimated normal (``orientation.normal = "estimated"``) the sensors also update the normal
+estimate, which becomes the force laws' direction; the tilt laws add the tilt DOFs' references
+to the same DMP update, and the target is eq. (25) of :mod:`wiping.runner.surface_frame`.
 """
 
 from __future__ import annotations
@@ -83,6 +87,8 @@ class ClosedLoop:
         obs.force = cell.measured_force_world()
         obs.force_ref = p.scenario.force.reference(phase)
         obs.tool_pos = cell.tool_tip_pos()
+        if p.frame is not None:
+            p.frame.sense(cell, obs)
         return obs
 
     def _learn_demonstration(self) -> tuple[np.ndarray, np.ndarray]:
@@ -105,6 +111,8 @@ class ClosedLoop:
                 self._signal, self._err_force = st.signal, st.error
             else:
                 self._err_coach = st.error
+        for law in self.parts.tilt_laws:
+            self._put(law.dof, law.step(obs))
         self.parts.dmp.update(self.y_ref, self.yd_ref, self.ydd_ref, self.error)
 
     def _put(self, dof: int, st: LawStep) -> None:
@@ -120,11 +128,15 @@ class ClosedLoop:
         target for the next tick."""
         dmp, cell = self.parts.dmp, self.parts.cell
         dmp.step(self.dt, self.coupling)
-        self.target[:] = dmp.y
-        self.target_vel[:] = dmp.yd
+        quat = None
+        if self.parts.frame is None:
+            self.target[:] = dmp.y
+            self.target_vel[:] = dmp.yd
+        else:
+            quat = self.parts.frame.target(dmp.y, dmp.yd, self.target, self.target_vel)
         if demo is not None:
             self.target[:2], self.target_vel[:2] = demo[0][:2], demo[1][:2]
-        cell.set_target(self.target, self.target_vel)
+        cell.set_target(self.target, self.target_vel, quat)
         cell.step_task()
 
     def _record(self, period: int, phase: float) -> None:
@@ -144,6 +156,11 @@ class ClosedLoop:
         r["signal"][i] = self._signal
         r["error"][i] = self._err_force
         r["coach_error"][i] = self._err_coach
+        r["tool_axis"][i] = cell.tool_axis()
+        r["pad_center"][i] = cell.pad_center()
+        r["normal_est"][i] = obs.direction
+        frame = self.parts.frame
+        r["normal_dmp"][i] = obs.direction if frame is None else frame.learned_normal
         if obs.markers is not None:
             r["marker_dist"][i] = float(
                 np.min(np.linalg.norm(obs.markers - r["tool_pos"][i], axis=1))

@@ -4,7 +4,11 @@
 
 * 3-vectors (world frame, SI units; :data:`SERIES_3D`): ``tool_pos``, ``tool_vel`` (tool tip),
   ``target``, ``target_vel`` (the DMP's target), ``force_meas`` (F/T estimate), ``force_true``
-  (``mj_contactForce``), ``push_force`` (the tutor's push);
+  (``mj_contactForce``), ``push_force`` (the tutor's push), ``tool_axis`` (unit, flange toward the
+  pad), ``pad_center``, ``normal_est`` (the force laws' direction: the estimated normal, or world
+  z), ``normal_dmp`` (the DMP's learned normal n(r), eq. (25); world z without tilt DOFs),
+  ``normal_true`` (the table's normal at the pad's contact point, from the surface's formulas:
+  metrics only);
 * scalars (:data:`SERIES_1D`): ``t`` (the run's clock, 0 at the first recorded tick), ``phase``,
   ``force_ref`` (F0(φ)), ``signal`` (the force law's error signal), ``error`` (its DMP error),
   ``coach_error``, ``surface_z`` (the table under the tool), ``marker_dist``;
@@ -22,7 +26,7 @@ from typing import Any
 
 import numpy as np
 
-from wiping.scene.surface import SurfaceParams, surface_height
+from wiping.scene.surface import SurfaceParams, closest_point, surface_height, surface_normal
 
 SERIES_3D = (
     "tool_pos",
@@ -32,6 +36,11 @@ SERIES_3D = (
     "force_meas",
     "force_true",
     "push_force",
+    "tool_axis",
+    "pad_center",
+    "normal_est",
+    "normal_dmp",
+    "normal_true",
 )
 SERIES_1D = (
     "t",
@@ -56,6 +65,8 @@ class RunResult:
     series: dict[str, np.ndarray] = field(default_factory=dict)
     metrics: dict[str, Any] = field(default_factory=dict)
     coached_periods: tuple[int, ...] = ()
+    normal_estimated: bool = False
+    """Whether the run estimated the surface normal (``orientation.normal = "estimated"``)."""
 
     def summary(self) -> dict[str, Any]:
         """The run's entry in ``metrics.json``."""
@@ -81,6 +92,8 @@ class Series:
         out = {k: v[: self.n].copy() for k, v in self.data.items()}
         tool = out["tool_pos"]
         out["surface_z"] = np.asarray(surface_height(surface, tool[:, 0], tool[:, 1]))
+        foot = closest_point(surface, out["pad_center"])
+        out["normal_true"] = surface_normal(surface, foot[:, 0], foot[:, 1]).reshape(-1, 3)
         if self._snapshots:
             out["weights_period"] = np.array([k for k, _, _ in self._snapshots], dtype=np.int64)
             out["weights"] = np.stack([w for _, w, _ in self._snapshots])

@@ -9,7 +9,8 @@
    they repeat what they learned.
 4. :func:`adapt` (periods 1..``task.periods``): the laws take their DOFs over
    (:meth:`~wiping.adaptation.base.AdaptationLaw.start`), then the robot follows the DMP, whose
-   normal DOF the force law adapts and whose stroke DOF the coaching law reshapes.
+   normal DOF the force law adapts and whose stroke DOF the coaching law reshapes (and, with an
+   estimated normal, whose tilt DOFs the tilt laws learn).
 """
 
 from __future__ import annotations
@@ -33,7 +34,7 @@ def settle(parts: Parts) -> None:
     first point (:meth:`~wiping.cell.WipingCell.move_to`, a smoothstep ramp), then hold it."""
     cell, dmp = parts.cell, parts.dmp
     cell.reset()
-    first = dmp.y.copy()
+    first = dmp.y[:3].copy()  # the tilt DOFs (if any) start at 0: the target is (x, y, z)
     if parts.demo_ticks:
         first[:2] = parts.demo.sample(0.0)[0][:2]
     ramp = round(SETTLE_RAMP_SHARE * SETTLE_S / cell.task_dt)
@@ -58,7 +59,10 @@ def warm_up(parts: Parts) -> None:
     for k in range(ramp + parts.ticks_per_period - ramp // 2):
         dmp.omega = omega * min((k + 0.5) / ramp, 1.0) if k < ramp else omega
         dmp.step(dt)
-        cell.set_target(dmp.y, dmp.yd)
+        if parts.frame is None:
+            cell.set_target(dmp.y, dmp.yd)
+        else:
+            parts.frame.set_cell_target(cell, dmp.y, dmp.yd)
         cell.step_task()
 
 
@@ -80,7 +84,7 @@ def demonstrate(loop: ClosedLoop, progress: Progress | None = None) -> None:
 def adapt(loop: ClosedLoop, progress: Progress | None = None) -> None:
     """The adaptation periods: every law takes its DOF over, then the loop runs."""
     parts = loop.parts
-    for law in parts.laws:
+    for law in [*parts.laws, *parts.tilt_laws]:
         law.start(parts.dmp)
     loop.series.snapshot(0, parts.dmp.weights, parts.dmp.P)
     _ticks(loop, parts.scenario.task.periods * parts.ticks_per_period, False, progress)

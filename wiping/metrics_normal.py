@@ -1,0 +1,72 @@
+"""Per-period metrics of surface-normal following (pure functions of a run's series).
+
+All against the table's *true* normal n at the pad's contact point (``normal_true``, from the
+surface's formulas at the foot point of the pad's centre; the controller never sees it):
+
+* ``normal_force_rms_per_period``: RMS of F · n − F0(φ), F the simulator's contact force;
+* ``tool_axis_error_deg_per_period``: RMS of the angle between the tool axis (flange toward the
+  pad, reversed) and n, deg;
+* ``normal_estimate_error_deg_per_period``: RMS of the angle between the estimate n̂ (the force
+  laws' direction) and n, deg;
+* ``learned_normal_error_deg_per_period``: the same for the DMP's learned normal n(r) (eq. (25));
+* ``contact_fraction_per_period``: share of samples with F · n > 0.05 N.
+
+Periods are the DMP's adaptation periods 1..K (the last one may be partial for a run that
+stopped early), as in :mod:`wiping.metrics`.
+"""
+
+from __future__ import annotations
+
+from typing import Any
+
+import numpy as np
+
+CONTACT_N = 0.05
+"""Normal force above which a sample counts as in contact, N (as :func:`wiping.metrics.
+contact_fraction`)."""
+
+
+def angle_deg(a: np.ndarray, b: np.ndarray) -> np.ndarray:
+    """Angle between the rows of two arrays of unit vectors, deg."""
+    c = np.clip(np.sum(a * b, axis=-1), -1.0, 1.0)
+    return np.degrees(np.arccos(c))
+
+
+def per_period(period: np.ndarray, values: np.ndarray, how: str = "rms") -> list[float]:
+    """``how`` (``"rms"`` or ``"mean"``) of ``values`` in each adaptation period 1..K."""
+    k_max = int(period.max()) if period.size else 0
+    out: list[float] = []
+    for k in range(1, k_max + 1):
+        sel = period == k
+        if not np.any(sel):
+            break
+        v = values[sel]
+        out.append(float(np.sqrt(np.mean(v * v)) if how == "rms" else np.mean(v)))
+    return out
+
+
+def normal_metrics(series: dict[str, np.ndarray]) -> dict[str, Any]:
+    """The metrics of the module docstring, plus their last-period values."""
+    s = series
+    period, n_true = s["period"], s["normal_true"]
+    fn = np.sum(s["force_true"] * n_true, axis=1)
+    out: dict[str, Any] = {
+        "normal_force_rms_per_period": per_period(period, fn - s["force_ref"]),
+        "tool_axis_error_deg_per_period": per_period(period, angle_deg(-s["tool_axis"], n_true)),
+        "normal_estimate_error_deg_per_period": per_period(
+            period, angle_deg(s["normal_est"], n_true)
+        ),
+        "learned_normal_error_deg_per_period": per_period(
+            period, angle_deg(s["normal_dmp"], n_true)
+        ),
+        "contact_fraction_per_period": per_period(period, (fn > CONTACT_N).astype(float), "mean"),
+    }
+    for key in list(out):
+        values = out[key]
+        out[key.replace("_per_period", "_last_period")] = values[-1] if values else None
+    return out
+
+
+def from_period(values: list[float], first: int) -> list[float]:
+    """The entries of periods ``first``.. of a per-period list (periods count from 1)."""
+    return values[first - 1 :]
