@@ -4,7 +4,8 @@ Each function takes run results (see :class:`wiping.runner.RunResult`) and retur
 ``matplotlib.figure.Figure``; :func:`make_figures` picks those that fit a scenario and
 saves them. The numbering follows the paper: Fig. 1 height and force against time,
 Fig. 3 force against x up and down a slope, Fig. 4 the three laws compared, Fig. 5 a
-sinusoidal force reference, Figs. 6–7 coaching.
+sinusoidal force reference, Figs. 6–7 coaching; with an estimated surface normal also
+:func:`wiping.figures_normal.fig_normal_following`.
 """
 
 from __future__ import annotations
@@ -183,4 +184,9 @@ def make_figures(scenario: Scenario, runs: Mapping[str, RunResult], out_dir: Pat
     }
     if len(ok) > 1:
         paths.append(save(fig_compare(ok), out_dir / "compare.png"))
+    if ok and scenario.orientation.estimated:
+        from wiping.figures_normal import fig_normal_following
+
+        path = out_dir / "normal_following.png"
+        paths.append(save(fig_normal_following(ok), path))
     return paths

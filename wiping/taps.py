@@ -46,7 +46,9 @@ class RerunTap(Tap):
     On the first tick it opens the recording (geometry, blueprint); on each tick the recorder's
     display-rate throttle decides whether to take a frame (body poses and the contact-force
     arrow), and between frames the tick returns after one comparison; ``finish`` sends the six
-    time series and the DMP path of every period, and closes the recording.
+    time series and the DMP path of every period — for a run with an estimated surface normal
+    also the tool axis and the estimated and true normals as arrows at the display rate, and
+    their three series — and closes the recording.
 
     Args:
         params: Sink and rates (``RerunParams``).
@@ -92,8 +94,37 @@ class RerunTap(Tap):
             self.recorder.record_path(
                 f"period_{int(k)}", s["target"][sel], t=float(s["t"][sel][-1])
             )
+        if result.normal_estimated:
+            self._record_normals(result)
         self.recorder.close()
         self.seconds += time.perf_counter() - t0
+
+    def _record_normals(self, result: RunResult) -> None:
+        """The tool axis and the normals at the display rate, and their series (estimated normal
+        only)."""
+        from wiping.metrics_normal import angle_deg
+
+        assert self.recorder is not None
+        s = result.series
+        t = s["t"]
+        if t.size == 0:
+            return
+        n_true = s["normal_true"]
+        self.recorder.record_series(
+            t,
+            normal_force=np.sum(s["force_true"] * n_true, axis=1),
+            tool_axis_error=angle_deg(-s["tool_axis"], n_true),
+            normal_estimate_error=angle_deg(s["normal_est"], n_true),
+        )
+        frames = np.arange(float(t[0]), float(t[-1]), 1.0 / self.params.rate_hz)
+        i = np.unique(np.searchsorted(t, frames))
+        self.recorder.record_normals(
+            t[i],
+            s["tool_pos"][i],
+            tool_axis=-s["tool_axis"][i],
+            estimated=s["normal_est"][i],
+            true=n_true[i],
+        )
 
 
 class RerunSession:

@@ -18,6 +18,16 @@ global stream is never used, so recorders in one process never mix). Entity path
     plots/tool_height             Scalars (``tool_height``)
     plots/tutor_force             Scalars (``tutor_force``)
 
+and, for a run with an estimated surface normal (:meth:`RerunRecorder.record_normals`)::
+
+    world/normals/tool_axis       Arrows3D: the tool axis (reversed, so that it points out of the
+                                  table like the normals) at the tool tip, per display frame
+    world/normals/estimated       Arrows3D: the estimated normal n̂, per display frame
+    world/normals/true            Arrows3D: the table's true normal under the pad, per frame
+    plots/normal_force            Scalars (``normal_force``: the true force along the normal)
+    plots/normal_angle/tool_axis  Scalars (``tool_axis_error``: tool axis to normal, deg)
+    plots/normal_angle/estimate   Scalars (``normal_estimate_error``: n̂ to normal, deg)
+
 Time is the duration timeline ``sim_time`` (simulated seconds); log time is not recorded, so the
 same run gives the same ``.rrd``. The blueprint puts the 3-D view of ``world`` beside a column of
 four plots (force, error, tool height, tutor force).
@@ -78,6 +88,13 @@ FORCE_TRUE = "plots/force/true"
 ERROR = "plots/error"
 TOOL_HEIGHT = "plots/tool_height"
 TUTOR_FORCE = "plots/tutor_force"
+NORMAL_TOOL_AXIS = "world/normals/tool_axis"
+NORMAL_ESTIMATED = "world/normals/estimated"
+NORMAL_TRUE = "world/normals/true"
+NORMAL_FORCE = "plots/normal_force"
+PLOT_NORMAL_ANGLE = "plots/normal_angle"
+TOOL_AXIS_ERROR = "plots/normal_angle/tool_axis"
+NORMAL_ESTIMATE_ERROR = "plots/normal_angle/estimate"
 
 #: Series name (keyword of :meth:`RerunRecorder.record_series`) -> entity path.
 SERIES: dict[str, str] = {
@@ -87,6 +104,9 @@ SERIES: dict[str, str] = {
     "error": ERROR,
     "tool_height": TOOL_HEIGHT,
     "tutor_force": TUTOR_FORCE,
+    "normal_force": NORMAL_FORCE,
+    "tool_axis_error": TOOL_AXIS_ERROR,
+    "normal_estimate_error": NORMAL_ESTIMATE_ERROR,
 }
 
 # Legend name and colour of each series.
@@ -97,6 +117,16 @@ _SERIES_STYLE: dict[str, tuple[str, tuple[int, int, int]]] = {
     ERROR: ("error signal", (148, 103, 189)),
     TOOL_HEIGHT: ("tool height", (255, 127, 14)),
     TUTOR_FORCE: ("tutor force", (140, 86, 75)),
+    NORMAL_FORCE: ("normal force", (44, 160, 44)),
+    TOOL_AXIS_ERROR: ("tool axis", (255, 127, 14)),
+    NORMAL_ESTIMATE_ERROR: ("estimate", (31, 119, 180)),
+}
+
+#: Entity path -> colour of the normal arrows.
+_NORMAL_ARROWS: dict[str, tuple[int, int, int]] = {
+    NORMAL_TOOL_AXIS: (255, 127, 14),
+    NORMAL_ESTIMATED: (31, 119, 180),
+    NORMAL_TRUE: (40, 40, 40),
 }
 
 #: Where a recording goes: an ``.rrd`` file, a native viewer started for it, or a running server.
@@ -119,6 +149,7 @@ class RerunParams:
         rate_hz: Display rate of body poses and the force arrow [Hz] (an upper bound; see the
             module's cost model).
         force_scale: Length of the force arrow per newton [m/N].
+        normal_length: Length of the normal and tool-axis arrows [m].
         groups: MuJoCo geom groups to draw (3, collision-only by convention, is left out).
         buffer_frames: Display frames buffered before they are sent.
 
@@ -133,6 +164,7 @@ class RerunParams:
     port: int = 9876
     rate_hz: float = 30.0
     force_scale: float = 0.01
+    normal_length: float = 0.08
     groups: tuple[int, ...] = (0, 1, 2)
     buffer_frames: int = 256
 
@@ -148,25 +180,36 @@ class RerunParams:
         check_int("port", self.port, 1, 65535)
         check_positive("rate_hz", self.rate_hz)
         check_positive("force_scale", self.force_scale)
+        check_positive("normal_length", self.normal_length)
         check_int("buffer_frames", self.buffer_frames, 1)
 
 
-def blueprint() -> rrb.Blueprint:
+def blueprint(normals: bool = False) -> rrb.Blueprint:
     """The layout a recording opens with.
+
+    Args:
+        normals: add the plots of surface-normal following (normal force, angles).
 
     Returns:
         The 3-D view of ``world`` (3/5 of the width) beside a column of plots: force (measured,
-        reference, true), error signal, tool height, tutor force.
+        reference, true), error signal, tool height, tutor force (and with ``normals`` the
+        normal force and the tool-axis and estimate errors).
     """
+    plots = [
+        rrb.TimeSeriesView(origin=PLOT_FORCE, name="Force [N]"),
+        rrb.TimeSeriesView(origin=ERROR, name="Error signal"),
+        rrb.TimeSeriesView(origin=TOOL_HEIGHT, name="Tool height [m]"),
+        rrb.TimeSeriesView(origin=TUTOR_FORCE, name="Tutor force [N]"),
+    ]
+    if normals:
+        plots += [
+            rrb.TimeSeriesView(origin=NORMAL_FORCE, name="Normal force [N]"),
+            rrb.TimeSeriesView(origin=PLOT_NORMAL_ANGLE, name="Angle to the normal [deg]"),
+        ]
     return rrb.Blueprint(
         rrb.Horizontal(
             rrb.Spatial3DView(origin=WORLD, name="Scene"),
-            rrb.Vertical(
-                rrb.TimeSeriesView(origin=PLOT_FORCE, name="Force [N]"),
-                rrb.TimeSeriesView(origin=ERROR, name="Error signal"),
-                rrb.TimeSeriesView(origin=TOOL_HEIGHT, name="Tool height [m]"),
-                rrb.TimeSeriesView(origin=TUTOR_FORCE, name="Tutor force [N]"),
-            ),
+            rrb.Vertical(*plots),
             column_shares=[3, 2],
         ),
     )
@@ -283,6 +326,8 @@ class RerunRecorder:
             rr.Arrows3D.from_fields(colors=[(230, 30, 30)], radii=[0.004]),
             static=True,
         )
+        for path, color in _NORMAL_ARROWS.items():
+            rec.log(path, rr.Arrows3D.from_fields(colors=[color], radii=[0.0025]), static=True)
         rec.send_blueprint(blueprint())
 
     # -- per tick --------------------------------------------------------------------------------
@@ -382,6 +427,50 @@ class RerunRecorder:
                 indexes=[rr.TimeColumn(TIMELINE, duration=tt)],
                 columns=rr.Scalars.columns(scalars=np.ascontiguousarray(arr)),
             )
+
+    def record_normals(
+        self,
+        t: Sequence[float] | np.ndarray,
+        origin: np.ndarray,
+        *,
+        tool_axis: np.ndarray,
+        estimated: np.ndarray,
+        true: np.ndarray,
+    ) -> None:
+        """Send the tool axis and the estimated and true normals as arrows, one row per time,
+        one ``send_columns`` each, and switch the blueprint to the one with the normal plots.
+
+        Args:
+            t: Times [s], shape (n,) (the caller picks the display frames).
+            origin: Where the arrows start (the tool tip), (n, 3) world [m].
+            tool_axis: The tool axis pointing out of the table (the flange-to-pad direction
+                reversed), (n, 3) unit vectors.
+            estimated: The estimated normal, (n, 3).
+            true: The table's true normal, (n, 3).
+
+        Raises:
+            ConfigError: An array whose shape is not (n, 3).
+        """
+        tt = np.array(t, dtype=float).reshape(-1)
+        arrays = {NORMAL_TOOL_AXIS: tool_axis, NORMAL_ESTIMATED: estimated, NORMAL_TRUE: true}
+        o = np.asarray(origin, dtype=float)
+        named = {"origin": o, "tool_axis": tool_axis, "estimated": estimated, "true": true}
+        for name, arr in named.items():
+            if np.shape(arr) != (tt.size, 3):
+                raise ConfigError(f"{name} must have shape ({tt.size}, 3), got {np.shape(arr)}")
+        if tt.size == 0:
+            return
+        length = self.params.normal_length
+        for path, vectors in arrays.items():
+            self.rec.send_columns(
+                path,
+                indexes=[rr.TimeColumn(TIMELINE, duration=tt)],
+                columns=rr.Arrows3D.columns(
+                    origins=np.ascontiguousarray(o),
+                    vectors=length * np.asarray(vectors, dtype=float),
+                ),
+            )
+        self.rec.send_blueprint(blueprint(normals=True))
 
     def record_path(
         self,
