@@ -459,6 +459,7 @@ def test_hot_path_allocates_nothing(params: DMPParams) -> None:
     def tick() -> None:
         dmp.learn_from_reference(y, yd, ydd)
         dmp.update_from_error(e)
+        dmp.update(y, yd, ydd, e)  # learning and adapted DOFs: the one-pass update
         dmp.step(DT, cpl)
         dmp.step(DT)
 
@@ -744,3 +745,30 @@ def test_fit_batch_with_an_oscillator_out_of_its_bounds_changes_nothing() -> Non
         dmp.fit_batch(T_FIT, S_FIT, set_goal=True)  # Ω = 2π / 1 s
     assert str(info.value) == "omega must be in [1, 3] (AFO bounds), got 6.28319"
     assert np.all(dmp.weights == 0.0) and dmp.goal[0] == 0.2 and dmp.omega == 2.0
+
+
+@pytest.mark.parametrize("error", ["local", "global"])
+@pytest.mark.parametrize("p_min", [0.05, 1e-4])
+def test_mixed_update_is_learn_then_adapt_in_one_pass(error: str, p_min: float) -> None:
+    """With DOFs learning and DOFs adapted, update() does both in one pass (KernelRLS.mixed):
+    the same weights and P as learn_from_reference() followed by update_from_error(), the
+    learning rows bit for bit, the adapted ones to rounding (floor binding or not)."""
+    params = DMPParams(learning_error=error, p_min=p_min)
+    one, two = (PeriodicDMP(params, goal=np.zeros(5), omega=math.pi) for _ in range(2))
+    for dmp in (one, two):
+        dmp.set_mode([0], "repeat")
+        dmp.set_mode([1, 2], "adapt")
+        dmp.set_mode([3, 4], "learn")
+    rng = np.random.default_rng(4)
+    for _ in range(1500):
+        y, yd, ydd, e = rng.normal(size=(4, 5))
+        one.update(y, yd, ydd, e)
+        two.learn_from_reference(y, yd, ydd)
+        two.update_from_error(e)
+        one.step(0.004)
+        two.step(0.004)
+    np.testing.assert_array_equal(one.P, two.P)
+    np.testing.assert_allclose(one.weights, two.weights, rtol=0, atol=1e-12)
+    if error == "local":
+        np.testing.assert_array_equal(one.weights[3:], two.weights[3:])
+    np.testing.assert_array_equal(one.weights[0], np.zeros(25))

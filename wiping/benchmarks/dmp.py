@@ -5,6 +5,14 @@ One iteration is what the runner does every control tick while learning: one
 :meth:`~wiping.dmp.PeriodicDMP.step` (eqs. (1)–(5)), 3 DOFs × 25 kernels, 500 Hz, T = 2 s.
 ``dmp_adapt_step_us`` is the same with :meth:`~wiping.dmp.PeriodicDMP.update_from_error`.
 
+``dmp_step_5dof_us`` is the DMP of surface-normal following: x, y and the normal offset plus the
+two tilt DOFs (``orientation.normal = "estimated"``), one :meth:`~wiping.dmp.PeriodicDMP.update`
+(the normal DOF adapted by an external error, the two tilt DOFs learning their references, x and
+y repeating: the runner's tick) plus one step; ``dmp_step_3dof_update_us`` is the same tick of
+the 3-DOF DMP (z adapted, x and y repeating), and ``dmp_5dof_over_3dof`` their ratio (target
+≤ 1.6; of the fastest batches, see :func:`_tick`). The 5-DOF tick updates learning and adapted
+DOFs in one pass (:meth:`~wiping.dmp.rls.KernelRLS.mixed`); as two passes it cost 1.9 ×.
+
 When the optional ``bench`` extra is installed, the same run times the ``step`` of
 movement_primitives' (discrete) ``DMP`` and of pydmps' ``DMPs_rhythmic`` with 3 DOFs and 25
 basis functions (neither learns online) and reports the ratios ``<theirs> / ours``. If a
@@ -73,7 +81,47 @@ def _ours(batch: int, repeats: int, warmup: int) -> dict[str, float]:
         astep(DT)
 
     out["dmp_adapt_step_us"] = _median_us(adapt_step, batch, repeats, warmup)
+    out.update(_tick(batch, repeats, warmup))
     return out
+
+
+def _tick(batch: int, repeats: int, warmup: int) -> dict[str, float]:
+    """The runner's tick with and without the two tilt DOFs (module docstring), timed in
+    alternating batches so that both see the same load. The ratio is that of the fastest
+    batches (the least disturbed by other processes, as ``dmp_step_us_min``): on a loaded
+    machine a longer batch is more often interrupted, which inflates a ratio of medians."""
+    omega = 2.0 * math.pi / PERIOD
+    params = DMPParams(n_kernels=N_KERNELS)
+    ticks = []
+    for n in (3, 5):
+        dmp = PeriodicDMP(params, goal=np.zeros(n), omega=omega)
+        dmp.set_mode([0, 1], "repeat")
+        dmp.set_mode(2, "adapt")
+        if n == 5:
+            dmp.set_mode([3, 4], "learn")
+        refs = (
+            np.array([0.12, 0.05, 0.01, 0.2, -0.1][:n]),
+            np.array([0.3, -0.1, 0.02, 0.3, 0.1][:n]),
+            np.array([-1.0, 0.4, 0.1, -0.5, 0.2][:n]),
+            np.array([0.0, 0.0, 0.03, 0.0, 0.0][:n]),
+        )
+
+        def tick(dmp: PeriodicDMP = dmp, refs: tuple[np.ndarray, ...] = refs) -> None:
+            dmp.update(*refs)
+            dmp.step(DT)
+
+        ticks.append(tick)
+    times = np.empty((2, repeats))
+    for i in range(repeats):
+        for j, fn in enumerate(ticks):
+            times[j, i] = _times_us(fn, batch, 1, warmup if i == 0 else 0)[0]
+    return {
+        "dmp_step_3dof_update_us": float(np.median(times[0])),
+        "dmp_step_5dof_us": float(np.median(times[1])),
+        "dmp_step_3dof_update_us_min": float(times[0].min()),
+        "dmp_step_5dof_us_min": float(times[1].min()),
+        "dmp_5dof_over_3dof": float(times[1].min() / times[0].min()),
+    }
 
 
 def _movement_primitives(batch: int, repeats: int, warmup: int) -> float | None:

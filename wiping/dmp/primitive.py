@@ -391,6 +391,23 @@ class PeriodicDMP:
             ConfigError: a reference of the wrong length or not finite, or a forcing target
                 that overflows.
         """
+        self._learning_target(y_ref, yd_ref, ydd_ref)
+        sel = self._learn_sel
+        if not sel.any:
+            return
+        t = self._t
+        phase = self._phase_source._phase
+        bank = self._bank
+        bank.evaluate(phase)
+        gm = sel.tiled(bank.gamma_row, phase)
+        if self._global:
+            self._subtract_forcing(t)
+            self._rls.adapt(gm, sel.lam, t)
+        else:
+            self._rls.learn(gm, sel.lam, t)
+
+    def _learning_target(self, y_ref: ArrayLike, yd_ref: ArrayLike, ydd_ref: ArrayLike) -> None:
+        """Eq. (6) divided by r, per DOF, into ``self._t`` (checked finite)."""
         # the stack [ÿ_ref; y_ref; ẏ_ref; αz βz g / r] of eq. (6)
         shape = self._shape
         r0, r1, r2_ = self._ref_rows
@@ -415,23 +432,14 @@ class PeriodicDMP:
         np.dot(t, t, out=self._s0)
         if not math.isfinite(self._s0):
             self._check_references()
-        sel = self._learn_sel
-        if not sel.any:
-            return
-        phase = src._phase
-        bank = self._bank
-        bank.evaluate(phase)
-        gm = sel.tiled(bank.gamma_row, phase)
-        if self._global:
-            # e / r = f_targ / r − f(φ) / r, the same for every kernel
-            fa = self._fa
-            np.dot(self._wa, bank.gamma, out=fa)
-            self._sc0.fill(1.0 / fa.item(self._n))
-            np.multiply(self._fa_head, self._sc0, out=self._tmp)
-            np.subtract(t, self._tmp, out=t)
-            self._rls.adapt(gm, sel.lam, t)
-        else:
-            self._rls.learn(gm, sel.lam, t)
+
+    def _subtract_forcing(self, t: FloatArray) -> None:
+        """t ← t − f(φ) / r (eq. (9g)), with the kernels evaluated at the current phase."""
+        fa = self._fa
+        np.dot(self._wa, self._bank.gamma, out=fa)
+        self._sc0.fill(1.0 / fa.item(self._n))
+        np.multiply(self._fa_head, self._sc0, out=self._tmp)
+        np.subtract(t, self._tmp, out=t)
 
     def _set_coef(self, omega: float) -> None:
         inv_r = 1.0 / self._r
@@ -479,12 +487,39 @@ class PeriodicDMP:
         (:meth:`learn_from_reference`), DOFs in "adapt" take the external error ``e`` through
         eqs. (7)–(8) (:meth:`update_from_error`), DOFs in "repeat" are left alone. Every
         argument has one entry per DOF; the entries a DOF's mode does not use are ignored but
-        must be finite.
+        must be finite. With DOFs in both modes the two updates are done in one pass over the
+        kernels (:meth:`~wiping.dmp.rls.KernelRLS.mixed`; the same numbers up to rounding).
         """
+        if self._learn_sel.any and self._adapt_sel.any:
+            self._update_mixed(y_ref, yd_ref, ydd_ref, e)
+            return
         if self._learn_sel.any:
             self.learn_from_reference(y_ref, yd_ref, ydd_ref)
         if self._adapt_sel.any:
             self.update_from_error(e)
+
+    def _update_mixed(
+        self, y_ref: ArrayLike, yd_ref: ArrayLike, ydd_ref: ArrayLike, e: ArrayLike
+    ) -> None:
+        """:meth:`update` with DOFs in "learn" and in "adapt": one pass (eqs. (6)–(9) and
+        (7)–(8))."""
+        self._learning_target(y_ref, yd_ref, ydd_ref)
+        ev = self._vector("e", e)
+        t = self._t
+        phase = self._phase_source._phase
+        bank = self._bank
+        bank.evaluate(phase)
+        if self._global:
+            self._subtract_forcing(t)
+        # t ← f_targ / r on the learning DOFs, e / r on the adapted ones (float masks: a
+        # boolean ``where=`` would allocate)
+        learn_vec, adapt_vec, rows, others, learn_lam = self._mixed_masks
+        np.multiply(t, learn_vec, out=t)
+        np.multiply(ev, adapt_vec, out=self._tmp)
+        np.multiply(self._tmp, self._inv_r0, out=self._tmp)
+        np.add(t, self._tmp, out=t)
+        sel = self._update_sel
+        self._rls.mixed(sel.tiled(bank.gamma_row, phase), sel.lam, t, rows, others, learn_lam)
 
     # ================================================================== modes
     def restart_learning(self, dofs: Iterable[int], mode: Mode | str) -> None:
@@ -520,8 +555,15 @@ class PeriodicDMP:
 
     def _update_masks(self) -> None:
         modes = np.array(self._modes)
-        self._learn_sel = self._rls.selection(modes == "learn")
+        learn = modes == "learn"
+        self._learn_sel = self._rls.selection(learn)
         self._adapt_sel = self._rls.selection(modes == "adapt")
+        self._update_sel = self._rls.selection(modes != "repeat")
+        # the rows of KernelRLS.mixed's learning form (none with the global error, eq. (9g))
+        adapt = (modes == "adapt").astype(float)
+        rows = np.repeat((learn & (not self._global)).astype(float)[:, None], self._w.shape[1], 1)
+        lam_rows = rows * self._update_sel.lam
+        self._mixed_masks = (1.0 - adapt, adapt, rows, 1.0 - rows, lam_rows)
 
     # ================================================================== direct access
     def set_weights(self, weights: ArrayLike, P: ArrayLike | None = None) -> None:

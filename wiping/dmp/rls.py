@@ -268,6 +268,52 @@ class KernelRLS:
         np.dot(self._diag, q, out=t)
         np.add(self.w, t, out=self.w)  # (7)
 
+    def mixed(
+        self,
+        gm: FloatArray,
+        lam: FloatArray,
+        target_over_r: FloatArray,
+        learn_rows: FloatArray,
+        other_rows: FloatArray,
+        learn_lam: FloatArray,
+    ) -> None:
+        """:meth:`learn` on some rows and :meth:`adapt` on others, in one pass.
+
+        With t = f_targ / r on the learning rows and e / r on the adapted ones, both forms are
+        ``w ← (A w + q t) / D`` with A = λ on the learning rows and A = D on the adapted ones
+        (``w + (q / D) t``), and, when the floor or ceiling bites, ``w ← w + g (t − L w)`` with
+        the clipped gain g = Γ r² P and L = 1 on the learning rows, 0 elsewhere. The learning
+        rows come out bit for bit as from :meth:`learn`; the adapted ones as from :meth:`adapt`
+        up to rounding (the clipped form: bit for bit too). P is updated once for all rows.
+
+        Args:
+            gm: Γ(φ) r² in the rows to update (both kinds), 0 elsewhere.
+            lam: λ in the rows to update, 1 elsewhere.
+            target_over_r: f_targ / r or e / r per DOF, shape (n_dofs,).
+            learn_rows: L, 1.0 in the learning rows, 0.0 elsewhere, shape (n_dofs, N).
+            other_rows: 1 − L.
+            learn_lam: L λ.
+        """
+        q, d, t, w, p, u = self._q, self._d, self._t, self.w, self.p, self._u
+        np.multiply(p, gm, out=q)  # q = Γ r² P
+        np.add(q, lam, out=d)  # D = λ + q
+        np.divide(p, d, out=p)  # (8)
+        np.copyto(self._diag_view, target_over_r)
+        if self._clipped():
+            np.multiply(gm, p, out=q)  # the gain with the clipped P
+            np.dot(self._diag, q, out=t)  # gain · t
+            np.multiply(learn_rows, w, out=u)
+            np.multiply(q, u, out=u)  # gain · L w
+            np.subtract(t, u, out=t)
+            np.add(w, t, out=w)
+            return
+        np.dot(self._diag, q, out=t)  # q t
+        np.multiply(d, other_rows, out=u)
+        np.add(u, learn_lam, out=u)  # A
+        np.multiply(u, w, out=u)
+        np.add(t, u, out=t)
+        np.divide(t, d, out=w)
+
     def _clipped(self) -> bool:
         """Apply the floor and ceiling to the new P.
 
