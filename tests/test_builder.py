@@ -32,7 +32,7 @@ from wiping.scene.builder import (
     tool_mass,
 )
 from wiping.scene.robots import MODELS_DIR, TOOL_LENGTH_M, get_robot
-from wiping.scene.surface import SurfaceParams, surface_height, surface_normal
+from wiping.scene.surface import SurfaceParams, closest_point, surface_height, surface_normal
 from wiping.scene.tool import (
     PAD_GEOM,
     SPONGE_BODY,
@@ -440,3 +440,42 @@ def test_sponge_hangs_at_zero_in_free_air(k_env: float) -> None:
     assert data.ncon == 0
     assert abs(data.joint(SPONGE_JOINT).qpos[0]) < 2e-6
     assert data.sensor(FT_FORCE_SENSOR).data[2] == pytest.approx(-tool_mass(model) * G, rel=1e-3)
+
+
+@pytest.mark.parametrize(
+    ("surface", "tolerance_deg"),
+    [
+        (SurfaceParams(kind="cylinder", radius_m=0.3), 0.1),  # a primitive: exact
+        (SurfaceParams(kind="bowl", radius_m=0.5), 1.0),  # a height field
+    ],
+    ids=["cylinder", "bowl"],
+)
+def test_pad_contact_on_curved_tops(surface: SurfaceParams, tolerance_deg: float) -> None:
+    """The pad pressed off-centre on the cylinder (a MuJoCo cylinder primitive) and the bowl (a
+    height field with the softened contact): the contact force balances the sponge and points
+    along the normal at the foot point of the pad's centre (surface.closest_point)."""
+    params = SceneParams(surface=surface)
+    model = build_model(params)
+    geom = model.geom(SURFACE_GEOM)
+    kind = (
+        mujoco.mjtGeom.mjGEOM_CYLINDER
+        if surface.kind == "cylinder"
+        else mujoco.mjtGeom.mjGEOM_HFIELD
+    )
+    assert geom.type[0] == kind
+    x = 0.55 + 0.08
+    data = _press(model, np.array([x, 0.0, float(surface_height(surface, x, 0.0)) - 0.008]))
+    contacts = _pad_contacts(model, data)
+    assert contacts
+    force = np.zeros(3)
+    for i, f6 in contacts:
+        force += f6[0] * data.contact[i].frame.reshape(3, 3)[0]
+    if model.geom(PAD_GEOM).id == data.contact[contacts[0][0]].geom1:
+        force = -force
+    foot = closest_point(surface, np.array(data.geom(PAD_GEOM).xpos))
+    n = surface_normal(surface, foot[0], foot[1])
+    angle = math.degrees(math.acos(min(1.0, float(force @ n) / np.linalg.norm(force))))
+    assert angle < tolerance_deg
+    compression = data.joint(SPONGE_JOINT).qpos[0]
+    axis = -data.site("tcp").xmat.reshape(3, 3)[:, 2]  # up the tool axis
+    assert float(force @ axis) == pytest.approx(params.tool.k_env_n_per_m * compression, rel=0.05)

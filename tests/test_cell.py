@@ -239,3 +239,36 @@ def test_unknown_robot_is_rejected() -> None:
     with pytest.raises(ConfigError) as exc:
         CellConfig(scene=SceneParams(robot="ur5"))
     assert str(exc.value) == "robot must be one of 'iiwa14', 'lwr4', 'panda', got 'ur5'"
+
+
+def test_tcp_twist_tool_axis_and_pad_centre_at_home() -> None:
+    """At rest at home: no twist, the tool points straight down, and the pad's centre is a pad
+    radius above the tool tip along the axis."""
+    cell = WipingCell(CellConfig())
+    omega, v = cell.tcp_twist()
+    np.testing.assert_allclose(omega, 0.0, atol=1e-12)
+    np.testing.assert_allclose(v, 0.0, atol=1e-12)
+    np.testing.assert_allclose(cell.tool_axis(), [0.0, 0.0, -1.0], atol=1e-5)
+    r = ToolParams().pad_radius_m
+    np.testing.assert_allclose(
+        cell.pad_center(), cell.tool_tip_pos() - r * cell.tool_axis(), atol=1e-9
+    )
+
+
+def test_tcp_twist_is_the_motion_of_the_tcp() -> None:
+    """During a smooth 1 s move of 5 cm, the reported velocity matches the central difference of
+    the tcp's positions at the neighbouring ticks."""
+    cell = WipingCell(CellConfig())
+    start = cell.tool_tip_pos()
+    pos, vel = [], []
+    ticks = 250
+    for i in range(1, ticks + 1):
+        s = i / ticks
+        cell.set_target(start + np.array([0.05 * s * s * (3 - 2 * s), 0.0, 0.0]))
+        cell.step_task()
+        pos.append(tcp_pos(cell))
+        vel.append(cell.tcp_twist()[1])
+    p, v = np.array(pos), np.array(vel)
+    fd = (p[2:] - p[:-2]) / (2 * cell.task_dt)
+    assert np.max(np.abs(v[1:-1] - fd)) < 0.003  # m/s, against a peak of 0.075
+    assert v[:, 0].max() > 0.06

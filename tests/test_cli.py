@@ -226,3 +226,53 @@ def test_an_output_directory_that_cannot_be_made_is_one_line(tmp_path: Path) -> 
 def test_task_rate_must_divide_the_physics_rate() -> None:
     line = one_line_error(wiping("run", "flat_acquire", "--set", "control.task_hz=300"))
     assert "control.task_hz must divide physics_hz (1000) into a whole number" in line
+
+
+@pytest.mark.parametrize(
+    ("sets", "message"),
+    [
+        (["surface.tilt_deg=30"], "wiping: error: surface.tilt_deg must be in [0, 25], got 30"),
+        (
+            ["surface.radius_m=0.2"],
+            "wiping: error: surface.radius_m must be in [0.2839, 2] for a cylinder with "
+            "task.stroke_m = 0.12 and tool.pad_radius_m = 0.025 (the normal within 25° of "
+            "vertical over the stroke, the radius at least twice the pad's), got 0.2",
+        ),
+        (
+            ["task.stroke_m=0.01", "surface.radius_m=0.04"],
+            "wiping: error: surface.radius_m must be in [0.05, 2] for a cylinder with "
+            "task.stroke_m = 0.01 and tool.pad_radius_m = 0.025 (the normal within 25° of "
+            "vertical over the stroke, the radius at least twice the pad's), got 0.04",
+        ),
+    ],
+)
+def test_steep_or_small_curved_tables_exit_2_naming_key_and_range(
+    sets: list[str], message: str
+) -> None:
+    """Bad input of surface-normal following: a tilt above 25°, a radius too small for the
+    stroke or the pad (cylinder_surface)."""
+    args = [a for s in sets for a in ("--set", s)]
+    scenario = "steep_tilt" if sets[0].startswith("surface.tilt") else "cylinder_surface"
+    assert one_line_error(wiping("run", scenario, *args)) == message
+
+
+@pytest.mark.parametrize(
+    ("sets", "message"),
+    [
+        (
+            ["surface.amplitude_m=0.012"],
+            "wiping: error: surface.amplitude_m must be in (0, 0.0118744] for wavelength_m = 0.16 "
+            "(the steepest slope 2π amplitude_m / wavelength_m within tan 25°), got 0.012",
+        ),
+        (
+            ["surface.wavelength_m=0.05", "surface.amplitude_m=0.0035"],
+            "wiping: error: surface.amplitude_m must be in (0, 0.001267] for surface.wavelength_m "
+            "= 0.05 and tool.pad_radius_m = 0.025 (the hollows' radius of curvature 1 / "
+            "(amplitude_m (2π / wavelength_m)²) at least twice the pad's, so that the pad keeps "
+            "contact), got 0.0035",
+        ),
+    ],
+)
+def test_too_steep_a_wave_exits_2_naming_key_and_range(sets: list[str], message: str) -> None:
+    args = [a for s in sets for a in ("--set", s)]
+    assert one_line_error(wiping("run", "wavy_surface", *args)) == message

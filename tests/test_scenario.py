@@ -11,7 +11,7 @@ import wiping
 from wiping import ConfigError
 from wiping.cell import ControlParams
 from wiping.config_io import from_mapping, load_toml, to_mapping
-from wiping.scenario import ForceSection, Scenario, TaskSection
+from wiping.scenario import ForceSection, Scenario, TaskSection, scenario_runs
 
 SCENARIOS = Path(__file__).resolve().parents[1] / "scenarios"
 
@@ -102,3 +102,29 @@ def test_cross_field_constraints_name_the_scenario_keys(sets: list[str], message
 def test_the_exact_integrator_lifts_the_euler_limit() -> None:
     sc = wiping.load_scenario("tilted_compare", ["dmp.alpha_z=1000", "dmp.integrator=exact"])
     assert sc.dmp.alpha_z == 1000.0
+
+
+def test_orientation_compare_adds_the_run_without_following() -> None:
+    sc = wiping.load_scenario("steep_tilt")
+    runs = scenario_runs(sc)
+    assert [(name, method) for name, method, _ in runs] == [
+        ("diff", "diff"),
+        ("diff_fixed", "diff"),
+    ]
+    assert runs[0][2] is sc
+    fixed = runs[1][2].orientation
+    assert (fixed.normal, fixed.follow, fixed.compare) == ("estimated", False, False)
+    assert dataclasses.replace(runs[1][2], orientation=sc.orientation) == sc
+    plain = wiping.load_scenario("tilted_compare")
+    assert [name for name, _, _ in scenario_runs(plain)] == plain.methods
+
+
+def test_the_new_sections_keys_and_defaults_keep_the_paper_scenarios_on_world_z() -> None:
+    for name in ("flat_acquire", "tilted_compare", "sinusoidal_surface", "coaching_force"):
+        assert not wiping.load_scenario(name).orientation.estimated
+    with pytest.raises(ConfigError) as exc:
+        wiping.load_scenario("tilted_compare", ["orientation.follow=true"])
+    assert str(exc.value) == "orientation.follow = true needs normal = 'estimated'"
+    with pytest.raises(ConfigError) as exc:
+        wiping.load_scenario("bowl_surface", ["surface.radius_m=0.25"])
+    assert str(exc.value).startswith("surface.radius_m must be in [0.2839, 2] for a bowl with")

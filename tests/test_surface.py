@@ -11,8 +11,11 @@ import pytest
 from wiping.errors import ConfigError
 from wiping.scene.builder import SURFACE_GEOM, SceneParams, build_model
 from wiping.scene.surface import (
+    BOWL_RIM_DEG,
     SurfaceParams,
+    closest_point,
     hfield_spacing,
+    max_curvature,
     surface_height,
     surface_normal,
 )
@@ -41,6 +44,8 @@ def _ray_heights(surface: SurfaceParams, xs: np.ndarray, ys: np.ndarray) -> np.n
 
 
 def _surface_id(s: SurfaceParams) -> str:
+    if s.kind in ("cylinder", "bowl"):
+        return f"{s.kind}-{s.radius_m:g}"
     return f"{s.kind}-{s.tilt_deg:g}-{s.direction_deg:g}"
 
 
@@ -50,6 +55,10 @@ SIMULATED = [
     SurfaceParams(kind="tilted", tilt_deg=10.0),
     SurfaceParams(kind="sinusoidal", amplitude_m=0.005, wavelength_m=0.16),
     SurfaceParams(kind="sinusoidal", amplitude_m=0.005, wavelength_m=0.16, direction_deg=30.0),
+    SurfaceParams(kind="tilted", tilt_deg=25.0),
+    SurfaceParams(kind="sinusoidal", amplitude_m=0.010, wavelength_m=0.16),
+    SurfaceParams(kind="cylinder", radius_m=0.3),
+    SurfaceParams(kind="bowl", radius_m=0.5),
 ]
 
 
@@ -143,7 +152,7 @@ def test_hfield_spacing() -> None:
         ({"amplitude_m": 0.05}, "amplitude_m must be in [0, 0.015], got 0.05"),
         (
             {"kind": "sinusoidal", "amplitude_m": 0.012, "wavelength_m": 0.16},
-            "amplitude_m must be in (0, 0.0119366] for wavelength_m = 0.16 (the steepest slope "
+            "amplitude_m must be in (0, 0.0118744] for wavelength_m = 0.16 (the steepest slope "
             "2π amplitude_m / wavelength_m within tan 25°), got 0.012",
         ),
         ({"radius_m": 0.0}, "radius_m must be in (0, 2], got 0"),
@@ -155,3 +164,36 @@ def test_bad_input(kwargs: dict[str, object], message: str) -> None:
     with pytest.raises(ConfigError) as exc:
         SurfaceParams(**kwargs)  # type: ignore[arg-type]
     assert str(exc.value) == message
+
+
+@pytest.mark.parametrize("surface", SIMULATED, ids=_surface_id)
+def test_closest_point_is_the_foot_of_the_normal(surface: SurfaceParams) -> None:
+    """For points 2.5 cm (a pad radius) above the top: the foot point lies on the surface, the
+    surface normal there points back at the point, and it is at the distance along it."""
+    xs, ys = _stroke_points(60)
+    foot0 = np.stack([xs, ys, surface_height(surface, xs, ys)], axis=-1)
+    p = foot0 + 0.025 * surface_normal(surface, xs, ys)
+    foot = closest_point(surface, p)
+    np.testing.assert_allclose(
+        foot[:, 2], surface_height(surface, foot[:, 0], foot[:, 1]), atol=1e-9
+    )
+    np.testing.assert_allclose(foot, foot0, atol=1e-7)
+    n = surface_normal(surface, foot[:, 0], foot[:, 1])
+    np.testing.assert_allclose(p - foot, 0.025 * n, atol=1e-7)
+
+
+def test_curved_formulas_and_the_bowl_rim() -> None:
+    cyl = SurfaceParams(kind="cylinder", radius_m=0.3)
+    assert surface_height(cyl, 0.55, 0.2) == pytest.approx(0.35)
+    assert surface_height(cyl, 0.67, 0.0) == pytest.approx(0.35 - 0.3 + math.sqrt(0.09 - 0.0144))
+    np.testing.assert_allclose(surface_normal(cyl, 0.67, 0.0)[[0, 1]], [0.4, 0.0])
+    bowl = SurfaceParams(kind="bowl", radius_m=0.5)
+    assert surface_height(bowl, 0.55, 0.0) == pytest.approx(0.35)
+    np.testing.assert_allclose(surface_normal(bowl, 0.67, 0.0)[0], -0.12 / 0.5)
+    rim = 0.5 * math.sin(math.radians(BOWL_RIM_DEG))
+    z_rim = 0.35 + 0.5 * (1 - math.cos(math.radians(BOWL_RIM_DEG)))
+    assert surface_height(bowl, 0.55 + rim + 0.01, 0.0) == pytest.approx(z_rim)
+    np.testing.assert_allclose(surface_normal(bowl, 0.55 + rim + 0.01, 0.0), [0.0, 0.0, 1.0])
+    assert max_curvature(bowl) == pytest.approx(2.0)
+    assert max_curvature(SurfaceParams(kind="tilted", tilt_deg=5.0)) == 0.0
+    assert hfield_spacing(bowl) == pytest.approx(0.005)

@@ -224,7 +224,8 @@ def test_record_series_copies_and_checks_names_and_lengths(
         rec.record_series(t, phase=buf)
     assert str(err.value) == (
         "series must be one of force_measured, force_reference, force_true, error, "
-        "tool_height, tutor_force, got 'phase'"
+        "tool_height, tutor_force, normal_force, tool_axis_error, normal_estimate_error, "
+        "got 'phase'"
     )
     rec.record_series(t, force_measured=buf, error=-buf)
     buf[:] = 99.0  # the recorder has sent its own copy
@@ -305,3 +306,35 @@ def test_cost_benchmark_runs_and_reports_every_variant() -> None:
         assert math.isfinite(out[f"viz_{variant}_rec_cost_frac"])
         assert out[f"viz_{variant}_rrd_mb_per_sim_min"] > 0
     assert bench.chain_model().nbody == 12
+
+
+def test_normals_are_arrows_at_their_times_and_switch_the_blueprint(
+    model: mujoco.MjModel, tmp_path: Path
+) -> None:
+    path = tmp_path / "n.rrd"
+    rec = RerunRecorder(model, _save(path, normal_length=0.1))
+    t = np.array([0.0, 0.1, 0.2])
+    n = np.tile([0.0, 0.6, 0.8], (3, 1))
+    up = np.tile([0.0, 0.0, 1.0], (3, 1))
+    rec.record_normals(t, np.zeros((3, 3)), tool_axis=up, estimated=n, true=n)
+    rec.record_series(t, normal_force=np.ones(3), tool_axis_error=np.full(3, 36.87))
+    with pytest.raises(ConfigError, match=r"^true must have shape \(3, 3\), got \(2, 3\)$"):
+        rec.record_normals(t, np.zeros((3, 3)), tool_axis=up, estimated=n, true=n[:2])
+    rec.close()
+    times, vectors = _column(path, f"/{rl.NORMAL_ESTIMATED}", "Arrows3D:vectors")
+    assert times == pytest.approx(list(t))
+    np.testing.assert_allclose(vectors[0][0], [0.0, 0.06, 0.08], atol=1e-6)
+    rows = _temporal_rows(path)
+    assert rows[f"/{rl.NORMAL_TOOL_AXIS}"] == rows[f"/{rl.NORMAL_TRUE}"] == 3
+    assert rows[f"/{rl.NORMAL_FORCE}"] == rows[f"/{rl.TOOL_AXIS_ERROR}"] == 3
+    # the second blueprint, with the normal plots, is the active one
+    assert len(RrdReader(path).blueprints()) == 2
+    assert isinstance(rl.blueprint(normals=True), rr.blueprint.Blueprint)
+
+
+def test_frame_indices_follow_the_throttle(model: mujoco.MjModel, tmp_path: Path) -> None:
+    rec = RerunRecorder(model, _save(tmp_path / "f.rrd"))
+    t = np.arange(500) * 0.004
+    due = [i for i, ti in enumerate(t) if rec.frame_due(float(ti))]
+    np.testing.assert_array_equal(rl.frame_indices(t, 30.0), due)
+    rec.close()

@@ -116,8 +116,9 @@ class RerunTap(Tap):
             tool_axis_error=angle_deg(-s["tool_axis"], n_true),
             normal_estimate_error=angle_deg(s["normal_est"], n_true),
         )
-        frames = np.arange(float(t[0]), float(t[-1]), 1.0 / self.params.rate_hz)
-        i = np.unique(np.searchsorted(t, frames))
+        from wiping.viz.recorder import frame_indices
+
+        i = frame_indices(t, self.params.rate_hz)  # the display frames of the poses
         self.recorder.record_normals(
             t[i],
             s["tool_pos"][i],

@@ -15,7 +15,8 @@ F and the measured sliding velocity, at every task tick::
 
     u   = v_s / |v_s|,   only while sliding: |v_s − (v_s · n̂) n̂| ≥ v_min and |u · n̂| ≤ sin 30°
     F_n = F − (F · u) u                                                    (21)
-    n̂  ← normalise( n̂ + α (F_n / |F_n| − n̂) ),   α = 1 − exp(−2π f_n dt)   (22)
+    n̂  ← normalise( n̂ + w α (F_n / |F_n| − n̂) ),  α = 1 − exp(−2π f_n dt)  (22)
+    w   = min( (F_n · n̂ − F_min) / F_min, 1 )                            (22a)
 
 The sliding direction is the measured velocity's own, not its projection onto the estimated
 tangent plane: the pad slides in the true tangent plane, so F_n is perpendicular to the motion
@@ -27,7 +28,9 @@ the estimated tangent plane (a motion mostly along the normal) is not a sliding 
 While the pad does not slide — near the turning points of the stroke, where friction passes
 through its stick phase and points wherever the arm's lateral force puts it — (21) has no
 friction direction to remove, and the estimate is held; it also holds while the pad does not
-press, F_n · n̂ < ``min_force_n`` (contact lost, or not yet found). Near a turning point the tool
+press, F_n · n̂ < F_min = ``min_force_n`` (contact lost, or not yet found), and between F_min
+and 2 F_min the update is weighted down (22a): while the contact force fades the sensor's
+remaining errors (a tenth of a newton) decide its direction. Near a turning point the tool
 moves little, so the held normal is the one under it.
 
 The force F is the sensor's estimate compensated for the tool's own inertia (m a of the tool
@@ -84,8 +87,9 @@ class OrientationParams:
         filter_hz: cut-off f_n of the estimate's low-pass (22), Hz, in (0, 100].
         reference_hz: cut-off of the state-variable filter that gives the tilt reference and its
             derivatives for the DMP's learning (6), Hz, in (0, 100].
-        min_force_n: the estimate is updated only while the pad presses with at least this along
-            n̂ (otherwise it is held: contact loss), N, in (0, 20].
+        min_force_n: F_min: the estimate is updated only while the pad presses with at least
+            this along n̂ (otherwise it is held: contact loss), fully from 2 F_min on, N, in
+            (0, 20].
         min_speed_m_s: below this tangential speed the pad does not slide and the estimate is
             held, m/s, in (0, 1].
         max_tilt_deg: the largest tilt of n̂ (and of the tilt reference) from world z, deg, in
@@ -103,7 +107,7 @@ class OrientationParams:
     compare: bool = False
     filter_hz: float = 5.0
     reference_hz: float = 5.0
-    min_force_n: float = 1.0
+    min_force_n: float = 2.0
     min_speed_m_s: float = 0.05
     max_tilt_deg: float = 35.0
     max_tilt_rate_deg_s: float = 120.0
@@ -235,10 +239,12 @@ class NormalEstimator:
         u = self._u
         np.multiply(slide_vel, 1.0 / math.sqrt(speed2), out=u)
         np.subtract(force, float(force @ u) * u, out=fn)  # (21)
-        if float(fn @ n) < p.min_force_n:
+        pressing = float(fn @ n)
+        if pressing < p.min_force_n:
             return n
         m = fn / math.sqrt(float(fn @ fn))
-        n += self._alpha * (m - n)  # (22)
+        weight = min((pressing - p.min_force_n) / p.min_force_n, 1.0)  # (22a)
+        n += (weight * self._alpha) * (m - n)  # (22)
         n /= math.sqrt(float(n @ n))
         if n[2] < self._cos_max:  # limit the tilt
             s = math.hypot(n[0], n[1])

@@ -24,9 +24,10 @@ amplifies the estimate's noise, but in the learning target, which the DMP averag
 commanded tilt.
 
 When the pad loses contact (:attr:`Observation.in_contact` false: the estimate is held) the DOF
-goes to mode "repeat" — the DMP keeps playing the profile it learned — and back to "learn" when
-contact returns; the filter keeps running on the held estimate so that the reference resumes
-without a jump.
+goes to mode "repeat" — the DMP keeps playing the profile it learned — and back to "learn" once
+contact has been back for three times the estimate's and the filter's delays (``resume_s``,
+0.29 s at the defaults): the held estimate then has caught up with the normal under the pad,
+and the catch-up is not learned into the profile. The filter keeps running throughout.
 """
 
 from __future__ import annotations
@@ -37,7 +38,7 @@ from typing import TYPE_CHECKING, ClassVar
 from wiping._validation import check_int, check_range
 from wiping.adaptation.base import AdaptationLaw, LawStep, Mode, Observation
 from wiping.adaptation.filters import StateVariableFilter
-from wiping.adaptation.normal import OrientationParams, tilt_from_normal
+from wiping.adaptation.normal import OrientationParams, estimate_delay, tilt_from_normal
 
 if TYPE_CHECKING:
     from wiping.dmp.primitive import PeriodicDMP
@@ -65,6 +66,9 @@ class TiltLearning(AdaptationLaw):
         self._filter = StateVariableFilter(params.reference_hz)
         self._rate = math.radians(params.max_tilt_rate_deg_s)
         self._limited = 0.0
+        self.resume_s = 3.0 * estimate_delay(params, None)
+        """How long contact must be back before learning resumes, s."""
+        self._back = 0.0
         self._dmp: PeriodicDMP | None = None
         self._learning = True
 
@@ -79,6 +83,7 @@ class TiltLearning(AdaptationLaw):
         self._filter.reset(y0)
         self._limited = y0
         self._learning = True
+        self._back = self.resume_s
 
     def step(self, obs: Observation) -> LawStep:
         r = tilt_from_normal(obs.direction)[self.component]
@@ -86,9 +91,11 @@ class TiltLearning(AdaptationLaw):
         self._limited += min(max(r - self._limited, -step), step)
         f = self._filter
         f.update(self._limited, obs.dt)
-        if obs.in_contact != self._learning and self._dmp is not None:
-            self._dmp.set_mode(self.dof, "learn" if obs.in_contact else "repeat")
-            self._learning = obs.in_contact
+        self._back = self._back + obs.dt if obs.in_contact else 0.0
+        learn = self._back >= self.resume_s
+        if learn != self._learning and self._dmp is not None:
+            self._dmp.set_mode(self.dof, "learn" if learn else "repeat")
+            self._learning = learn
         tau = self.lead_s
         y = f.value + tau * f.rate + 0.5 * tau * tau * f.accel
         return LawStep(reference=(y, f.rate + tau * f.accel, f.accel), signal=r)

@@ -224,7 +224,8 @@ def assemble(scenario: Scenario, method: str) -> Parts:
         o, r = scenario.orientation, scenario.tool.pad_radius_m
         com = float(tool_com_in_ft_frame(cell.model)[2] - cell.model.site(TCP_SITE).pos[2])
         f_s = sensor_delay(scenario.sensor)
-        frame = SurfaceFrame(o, h0, cell.ik.home_quat, r, dt, tool_mass(cell.model), com, f_s)
+        m, k = tool_mass(cell.model), scenario.tool.k_env_n_per_m
+        frame = SurfaceFrame(o, h0, cell.ik.home_quat, r, dt, m, com, f_s, k)
     dmp = make_dmp(scenario, demo, goal, dt)
     coach = make_coaching_law(scenario)
     laws = [make_force_law(scenario, method)] + ([] if coach is None else [coach])

@@ -184,6 +184,25 @@ class RerunParams:
         check_int("buffer_frames", self.buffer_frames, 1)
 
 
+def frame_indices(t: np.ndarray, rate_hz: float) -> np.ndarray:
+    """The indices of the samples at times ``t`` that :meth:`RerunRecorder.frame_due` would take
+    as display frames (the first, then the first at least ``1/rate_hz`` after the previous).
+
+    Args:
+        t: Non-decreasing times [s].
+        rate_hz: The display rate [Hz].
+
+    Returns:
+        The indices, in order.
+    """
+    out, next_t, period = [], -np.inf, 1.0 / rate_hz
+    for i, ti in enumerate(np.asarray(t, dtype=float)):
+        if ti >= next_t:
+            out.append(i)
+            next_t = ti + period - 1e-9
+    return np.array(out, dtype=np.intp)
+
+
 def blueprint(normals: bool = False) -> rrb.Blueprint:
     """The layout a recording opens with.
 
