@@ -182,8 +182,24 @@ needs_panda = pytest.mark.skipif(
 )
 
 
-@pytest.mark.parametrize("robot", ["lwr4", pytest.param("panda", marks=needs_panda)])
-@pytest.mark.parametrize("name", sorted(p.stem for p in SCENARIOS.glob("*.toml")))
+PANDA_CYLINDER = pytest.mark.xfail(
+    strict=True,
+    reason="the Panda cannot turn the tool at the rate the cylinder's normal turns at the "
+    "stroke's centre (72°/s) while holding the stroke: its joints saturate throughout and the "
+    "run with following stops at the force limit (119 N at t = 5.6 s)",
+)
+
+
+def _other_robot_cases() -> list[object]:
+    cases: list[object] = []
+    for name in sorted(p.stem for p in SCENARIOS.glob("*.toml")):
+        cases.append(pytest.param(name, "lwr4", id=f"{name}-lwr4"))
+        marks = [needs_panda] + ([PANDA_CYLINDER] if name == "cylinder_surface" else [])
+        cases.append(pytest.param(name, "panda", marks=marks, id=f"{name}-panda"))
+    return cases
+
+
+@pytest.mark.parametrize(("name", "robot"), _other_robot_cases())
 def test_every_scenario_runs_with_other_robots(name: str, robot: str) -> None:
     sc = load_scenario(SCENARIOS / f"{name}.toml", [f"robot={robot}", "task.periods=3"])
     out = run(sc)
@@ -210,3 +226,96 @@ def test_tilted_compare_with_the_panda() -> None:
     h = {m: r[m].metrics["hysteresis"] for m in r}
     assert h["diff"] <= h["direct"] < h["velocity_resolved"]
     assert h["velocity_resolved"] > 1.0
+
+
+# --- surface-normal following ------------------------------------------------------------------
+
+
+@cache
+def result_with(name: str, *sets: str) -> ScenarioResult:
+    return run(load_scenario(SCENARIOS / f"{name}.toml", list(sets)))
+
+
+def normal_figures(res: ScenarioResult, run_name: str) -> dict[str, float]:
+    """RMS20 of the normal force and of the tool-axis angle, and the contact share from period 3
+    (every period is 500 samples, so the mean of the per-period shares)."""
+    r = res.runs[run_name]
+    assert r.status == "ok", r.reason
+    m = r.metrics
+    assert len(m["normal_force_rms_per_period"]) == 20
+    return {
+        "force": m["normal_force_rms_per_period"][19],
+        "axis": m["tool_axis_error_deg_per_period"][19],
+        "contact": float(np.mean(m["contact_fraction_per_period"][2:])),
+    }
+
+
+KUKA = ["iiwa14", "lwr4"]
+
+
+@pytest.mark.parametrize("robot", KUKA)
+def test_steep_tilt_following_keeps_force_axis_and_contact(robot: str) -> None:
+    f = normal_figures(result_with("steep_tilt", f"robot={robot}"), "diff")
+    assert f["force"] < 0.5
+    assert f["axis"] < 3.0
+    assert f["contact"] >= 0.99
+
+
+@pytest.mark.parametrize(
+    "robot",
+    [
+        "iiwa14",
+        pytest.param(
+            "lwr4",
+            marks=pytest.mark.xfail(
+                strict=True,
+                reason="on the LWR 4+ following costs normal force: RMS20 0.13 N with it against "
+                "0.11 N without (tool axis 1.9° against 20°): with the tool tilted 20° joint 6 "
+                "comes within 3 % of its ±120° limit at the far end of the stroke, which cuts "
+                "the stroke there by 2.4 cm and disturbs the force",
+            ),
+        ),
+    ],
+)
+def test_steep_tilt_following_beats_the_fixed_tool_on_both(robot: str) -> None:
+    res = result_with("steep_tilt", f"robot={robot}")
+    on, off = normal_figures(res, "diff"), normal_figures(res, "diff_fixed")
+    assert on["axis"] < off["axis"]
+    assert on["force"] < off["force"]
+
+
+@pytest.mark.parametrize("name", ["cylinder_surface", "bowl_surface"])
+def test_curved_tables_with_following(name: str) -> None:
+    f = normal_figures(result_with(name), "diff")
+    assert f["force"] < 1.0
+    assert f["axis"] < 5.0
+    assert f["contact"] >= 0.98
+
+
+WAVE_REASON = (
+    "the 10 mm, 16 cm wave turns its normal by ±21° at up to 310°/s at the stroke's speed "
+    "(0.36 m/s over the crests), more than the iiwa's wrist (135°/s) and its elbow (75°/s, "
+    "already at 99 % on the plain stroke) can follow while holding the tip: with following "
+)
+
+
+@pytest.mark.xfail(strict=True, reason=WAVE_REASON + "normal-force RMS20 6.5 N (0.60 N without)")
+def test_wavy_surface_following_normal_force() -> None:
+    assert normal_figures(result_with("wavy_surface"), "diff")["force"] < 1.0
+
+
+@pytest.mark.xfail(strict=True, reason=WAVE_REASON + "tool-axis RMS20 11.9° (15.6° without)")
+def test_wavy_surface_following_tool_axis() -> None:
+    assert normal_figures(result_with("wavy_surface"), "diff")["axis"] < 5.0
+
+
+@pytest.mark.xfail(strict=True, reason=WAVE_REASON + "contact 74 % from period 3 (100 % without)")
+def test_wavy_surface_following_contact() -> None:
+    assert normal_figures(result_with("wavy_surface"), "diff")["contact"] >= 0.98
+
+
+def test_wavy_surface_without_following_keeps_contact_and_force() -> None:
+    """What the wave allows at this speed: the estimated normal for the force, the tool down."""
+    f = normal_figures(result_with("wavy_surface"), "diff_fixed")
+    assert f["force"] < 1.0
+    assert f["contact"] >= 0.98

@@ -2,8 +2,9 @@
 
 A scenario is one experiment of the paper: a cell (robot, table, tool, sensor,
 controller), a task (period, stroke, number of periods, how it starts), a force
-reference, DMP settings, the gains of each law, a tutor, and the list of methods to
-run (each method is one run of the same cell). The sections are the parts' own parameter
+reference, DMP settings, the gains of each law, a tutor, surface-normal following
+(``orientation``), and the list of methods to run (each method is one run of the same cell; with
+``orientation.compare`` two, :func:`scenario_runs`). The sections are the parts' own parameter
 classes, so there is one schema; every field validates itself, and :class:`Scenario` checks
 what couples sections. The TOML loader (:mod:`wiping.config_io`) reports errors with the
 field's dotted path.
