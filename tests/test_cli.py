@@ -32,13 +32,17 @@ def test_list_shows_every_bundled_scenario_on_one_line() -> None:
     names = [line.split()[0] for line in out.stdout.splitlines()]
     assert names == sorted(
         [
+            "bowl_surface",
             "coaching_force",
             "coaching_gesture",
+            "cylinder_surface",
             "flat_acquire",
             "sinusoidal_force",
             "sinusoidal_surface",
+            "steep_tilt",
             "tilted_compare",
             "tilted_velocity_resolved",
+            "wavy_surface",
         ]
     )
 

@@ -182,24 +182,8 @@ needs_panda = pytest.mark.skipif(
 )
 
 
-PANDA_CYLINDER = pytest.mark.xfail(
-    strict=True,
-    reason="the Panda cannot turn the tool at the rate the cylinder's normal turns at the "
-    "stroke's centre (72°/s) while holding the stroke: its joints saturate throughout and the "
-    "run with following stops at the force limit (119 N at t = 5.6 s)",
-)
-
-
-def _other_robot_cases() -> list[object]:
-    cases: list[object] = []
-    for name in sorted(p.stem for p in SCENARIOS.glob("*.toml")):
-        cases.append(pytest.param(name, "lwr4", id=f"{name}-lwr4"))
-        marks = [needs_panda] + ([PANDA_CYLINDER] if name == "cylinder_surface" else [])
-        cases.append(pytest.param(name, "panda", marks=marks, id=f"{name}-panda"))
-    return cases
-
-
-@pytest.mark.parametrize(("name", "robot"), _other_robot_cases())
+@pytest.mark.parametrize("robot", ["lwr4", pytest.param("panda", marks=needs_panda)])
+@pytest.mark.parametrize("name", sorted(p.stem for p in SCENARIOS.glob("*.toml")))
 def test_every_scenario_runs_with_other_robots(name: str, robot: str) -> None:
     sc = load_scenario(SCENARIOS / f"{name}.toml", [f"robot={robot}", "task.periods=3"])
     out = run(sc)
