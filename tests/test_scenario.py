@@ -11,7 +11,7 @@ import wiping
 from wiping import ConfigError
 from wiping.cell import ControlParams
 from wiping.config_io import from_mapping, load_toml, to_mapping
-from wiping.scenario import ForceSection, Scenario, TaskSection
+from wiping.scenario import ForceSection, Scenario, TaskSection, scenario_runs
 
 SCENARIOS = Path(__file__).resolve().parents[1] / "scenarios"
 
@@ -71,7 +71,7 @@ def test_load_scenario_takes_a_bundled_name() -> None:
             ["control.physics_hz=0.5", "control.task_hz=0.5", "task.period_s=20"],
             "sensor.filter_hz must be < control.physics_hz / 2 (0.25 Hz), got 20",
         ),
-        (["surface.amplitude_m=0.03"], "surface.amplitude_m must be in [0, 0.02], got 0.03"),
+        (["surface.amplitude_m=0.03"], "surface.amplitude_m must be in [0, 0.015], got 0.03"),
         (
             ["control.stiffness_n_per_m=[1000,1000,0]"],
             "control.stiffness_n_per_m must be in [10, 1e+06], got 0",
@@ -240,3 +240,29 @@ def test_the_oscillator_gains_at_the_edge_load() -> None:
     sc = wiping.load_scenario("tempo_follow", ["dmp.afo.coupling=494.9", "dmp.afo.omega_max=51"])
     assert sc.dmp.phase_source == "afo" and sc.dmp.afo.coupling == 494.9
     assert wiping.load_scenario("tempo_follow", ["task.periods=3"]).task.periods == 3  # lead cut
+
+
+def test_orientation_compare_adds_the_run_without_following() -> None:
+    sc = wiping.load_scenario("steep_tilt")
+    runs = scenario_runs(sc)
+    assert [(name, method) for name, method, _ in runs] == [
+        ("diff", "diff"),
+        ("diff_fixed", "diff"),
+    ]
+    assert runs[0][2] is sc
+    fixed = runs[1][2].orientation
+    assert (fixed.normal, fixed.follow, fixed.compare) == ("estimated", False, False)
+    assert dataclasses.replace(runs[1][2], orientation=sc.orientation) == sc
+    plain = wiping.load_scenario("tilted_compare")
+    assert [name for name, _, _ in scenario_runs(plain)] == plain.methods
+
+
+def test_the_new_sections_keys_and_defaults_keep_the_paper_scenarios_on_world_z() -> None:
+    for name in ("flat_acquire", "tilted_compare", "sinusoidal_surface", "coaching_force"):
+        assert not wiping.load_scenario(name).orientation.estimated
+    with pytest.raises(ConfigError) as exc:
+        wiping.load_scenario("tilted_compare", ["orientation.follow=true"])
+    assert str(exc.value) == "orientation.follow = true needs normal = 'estimated'"
+    with pytest.raises(ConfigError) as exc:
+        wiping.load_scenario("bowl_surface", ["surface.radius_m=0.25"])
+    assert str(exc.value).startswith("surface.radius_m must be in [0.2839, 2] for a bowl with")

@@ -30,7 +30,7 @@ from wiping.config_io import apply_overrides, from_mapping, load_toml, to_mappin
 from wiping.errors import WipingError
 from wiping.outputs import OutputSet, check_new_file
 from wiping.runner import RunResult, run_method
-from wiping.scenario import Scenario, resolve_scenario
+from wiping.scenario import Scenario, resolve_scenario, scenario_runs
 
 if TYPE_CHECKING:
     from wiping.cell import WipingCell
@@ -76,8 +76,8 @@ def run(
     if not isinstance(scenario, Scenario):
         scenario = load_scenario(scenario, sets)
     result = ScenarioResult(scenario)
-    for method in scenario.methods:
-        result.runs[method] = run_method(scenario, method, name=method, **kwargs)
+    for name, method, run_scenario in scenario_runs(scenario):
+        result.runs[name] = run_method(run_scenario, method, name=name, **kwargs)
     return result
 
 
@@ -150,15 +150,17 @@ def video_paths(video: Path, methods: Sequence[str]) -> dict[str, Path]:
     return {m: check_new_file(p, "--video") for m, p in paths.items()}
 
 
-def _run_with_taps(scenario: Scenario, method: str, taps: list[Tap], quiet: bool) -> RunResult:
-    """One run of ``scenario`` with its taps on every tick and a progress bar."""
+def _run_with_taps(
+    scenario: Scenario, method: str, name: str, taps: list[Tap], quiet: bool
+) -> RunResult:
+    """One run ``name`` of ``scenario`` with its taps on every tick and a progress bar."""
     from wiping.progress import Progress
 
     def on_tick(cell: WipingCell, t: float) -> None:
         for tap in taps:
             tap.tick(cell, t)
 
-    with Progress(1.0, f"{scenario.name}/{method}", quiet=quiet) as bar:
+    with Progress(1.0, f"{scenario.name}/{name}", quiet=quiet) as bar:
         last = [0.0]
 
         def progress(frac: float) -> None:
@@ -166,7 +168,7 @@ def _run_with_taps(scenario: Scenario, method: str, taps: list[Tap], quiet: bool
             last[0] = frac
 
         result = run_method(
-            scenario, method, name=method, progress=progress, on_tick=on_tick if taps else None
+            scenario, method, name=name, progress=progress, on_tick=on_tick if taps else None
         )
     for tap in taps:
         tap.finish(result)
@@ -198,7 +200,7 @@ def run_cli(
             scenario, coaching=dataclasses.replace(scenario.coaching, pushes=[])
         )
     out = out or Path("out") / scenario.name
-    videos = video_paths(video, scenario.methods) if video is not None else {}
+    videos = video_paths(video, [name for name, _, _ in scenario_runs(scenario)]) if video else {}
     outputs = OutputSet.open(out)  # checked and locked before anything runs (module docstring)
     try:
         # the --rerun* options (and serve's ports) are checked before anything runs too; save
@@ -207,15 +209,15 @@ def run_cli(
             rerun, outputs.staging, host=rerun_host, port=rerun_port, web_port=rerun_web_port
         )
         result = ScenarioResult(scenario)
-        for method in scenario.methods:
+        for name, method, run_scenario in scenario_runs(scenario):
             taps: list[Tap] = []
             if session is not None:
-                taps.append(session.tap(method))
+                taps.append(session.tap(name))
             if video is not None:
-                taps.append(VideoTap(outputs.place(videos[method])))
+                taps.append(VideoTap(outputs.place(videos[name])))
             if viewer:
                 taps.append(ViewerTap())
-            result.runs[method] = _run_with_taps(scenario, method, taps, quiet)
+            result.runs[name] = _run_with_taps(run_scenario, method, name, taps, quiet)
         write_files(result, outputs.staging, figures=figures)
         outputs.commit(command="run", scenario=scenario.name)
     finally:

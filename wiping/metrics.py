@@ -151,8 +151,10 @@ def run_metrics(
     ``hysteresis`` (central 80 % of the stroke, the samples of the last
     :data:`HYSTERESIS_PERIODS` periods pooled), ``contact_fraction``,
     ``periods_to_1N``, the last period's mean force, RMS and contact share, for coached
-    runs the path-change figures of :func:`coaching_metrics`, and where the person's tempo is
-    part of the scenario (or an oscillator drives the phase) those of :func:`tempo_metrics`.
+    runs the path-change figures of :func:`coaching_metrics`, where the person's tempo is
+    part of the scenario (or an oscillator drives the phase) those of :func:`tempo_metrics`, and
+    the per-period figures of surface-normal following
+    (:func:`wiping.metrics_normal.normal_metrics`).
     """
     with np.errstate(over="ignore", invalid="ignore", divide="ignore"):
         # a diverged run's last samples may be huge: its metrics are then inf or NaN (JSON null)
@@ -189,6 +191,10 @@ def _run_metrics(
         out.update(coaching_metrics(series, coached_periods))
     if scenario.tempo.active or scenario.dmp.phase_source == "afo":
         out.update(tempo_metrics(scenario, series))
+    if "normal_true" in s:  # surface-normal following (wiping.metrics_normal)
+        from wiping.metrics_normal import normal_metrics
+
+        out.update(normal_metrics(s))
     return out
 
 

@@ -12,8 +12,8 @@ acceleration-level coupling term (eq. 15). The runner collects the steps of all 
 kernel's P is updated exactly once per tick.
 
 Force laws control the force along an explicit unit vector, :attr:`Observation.direction`
-(world z on a flat or tilted table), and move their DOF along it: the DOF's positive sense points
-away from the surface, so too little force must lower it, ``e = −k (F0 − F)`` with
+(world z, or the estimated surface normal), and move their DOF along it: the DOF's positive sense
+points away from the surface, so too little force must lower it, ``e = −k (F0 − F)`` with
 ``F = force · direction``.
 
 Adding a law means subclassing :class:`AdaptationLaw`; the runner does not change.
@@ -59,10 +59,12 @@ class Observation:
             F/T sensor after tare and filtering (N). Pressing down on a table gives
             ``force[2] > 0``.
         force_ref: Desired contact force F0(φ) (N), positive = pressing.
-        direction: Unit vector along which the force is controlled (out of the surface;
-            world z today).
+        direction: Unit vector along which the force is controlled (out of the surface): world
+            z, or the estimated surface normal (:mod:`wiping.adaptation.normal`).
         tool_pos: Tool-tip position (m).
         markers: Positions of the gesture markers, shape (k, 3), or ``None``.
+        in_contact: Whether the normal estimate saw the pad pressing at this tick (always true
+            when the normal is world z).
     """
 
     t: float
@@ -74,6 +76,7 @@ class Observation:
     tool_pos: np.ndarray
     direction: np.ndarray = field(default_factory=lambda: np.array([0.0, 0.0, 1.0]))
     markers: np.ndarray | None = None
+    in_contact: bool = True
 
     def normal_force(self) -> float:
         """The measured force along :attr:`direction`, N."""
@@ -111,7 +114,7 @@ class AdaptationLaw(ABC):
 
     def __init__(self, dof: int) -> None:
         self.dof = check_int("dof", dof, 0)
-        self._learning: tuple[DMPParams, float] = (DMPParams(), 1.0)
+        self._dmp_config: tuple[DMPParams, float] = (DMPParams(), 1.0)
         self._gain_key = (math.nan, math.nan)
         self._gain = math.nan
 
@@ -121,7 +124,7 @@ class AdaptationLaw(ABC):
         amplitude r are kept for :meth:`pass_gain`."""
         dmp.restart_learning([self.dof], self.mode)
         p = dmp.params
-        self._learning = (p, dmp.amplitude)
+        self._dmp_config = (p, dmp.amplitude)
         self._gain_key = (math.nan, math.nan)
         self.reset(float(dmp.y[self.dof]), dmp.omega, p.alpha_z, p.beta)
 
@@ -134,7 +137,7 @@ class AdaptationLaw(ABC):
         """
         key = (obs.omega, obs.dt)
         if key != self._gain_key:
-            p, r = self._learning
+            p, r = self._dmp_config
             n_t = 2.0 * math.pi / (obs.omega * obs.dt)
             self._gain = pass_gain(p.width, n_t, p.forgetting, p.p_min, p.p_ceiling, r)
             self._gain_key = key

@@ -70,6 +70,7 @@ def run_method(
         result.metrics = metrics.run_metrics(scenario, result.series, ())
         return result
     result = RunResult(name=name or method, method=method, coached_periods=coached(parts))
+    result.normal_estimated = scenario.orientation.estimated
     loop = ClosedLoop(parts, on_tick)
     stage = "settle"
     reason: str | None = None

@@ -16,6 +16,10 @@ Periods are counted by the wraps of the DMP's phase (:meth:`ClosedLoop.period`),
 that they follow a varying Ω; with a constant Ω a period is exactly ``ticks_per_period`` ticks.
 :class:`ClosedLoop` holds the buffers of one run and records every tick into a
 :class:`~wiping.runner.result.Series`.
+
+With an estimated normal (``orientation.normal = "estimated"``) the sensors also update the normal
+estimate, which becomes the force laws' direction; the tilt laws add the tilt DOFs' references
+to the same DMP update, and the target is eq. (25) of :mod:`wiping.runner.surface_frame`.
 """
 
 from __future__ import annotations
@@ -113,7 +117,7 @@ class ClosedLoop:
         dmp = self.parts.dmp
         period, phase = self.period(), dmp.phase
         self._omega = dmp.omega
-        self.dmp_pos[:] = dmp.y
+        self.dmp_pos[:] = dmp.y[:3]
         obs = self._sense(period, phase)
         if in_demo:
             hand: Motion | None = self._learn_demonstration()
@@ -141,6 +145,8 @@ class ClosedLoop:
         obs.force = cell.measured_force_world()
         obs.force_ref = p.scenario.force.reference(phase)
         obs.tool_pos = cell.tool_tip_pos()
+        if p.frame is not None:
+            p.frame.sense(cell, obs)
         return obs
 
     def _learn_demonstration(self) -> Motion:
@@ -163,6 +169,8 @@ class ClosedLoop:
                 self._signal, self._err_force = st.signal, st.error
             else:
                 self._err_coach = st.error
+        for law in self.parts.tilt_laws:
+            self._put(law.dof, law.step(obs))
         self.parts.dmp.update(self.y_ref, self.yd_ref, self.ydd_ref, self.error)
 
     def _lead(self, period: int) -> Motion | None:
@@ -187,11 +195,15 @@ class ClosedLoop:
         for the next tick."""
         dmp, cell = self.parts.dmp, self.parts.cell
         dmp.step(self.dt, self.coupling, signal)
-        self.target[:] = dmp.y
-        self.target_vel[:] = dmp.yd
+        quat = None
+        if self.parts.frame is None:
+            self.target[:] = dmp.y
+            self.target_vel[:] = dmp.yd
+        else:
+            quat = self.parts.frame.target(dmp.y, dmp.yd, self.target, self.target_vel)
         if hand is not None:
             self.target[:2], self.target_vel[:2] = hand[0][:2], hand[1][:2]
-        cell.set_target(self.target, self.target_vel)
+        cell.set_target(self.target, self.target_vel, quat)
         cell.step_task()
 
     def _record(self, period: int, phase: float) -> None:
@@ -215,6 +227,11 @@ class ClosedLoop:
         r["dmp_pos"][i] = self.dmp_pos
         r["omega"][i] = self._omega
         r["omega_true"][i] = self.parts.person.omega_true(self.t)
+        r["tool_axis"][i] = cell.tool_axis()
+        r["pad_center"][i] = cell.pad_center()
+        r["normal_est"][i] = obs.direction
+        frame = self.parts.frame
+        r["normal_dmp"][i] = obs.direction if frame is None else frame.learned_normal
         if obs.markers is not None:
             r["marker_dist"][i] = float(
                 np.min(np.linalg.norm(obs.markers - r["tool_pos"][i], axis=1))
