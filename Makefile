@@ -1,13 +1,13 @@
 # Two entry points on a fresh machine:  `make demo`  and  `make test`.
 # `make demo` installs the package alone; `make test` adds the extras the tests need: `dev` (test
-# and lint tools) and `robots` (example-robot-data, the Panda's URDF, about 440 MB) so that CI tests
-# the Panda too.
+# and lint tools), `robots` (example-robot-data, the Panda's URDF, about 440 MB) so that CI tests
+# the Panda too, and `rl` (Gymnasium, for the environment in wiping.envs).
 PYTHON ?= python3
 VENV   ?= .venv
 BIN    := $(VENV)/bin
 STAMP  := $(VENV)/.installed
 TEST_STAMP := $(VENV)/.installed-test
-TEST_EXTRAS ?= dev,robots
+TEST_EXTRAS ?= dev,robots,rl
 export MUJOCO_GL ?= egl
 
 .PHONY: demo test lint typecheck bench clean

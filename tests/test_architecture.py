@@ -50,6 +50,7 @@ def test_no_function_is_longer_than_100_lines() -> None:
         ("adaptation", ("wiping.scene", "wiping.control", "wiping.runner", "wiping.cell")),
         ("coaching", ("wiping.scene", "wiping.control", "wiping.runner", "wiping.cell")),
         ("scene", ("wiping.control", "wiping.runner", "wiping.cell", "wiping.dmp")),
+        ("runner", ("wiping.envs",)),
     ],
 )
 def test_layers_import_downward_only(layer: str, forbidden: tuple[str, ...]) -> None:

@@ -1,5 +1,5 @@
 """The closed loop's period count: the wraps of the DMP's phase, with a constant Ω and with the
-adaptive frequency oscillator; a stalled phase is a divergence."""
+adaptive frequency oscillator; a stalled phase is a divergence; a caller's target offset."""
 
 from __future__ import annotations
 
@@ -10,7 +10,7 @@ import pytest
 
 from wiping import load_scenario
 from wiping.errors import DivergenceError
-from wiping.runner import ClosedLoop, assemble, run_method
+from wiping.runner import ClosedLoop, assemble, run_method, stages
 
 TWO_PI = 2.0 * math.pi
 
@@ -57,3 +57,20 @@ def test_a_stalled_phase_is_a_divergence() -> None:
     with pytest.raises(DivergenceError) as exc:
         loop.check_stall()
     assert exc.value.reason == "the DMP's phase stalled: period -7 lasted more than 8 s"
+
+
+def test_a_target_offset_moves_the_target_along_the_force_direction_only() -> None:
+    parts = assemble(load_scenario("tilted_compare", ["task.periods=1"]), "diff")
+    loop = ClosedLoop(parts)
+    stages.settle(parts)
+    stages.warm_up(parts)
+    stages.start_adaptation(loop)
+    assert loop.target_offset == 0.0
+    loop.target_offset = 0.01
+    for _ in range(3):
+        stages.tick(loop)
+    dmp, s = parts.dmp, loop.series
+    np.testing.assert_array_equal(loop.target, dmp.y + 0.01 * loop.obs.direction)
+    np.testing.assert_array_equal(loop.target_vel, dmp.yd)  # the DMP's velocity
+    np.testing.assert_array_equal(s.data["target"][s.n - 1], loop.target)  # recorded as commanded
+    assert not stages.adaptation_done(loop)

@@ -1,6 +1,13 @@
 """wiping: force-adaptive periodic movement primitives for a simulated KUKA arm wiping a table."""
 
-from wiping.errors import ConfigError, DivergenceError, ModelError, StateFileError, WipingError
+from wiping.errors import (
+    ActionError,
+    ConfigError,
+    DivergenceError,
+    ModelError,
+    StateFileError,
+    WipingError,
+)
 
 __version__ = "0.1.0"
 
@@ -22,6 +29,7 @@ def __dir__() -> list[str]:
 
 
 __all__ = [
+    "ActionError",
     "ConfigError",
     "DivergenceError",
     "ModelError",

@@ -15,6 +15,7 @@ from collections.abc import Sequence
 from pathlib import Path
 from typing import NoReturn
 
+from wiping.benchmarks import AREAS
 from wiping.errors import ConfigError, WipingError
 from wiping.scenario import bundled_scenarios, resolve_scenario
 
@@ -65,7 +66,7 @@ def _parser() -> argparse.ArgumentParser:
     sw.add_argument("--out", type=_folder, default=Path("out/sweep"))
     sw.add_argument("--workers", type=int, default=2)
     bench = sub.add_parser("bench", help="print benchmark figures as JSON")
-    bench.add_argument("--only", choices=("cell", "dmp", "runner"), default=None)
+    bench.add_argument("--only", choices=AREAS, default=None)
     return ap
 
 

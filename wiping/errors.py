@@ -30,3 +30,8 @@ class DivergenceError(WipingError):
     def __init__(self, reason: str) -> None:
         super().__init__(reason)
         self.reason = reason
+
+
+class ActionError(WipingError, ValueError):
+    """An action handed to the Gym environment is invalid (wrong shape, not finite, out of
+    bounds); :mod:`wiping.envs`."""

@@ -8,15 +8,22 @@ absolute numbers drift.
 from __future__ import annotations
 
 import importlib
+import importlib.util
 from typing import Any
 
-AREAS = ("cell", "dmp", "runner")
+AREAS = ("cell", "dmp", "runner", "env")
+"""The benchmark areas, one module each."""
+OPTIONAL = {"env": "gymnasium"}
+"""Areas that need an optional extra (``rl``), and the package they import: without it a run of
+every area skips them."""
 
 
 def run_all(only: str | None = None) -> dict[str, Any]:
     """Run the benchmarks of every area (or only one) and merge their figures."""
     out: dict[str, Any] = {}
     for area in AREAS if only is None else (only,):
+        if only is None and area in OPTIONAL and importlib.util.find_spec(OPTIONAL[area]) is None:
+            continue  # its extra is not installed; ``--only`` says so
         module = importlib.import_module(f"wiping.benchmarks.{area}")
         out.update(module.run())
     return out

@@ -111,6 +111,11 @@ def _numeric_errors_raised() -> Iterator[None]:
         yield
 
 
+numeric_errors_raised = _numeric_errors_raised
+"""The context of a run's set-up and stages (numpy's errors and :class:`RuntimeWarning` raised
+as :data:`NUMERIC_ERRORS`), for a caller that runs the stages itself (:mod:`wiping.envs`)."""
+
+
 def coached(parts: Parts) -> tuple[int, ...]:
     """The adaptation periods in which the tutor pushes or shows the markers."""
     tutor = parts.tutor
@@ -120,6 +125,7 @@ def coached(parts: Parts) -> tuple[int, ...]:
 
 
 __all__ = [
+    "NUMERIC_ERRORS",
     "SERIES_1D",
     "SERIES_3D",
     "ClosedLoop",
@@ -129,5 +135,6 @@ __all__ = [
     "RunResult",
     "assemble",
     "coached",
+    "numeric_errors_raised",
     "run_method",
 ]

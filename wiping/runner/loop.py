@@ -58,6 +58,11 @@ class ClosedLoop:
         self.obs = Observation(0.0, self.dt, 0.0, parts.omega, np.zeros(3), 0.0, np.zeros(3))
         self._signal = self._err_force = self._err_coach = 0.0
         self.dmp_pos = np.zeros(3)
+        self.target_offset = 0.0
+        """A displacement of every tick's target along the force direction
+        (:attr:`Observation.direction <wiping.adaptation.base.Observation.direction>`), m; 0 in a
+        run, set by a caller that corrects the target (the Gym environment's ``"offset"`` action,
+        :mod:`wiping.envs`). The target velocity stays the DMP's."""
         self._omega = parts.omega
         surface, task = parts.scenario.surface, parts.scenario.task
         self._u_center, self._u_scale = surface.work_x_m, 1.0 / task.stroke_m
@@ -183,14 +188,17 @@ class ClosedLoop:
 
     def _act(self, hand: Motion | None, signal: float | None) -> None:
         """The DMP steps (its phase source with the input ``signal``); its output (x, y from the
-        demonstration or the leading hand while the person moves the tool) is the cell's target
-        for the next tick."""
+        demonstration or the leading hand while the person moves the tool), moved by
+        :attr:`target_offset` along the force direction, is the cell's target for the next
+        tick."""
         dmp, cell = self.parts.dmp, self.parts.cell
         dmp.step(self.dt, self.coupling, signal)
         self.target[:] = dmp.y
         self.target_vel[:] = dmp.yd
         if hand is not None:
             self.target[:2], self.target_vel[:2] = hand[0][:2], hand[1][:2]
+        if self.target_offset:
+            self.target += self.target_offset * self.obs.direction
         cell.set_target(self.target, self.target_vel)
         cell.step_task()
 

@@ -69,16 +69,21 @@ def warm_up(parts: Parts) -> None:
         cell.step_task()
 
 
+def tick(loop: ClosedLoop, in_demo: bool = False) -> None:
+    """One recorded tick as the stages run it: a stalled phase raises
+    :class:`~wiping.errors.DivergenceError`, else :meth:`ClosedLoop.tick`."""
+    loop.check_stall()
+    loop.tick(in_demo)
+
+
 def _ticks(loop: ClosedLoop, last_period: int, in_demo: bool, progress: Progress | None) -> None:
-    """Tick until the DMP's phase enters period ``last_period + 1`` (a stalled phase raises
-    :class:`~wiping.errors.DivergenceError`)."""
+    """Tick until the DMP's phase enters period ``last_period + 1``."""
     total = loop.parts.n_ticks
     every = max(total // 100, 1)
     while loop.period() <= last_period:
         if progress is not None and loop.tick_index % every == 0:
             progress(min(loop.tick_index / total, 1.0))
-        loop.check_stall()
-        loop.tick(in_demo)
+        tick(loop, in_demo)
 
 
 def demonstrate(loop: ClosedLoop, progress: Progress | None = None) -> None:
@@ -94,10 +99,22 @@ def demonstrate(loop: ClosedLoop, progress: Progress | None = None) -> None:
     loop.parts.person.end_demonstration(loop.t, dmp.phase_unwrapped)
 
 
-def adapt(loop: ClosedLoop, progress: Progress | None = None) -> None:
-    """The adaptation periods: every law takes its DOF over, then the loop runs."""
+def start_adaptation(loop: ClosedLoop) -> None:
+    """The start of :func:`adapt`: every law takes its DOF over, and the DMP's weights are kept
+    as the period-0 snapshot."""
     parts = loop.parts
     for law in parts.laws:
         law.start(parts.dmp)
     loop.series.snapshot(0, parts.dmp.weights, parts.dmp.P)
-    _ticks(loop, parts.scenario.task.periods, False, progress)
+
+
+def adaptation_done(loop: ClosedLoop) -> bool:
+    """Whether the DMP's phase has left the last adaptation period, ``task.periods``."""
+    return loop.period() > loop.parts.scenario.task.periods
+
+
+def adapt(loop: ClosedLoop, progress: Progress | None = None) -> None:
+    """The adaptation periods: :func:`start_adaptation`, then the loop runs (:func:`tick`) until
+    :func:`adaptation_done`."""
+    start_adaptation(loop)
+    _ticks(loop, loop.parts.scenario.task.periods, False, progress)

@@ -88,6 +88,26 @@ def resolve_camera(
     return cid
 
 
+def offscreen_renderer(model: mujoco.MjModel, width: int, height: int) -> mujoco.Renderer:
+    """A :class:`mujoco.Renderer` of ``width`` × ``height`` for ``model``: when that exceeds the
+    model's offscreen framebuffer (``<visual><global offwidth offheight>``) it works on a copy of
+    the model with a larger one (the caller's model is not modified). Without a working OpenGL
+    backend it raises :class:`~wiping.errors.WipingError` (module docstring)."""
+    vis = model.vis.global_
+    if width > vis.offwidth or height > vis.offheight:
+        model = copy.copy(model)
+        model.vis.global_.offwidth = max(width, vis.offwidth)
+        model.vis.global_.offheight = max(height, vis.offheight)
+    try:
+        return mujoco.Renderer(model, height=height, width=width)
+    except Exception as exc:
+        backend = os.environ.get("MUJOCO_GL", "")
+        raise WipingError(
+            f"no OpenGL backend for offscreen rendering (MUJOCO_GL={backend!r}): set "
+            f"MUJOCO_GL=egl (or osmesa) before mujoco is imported ({exc})"
+        ) from exc
+
+
 class VideoRecorder:
     """Render frames of a run offscreen at ``fps`` and write them to an MP4 (H.264) file.
 
@@ -125,7 +145,7 @@ class VideoRecorder:
             raise WipingError(f"video needs the PyAV package ('pip install av'): {exc}") from exc
         self._av = av
         self._camera = resolve_camera(model, camera)
-        self._renderer = self._make_renderer(model)
+        self._renderer = offscreen_renderer(model, self.width, self.height)
         self._rgb = np.zeros((self.height, self.width, 3), dtype=np.uint8)
         self.frames = 0
         self._next_t = -math.inf
@@ -141,21 +161,6 @@ class VideoRecorder:
         stream.options = {"crf": str(crf), "preset": "veryfast"}
         self._stream = stream
         self._time_base = Fraction(1, 1) / rate
-
-    def _make_renderer(self, model: mujoco.MjModel) -> mujoco.Renderer:
-        vis = model.vis.global_
-        if self.width > vis.offwidth or self.height > vis.offheight:
-            model = copy.copy(model)
-            model.vis.global_.offwidth = max(self.width, vis.offwidth)
-            model.vis.global_.offheight = max(self.height, vis.offheight)
-        try:
-            return mujoco.Renderer(model, height=self.height, width=self.width)
-        except Exception as exc:
-            backend = os.environ.get("MUJOCO_GL", "")
-            raise WipingError(
-                f"no OpenGL backend for offscreen rendering (MUJOCO_GL={backend!r}): set "
-                f"MUJOCO_GL=egl (or osmesa) before mujoco is imported ({exc})"
-            ) from exc
 
     def capture(self, t: float, data: mujoco.MjData) -> bool:
         """Render and encode a frame if ``t`` reached the next frame time; return whether it did."""

@@ -1,0 +1,31 @@
+"""Gymnasium environments: the wiping cell, its DMP and laws for learning-based force adaptation.
+
+``import wiping.envs`` registers :data:`ENV_ID`, so that
+``gymnasium.make("wiping/Wiping-v0", scenario="tilted_compare", sets=["task.periods=5"])`` builds
+a :class:`WipingEnv` (``gymnasium.make("wiping.envs:wiping/Wiping-v0", ...)`` imports this module
+itself). Needs the optional extra ``rl`` (Gymnasium ≥ 1.0): ``pip install -e '.[rl]'``.
+
+Modules: :mod:`~wiping.envs.env` (the environment), :mod:`~wiping.envs.agent` (the agent's law on
+the normal DOF), :mod:`~wiping.envs.policies` (a law as a policy).
+"""
+
+from __future__ import annotations
+
+try:
+    import gymnasium
+except ImportError as exc:  # pragma: no cover - the tests install the extra
+    raise ImportError(
+        "wiping.envs needs the optional extra 'rl' (gymnasium>=1.0): pip install -e '.[rl]'"
+    ) from exc
+
+from wiping.envs.agent import AgentLaw
+from wiping.envs.env import ACTION_MODES, NO_LAW, OBSERVATION, WipingEnv
+from wiping.envs.policies import LawPolicy
+
+ENV_ID = "wiping/Wiping-v0"
+"""The registered id; keyword arguments of ``gymnasium.make`` go to :class:`WipingEnv`."""
+
+if ENV_ID not in gymnasium.registry:
+    gymnasium.register(id=ENV_ID, entry_point="wiping.envs.env:WipingEnv")
+
+__all__ = ["ACTION_MODES", "ENV_ID", "NO_LAW", "OBSERVATION", "AgentLaw", "LawPolicy", "WipingEnv"]

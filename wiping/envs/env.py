@@ -1,0 +1,494 @@
+"""A Gymnasium environment over the runner: the agent corrects the wiping DMP on the normal DOF.
+
+An episode is one run of a scenario, built from the runner's public pieces:
+:func:`~wiping.runner.assemble` gives the cell, DMP, laws and tutor; ``reset`` runs the settle
+stage and the warm-up (or the online demonstration) and starts adaptation
+(:func:`~wiping.runner.stages.start_adaptation`); every ``step`` then runs ``decimation`` task
+ticks of :class:`~wiping.runner.ClosedLoop` (:func:`~wiping.runner.stages.tick`), the same ticks
+:func:`~wiping.runner.run_method` runs, recorded into the same series. The episode is
+``truncated`` once the DMP's phase leaves the scenario's last period (``task.periods``; the last
+step may then run fewer ticks) and ``terminated`` when the run diverges (the runner's checks:
+the force limit, a NaN, a MuJoCo warning, a stalled phase, a floating-point error).
+
+**Which law acts.** ``method="none"`` (the default) switches the scenario's force law off: the
+agent replaces it on the DOF along the surface normal. A law's name (``"diff"``, ...) keeps that
+law, and the agent's action adds to it (zero actions reproduce the runner's run of that law).
+Coaching laws act as in the scenario either way.
+
+**Actions** are one number in [−1, 1], scaled by ``action_scale`` (by default
+:data:`DEFAULT_SCALE`) and repeated over the step's ticks:
+
+* ``"offset"``: a displacement of the target along the force direction
+  (:attr:`Observation.direction <wiping.adaptation.base.Observation.direction>`, out of the
+  surface), m: positive lifts the tool. The DMP is left alone (without a law its normal DOF
+  repeats the demonstration's); ``action_scale`` defaults to 2 cm.
+* ``"coupling"``: the DMP's coupling term d on the normal DOF, inside eq. (1) (the slot of
+  Direct's feedback term, eq. (15)), in forcing units: a constant d moves the DOF's rest by
+  d / (αz βz), so the default scale, αz βz · 2 cm, moves it by at most 2 cm.
+* ``"error"``: the external error e from which the normal DOF learns, eqs. (7)–(8): the agent is
+  an adaptation law in the paper's sense (each of Direct and Diff answers with such an e;
+  :class:`~wiping.envs.policies.LawPolicy` runs one as a policy). Default scale 500 (the Diff
+  law's largest e, in the first ticks of contact, is 149 on the bundled scenarios). Not with
+  ``method="velocity_resolved"``, which learns a reference instead.
+
+**Observation** (float32, :data:`OBSERVATION` names the slices): the DMP's phase as (sin φ,
+cos φ), the measured (sensor) force on the tool (3, N, world), the force reference F0(φ) (N), the
+tool-tip position (3, m) and velocity (3, m/s), and the target the cell was last given (3, m:
+the DMP's, plus the offset). It is the state the next tick's laws see, so a law fed with it acts
+as it would in a run. Values are clipped to the space's bounds (:func:`observation_space`).
+
+**Reward** per step, the mean over its ticks of −((F − F0)/F0)² minus ``contact_loss_penalty``
+for each tick without contact (F below :data:`CONTACT_THRESHOLD_N`), F the simulator's contact
+force along the force direction (the force the runner's RMS measures), plus
+:meth:`WipingEnv.coverage_gain` (0 until the area-wiping model exists). A diverging step is
+rewarded −``divergence_penalty``, by default the reward of losing contact for the rest of the
+nominal episode, so that diverging never pays.
+
+**Seeds.** ``reset(seed=s)`` runs the episode with the scenario's ``seed = s`` (the sensor noise,
+the demonstration's variability): the same episode as ``run_method`` with ``--set seed=s``.
+``reset()`` runs the scenario's own seed the first time, afterwards a seed drawn from
+:attr:`np_random` (seeded by the last given seed), so a sequence of resets is reproducible.
+"""
+
+from __future__ import annotations
+
+import dataclasses
+import math
+from collections.abc import Sequence
+from pathlib import Path
+from typing import Any, SupportsFloat
+
+import gymnasium as gym
+import numpy as np
+from gymnasium import spaces
+
+from wiping._validation import check_choice, check_int, check_nonnegative, check_positive
+from wiping.config_io import apply_overrides, from_mapping, to_mapping
+from wiping.envs.agent import AgentLaw
+from wiping.errors import ActionError, ConfigError, DivergenceError, WipingError
+from wiping.experiment import load_scenario
+from wiping.metrics import run_metrics
+from wiping.runner import (
+    NUMERIC_ERRORS,
+    ClosedLoop,
+    Parts,
+    assemble,
+    coached,
+    numeric_errors_raised,
+)
+from wiping.runner.stages import (
+    adaptation_done,
+    demonstrate,
+    settle,
+    start_adaptation,
+    tick,
+    warm_up,
+)
+from wiping.scenario import METHODS, Scenario
+
+ACTION_MODES = ("offset", "coupling", "error")
+"""What the action is (module docstring)."""
+NO_LAW = "none"
+"""``method`` that switches the scenario's force law off (the agent replaces it)."""
+OFFSET_SCALE_M = 0.02
+"""Default scale of the ``"offset"`` action, m (and, times αz βz, of ``"coupling"``)."""
+ERROR_SCALE = 500.0
+"""Default scale of the ``"error"`` action, forcing units."""
+OBSERVATION = {
+    "phase": slice(0, 2),
+    "force": slice(2, 5),
+    "force_ref": slice(5, 6),
+    "tool_pos": slice(6, 9),
+    "tool_vel": slice(9, 12),
+    "target": slice(12, 15),
+}
+"""Where each quantity sits in the observation vector."""
+OBS_SIZE = 15
+POSITION_LIMIT_M = 3.0
+"""Bound of the positions in the observation (the arm reaches about 1.3 m from its base), m."""
+VELOCITY_LIMIT_M_S = 10.0
+"""Bound of the tool velocity in the observation, m/s."""
+CONTACT_THRESHOLD_N = 0.05
+"""A tick is in contact when the true normal force exceeds this (as in the run metrics), N."""
+_SEED_MAX = 2**32 - 1
+
+
+def observation_space(scenario: Scenario) -> spaces.Box:
+    """The observation's bounds: ±1 for the phase, ±2 × ``force.safety_limit_n`` for the force
+    (the run stops at the limit; the filtered estimate may lag beyond it), [0, the limit] for
+    F0, ±:data:`POSITION_LIMIT_M` for positions and ±:data:`VELOCITY_LIMIT_M_S` for the velocity."""
+    limit = scenario.force.safety_limit_n
+    low, high = np.empty(OBS_SIZE), np.empty(OBS_SIZE)
+    bounds = {
+        "phase": (-1.0, 1.0),
+        "force": (-2.0 * limit, 2.0 * limit),
+        "force_ref": (0.0, limit),
+        "tool_pos": (-POSITION_LIMIT_M, POSITION_LIMIT_M),
+        "tool_vel": (-VELOCITY_LIMIT_M_S, VELOCITY_LIMIT_M_S),
+        "target": (-POSITION_LIMIT_M, POSITION_LIMIT_M),
+    }
+    for key, (lo, hi) in bounds.items():
+        low[OBSERVATION[key]], high[OBSERVATION[key]] = lo, hi
+    return spaces.Box(low.astype(np.float32), high.astype(np.float32), dtype=np.float32)
+
+
+def default_scale(scenario: Scenario, action_mode: str) -> float:
+    """The default ``action_scale`` of ``action_mode`` (module docstring)."""
+    if action_mode == "offset":
+        return OFFSET_SCALE_M
+    if action_mode == "coupling":
+        return scenario.dmp.alpha_z * scenario.dmp.beta * OFFSET_SCALE_M
+    return ERROR_SCALE
+
+
+def episode_scenario(scenario: str | Path | Scenario, sets: Sequence[str] | str | None) -> Scenario:
+    """A scenario (bundled name, TOML path or :class:`Scenario`) with ``--set``-style overrides;
+    bad ones raise the command line's one-line :class:`~wiping.errors.ConfigError`."""
+    if isinstance(scenario, Scenario):
+        if not sets:
+            return scenario
+        return from_mapping(Scenario, apply_overrides(to_mapping(scenario), sets, Scenario))
+    if not isinstance(scenario, (str, Path)):
+        raise ConfigError(f"scenario must be a name, a TOML path or a Scenario, got {scenario!r}")
+    return load_scenario(scenario, sets)
+
+
+class WipingEnv(gym.Env[np.ndarray, np.ndarray]):
+    """The wiping cell as a Gymnasium environment (module docstring).
+
+    Args:
+        scenario: a bundled scenario name, a TOML path or a :class:`~wiping.scenario.Scenario`.
+        sets: ``--set``-style ``KEY=VALUE`` overrides (a list or one text).
+        method: ``"none"`` (or ``None``): the agent replaces the force law; a law's name keeps
+            it and the agent adds to it.
+        action_mode: ``"offset"``, ``"coupling"`` or ``"error"``.
+        decimation: task ticks per step (the action is repeated), at most one nominal period.
+        action_scale: the action's value at ±1, in the mode's units; ``None``: the default.
+        contact_loss_penalty: subtracted from a tick's reward without contact, ≥ 0.
+        divergence_penalty: the reward of a diverging step is minus this; ``None``: the
+            reward of losing contact for the rest of the episode.
+        render_mode: ``None`` or ``"rgb_array"`` (offscreen, ``MUJOCO_GL=egl`` headless).
+        width: rendered frame width, pixels.
+        height: rendered frame height, pixels.
+        camera: a camera of the model (name or id) or ``None`` (the video's default camera).
+    """
+
+    metadata: dict[str, Any] = {"render_modes": ["rgb_array"], "render_fps": 250.0}  # noqa: RUF012
+
+    def __init__(
+        self,
+        scenario: str | Path | Scenario = "tilted_compare",
+        *,
+        sets: Sequence[str] | str | None = (),
+        method: str | None = NO_LAW,
+        action_mode: str = "offset",
+        decimation: int = 1,
+        action_scale: float | None = None,
+        contact_loss_penalty: float = 1.0,
+        divergence_penalty: float | None = None,
+        render_mode: str | None = None,
+        width: int = 480,
+        height: int = 360,
+        camera: str | int | None = None,
+    ) -> None:
+        self._base = episode_scenario(scenario, sets)
+        self.method = check_choice(
+            "method", NO_LAW if method is None else method, (NO_LAW, *METHODS)
+        )
+        self.action_mode = check_choice("action_mode", action_mode, ACTION_MODES)
+        if action_mode == "error" and self.method == "velocity_resolved":
+            raise ConfigError(
+                "action_mode 'error' needs a law that adapts from an error, or none: "
+                "method 'velocity_resolved' learns a reference"
+            )
+        task, control = self._base.task, self._base.control
+        self.ticks_per_period = round(task.period_s * control.task_hz)
+        self.decimation = check_int("decimation", decimation, 1, self.ticks_per_period)
+        self.action_scale = (
+            default_scale(self._base, action_mode)
+            if action_scale is None
+            else check_positive("action_scale", action_scale)
+        )
+        self.contact_loss_penalty = check_nonnegative("contact_loss_penalty", contact_loss_penalty)
+        self.divergence_penalty = (
+            None
+            if divergence_penalty is None
+            else check_nonnegative("divergence_penalty", divergence_penalty)
+        )
+        if render_mode is not None:
+            check_choice("render_mode", render_mode, self.metadata["render_modes"])
+        self.render_mode = render_mode
+        self.width = check_int("width", width, 16, 8192)
+        self.height = check_int("height", height, 16, 8192)
+        self.camera = camera
+        self.dt = self.decimation / control.task_hz
+        """Simulated time per step, s."""
+        self.metadata = {**self.metadata, "render_fps": 1.0 / self.dt}
+        self.action_space = spaces.Box(-1.0, 1.0, shape=(1,), dtype=np.float32)
+        self.observation_space = observation_space(self._base)
+        self._obs_low = self.observation_space.low
+        self._obs_high = self.observation_space.high
+        self.scenario = self._base
+        """The current episode's scenario (its ``seed`` the episode's)."""
+        self._parts: Parts | None = None
+        self._loop: ClosedLoop | None = None
+        self._agent: AgentLaw | None = None
+        self._done = False
+        self._steps_left = 0
+        self._last_obs = np.zeros(OBS_SIZE, dtype=np.float32)
+        self._renderer: Any = None
+        self._render_model: Any = None
+        self._render_camera: Any = None
+
+    # -- episode -------------------------------------------------------------------------------
+
+    def reset(
+        self, *, seed: int | None = None, options: dict[str, Any] | None = None
+    ) -> tuple[np.ndarray, dict[str, Any]]:
+        """Build the episode's parts, run the settle stage and the warm-up or demonstration, and
+        start adaptation; the observation is the state the first adaptation tick sees.
+
+        Raises:
+            ConfigError: a bad seed, or any ``options`` (none are used).
+            DivergenceError: the run diverged before adaptation began.
+        """
+        if options:
+            raise ConfigError(f"reset takes no options, got {sorted(options)}")
+        if seed is not None:
+            episode_seed = check_int("seed", seed, 0, _SEED_MAX)
+            super().reset(seed=episode_seed)
+        elif self._np_random is None:
+            episode_seed = self._base.seed
+            super().reset(seed=episode_seed)
+        else:
+            episode_seed = int(self.np_random.integers(0, _SEED_MAX, endpoint=True))
+        self.scenario = (
+            self._base
+            if episode_seed == self._base.seed
+            else dataclasses.replace(self._base, seed=episode_seed)
+        )
+        self._build()
+        self._done = False
+        self._steps_left = math.ceil(
+            self.scenario.task.periods * self.ticks_per_period / self.decimation
+        )
+        self._last_obs = self._observe()
+        return self._last_obs.copy(), self._info()
+
+    def _build(self) -> None:
+        """Assemble the parts with the agent on the normal DOF and run the stages before
+        adaptation (class docstring of :mod:`wiping.runner.stages`)."""
+        sc = self.scenario
+        stage = "set-up"
+        try:
+            with numeric_errors_raised():
+                parts = assemble(sc, METHODS[-1] if self.method == NO_LAW else self.method)
+                force_law = parts.laws[0]
+                agent = AgentLaw(
+                    force_law.dof,
+                    inner=None if self.method == NO_LAW else force_law,
+                    learns=self.action_mode == "error",
+                )
+                parts.laws[0] = agent
+                parts.method = self.method
+                loop = ClosedLoop(parts)
+                stage = "settle"
+                settle(parts)
+                stage = "demonstration" if parts.demo_ticks else "warm-up"
+                if parts.demo_ticks:
+                    demonstrate(loop)
+                else:
+                    warm_up(parts)
+                start_adaptation(loop)
+        except DivergenceError as exc:
+            raise DivergenceError(f"the episode diverged during the {stage} stage: {exc}") from exc
+        except NUMERIC_ERRORS as exc:
+            raise DivergenceError(
+                f"the episode diverged during the {stage} stage: floating-point error ({exc})"
+            ) from exc
+        self._parts, self._loop, self._agent = parts, loop, agent
+
+    def step(
+        self, action: np.ndarray
+    ) -> tuple[np.ndarray, SupportsFloat, bool, bool, dict[str, Any]]:
+        """Apply ``action`` for ``decimation`` ticks (fewer at the end of the last period).
+
+        Raises:
+            ActionError: ``action`` is not an array of shape (1,) of finite numbers in [−1, 1].
+            WipingError: called before :meth:`reset` or after the episode ended.
+        """
+        loop, agent = self._loop, self._agent
+        if loop is None or agent is None:
+            raise WipingError("call reset() before step()")
+        if self._done:
+            raise WipingError("the episode has ended: call reset() before step()")
+        self._apply(self._checked(action), loop, agent)
+        steps_left = self._steps_left
+        self._steps_left -= 1
+        n, force_sum, lost, reason = self._run_ticks(loop)
+        terms = {
+            "force": force_sum / max(n, 1),
+            "contact": -self.contact_loss_penalty * lost / max(n, 1),
+            "coverage": self.coverage_gain(),
+        }
+        terminated = reason is not None
+        if terminated:
+            reward = -self._divergence_cost(steps_left)
+            truncated = False
+        else:
+            reward = terms["force"] + terms["contact"] + terms["coverage"]
+            self._last_obs = self._observe()
+            truncated = adaptation_done(loop)
+        self._done = terminated or truncated
+        info = self._info()
+        info["reward_terms"] = terms
+        if reason is not None:
+            info["reason"] = reason
+        if self._done:
+            info["metrics"] = self.episode_metrics()
+        return self._last_obs.copy(), reward, terminated, truncated, info
+
+    def _run_ticks(self, loop: ClosedLoop) -> tuple[int, float, float, str | None]:
+        """Up to ``decimation`` ticks, as :func:`~wiping.runner.stages.adapt` runs them; returns
+        the ticks run, the sum of their force terms, their ticks without contact, and the reason
+        of a divergence (``None`` without one)."""
+        force_sum = lost = 0.0
+        n = 0
+        try:
+            with numeric_errors_raised():
+                # a step starts inside adaptation (the last one would have truncated otherwise)
+                while n == 0 or (n < self.decimation and not adaptation_done(loop)):
+                    tick(loop)
+                    f, lost_now = self._tick_reward(loop)
+                    force_sum += f
+                    lost += lost_now
+                    n += 1
+        except DivergenceError as exc:
+            return n, force_sum, lost, f"{exc.reason} at t = {loop.t:.3f} s"
+        except NUMERIC_ERRORS as exc:
+            return n, force_sum, lost, f"floating-point error ({exc}) at t = {loop.t:.3f} s"
+        return n, force_sum, lost, None
+
+    def _checked(self, action: Any) -> float:
+        """The action as a float, or a one-line :class:`~wiping.errors.ActionError`."""
+        try:
+            a = np.asarray(action, dtype=np.float64)
+        except (TypeError, ValueError):
+            raise ActionError(f"action must be an array of shape (1,), got {action!r}") from None
+        if a.shape != (1,):
+            raise ActionError(f"action must have shape (1,), got shape {a.shape}")
+        v = float(a[0])
+        if not math.isfinite(v):
+            raise ActionError(f"action must be finite, got {v}")
+        if not -1.0 <= v <= 1.0:
+            raise ActionError(
+                f"action must be in [-1, 1] (scaled by action_scale = {self.action_scale:g} in "
+                f"action_mode {self.action_mode!r}), got {v:g}"
+            )
+        return v
+
+    def _apply(self, a: float, loop: ClosedLoop, agent: AgentLaw) -> None:
+        value = a * self.action_scale
+        if self.action_mode == "offset":
+            loop.target_offset = value
+        elif self.action_mode == "coupling":
+            agent.coupling = value
+        else:
+            agent.error = value
+
+    def _tick_reward(self, loop: ClosedLoop) -> tuple[float, float]:
+        """The force term −((F − F0)/F0)² of the tick just recorded, and 1 if it had no contact."""
+        data, i = loop.series.data, loop.series.n - 1
+        f = float(data["force_true"][i] @ loop.obs.direction)
+        f0 = float(data["force_ref"][i])
+        rel = (f - f0) / f0
+        return -rel * rel, float(f <= CONTACT_THRESHOLD_N)
+
+    def _divergence_cost(self, steps_left: int) -> float:
+        if self.divergence_penalty is not None:
+            return self.divergence_penalty
+        return (1.0 + self.contact_loss_penalty) * max(steps_left, 1)
+
+    def coverage_gain(self) -> float:
+        """The reward's coverage term for the step just taken.
+
+        A hook for area wiping: with a dirt-coverage model it is the (weighted) share of the
+        surface newly wiped in the step; until that model exists it is 0.
+        """
+        return 0.0
+
+    # -- what the agent sees -------------------------------------------------------------------
+
+    def _observe(self) -> np.ndarray:
+        """The observation of the current state (module docstring), a new array: read from the
+        series row the last tick recorded (the state after it), or from the cell before the
+        first recorded tick."""
+        parts, loop = self._parts, self._loop
+        assert parts is not None and loop is not None
+        dmp, series = parts.dmp, loop.series
+        phase = dmp.phase
+        o = np.empty(OBS_SIZE, dtype=np.float32)
+        o[0], o[1] = math.sin(phase), math.cos(phase)
+        o[5] = self.scenario.force.reference(phase)
+        if series.n:
+            r, i = series.data, series.n - 1
+            o[2:5], o[6:9] = r["force_meas"][i], r["tool_pos"][i]
+            o[9:12], o[12:15] = r["tool_vel"][i], r["target"][i]
+        else:
+            cell = parts.cell
+            o[2:5], o[6:9] = cell.measured_force_world(), cell.tool_tip_pos()
+            o[9:12], o[12:15] = cell.tool_tip_vel(), dmp.y
+        np.minimum(o, self._obs_high, out=o)  # (np.clip's dispatch alone costs about 10 µs)
+        np.maximum(o, self._obs_low, out=o)
+        return o
+
+    def _info(self) -> dict[str, Any]:
+        """The episode's clock, the DMP's period and Ω, and the force direction: what a law needs
+        beyond the observation (:class:`~wiping.envs.policies.LawPolicy`)."""
+        parts, loop = self._parts, self._loop
+        assert parts is not None and loop is not None
+        return {
+            "t": loop.t,
+            "period": loop.period(),
+            "omega": parts.dmp.omega,
+            "direction": loop.obs.direction.copy(),
+        }
+
+    def episode_series(self) -> dict[str, np.ndarray]:
+        """The episode's recorded series so far, as a run's (:mod:`wiping.runner.result`)."""
+        if self._loop is None:
+            raise WipingError("call reset() before episode_series()")
+        return self._loop.series.finish(self.scenario.surface)
+
+    def episode_metrics(self) -> dict[str, Any]:
+        """The run metrics of the episode so far (:func:`wiping.metrics.run_metrics`), the same
+        figures as a run's ``metrics.json`` (``force_rms_per_period``, ...)."""
+        if self._parts is None:
+            raise WipingError("call reset() before episode_metrics()")
+        return run_metrics(self.scenario, self.episode_series(), coached(self._parts))
+
+    # -- rendering -----------------------------------------------------------------------------
+
+    def render(self) -> np.ndarray | None:
+        """With ``render_mode="rgb_array"`` the current frame, (height, width, 3) uint8; else
+        ``None``."""
+        if self.render_mode is None:
+            return None
+        if self._parts is None:
+            raise WipingError("call reset() before render()")
+        from wiping.viz.video import offscreen_renderer, resolve_camera
+
+        model, data = self._parts.cell.model, self._parts.cell.data
+        if self._render_model is not model:
+            self.close()
+            self._render_camera = resolve_camera(model, self.camera)
+            self._renderer = offscreen_renderer(model, self.width, self.height)
+            self._render_model = model
+        self._renderer.update_scene(data, camera=self._render_camera)
+        return np.asarray(self._renderer.render())
+
+    def close(self) -> None:
+        """Release the renderer (the episode's state stays); may be called more than once."""
+        if self._renderer is not None:
+            self._renderer.close()
+        self._renderer = self._render_model = None
