@@ -59,7 +59,7 @@ def test_a_stalled_phase_is_a_divergence() -> None:
     assert exc.value.reason == "the DMP's phase stalled: period -7 lasted more than 8 s"
 
 
-def test_a_target_offset_moves_the_target_along_the_force_direction_only() -> None:
+def test_a_target_offset_moves_the_target_and_its_rate_the_velocity() -> None:
     parts = assemble(load_scenario("tilted_compare", ["task.periods=1"]), "diff")
     loop = ClosedLoop(parts)
     stages.settle(parts)
@@ -67,10 +67,14 @@ def test_a_target_offset_moves_the_target_along_the_force_direction_only() -> No
     stages.start_adaptation(loop)
     assert loop.target_offset == 0.0
     loop.target_offset = 0.01
-    for _ in range(3):
-        stages.tick(loop)
+    stages.tick(loop)
     dmp, s = parts.dmp, loop.series
-    np.testing.assert_array_equal(loop.target, dmp.y + 0.01 * loop.obs.direction)
-    np.testing.assert_array_equal(loop.target_vel, dmp.yd)  # the DMP's velocity
+    up = loop.obs.direction
+    np.testing.assert_array_equal(loop.target, dmp.y + 0.01 * up)
+    np.testing.assert_allclose(loop.target_vel, dmp.yd + 0.01 / loop.dt * up, rtol=1e-12)
+    for _ in range(2):
+        stages.tick(loop)
+    np.testing.assert_array_equal(loop.target, dmp.y + 0.01 * up)
+    np.testing.assert_array_equal(loop.target_vel, dmp.yd)  # a constant offset: the DMP's
     np.testing.assert_array_equal(s.data["target"][s.n - 1], loop.target)  # recorded as commanded
     assert not stages.adaptation_done(loop)

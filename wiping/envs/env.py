@@ -20,7 +20,9 @@ Coaching laws act as in the scenario either way.
 
 * ``"offset"``: a displacement of the target along the force direction
   (:attr:`Observation.direction <wiping.adaptation.base.Observation.direction>`, out of the
-  surface), m: positive lifts the tool. The DMP is left alone (without a law its normal DOF
+  surface), m: positive lifts the tool; its change over a tick, over dt, is added to the target
+  velocity, so that a smoothly varying offset is tracked without the damping resisting it (a
+  jump is a velocity spike for one tick). The DMP is left alone (without a law its normal DOF
   repeats the demonstration's); ``action_scale`` defaults to 2 cm.
 * ``"coupling"``: the DMP's coupling term d on the normal DOF, inside eq. (1) (the slot of
   Direct's feedback term, eq. (15)), in forcing units: a constant d moves the DOF's rest by

@@ -62,7 +62,9 @@ class ClosedLoop:
         """A displacement of every tick's target along the force direction
         (:attr:`Observation.direction <wiping.adaptation.base.Observation.direction>`), m; 0 in a
         run, set by a caller that corrects the target (the Gym environment's ``"offset"`` action,
-        :mod:`wiping.envs`). The target velocity stays the DMP's."""
+        :mod:`wiping.envs`). Its change over the tick, divided by dt, is added to the target
+        velocity (as the cell's own finite difference of a moving target would be)."""
+        self._offset_before = 0.0
         self._omega = parts.omega
         surface, task = parts.scenario.surface, parts.scenario.task
         self._u_center, self._u_scale = surface.work_x_m, 1.0 / task.stroke_m
@@ -189,16 +191,20 @@ class ClosedLoop:
     def _act(self, hand: Motion | None, signal: float | None) -> None:
         """The DMP steps (its phase source with the input ``signal``); its output (x, y from the
         demonstration or the leading hand while the person moves the tool), moved by
-        :attr:`target_offset` along the force direction, is the cell's target for the next
-        tick."""
+        :attr:`target_offset` along the force direction (and its velocity by the offset's rate),
+        is the cell's target for the next tick."""
         dmp, cell = self.parts.dmp, self.parts.cell
         dmp.step(self.dt, self.coupling, signal)
         self.target[:] = dmp.y
         self.target_vel[:] = dmp.yd
         if hand is not None:
             self.target[:2], self.target_vel[:2] = hand[0][:2], hand[1][:2]
-        if self.target_offset:
-            self.target += self.target_offset * self.obs.direction
+        offset, before = self.target_offset, self._offset_before
+        if offset or before:
+            direction = self.obs.direction
+            self.target += offset * direction
+            self.target_vel += ((offset - before) / self.dt) * direction
+            self._offset_before = offset
         cell.set_target(self.target, self.target_vel)
         cell.step_task()
 
