@@ -46,6 +46,7 @@ def test_notebooks_exist() -> None:
         "01_quickstart.ipynb",
         "02_adaptation_methods.ipynb",
         "03_coaching.ipynb",
+        "04_gym.ipynb",
     } <= names
 
 
@@ -53,6 +54,8 @@ def test_notebooks_exist() -> None:
 @pytest.mark.parametrize("path", NOTEBOOKS, ids=[p.stem for p in NOTEBOOKS])
 def test_notebook_runs(path: Path, tmp_path: Path, monkeypatch: pytest.MonkeyPatch) -> None:
     pytest.importorskip("ipykernel")
+    if path.stem == "04_gym":
+        pytest.importorskip("gymnasium", reason="04_gym needs the optional extra 'rl'")
     monkeypatch.setenv("JUPYTER_PATH", str(_kernel_spec_dir(tmp_path / "jupyter")))
     monkeypatch.setenv("WIPING_NOTEBOOK_PERIODS", SHORT_PERIODS)
     monkeypatch.setenv("WIPING_NOTEBOOK_OUT", str(tmp_path / "out"))
