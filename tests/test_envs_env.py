@@ -242,6 +242,18 @@ def test_a_divergence_terminates_with_the_runners_reason_and_a_penalty() -> None
     assert e2.step(np.array([-1.0], dtype=np.float32))[1] == -3.0
 
 
+def test_a_floating_point_error_terminates_and_the_callers_numpy_state_is_kept() -> None:
+    before = np.geterr()
+    e = WipingEnv("tilted_compare", sets=SHORT, action_mode="error", action_scale=1e308)
+    e.reset(seed=0)
+    steps = _rollout(e, np.ones(1, dtype=np.float32), steps=50)
+    obs, reward, term, trunc, info = steps[-1]
+    assert term and not trunc and len(steps) < 50
+    assert info["reason"].startswith("floating-point error (overflow encountered in ")
+    assert np.geterr() == before  # the ticks raise, the caller's code does not
+    assert e._numeric is not None  # numpy >= 2: the context-local state
+
+
 def test_a_step_before_reset_is_refused() -> None:
     e = WipingEnv("tilted_compare", sets=SHORT)
     with pytest.raises(WipingError, match=r"^call reset\(\) before step\(\)$"):

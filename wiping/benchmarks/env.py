@@ -4,24 +4,26 @@
 its wrappers, as a user gets it) on ``tilted_compare`` with the Diff law kept, ``"offset"``
 actions of 0 and ``decimation = 1``, so that a step does a runner tick's work plus the env's own
 (checking the action, the observation, the reward, the info). Then, on the same episode and in
-alternating chunks of :data:`CHUNK` ticks so that both see the same machine load and the same
-states:
+alternating chunks of :data:`CHUNK` ticks (A B, B A, ...) so that both see the same machine load
+and the same states:
 
 * ``env_runner_tick_us``: a tick as :func:`~wiping.runner.stages.adapt` runs it
   (:func:`~wiping.runner.stages.adaptation_done`, :func:`~wiping.runner.stages.tick`, inside
   :func:`~wiping.runner.numeric_errors_raised`);
 * ``env_step_us``: one ``env.step(action)``;
 
-each the median over the chunks. Also reported: ``env_steps_per_s``, ``env_step_over_runner_tick``
-(target ≤ 1.25), ``env_realtime_factor`` (simulated over wall time) and ``env_reset_s`` (one
-``reset``: building the cell, the settle stage and the warm-up, the best of two).
+each the minimum over the chunks (the least disturbed measurement, as in
+:mod:`~wiping.benchmarks.cell`; medians on the shared 2-core machine swing by ±20 %). Also
+reported: ``env_overhead_us`` (the difference), ``env_steps_per_s``,
+``env_step_over_runner_tick`` (target ≤ 1.25), ``env_realtime_factor`` (simulated over wall time)
+and ``env_reset_s`` (one ``reset``: building the cell, the settle stage and the warm-up, the best
+of two).
 
 Needs the optional extra ``rl`` (Gymnasium).
 """
 
 from __future__ import annotations
 
-import statistics
 import time
 from typing import Any
 
@@ -29,9 +31,9 @@ import numpy as np
 
 from wiping.errors import WipingError
 
-CHUNK = 50
+CHUNK = 25
 """Ticks per timed chunk."""
-CHUNKS = 30
+CHUNKS = 60
 """Chunks of each kind (alternating)."""
 
 
@@ -44,7 +46,7 @@ def _env() -> Any:
         raise WipingError(
             "the env benchmark needs the optional extra 'rl': pip install -e '.[rl]'"
         ) from exc
-    periods = (2 * CHUNKS * CHUNK) // 500 + 2
+    periods = (2 * CHUNKS * CHUNK) // 500 + 2  # every chunk inside adaptation
     return gymnasium.make(
         wiping.envs.ENV_ID,
         scenario="tilted_compare",
@@ -68,25 +70,36 @@ def run() -> dict[str, float]:
     base = env.unwrapped
     loop = base._loop
     action = np.zeros(1, dtype=np.float32)
-    ticks, steps = [], []
-    for _ in range(CHUNKS):
+
+    def runner_chunk() -> float:
         t0 = time.perf_counter()
         with numeric_errors_raised():
             for _ in range(CHUNK):
                 if adaptation_done(loop):
                     break
                 tick(loop)
-        t1 = time.perf_counter()
+        return (time.perf_counter() - t0) / CHUNK
+
+    def env_chunk() -> float:
+        t0 = time.perf_counter()
         for _ in range(CHUNK):
             env.step(action)
-        t2 = time.perf_counter()
-        ticks.append((t1 - t0) / CHUNK)
-        steps.append((t2 - t1) / CHUNK)
+        return (time.perf_counter() - t0) / CHUNK
+
+    ticks, steps = [], []
+    for i in range(CHUNKS):  # in the order A B, B A, A B, ...: a drift in load cancels
+        if i % 2:
+            steps.append(env_chunk())
+            ticks.append(runner_chunk())
+        else:
+            ticks.append(runner_chunk())
+            steps.append(env_chunk())
     env.close()
-    tick_s, step_s = statistics.median(ticks), statistics.median(steps)
+    tick_s, step_s = min(ticks), min(steps)
     return {
         "env_step_us": step_s * 1e6,
         "env_runner_tick_us": tick_s * 1e6,
+        "env_overhead_us": (step_s - tick_s) * 1e6,
         "env_step_over_runner_tick": step_s / tick_s,
         "env_steps_per_s": 1.0 / step_s,
         "env_realtime_factor": base.dt / step_s,

@@ -54,6 +54,7 @@ the demonstration's variability): the same episode as ``run_method`` with ``--se
 
 from __future__ import annotations
 
+import contextvars
 import dataclasses
 import math
 from collections.abc import Sequence
@@ -155,6 +156,26 @@ def episode_scenario(scenario: str | Path | Scenario, sets: Sequence[str] | str 
     return load_scenario(scenario, sets)
 
 
+def numpy_raising_context() -> contextvars.Context | None:
+    """A context in which numpy raises its floating-point errors (overflow, division by zero,
+    invalid), for the steps' ticks: numpy ≥ 2 keeps its error state in a context variable, so the
+    caller's own state is untouched, and running a step in it costs nothing, where entering
+    :func:`~wiping.runner.numeric_errors_raised` costs about 15 µs a step (6 % of a tick).
+    ``None`` where numpy keeps the state per thread (numpy 1): the steps then enter that.
+
+    Unlike that context it does not turn other :class:`RuntimeWarning` s into errors (Python's
+    warning filters are process-wide); the loop's floating-point work is numpy's or Python's
+    ``float`` (which raises by itself). ``reset`` runs in the runner's context.
+    """
+    before = np.geterr()
+    ctx = contextvars.copy_context()
+    ctx.run(np.seterr, over="raise", divide="raise", invalid="raise")
+    if np.geterr() != before:  # the state is the thread's: undo
+        np.seterr(**before)
+        return None
+    return ctx
+
+
 class WipingEnv(gym.Env[np.ndarray, np.ndarray]):
     """The wiping cell as a Gymnasium environment (module docstring).
 
@@ -238,6 +259,9 @@ class WipingEnv(gym.Env[np.ndarray, np.ndarray]):
         self._done = False
         self._steps_left = 0
         self._last_obs = np.zeros(OBS_SIZE, dtype=np.float32)
+        self._numeric = numpy_raising_context()
+        self._ticked: tuple[int, float, float] = (0, 0.0, 0.0)
+        """The ticks of the current step so far, their force terms' sum and their contact losses."""
         self._renderer: Any = None
         self._render_model: Any = None
         self._render_camera: Any = None
@@ -353,22 +377,27 @@ class WipingEnv(gym.Env[np.ndarray, np.ndarray]):
     def _run_ticks(self, loop: ClosedLoop) -> tuple[int, float, float, str | None]:
         """Up to ``decimation`` ticks, as :func:`~wiping.runner.stages.adapt` runs them; returns
         the ticks run, the sum of their force terms, their ticks without contact, and the reason
-        of a divergence (``None`` without one)."""
-        force_sum = lost = 0.0
-        n = 0
+        of a divergence (``None`` without one). Numeric errors are raised as in a run
+        (:func:`numpy_raising_context`)."""
         try:
-            with numeric_errors_raised():
-                # a step starts inside adaptation (the last one would have truncated otherwise)
-                while n == 0 or (n < self.decimation and not adaptation_done(loop)):
-                    tick(loop)
-                    f, lost_now = self._tick_reward(loop)
-                    force_sum += f
-                    lost += lost_now
-                    n += 1
+            if self._numeric is None:
+                with numeric_errors_raised():
+                    return self._ticks(loop)
+            return self._numeric.run(self._ticks, loop)
         except DivergenceError as exc:
-            return n, force_sum, lost, f"{exc.reason} at t = {loop.t:.3f} s"
+            return self._ticked + (f"{exc.reason} at t = {loop.t:.3f} s",)
         except NUMERIC_ERRORS as exc:
-            return n, force_sum, lost, f"floating-point error ({exc}) at t = {loop.t:.3f} s"
+            return self._ticked + (f"floating-point error ({exc}) at t = {loop.t:.3f} s",)
+
+    def _ticks(self, loop: ClosedLoop) -> tuple[int, float, float, None]:
+        n, force_sum, lost = 0, 0.0, 0.0
+        self._ticked = (n, force_sum, lost)
+        # a step starts inside adaptation (the last one would have truncated otherwise)
+        while n == 0 or (n < self.decimation and not adaptation_done(loop)):
+            tick(loop)
+            f, lost_now = self._tick_reward(loop)
+            n, force_sum, lost = n + 1, force_sum + f, lost + lost_now
+            self._ticked = (n, force_sum, lost)
         return n, force_sum, lost, None
 
     def _checked(self, action: Any) -> float:
