@@ -247,7 +247,8 @@ def test_a_floating_point_error_terminates_and_the_callers_numpy_state_is_kept()
     e = WipingEnv("tilted_compare", sets=SHORT, action_mode="error", action_scale=1e308)
     e.reset(seed=0)
     steps = _rollout(e, np.ones(1, dtype=np.float32), steps=50)
-    obs, reward, term, trunc, info = steps[-1]
+    _, reward, term, trunc, info = steps[-1]
+    assert reward < -1.0  # the divergence penalty
     assert term and not trunc and len(steps) < 50
     assert info["reason"].startswith("floating-point error (overflow encountered in ")
     assert np.geterr() == before  # the ticks raise, the caller's code does not

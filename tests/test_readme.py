@@ -1,4 +1,4 @@
-"""The README's code: its custom-law example is real code that runs."""
+"""The README's code: its custom-law and Gymnasium examples are real code that runs."""
 
 from __future__ import annotations
 
@@ -7,6 +7,7 @@ import re
 from pathlib import Path
 
 import numpy as np
+import pytest
 
 from wiping.adaptation import AdaptationLaw, Observation
 
@@ -26,3 +27,19 @@ def test_the_custom_law_example_runs() -> None:
     obs = Observation(0.0, 0.004, 0.0, math.pi, np.array([0.0, 0.0, 5.0]), 6.0, np.zeros(3))
     step = law.step(obs)
     assert step.error == -0.01 and step.signal == 1.0
+
+
+def test_the_gym_example_runs_the_diff_law_as_the_runner_does(
+    capsys: pytest.CaptureFixture[str],
+) -> None:
+    pytest.importorskip("gymnasium", reason="needs the optional extra 'rl'")
+    from wiping import load_scenario
+    from wiping.runner import run_method
+
+    (code,) = [b for b in _blocks() if "wiping/Wiping-v0" in b]
+    assert '"task.periods=20"' in code
+    code = code.replace('"task.periods=20"', '"task.periods=2"')  # the same, shorter
+    exec(compile(code, str(README), "exec"), {})
+    printed = float(capsys.readouterr().out)
+    runner = run_method(load_scenario("tilted_compare", ["task.periods=2"]), "diff")
+    assert printed == pytest.approx(runner.metrics["force_rms_per_period"][-1], rel=1e-5)
