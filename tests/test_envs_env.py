@@ -372,3 +372,13 @@ def test_a_scenario_object_takes_overrides_too() -> None:
     e = WipingEnv(sc, sets="surface.tilt_deg=3")
     assert e.scenario.surface.tilt_deg == 3.0 and e.scenario.task.periods == 60
     assert WipingEnv(sc).scenario is sc
+
+
+def test_the_observation_bounds_hold_every_force_reference() -> None:
+    e = WipingEnv("sinusoidal_force", sets=SHORT)
+    space = e.observation_space
+    assert space.high[OBSERVATION["force_ref"]][0] == 8.0  # 6 + 2 sin φ
+    assert space.high[OBSERVATION["force"]][0] == 200.0  # twice the safety limit
+    e.reset(seed=0)
+    refs = [s[0][OBSERVATION["force_ref"]][0] for s in _rollout(e, ZERO, steps=500)]
+    assert max(refs) == pytest.approx(8.0, abs=1e-3) and min(refs) == pytest.approx(4.0, abs=1e-3)

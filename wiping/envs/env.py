@@ -107,6 +107,7 @@ OBSERVATION = {
 }
 """Where each quantity sits in the observation vector."""
 OBS_SIZE = 15
+"""Length of the observation vector."""
 POSITION_LIMIT_M = 3.0
 """Bound of the positions in the observation (the arm reaches about 1.3 m from its base), m."""
 VELOCITY_LIMIT_M_S = 10.0
@@ -118,14 +119,16 @@ _SEED_MAX = 2**32 - 1
 
 def observation_space(scenario: Scenario) -> spaces.Box:
     """The observation's bounds: ±1 for the phase, ±2 × ``force.safety_limit_n`` for the force
-    (the run stops at the limit; the filtered estimate may lag beyond it), [0, the limit] for
-    F0, ±:data:`POSITION_LIMIT_M` for positions and ±:data:`VELOCITY_LIMIT_M_S` for the velocity."""
-    limit = scenario.force.safety_limit_n
+    (the run stops at the limit; the filtered estimate may lag beyond it), [0, ``force.target_n``
+    + ``force.amplitude_n``] for F0, ±:data:`POSITION_LIMIT_M` for positions and
+    ±:data:`VELOCITY_LIMIT_M_S` for the velocity."""
+    force = scenario.force
+    limit = force.safety_limit_n
     low, high = np.empty(OBS_SIZE), np.empty(OBS_SIZE)
     bounds = {
         "phase": (-1.0, 1.0),
         "force": (-2.0 * limit, 2.0 * limit),
-        "force_ref": (0.0, limit),
+        "force_ref": (0.0, force.target_n + force.amplitude_n),
         "tool_pos": (-POSITION_LIMIT_M, POSITION_LIMIT_M),
         "tool_vel": (-VELOCITY_LIMIT_M_S, VELOCITY_LIMIT_M_S),
         "target": (-POSITION_LIMIT_M, POSITION_LIMIT_M),
