@@ -17,7 +17,7 @@ gym = pytest.importorskip("gymnasium", reason="needs the optional extra 'rl'")
 from wiping import cli, load_scenario  # noqa: E402
 from wiping.envs import ENV_ID, OBSERVATION, WipingEnv  # noqa: E402
 from wiping.envs.env import CONTACT_THRESHOLD_N, ERROR_SCALE, OFFSET_SCALE_M  # noqa: E402
-from wiping.errors import ActionError, ConfigError, WipingError  # noqa: E402
+from wiping.errors import ActionError, ConfigError, DivergenceError, WipingError  # noqa: E402
 from wiping.runner import run_method  # noqa: E402
 from wiping.scenario import bundled_scenarios  # noqa: E402
 
@@ -253,6 +253,16 @@ def test_a_floating_point_error_terminates_and_the_callers_numpy_state_is_kept()
     assert info["reason"].startswith("floating-point error (overflow encountered in ")
     assert np.geterr() == before  # the ticks raise, the caller's code does not
     assert e._numeric is not None  # numpy >= 2: the context-local state
+
+
+def test_a_reset_that_diverges_says_so_and_leaves_no_episode() -> None:
+    tight = ["force.safety_limit_n=10", "force.target_n=9.9"]  # settling overshoots 10 N
+    e = WipingEnv("tilted_compare", sets=[*SHORT, *tight])
+    with pytest.raises(DivergenceError) as exc:
+        e.reset(seed=0)
+    assert str(exc.value).startswith("the episode diverged during the settle stage: measured ")
+    with pytest.raises(WipingError, match=r"^call reset\(\) before step\(\)$"):
+        e.step(ZERO)
 
 
 def test_a_step_before_reset_is_refused() -> None:

@@ -260,6 +260,7 @@ class WipingEnv(gym.Env[np.ndarray, np.ndarray]):
         self._loop: ClosedLoop | None = None
         self._agent: AgentLaw | None = None
         self._done = False
+        self._seeded = False
         self._steps_left = 0
         self._last_obs = np.zeros(OBS_SIZE, dtype=np.float32)
         self._numeric = numpy_raising_context()
@@ -286,11 +287,13 @@ class WipingEnv(gym.Env[np.ndarray, np.ndarray]):
         if seed is not None:
             episode_seed = check_int("seed", seed, 0, _SEED_MAX)
             super().reset(seed=episode_seed)
-        elif self._np_random is None:
+        elif not self._seeded:
             episode_seed = self._base.seed
             super().reset(seed=episode_seed)
         else:
             episode_seed = int(self.np_random.integers(0, _SEED_MAX, endpoint=True))
+        self._seeded = True
+        self._parts = self._loop = self._agent = None  # until the new episode is built
         self.scenario = (
             self._base
             if episode_seed == self._base.seed
@@ -306,7 +309,7 @@ class WipingEnv(gym.Env[np.ndarray, np.ndarray]):
 
     def _build(self) -> None:
         """Assemble the parts with the agent on the normal DOF and run the stages before
-        adaptation (class docstring of :mod:`wiping.runner.stages`)."""
+        adaptation (:mod:`wiping.runner.stages`)."""
         sc = self.scenario
         stage = "set-up"
         try:
@@ -393,6 +396,7 @@ class WipingEnv(gym.Env[np.ndarray, np.ndarray]):
             return self._ticked + (f"floating-point error ({exc}) at t = {loop.t:.3f} s",)
 
     def _ticks(self, loop: ClosedLoop) -> tuple[int, float, float, None]:
+        """The ticks of :meth:`_run_ticks`, keeping the sums so far in ``_ticked``."""
         n, force_sum, lost = 0, 0.0, 0.0
         self._ticked = (n, force_sum, lost)
         # a step starts inside adaptation (the last one would have truncated otherwise)
