@@ -30,7 +30,7 @@ Coaching laws act as in the scenario either way.
 * ``"error"``: the external error e from which the normal DOF learns, eqs. (7)–(8): the agent is
   an adaptation law in the paper's sense (each of Direct and Diff answers with such an e;
   :class:`~wiping.envs.policies.LawPolicy` runs one as a policy). Default scale 500 (the Diff
-  law's largest e, in the first ticks of contact, is 149 on the bundled scenarios). Not with
+  law's largest e, in its first ticks, is 149 on the bundled scenarios). Not with
   ``method="velocity_resolved"``, which learns a reference instead.
 
 **Observation** (float32, :data:`OBSERVATION` names the slices): the DMP's phase as (sin φ,
