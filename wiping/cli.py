@@ -15,6 +15,7 @@ from collections.abc import Sequence
 from pathlib import Path
 from typing import NoReturn
 
+from wiping.benchmarks import AREAS
 from wiping.errors import ConfigError, WipingError
 from wiping.scenario import bundled_scenarios, resolve_scenario
 
@@ -84,7 +85,7 @@ def _parser() -> argparse.ArgumentParser:
     _add_engine_options(sw)
     sw.add_argument("--quiet", action="store_true")
     bench = sub.add_parser("bench", help="print benchmark figures as JSON")
-    bench.add_argument("--only", choices=("cell", "dmp", "runner", "envelope"), default=None)
+    bench.add_argument("--only", choices=AREAS, default=None)
     return ap
 
 

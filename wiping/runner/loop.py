@@ -62,6 +62,13 @@ class ClosedLoop:
         self.obs = Observation(0.0, self.dt, 0.0, parts.omega, np.zeros(3), 0.0, np.zeros(3))
         self._signal = self._err_force = self._err_coach = 0.0
         self.dmp_pos = np.zeros(3)
+        self.target_offset = 0.0
+        """A displacement of every tick's target along the force direction
+        (:attr:`Observation.direction <wiping.adaptation.base.Observation.direction>`), m; 0 in a
+        run, set by a caller that corrects the target (the Gym environment's ``"offset"`` action,
+        :mod:`wiping.envs`). Its change over the tick, divided by dt, is added to the target
+        velocity (as the cell's own finite difference of a moving target would be)."""
+        self._offset_before = 0.0
         self._omega = parts.omega
         surface, task = parts.scenario.surface, parts.scenario.task
         self._u_center, self._u_scale = surface.work_x_m, 1.0 / task.stroke_m
@@ -191,8 +198,9 @@ class ClosedLoop:
 
     def _act(self, hand: Motion | None, signal: float | None) -> None:
         """The DMP steps (its phase source with the input ``signal``); its output (x, y from the
-        demonstration or the leading hand while the person moves the tool) is the cell's target
-        for the next tick."""
+        demonstration or the leading hand while the person moves the tool), moved by
+        :attr:`target_offset` along the force direction (and its velocity by the offset's rate),
+        is the cell's target for the next tick."""
         dmp, cell = self.parts.dmp, self.parts.cell
         dmp.step(self.dt, self.coupling, signal)
         quat = None
@@ -203,6 +211,12 @@ class ClosedLoop:
             quat = self.parts.frame.target(dmp.y, dmp.yd, self.target, self.target_vel)
         if hand is not None:
             self.target[:2], self.target_vel[:2] = hand[0][:2], hand[1][:2]
+        offset, before = self.target_offset, self._offset_before
+        if offset or before:
+            direction = self.obs.direction
+            self.target += offset * direction
+            self.target_vel += ((offset - before) / self.dt) * direction
+            self._offset_before = offset
         cell.set_target(self.target, self.target_vel, quat)
         cell.step_task()
 
