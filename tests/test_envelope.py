@@ -123,7 +123,7 @@ def test_full_factorial_and_periods_override(tmp_path: Path) -> None:
         ),
         (
             TINY.replace("[5.0, 0.0]", "[5.0, 50.0]"),
-            "factor surface.tilt_deg, level 50: surface.tilt_deg must be in [0, 45), got 50",
+            "factor surface.tilt_deg, level 50: surface.tilt_deg must be in [0, 25], got 50",
         ),
         (
             TINY.replace("[factors]", "desing = 1\n[factors]"),
@@ -149,7 +149,7 @@ def test_bad_envelope_files(tmp_path: Path, text: str, message: str) -> None:
     [
         (("surface.tilt_deg", "surface.tilt_dg"), "unknown key 'surface.tilt_dg'; did you mean"),
         (("[5.0, 0.0]", "[]"), "factor surface.tilt_deg has no levels"),
-        (("[5.0, 0.0]", "[5.0, 50.0]"), "surface.tilt_deg must be in [0, 45), got 50"),
+        (("[5.0, 0.0]", "[5.0, 50.0]"), "surface.tilt_deg must be in [0, 25], got 50"),
     ],
 )
 def test_cli_bad_file_is_one_line_exit_2_before_any_run(

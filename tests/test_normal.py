@@ -56,13 +56,18 @@ def contact_force(v_dir: np.ndarray, normal_n: float = 6.0, mu: float = 0.3) -> 
 @pytest.mark.parametrize(
     ("kwargs", "message"),
     [
-        ({"follow": True}, "follow = true needs normal = 'estimated'"),
+        (
+            {"follow": True},
+            "follow must be false with normal = 'z' (the tool follows the estimated normal: "
+            "normal = 'estimated'), got true",
+        ),
         (
             {"normal": "estimated", "compare": True},
-            "compare = true needs follow = true (it adds the runs without)",
+            "compare must be false with follow = false (it adds the runs without following), got "
+            "true",
         ),
         ({"normal": "surface"}, "normal must be one of 'z', 'estimated', got 'surface'"),
-        ({"filter_hz": 0.0}, "filter_hz must be in (0, 100], got 0"),
+        ({"filter_hz": 0.0}, "filter_hz must be in [0.1, 100], got 0"),
         ({"min_force_n": 30.0}, "min_force_n must be in (0, 20], got 30"),
         ({"max_tilt_deg": 90.0}, "max_tilt_deg must be in (0, 60], got 90"),
         ({"max_tilt_rate_deg_s": 0.0}, "max_tilt_rate_deg_s must be in (0, 2000], got 0"),

@@ -262,7 +262,10 @@ def test_the_new_sections_keys_and_defaults_keep_the_paper_scenarios_on_world_z(
         assert not wiping.load_scenario(name).orientation.estimated
     with pytest.raises(ConfigError) as exc:
         wiping.load_scenario("tilted_compare", ["orientation.follow=true"])
-    assert str(exc.value) == "orientation.follow = true needs normal = 'estimated'"
+    assert str(exc.value) == (
+        "orientation.follow must be false with normal = 'z' (the tool follows the estimated "
+        "normal: normal = 'estimated'), got true"
+    )
     with pytest.raises(ConfigError) as exc:
         wiping.load_scenario("bowl_surface", ["surface.radius_m=0.25"])
     assert str(exc.value).startswith("surface.radius_m must be in [0.2839, 2] for a bowl with")

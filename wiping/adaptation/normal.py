@@ -84,9 +84,9 @@ class OrientationParams:
             ``normal = "estimated"``.
         compare: also run every method with ``follow = false`` (run ``<method>_fixed``). Needs
             ``follow = true``.
-        filter_hz: cut-off f_n of the estimate's low-pass (22), Hz, in (0, 100].
+        filter_hz: cut-off f_n of the estimate's low-pass (22), Hz, in [0.1, 100].
         reference_hz: cut-off of the state-variable filter that gives the tilt reference and its
-            derivatives for the DMP's learning (6), Hz, in (0, 100].
+            derivatives for the DMP's learning (6), Hz, in [0.1, 100].
         min_force_n: F_min: the estimate is updated only while the pad presses with at least
             this along n̂ (otherwise it is held: contact loss), fully from 2 F_min on, N, in
             (0, 20].
@@ -119,11 +119,17 @@ class OrientationParams:
             if not isinstance(getattr(self, name), bool):
                 raise ConfigError(f"{name} must be true or false, got {getattr(self, name)!r}")
         if self.follow and self.normal != "estimated":
-            raise ConfigError("follow = true needs normal = 'estimated'")
+            raise ConfigError(
+                f"follow must be false with normal = {self.normal!r} (the tool follows the "
+                "estimated normal: normal = 'estimated'), got true"
+            )
         if self.compare and not self.follow:
-            raise ConfigError("compare = true needs follow = true (it adds the runs without)")
-        check_range("filter_hz", self.filter_hz, 0.0, 100.0, lo_open=True)
-        check_range("reference_hz", self.reference_hz, 0.0, 100.0, lo_open=True)
+            raise ConfigError(
+                "compare must be false with follow = false (it adds the runs without "
+                "following), got true"
+            )
+        check_range("filter_hz", self.filter_hz, 0.1, 100.0)
+        check_range("reference_hz", self.reference_hz, 0.1, 100.0)
         check_range("min_force_n", self.min_force_n, 0.0, 20.0, lo_open=True)
         check_range("min_speed_m_s", self.min_speed_m_s, 0.0, 1.0, lo_open=True)
         check_range("max_tilt_deg", self.max_tilt_deg, 0.0, 60.0, lo_open=True)
