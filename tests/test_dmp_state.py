@@ -403,7 +403,7 @@ BAD_JSON_FIELDS = [
     (
         "src-omega-afo-bounds",
         _set("phase_source", "omega", value=1000.0),
-        "invalid phase source: omega must be in [0.314159, 125.664] (AFO bounds), got 1000",
+        "invalid phase source: omega must be in [0.314159, 25.1327] (AFO bounds), got 1000",
     ),
     (
         "src-primed",

@@ -25,7 +25,8 @@ from typing import Literal
 from wiping._validation import check_choice, check_int, check_range, check_vector
 from wiping.adaptation.diff import DiffGains
 from wiping.adaptation.direct import DirectGains
-from wiping.adaptation.normal import OrientationParams
+from wiping.adaptation.normal import OrientationParams, estimate_delay
+from wiping.adaptation.tilt import MAX_LEAD_S
 from wiping.adaptation.velocity_resolved import VelocityResolvedGains
 from wiping.cell import ControlParams
 from wiping.coaching.force import ForceCoachingGains
@@ -264,6 +265,7 @@ class Scenario:
         self._check_oscillator()
         self._check_tempo()
         self._check_surface_fits()
+        self._check_orientation()
         if self.force.target_n >= self.force.safety_limit_n:
             raise ConfigError(
                 f"force.target_n must be < force.safety_limit_n ({self.force.safety_limit_n:g}), "
@@ -282,6 +284,20 @@ class Scenario:
             raise ConfigError(
                 f"task.period_s must be a whole number of task steps (1 / control.task_hz = "
                 f"{task_dt:g} s), got {self.task.period_s:g}"
+            )
+
+    def _check_orientation(self) -> None:
+        """With the estimated normal's lag compensated, the delay it predicts over must stay
+        within :data:`~wiping.adaptation.tilt.MAX_LEAD_S` (the filters' cut-offs set it)."""
+        o = self.orientation
+        if not (o.estimated and o.lag_compensation):
+            return
+        delay = estimate_delay(o, self.sensor.equivalent_cutoff_hz())
+        if delay > MAX_LEAD_S:
+            raise ConfigError(
+                f"orientation.lag_compensation must be false when the normal estimate lags by "
+                f"more than {MAX_LEAD_S:g} s (raise orientation.filter_hz, "
+                f"orientation.reference_hz or sensor.filter_hz), got a lag of {delay:.3g} s"
             )
 
     def _check_surface_fits(self) -> None:

@@ -44,6 +44,11 @@ if TYPE_CHECKING:
     from wiping.dmp.primitive import PeriodicDMP
 
 
+MAX_LEAD_S = 1.0
+"""The longest lead τ of eq. (24), s: a prediction further ahead than that of a 0.5 Hz stroke's
+quarter period does more harm than good."""
+
+
 class TiltLearning(AdaptationLaw):
     """Eq. (24) for tilt component ``component`` (0: r_x, 1: r_y) on DMP DOF ``dof``.
 
@@ -61,7 +66,7 @@ class TiltLearning(AdaptationLaw):
         self, params: OrientationParams, component: int, dof: int, lead_s: float = 0.0
     ) -> None:
         super().__init__(dof)
-        self.lead_s = check_range("lead_s", lead_s, 0.0, 1.0)
+        self.lead_s = check_range("lead_s", lead_s, 0.0, MAX_LEAD_S)
         self.component = check_int("component", component, 0, 1)
         self._filter = StateVariableFilter(params.reference_hz)
         self._rate = math.radians(params.max_tilt_rate_deg_s)

@@ -100,6 +100,14 @@ class SensorParams:
             check_range("bias_nm", b, -10.0, 10.0)
         check_choice("weight_compensation", self.weight_compensation, WEIGHT_MODES)
 
+    def equivalent_cutoff_hz(self) -> float | None:
+        """The cut-off of the first-order filter with this filter's low-frequency group delay:
+        ``filter_hz`` for order 1, ``filter_hz / √2`` for the Butterworth biquad (its delay is
+        √2 / (2π f_c)), ``None`` without a filter."""
+        if self.filter_order == 0:
+            return None
+        return self.filter_hz if self.filter_order == 1 else self.filter_hz / math.sqrt(2.0)
+
 
 def check_filter_rate(filter_hz: float, physics_hz: float) -> None:
     """Raise :class:`~wiping.errors.ConfigError` unless ``filter_hz < physics_hz / 2``.

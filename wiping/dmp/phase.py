@@ -198,7 +198,7 @@ class AFOParams:
     n_harmonics: int = 1
     input_scale: float = 1.0
     omega_min: float = 0.05 * TWO_PI
-    omega_max: float = 20.0 * TWO_PI
+    omega_max: float = 4.0 * TWO_PI
 
     def __post_init__(self) -> None:
         set_ = object.__setattr__

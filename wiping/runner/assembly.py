@@ -26,7 +26,6 @@ from wiping.adaptation.velocity_resolved import VelocityResolved
 from wiping.cell import CellConfig, WipingCell
 from wiping.coaching.force import ForceCoaching
 from wiping.coaching.gesture import GestureCoaching
-from wiping.control.sensor import SensorParams
 from wiping.demonstration import Demonstration
 from wiping.dmp import PeriodicDMP
 from wiping.runner.surface_frame import TILT_DOFS, SurfaceFrame
@@ -139,21 +138,12 @@ def make_coaching_law(scenario: Scenario) -> AdaptationLaw | None:
     return None
 
 
-def sensor_delay(sensor: SensorParams) -> float | None:
-    """The F/T filter's cut-off as seen by :func:`~wiping.adaptation.normal.estimate_delay`:
-    ``None`` without a filter; a second-order Butterworth's low-frequency group delay √2/(2π f_c)
-    is that of a first-order filter at f_c/√2."""
-    if sensor.filter_order == 0:
-        return None
-    return sensor.filter_hz if sensor.filter_order == 1 else sensor.filter_hz / math.sqrt(2.0)
-
-
 def make_tilt_laws(scenario: Scenario) -> list[AdaptationLaw]:
     """The laws of the tilt DOFs (eq. (24)) when the normal is estimated, else none."""
     o = scenario.orientation
     if not o.estimated:
         return []
-    lead = estimate_delay(o, sensor_delay(scenario.sensor)) if o.lag_compensation else 0.0
+    lead = estimate_delay(o, scenario.sensor.equivalent_cutoff_hz()) if o.lag_compensation else 0.0
     return [TiltLearning(o, k, dof, lead) for k, dof in enumerate(TILT_DOFS)]
 
 
@@ -242,7 +232,7 @@ def assemble(scenario: Scenario, method: str) -> Parts:
         goal = np.concatenate([goal, np.zeros(len(TILT_DOFS))])
         o, r = scenario.orientation, scenario.tool.pad_radius_m
         com = float(tool_com_in_ft_frame(cell.model)[2] - cell.model.site(TCP_SITE).pos[2])
-        f_s = sensor_delay(scenario.sensor)
+        f_s = scenario.sensor.equivalent_cutoff_hz()
         m, k = tool_mass(cell.model), scenario.tool.k_env_n_per_m
         frame = SurfaceFrame(o, h0, cell.ik.home_quat, r, dt, m, com, f_s, k)
     dmp = make_dmp(scenario, demo, goal, dt)
