@@ -74,3 +74,21 @@ def test_bad_coaching_gains() -> None:
         GestureGains(p_min=0.2)
     with pytest.raises(ConfigError, match=r"^axis must be a unit vector, got \[1.0, 1.0, 0.0\]$"):
         ForceCoaching(axis=(1.0, 1.0, 0.0))
+
+
+def test_force_coaching_gives_its_dof_the_error_footprint() -> None:
+    from wiping.dmp import DMPParams, PeriodicDMP
+
+    dmp = PeriodicDMP(DMPParams(), goal=[0.0, 0.0, 0.0], omega=math.pi)
+    law = ForceCoaching(ForceCoachingGains(spread_rad=0.25), dof=1, axis=(0.0, 1.0, 0.0))
+    law.start(dmp)
+    assert dmp.modes[1] == "adapt"
+    dmp.update_from_error([0.0, 0.01, 0.0])
+    # the footprint reaches kernels well away from φ = 0 (plain Γ would leave them at ~0)
+    assert dmp.weights[1, 3] > 1e-5
+    assert law.step(make_obs(force=(10.0, -9.0, 6.0))).error == pytest.approx(0.065 * -5.0)
+
+
+def test_force_coaching_spread_is_checked() -> None:
+    with pytest.raises(ConfigError, match=r"^spread_rad must be in \[0, 3\.14\], got 4$"):
+        ForceCoachingGains(spread_rad=4.0)

@@ -744,3 +744,42 @@ def test_fit_batch_with_an_oscillator_out_of_its_bounds_changes_nothing() -> Non
         dmp.fit_batch(T_FIT, S_FIT, set_goal=True)  # Ω = 2π / 1 s
     assert str(info.value) == "omega must be in [1, 3] (AFO bounds), got 6.28319"
     assert np.all(dmp.weights == 0.0) and dmp.goal[0] == 0.2 and dmp.omega == 2.0
+
+
+# --- error footprint, eq. (7b) ------------------------------------------------------------------
+
+
+def test_error_footprint_spreads_the_same_total_gain_over_a_wider_window() -> None:
+    from wiping.dmp.kernels import activations, kernel_centres
+
+    params = DMPParams()
+    plain = PeriodicDMP(params, goal=[0.0, 0.0], omega=math.pi, phase=1.0)
+    wide = PeriodicDMP(params, goal=[0.0, 0.0], omega=math.pi, phase=1.0)
+    for d in (plain, wide):
+        d.set_mode([0, 1], "adapt")
+    wide.set_error_footprint([0], 0.25)
+    plain.update_from_error([0.01, 0.01])
+    wide.update_from_error([0.01, 0.01])
+    # y (no footprint) is updated as before; x by Γ̃ = exp(16 (cos(φ − c) − 1)) · ΣΓ / ΣΓ̃
+    np.testing.assert_array_equal(wide.weights[1], plain.weights[1])
+    gamma = activations(1.0, params.n_kernels, params.width)
+    wider = np.exp(16.0 * (np.cos(1.0 - kernel_centres(params.n_kernels)) - 1.0))
+    wider *= gamma.sum() / wider.sum()
+    p0 = params.p_init
+    expected = wider * np.minimum(p0 / (params.forgetting + wider * p0), params.p_ceiling) * 0.01
+    np.testing.assert_allclose(wide.weights[0], expected, rtol=1e-9, atol=1e-15)
+    assert wide.weights[0].sum() > 0.0
+    assert np.count_nonzero(wide.weights[0] > 1e-4) > np.count_nonzero(plain.weights[0] > 1e-4)
+    wide.set_error_footprint([0], None)  # back to eq. (7): Γ P' e with P' = P / (λ + Γ P)
+    before, p_before = wide.weights.copy(), wide.P.copy()
+    wide.update_from_error([0.01, 0.0])
+    p_new = np.minimum(p_before[0] / (params.forgetting + gamma * p_before[0]), params.p_ceiling)
+    increment = wide.weights[0] - before[0]
+    np.testing.assert_allclose(increment, gamma * p_new * 0.01, rtol=1e-9, atol=1e-15)
+
+
+@pytest.mark.parametrize("spread", [0.0, -1.0, 3.2])
+def test_error_footprint_refuses_widths_outside_0_pi(spread: float) -> None:
+    dmp = PeriodicDMP(DMPParams(), goal=[0.0], omega=math.pi)
+    with pytest.raises(ConfigError, match=r"^spread_rad must be in \(0, 3\.14159\], got "):
+        dmp.set_error_footprint([0], spread)

@@ -15,6 +15,14 @@ force adapts another DOF) and by a dead zone that ignores friction and inertial 
 with F_c = force · axis the measured force along the coached axis and F_dz the dead zone
 (3–5 N; the sliding friction is μ·F0 ≈ 1.8 N at μ = 0.3, F0 = 6 N). Subtracting the dead
 zone, rather than gating on it, keeps e continuous.
+
+**Smooth in phase.** The error of eq. (18) is spread over the kernels with a footprint of
+phase width σ = ``spread_rad`` (eq. (7b), :meth:`wiping.dmp.PeriodicDMP.set_error_footprint`):
+a push moves the weights of a smooth neighbourhood of kernels around the phase where it acts,
+not only the one or two nearest, so the learned change of the path is a smooth bump rather
+than one as narrow as the kernels (σ_k = 1/√h = 0.126 rad). The spread is symmetric in phase,
+so unlike a low-pass filter on e it adds no lag. ``docs/method.md`` (section 7) has the
+reasoning and the measured effect.
 """
 
 from __future__ import annotations
@@ -22,13 +30,16 @@ from __future__ import annotations
 import math
 from collections.abc import Sequence
 from dataclasses import dataclass
-from typing import ClassVar
+from typing import TYPE_CHECKING, ClassVar
 
 import numpy as np
 
 from wiping._validation import check_range, check_vector
 from wiping.adaptation.base import AdaptationLaw, LawStep, Mode, Observation
 from wiping.errors import ConfigError
+
+if TYPE_CHECKING:
+    from wiping.dmp.primitive import PeriodicDMP
 
 
 def dead_zone(value: float, width: float) -> float:
@@ -47,14 +58,18 @@ class ForceCoachingGains:
     Attributes:
         kF: gain, m/N, in [0, 10] (e is in the forcing term's units, those of y).
         dead_zone_n: dead zone F_dz, N, in [0, 50].
+        spread_rad: phase width σ of the error's footprint on the kernels (eq. 7b), rad, in
+            [0, 3.14]; 0 applies e through the kernels' own Γ (plain eq. (7)).
     """
 
-    kF: float = 0.06
+    kF: float = 0.065
     dead_zone_n: float = 4.0
+    spread_rad: float = 0.25
 
     def __post_init__(self) -> None:
         check_range("kF", self.kF, 0.0, 10.0)
         check_range("dead_zone_n", self.dead_zone_n, 0.0, 50.0)
+        check_range("spread_rad", self.spread_rad, 0.0, 3.14)
 
 
 class ForceCoaching(AdaptationLaw):
@@ -76,6 +91,13 @@ class ForceCoaching(AdaptationLaw):
         if not math.isclose(float(np.linalg.norm(a)), 1.0, rel_tol=1e-9):
             raise ConfigError(f"axis must be a unit vector, got {a.tolist()}")
         self.axis = a
+
+    def start(self, dmp: PeriodicDMP) -> None:
+        """Take the DOF over (:meth:`AdaptationLaw.start`) and give it the error footprint of
+        ``gains.spread_rad`` (eq. 7b)."""
+        super().start(dmp)
+        spread = self.gains.spread_rad
+        dmp.set_error_footprint([self.dof], spread if spread > 0.0 else None)
 
     def step(self, obs: Observation) -> LawStep:
         f_h = dead_zone(float(obs.force @ self.axis), self.gains.dead_zone_n)

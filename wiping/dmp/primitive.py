@@ -41,7 +41,13 @@ from typing import Literal
 import numpy as np
 from numpy.typing import ArrayLike, NDArray
 
-from wiping._validation import check_choice, check_int, check_positive, check_vector
+from wiping._validation import (
+    check_choice,
+    check_int,
+    check_positive,
+    check_range,
+    check_vector,
+)
 from wiping.dmp import rls
 from wiping.dmp.derivatives import METHODS as DERIVATIVE_METHODS
 from wiping.dmp.derivatives import periodic_derivatives
@@ -195,6 +201,9 @@ class PeriodicDMP:
         self._yd = np.zeros(n)
         self._rls = rls.KernelRLS(self._w, self._P, self._lam, self._p_min, self._p_max, self._r)
         self._shape = (n,)
+        # error footprints (eq. 7b): DOF -> bank of the wider activation; one spare gain matrix
+        self._footprints: dict[int, KernelBank] = {}
+        self._gm_spread = np.zeros((n, nk))
 
         self._y_ro = _readonly(self._y)
         self._z_ro = _readonly(self._z)
@@ -470,7 +479,51 @@ class PeriodicDMP:
         bank.evaluate(phase)
         t = self._t
         np.multiply(ev, self._inv_r0, out=t)
-        self._rls.adapt(sel.tiled(bank.gamma_row, phase), sel.lam, t)
+        gm = sel.tiled(bank.gamma_row, phase)
+        if self._footprints:
+            gm = self._spread(gm, sel, phase)
+        self._rls.adapt(gm, sel.lam, t)
+
+    def _spread(self, gm: FloatArray, sel: rls.RowSelection, phase: float) -> FloatArray:
+        """The gains Γ r² of eq. (7) with the rows of DOFs that have an error footprint
+        replaced by the footprint's activations, scaled to the same sum (eq. 7b)."""
+        out = self._gm_spread
+        np.copyto(out, gm)
+        total = float(self._bank.gamma.sum())
+        for dof, fb in self._footprints.items():
+            g = fb.evaluate(phase)
+            np.multiply(g, sel.mask_r2.item(dof) * total / float(g.sum()), out=out[dof])
+        return out
+
+    def set_error_footprint(self, dofs: Iterable[int], spread_rad: float | None) -> None:
+        """Spread the external error of ``dofs`` over the kernels with a wider activation.
+
+        With a footprint of phase width σ (``spread_rad``) the update (7)–(8) of those DOFs uses,
+        in place of Γi(φ),
+
+            (7b)  Γ̃i(φ) = exp( h̃ (cos(φ − ci) − 1) ) · Σj Γj(φ) / Σj exp( h̃ (cos(φ − cj) − 1) ),
+                  h̃ = 1 / σ²
+
+        a von Mises window of standard deviation about σ around the current phase, scaled to the
+        same total gain, so an error moves the weights of a wider, smooth neighbourhood of
+        kernels instead of the one or two nearest. The forcing term (3) still uses the narrow
+        Γi. Used by force coaching (``gains.force_coaching.spread_rad``); ``docs/method.md``.
+
+        Args:
+            dofs: the DOFs.
+            spread_rad: σ in rad, in (0, π]; ``None`` removes the footprint (plain eq. (7)).
+
+        Raises:
+            ConfigError: a DOF out of range or σ outside (0, π].
+        """
+        rows = [check_int("dof", d, 0, self._n - 1) for d in dofs]
+        if spread_rad is None:
+            for d in rows:
+                self._footprints.pop(d, None)
+            return
+        sigma = check_range("spread_rad", spread_rad, 0.0, math.pi, lo_open=True)
+        for d in rows:
+            self._footprints[d] = KernelBank(self.params.n_kernels, 1.0 / (sigma * sigma))
 
     def update(self, y_ref: ArrayLike, yd_ref: ArrayLike, ydd_ref: ArrayLike, e: ArrayLike) -> None:
         """One RLS update of every DOF by its mode, at the current phase.
