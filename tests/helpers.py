@@ -8,6 +8,7 @@ from __future__ import annotations
 
 import mujoco
 import numpy as np
+import pytest
 
 from wiping.cell import WipingCell
 from wiping.scene import builder, tool
@@ -47,3 +48,20 @@ def joint_state(cell: WipingCell) -> tuple[np.ndarray, np.ndarray]:
     """The arm's joint angles (rad) and velocities (rad/s)."""
     n = cell.robot.ndof
     return np.array(cell.data.qpos[:n]), np.array(cell.data.qvel[:n])
+
+
+def _have_offscreen_gl() -> bool:
+    from wiping.errors import WipingError
+    from wiping.perception.renderer import check_offscreen_gl
+
+    try:
+        check_offscreen_gl()
+    except WipingError:
+        return False
+    return True
+
+
+needs_gl = pytest.mark.skipif(
+    not _have_offscreen_gl(), reason="no offscreen OpenGL (MUJOCO_GL=egl with Mesa's EGL)"
+)
+"""Skip a test that renders where no offscreen OpenGL backend works."""

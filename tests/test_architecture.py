@@ -50,11 +50,24 @@ def test_no_function_is_longer_than_100_lines() -> None:
         ("adaptation", ("wiping.scene", "wiping.control", "wiping.runner", "wiping.cell")),
         ("coaching", ("wiping.scene", "wiping.control", "wiping.runner", "wiping.cell")),
         ("scene", ("wiping.control", "wiping.runner", "wiping.cell", "wiping.dmp")),
+        (
+            "perception",
+            (
+                "wiping.control",
+                "wiping.runner",
+                "wiping.cell",
+                "wiping.dmp",
+                "wiping.adaptation",
+                "wiping.coaching",
+                "wiping.scenario",
+            ),
+        ),
     ],
 )
 def test_layers_import_downward_only(layer: str, forbidden: tuple[str, ...]) -> None:
     """The control layer does not know the scene (the IK takes joint names and limits), the DMP
-    and the laws know neither the simulator nor the runner."""
+    and the laws know neither the simulator nor the runner, perception knows the scene (the
+    camera and the markers) but neither the laws nor the runner."""
     bad = []
     for path in sorted((PACKAGE / layer).rglob("*.py")):
         for name in _imports(path):

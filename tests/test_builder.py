@@ -16,6 +16,7 @@ from wiping.scene.builder import (
     FT_FORCE_SENSOR,
     FT_SITE,
     FT_TORQUE_SENSOR,
+    HAND_BODY,
     HFIELD_DMIN_DIVISOR,
     HOME_KEY,
     MARKER_BODIES,
@@ -213,12 +214,31 @@ def test_two_models_are_independent() -> None:
 def test_markers() -> None:
     assert all(mujoco.mj_name2id(build_model(SceneParams()), 1, b) == -1 for b in MARKER_BODIES)
     model = build_model(SceneParams(markers=True))
-    for name in MARKER_BODIES:
+    for name in (*MARKER_BODIES, HAND_BODY):
         body = model.body(name)
         assert model.body_mocapid[body.id] >= 0
         for g in range(body.geomadr[0], body.geomadr[0] + body.geomnum[0]):
             assert model.geom_contype[g] == 0 and model.geom_conaffinity[g] == 0
-    assert model.nmocap == 2 and model.nq == 8
+            assert model.geom_rgba[g][3] == 1.0  # opaque: the camera sees them
+    assert model.nmocap == 3 and model.nq == 8
+
+
+def test_camera_is_added_with_its_pose_and_intrinsics() -> None:
+    from wiping.scene.camera import CAMERA_NAME, CameraParams
+
+    assert build_model(SceneParams()).ncam == 0
+    params = CameraParams(position_m=(0.2, -0.4, 1.0), look_at_m=(0.6, 0.0, 0.35), fovy_deg=30.0)
+    model = build_model(SceneParams(camera=params))
+    cam = model.camera(CAMERA_NAME)
+    data = mujoco.MjData(model)
+    mujoco.mj_forward(model, data)  # cameras are placed by mj_camlight
+    np.testing.assert_allclose(data.cam_xpos[cam.id], params.position_m, atol=1e-9)
+    axis = -data.cam_xmat[cam.id].reshape(3, 3)[:, 2]  # MuJoCo cameras look along -z
+    look = np.subtract(params.look_at_m, params.position_m)
+    np.testing.assert_allclose(axis, look / np.linalg.norm(look), atol=1e-9)
+    assert data.cam_xmat[cam.id].reshape(3, 3)[2, 1] > 0.0  # image up has world +z in it
+    assert model.cam_fovy[cam.id] == pytest.approx(30.0)
+    assert list(model.cam_resolution[cam.id]) == [160, 120]
 
 
 @pytest.mark.parametrize("robot", ROBOTS)

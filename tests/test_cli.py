@@ -226,3 +226,30 @@ def test_an_output_directory_that_cannot_be_made_is_one_line(tmp_path: Path) -> 
 def test_task_rate_must_divide_the_physics_rate() -> None:
     line = one_line_error(wiping("run", "flat_acquire", "--set", "control.task_hz=300"))
     assert "control.task_hz must divide physics_hz (1000) into a whole number" in line
+
+
+def test_camera_scenario_without_offscreen_gl_fails_in_one_line_before_running(
+    tmp_path: Path,
+) -> None:
+    """A broken GL backend (MUJOCO_GL=disable: none at all): the camera scenario says what to
+    install, exit 2, and writes nothing; with the oracle the same scenario runs."""
+    import os
+
+    env = {**os.environ, "MUJOCO_GL": "disable"}
+    out_dir = tmp_path / "out"
+    args = [sys.executable, "-m", "wiping", "run", "coaching_gesture", "--out", str(out_dir)]
+    bad = subprocess.run(args, capture_output=True, text=True, cwd=ROOT, env=env, timeout=600)
+    assert bad.returncode == 2, bad
+    lines = bad.stderr.strip().splitlines()
+    assert len(lines) == 1, bad.stderr
+    assert lines[0].startswith(
+        "wiping: error: coaching.perception = 'camera' needs offscreen OpenGL "
+        "(MUJOCO_GL='disable'): install Mesa's EGL (apt-get install libegl1 libgl1-mesa-dri)"
+    ), lines[0]
+    assert not out_dir.exists()
+    oracle = ["--set", "coaching.perception=oracle", *SHORT]
+    ok = subprocess.run(
+        [*args, *oracle], capture_output=True, text=True, cwd=ROOT, env=env, timeout=600
+    )
+    assert ok.returncode == 0, ok.stderr
+    assert json.loads((out_dir / "metrics.json").read_text())["runs"]["diff"]["status"] == "ok"

@@ -133,6 +133,16 @@ def test_coaching_force_path_stays_and_contact_force_is_kept() -> None:
     assert m["coaching_force_z_max_n"] <= 7.5
 
 
+def test_coaching_force_learned_change_is_smooth() -> None:
+    """After the pushes the peak lateral force at the sensor per period stays within 1 N of the
+    pre-coaching peak (friction and the tool's inertia): the learned change asks the arm for no
+    more than it can follow (without the error footprint it saturated the elbow: 4.4 N)."""
+    m = result("coaching_force").runs["diff"].metrics
+    before, after = m["lateral_force_peak_before_n"], m["lateral_force_peak_after_n"]
+    assert 1.5 < before < 3.0
+    assert after <= before + 1.0, (before, after)
+
+
 def test_friction_alone_does_not_coach() -> None:
     base = load_scenario(SCENARIOS / "coaching_force.toml")
     sc = dataclasses.replace(

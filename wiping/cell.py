@@ -185,6 +185,8 @@ class WipingCell:
             bid = mujoco.mj_name2id(m, mujoco.mjtObj.mjOBJ_BODY, name)
             if bid >= 0 and m.body_mocapid[bid] >= 0:
                 self._markers.append(int(m.body_mocapid[bid]))
+        hand = mujoco.mj_name2id(m, mujoco.mjtObj.mjOBJ_BODY, builder.HAND_BODY)
+        self._hand = int(m.body_mocapid[hand]) if hand >= 0 else -1
         self.impedance = CartesianImpedance(m, d, ctl, site=builder.TCP_SITE)
         robot = self.robot
         self.ik = TaskIK(m, robot.joint_names, robot.qd_max, robot.home, ctl.ik)
@@ -375,6 +377,13 @@ class WipingCell:
                 else "this scene has no markers (SceneParams.markers = False)"
             )
         self.data.mocap_pos[self._markers[i]] = pos
+        self._fresh = False
+
+    def set_hand(self, pos: np.ndarray) -> None:
+        """Move the tutor's hand (mocap body ``hand``; scenes with markers) to ``pos``, world, m."""
+        if self._hand < 0:
+            raise ConfigError("this scene has no hand (SceneParams.markers = False)")
+        self.data.mocap_pos[self._hand] = pos
         self._fresh = False
 
     # -- state -------------------------------------------------------------------------------

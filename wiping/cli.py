@@ -46,7 +46,7 @@ def _parser() -> argparse.ArgumentParser:
     sw.add_argument("--out", type=Path, default=Path("out/sweep"))
     sw.add_argument("--workers", type=int, default=2)
     bench = sub.add_parser("bench", help="print benchmark figures as JSON")
-    bench.add_argument("--only", choices=("cell", "dmp", "runner"), default=None)
+    bench.add_argument("--only", choices=("cell", "dmp", "runner", "perception"), default=None)
     return ap
 
 

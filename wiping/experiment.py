@@ -128,6 +128,10 @@ def run_cli(
     from wiping.taps import RerunSession, Tap, VideoTap, ViewerTap
 
     scenario = load_scenario(path, sets)
+    if scenario.coaching.uses_camera:  # one line before anything runs where GL is missing
+        from wiping.perception import check_offscreen_gl
+
+        check_offscreen_gl()
     if viewer:
         ViewerTap()  # fails early, with a clear message, where there is no display
         # the person at the viewer is the tutor: no simulated pushes

@@ -177,20 +177,69 @@ def run_metrics(
         out["contact_fraction_last_period"] = float(np.mean(fz[last] > 0.05))
     if scenario.coaching.mode != "none" and coached_periods and rms:
         out.update(coaching_metrics(series, coached_periods))
+    if "camera_t" in series:
+        out.update(perception_metrics(series))
     return out
+
+
+def perception_metrics(series: dict[str, np.ndarray]) -> dict[str, Any]:
+    """How well the camera's tracker saw the markers, over the frames in which a marker was
+    visible (the ground truth of :mod:`wiping.perception.visibility`), pooled over both markers.
+
+    ``marker_detection_error_m``: ``{"mean", "max"}`` of ‖detected − true centre‖ over the
+    visible frames in which the marker was detected (``None`` when there are none);
+    ``marker_detection_rate``: the share of visible frames in which it was detected;
+    ``marker_visible_frames`` (marker-frames), ``camera_frames``, and
+    ``marker_detections_while_hidden`` (detections in frames where the marker did not count as
+    visible: mostly partly hidden ones).
+    """
+    truth, found = series["camera_truth"], series["camera_detected"]
+    visible = series["camera_visible"].astype(bool)
+    detected = np.isfinite(found[..., 0])
+    seen = visible & detected
+    err = np.linalg.norm(found - truth, axis=-1)[seen]
+    n_visible = int(visible.sum())
+    return {
+        "marker_detection_error_m": (
+            {"mean": float(err.mean()), "max": float(err.max())} if err.size else None
+        ),
+        "marker_detection_rate": float(seen.sum() / n_visible) if n_visible else None,
+        "marker_visible_frames": n_visible,
+        "camera_frames": int(series["camera_t"].size),
+        "marker_detections_while_hidden": int((detected & ~visible).sum()),
+    }
 
 
 def coaching_metrics(
     series: dict[str, np.ndarray], coached_periods: tuple[int, ...]
 ) -> dict[str, Any]:
-    """Path change, its phase and locality, drift after coaching, z-force band during it."""
+    """Path change, its phase and locality, drift after coaching, z-force band during it, for x
+    (``path_change_m``, ...) and for y (the same keys with ``_y``: ``path_change_y_m``, ...), and
+    the peak lateral force at the sensor before and after coaching (:func:`lateral_peaks`)."""
     s = series
-    period, phase, x = s["period"], s["phase"], s["target"][:, 0]
+    period = s["period"]
+    last_coached = coached_periods[-1]
+    if int(period.max()) <= last_coached:  # the run ended before coaching did
+        return {}
+    out = _path_metrics(s, coached_periods, 0, "")
+    out.update(_path_metrics(s, coached_periods, 1, "_y"))
+    during = np.isin(period, coached_periods)
+    fz = s["force_true"][during, 2]
+    out["coaching_force_z_min_n"] = float(fz.min()) if fz.size else None
+    out["coaching_force_z_max_n"] = float(fz.max()) if fz.size else None
+    out.update(lateral_peaks(s, coached_periods))
+    return out
+
+
+def _path_metrics(
+    s: dict[str, np.ndarray], coached_periods: tuple[int, ...], axis: int, suffix: str
+) -> dict[str, Any]:
+    """:func:`path_change` of the target's ``axis`` between the period before coaching and the
+    last one, and the drift from two periods after coaching on (keys with ``suffix``)."""
+    period, phase, x = s["period"], s["phase"], s["target"][:, axis]
     first, last_coached = coached_periods[0], coached_periods[-1]
     k_max = int(period.max())
     before_k = max(first - 1, 1)
-    if k_max <= last_coached:  # the run ended before coaching did
-        return {}
     paths = {
         k: path_by_phase(phase[period == k], x[period == k])
         for k in range(1, k_max + 1)
@@ -199,14 +248,38 @@ def coaching_metrics(
     change = path_change(paths[before_k], paths[k_max])
     after = [paths[k] for k in range(last_coached + 2, k_max + 1) if k in paths]
     drift = drift_per_period(after) if len(after) > 1 else []
-    during = np.isin(period, coached_periods)
-    fz = s["force_true"][during, 2]
     return {
-        "path_change_m": change.largest_m,
-        "path_change_signed_m": change.largest_signed_m,
-        "path_change_phase_rad": change.phase_rad,
-        "path_change_share_outside": change.share_outside,
-        "drift_per_period_m": max(drift) if drift else None,
-        "coaching_force_z_min_n": float(fz.min()) if fz.size else None,
-        "coaching_force_z_max_n": float(fz.max()) if fz.size else None,
+        f"path_change{suffix}_m": change.largest_m,
+        f"path_change{suffix}_signed_m": change.largest_signed_m,
+        f"path_change{suffix}_phase_rad": change.phase_rad,
+        f"path_change{suffix}_share_outside": change.share_outside,
+        f"drift{suffix}_per_period_m": max(drift) if drift else None,
+    }
+
+
+def lateral_peaks(
+    series: dict[str, np.ndarray], coached_periods: tuple[int, ...]
+) -> dict[str, Any]:
+    """Peak lateral force at the sensor: max over a period of √(F_x² + F_y²) of the measured
+    force (F/T estimate, world frame), the largest over the periods before coaching
+    (``lateral_force_peak_before_n``) and over those after it (``..._after_n``), and the
+    per-period list (``lateral_force_peak_per_period_n``, adaptation periods 1..K).
+
+    Before coaching it is friction plus the tool's inertia (≈ 2.2 N in ``coaching_force``); a
+    learned path change that asks the arm for more than it can do shows as a peak after it.
+    """
+    period = series["period"]
+    f = series["force_meas"]
+    lateral = np.hypot(f[:, 0], f[:, 1])
+    k_max = int(period.max())
+    per = [
+        float(lateral[period == k].max()) if np.any(period == k) else 0.0
+        for k in range(1, k_max + 1)
+    ]
+    before = per[: coached_periods[0] - 1]
+    after = per[coached_periods[-1] :]
+    return {
+        "lateral_force_peak_per_period_n": per,
+        "lateral_force_peak_before_n": max(before) if before else None,
+        "lateral_force_peak_after_n": max(after) if after else None,
     }

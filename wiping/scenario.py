@@ -29,6 +29,8 @@ from wiping.coaching.gesture import GestureGains
 from wiping.control.sensor import SensorParams, check_filter_rate
 from wiping.dmp.params import DMPParams, euler_step_limit
 from wiping.errors import ConfigError
+from wiping.perception.tracker import TrackerParams
+from wiping.scene.camera import CameraParams
 from wiping.scene.robots import robot_names
 from wiping.scene.surface import SurfaceParams
 from wiping.scene.tool import ToolParams
@@ -167,7 +169,7 @@ class MarkerSection:
     first_period: int = 2
     last_period: int = 6
     up: bool = False
-    spacing_m: float = 0.02
+    spacing_m: float = 0.04
 
     def __post_init__(self) -> None:
         check_int("first_period", self.first_period, 1)
@@ -177,17 +179,38 @@ class MarkerSection:
 
 @dataclass(frozen=True)
 class CoachingSection:
-    """Coaching of the x DOF: by force (the tutor's pushes, :class:`wiping.tutor.Push`) or by
-    gesture (a hand held near the path, :class:`MarkerSection`)."""
+    """Coaching of the path in the table's plane: by force (the tutor's pushes,
+    :class:`wiping.tutor.Push`, reshape x and y) or by gesture (a hand held near the path,
+    :class:`MarkerSection`, reshapes x).
+
+    Attributes:
+        mode: ``"none"``, ``"force"`` or ``"gesture"``.
+        pushes: the tutor's pushes (``[[coaching.pushes]]``).
+        marker: the pointing hand (gesture coaching).
+        perception: how gesture coaching sees the markers: ``"camera"`` (the simulated camera
+            and tracker, :mod:`wiping.perception`; needs offscreen OpenGL) or ``"oracle"`` (the
+            tutor's scripted positions).
+        camera: the fixed camera (:class:`~wiping.scene.camera.CameraParams`).
+        tracker: the marker tracker (:class:`~wiping.perception.tracker.TrackerParams`).
+    """
 
     mode: Literal["none", "force", "gesture"] = "none"
     pushes: list[Push] = field(default_factory=list)
     marker: MarkerSection | None = None
+    perception: Literal["camera", "oracle"] = "camera"
+    camera: CameraParams = field(default_factory=CameraParams)
+    tracker: TrackerParams = field(default_factory=TrackerParams)
 
     def __post_init__(self) -> None:
         check_choice("mode", self.mode, ("none", "force", "gesture"))
+        check_choice("perception", self.perception, ("camera", "oracle"))
         if self.mode == "gesture" and self.marker is None:
             raise ConfigError("marker must be given when mode = 'gesture'")
+
+    @property
+    def uses_camera(self) -> bool:
+        """Gesture coaching from the camera (the only user of the camera)."""
+        return self.mode == "gesture" and self.perception == "camera"
 
 
 @dataclass(frozen=True)
@@ -230,6 +253,11 @@ class Scenario:
         self._check_rates()
         check_filter_rate(self.sensor.filter_hz, self.control.physics_hz)
         self._check_dmp_step()
+        if self.coaching.camera.rate_hz > self.control.task_hz:
+            raise ConfigError(
+                f"coaching.camera.rate_hz must be <= control.task_hz ({self.control.task_hz:g}), "
+                f"got {self.coaching.camera.rate_hz:g}"
+            )
         if self.force.target_n >= self.force.safety_limit_n:
             raise ConfigError(
                 f"force.target_n must be < force.safety_limit_n ({self.force.safety_limit_n:g}), "

@@ -85,6 +85,11 @@ class MarkerHold:
         # marker1 is the near one; it is the higher one (p1z > p2z) when ``up``.
         return np.stack([near, other])
 
+    def hand_position(self, period: int, offset: tuple[float, float, float]) -> np.ndarray:
+        """Where the hand holding the markers is: ``offset`` (m, world) from the upper marker."""
+        mk = self.positions(period)
+        return mk[int(np.argmax(mk[:, 2]))] + np.asarray(offset, dtype=float)
+
 
 @dataclass(frozen=True)
 class Tutor:

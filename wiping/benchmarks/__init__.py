@@ -10,7 +10,7 @@ from __future__ import annotations
 import importlib
 from typing import Any
 
-AREAS = ("cell", "dmp", "runner")
+AREAS = ("cell", "dmp", "runner", "perception")
 
 
 def run_all(only: str | None = None) -> dict[str, Any]:

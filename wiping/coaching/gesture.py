@@ -11,10 +11,15 @@ The printed third branch reads (−0.001/p² − 0.1)/40, which jumps from 0 to 
 p = 0.1 m; the mirrored form above is continuous there and is taken as the intended one.
 For very small p the magnitude is saturated at ``p_min`` (the 1/p² term is unbounded).
 A ``gain`` scales e for DMPs whose kernel count or P differ from the paper's.
+
+The markers come from the tutor's script (``coaching.perception = "oracle"``) or from the
+camera's tracker (``"camera"``, :mod:`wiping.perception`), which reports a marker it has lost as
+NaN: without both markers the hand's orientation is unknown, and e = 0.
 """
 
 from __future__ import annotations
 
+import math
 from dataclasses import dataclass
 from typing import ClassVar
 
@@ -68,6 +73,8 @@ class GestureCoaching(AdaptationLaw):
         m = obs.markers
         if m is None or m.shape[0] < 2:
             raise ConfigError("gesture coaching needs two markers (marker1, marker2) in the scene")
+        if not np.isfinite(m[:2]).all():  # the tracker lost one: no gesture is seen
+            return LawStep(error=0.0, signal=math.inf)
         d = np.linalg.norm(m[:2] - obs.tool_pos, axis=1)
         p = float(d.min())
         g = self.gains

@@ -22,6 +22,7 @@ from __future__ import annotations
 
 from wiping import metrics
 from wiping.errors import DivergenceError
+from wiping.perception import FrameObserver
 from wiping.runner.assembly import Parts, assemble
 from wiping.runner.loop import ClosedLoop, OnTick
 from wiping.runner.result import SERIES_1D, SERIES_3D, RunResult
@@ -36,6 +37,7 @@ def run_method(
     name: str | None = None,
     on_tick: OnTick | None = None,
     progress: Progress | None = None,
+    on_frame: FrameObserver | None = None,
 ) -> RunResult:
     """Run ``scenario`` with force law ``method``; see the module docstring.
 
@@ -46,11 +48,18 @@ def run_method(
         on_tick: called after every recorded task tick with the cell and the run time (for
             recorders and viewers); it must not change the cell.
         progress: called with the completed fraction (0..1) about 100 times per run.
+        on_frame: called with every camera frame (``coaching.perception = "camera"``); the
+            frame's image buffer is reused afterwards.
 
     Returns:
-        The run's series, metrics and status.
+        The run's series (with the camera's per-frame ``camera_*`` arrays when it has one),
+        metrics and status.
+
+    Raises:
+        WipingError: the scenario needs the camera and there is no offscreen OpenGL (one line,
+            before anything runs).
     """
-    parts = assemble(scenario, method)
+    parts = assemble(scenario, method, on_frame)
     result = RunResult(name=name or method, method=method, coached_periods=coached(parts))
     loop = ClosedLoop(parts, on_tick)
     stage = "settle"
@@ -71,6 +80,10 @@ def run_method(
     if progress is not None:
         progress(1.0)
     result.series = loop.series.finish(scenario.surface)
+    if parts.perception is not None:
+        result.series.update(parts.perception.log())
+        result.camera_seconds = parts.perception.seconds
+        parts.perception.close()
     result.metrics = metrics.run_metrics(scenario, result.series, result.coached_periods)
     return result
 

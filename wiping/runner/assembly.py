@@ -3,14 +3,15 @@
 Every part is built from its own section of the scenario (the sections are the parts' parameter
 classes), so the translation is a handful of lines: the cell from ``robot``, ``surface``, ``tool``,
 ``sensor``, ``control``; the DMP from ``dmp`` and the demonstration; the force law from
-``gains.<method>``; the coaching law from ``coaching.mode`` and ``gains``; the tutor from
-``coaching``.
+``gains.<method>``; the coaching laws from ``coaching.mode`` and ``gains``; the tutor from
+``coaching``; with ``coaching.perception = "camera"`` (gesture coaching) the cell gets the fixed
+camera and the run a :class:`~wiping.perception.Perception` that sees the markers.
 """
 
 from __future__ import annotations
 
 import math
-from dataclasses import dataclass
+from dataclasses import dataclass, field
 
 import numpy as np
 
@@ -23,6 +24,7 @@ from wiping.coaching.force import ForceCoaching
 from wiping.coaching.gesture import GestureCoaching
 from wiping.demonstration import Demonstration
 from wiping.dmp import PeriodicDMP
+from wiping.perception import FrameObserver, Perception
 from wiping.scenario import Scenario
 from wiping.scene.builder import SceneParams
 from wiping.scene.surface import surface_height
@@ -34,6 +36,13 @@ Z_DOF = 2
 """The DMP DOF along the surface normal, adapted by the force law (x = 0, y = 1, z = 2)."""
 X_DOF = 0
 """The DMP DOF along the stroke, coached by the tutor."""
+Y_DOF = 1
+"""The DMP DOF across the stroke (in the table's plane), coached by force too (pushes along y)."""
+COACHED_AXES: dict[int, tuple[float, float, float]] = {
+    X_DOF: (1.0, 0.0, 0.0),
+    Y_DOF: (0.0, 1.0, 0.0),
+}
+"""Force coaching's DOFs and the world axis each one reads the tutor's force along."""
 
 
 def cell_config(scenario: Scenario) -> CellConfig:
@@ -44,6 +53,7 @@ def cell_config(scenario: Scenario) -> CellConfig:
             surface=scenario.surface,
             tool=scenario.tool,
             markers=scenario.coaching.mode == "gesture",
+            camera=scenario.coaching.camera if scenario.coaching.uses_camera else None,
         ),
         sensor=scenario.sensor,
         control=scenario.control,
@@ -113,13 +123,23 @@ def make_force_law(scenario: Scenario, method: str) -> AdaptationLaw:
 
 
 def make_coaching_law(scenario: Scenario) -> AdaptationLaw | None:
-    """The coaching law on the stroke DOF, or ``None``."""
+    """The coaching law on the stroke DOF, or ``None`` (the first of :func:`make_coaching_laws`)."""
+    laws = make_coaching_laws(scenario)
+    return laws[0] if laws else None
+
+
+def make_coaching_laws(scenario: Scenario) -> list[AdaptationLaw]:
+    """The coaching laws: force coaching on x and on y (each from the force along its own world
+    axis, eq. (18)), or gesture coaching on x (eq. 19); none without coaching."""
     mode, g = scenario.coaching.mode, scenario.gains
     if mode == "force":
-        return ForceCoaching(g.force_coaching, dof=X_DOF)
+        return [
+            ForceCoaching(g.force_coaching, dof=dof, axis=axis)
+            for dof, axis in COACHED_AXES.items()
+        ]
     if mode == "gesture":
-        return GestureCoaching(g.gesture, dof=X_DOF)
-    return None
+        return [GestureCoaching(g.gesture, dof=X_DOF)]
+    return []
 
 
 def make_tutor(scenario: Scenario, surface_z: float) -> Tutor:
@@ -151,12 +171,14 @@ class Parts:
         cell: the simulated cell.
         demo: the demonstrated stroke.
         dmp: the 3-DOF DMP, ready for the demonstration stage.
-        laws: the force law on the normal DOF, then the coaching law if any.
+        laws: the force law on the normal DOF, then the coaching laws if any (x, then y).
         tutor: the simulated person.
         surface_z: the table height under the work point, m.
         omega: the stroke frequency Ω = 2π / T, rad/s.
         ticks_per_period: task ticks per stroke period.
         demo_ticks: task ticks of the online demonstration (0 for a batch fit).
+        perception: the camera and tracker that gesture coaching sees the markers through
+            (``coaching.perception = "camera"``), or ``None`` (the tutor's positions).
     """
 
     scenario: Scenario
@@ -170,6 +192,7 @@ class Parts:
     omega: float
     ticks_per_period: int
     demo_ticks: int
+    perception: Perception | None = field(default=None)
 
     @property
     def n_ticks(self) -> int:
@@ -177,8 +200,19 @@ class Parts:
         return self.demo_ticks + self.scenario.task.periods * self.ticks_per_period
 
 
-def assemble(scenario: Scenario, method: str) -> Parts:
-    """Build the cell, demonstration, DMP, laws and tutor of one run of ``scenario``."""
+def make_perception(
+    scenario: Scenario, cell: WipingCell, on_frame: FrameObserver | None = None
+) -> Perception | None:
+    """The camera pipeline of a gesture scenario with ``coaching.perception = "camera"``."""
+    c = scenario.coaching
+    if not c.uses_camera:
+        return None
+    return Perception(cell.model, c.camera, c.tracker, on_frame=on_frame)
+
+
+def assemble(scenario: Scenario, method: str, on_frame: FrameObserver | None = None) -> Parts:
+    """Build the cell, demonstration, DMP, laws, tutor (and camera) of one run of ``scenario``;
+    ``on_frame`` is called with every camera frame."""
     task = scenario.task
     cell = WipingCell(cell_config(scenario))
     dt = cell.task_dt
@@ -187,8 +221,7 @@ def assemble(scenario: Scenario, method: str) -> Parts:
     demo = make_demonstration(scenario)
     goal = np.array([surface.work_x_m, surface.work_y_m, start_height(scenario, h0)])
     dmp = make_dmp(scenario, demo, goal, dt)
-    coach = make_coaching_law(scenario)
-    laws = [make_force_law(scenario, method)] + ([] if coach is None else [coach])
+    laws = [make_force_law(scenario, method), *make_coaching_laws(scenario)]
     ticks_per_period = round(task.period_s / dt)
     return Parts(
         scenario=scenario,
@@ -202,4 +235,5 @@ def assemble(scenario: Scenario, method: str) -> Parts:
         omega=2.0 * math.pi / task.period_s,
         ticks_per_period=ticks_per_period,
         demo_ticks=task.demo_periods * ticks_per_period if task.demo == "online" else 0,
+        perception=make_perception(scenario, cell, on_frame),
     )

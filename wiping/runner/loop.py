@@ -1,9 +1,13 @@
 """One task tick of a run, in the order the data flows::
 
     tutor acts ─► sensors ─► Observation ─► laws ─► DMP update ─► DMP step ─► target ─► cell
-    push,        F/T, pose                (10)–(19)   (6)–(9)        (1)–(5)             IK,
-    markers                                                                              impedance,
-                                                                                         physics
+    push,        F/T, pose,               (10)–(19)   (6)–(9)        (1)–(5)             IK,
+    markers,     camera                                                                  impedance,
+    hand                                                                                 physics
+
+The markers gesture coaching sees are the tutor's own positions (``coaching.perception =
+"oracle"``) or what the camera's tracker reports (``"camera"``, :mod:`wiping.perception`: a frame
+every 1/30 s, 33 ms old, held while a marker is hidden, NaN once dropped).
 
 During the online demonstration the laws are replaced by the demonstrated reference (x, y learn
 it through eqs. (6)–(9)) and the target's x, y are the demonstration's. :class:`ClosedLoop` holds
@@ -20,6 +24,7 @@ from wiping.adaptation.base import LawStep, Observation
 from wiping.cell import WipingCell
 from wiping.runner.assembly import Parts
 from wiping.runner.result import Series
+from wiping.scene.builder import HAND_OFFSET_M
 
 OnTick = Callable[[WipingCell, float], None]
 """Called after every recorded tick with the cell and the run time; must not change the cell."""
@@ -41,7 +46,11 @@ class ClosedLoop:
         self.push = np.zeros(3)
         self.target, self.target_vel = np.zeros(3), np.zeros(3)
         self.obs = Observation(0.0, self.dt, 0.0, parts.omega, np.zeros(3), 0.0, np.zeros(3))
-        self._signal = self._err_force = self._err_coach = 0.0
+        self.true_markers: np.ndarray | None = None
+        """The tutor's marker positions at this tick (what the camera should see)."""
+        self._signal = self._err_force = 0.0
+        self._err_coach = np.zeros(n)
+        """This tick's coaching error per DOF (x: ``coach_error``, y: ``coach_error_y``)."""
 
     @property
     def t(self) -> float:
@@ -75,14 +84,18 @@ class ClosedLoop:
             mk = tutor.markers.positions(period)
             cell.set_marker(0, mk[0])
             cell.set_marker(1, mk[1])
+            cell.set_hand(tutor.markers.hand_position(period, HAND_OFFSET_M))
             obs.markers = mk
+            self.true_markers = mk
         if tutor.pushes:  # otherwise leave xfrc_applied alone (a viewer may push)
             tutor.push_force(period, phase, p.omega, self.push)
             cell.apply_tool_force(self.push)
         obs.t, obs.phase = self.t, phase
         obs.force = cell.measured_force_world()
         obs.force_ref = p.scenario.force.reference(phase)
-        obs.tool_pos = cell.tool_tip_pos()
+        obs.tool_pos = cell.tool_tip_pos()  # also brings the kinematics up to date
+        if p.perception is not None:
+            obs.markers = p.perception.step(self.t, cell.data)
         return obs
 
     def _learn_demonstration(self) -> tuple[np.ndarray, np.ndarray]:
@@ -90,21 +103,22 @@ class ClosedLoop:
         pos, vel, acc = self.parts.demo.sample(self.t)
         self.y_ref[:2], self.yd_ref[:2], self.ydd_ref[:2] = pos[:2], vel[:2], acc[:2]
         self.coupling[:] = 0.0
-        self._signal = self._err_force = self._err_coach = 0.0
+        self._signal = self._err_force = 0.0
+        self._err_coach[:] = 0.0
         self.parts.dmp.update(self.y_ref, self.yd_ref, self.ydd_ref, self.error)
         return pos, vel
 
     def _learn_from_laws(self, obs: Observation) -> None:
         """Every law answers the observation; the DMP applies all answers in one update."""
         self.coupling[:] = 0.0
-        self._err_coach = 0.0
+        self._err_coach[:] = 0.0
         for i, law in enumerate(self.parts.laws):
             st = law.step(obs)
             self._put(law.dof, st)
             if i == 0:  # the force law
                 self._signal, self._err_force = st.signal, st.error
             else:
-                self._err_coach = st.error
+                self._err_coach[law.dof] = st.error
         self.parts.dmp.update(self.y_ref, self.yd_ref, self.ydd_ref, self.error)
 
     def _put(self, dof: int, st: LawStep) -> None:
@@ -143,10 +157,11 @@ class ClosedLoop:
         r["force_ref"][i] = obs.force_ref
         r["signal"][i] = self._signal
         r["error"][i] = self._err_force
-        r["coach_error"][i] = self._err_coach
-        if obs.markers is not None:
+        r["coach_error"][i] = self._err_coach[0]
+        r["coach_error_y"][i] = self._err_coach[1]
+        if self.true_markers is not None:
             r["marker_dist"][i] = float(
-                np.min(np.linalg.norm(obs.markers - r["tool_pos"][i], axis=1))
+                np.min(np.linalg.norm(self.true_markers - r["tool_pos"][i], axis=1))
             )
         s.n += 1
         self.tick_index += 1

@@ -7,8 +7,13 @@
   (``mj_contactForce``), ``push_force`` (the tutor's push);
 * scalars (:data:`SERIES_1D`): ``t`` (the run's clock, 0 at the first recorded tick), ``phase``,
   ``force_ref`` (F0(φ)), ``signal`` (the force law's error signal), ``error`` (its DMP error),
-  ``coach_error``, ``surface_z`` (the table under the tool), ``marker_dist``;
+  ``coach_error`` (x) and ``coach_error_y`` (y), ``surface_z`` (the table under the tool),
+  ``marker_dist``;
 * ``period`` (int): the DMP period, from 1 in adaptation (demonstration periods are ≤ 0);
+
+with the camera (``coaching.perception = "camera"``), one row per camera frame
+(:data:`wiping.perception.LOG_KEYS`): ``camera_t``, ``camera_truth``, ``camera_detected``,
+``camera_visible``, ``camera_pixel``, ``camera_box``, ``camera_pixels``;
 
 and, once per period, snapshots at the end of each adaptation period: ``weights`` and ``P``
 (shape (K, n_dofs, N)) and ``weights_period`` (K,), the first (period 0) being the state
@@ -40,6 +45,7 @@ SERIES_1D = (
     "signal",
     "error",
     "coach_error",
+    "coach_error_y",
     "surface_z",
     "marker_dist",
 )
@@ -56,6 +62,8 @@ class RunResult:
     series: dict[str, np.ndarray] = field(default_factory=dict)
     metrics: dict[str, Any] = field(default_factory=dict)
     coached_periods: tuple[int, ...] = ()
+    camera_seconds: float = 0.0
+    """Wall time the camera's rendering and tracking took (s; 0 without a camera)."""
 
     def summary(self) -> dict[str, Any]:
         """The run's entry in ``metrics.json``."""

@@ -13,7 +13,8 @@ by ``python -m wiping.scene``):
 2. The merged XML is parsed with :meth:`mujoco.MjSpec.from_string`, then edited through ``MjSpec``:
    sponge stiffness ``k_env`` and damping, pad radius, friction μ and contact ``solimp``/``solref``,
    time step, the table body with its ``surface`` geom (box for flat/tilted, height field for
-   sinusoidal, see :mod:`wiping.scene.surface`), optional mocap markers, and the ``home`` keyframe
+   sinusoidal, see :mod:`wiping.scene.surface`), optional mocap markers with the tutor's hand,
+   an optional fixed camera (:mod:`wiping.scene.camera`), and the ``home`` keyframe
    (arm ``RobotSpec.home``, sponge 0).
 
 Names the rest of the package relies on are module constants (``TOOL_BODY``, ``FT_SITE``, ...).
@@ -34,6 +35,7 @@ import numpy as np
 
 from wiping._validation import check_positive
 from wiping.errors import ConfigError, ModelError
+from wiping.scene.camera import CameraParams, add_camera
 from wiping.scene.robots import MODELS_DIR, get_robot
 from wiping.scene.surface import SurfaceParams, hfield_spacing, surface_height
 from wiping.scene.tool import (
@@ -77,6 +79,17 @@ MARKER_START: tuple[tuple[float, float, float], tuple[float, float, float]] = (
     (0.55, -0.45, 0.75),
 )
 MARKER_RADIUS_M = 0.02
+MARKER_RGBA: tuple[tuple[float, float, float, float], tuple[float, float, float, float]] = (
+    (0.9, 0.12, 0.12, 1.0),
+    (0.12, 0.3, 0.9, 1.0),
+)
+"""Opaque, saturated red (``marker1``) and blue (``marker2``): what the camera's tracker finds."""
+HAND_BODY = "hand"
+"""The tutor's hand (a mocap body in scenes with markers): skin-coloured, for the camera to see
+and the tracker to ignore; :data:`HAND_OFFSET_M` from the upper marker, away from the robot."""
+HAND_OFFSET_M: tuple[float, float, float] = (0.065, 0.0, 0.02)
+HAND_HALF_SIZE_M: tuple[float, float, float] = (0.04, 0.03, 0.012)
+HAND_RGBA: tuple[float, float, float, float] = (0.86, 0.66, 0.52, 1.0)
 
 
 @dataclass(frozen=True)
@@ -88,13 +101,16 @@ class SceneParams:
             ``"lwr4"``, ``"panda"``, ...).
         surface: the table top (:class:`~wiping.scene.surface.SurfaceParams`).
         tool: the sponge and pad (:class:`~wiping.scene.tool.ToolParams`).
-        markers: add the mocap marker bodies ``marker1``, ``marker2`` (gesture coaching).
+        markers: add the mocap marker bodies ``marker1``, ``marker2`` and the tutor's ``hand``
+            (gesture coaching).
+        camera: add the fixed camera :data:`~wiping.scene.camera.CAMERA_NAME` (or ``None``).
     """
 
     robot: str = "iiwa14"
     surface: SurfaceParams = field(default_factory=SurfaceParams)
     tool: ToolParams = field(default_factory=ToolParams)
     markers: bool = False
+    camera: CameraParams | None = None
 
     def __post_init__(self) -> None:
         get_robot(self.robot)
@@ -104,6 +120,8 @@ class SceneParams:
             raise ConfigError(f"tool must be a ToolParams, got {type(self.tool).__name__}")
         if not isinstance(self.markers, bool):
             raise ConfigError(f"markers must be a bool, got {self.markers!r}")
+        if self.camera is not None and not isinstance(self.camera, CameraParams):
+            raise ConfigError(f"camera must be a CameraParams, got {type(self.camera).__name__}")
 
     @property
     def work_point(self) -> np.ndarray:
@@ -268,17 +286,26 @@ def _add_table(spec: mujoco.MjSpec, params: SceneParams) -> None:
 
 
 def _add_markers(spec: mujoco.MjSpec) -> None:
-    colours = ([0.9, 0.15, 0.15, 0.8], [0.15, 0.35, 0.9, 0.8])
-    for name, pos, rgba in zip(MARKER_BODIES, MARKER_START, colours, strict=True):
+    for name, pos, rgba in zip(MARKER_BODIES, MARKER_START, MARKER_RGBA, strict=True):
         body = spec.worldbody.add_body(name=name, pos=list(pos), mocap=True)
         body.add_geom(
             type=mujoco.mjtGeom.mjGEOM_SPHERE,
             size=[MARKER_RADIUS_M, 0.0, 0.0],
-            rgba=rgba,
+            rgba=list(rgba),
             contype=0,
             conaffinity=0,
             group=2,
         )
+    start = np.add(MARKER_START[0], HAND_OFFSET_M)
+    hand = spec.worldbody.add_body(name=HAND_BODY, pos=start.tolist(), mocap=True)
+    hand.add_geom(
+        type=mujoco.mjtGeom.mjGEOM_BOX,
+        size=list(HAND_HALF_SIZE_M),
+        rgba=list(HAND_RGBA),
+        contype=0,
+        conaffinity=0,
+        group=2,
+    )
 
 
 def build_spec(params: SceneParams, timestep_s: float = DEFAULT_TIMESTEP_S) -> mujoco.MjSpec:
@@ -296,6 +323,8 @@ def build_spec(params: SceneParams, timestep_s: float = DEFAULT_TIMESTEP_S) -> m
     _add_table(spec, params)
     if params.markers:
         _add_markers(spec)
+    if params.camera is not None:
+        add_camera(spec, params.camera)
     key = spec.key(HOME_KEY)
     key.qpos = [*robot.home, 0.0]
     key.ctrl = [0.0] * robot.ndof
