@@ -34,6 +34,7 @@ def test_list_shows_every_bundled_scenario_on_one_line() -> None:
         [
             "coaching_force",
             "coaching_gesture",
+            "coaching_obstacle",
             "flat_acquire",
             "sinusoidal_force",
             "sinusoidal_surface",

@@ -178,6 +178,60 @@ def test_coaching_gesture_moves_path_away_from_marker_near_its_phase() -> None:
     assert m["drift_per_period_m"] < 1e-3
 
 
+def test_coaching_gesture_sees_the_markers_through_the_camera() -> None:
+    """Eq. (19) from the tracked markers (the scenario's default perception): detection error
+    over the frames in which a marker is visible, mean ≤ 5 mm and max ≤ 15 mm, detected in ≥ 90 %
+    of them; the arm does hide the markers in some frames."""
+    res = result("coaching_gesture")
+    assert res.scenario.coaching.perception == "camera"
+    m = res.runs["diff"].metrics
+    err = m["marker_detection_error_m"]
+    assert err["mean"] <= 0.005, err
+    assert err["max"] <= 0.015, err
+    assert m["marker_detection_rate"] >= 0.90
+    frames_held = 4 * 2 * 30 * 2  # 4 periods of 2 s at 30 Hz, both markers
+    assert 0.6 * frames_held < m["marker_visible_frames"] < frames_held  # some are hidden
+
+
+def test_coaching_gesture_camera_costs_at_most_30_percent_of_the_run() -> None:
+    r = result("coaching_gesture").runs["diff"]
+    assert r.camera_seconds > 0.0
+    share = r.camera_seconds / r.wall_seconds
+    assert share <= 0.30, f"camera {r.camera_seconds:.2f} s of {r.wall_seconds:.2f} s ({share:.0%})"
+
+
+def test_coaching_gesture_with_the_oracle_still_runs() -> None:
+    """The tutor's scripted positions instead of the camera: no rendering, same criteria."""
+    res = run(load_scenario(SCENARIOS / "coaching_gesture.toml", ["coaching.perception=oracle"]))
+    r = res.runs["diff"]
+    assert r.status == "ok", r.reason
+    assert "camera_t" not in r.series and r.camera_seconds == 0.0
+    assert r.metrics["path_change_signed_m"] < -0.005
+    assert r.metrics["path_change_share_outside"] <= 0.10
+
+
+def test_coaching_obstacle_moves_the_middle_of_the_stroke_sideways() -> None:
+    """Pushes in −y at φ = π (the middle of the stroke, moving −x) reshape y there: ≥ 3 cm,
+    ≤ 10 % of the change more than 0.8 rad away, no drift; x keeps its path; z force 6 ± 1.5 N
+    from the second period to the end (the first ticks after the warm-up are the start transient
+    of every batch-started scenario: 4.2 N here)."""
+    res = result("coaching_obstacle")
+    r = res.runs["diff"]
+    assert r.status == "ok", r.reason
+    m = r.metrics
+    pushed = res.scenario.coaching.pushes[0].phase_rad
+    assert m["path_change_y_m"] >= 0.03
+    assert m["path_change_y_signed_m"] < 0.0  # the way it was pushed
+    assert 0.0 <= wrap(m["path_change_y_phase_rad"] - pushed) <= 0.6
+    assert m["path_change_y_share_outside"] <= 0.10
+    assert m["drift_y_per_period_m"] < 1e-3
+    assert m["path_change_m"] < 1e-3  # x is not coached by sideways pushes
+    s = r.series
+    fz = s["force_true"][s["period"] >= 2, 2]
+    assert fz.min() >= 4.5 and fz.max() <= 7.5, (fz.min(), fz.max())
+    assert m["lateral_force_peak_after_n"] <= m["lateral_force_peak_before_n"] + 1.0
+
+
 # --- sinusoidal surface -----------------------------------------------------------------------
 
 

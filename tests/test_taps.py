@@ -85,3 +85,31 @@ def test_viewer_runs_on_a_virtual_display(tmp_path: Path) -> None:
     assert "diff" in out.stdout
     assert (tmp_path / "metrics.json").exists()
     assert (tmp_path / "diff_coaching_path.png").exists()
+
+
+def test_rerun_save_of_a_camera_run_has_every_camera_frame(tmp_path: Path) -> None:
+    """Gesture coaching seen by the camera: one image (with its detection boxes) per camera
+    frame, the first one exposed before the recorder opens included; the marker-tracking figure."""
+    code = cli.main(
+        [
+            "run",
+            "coaching_gesture",
+            "--set",
+            "task.periods=3",
+            "--rerun",
+            "save",
+            "--out",
+            str(tmp_path),
+            "--quiet",
+        ]
+    )
+    assert code == 0
+    rows: dict[str, int] = {}
+    for c in RrdReader(tmp_path / "diff.rrd").stream().to_chunks():
+        if not c.is_static:
+            rows[c.entity_path] = rows.get(c.entity_path, 0) + c.num_rows
+    frames = 3 * 2 * 30  # 3 periods of 2 s at 30 Hz
+    assert rows["/camera/image"] == frames
+    assert rows["/camera/image/detections"] == frames
+    assert rows["/world/markers"] == frames
+    assert (tmp_path / "diff_marker_tracking.png").stat().st_size > 10_000

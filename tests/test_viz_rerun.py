@@ -305,3 +305,27 @@ def test_cost_benchmark_runs_and_reports_every_variant() -> None:
         assert math.isfinite(out[f"viz_{variant}_rec_cost_frac"])
         assert out[f"viz_{variant}_rrd_mb_per_sim_min"] > 0
     assert bench.chain_model().nbody == 12
+
+
+def test_camera_frames_are_images_with_detection_boxes_and_3d_markers(
+    model: mujoco.MjModel, tmp_path: Path
+) -> None:
+    path = tmp_path / "cam.rrd"
+    rec = RerunRecorder(model, _save(path))
+    rgb = np.zeros((120, 160, 3), dtype=np.uint8)
+    nan = np.full(2, np.nan)
+    for k in range(3):
+        pixels = np.array([[80.0, 60.0], nan if k == 1 else [90.0, 50.0]])
+        boxes = np.array(
+            [[75.0, 55.0, 85.0, 65.0], np.full(4, np.nan) if k == 1 else [86, 46, 94, 54]]
+        )
+        found = np.array([[0.7, 0.0, 0.35], np.full(3, np.nan) if k == 1 else [0.7, 0.0, 0.39]])
+        truth = np.array([[0.7, 0.0, 0.35], [0.7, 0.0, 0.39]])
+        rec.record_camera(k * 0.04, rgb, pixels, boxes, found, truth)
+    rec.close()
+    rows = _temporal_rows(path)
+    for entity in ("/camera/image", "/camera/image/detections", "/world/markers"):
+        assert rows[entity] == 3, rows
+    assert len(RrdReader(path).blueprints()) == 2  # the camera's layout replaces the first
+    _, labels = _column(path, "/camera/image/detections", "Boxes2D:labels")
+    assert labels == [["marker1", "marker2"], ["marker1"], ["marker1", "marker2"]]

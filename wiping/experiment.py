@@ -23,6 +23,7 @@ from wiping.scenario import Scenario, resolve_scenario
 
 if TYPE_CHECKING:
     from wiping.cell import WipingCell
+    from wiping.perception import CameraFrame
 
 
 def load_scenario(path: str | Path, sets: Sequence[str] = ()) -> Scenario:
@@ -160,6 +161,10 @@ def run_cli(
             for tap in taps:
                 tap.tick(cell, t)
 
+        def on_frame(frame: CameraFrame, taps: list[Tap] = taps) -> None:
+            for tap in taps:
+                tap.frame(frame)
+
         with Progress(1.0, f"{scenario.name}/{method}", quiet=quiet) as bar:
             last = [0.0]
 
@@ -173,6 +178,7 @@ def run_cli(
                 name=method,
                 progress=progress,
                 on_tick=on_tick if taps else None,
+                on_frame=on_frame if taps else None,
             )
         result.runs[method] = run_result
         for tap in taps:

@@ -4,7 +4,8 @@ Each function takes run results (see :class:`wiping.runner.RunResult`) and retur
 ``matplotlib.figure.Figure``; :func:`make_figures` picks those that fit a scenario and
 saves them. The numbering follows the paper: Fig. 1 height and force against time,
 Fig. 3 force against x up and down a slope, Fig. 4 the three laws compared, Fig. 5 a
-sinusoidal force reference, Figs. 6–7 coaching.
+sinusoidal force reference, Figs. 6–7 coaching; with the camera, the tracked markers against
+their true positions.
 """
 
 from __future__ import annotations
@@ -138,18 +139,59 @@ def fig_coaching_path(run: RunResult) -> Figure:
 
 
 def fig_coaching_time(run: RunResult) -> Figure:
-    """Fig. 7: x of the DMP and the tutor's force (or marker distance) against time."""
+    """Fig. 7: x (or y, where the tutor pushes along y) of the DMP and the tutor's force against
+    time."""
     s = run.series
+    push = np.abs(s["push_force"]).max(axis=0) if s["push_force"].size else np.zeros(3)
+    i = 1 if push[1] > push[0] else 0
+    ax_name = "xy"[i]
     fig, (ax1, ax2) = plt.subplots(2, 1, sharex=True, figsize=(8, 5), constrained_layout=True)
-    ax1.plot(s["t"], s["target"][:, 0], lw=0.8, label="DMP x")
-    ax1.plot(s["t"], s["tool_pos"][:, 0], lw=0.6, alpha=0.7, label="tool x")
-    ax1.set_ylabel("x (m)")
+    ax1.plot(s["t"], s["target"][:, i], lw=0.8, label=f"DMP {ax_name}")
+    ax1.plot(s["t"], s["tool_pos"][:, i], lw=0.6, alpha=0.7, label=f"tool {ax_name}")
+    ax1.set_ylabel(f"{ax_name} (m)")
     ax1.legend(fontsize=8)
-    ax2.plot(s["t"], s["force_meas"][:, 0], lw=0.6, color="tab:orange", label="measured force x")
-    ax2.plot(s["t"], s["push_force"][:, 0], "k--", lw=0.8, label="tutor force x")
+    ax2.plot(
+        s["t"], s["force_meas"][:, i], lw=0.6, color="tab:orange", label=f"measured force {ax_name}"
+    )
+    ax2.plot(s["t"], s["push_force"][:, i], "k--", lw=0.8, label=f"tutor force {ax_name}")
     ax2.set_ylabel("force (N)")
     ax2.set_xlabel("time (s)")
     ax2.legend(fontsize=8)
+    return fig
+
+
+def fig_marker_tracking(run: RunResult) -> Figure:
+    """The markers as the camera's tracker found them (dots, one per frame) against their true
+    centres (lines), per coordinate, and the detection error of the visible frames."""
+    s = run.series
+    t, truth, found = s["camera_t"], s["camera_truth"], s["camera_detected"]
+    visible = s["camera_visible"].astype(bool)
+    fig, axes = plt.subplots(4, 1, sharex=True, figsize=(8, 8), constrained_layout=True)
+    colors = ("tab:red", "tab:blue")
+    for k in range(truth.shape[1]):
+        c = colors[k % 2]
+        for j, ax in enumerate(axes[:3]):
+            true_k = np.where(visible[:, k] | np.isfinite(found[:, k, 0]), truth[:, k, j], np.nan)
+            ax.plot(t, true_k * 100, color=c, lw=1.0, alpha=0.5)
+            ax.plot(t, found[:, k, j] * 100, ".", color=c, ms=2.5, label=f"marker{k + 1}")
+        err = np.linalg.norm(found[:, k] - truth[:, k], axis=1) * 1000
+        axes[3].plot(t, np.where(visible[:, k], err, np.nan), ".", color=c, ms=2.5)
+        hidden = ~visible[:, k] & np.isfinite(truth[:, k, 0]) & (truth[:, k, 2] < 1.0)
+        axes[3].plot(t[hidden], np.zeros(int(hidden.sum())), "|", color=c, ms=6, alpha=0.4)
+    for ax, name in zip(axes[:3], "xyz", strict=False):
+        ax.set_ylabel(f"{name} (cm)")
+    axes[0].legend(fontsize=8, loc="upper right")
+    axes[3].set_ylabel("error (mm)")
+    axes[3].set_xlabel("time (s)")
+    m = run.metrics.get("marker_detection_error_m") or {}
+    rate = run.metrics.get("marker_detection_rate")
+    if m and rate is not None:
+        axes[3].set_title(
+            f"visible frames: error mean {m['mean'] * 1000:.2f} mm, max {m['max'] * 1000:.2f} mm, "
+            f"detected {rate:.0%}; ticks at 0: hidden (parked markers not shown)",
+            fontsize=8,
+        )
+    fig.suptitle(f"{run.name}: markers seen by the camera (dots) and true (lines)")
     return fig
 
 
@@ -176,6 +218,8 @@ def make_figures(scenario: Scenario, runs: Mapping[str, RunResult], out_dir: Pat
         if scenario.coaching.mode != "none":
             paths.append(save(fig_coaching_path(run), out_dir / f"{name}_coaching_path.png"))
             paths.append(save(fig_coaching_time(run), out_dir / f"{name}_coaching_time.png"))
+        if "camera_t" in run.series and run.series["camera_t"].size > 1:
+            paths.append(save(fig_marker_tracking(run), out_dir / f"{name}_marker_tracking.png"))
     ok = {
         k: r
         for k, r in runs.items()

@@ -25,15 +25,20 @@ from wiping.errors import ConfigError, WipingError
 
 if TYPE_CHECKING:
     from wiping.cell import WipingCell
+    from wiping.perception import CameraFrame
     from wiping.runner import RunResult
     from wiping.viz.recorder import RerunParams, RerunRecorder
     from wiping.viz.server import RerunServer, ServeParams
 
 
 class Tap:
-    """Base class: ``tick`` after every task tick, ``finish`` once with the result."""
+    """Base class: ``tick`` after every task tick, ``frame`` with every camera frame (gesture
+    coaching from the camera), ``finish`` once with the result."""
 
     def tick(self, cell: WipingCell, t: float) -> None:  # pragma: no cover - interface
+        pass
+
+    def frame(self, frame: CameraFrame) -> None:  # pragma: no cover - interface
         pass
 
     def finish(self, result: RunResult) -> None:  # pragma: no cover - interface
@@ -58,6 +63,8 @@ class RerunTap(Tap):
         self.recorder: RerunRecorder | None = None
         self.seconds = 0.0
         """Wall time spent in this tap (s), to report what recording costs."""
+        self._early: list[tuple[float, np.ndarray, np.ndarray, np.ndarray, np.ndarray, np.ndarray]]
+        self._early = []
 
     def tick(self, cell: WipingCell, t: float) -> None:
         if self.recorder is not None and not self.recorder.frame_due(t):
@@ -68,9 +75,25 @@ class RerunTap(Tap):
 
             self.recorder = RerunRecorder(cell.model, self.params, recording_id=self.run_name)
             self.recorder.frame_due(t)  # the first frame
+            for early in self._early:  # camera frames exposed before the first tick
+                self.recorder.record_camera(*early)
+            self._early.clear()
         self.recorder.record_frame(
             t, cell.data, cell.tool_tip_pos(), cell.true_contact_force_world()
         )
+        self.seconds += time.perf_counter() - t0
+
+    def frame(self, frame: CameraFrame) -> None:
+        """Log a camera frame: the image with the detections, and the markers in 3-D."""
+        t0 = time.perf_counter()
+        dets = frame.detections
+        pixels = np.stack([d.pixel for d in dets])
+        boxes = np.stack([d.box for d in dets])
+        found = np.stack([d.position for d in dets])
+        if self.recorder is None:  # the recorder opens at the first tick, with the model
+            self._early.append((frame.t, frame.rgb.copy(), pixels, boxes, found, frame.truth))
+        else:
+            self.recorder.record_camera(frame.t, frame.rgb, pixels, boxes, found, frame.truth)
         self.seconds += time.perf_counter() - t0
 
     def finish(self, result: RunResult) -> None:

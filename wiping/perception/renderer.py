@@ -20,7 +20,7 @@ Cost: with software OpenGL (Mesa's llvmpipe, what EGL gives on a machine without
 of the full scene costs about 10 ms at 160 × 120, most of it in the infinite floor plane (drawn
 as a fine grid out to the far plane), the 28 × 16 tessellation of the arm's capsules and
 spheres, shadows, reflections and 4 × multisampling. The render copy changes only how things
-are drawn, never where: the floor is a 4 m plane with a 1 m grid, curved geoms use 12 × 8
+are drawn, never where: the floor is a 4 m plane with a 1 m grid, curved geoms use 8 × 6
 facets, and shadows, reflections, the skybox and multisampling are off (each pixel is one
 surface's colour); the skybox's texture, never drawn, is cut to 8 pixels so that making the render
 context does not upload its 512 × 3072 texels (0.14 s). One change is visible: planes (the floor)
@@ -54,7 +54,7 @@ FLOOR_HALF_SIZE_M = 4.0
 """Half size of the floor plane in the render copy (the scene's floor is infinite)."""
 FLOOR_GRID_M = 1.0
 """Grid spacing the render copy draws planes with."""
-FACETS = (12, 8)
+FACETS = (8, 6)
 """Slices and stacks of curved geoms in the render copy (MuJoCo's default 28 × 16)."""
 _OFF = (
     mujoco.mjtRndFlag.mjRND_SHADOW,

@@ -155,25 +155,26 @@ def back_project(
 
 
 def fit_sphere_centre(
-    points: np.ndarray, radius: float, camera: np.ndarray, iterations: int = 6
+    points: np.ndarray, radius: float, camera: np.ndarray, iterations: int = 4
 ) -> np.ndarray:
-    """The centre c minimising Σ (‖pi − c‖ − ρ)² (step 5): Gauss–Newton from the mean of the
-    points moved ρ/2 away from ``camera``, at most ``iterations`` steps, stopping below 10 µm.
+    """The centre c minimising Σ (‖pi − c‖ − ρ)² (step 5): Gauss–Newton, at most ``iterations``
+    steps, stopping below 10 µm.
 
-    With di = pi − c and ni = di / ‖di‖ the residuals ri = ‖di‖ − ρ have the Jacobian −niᵀ, so a
-    step solves (Σ ni niᵀ) δ = Σ ri ni.
+    Start: the points' mean moved 2ρ/3 away from ``camera`` (pixels sample a fully visible
+    sphere's disc evenly, and the mean of √(1 − r²) over a unit disc is 2/3). With di = pi − c and
+    ni = di / ‖di‖ the residuals ri = ‖di‖ − ρ have the Jacobian −niᵀ, so a step solves
+    (Σ ni niᵀ) δ = Σ ri ni.
     """
     mean = points.mean(axis=0)
     away = mean - camera
-    c = mean + 0.5 * radius * away / math.sqrt(float(away @ away))
+    c = mean + (2.0 * radius / 3.0) * away / math.sqrt(float(away @ away))
     for _ in range(iterations):
         d = points - c
         dist = np.sqrt(np.einsum("ij,ij->i", d, d))
         np.maximum(dist, 1e-9, out=dist)
         n = d / dist[:, None]
-        res = dist - radius
-        step = np.linalg.solve(n.T @ n + _RIDGE, n.T @ res)
-        c = c + step
+        step = np.linalg.solve(n.T @ n + _RIDGE, n.T @ (dist - radius))
+        c += step
         if float(np.abs(step).max()) < 1e-5:
             break
     return c

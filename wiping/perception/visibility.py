@@ -59,9 +59,15 @@ class Visibility:
         rho = float(m.geom_size[geom][0])
         sight = c - cam_pos
         sight /= np.linalg.norm(sight)
-        a = np.cross(sight, (0.0, 0.0, 1.0))
-        a /= np.linalg.norm(a)
-        b = np.cross(a, sight)
+        a = np.array([sight[1], -sight[0], 0.0])  # sight × z: horizontal, across the sight line
+        a /= math.hypot(a[0], a[1])
+        b = np.array(  # a × sight
+            [
+                a[1] * sight[2] - a[2] * sight[1],
+                a[2] * sight[0] - a[0] * sight[2],
+                a[0] * sight[1] - a[1] * sight[0],
+            ]
+        )
         hits = 0
         for x, y in _OFFSETS:
             p = c + rho * (x * a + y * b - math.sqrt(max(1.0 - x * x - y * y, 0.0)) * sight)

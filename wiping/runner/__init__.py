@@ -20,6 +20,8 @@ clock, and keeps the data recorded until then.
 
 from __future__ import annotations
 
+import time
+
 from wiping import metrics
 from wiping.errors import DivergenceError
 from wiping.perception import FrameObserver
@@ -59,6 +61,7 @@ def run_method(
         WipingError: the scenario needs the camera and there is no offscreen OpenGL (one line,
             before anything runs).
     """
+    t_start = time.perf_counter()
     parts = assemble(scenario, method, on_frame)
     result = RunResult(name=name or method, method=method, coached_periods=coached(parts))
     loop = ClosedLoop(parts, on_tick)
@@ -85,6 +88,7 @@ def run_method(
         result.camera_seconds = parts.perception.seconds
         parts.perception.close()
     result.metrics = metrics.run_metrics(scenario, result.series, result.coached_periods)
+    result.wall_seconds = time.perf_counter() - t_start
     return result
 
 

@@ -63,7 +63,9 @@ class RunResult:
     metrics: dict[str, Any] = field(default_factory=dict)
     coached_periods: tuple[int, ...] = ()
     camera_seconds: float = 0.0
-    """Wall time the camera's rendering and tracking took (s; 0 without a camera)."""
+    """Wall time the camera's set-up, rendering and tracking took (s; 0 without a camera)."""
+    wall_seconds: float = 0.0
+    """Wall time of the whole run, assembly to metrics (s)."""
 
     def summary(self) -> dict[str, Any]:
         """The run's entry in ``metrics.json``."""

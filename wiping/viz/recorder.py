@@ -17,6 +17,11 @@ global stream is never used, so recorders in one process never mix). Entity path
     plots/error                   Scalars (``error``: the adaptation law's error signal)
     plots/tool_height             Scalars (``tool_height``)
     plots/tutor_force             Scalars (``tutor_force``)
+    camera/image                  Image: the cell camera's frame (gesture coaching with
+                                  ``coaching.perception = "camera"``), at the camera's rate
+    camera/image/detections       Boxes2D: the detected markers' pixel boxes, labelled, per frame
+    world/markers                 Points3D: the marker centres detected in the frame (coloured)
+                                  and the true ones (white, smaller), per camera frame
 
 Time is the duration timeline ``sim_time`` (simulated seconds); log time is not recorded, so the
 same run gives the same ``.rrd``. The blueprint puts the 3-D view of ``world`` beside a column of
@@ -78,6 +83,11 @@ FORCE_TRUE = "plots/force/true"
 ERROR = "plots/error"
 TOOL_HEIGHT = "plots/tool_height"
 TUTOR_FORCE = "plots/tutor_force"
+CAMERA_IMAGE = "camera/image"
+CAMERA_DETECTIONS = "camera/image/detections"
+MARKERS = "world/markers"
+MARKER_COLORS = ((230, 40, 40), (40, 90, 230))
+"""Drawing colours of ``marker1`` and ``marker2``."""
 
 #: Series name (keyword of :meth:`RerunRecorder.record_series`) -> entity path.
 SERIES: dict[str, str] = {
@@ -151,22 +161,28 @@ class RerunParams:
         check_int("buffer_frames", self.buffer_frames, 1)
 
 
-def blueprint() -> rrb.Blueprint:
+def blueprint(camera: bool = False) -> rrb.Blueprint:
     """The layout a recording opens with.
+
+    Args:
+        camera: add the camera's image (with the detections) at the top of the plot column.
 
     Returns:
         The 3-D view of ``world`` (3/5 of the width) beside a column of plots: force (measured,
         reference, true), error signal, tool height, tutor force.
     """
+    plots: list[rrb.View] = [
+        rrb.TimeSeriesView(origin=PLOT_FORCE, name="Force [N]"),
+        rrb.TimeSeriesView(origin=ERROR, name="Error signal"),
+        rrb.TimeSeriesView(origin=TOOL_HEIGHT, name="Tool height [m]"),
+        rrb.TimeSeriesView(origin=TUTOR_FORCE, name="Tutor force [N]"),
+    ]
+    if camera:
+        plots.insert(0, rrb.Spatial2DView(origin=CAMERA_IMAGE, name="Camera"))
     return rrb.Blueprint(
         rrb.Horizontal(
             rrb.Spatial3DView(origin=WORLD, name="Scene"),
-            rrb.Vertical(
-                rrb.TimeSeriesView(origin=PLOT_FORCE, name="Force [N]"),
-                rrb.TimeSeriesView(origin=ERROR, name="Error signal"),
-                rrb.TimeSeriesView(origin=TOOL_HEIGHT, name="Tool height [m]"),
-                rrb.TimeSeriesView(origin=TUTOR_FORCE, name="Tutor force [N]"),
-            ),
+            rrb.Vertical(*plots),
             column_shares=[3, 2],
         ),
     )
@@ -239,6 +255,7 @@ class RerunRecorder:
         self._arrow_o = np.zeros((nf, 3))
         self._arrow_v = np.zeros((nf, 3))
         self._n = 0
+        self._camera_layout = False
         self.rec = rr.RecordingStream(
             application_id, recording_id=recording_id or str(uuid.uuid4())
         )
@@ -410,6 +427,55 @@ class RerunRecorder:
         self.rec.log(
             f"{DMP_PATH}/{entity_name(name, 'path')}",
             rr.LineStrips3D([arr], colors=[color], radii=[0.002]),
+        )
+
+    def record_camera(
+        self,
+        t: float,
+        rgb: np.ndarray,
+        pixels: np.ndarray,
+        boxes: np.ndarray,
+        detected: np.ndarray,
+        truth: np.ndarray,
+    ) -> None:
+        """Log one camera frame: the image, the detections on it, the markers in 3-D.
+
+        The first call switches the layout to :func:`blueprint` with the camera's view.
+
+        Args:
+            t: The frame's exposure time [s].
+            rgb: The image, (H, W, 3) uint8.
+            pixels: (n, 2) pixel centroids of the markers, NaN rows for markers not detected
+                (the boxes are drawn for the detected ones).
+            boxes: (n, 4) their boxes (u_min, v_min, u_max, v_max), NaN rows likewise.
+            detected: (n, 3) the markers' centres detected in this frame (NaN: not seen).
+            truth: (n, 3) the markers' true centres.
+        """
+        rec = self.rec
+        if not self._camera_layout:
+            self._camera_layout = True
+            rec.send_blueprint(blueprint(camera=True))
+        rec.set_time(TIMELINE, duration=t)
+        rec.log(CAMERA_IMAGE, rr.Image(rgb))
+        seen = np.flatnonzero(np.isfinite(pixels[:, 0]))
+        colors = [MARKER_COLORS[i % 2] for i in seen]
+        rec.log(
+            CAMERA_DETECTIONS,
+            rr.Boxes2D(
+                array=boxes[seen],
+                array_format=rr.Box2DFormat.XYXY,
+                colors=colors,
+                labels=[f"marker{i + 1}" for i in seen],
+            ),
+        )
+        kept = np.flatnonzero(np.isfinite(detected[:, 0]))
+        rec.log(
+            MARKERS,
+            rr.Points3D(
+                np.concatenate([detected[kept], truth]),
+                colors=[MARKER_COLORS[i % 2] for i in kept] + [(250, 250, 250)] * len(truth),
+                radii=[0.006] * len(kept) + [0.003] * len(truth),
+            ),
         )
 
     def close(self) -> None:
