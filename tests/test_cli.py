@@ -254,3 +254,26 @@ def test_camera_scenario_without_offscreen_gl_fails_in_one_line_before_running(
     )
     assert ok.returncode == 0, ok.stderr
     assert json.loads((out_dir / "metrics.json").read_text())["runs"]["diff"]["status"] == "ok"
+
+
+def test_camera_scenario_runs_headless_without_mujoco_gl_set(tmp_path: Path) -> None:
+    """The command picks EGL itself before MuJoCo is imported (nothing in the environment)."""
+    import os
+
+    env = {
+        k: v
+        for k, v in os.environ.items()
+        if k not in ("MUJOCO_GL", "PYOPENGL_PLATFORM", "DISPLAY", "WAYLAND_DISPLAY")
+    }
+    args = [sys.executable, "-m", "wiping", "run", "coaching_gesture", "--out", str(tmp_path)]
+    out = subprocess.run(
+        [*args, "--set", "task.periods=1", "--quiet", "--no-figures"],
+        capture_output=True,
+        text=True,
+        cwd=ROOT,
+        env=env,
+        timeout=600,
+    )
+    assert out.returncode == 0, out.stderr
+    run = json.loads((tmp_path / "metrics.json").read_text())["runs"]["diff"]
+    assert run["camera_frames"] == 60

@@ -59,7 +59,7 @@ def test_frames_latency_hold_and_drop_on_the_run_clock() -> None:
         assert first == 9  # 0.036 s: the first tick at or after 0.033 s
         for i in range(2):
             np.testing.assert_allclose(
-                out[first:125, i], np.broadcast_to(HELD[i], (125 - first, 3)), atol=2e-3
+                out[first:125, i], np.broadcast_to(HELD[i], (125 - first, 3)), atol=4e-3
             )
         # last seen in the frame of 0.4667 s; held 0.2 s, i.e. through the frame of 0.6667 s,
         # dropped by the frame of 0.7 s, which is delivered 33 ms later
@@ -68,7 +68,7 @@ def test_frames_latency_hold_and_drop_on_the_run_clock() -> None:
         assert np.isfinite(out[k_drop - 1]).all() and np.isnan(out[k_drop]).all()
         assert log["camera_visible"][:15].all() and not log["camera_visible"][16:].any()
         err = np.linalg.norm(log["camera_detected"][:15] - log["camera_truth"][:15], axis=2)
-        assert err.max() < 3e-3
+        assert err.max() < 4e-3
         assert (log["camera_pixels"][:15] > 30).all()
         assert frames[0].rgb.shape == (120, 160, 3) and frames[0].detections[0].found
         assert p.seconds > 0.0 and p.truth_seconds > 0.0

@@ -153,3 +153,24 @@ def test_bad_tracker_parameters_are_one_line_errors(
     with pytest.raises(ConfigError) as info:
         TrackerParams(**kwargs)  # type: ignore[arg-type]
     assert str(info.value) == message
+
+
+def test_search_window_grows_the_last_box_and_is_clipped() -> None:
+    from wiping.perception.tracker import search_window
+
+    assert search_window(np.full(4, math.nan), 160, 120) is None
+    assert search_window(np.array([10.0, 20.0, 20.0, 26.0]), 160, 120) == (0, 14, 30, 32)
+    assert search_window(np.array([150.0, 110.0, 158.0, 118.0]), 160, 120) == (142, 102, 160, 120)
+
+
+def test_detect_in_a_window_reports_full_image_coordinates() -> None:
+    rgb = np.full((120, 160, 3), 200, dtype=np.uint8)
+    rgb[50:56, 70:76] = (220, 30, 30)
+    depth = np.full((120, 160), 0.9, dtype=np.float32)
+    p = TrackerParams()
+    whole = detect(rgb, depth, 0, K, CAM_T, CAM_R, 0.02, p)
+    inside = detect(rgb, depth, 0, K, CAM_T, CAM_R, 0.02, p, window=(60, 40, 90, 70))
+    outside = detect(rgb, depth, 0, K, CAM_T, CAM_R, 0.02, p, window=(0, 0, 40, 40))
+    assert whole.found and inside.found and not outside.found
+    np.testing.assert_array_equal(inside.box, [70.0, 50.0, 76.0, 56.0])
+    np.testing.assert_allclose(inside.position, whole.position, atol=1e-12)

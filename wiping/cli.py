@@ -14,7 +14,10 @@ from collections.abc import Sequence
 from pathlib import Path
 
 from wiping.errors import ConfigError, WipingError
-from wiping.scenario import bundled_scenarios, resolve_scenario
+
+# ``wiping.scenario`` (and so MuJoCo, which picks its OpenGL backend from MUJOCO_GL when it is
+# imported) is imported inside the commands, after main() has set MUJOCO_GL: the headless
+# default EGL serves --video and the camera of gesture coaching.
 
 
 def _parser() -> argparse.ArgumentParser:
@@ -52,6 +55,7 @@ def _parser() -> argparse.ArgumentParser:
 
 def cmd_list() -> int:
     from wiping.config_io import load_toml
+    from wiping.scenario import bundled_scenarios
 
     for name, path in bundled_scenarios().items():
         try:
@@ -72,6 +76,7 @@ def cmd_bench(only: str | None) -> int:
 def cmd_sweep(periods: int, out: Path, workers: int) -> int:
     from wiping.atomic import dump_json
     from wiping.experiment import load_scenario
+    from wiping.scenario import resolve_scenario
     from wiping.sweep import plot, sweep
 
     result = sweep(load_scenario(resolve_scenario("tilted_compare")), periods, workers=workers)
@@ -85,6 +90,7 @@ def cmd_sweep(periods: int, out: Path, workers: int) -> int:
 
 def cmd_run(args: argparse.Namespace) -> int:
     from wiping.experiment import run_cli
+    from wiping.scenario import resolve_scenario
 
     return run_cli(
         resolve_scenario(args.scenario),
@@ -104,7 +110,7 @@ def cmd_run(args: argparse.Namespace) -> int:
 def main(argv: Sequence[str] | None = None) -> int:
     """Entry point of the ``wiping`` command."""
     args = _parser().parse_args(argv)
-    os.environ.setdefault("MUJOCO_GL", "egl")  # offscreen rendering for --video
+    os.environ.setdefault("MUJOCO_GL", "egl")  # offscreen rendering: --video, the camera
     try:
         if args.command == "list":
             return cmd_list()

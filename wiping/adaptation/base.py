@@ -53,7 +53,8 @@ class Observation:
         direction: Unit vector along which the force is controlled (out of the surface;
             world z today).
         tool_pos: Tool-tip position (m).
-        markers: Positions of the gesture markers, shape (k, 3), or ``None``.
+        markers: Positions of the gesture markers, shape (k, 3), or ``None``; a row of NaN is
+            a marker the camera's tracker has lost.
     """
 
     t: float

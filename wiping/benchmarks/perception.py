@@ -31,8 +31,11 @@ from wiping.runner import assemble, run_method
 SCENARIO = Path(__file__).resolve().parents[2] / "scenarios" / "coaching_gesture.toml"
 
 
-def _run(perception: str) -> tuple[float, Any]:
-    sc = load_scenario(SCENARIO, [f"coaching.perception={perception}"])
+def _run(perception: str, periods: int | None) -> tuple[float, Any]:
+    sets = [f"coaching.perception={perception}"]
+    if periods is not None:
+        sets.append(f"task.periods={periods}")
+    sc = load_scenario(SCENARIO, sets)
     t0 = time.perf_counter()
     r = run_method(sc, "diff")
     return time.perf_counter() - t0, r
@@ -71,13 +74,18 @@ def _parts_ms(frames: int = 60) -> tuple[float, float, float]:
     return (t1 - t0) / frames * 1e3, (t2 - t1) / frames * 1e3, (t3 - t2) / frames * 1e3
 
 
-def run(repeats: int = 2) -> dict[str, float]:
-    """The figures of the module docstring (about a minute on 2 cores)."""
+def run(repeats: int = 2, periods: int | None = None) -> dict[str, float]:
+    """The figures of the module docstring (about half a minute on 2 cores).
+
+    Args:
+        repeats: runs of each kind (the fastest counts).
+        periods: adaptation periods of the runs (default: the scenario's 12).
+    """
     cam: list[tuple[float, Any]] = []
     ora: list[float] = []
     for _ in range(repeats):
-        cam.append(_run("camera"))
-        ora.append(_run("oracle")[0])
+        cam.append(_run("camera", periods))
+        ora.append(_run("oracle", periods)[0])
     wall_c, best = min(cam, key=lambda x: x[0])
     wall_o = min(ora)
     frames = int(best.series["camera_t"].size)

@@ -2,10 +2,12 @@
 
 :class:`Perception` runs on the run's clock. :meth:`Perception.step` is called once per task tick
 with the cell's data (kinematics current): when the next frame is due (every 1 / ``rate_hz``, on
-the clock k / rate) it renders the camera (:class:`~wiping.perception.renderer.CameraRenderer`),
-detects both markers (:func:`~wiping.perception.tracker.detect`) and queues the detections; then it
-returns the tracker's output for this tick (:class:`~wiping.perception.tracker.MarkerTracker`:
-detections ``latency_s`` old, held for ``hold_s`` while a marker is not seen, then dropped). That
+the clock k / rate) it renders the camera (:class:`~wiping.perception.renderer.CameraRenderer`;
+the frame is *exposed* — the scene copied, the ground truth taken — then *developed*: read back,
+both markers detected with :func:`~wiping.perception.tracker.detect`, the detections queued);
+then it returns the tracker's output for this tick
+(:class:`~wiping.perception.tracker.MarkerTracker`: detections ``latency_s`` old, held for
+``hold_s`` while a marker is not seen, then dropped). That
 output is what gesture coaching, eq. (19), sees in ``coaching.perception = "camera"``.
 
 For scoring, every frame also records the markers' true centres (the rendered geoms' positions)
@@ -35,6 +37,7 @@ from wiping.perception.tracker import (
     TrackerParams,
     detect,
     planes,
+    search_window,
 )
 from wiping.perception.visibility import Visibility
 from wiping.scene.builder import MARKER_BODIES
@@ -119,33 +122,46 @@ class Perception:
         self.truth_seconds = 0.0
         self.frames = 0
         self._next = -math.inf
+        self._boxes = [np.full(4, math.nan) for _ in self.geoms]
+        self._pending: tuple[float, np.ndarray, np.ndarray, np.ndarray, np.ndarray] | None = None
         self._log: dict[str, list[np.ndarray]] = {k: [] for k in LOG_KEYS}
 
     def step(self, t: float, data: mujoco.MjData) -> np.ndarray:
-        """Expose a frame if one is due at ``t``, then the tracked marker positions (n, 3; NaN
-        rows: dropped) available at ``t``."""
+        """Expose and develop a frame if one is due at ``t``, then return the tracked marker
+        positions (n, 3; NaN rows: dropped) available at ``t`` (detections are delivered
+        ``latency_s`` after their frame's exposure)."""
         if t >= self._next:
-            self._capture(t, data)
+            self._expose(t, data)
+            self._develop()
             rate = self.camera.rate_hz
             self._next = (math.floor(t * rate + 1e-6) + 1.0) / rate - 1e-9
         return self.tracker.update(t)
 
-    def _capture(self, t: float, data: mujoco.MjData) -> None:
+    def _expose(self, t: float, data: mujoco.MjData) -> None:
+        """Start the frame of ``data`` at ``t``; take its ground truth (positions, visibility)."""
         t0 = time.perf_counter()
-        rgb, depth = self.renderer.render(data)
+        self.renderer.submit(data)
         pos = np.array(data.cam_xpos[self.camera_id])
         R = np.array(data.cam_xmat[self.camera_id]).reshape(3, 3)
-        img = planes(rgb)
-        dets = [
-            detect(img, depth, ch, self.K, pos, R, rho, self.params)
-            for ch, rho in zip(COLOUR_CHANNELS, self.radius, strict=False)
-        ]
-        self.tracker.add_frame(t, np.stack([d.position for d in dets]))
         t1 = time.perf_counter()
         truth = np.array(data.geom_xpos[self.geoms])
         visible = self.visibility.visible(data, pos, R)
         self.truth_seconds += time.perf_counter() - t1
         self.seconds += t1 - t0
+        self._pending = (t, pos, R, truth, visible)
+
+    def _develop(self) -> None:
+        """Read the pending frame back, detect the markers, queue the detections, log."""
+        assert self._pending is not None
+        t, pos, R, truth, visible = self._pending
+        self._pending = None
+        t0 = time.perf_counter()
+        rgb, depth = self.renderer.read()
+        img = planes(rgb)
+        dets = [self._detect(k, img, depth, pos, R) for k in range(len(self.geoms))]
+        self._boxes = [d.box for d in dets]
+        self.tracker.add_frame(t, np.stack([d.position for d in dets]))
+        self.seconds += time.perf_counter() - t0
         self.frames += 1
         log = self._log
         log["camera_t"].append(np.array(t))
@@ -158,8 +174,23 @@ class Perception:
         if self.on_frame is not None:
             self.on_frame(CameraFrame(t, rgb, dets, truth, visible))
 
+    def _detect(
+        self, k: int, img: np.ndarray, depth: np.ndarray, pos: np.ndarray, R: np.ndarray
+    ) -> Detection:
+        """Marker ``k``: in the search window around its last box first, else everywhere."""
+        ch, rho, K = COLOUR_CHANNELS[k], self.radius[k], self.K
+        window = search_window(self._boxes[k], K.width, K.height)
+        if window is not None:
+            found = detect(img, depth, ch, K, pos, R, rho, self.params, window)
+            if found.found:
+                return found
+        return detect(img, depth, ch, K, pos, R, rho, self.params)
+
     def log(self) -> dict[str, np.ndarray]:
-        """The per-frame arrays (:data:`LOG_KEYS`), one row per exposed frame."""
+        """The per-frame arrays (:data:`LOG_KEYS`), one row per exposed frame (a frame still
+        pending is developed first)."""
+        if self._pending is not None and not self.renderer.closed:
+            self._develop()
         n = len(self.geoms)
         empty = {
             "camera_t": (0,),
@@ -178,5 +209,7 @@ class Perception:
         }
 
     def close(self) -> None:
-        """Release the renderer (idempotent)."""
+        """Develop a pending frame, then release the renderer (idempotent)."""
+        if self._pending is not None and not self.renderer.closed:
+            self._develop()
         self.renderer.close()

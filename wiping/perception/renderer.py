@@ -20,7 +20,7 @@ Cost: with software OpenGL (Mesa's llvmpipe, what EGL gives on a machine without
 of the full scene costs about 10 ms at 160 × 120, most of it in the infinite floor plane (drawn
 as a fine grid out to the far plane), the 28 × 16 tessellation of the arm's capsules and
 spheres, shadows, reflections and 4 × multisampling. The render copy changes only how things
-are drawn, never where: the floor is a 4 m plane with a 1 m grid, curved geoms use 8 × 6
+are drawn, never where: the floor is a 4 m plane with a 1 m grid, curved geoms use 6 × 4
 facets, and shadows, reflections, the skybox and multisampling are off (each pixel is one
 surface's colour); the skybox's texture, never drawn, is cut to 8 pixels so that making the render
 context does not upload its 512 × 3072 texels (0.14 s). One change is visible: planes (the floor)
@@ -30,12 +30,16 @@ frame (measured: 1.6 instead of 2.2 ms); in the camera's view it is the blue-gre
 above the table, and the tracker's colour test rejects both of its checker colours alike.
 Measured here: 1.5–2 ms a frame (``wiping bench --only perception``).
 
-llvmpipe rasterises in worker threads (one per core) that sleep between frames; at 30 Hz inside
-the simulation loop waking them costs more than drawing 160 × 120 pixels (3.6 instead of 4.8 ms a
-frame, measured in a run on the shared 2-core machine), so unless ``LP_NUM_THREADS`` is set the
-renderer asks for rasterisation in the calling thread (``LP_NUM_THREADS=0``) before the first
-OpenGL context of the process is made. It does not change what is drawn; other OpenGL drivers
-ignore it.
+Rendering is split in two, :meth:`CameraRenderer.submit` (copy the scene, issue and flush the
+frame's drawing commands) and :meth:`CameraRenderer.read` (read colour and depth back); the image
+does not depend on when it is read, the scene being copied at ``submit``. Reading a frame back a
+tick after submitting it would let llvmpipe's worker thread rasterise it on the other core while
+the loop simulates; measured on the shared 2-core machine (where the other core is rarely idle)
+it cost more than rendering in the loop's thread, so the pipeline reads at once, and unless
+``LP_NUM_THREADS`` is set the renderer asks llvmpipe to rasterise in the calling thread
+(``LP_NUM_THREADS=0``, before the first OpenGL context of the process): its worker threads sleep
+between frames, and waking them at 30 Hz cost more than the drawing (4.8 against 3.6 ms a frame
+in a run under load). It does not change what is drawn; other OpenGL drivers ignore it.
 """
 
 from __future__ import annotations
@@ -54,7 +58,7 @@ FLOOR_HALF_SIZE_M = 4.0
 """Half size of the floor plane in the render copy (the scene's floor is infinite)."""
 FLOOR_GRID_M = 1.0
 """Grid spacing the render copy draws planes with."""
-FACETS = (8, 6)
+FACETS = (6, 4)
 """Slices and stacks of curved geoms in the render copy (MuJoCo's default 28 × 16)."""
 _OFF = (
     mujoco.mjtRndFlag.mjRND_SHADOW,
@@ -63,11 +67,35 @@ _OFF = (
 )
 
 
+def _gl() -> Any:
+    """PyOpenGL's ``GL`` module (MuJoCo's EGL and OSMesa contexts are PyOpenGL's)."""
+    from OpenGL import GL
+
+    return GL
+
+
+def loaded_backend() -> str:
+    """The OpenGL backend MuJoCo chose when it was imported: ``"egl"``, ``"osmesa"``,
+    ``"glfw"``, ... or ``"none"``."""
+    ctx = getattr(mujoco, "GLContext", None)
+    if ctx is None:
+        return "none"
+    module = getattr(ctx, "__module__", "")
+    return module.split(".")[1] if module.count(".") == 1 else "none"
+
+
 def gl_hint() -> str:
     """What to do when offscreen OpenGL is missing (one sentence)."""
     backend = os.environ.get("MUJOCO_GL", "")
+    loaded = loaded_backend()
+    late = (
+        f", but MuJoCo was imported with the {loaded!r} backend (set MUJOCO_GL before mujoco is "
+        "imported)"
+        if backend in ("egl", "osmesa") and loaded not in (backend, "none")
+        else ""
+    )
     return (
-        f"coaching.perception = 'camera' needs offscreen OpenGL (MUJOCO_GL={backend!r}): "
+        f"coaching.perception = 'camera' needs offscreen OpenGL (MUJOCO_GL={backend!r}{late}): "
         "install Mesa's EGL (apt-get install libegl1 libgl1-mesa-dri) and run with "
         "MUJOCO_GL=egl (or libosmesa6 with MUJOCO_GL=osmesa), "
         "or set coaching.perception = 'oracle'"
@@ -80,7 +108,7 @@ def open_gl_context(width: int, height: int) -> Any:
     Raises:
         WipingError: no working offscreen backend (one line: :func:`gl_hint` and the cause).
     """
-    os.environ.setdefault("LP_NUM_THREADS", "0")  # llvmpipe: rasterise in this thread
+    os.environ.setdefault("LP_NUM_THREADS", "0")  # llvmpipe: rasterise in the calling thread
     try:
         ctx = mujoco.GLContext(width, height)
         ctx.make_current()
@@ -187,10 +215,18 @@ class CameraRenderer:
         self._near = float(self._model.vis.map.znear) * extent
         self._far = float(self._model.vis.map.zfar) * extent
         self._closed = False
+        self._submitted = False
 
     def render(self, data: mujoco.MjData) -> tuple[np.ndarray, np.ndarray]:
         """Render the scene of ``data`` (its kinematics must be current); returns
         ``(rgb, depth)`` (the :attr:`rgb` and :attr:`depth` buffers, overwritten next call)."""
+        self.submit(data)
+        return self.read()
+
+    def submit(self, data: mujoco.MjData) -> None:
+        """Start rendering the scene of ``data`` as it is now: the geoms' poses are copied and
+        the frame's drawing commands issued and flushed, so that the driver can rasterise it
+        while the caller goes on (``data`` may change afterwards); :meth:`read` collects it."""
         if self._closed:
             raise WipingError("the camera renderer is closed")
         self._gl.make_current()
@@ -202,6 +238,18 @@ class CameraRenderer:
             scn.flags[flag] = 0
         mujoco.mjr_setBuffer(mujoco.mjtFramebuffer.mjFB_OFFSCREEN, self._ctx)
         mujoco.mjr_render(self._rect, scn, self._ctx)
+        _gl().glFlush()
+        self._submitted = True
+
+    def read(self) -> tuple[np.ndarray, np.ndarray]:
+        """The frame of the last :meth:`submit` (waits for it if the driver is not done):
+        ``(rgb, depth)``, the :attr:`rgb` and :attr:`depth` buffers."""
+        if self._closed:
+            raise WipingError("the camera renderer is closed")
+        if not self._submitted:
+            raise WipingError("read() needs a frame: call submit(data) first")
+        self._submitted = False
+        self._gl.make_current()
         mujoco.mjr_readPixels(self._rgb_gl, self._depth_gl, self._rect, self._ctx)
         np.copyto(self.rgb, self._rgb_gl[::-1])  # OpenGL's row 0 is the bottom
         d = self._depth_gl[::-1]
@@ -210,6 +258,11 @@ class CameraRenderer:
         self.depth += 1.0
         np.divide(n, self.depth, out=self.depth)
         return self.rgb, self.depth
+
+    @property
+    def closed(self) -> bool:
+        """Whether :meth:`close` was called."""
+        return self._closed
 
     def close(self) -> None:
         """Free the render and OpenGL contexts (idempotent)."""

@@ -24,7 +24,10 @@
    ρ/2 in front of the centre and moves when part of the marker is hidden, the fit finds the
    centre from any visible cap.
 
-A marker is detected when at least ``min_pixels`` pixels survive.
+A marker is detected when at least ``min_pixels`` pixels survive. A marker found in the previous
+frame is first looked for in a window around its box (grown by its size on every side): a
+search window, as trackers do, that costs a few hundred pixels instead of the whole image; where
+it is not found there the whole image is searched.
 
 **Tracking over frames** (:class:`MarkerTracker`): a frame exposed at t is available at
 t + latency. Each marker's output is its newest available detection; when it is not detected
@@ -132,6 +135,7 @@ def colour_mask(rgb: np.ndarray, channel: int, params: TrackerParams) -> np.ndar
     """Pixels whose ``channel`` dominates the other two (module docstring, step 1), (H, W) bool;
     ``rgb`` is an (H, W, 3) image or its :func:`planes`."""
     c = rgb if rgb.ndim == 3 and rgb.shape[0] == 3 and rgb.dtype == np.int16 else planes(rgb)
+    c = np.ascontiguousarray(c) if not c.flags.c_contiguous else c
     main = c[channel]
     # c_k >= d c_j in integers: 16 c_k >= round(16 d) c_j (d to 1/16)
     scaled = main * np.int16(16)
@@ -155,10 +159,10 @@ def back_project(
 
 
 def fit_sphere_centre(
-    points: np.ndarray, radius: float, camera: np.ndarray, iterations: int = 4
+    points: np.ndarray, radius: float, camera: np.ndarray, iterations: int = 3
 ) -> np.ndarray:
     """The centre c minimising Σ (‖pi − c‖ − ρ)² (step 5): Gauss–Newton, at most ``iterations``
-    steps, stopping below 10 µm.
+    steps (from this start two or three reach 10 µm), stopping below 10 µm.
 
     Start: the points' mean moved 2ρ/3 away from ``camera`` (pixels sample a fully visible
     sphere's disc evenly, and the mean of √(1 − r²) over a unit disc is 2/3). With di = pi − c and
@@ -188,6 +192,17 @@ def _missing(pixels: int = 0) -> Detection:
     return Detection(_MISSING.copy(), _MISSING[:2].copy(), np.full(4, math.nan), pixels)
 
 
+def search_window(box: np.ndarray, width: int, height: int) -> tuple[int, int, int, int] | None:
+    """The window around a previous detection's ``box``: the box grown by its own width and
+    height on every side, clipped to the image; ``None`` for no previous detection."""
+    if not np.isfinite(box[0]):
+        return None
+    bw, bh = box[2] - box[0], box[3] - box[1]
+    u0, v0 = max(int(box[0] - bw), 0), max(int(box[1] - bh), 0)
+    u1, v1 = min(math.ceil(box[2] + bw), width), min(math.ceil(box[3] + bh), height)
+    return u0, v0, u1, v1
+
+
 def detect(
     rgb: np.ndarray,
     depth: np.ndarray,
@@ -197,10 +212,17 @@ def detect(
     R: np.ndarray,
     radius: float,
     params: TrackerParams,
+    window: tuple[int, int, int, int] | None = None,
 ) -> Detection:
     """One marker of dominant colour ``channel`` in one RGB-D frame (module docstring); ``rgb``
-    may be the frame's :func:`planes`."""
-    mask = colour_mask(rgb, channel, params)
+    may be the frame's :func:`planes`. With ``window`` = (u0, v0, u1, v1) only those columns
+    u0 ≤ u < u1 and rows v0 ≤ v < v1 are searched (a search window around where the marker was)."""
+    c = rgb if rgb.ndim == 3 and rgb.shape[0] == 3 and rgb.dtype == np.int16 else planes(rgb)
+    u0, v0 = 0, 0
+    if window is not None:
+        u0, v0, u1, v1 = window
+        c, depth = c[:, v0:v1, u0:u1], depth[v0:v1, u0:u1]
+    mask = colour_mask(c, channel, params)
     idx = np.flatnonzero(mask)
     if idx.size < params.min_pixels:
         return _missing(int(idx.size))
@@ -210,6 +232,8 @@ def detect(
     if idx.size < params.min_pixels:
         return _missing(int(idx.size))
     vs, us = np.divmod(idx, depth.shape[1])
+    us += u0
+    vs += v0
     pts = back_project(us, vs, z, K, t, R)
     spread = pts - pts.mean(axis=0)
     if float(np.einsum("ij,ij->i", spread, spread).max()) > (1.5 * radius) ** 2:

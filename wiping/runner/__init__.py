@@ -3,8 +3,8 @@
 Data flow of one task tick (``control.task_hz``, default 250 Hz), in this order
 (:mod:`wiping.runner.loop`)::
 
-    cell sensors ──► Observation ──► laws (normal DOF: force law; x: coaching) ──► DMP update
-    (F/T, pose)                      eqs. (10)–(19)                                eqs. (6)–(9)
+    cell sensors ──► Observation ──► laws (normal DOF: force law; x, y: coaching) ─► DMP update
+    (F/T, pose, camera)              eqs. (10)–(19)                                eqs. (6)–(9)
         ▲                                                                              │
         │                                                                              ▼
     physics + impedance (1 kHz) ◄── IK (mink) ◄── target y, ẏ ◄── DMP step, eqs. (1)–(5)
@@ -65,6 +65,26 @@ def run_method(
     parts = assemble(scenario, method, on_frame)
     result = RunResult(name=name or method, method=method, coached_periods=coached(parts))
     loop = ClosedLoop(parts, on_tick)
+    try:
+        _run_stages(parts, loop, result, progress)
+    finally:
+        if parts.perception is not None:
+            parts.perception.close()
+    if progress is not None:
+        progress(1.0)
+    result.series = loop.series.finish(scenario.surface)
+    if parts.perception is not None:
+        result.series.update(parts.perception.log())
+        result.camera_seconds = parts.perception.seconds
+    result.metrics = metrics.run_metrics(scenario, result.series, result.coached_periods)
+    result.wall_seconds = time.perf_counter() - t_start
+    return result
+
+
+def _run_stages(
+    parts: Parts, loop: ClosedLoop, result: RunResult, progress: Progress | None
+) -> None:
+    """Settle, warm-up or demonstration, adaptation; a divergence marks ``result``."""
     stage = "settle"
     try:
         settle(parts)
@@ -80,16 +100,6 @@ def run_method(
         result.status = "diverged"
         where = f"at t = {loop.t:.3f} s" if stage in ("demonstration", "adaptation") else ""
         result.reason = f"{exc.reason} {where or f'during the {stage} stage'}"
-    if progress is not None:
-        progress(1.0)
-    result.series = loop.series.finish(scenario.surface)
-    if parts.perception is not None:
-        result.series.update(parts.perception.log())
-        result.camera_seconds = parts.perception.seconds
-        parts.perception.close()
-    result.metrics = metrics.run_metrics(scenario, result.series, result.coached_periods)
-    result.wall_seconds = time.perf_counter() - t_start
-    return result
 
 
 def coached(parts: Parts) -> tuple[int, ...]:
