@@ -15,6 +15,7 @@ from wiping.errors import WipingError
 from wiping.perception.renderer import (
     CameraRenderer,
     gl_hint,
+    loaded_backend,
     render_copy,
 )
 from wiping.perception.tracker import Intrinsics
@@ -99,6 +100,12 @@ def test_without_offscreen_gl_the_check_says_what_to_install(backend: str) -> No
     assert "coaching.perception = 'oracle'" in lines[0]
 
 
-def test_gl_hint_names_the_backend(monkeypatch: pytest.MonkeyPatch) -> None:
-    monkeypatch.setenv("MUJOCO_GL", "osmesa")
-    assert "(MUJOCO_GL='osmesa')" in gl_hint()
+def test_gl_hint_names_the_backend_and_a_late_setting(monkeypatch: pytest.MonkeyPatch) -> None:
+    """MUJOCO_GL counts only before mujoco is imported: the hint says so when it was changed
+    afterwards (here the tests run with EGL)."""
+    loaded = loaded_backend()
+    monkeypatch.setenv("MUJOCO_GL", loaded)
+    assert f"(MUJOCO_GL={loaded!r}): install" in gl_hint()
+    other = "osmesa" if loaded != "osmesa" else "egl"
+    monkeypatch.setenv("MUJOCO_GL", other)
+    assert f"(MUJOCO_GL={other!r}, but MuJoCo was imported with the {loaded!r} backend" in gl_hint()

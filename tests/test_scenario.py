@@ -102,3 +102,34 @@ def test_cross_field_constraints_name_the_scenario_keys(sets: list[str], message
 def test_the_exact_integrator_lifts_the_euler_limit() -> None:
     sc = wiping.load_scenario("tilted_compare", ["dmp.alpha_z=1000", "dmp.integrator=exact"])
     assert sc.dmp.alpha_z == 1000.0
+
+
+@pytest.mark.parametrize(
+    ("sets", "message"),
+    [
+        (
+            ["coaching.perception=kinect"],
+            "coaching.perception must be one of 'camera', 'oracle', got 'kinect'",
+        ),
+        (["coaching.camera.rate_hz=300"], "coaching.camera.rate_hz must be in (0, 250], got 300"),
+        (
+            ["control.task_hz=20"],
+            "coaching.camera.rate_hz must be <= control.task_hz (20), got 30",
+        ),
+        (["coaching.tracker.hold_s=-1"], "coaching.tracker.hold_s must be in [0, 10], got -1"),
+        (
+            ["coaching.camera.look_at_m=[0.25, -0.35, 1.1]"],
+            "coaching.camera.look_at_m must be at least 0.1 m from position_m, got 0 m",
+        ),
+    ],
+)
+def test_camera_keys_are_checked_with_their_scenario_key(sets: list[str], message: str) -> None:
+    with pytest.raises(ConfigError) as info:
+        wiping.load_scenario(SCENARIOS / "coaching_gesture.toml", sets)
+    assert str(info.value) == message
+
+
+def test_gesture_scenarios_see_through_the_camera_by_default() -> None:
+    sc = wiping.load_scenario(SCENARIOS / "coaching_gesture.toml")
+    assert sc.coaching.perception == "camera" and sc.coaching.uses_camera
+    assert not wiping.load_scenario(SCENARIOS / "coaching_force.toml").coaching.uses_camera
