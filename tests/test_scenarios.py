@@ -193,6 +193,27 @@ def test_coaching_gesture_sees_the_markers_through_the_camera() -> None:
     assert 0.6 * frames_held < m["marker_visible_frames"] < frames_held  # some are hidden
 
 
+def test_coaching_gesture_tracker_bridges_the_arm_and_drops_the_withdrawn_hand() -> None:
+    """While the hand is held the law always has both markers (the tracker holds them through
+    the frames in which the arm hides them); once the hand is withdrawn they are dropped within
+    the hold time plus a frame and the latency."""
+    res = result("coaching_gesture")
+    r = res.runs["diff"]
+    s = r.series
+    c, hold = res.scenario.coaching, res.scenario.coaching.tracker.hold_s
+    t0 = float(s["t"][np.argmax(s["period"] == r.coached_periods[0])])
+    t1 = float(s["t"][np.argmax(s["period"] == r.coached_periods[-1] + 1)])  # withdrawn
+    frame = 1.0 / c.camera.rate_hz
+    late = c.camera.latency_s + frame + 0.004
+    seen = s["markers_seen"] > 0.5
+    held = (s["t"] >= t0 + late) & (s["t"] < t1)
+    assert seen[held].all()
+    assert not seen[s["t"] < t0].any()
+    gone = s["t"] >= t1 + hold + late
+    assert not seen[gone].any()
+    assert seen[(s["t"] >= t1) & (s["t"] < t1 + hold)].all()  # held, not yet dropped
+
+
 def test_coaching_gesture_records_what_the_camera_cost() -> None:
     """The camera's share of the run's wall time is a benchmark figure (``wiping bench --only
     perception``, README): it depends on the machine's load, so it is not asserted here; the run

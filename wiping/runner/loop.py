@@ -159,6 +159,8 @@ class ClosedLoop:
         r["error"][i] = self._err_force
         r["coach_error"][i] = self._err_coach[0]
         r["coach_error_y"][i] = self._err_coach[1]
+        if obs.markers is not None:
+            r["markers_seen"][i] = float(np.isfinite(obs.markers[:2]).all())
         if self.true_markers is not None:
             r["marker_dist"][i] = float(
                 np.min(np.linalg.norm(self.true_markers - r["tool_pos"][i], axis=1))

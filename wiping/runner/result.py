@@ -8,7 +8,8 @@
 * scalars (:data:`SERIES_1D`): ``t`` (the run's clock, 0 at the first recorded tick), ``phase``,
   ``force_ref`` (F0(φ)), ``signal`` (the force law's error signal), ``error`` (its DMP error),
   ``coach_error`` (x) and ``coach_error_y`` (y), ``surface_z`` (the table under the tool),
-  ``marker_dist``;
+  ``marker_dist`` (tool to the nearest true marker), ``markers_seen`` (1 when gesture coaching had
+  both markers at that tick: always with the oracle, while the camera's tracker holds them);
 * ``period`` (int): the DMP period, from 1 in adaptation (demonstration periods are ≤ 0);
 
 with the camera (``coaching.perception = "camera"``), one row per camera frame
@@ -48,6 +49,7 @@ SERIES_1D = (
     "coach_error_y",
     "surface_z",
     "marker_dist",
+    "markers_seen",
 )
 
 
