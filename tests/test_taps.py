@@ -74,11 +74,14 @@ def test_viewer_cli_exits_cleanly_without_display(
 @pytest.mark.skipif(
     shutil.which("xvfb-run") is None, reason="needs Xvfb (Debian's xvfb) for a display"
 )
-def test_viewer_runs_on_a_virtual_display(tmp_path: Path) -> None:
-    # the passive viewer opens on Xvfb, the run is paced to real time and completes
+@pytest.mark.parametrize("scenario", ["coaching_force", "coaching_gesture"])
+def test_viewer_runs_on_a_virtual_display(tmp_path: Path, scenario: str) -> None:
+    """The passive viewer opens on Xvfb, the run is paced to real time and completes, and the
+    process exits cleanly (with the camera's EGL context too: the viewer's render thread is
+    joined before GLFW terminates at exit, which crashed the process when it was not)."""
     out = subprocess.run(
         ["xvfb-run", "-a", "-s", "-screen 0 1280x720x24", sys.executable, "-m", "wiping", "run",
-         "coaching_force", "--viewer", "--set", "task.periods=1", "--out", str(tmp_path)],
+         scenario, "--viewer", "--set", "task.periods=1", "--out", str(tmp_path)],
         capture_output=True, text=True, timeout=600, cwd=ROOT,
     )  # fmt: skip
     assert out.returncode == 0, out.stderr

@@ -296,6 +296,7 @@ class ViewerTap(Tap):
                 "run headless, or record with --rerun save / --video FILE.mp4"
             )
         self.viewer: Any = None
+        self._threads: list[threading.Thread] = []
         self._start = 0.0
         self._next_sync = 0.0
 
@@ -303,7 +304,9 @@ class ViewerTap(Tap):
         if self.viewer is None:
             import mujoco.viewer
 
+            before = set(threading.enumerate())
             self.viewer = mujoco.viewer.launch_passive(cell.model, cell.data)
+            self._threads = [t for t in threading.enumerate() if t not in before]
             self._start = time.perf_counter() - t
         if t < self._next_sync or not self.viewer.is_running():
             return
@@ -316,3 +319,7 @@ class ViewerTap(Tap):
     def finish(self, result: RunResult) -> None:
         if self.viewer is not None:
             self.viewer.close()
+            # wait for the viewer's render thread to end: at exit GLFW terminates (an atexit
+            # handler), and a render loop still running then crashes the process
+            for thread in self._threads:
+                thread.join(timeout=5.0)
