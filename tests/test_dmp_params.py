@@ -8,7 +8,7 @@ import numpy as np
 import pytest
 
 from wiping import ConfigError
-from wiping.dmp import DMPParams, euler_step_limit
+from wiping.dmp import AFOParams, DMPParams, euler_step_limit
 from wiping.dmp.integrators import euler_matrix
 
 
@@ -33,6 +33,16 @@ def test_round_trip_dict() -> None:
         DMPParams.from_dict({"n_kernels": 10, "tau": 2.0})
 
 
+def test_phase_source_and_oscillator_round_trip() -> None:
+    p = DMPParams(phase_source="afo", afo=AFOParams(coupling=2.0, n_harmonics=4))
+    d = p.to_dict()
+    assert d["phase_source"] == "afo" and d["afo"]["n_harmonics"] == 4
+    assert DMPParams.from_dict(d) == p
+    assert DMPParams().phase_source == "constant" and DMPParams().afo == AFOParams()
+    with pytest.raises(ConfigError, match=r"^DMPParams got unknown keys \['afo.k'\]$"):
+        DMPParams.from_dict({"afo": {"k": 1.0}})
+
+
 @pytest.mark.parametrize(
     ("kwargs", "message"),
     [
@@ -41,17 +51,19 @@ def test_round_trip_dict() -> None:
         ({"forgetting": 1.5}, "forgetting must be in (0, 1], got 1.5"),
         ({"forgetting": 0.0}, "forgetting must be in (0, 1], got 0"),
         ({"forgetting": math.nan}, "forgetting must be finite, got nan"),
-        ({"alpha_z": -8.0}, "alpha_z must be in (0, 1000], got -8"),
-        ({"alpha_z": 1e308}, "alpha_z must be in (0, 1000], got 1e+308"),
-        ({"beta_z": 0.0}, "beta_z must be in (0, 1000], got 0"),
+        ({"alpha_z": -8.0}, "alpha_z must be in [0.01, 1000], got -8"),
+        ({"alpha_z": 1e308}, "alpha_z must be in [0.01, 1000], got 1e+308"),
+        ({"beta_z": 0.0}, "beta_z must be in [0.0025, 1000], got 0"),
         ({"width_factor": 0.0}, "width_factor must be in (0, 100], got 0"),
-        ({"r": 0.0}, "r must be in (0, 1000], got 0"),
+        ({"r": 0.0}, "r must be in [0.001, 1000], got 0"),
         ({"p_init": -1.0}, "p_init must be in (0, 1000], got -1"),
-        ({"p_min": 2.0}, "p_min must be in [0, 1], got 2"),
-        ({"p_min": -0.1}, "p_min must be in [0, 1], got -0.1"),
+        ({"p_min": 2.0}, "p_min must be in [0, p_init (1)], got 2"),
+        ({"p_min": -0.1}, "p_min must be in [0, p_init (1)], got -0.1"),
         ({"p_max": 0.5}, "p_max must be in [p_init (1), 1e+12], got 0.5"),
         ({"integrator": "rk4"}, "integrator must be one of 'euler', 'exact', got 'rk4'"),
         ({"learning_error": "x"}, "learning_error must be one of 'local', 'global', got 'x'"),
+        ({"phase_source": "hopf"}, "phase_source must be one of 'constant', 'afo', got 'hopf'"),
+        ({"afo": {"coupling": 2.0}}, "afo must be an AFOParams, got dict"),
     ],
 )
 def test_validation_messages(kwargs: dict[str, object], message: str) -> None:

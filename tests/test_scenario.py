@@ -74,11 +74,11 @@ def test_load_scenario_takes_a_bundled_name() -> None:
         (["surface.amplitude_m=0.03"], "surface.amplitude_m must be in [0, 0.02], got 0.03"),
         (
             ["control.stiffness_n_per_m=[1000,1000,0]"],
-            "control.stiffness_n_per_m must be in (0, 1e+06], got 0",
+            "control.stiffness_n_per_m must be in [10, 1e+06], got 0",
         ),
-        (["dmp.p_min=2", "dmp.p_max=3"], "dmp.p_min must be in [0, 1], got 2"),
-        (["dmp.alpha_z=1e308"], "dmp.alpha_z must be in (0, 1000], got 1e+308"),
-        (["dmp.beta_z=1e300"], "dmp.beta_z must be in (0, 1000], got 1e+300"),
+        (["dmp.p_min=2", "dmp.p_max=3"], "dmp.p_min must be in [0, p_init (1)], got 2"),
+        (["dmp.alpha_z=1e308"], "dmp.alpha_z must be in [0.01, 1000], got 1e+308"),
+        (["dmp.beta_z=1e300"], "dmp.beta_z must be in [0.0025, 1000], got 1e+300"),
         (
             ["dmp.alpha_z=1000"],
             "dmp.alpha_z, dmp.beta_z: the Euler step 2π / (task.period_s · control.task_hz) = "
@@ -133,3 +133,141 @@ def test_gesture_scenarios_see_through_the_camera_by_default() -> None:
     sc = wiping.load_scenario(SCENARIOS / "coaching_gesture.toml")
     assert sc.coaching.perception == "camera" and sc.coaching.uses_camera
     assert not wiping.load_scenario(SCENARIOS / "coaching_force.toml").coaching.uses_camera
+
+
+@pytest.mark.parametrize(
+    "name",
+    ["../../escaped", "/an/absolute/path", "", ".hidden", "a/b", "x" * 101, "a b", "..", "-x"],
+)
+def test_the_name_is_one_safe_path_component(name: str) -> None:
+    """The name is the default output folder (``out/<name>``): it cannot leave ``out/``."""
+    with pytest.raises(ConfigError) as exc:
+        wiping.load_scenario("flat_acquire", [f"name={name!r}"])
+    assert str(exc.value) == (
+        "name must be 1 to 100 letters, digits, '_', '.' or '-', starting with a letter or a "
+        f"digit (it names the output folder), got {name!r}"
+    )
+
+
+def test_names_that_are_fine() -> None:
+    for name in ("flat_acquire", "run-2.v1", "A", "x" * 100):
+        assert wiping.load_scenario("flat_acquire", [f"name={name!r}"]).name == name
+
+
+def test_load_scenario_takes_one_override_as_a_string() -> None:
+    assert wiping.load_scenario("flat_acquire", "seed=5").seed == 5
+    assert wiping.load_scenario("flat_acquire", None).seed == 0  # type: ignore[arg-type]
+    with pytest.raises(ConfigError) as exc:
+        wiping.load_scenario("flat_acquire", [5])  # type: ignore[list-item]
+    assert str(exc.value) == "--set expects KEY=VALUE text (e.g. force.target_n=12), got 5"
+
+
+def test_a_task_that_is_not_a_table_is_not_masked_by_a_set(tmp_path: Path) -> None:
+    p = tmp_path / "bad.toml"
+    p.write_text("task = 5\n")
+    with pytest.raises(ConfigError) as exc:
+        wiping.load_scenario(p, ["task.periods=1"])
+    assert str(exc.value) == "task must be a table, got 5"
+
+
+def test_set_of_a_whole_section_keeps_the_file_keys() -> None:
+    sc = wiping.load_scenario("flat_acquire", ["task={periods=1}"])
+    assert sc.task.periods == 1
+    assert (sc.task.demo, sc.task.start, sc.task.variability) == ("online", "above", 0.02)
+
+
+def test_bundled_scenarios_are_files_only(monkeypatch: pytest.MonkeyPatch, tmp_path: Path) -> None:
+    import wiping.scenario as scenario
+
+    (tmp_path / "real.toml").write_text('name = "real"\n')
+    (tmp_path / "folder.toml").mkdir()
+    monkeypatch.setattr(scenario, "SCENARIO_DIR", tmp_path)
+    assert list(scenario.bundled_scenarios()) == ["real"]
+
+
+@pytest.mark.parametrize(
+    ("name", "sets", "message"),
+    [
+        (
+            "tilted_compare",
+            ["dmp.phase_source=afo"],
+            "dmp.phase_source must be 'constant' with task.demo = 'batch' (the oscillator locks "
+            "to the demonstration as it is shown, task.demo = 'online'; a batch fit is given the "
+            "period), got 'afo'",
+        ),
+        (
+            "tilted_compare",
+            ["tempo.demo_period_s=2.4"],
+            "tempo.demo_period_s must be unset with task.demo = 'batch' (a batch fit is cut into "
+            "whole periods, so it is given the period; use task.demo = 'online'), got 2.4",
+        ),
+        (
+            "tempo_follow",
+            ["dmp.afo.omega_min=4"],
+            "dmp.afo.omega_min must be <= 2π / task.period_s = 3.14159 rad/s (the nominal Ω, the "
+            "oscillator's guess), got 4",
+        ),
+        (
+            "tempo_follow",
+            ["dmp.afo.omega_max=3"],
+            "dmp.afo.omega_max must be >= 2π / task.period_s = 3.14159 rad/s (the nominal Ω, the "
+            "oscillator's guess), got 3",
+        ),
+        (
+            "tempo_follow",
+            ["dmp.afo.omega_max=60"],
+            "dmp.afo.omega_max must be < 51.7767 rad/s (the Euler step limit of dmp.alpha_z, "
+            "dmp.beta_z times control.task_hz; or set dmp.integrator = 'exact'), got 60",
+        ),
+        (
+            "tempo_follow",
+            ["dmp.afo.learning_rate=100"],
+            "dmp.afo.learning_rate must be < 2 · control.task_hz / (dmp.afo.n_harmonics + 1) = "
+            "100 (above it the series' Euler step overshoots), got 100",
+        ),
+        (
+            "tempo_follow",
+            ["dmp.afo.coupling=600"],
+            "dmp.afo.coupling must be < 2 · control.task_hz − (dmp.afo.n_harmonics + 1) · "
+            "dmp.afo.learning_rate = 495 (above it the oscillator's Euler step overshoots and "
+            "cannot converge at the task rate), got 600",
+        ),
+        (
+            "tempo_follow",
+            ["control.task_hz=100", "control.physics_hz=1000", "dmp.afo.coupling=196"],
+            "dmp.afo.coupling must be < 2 · control.task_hz − (dmp.afo.n_harmonics + 1) · "
+            "dmp.afo.learning_rate = 195 (above it the oscillator's Euler step overshoots and "
+            "cannot converge at the task rate), got 196",
+        ),
+        ("tempo_follow", ["dmp.afo.coupling=0"], "dmp.afo.coupling must be in (0, 10000], got 0"),
+        (
+            "tempo_follow",
+            ["dmp.afo.n_harmonics=0"],
+            "dmp.afo.n_harmonics must be in [1, 50], got 0",
+        ),
+        (
+            "tempo_follow",
+            ["dmp.phase_source=hopf"],
+            "dmp.phase_source must be one of 'constant', 'afo', got 'hopf'",
+        ),
+        (
+            "tempo_follow",
+            ["tempo.lead_period_s=0.1"],
+            "tempo.lead_period_s must be in [0.2, 20], got 0.1",
+        ),
+    ],
+)
+def test_oscillator_and_tempo_checks_name_the_scenario_keys(
+    name: str, sets: list[str], message: str
+) -> None:
+    """Bad oscillator parameters (a gain whose Euler step cannot converge at the task rate, Ω
+    bounds that exclude the nominal or exceed the DMP's step) are one line naming the key."""
+    with pytest.raises(ConfigError) as exc:
+        wiping.load_scenario(name, sets)
+    assert str(exc.value) == message
+
+
+def test_the_oscillator_gains_at_the_edge_load() -> None:
+    sc = wiping.load_scenario("tempo_follow", ["dmp.afo.coupling=494.9", "dmp.afo.omega_max=51"])
+    assert sc.dmp.phase_source == "afo" and sc.dmp.afo.coupling == 494.9
+    assert wiping.load_scenario("tempo_follow", ["task.periods=3"]).task.periods == 3  # lead cut

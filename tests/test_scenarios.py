@@ -16,6 +16,7 @@ import numpy as np
 import pytest
 
 from wiping import metrics
+from wiping.envelope.claims import CLAIMS, Outcome
 from wiping.experiment import ScenarioResult, load_scenario, run
 from wiping.scenario import CoachingSection
 from wiping.scene import panda
@@ -96,6 +97,65 @@ def test_tilted_hysteresis_ordering() -> None:
     h = {m: runs[m].metrics["hysteresis"] for m in runs}
     assert h["diff"] <= h["direct"] < h["velocity_resolved"]
     assert h["velocity_resolved"] > 1.0
+
+
+# --- the same claims at other stroke periods and task rates ------------------------------------
+# The gains are per period (docs/method.md, section 9), so the defaults must hold the Fig. 4
+# claims at T = 1.5, 2, 3 s and at task rates of 250 and 500 Hz (physics stays at 1 kHz). The
+# claims are those of the tests above (wiping.envelope.claims, one function per test).
+
+PERIODS_S = (1.5, 2.0, 3.0)
+TASK_HZ = (250.0, 500.0)
+
+
+@cache
+def tilted(period_s: float, task_hz: float) -> Outcome:
+    if (period_s, task_hz) == (2.0, 250.0):
+        res = result("tilted_compare")
+    else:
+        sets = [f"task.period_s={period_s}", f"control.task_hz={task_hz}"]
+        res = run(load_scenario(SCENARIOS / "tilted_compare.toml", sets))
+    runs = {
+        m: {
+            "status": r.status,
+            "reason": r.reason,
+            "rms": r.metrics["force_rms_per_period"],
+            "hysteresis": r.metrics["hysteresis"],
+        }
+        for m, r in res.runs.items()
+    }
+    return Outcome(runs, res.scenario.task.periods)
+
+
+POPS = (
+    "Diff's RMS at period 20 is {} N (>= 0.5 N): at T = 1.5 s the pad pops off the table for "
+    "single samples every period (contact 99.4 %; each lost sample is an error of F0 = 6 N), for "
+    "every law and gain; without the pops Diff's error is 0.28 N (measured at 10 N)"
+)
+KNOWN = {
+    (1.5, 250.0, "diff_best_at_20"): POPS.format("0.607"),
+    (1.5, 500.0, "diff_best_at_20"): POPS.format("0.522"),
+}
+
+
+def _cells() -> list[object]:
+    out: list[object] = []
+    for period_s in PERIODS_S:
+        for task_hz in TASK_HZ:
+            for claim in CLAIMS:
+                reason = KNOWN.get((period_s, task_hz, claim))
+                marks = [pytest.mark.xfail(strict=True, reason=reason)] if reason else []
+                out.append(pytest.param(period_s, task_hz, claim, marks=marks))
+    return out
+
+
+@pytest.mark.slow
+@pytest.mark.parametrize(("period_s", "task_hz", "claim"), _cells())
+def test_tilted_compare_claims_hold_across_period_and_task_rate(
+    period_s: float, task_hz: float, claim: str
+) -> None:
+    verdict = CLAIMS[claim](tilted(period_s, task_hz))
+    assert verdict.holds, verdict.reason
 
 
 def test_tilted_velocity_resolved_shows_hysteresis() -> None:
@@ -259,6 +319,66 @@ def test_coaching_obstacle_moves_the_middle_of_the_stroke_sideways() -> None:
 
 def test_sinusoidal_surface_diff() -> None:
     assert rms("sinusoidal_surface", "diff")[19] < 1.0
+
+
+# --- tempo_follow: the person's tempo (docs/method.md, section 11) ------------------------------
+
+
+def tempo_run(name: str = "tempo_follow", sets: tuple[str, ...] = ()) -> dict:
+    r = run(load_scenario(SCENARIOS / f"{name}.toml", list(sets))).runs["diff"]
+    assert r.status == "ok", r.reason
+    return r.metrics
+
+
+@cache
+def tempo_metrics(phase_source: str = "afo") -> dict:
+    return tempo_run(sets=(f"dmp.phase_source={phase_source}",))
+
+
+def test_tempo_follow_finds_the_demonstrated_frequency_within_5_periods() -> None:
+    """Told 2 s, shown 2.4 s: Ω̂ within 1 % for good within 5 demonstrated periods, and it keeps
+    that estimate until the person changes tempo."""
+    sc = load_scenario(SCENARIOS / "tempo_follow.toml")
+    assert (sc.task.period_s, sc.tempo.demo_period_s) == (2.0, 2.4)
+    m = tempo_metrics()
+    assert m["omega_lock_1pct_demo_periods"] <= 5.0
+    assert m["omega_error_pct_per_demo_period"][-1] < 1.0
+    before = m["omega_error_pct_per_period"][: sc.tempo.lead_first_period - 1]
+    assert max(before) < 1.0
+
+
+def test_tempo_follow_follows_the_new_tempo_within_5_periods() -> None:
+    """The person leads at 1.8 s from period 9: Ω̂ within 2 % for good within 5 periods of the
+    new tempo, and in every DMP period from the 5th after the change on."""
+    first = load_scenario(SCENARIOS / "tempo_follow.toml").tempo.lead_first_period
+    m = tempo_metrics()
+    assert m["omega_lock_2pct_lead_periods"] <= 5.0
+    assert max(m["omega_error_pct_per_period"][first + 3 :]) < 2.0
+
+
+def test_tempo_follow_keeps_the_shape_and_the_force() -> None:
+    """The learned x(φ) within 5 mm of the demonstrated stroke once the phase is locked (the last
+    demonstration period, the periods before the change and from the 5th after it); the force
+    RMS below 0.5 N from the 5th period after the change on."""
+    first = load_scenario(SCENARIOS / "tempo_follow.toml").tempo.lead_first_period
+    m = tempo_metrics()
+    shape = m["shape_error_m_per_period"]
+    assert m["shape_error_m_per_demo_period"][-1] < 0.005
+    assert max(shape[: first - 1]) < 0.005
+    assert max(shape[first + 3 :]) < 0.005
+    assert max(m["force_rms_per_period"][first + 3 :]) < 0.5
+
+
+def test_tempo_follow_with_a_constant_phase_at_the_told_period_fails() -> None:
+    """The same scenario with Ω fixed at the told 2π / 2 s: the DMP learns a smeared stroke, its
+    Ω is 20 % off (10 % after the change), and the force goes off when the person lets go."""
+    first = load_scenario(SCENARIOS / "tempo_follow.toml").tempo.lead_first_period
+    m = tempo_metrics("constant")
+    assert m["omega_lock_1pct_demo_periods"] is None
+    assert min(m["omega_error_pct_per_demo_period"]) == pytest.approx(20.0)
+    assert min(m["omega_error_pct_per_period"][first:]) == pytest.approx(10.0)
+    assert min(m["shape_error_m_per_period"]) > 0.02
+    assert max(m["force_rms_per_period"][first + 3 :]) > 0.5
 
 
 # --- every scenario also runs with the LWR 4+ and the Panda ------------------------------------

@@ -1,7 +1,8 @@
-"""The ``wiping`` command: ``list``, ``run``, ``sweep`` and ``bench``.
+"""The ``wiping`` command: ``list``, ``run``, ``envelope``, ``sweep`` and ``bench``.
 
 Exit codes: 0 success, 1 a run diverged (the other runs still complete), 2 bad input
-(one line on stderr, no traceback).
+(one line on stderr, no traceback: also for the command line itself, such as an unknown
+command or option, a missing argument or value), 130 interrupted.
 """
 
 from __future__ import annotations
@@ -12,6 +13,7 @@ import os
 import sys
 from collections.abc import Sequence
 from pathlib import Path
+from typing import NoReturn
 
 from wiping.errors import ConfigError, WipingError
 
@@ -20,14 +22,31 @@ from wiping.errors import ConfigError, WipingError
 # default EGL serves --video and the camera of gesture coaching.
 
 
+class _Parser(argparse.ArgumentParser):
+    """argparse, but a command-line error is one line, like every other bad input."""
+
+    def error(self, message: str) -> NoReturn:
+        text = " ".join(message.split())
+        self.exit(2, f"wiping: error: {text} (see '{self.prog} --help')\n")
+
+
+def _folder(text: str) -> Path:
+    """An ``--out`` folder: any path but the empty one (which would mean the current folder)."""
+    if not text.strip():
+        raise argparse.ArgumentTypeError("must name a folder, got ''")
+    return Path(text)
+
+
 def _parser() -> argparse.ArgumentParser:
-    ap = argparse.ArgumentParser(prog="wiping", description=__doc__.splitlines()[0])
+    ap = _Parser(prog="wiping", description=__doc__.splitlines()[0])
     sub = ap.add_subparsers(dest="command", required=True)
     sub.add_parser("list", help="list the bundled scenarios")
     run = sub.add_parser("run", help="run a scenario headless and write metrics, series, figures")
     run.add_argument("scenario", help="a bundled scenario name or a path to a TOML file")
     run.add_argument("--set", dest="sets", action="append", default=[], metavar="KEY=VALUE")
-    run.add_argument("--out", type=Path, default=None, help="output directory (default out/<name>)")
+    run.add_argument(
+        "--out", type=_folder, default=None, help="output directory (default out/<name>)"
+    )
     run.add_argument("--rerun", choices=("save", "spawn", "serve"), default=None)
     run.add_argument(
         "--rerun-host", default=None, metavar="IP", help="serve: address to bind (127.0.0.1)"
@@ -44,13 +63,66 @@ def _parser() -> argparse.ArgumentParser:
     )
     run.add_argument("--quiet", action="store_true")
     run.add_argument("--no-figures", action="store_true")
-    sw = sub.add_parser("sweep", help="the fair-gain sweep on the tilted table (a few minutes)")
+    env = sub.add_parser(
+        "envelope", help="the Fig. 4 claims over an envelope of conditions, on Dask"
+    )
+    env.add_argument(
+        "envelope", nargs="?", default="default", help="a bundled envelope name or a TOML path"
+    )
+    env.add_argument(
+        "--out", type=_folder, default=None, help="output directory (out/envelope/<name>)"
+    )
+    _add_engine_options(env)
+    env.add_argument("--periods", type=int, default=None, help="adaptation periods per run")
+    env.add_argument("--quiet", action="store_true")
+    env.add_argument("--no-figures", action="store_true")
+    sw = sub.add_parser(
+        "sweep", help="the robust fair-gain sweep on the envelope's hard conditions, on Dask"
+    )
     sw.add_argument("--periods", type=int, default=60)
-    sw.add_argument("--out", type=Path, default=Path("out/sweep"))
-    sw.add_argument("--workers", type=int, default=2)
+    sw.add_argument("--out", type=_folder, default=Path("out/sweep"))
+    sw.add_argument(
+        "--envelope", default="default", help="the envelope whose [sweep] hard conditions to use"
+    )
+    _add_engine_options(sw)
+    sw.add_argument("--quiet", action="store_true")
     bench = sub.add_parser("bench", help="print benchmark figures as JSON")
-    bench.add_argument("--only", choices=("cell", "dmp", "runner", "perception"), default=None)
+    bench.add_argument(
+        "--only", choices=("cell", "dmp", "runner", "envelope", "perception"), default=None
+    )
     return ap
+
+
+def _add_engine_options(p: argparse.ArgumentParser) -> None:
+    p.add_argument(
+        "--scheduler",
+        default=None,
+        metavar="ADDRESS",
+        help="tcp://HOST:PORT of a Dask scheduler (default $DASK_SCHEDULER_ADDRESS, else a local "
+        "cluster)",
+    )
+    p.add_argument(
+        "--workers", type=int, default=None, help="local cluster processes (default: all cores)"
+    )
+
+
+def cmd_envelope(args: argparse.Namespace) -> int:
+    from wiping.envelope import format_claims, load_envelope, run_envelope
+
+    env = load_envelope(args.envelope, periods=args.periods)
+    out = args.out or Path("out") / "envelope" / env.name
+    summary = run_envelope(
+        env,
+        out,
+        scheduler=args.scheduler,
+        workers=args.workers,
+        quiet=args.quiet,
+        figures=not args.no_figures,
+    )
+    if not args.quiet:
+        print(format_claims(summary))
+        print(f"outputs in {out}")
+    return 0 if not summary["diverged"] else 1
 
 
 def cmd_list() -> int:
@@ -73,16 +145,24 @@ def cmd_bench(only: str | None) -> int:
     return 0
 
 
-def cmd_sweep(periods: int, out: Path, workers: int) -> int:
+def cmd_sweep(args: argparse.Namespace) -> int:
     from wiping.atomic import dump_json
-    from wiping.experiment import load_scenario
-    from wiping.scenario import resolve_scenario
-    from wiping.sweep import plot, sweep
+    from wiping.envelope import check_writable, load_envelope
+    from wiping.sweep import check_sweep, hard_conditions, plot, sweep
 
-    result = sweep(load_scenario(resolve_scenario("tilted_compare")), periods, workers=workers)
-    out.mkdir(parents=True, exist_ok=True)
-    dump_json(out / "sweep.json", result)
-    plot(result, out / "sweep.png")
+    check_sweep(args.periods, args.workers, "--")
+    conditions = hard_conditions(load_envelope(args.envelope, periods=args.periods))
+    check_writable(args.out)
+    result = sweep(
+        conditions,
+        args.periods,
+        cache_dir=args.out,
+        scheduler=args.scheduler,
+        workers=args.workers,
+        quiet=args.quiet,
+    )
+    dump_json(args.out / "sweep.json", result)
+    plot(result, args.out / "sweep.png")
     for method, info in result["laws"].items():
         print(f"{method:18s} critical {info['critical_gain']}  fair {info['fair_gain']}")
     return 0
@@ -117,14 +197,17 @@ def main(argv: Sequence[str] | None = None) -> int:
         if args.command == "bench":
             return cmd_bench(args.only)
         if args.command == "sweep":
-            return cmd_sweep(args.periods, args.out, args.workers)
+            return cmd_sweep(args)
+        if args.command == "envelope":
+            return cmd_envelope(args)
         return cmd_run(args)
     except WipingError as exc:
         print(f"wiping: error: {exc}", file=sys.stderr)
         return 2
-    except OSError as exc:  # e.g. --out that cannot be created or written
-        where = f": {exc.filename}" if exc.filename else ""
-        print(f"wiping: error: {exc.strerror or exc}{where}", file=sys.stderr)
+    except OSError as exc:  # e.g. a full disk while writing the outputs
+        from wiping.outputs import describe_error
+
+        print(f"wiping: error: {describe_error(exc)}", file=sys.stderr)
         return 2
     except KeyboardInterrupt:
         print("wiping: interrupted", file=sys.stderr)

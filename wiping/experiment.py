@@ -3,6 +3,15 @@
 ``wiping.run(scenario)`` is the library entry point; :func:`run_cli` adds the command
 line's outputs: ``metrics.json``, one ``<run>.npz`` per run, figures, and optionally a
 Rerun recording, a video, or MuJoCo's interactive viewer.
+
+Outputs are one set (:mod:`wiping.outputs`): the files of a run (``metrics.json``, the
+``.npz`` series, the figures, ``--rerun save`` recordings and a ``--video`` inside the folder)
+are written into a hidden staging folder next to the output folder and swapped in as a whole
+when everything is written, so that after an interruption (Ctrl-C, SIGKILL) or a race the
+folder holds either the complete old set or the complete new one. The output folder is checked
+and locked before the first run starts: a second run into the same folder is refused at once
+(one line, exit 2), as is a folder that is not writable or holds files other than outputs. A
+``--video`` outside the folder is staged too and moved into place right after the swap.
 """
 
 from __future__ import annotations
@@ -18,17 +27,21 @@ import numpy as np
 
 from wiping.atomic import atomic_save_npz, dump_json
 from wiping.config_io import apply_overrides, from_mapping, load_toml, to_mapping
+from wiping.errors import WipingError
+from wiping.outputs import OutputSet, check_new_file
 from wiping.runner import RunResult, run_method
 from wiping.scenario import Scenario, resolve_scenario
 
 if TYPE_CHECKING:
     from wiping.cell import WipingCell
     from wiping.perception import CameraFrame
+    from wiping.taps import Tap
 
 
-def load_scenario(path: str | Path, sets: Sequence[str] = ()) -> Scenario:
+def load_scenario(path: str | Path, sets: Sequence[str] | str | None = ()) -> Scenario:
     """Read a scenario (a bundled name such as ``"flat_acquire"`` or a TOML path), apply
-    ``--set``-style ``KEY=VALUE`` overrides, validate."""
+    ``--set``-style ``KEY=VALUE`` overrides (a list of them, one as a string, or ``None``),
+    validate."""
     data = load_toml(resolve_scenario(path))
     data = apply_overrides(data, sets, Scenario)
     return from_mapping(Scenario, data)
@@ -54,7 +67,9 @@ class ScenarioResult:
         }
 
 
-def run(scenario: Scenario | str | Path, sets: Sequence[str] = (), **kwargs: Any) -> ScenarioResult:
+def run(
+    scenario: Scenario | str | Path, sets: Sequence[str] | str | None = (), **kwargs: Any
+) -> ScenarioResult:
     """Run every method of ``scenario`` (a :class:`Scenario`, or a TOML path plus overrides).
 
     Extra keyword arguments go to :func:`wiping.runner.run_method`.
@@ -93,21 +108,79 @@ def format_table(result: ScenarioResult) -> str:
     return "\n".join(lines)
 
 
-def write_outputs(result: ScenarioResult, out: Path, figures: bool = True) -> list[Path]:
-    """``metrics.json``, ``<run>.npz`` per run, and figures, each written atomically."""
-    out.mkdir(parents=True, exist_ok=True)
-    written = []
+def write_files(result: ScenarioResult, folder: Path, figures: bool = True) -> None:
+    """``metrics.json``, ``<run>.npz`` per run, and figures, into ``folder`` (as they are)."""
     for name, r in result.runs.items():
         arrays = {k: np.asarray(v) for k, v in r.series.items()}
-        atomic_save_npz(out / f"{name}.npz", **arrays)
-        written.append(out / f"{name}.npz")
+        atomic_save_npz(folder / f"{name}.npz", **arrays)
     if figures:
         from wiping.figures import make_figures
 
-        written += make_figures(result.scenario, result.runs, out)
-    dump_json(out / "metrics.json", result.metrics())
-    written.append(out / "metrics.json")
-    return written
+        make_figures(result.scenario, result.runs, folder)
+    dump_json(folder / "metrics.json", result.metrics())
+
+
+def write_outputs(result: ScenarioResult, out: Path, figures: bool = True) -> list[Path]:
+    """``metrics.json``, ``<run>.npz`` per run, and figures, as one set replacing the folder
+    ``out`` (module docstring); returns the paths written."""
+    with OutputSet.open(out, label="output folder") as outputs:
+        write_files(result, outputs.staging, figures)
+        return outputs.commit(command="write_outputs", scenario=result.scenario.name)
+
+
+def video_paths(video: Path, methods: Sequence[str]) -> dict[str, Path]:
+    """The video file of each method, checked before the run.
+
+    Args:
+        video: the ``--video`` path (``.mp4``).
+        methods: the scenario's methods.
+
+    Returns:
+        Method → absolute path: ``video`` itself for one method, ``<stem>_<method>.mp4`` for
+        several.
+
+    Raises:
+        WipingError: not an ``.mp4``, or not writable (:func:`wiping.outputs.check_new_file`).
+    """
+    if video.suffix.lower() != ".mp4":
+        raise WipingError(f"--video must be a file name ending in .mp4, got {str(video)!r}")
+    several = len(methods) > 1
+    paths = {
+        m: video.with_name(f"{video.stem}_{m}{video.suffix}") if several else video for m in methods
+    }
+    return {m: check_new_file(p, "--video") for m, p in paths.items()}
+
+
+def _run_with_taps(scenario: Scenario, method: str, taps: list[Tap], quiet: bool) -> RunResult:
+    """One run of ``scenario`` with its taps on every tick and a progress bar."""
+    from wiping.progress import Progress
+
+    def on_tick(cell: WipingCell, t: float) -> None:
+        for tap in taps:
+            tap.tick(cell, t)
+
+    def on_frame(frame: CameraFrame) -> None:
+        for tap in taps:
+            tap.frame(frame)
+
+    with Progress(1.0, f"{scenario.name}/{method}", quiet=quiet) as bar:
+        last = [0.0]
+
+        def progress(frac: float) -> None:
+            bar.update(frac - last[0])
+            last[0] = frac
+
+        result = run_method(
+            scenario,
+            method,
+            name=method,
+            progress=progress,
+            on_tick=on_tick if taps else None,
+            on_frame=on_frame if taps else None,
+        )
+    for tap in taps:
+        tap.finish(result)
+    return result
 
 
 def run_cli(
@@ -125,8 +198,7 @@ def run_cli(
     figures: bool = True,
 ) -> int:
     """``wiping run``: returns the exit code (0 ok, 1 a run diverged)."""
-    from wiping.progress import Progress
-    from wiping.taps import RerunSession, Tap, VideoTap, ViewerTap
+    from wiping.taps import RerunSession, VideoTap, ViewerTap
 
     scenario = load_scenario(path, sets)
     if scenario.coaching.uses_camera:  # one line before anything runs where GL is missing
@@ -140,50 +212,28 @@ def run_cli(
             scenario, coaching=dataclasses.replace(scenario.coaching, pushes=[])
         )
     out = out or Path("out") / scenario.name
-    # checks the --rerun* options (and serve's ports) before anything runs
-    session = RerunSession.open(
-        rerun, out, host=rerun_host, port=rerun_port, web_port=rerun_web_port
-    )
-    out.mkdir(parents=True, exist_ok=True)
-    result = ScenarioResult(scenario)
-    several = len(scenario.methods) > 1
-    for method in scenario.methods:
-        taps: list[Tap] = []
-        if session is not None:
-            taps.append(session.tap(method))
-        if video is not None:
-            vpath = video.with_name(f"{video.stem}_{method}{video.suffix}") if several else video
-            taps.append(VideoTap(vpath))
-        if viewer:
-            taps.append(ViewerTap())
-
-        def on_tick(cell: WipingCell, t: float, taps: list[Tap] = taps) -> None:
-            for tap in taps:
-                tap.tick(cell, t)
-
-        def on_frame(frame: CameraFrame, taps: list[Tap] = taps) -> None:
-            for tap in taps:
-                tap.frame(frame)
-
-        with Progress(1.0, f"{scenario.name}/{method}", quiet=quiet) as bar:
-            last = [0.0]
-
-            def progress(frac: float, bar: Progress = bar, last: list[float] = last) -> None:
-                bar.update(frac - last[0])
-                last[0] = frac
-
-            run_result = run_method(
-                scenario,
-                method,
-                name=method,
-                progress=progress,
-                on_tick=on_tick if taps else None,
-                on_frame=on_frame if taps else None,
-            )
-        result.runs[method] = run_result
-        for tap in taps:
-            tap.finish(run_result)
-    write_outputs(result, out, figures=figures)
+    videos = video_paths(video, scenario.methods) if video is not None else {}
+    outputs = OutputSet.open(out)  # checked and locked before anything runs (module docstring)
+    try:
+        # the --rerun* options (and serve's ports) are checked before anything runs too; save
+        # mode writes its .rrd files into the staged set
+        session = RerunSession.open(
+            rerun, outputs.staging, host=rerun_host, port=rerun_port, web_port=rerun_web_port
+        )
+        result = ScenarioResult(scenario)
+        for method in scenario.methods:
+            taps: list[Tap] = []
+            if session is not None:
+                taps.append(session.tap(method))
+            if video is not None:
+                taps.append(VideoTap(outputs.place(videos[method])))
+            if viewer:
+                taps.append(ViewerTap())
+            result.runs[method] = _run_with_taps(scenario, method, taps, quiet)
+        write_files(result, outputs.staging, figures=figures)
+        outputs.commit(command="run", scenario=scenario.name)
+    finally:
+        outputs.close()
     if not quiet:
         print(format_table(result))
         if session is not None:

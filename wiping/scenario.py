@@ -15,11 +15,12 @@ from __future__ import annotations
 
 import math
 import os
+import re
 from dataclasses import dataclass, field
 from pathlib import Path
 from typing import Literal
 
-from wiping._validation import check_choice, check_int, check_range
+from wiping._validation import check_choice, check_int, check_range, check_vector
 from wiping.adaptation.diff import DiffGains
 from wiping.adaptation.direct import DirectGains
 from wiping.adaptation.velocity_resolved import VelocityResolvedGains
@@ -34,6 +35,7 @@ from wiping.scene.camera import CameraParams
 from wiping.scene.robots import robot_names
 from wiping.scene.surface import SurfaceParams
 from wiping.scene.tool import ToolParams
+from wiping.tempo import TempoParams
 from wiping.tutor import Push
 
 SCENARIO_DIR = Path(
@@ -46,7 +48,7 @@ def bundled_scenarios() -> dict[str, Path]:
     """Name → path of every bundled scenario TOML."""
     if not SCENARIO_DIR.is_dir():
         return {}
-    return {p.stem: p for p in sorted(SCENARIO_DIR.glob("*.toml"))}
+    return {p.stem: p for p in sorted(SCENARIO_DIR.glob("*.toml")) if p.is_file()}
 
 
 def resolve_scenario(name_or_path: str | os.PathLike[str]) -> Path:
@@ -63,6 +65,9 @@ def resolve_scenario(name_or_path: str | os.PathLike[str]) -> Path:
     names = ", ".join(bundled) or "(none found)"
     raise ConfigError(f"unknown scenario {arg!r}; available: {names}")
 
+
+NAME_RE = re.compile(r"[A-Za-z0-9][A-Za-z0-9_.-]{0,99}")
+"""A scenario name: one safe path component (it is the default output folder ``out/<name>``)."""
 
 METHODS = ("velocity_resolved", "direct", "diff")
 """Force-adaptation laws on the DOF along the surface normal (see :mod:`wiping.adaptation`)."""
@@ -148,9 +153,10 @@ class ForceSection:
 class GainsSection:
     """One gain set per law, for every scenario (each law's defaults live with the law).
 
-    The force-law defaults are the *fair gains* of ``wiping sweep`` (half of each law's
-    largest gain without error growth over 60 periods on the 5° tilt; see
-    :mod:`wiping.sweep` and ``docs/method.md``).
+    The force-law defaults are the *fair gains* of ``wiping sweep`` (half of each law's smallest
+    critical gain — the largest without error growth over 60 periods — over the default
+    envelope's hard conditions; see :mod:`wiping.sweep` and ``docs/method.md``). Direct's and
+    Diff's ``kl`` are per period (m/(N·period)), the velocity-resolved ``kp`` in m/(N·s).
     """
 
     velocity_resolved: VelocityResolvedGains = field(default_factory=VelocityResolvedGains)
@@ -162,7 +168,12 @@ class GainsSection:
 
 @dataclass(frozen=True)
 class MarkerSection:
-    """A pointing hand held near the path (see :class:`wiping.tutor.MarkerHold`)."""
+    """A pointing hand held near the path (see :class:`wiping.tutor.MarkerHold`).
+
+    ``position`` (m, each coordinate in [-2, 2]; its z above the surface when
+    ``relative_to_surface``), ``first_period`` <= ``last_period`` in [1, 10000], ``spacing_m``
+    in (0, 0.1].
+    """
 
     position: tuple[float, float, float] = (0.72, 0.0, 0.0)
     relative_to_surface: bool = True
@@ -172,8 +183,12 @@ class MarkerSection:
     spacing_m: float = 0.04
 
     def __post_init__(self) -> None:
-        check_int("first_period", self.first_period, 1)
-        check_int("last_period", self.last_period, self.first_period)
+        for x in check_vector("position", self.position, 3):
+            check_range("position", x, -2.0, 2.0)
+        first = check_int("first_period", self.first_period, 1, 10000)
+        last = check_int("last_period", self.last_period, 1, 10000)
+        if last < first:
+            raise ConfigError(f"last_period must be >= first_period ({first}), got {last}")
         check_range("spacing_m", self.spacing_m, 0.0, 0.1, lo_open=True)
 
 
@@ -221,7 +236,9 @@ class Scenario:
     :class:`~wiping.scene.surface.SurfaceParams`, ``tool``: :class:`~wiping.scene.tool.ToolParams`,
     ``sensor``: :class:`~wiping.control.sensor.SensorParams`, ``control``:
     :class:`~wiping.cell.ControlParams`, ``dmp``: :class:`~wiping.dmp.params.DMPParams`,
-    ``gains.<law>``: the law's gains class), so every default and range is written once, there.
+    ``gains.<law>``: the law's gains class, ``tempo``: :class:`~wiping.tempo.TempoParams`), so
+    every default and range is written once, there. ``name`` (:data:`NAME_RE`) is one path
+    component, as it names the default output folder.
     What couples two sections is checked here, with the scenario keys in the message: a scenario
     that loads runs.
     """
@@ -240,8 +257,14 @@ class Scenario:
     dmp: DMPParams = field(default_factory=DMPParams)
     gains: GainsSection = field(default_factory=GainsSection)
     coaching: CoachingSection = field(default_factory=CoachingSection)
+    tempo: TempoParams = field(default_factory=TempoParams)
 
     def __post_init__(self) -> None:
+        if not (isinstance(self.name, str) and NAME_RE.fullmatch(self.name)):
+            raise ConfigError(
+                "name must be 1 to 100 letters, digits, '_', '.' or '-', starting with a letter or "
+                f"a digit (it names the output folder), got {self.name!r}"
+            )
         check_choice("robot", self.robot, robot_names())
         check_int("seed", self.seed, 0, 2**32 - 1)
         if not self.methods:
@@ -258,6 +281,8 @@ class Scenario:
                 f"coaching.camera.rate_hz must be <= control.task_hz ({self.control.task_hz:g}), "
                 f"got {self.coaching.camera.rate_hz:g}"
             )
+        self._check_oscillator()
+        self._check_tempo()
         if self.force.target_n >= self.force.safety_limit_n:
             raise ConfigError(
                 f"force.target_n must be < force.safety_limit_n ({self.force.safety_limit_n:g}), "
@@ -290,4 +315,58 @@ class Scenario:
                 f"= {tau:g} must be < {limit:g} (the stability limit for alpha_z = "
                 f"{self.dmp.alpha_z:g}, beta_z = {self.dmp.beta:g}); lower them, raise "
                 f"control.task_hz, or set dmp.integrator = 'exact'"
+            )
+
+    def _check_oscillator(self) -> None:
+        """With ``dmp.phase_source = "afo"``: an online demonstration to lock to, Ω bounds that
+        hold the nominal Ω and keep the DMP's Euler step stable, and an Euler step of the
+        oscillator that does not overshoot at the task rate (``docs/method.md``, section 11)."""
+        if self.dmp.phase_source != "afo":
+            return
+        if self.task.demo != "online":
+            raise ConfigError(
+                f"dmp.phase_source must be 'constant' with task.demo = {self.task.demo!r} (the "
+                "oscillator locks to the demonstration as it is shown, task.demo = 'online'; a "
+                "batch fit is given the period), got 'afo'"
+            )
+        afo, hz = self.dmp.afo, self.control.task_hz
+        nominal = 2.0 * math.pi / self.task.period_s
+        where = f"2π / task.period_s = {nominal:g} rad/s (the nominal Ω, the oscillator's guess)"
+        if afo.omega_min > nominal:
+            raise ConfigError(f"dmp.afo.omega_min must be <= {where}, got {afo.omega_min:g}")
+        if afo.omega_max < nominal:
+            raise ConfigError(f"dmp.afo.omega_max must be >= {where}, got {afo.omega_max:g}")
+        if self.dmp.integrator == "euler":
+            top = euler_step_limit(self.dmp) * hz
+            if not afo.omega_max < top:
+                raise ConfigError(
+                    f"dmp.afo.omega_max must be < {top:g} rad/s (the Euler step limit of "
+                    f"dmp.alpha_z, dmp.beta_z times control.task_hz; or set dmp.integrator = "
+                    f"'exact'), got {afo.omega_max:g}"
+                )
+        regressors = afo.n_harmonics + 1
+        eta_max = 2.0 * hz / regressors
+        if not afo.learning_rate < eta_max:
+            raise ConfigError(
+                f"dmp.afo.learning_rate must be < 2 · control.task_hz / (dmp.afo.n_harmonics + 1)"
+                f" = {eta_max:g} (above it the series' Euler step overshoots), got "
+                f"{afo.learning_rate:g}"
+            )
+        k_max = 2.0 * hz - regressors * afo.learning_rate
+        if not afo.coupling < k_max:
+            raise ConfigError(
+                f"dmp.afo.coupling must be < 2 · control.task_hz − (dmp.afo.n_harmonics + 1) · "
+                f"dmp.afo.learning_rate = {k_max:g} (above it the oscillator's Euler step "
+                f"overshoots and cannot converge at the task rate), got {afo.coupling:g}"
+            )
+
+    def _check_tempo(self) -> None:
+        """The person's own demonstration period needs an online demonstration (a lead that
+        reaches beyond ``task.periods`` is cut where the run ends, so that a short run of a
+        scenario, ``--set task.periods=3``, still loads)."""
+        if self.tempo.demo_period_s is not None and self.task.demo != "online":
+            raise ConfigError(
+                f"tempo.demo_period_s must be unset with task.demo = {self.task.demo!r} (a batch "
+                "fit is cut into whole periods, so it is given the period; use task.demo = "
+                f"'online'), got {self.tempo.demo_period_s:g}"
             )

@@ -16,7 +16,7 @@ with the covariance P of every kernel kept in ``[p_min, p_max]``.
 from __future__ import annotations
 
 import math
-from dataclasses import asdict, dataclass
+from dataclasses import asdict, dataclass, field
 from typing import Any, Literal
 
 from wiping._validation import (
@@ -25,13 +25,16 @@ from wiping._validation import (
     check_int,
     check_range,
 )
+from wiping.dmp.phase import AFOParams
 from wiping.errors import ConfigError
 
 Integrator = Literal["euler", "exact"]
 LearningError = Literal["local", "global"]
+PhaseSourceKind = Literal["constant", "afo"]
 
 INTEGRATORS: tuple[str, ...] = ("euler", "exact")
 LEARNING_ERRORS: tuple[str, ...] = ("local", "global")
+PHASE_SOURCES: tuple[str, ...] = ("constant", "afo")
 
 
 @dataclass(frozen=True)
@@ -43,11 +46,11 @@ class DMPParams:
 
     Attributes:
         n_kernels: N, in [2, 500], the number of von Mises kernels (>= 2), centres ci = 2π(i−1)/N.
-        alpha_z: αz of eq. (1), in (0, 1000].
-        beta_z: βz of eq. (1), in (0, 1000]; ``None`` gives αz/4 (critical damping).
+        alpha_z: αz of eq. (1), in [0.01, 1000].
+        beta_z: βz of eq. (1), in [0.0025, 1000]; ``None`` gives αz/4 (critical damping).
         width_factor: hi = width_factor · N for every kernel, eq. (4), in (0, 100] (the
             group's default 2.5).
-        r: amplitude r of eq. (3), in (0, 1000]; the DMP's initial
+        r: amplitude r of eq. (3), in [0.001, 1000] (the weights are f / r); the DMP's initial
             :attr:`PeriodicDMP.amplitude`.
         forgetting: λ in (0, 1] of eq. (8). λ = 1 never forgets. Scale it with the sample
             rate: (1 − λ)·(samples per period) ≈ 0.25–0.5, e.g. 0.9995 at 500 Hz and T = 2 s.
@@ -66,6 +69,12 @@ class DMPParams:
             error for every kernel: locally weighted regression) or ``"global"`` (not in the
             paper: e = f_targ − f(φ), the same error for every kernel, which removes the
             smoothing bias of locally weighted regression; see :mod:`wiping.dmp.rls`).
+        phase_source: what drives φ and Ω, eq. (5), when a DMP is built without an explicit
+            phase source: ``"constant"`` (:class:`~wiping.dmp.phase.ConstantPhase`, Ω as
+            given) or ``"afo"`` (an :class:`~wiping.dmp.phase.AdaptiveFrequencyOscillator`
+            with the parameters ``afo``, starting from the given Ω, which then estimates Ω
+            from the input passed to :meth:`~wiping.dmp.primitive.PeriodicDMP.step`).
+        afo: the oscillator's parameters (used with ``phase_source = "afo"``).
     """
 
     n_kernels: int = 25
@@ -79,28 +88,33 @@ class DMPParams:
     p_max: float | None = None
     integrator: Integrator | str = "euler"
     learning_error: LearningError | str = "local"
+    phase_source: PhaseSourceKind | str = "constant"
+    afo: AFOParams = field(default_factory=AFOParams)
 
     def __post_init__(self) -> None:
         set_ = object.__setattr__
         set_(self, "n_kernels", check_int("n_kernels", self.n_kernels, 2, 500))
-        alpha = check_range("alpha_z", self.alpha_z, 0.0, 1000.0, lo_open=True)
+        alpha = check_range("alpha_z", self.alpha_z, 0.01, 1000.0)
         set_(self, "alpha_z", alpha)
         if self.beta_z is None:
             beta = alpha / 4.0
         else:
-            beta = check_range("beta_z", self.beta_z, 0.0, 1000.0, lo_open=True)
+            beta = check_range("beta_z", self.beta_z, 0.0025, 1000.0)
         set_(self, "beta_z", beta)
         set_(
             self,
             "width_factor",
             check_range("width_factor", self.width_factor, 0.0, 100.0, lo_open=True),
         )
-        set_(self, "r", check_range("r", self.r, 0.0, 1000.0, lo_open=True))
+        set_(self, "r", check_range("r", self.r, 0.001, 1000.0))
         lam = check_range("forgetting", self.forgetting, 0.0, 1.0, lo_open=True)
         set_(self, "forgetting", lam)
         p_init = check_range("p_init", self.p_init, 0.0, 1000.0, lo_open=True)
         set_(self, "p_init", p_init)
-        set_(self, "p_min", check_range("p_min", self.p_min, 0.0, p_init))
+        p_min = check_finite("p_min", self.p_min)
+        if not 0.0 <= p_min <= p_init:
+            raise ConfigError(f"p_min must be in [0, p_init ({p_init:g})], got {p_min:g}")
+        set_(self, "p_min", p_min)
         if self.p_max is None:
             p_max = p_init
         else:
@@ -110,6 +124,9 @@ class DMPParams:
         set_(self, "p_max", p_max)
         check_choice("integrator", self.integrator, INTEGRATORS)
         check_choice("learning_error", self.learning_error, LEARNING_ERRORS)
+        check_choice("phase_source", self.phase_source, PHASE_SOURCES)
+        if not isinstance(self.afo, AFOParams):
+            raise ConfigError(f"afo must be an AFOParams, got {type(self.afo).__name__}")
 
     # ----------------------------------------------------------------- derived numbers
     @property
@@ -145,7 +162,14 @@ class DMPParams:
         unknown = sorted(set(data) - known)
         if unknown:
             raise ConfigError(f"DMPParams got unknown keys {unknown}")
-        return cls(**data)
+        values = dict(data)
+        afo = values.get("afo")
+        if isinstance(afo, dict):
+            bad = sorted(set(afo) - set(AFOParams.__dataclass_fields__))
+            if bad:
+                raise ConfigError(f"DMPParams got unknown keys {['afo.' + k for k in bad]}")
+            values["afo"] = AFOParams(**afo)
+        return cls(**values)
 
 
 def euler_step_limit(params: DMPParams) -> float:

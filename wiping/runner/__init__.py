@@ -15,19 +15,28 @@ adaptation), :mod:`~wiping.runner.loop` is one tick, :mod:`~wiping.runner.result
 series; the per-run metrics come from :func:`wiping.metrics.run_metrics`.
 
 A run that goes unstable stops, is marked ``diverged`` with the reason and the time on the run's
-clock, and keeps the data recorded until then.
+clock, and keeps the data recorded until then. Unstable means: the cell's checks (NaN, the force
+limit, a MuJoCo warning, no IK solution; :class:`~wiping.errors.DivergenceError`) or a
+floating-point overflow, division by zero or invalid operation anywhere in the loop (numpy's
+errors are raised, not warned, while a run steps, and a :class:`RuntimeWarning` or Python's
+:class:`OverflowError` counts the same), so that no warning reaches the console.
 """
 
 from __future__ import annotations
 
+import contextlib
 import time
+import warnings
+from collections.abc import Iterator
+
+import numpy as np
 
 from wiping import metrics
 from wiping.errors import DivergenceError
 from wiping.perception import FrameObserver
 from wiping.runner.assembly import Parts, assemble
 from wiping.runner.loop import ClosedLoop, OnTick
-from wiping.runner.result import SERIES_1D, SERIES_3D, RunResult
+from wiping.runner.result import SERIES_1D, SERIES_3D, RunResult, Series
 from wiping.runner.stages import Progress, adapt, demonstrate, settle, warm_up
 from wiping.scenario import Scenario
 
@@ -62,7 +71,15 @@ def run_method(
             before anything runs).
     """
     t_start = time.perf_counter()
-    parts = assemble(scenario, method, on_frame)
+    try:
+        with _numeric_errors_raised():  # the set-up computes too (the DMP's batch fit)
+            parts = assemble(scenario, method, on_frame)
+    except NUMERIC_ERRORS as exc:
+        result = RunResult(name=name or method, method=method, status="diverged")
+        result.reason = f"floating-point error ({exc}) during the set-up"
+        result.series = Series(0).finish(scenario.surface)
+        result.metrics = metrics.run_metrics(scenario, result.series, ())
+        return result
     result = RunResult(name=name or method, method=method, coached_periods=coached(parts))
     loop = ClosedLoop(parts, on_tick)
     try:
@@ -86,20 +103,38 @@ def _run_stages(
 ) -> None:
     """Settle, warm-up or demonstration, adaptation; a divergence marks ``result``."""
     stage = "settle"
+    reason: str | None = None
     try:
-        settle(parts)
-        stage = "demonstration"
-        if parts.demo_ticks:
-            demonstrate(loop, progress)
-        else:
-            stage = "warm-up"
-            warm_up(parts)
-        stage = "adaptation"
-        adapt(loop, progress)
+        with _numeric_errors_raised():
+            settle(parts)
+            stage = "demonstration"
+            if parts.demo_ticks:
+                demonstrate(loop, progress)
+            else:
+                stage = "warm-up"
+                warm_up(parts)
+            stage = "adaptation"
+            adapt(loop, progress)
     except DivergenceError as exc:
+        reason = exc.reason
+    except NUMERIC_ERRORS as exc:
+        reason = f"floating-point error ({exc})"
+    if reason is not None:
         result.status = "diverged"
         where = f"at t = {loop.t:.3f} s" if stage in ("demonstration", "adaptation") else ""
-        result.reason = f"{exc.reason} {where or f'during the {stage} stage'}"
+        result.reason = f"{reason} {where or f'during the {stage} stage'}"
+
+
+NUMERIC_ERRORS = (FloatingPointError, OverflowError, RuntimeWarning)
+"""What a floating-point overflow, invalid operation or division by zero raises in a run."""
+
+
+@contextlib.contextmanager
+def _numeric_errors_raised() -> Iterator[None]:
+    """numpy's floating-point errors and any :class:`RuntimeWarning` raised, not printed."""
+    with np.errstate(over="raise", divide="raise", invalid="raise"), warnings.catch_warnings():
+        warnings.simplefilter("error", RuntimeWarning)
+        yield
 
 
 def coached(parts: Parts) -> tuple[int, ...]:

@@ -4,8 +4,12 @@ Every part is built from its own section of the scenario (the sections are the p
 classes), so the translation is a handful of lines: the cell from ``robot``, ``surface``, ``tool``,
 ``sensor``, ``control``; the DMP from ``dmp`` and the demonstration; the force law from
 ``gains.<method>``; the coaching laws from ``coaching.mode`` and ``gains``; the tutor from
-``coaching``; with ``coaching.perception = "camera"`` (gesture coaching) the cell gets the fixed
-camera and the run a :class:`~wiping.perception.Perception` that sees the markers.
+``coaching``; the person's tempo from ``tempo``; with ``coaching.perception = "camera"`` (gesture
+coaching) the cell gets the fixed camera and the run a :class:`~wiping.perception.Perception` that
+sees the markers.
+
+The DMP starts at the nominal Ω = 2π / ``task.period_s``, the only period the robot is told; the
+demonstration runs at ``tempo.demo_period_s`` when that is given.
 """
 
 from __future__ import annotations
@@ -28,6 +32,7 @@ from wiping.perception import FrameObserver, Perception
 from wiping.scenario import Scenario
 from wiping.scene.builder import SceneParams
 from wiping.scene.surface import surface_height
+from wiping.tempo import PersonTempo
 from wiping.tutor import MarkerHold, Tutor
 
 CONTACT_PENETRATION_M = 0.0005
@@ -77,10 +82,12 @@ def start_height(scenario: Scenario, surface_z: float) -> float:
 
 
 def make_demonstration(scenario: Scenario) -> Demonstration:
-    """The demonstrated stroke of a scenario, centred on the surface's work point."""
+    """The demonstrated stroke of a scenario, centred on the surface's work point, at the
+    person's period (``tempo.demo_period_s``, by default ``task.period_s``)."""
     task, surface = scenario.task, scenario.surface
+    period = scenario.tempo.demo_period_s
     return Demonstration(
-        period_s=task.period_s,
+        period_s=task.period_s if period is None else period,
         stroke_m=task.stroke_m,
         center=(surface.work_x_m, surface.work_y_m),
         variability=task.variability,
@@ -93,10 +100,12 @@ def make_dmp(scenario: Scenario, demo: Demonstration, goal: np.ndarray, dt: floa
 
     With ``task.demo = "batch"`` x and y are fitted to ``task.demo_periods`` periods of the
     demonstration (sampled at ``dt``), z to a constant at ``goal[2]``, and every DOF repeats;
-    with ``"online"`` x and y are in learning mode (the runner feeds the demonstration).
+    with ``"online"`` x and y are in learning mode (the runner feeds the demonstration). The
+    phase source is ``dmp.phase_source``'s, at the nominal Ω = 2π / ``task.period_s``.
     """
     task = scenario.task
-    dmp = PeriodicDMP(scenario.dmp, goal=goal, omega=demo.omega, y0=goal.copy())
+    omega = 2.0 * math.pi / task.period_s
+    dmp = PeriodicDMP(scenario.dmp, goal=goal, omega=omega, y0=goal.copy())
     if task.demo == "batch":
         periods = max(task.demo_periods, 1)
         t_fit = np.arange(periods * round(task.period_s / dt)) * dt
@@ -143,10 +152,15 @@ def make_coaching_laws(scenario: Scenario) -> list[AdaptationLaw]:
 
 
 def make_tutor(scenario: Scenario, surface_z: float) -> Tutor:
-    """The simulated tutor of a scenario (marker heights relative to the surface if asked)."""
+    """The simulated tutor of a scenario (marker heights relative to the surface if asked).
+
+    The pointing hand (``coaching.marker``) exists only with ``coaching.mode = "gesture"``, the
+    one scene with markers; in the other modes the section is ignored (so that a gesture scenario
+    can be run with ``--set coaching.mode=none`` for comparison).
+    """
     c = scenario.coaching
     hold = None
-    if c.marker is not None:
+    if c.marker is not None and c.mode == "gesture":
         m = c.marker
         pos = np.array(m.position, dtype=float)
         if m.relative_to_surface:
@@ -174,9 +188,13 @@ class Parts:
         laws: the force law on the normal DOF, then the coaching laws if any (x, then y).
         tutor: the simulated person.
         surface_z: the table height under the work point, m.
-        omega: the stroke frequency Ω = 2π / T, rad/s.
-        ticks_per_period: task ticks per stroke period.
-        demo_ticks: task ticks of the online demonstration (0 for a batch fit).
+        omega: the nominal stroke frequency Ω = 2π / ``task.period_s``, rad/s (the DMP's Ω
+            throughout with a constant phase; the oscillator's first guess with ``"afo"``).
+        ticks_per_period: task ticks per nominal stroke period.
+        demo_ticks: nominal task ticks of the online demonstration (0 for a batch fit); the
+            stages count periods by the DMP's phase wraps, which with a constant Ω are exactly
+            these numbers of ticks.
+        person: the person's tempo (the demonstration's period, a lead).
         perception: the camera and tracker that gesture coaching sees the markers through
             (``coaching.perception = "camera"``), or ``None`` (the tutor's positions).
     """
@@ -192,11 +210,13 @@ class Parts:
     omega: float
     ticks_per_period: int
     demo_ticks: int
+    person: PersonTempo
     perception: Perception | None = field(default=None)
 
     @property
     def n_ticks(self) -> int:
-        """Task ticks of the recorded stages: demonstration and adaptation."""
+        """Nominal task ticks of the recorded stages, demonstration and adaptation (exact with a
+        constant Ω)."""
         return self.demo_ticks + self.scenario.task.periods * self.ticks_per_period
 
 
@@ -235,5 +255,6 @@ def assemble(scenario: Scenario, method: str, on_frame: FrameObserver | None = N
         omega=2.0 * math.pi / task.period_s,
         ticks_per_period=ticks_per_period,
         demo_ticks=task.demo_periods * ticks_per_period if task.demo == "online" else 0,
+        person=PersonTempo(scenario.tempo, demo),
         perception=make_perception(scenario, cell, on_frame),
     )

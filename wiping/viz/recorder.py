@@ -22,10 +22,12 @@ global stream is never used, so recorders in one process never mix). Entity path
     camera/image/detections       Boxes2D: the detected markers' pixel boxes, labelled, per frame
     world/markers                 Points3D: the marker centres detected in the frame (coloured)
                                   and the true ones (white, smaller), per camera frame
+    plots/omega/estimate          Scalars (``omega_estimate``: the DMP's Ω, the oscillator's Ω̂)
+    plots/omega/true              Scalars (``omega_true``: the person's frequency)
 
 Time is the duration timeline ``sim_time`` (simulated seconds); log time is not recorded, so the
 same run gives the same ``.rrd``. The blueprint puts the 3-D view of ``world`` beside a column of
-four plots (force, error, tool height, tutor force).
+five plots (force, error, tool height, tutor force, Ω).
 
 Cost model. ``rr.log`` costs about 90 µs a call, far too much for a loop at 250 Hz or 1 kHz, so:
 
@@ -88,6 +90,9 @@ CAMERA_DETECTIONS = "camera/image/detections"
 MARKERS = "world/markers"
 MARKER_COLORS = ((230, 40, 40), (40, 90, 230))
 """Drawing colours of ``marker1`` and ``marker2``."""
+PLOT_OMEGA = "plots/omega"
+OMEGA_ESTIMATE = "plots/omega/estimate"
+OMEGA_TRUE = "plots/omega/true"
 
 #: Series name (keyword of :meth:`RerunRecorder.record_series`) -> entity path.
 SERIES: dict[str, str] = {
@@ -97,6 +102,8 @@ SERIES: dict[str, str] = {
     "error": ERROR,
     "tool_height": TOOL_HEIGHT,
     "tutor_force": TUTOR_FORCE,
+    "omega_estimate": OMEGA_ESTIMATE,
+    "omega_true": OMEGA_TRUE,
 }
 
 # Legend name and colour of each series.
@@ -107,6 +114,8 @@ _SERIES_STYLE: dict[str, tuple[str, tuple[int, int, int]]] = {
     ERROR: ("error signal", (148, 103, 189)),
     TOOL_HEIGHT: ("tool height", (255, 127, 14)),
     TUTOR_FORCE: ("tutor force", (140, 86, 75)),
+    OMEGA_ESTIMATE: ("DMP's Ω̂", (31, 119, 180)),
+    OMEGA_TRUE: ("person's Ω", (60, 60, 60)),
 }
 
 #: Where a recording goes: an ``.rrd`` file, a native viewer started for it, or a running server.
@@ -169,13 +178,15 @@ def blueprint(camera: bool = False) -> rrb.Blueprint:
 
     Returns:
         The 3-D view of ``world`` (3/5 of the width) beside a column of plots: force (measured,
-        reference, true), error signal, tool height, tutor force.
+        reference, true), error signal, tool height, tutor force, Ω (the DMP's and the
+        person's).
     """
     plots: list[rrb.View] = [
         rrb.TimeSeriesView(origin=PLOT_FORCE, name="Force [N]"),
         rrb.TimeSeriesView(origin=ERROR, name="Error signal"),
         rrb.TimeSeriesView(origin=TOOL_HEIGHT, name="Tool height [m]"),
         rrb.TimeSeriesView(origin=TUTOR_FORCE, name="Tutor force [N]"),
+        rrb.TimeSeriesView(origin=PLOT_OMEGA, name="Ω [rad/s]"),
     ]
     if camera:
         plots.insert(0, rrb.Spatial2DView(origin=CAMERA_IMAGE, name="Camera"))
