@@ -362,7 +362,7 @@ def test_sweep_out_that_cannot_be_written_is_found_before_any_job(
         (
             ["bench", "--only", "xyz"],
             "wiping: error: argument --only: invalid choice: 'xyz' (choose from 'cell', 'dmp', "
-            "'runner', 'envelope') (see 'wiping bench --help')",
+            "'runner', 'envelope', 'perception') (see 'wiping bench --help')",
         ),
         (
             ["run", "flat_acquire", "--frobnicate"],

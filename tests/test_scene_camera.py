@@ -51,3 +51,9 @@ def test_bad_camera_parameters_are_one_line_errors(kwargs: dict[str, object], me
     with pytest.raises(ConfigError) as info:
         CameraParams(**kwargs)  # type: ignore[arg-type]
     assert str(info.value) == message
+
+
+def test_camera_coordinates_are_bounded() -> None:
+    with pytest.raises(ConfigError) as info:
+        CameraParams(position_m=(1e300, 0.0, 1.0))
+    assert str(info.value) == "position_m must be in [-10, 10], got 1e+300"

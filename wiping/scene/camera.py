@@ -39,9 +39,9 @@ class CameraParams:
     """The fixed camera; also the scenario's ``coaching.camera`` section.
 
     Attributes:
-        position_m: camera centre, world, m.
-        look_at_m: the point on the optical axis it looks at, world, m (at least 0.1 m from
-            ``position_m``; not straight up or down).
+        position_m: camera centre, world, m, each coordinate in [-10, 10].
+        look_at_m: the point on the optical axis it looks at, world, m, each coordinate in
+            [-10, 10] (at least 0.1 m from ``position_m``; not straight up or down).
         fovy_deg: vertical field of view, deg, in [5, 120].
         width_px: image width, pixels, in [16, 1280], even.
         height_px: image height, pixels, in [16, 720], even.
@@ -60,6 +60,9 @@ class CameraParams:
     def __post_init__(self) -> None:
         pos = check_vector("position_m", self.position_m, 3)
         at = check_vector("look_at_m", self.look_at_m, 3)
+        for name, v in (("position_m", pos), ("look_at_m", at)):
+            for x in v:
+                check_range(name, float(x), -10.0, 10.0)
         dist = float(np.linalg.norm(at - pos))
         if dist < 0.1:
             raise ConfigError(f"look_at_m must be at least 0.1 m from position_m, got {dist:.3g} m")
