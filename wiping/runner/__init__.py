@@ -3,8 +3,8 @@
 Data flow of one task tick (``control.task_hz``, default 250 Hz), in this order
 (:mod:`wiping.runner.loop`)::
 
-    cell sensors ──► Observation ──► laws (normal DOF: force law; x: coaching) ──► DMP update
-    (F/T, pose)                      eqs. (10)–(19)                                eqs. (6)–(9)
+    cell sensors ──► Observation ──► laws (normal DOF: force law; x, y: coaching) ─► DMP update
+    (F/T, pose, camera)              eqs. (10)–(19)                                eqs. (6)–(9)
         ▲                                                                              │
         │                                                                              ▼
     physics + impedance (1 kHz) ◄── IK (mink) ◄── target y, ẏ ◄── DMP step, eqs. (1)–(5)
@@ -25,6 +25,7 @@ errors are raised, not warned, while a run steps, and a :class:`RuntimeWarning` 
 from __future__ import annotations
 
 import contextlib
+import time
 import warnings
 from collections.abc import Iterator
 
@@ -32,6 +33,7 @@ import numpy as np
 
 from wiping import metrics
 from wiping.errors import DivergenceError
+from wiping.perception import FrameObserver
 from wiping.runner.assembly import Parts, assemble
 from wiping.runner.loop import ClosedLoop, OnTick
 from wiping.runner.result import SERIES_1D, SERIES_3D, RunResult, Series
@@ -46,6 +48,7 @@ def run_method(
     name: str | None = None,
     on_tick: OnTick | None = None,
     progress: Progress | None = None,
+    on_frame: FrameObserver | None = None,
 ) -> RunResult:
     """Run ``scenario`` with force law ``method``; see the module docstring.
 
@@ -56,13 +59,21 @@ def run_method(
         on_tick: called after every recorded task tick with the cell and the run time (for
             recorders and viewers); it must not change the cell.
         progress: called with the completed fraction (0..1) about 100 times per run.
+        on_frame: called with every camera frame (``coaching.perception = "camera"``); the
+            frame's image buffer is reused afterwards.
 
     Returns:
-        The run's series, metrics and status.
+        The run's series (with the camera's per-frame ``camera_*`` arrays when it has one),
+        metrics and status.
+
+    Raises:
+        WipingError: the scenario needs the camera and there is no offscreen OpenGL (one line,
+            before anything runs).
     """
+    t_start = time.perf_counter()
     try:
         with _numeric_errors_raised():  # the set-up computes too (the DMP's batch fit)
-            parts = assemble(scenario, method)
+            parts = assemble(scenario, method, on_frame)
     except NUMERIC_ERRORS as exc:
         result = RunResult(name=name or method, method=method, status="diverged")
         result.reason = f"floating-point error ({exc}) during the set-up"
@@ -72,6 +83,26 @@ def run_method(
     result = RunResult(name=name or method, method=method, coached_periods=coached(parts))
     result.normal_estimated = scenario.orientation.estimated
     loop = ClosedLoop(parts, on_tick)
+    try:
+        _run_stages(parts, loop, result, progress)
+    finally:
+        if parts.perception is not None:
+            parts.perception.close()
+    if progress is not None:
+        progress(1.0)
+    result.series = loop.series.finish(scenario.surface)
+    if parts.perception is not None:
+        result.series.update(parts.perception.log())
+        result.camera_seconds = parts.perception.seconds
+    result.metrics = metrics.run_metrics(scenario, result.series, result.coached_periods)
+    result.wall_seconds = time.perf_counter() - t_start
+    return result
+
+
+def _run_stages(
+    parts: Parts, loop: ClosedLoop, result: RunResult, progress: Progress | None
+) -> None:
+    """Settle, warm-up or demonstration, adaptation; a divergence marks ``result``."""
     stage = "settle"
     reason: str | None = None
     try:
@@ -93,11 +124,6 @@ def run_method(
         result.status = "diverged"
         where = f"at t = {loop.t:.3f} s" if stage in ("demonstration", "adaptation") else ""
         result.reason = f"{reason} {where or f'during the {stage} stage'}"
-    if progress is not None:
-        progress(1.0)
-    result.series = loop.series.finish(scenario.surface)
-    result.metrics = metrics.run_metrics(scenario, result.series, result.coached_periods)
-    return result
 
 
 NUMERIC_ERRORS = (FloatingPointError, OverflowError, RuntimeWarning)
