@@ -193,6 +193,10 @@ def _run_metrics(
         out.update(perception_metrics(series))
     if scenario.tempo.active or scenario.dmp.phase_source == "afo":
         out.update(tempo_metrics(scenario, series))
+    if "dirt_final" in s:  # the dirt layer (wiping.coverage)
+        from wiping.coverage import coverage_metrics
+
+        out.update(coverage_metrics(s, s["t"]))
     if "normal_true" in s:  # surface-normal following (wiping.metrics_normal)
         from wiping.metrics_normal import normal_metrics
 

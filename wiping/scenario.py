@@ -32,8 +32,10 @@ from wiping.cell import ControlParams
 from wiping.coaching.force import ForceCoachingGains
 from wiping.coaching.gesture import GestureGains
 from wiping.control.sensor import SensorParams, check_filter_rate
+from wiping.coverage import CoverageParams
 from wiping.dmp.params import DMPParams, euler_step_limit
 from wiping.errors import ConfigError
+from wiping.patterns import MAX_RATIO, PATTERNS
 from wiping.perception.tracker import TrackerParams
 from wiping.scene.camera import CameraParams
 from wiping.scene.robots import robot_names
@@ -76,6 +78,12 @@ NAME_RE = re.compile(r"[A-Za-z0-9][A-Za-z0-9_.-]{0,99}")
 METHODS = ("velocity_resolved", "direct", "diff")
 """Force-adaptation laws on the DOF along the surface normal (see :mod:`wiping.adaptation`)."""
 
+PATTERN_REACH_X_M = (0.25, 0.85)
+"""World x range a 2-D pattern must stay in, m (the work points' range, ``surface.work_x_m`` in
+[0.35, 0.75], widened by 0.1 m)."""
+PATTERN_REACH_Y_M = 0.25
+"""Largest |y| of a 2-D pattern, m."""
+
 FIXED_SUFFIX = "_fixed"
 """Name suffix of the run without orientation following that ``orientation.compare`` adds."""
 
@@ -97,6 +105,13 @@ class TaskSection:
             ``start_height_m`` above the surface).
         start_height_m: m, in [0, 0.2].
         variability: relative slow amplitude variation of the demonstration, in [0, 0.2].
+        pattern: the demonstrated path (:mod:`wiping.patterns`): ``"line"`` (the left–right
+            stroke of :mod:`wiping.demonstration`), ``"ellipse"``, ``"figure8"`` or
+            ``"lissajous"``; the 2-D patterns span ± ``stroke_m`` along x and ± ``width_m``
+            along y.
+        width_m: half extent of a 2-D pattern across the stroke (along y), m, in (0, 0.2].
+        ratio: the Lissajous frequency ratio a:b (x turns a times, y b times a period), two
+            coprime integers in [1, 20].
     """
 
     period_s: float = 2.0
@@ -107,6 +122,9 @@ class TaskSection:
     start: Literal["contact", "above"] = "contact"
     start_height_m: float = 0.03
     variability: float = 0.0
+    pattern: Literal["line", "ellipse", "figure8", "lissajous"] = "line"
+    width_m: float = 0.05
+    ratio: tuple[int, int] = (5, 3)
 
     def __post_init__(self) -> None:
         check_range("period_s", self.period_s, 0.2, 20.0)
@@ -119,6 +137,20 @@ class TaskSection:
         check_range("variability", self.variability, 0.0, 0.2)
         if self.demo == "online" and self.demo_periods < 1:
             raise ConfigError("demo_periods must be >= 1 when demo = 'online', got 0")
+        check_choice("pattern", self.pattern, PATTERNS)
+        check_range("width_m", self.width_m, 0.0, 0.2, lo_open=True)
+        ratio = list(self.ratio) if isinstance(self.ratio, (tuple, list)) else [self.ratio]
+        whole = [isinstance(r, int) and not isinstance(r, bool) for r in ratio]
+        if len(ratio) != 2 or not all(whole) or not all(1 <= r <= MAX_RATIO for r in ratio):
+            raise ConfigError(
+                f"ratio must be two integers in [1, {MAX_RATIO}] (a:b, the x and y turns of a "
+                f"period), got {ratio}"
+            )
+        if math.gcd(*ratio) != 1:
+            raise ConfigError(
+                f"ratio must be two coprime integers (a common factor repeats a shorter path), "
+                f"got {ratio}"
+            )
 
 
 @dataclass(frozen=True)
@@ -244,7 +276,8 @@ class Scenario:
     ``sensor``: :class:`~wiping.control.sensor.SensorParams`, ``control``:
     :class:`~wiping.cell.ControlParams`, ``dmp``: :class:`~wiping.dmp.params.DMPParams`,
     ``gains.<law>``: the law's gains class, ``tempo``: :class:`~wiping.tempo.TempoParams`,
-    ``orientation``: :class:`~wiping.adaptation.normal.OrientationParams`), so every default and
+    ``orientation``: :class:`~wiping.adaptation.normal.OrientationParams`, ``coverage``: the
+    dirt layer, :class:`~wiping.coverage.CoverageParams`, absent by default), so every default and
     range is written once, there. ``name`` (:data:`NAME_RE`) is one path component, as it names
     the default output folder.
     What couples two sections is checked here, with the scenario keys in the message: a scenario
@@ -267,6 +300,7 @@ class Scenario:
     coaching: CoachingSection = field(default_factory=CoachingSection)
     tempo: TempoParams = field(default_factory=TempoParams)
     orientation: OrientationParams = field(default_factory=OrientationParams)
+    coverage: CoverageParams | None = None
 
     def __post_init__(self) -> None:
         if not (isinstance(self.name, str) and NAME_RE.fullmatch(self.name)):
@@ -294,6 +328,7 @@ class Scenario:
         self._check_tempo()
         self._check_surface_fits()
         self._check_orientation()
+        self._check_pattern()
         if self.force.target_n >= self.force.safety_limit_n:
             raise ConfigError(
                 f"force.target_n must be < force.safety_limit_n ({self.force.safety_limit_n:g}), "
@@ -312,6 +347,33 @@ class Scenario:
             raise ConfigError(
                 f"task.period_s must be a whole number of task steps (1 / control.task_hz = "
                 f"{task_dt:g} s), got {self.task.period_s:g}"
+            )
+
+    def _check_pattern(self) -> None:
+        """A 2-D pattern must stay within the robot's reach (:data:`PATTERN_REACH_X_M`,
+        :data:`PATTERN_REACH_Y_M`; on the table it stays, as ± 0.2 m plus the pad is inside the
+        top's ± 0.30 × ± 0.35 m); the dirt cells must not be larger than the pad."""
+        task, surface = self.task, self.surface
+        if task.pattern != "line":
+            lo, hi = PATTERN_REACH_X_M
+            x0, x1 = surface.work_x_m - task.stroke_m, surface.work_x_m + task.stroke_m
+            if x0 < lo or x1 > hi:
+                raise ConfigError(
+                    f"task.stroke_m must keep the pattern within the robot's reach, "
+                    f"surface.work_x_m ± task.stroke_m within [{lo:g}, {hi:g}] m, got "
+                    f"[{x0:.4g}, {x1:.4g}]"
+                )
+            y = abs(surface.work_y_m) + task.width_m
+            if y > PATTERN_REACH_Y_M:
+                raise ConfigError(
+                    f"task.width_m must keep the pattern within the robot's reach, "
+                    f"|surface.work_y_m| + task.width_m <= {PATTERN_REACH_Y_M:g} m, got {y:.4g}"
+                )
+        cov, pad = self.coverage, self.tool.pad_radius_m
+        if cov is not None and cov.cell_m > pad:
+            raise ConfigError(
+                f"coverage.cell_m must be in [0.001, {pad:g}] (at most tool.pad_radius_m), got "
+                f"{cov.cell_m:g}"
             )
 
     def _check_orientation(self) -> None:

@@ -94,7 +94,14 @@ def run_method(
     if parts.perception is not None:
         result.series.update(parts.perception.log())
         result.camera_seconds = parts.perception.seconds
+    dirt_s = None
+    if scenario.coverage is not None:  # the dirt layer, a measurement after the run
+        from wiping.coverage import wipe
+
+        dirt_s = wipe(scenario, parts.demo, result.series)
     result.metrics = metrics.run_metrics(scenario, result.series, result.coached_periods)
+    if dirt_s is not None:
+        result.metrics["coverage_seconds"] = dirt_s
     result.wall_seconds = time.perf_counter() - t_start
     return result
 

@@ -30,6 +30,7 @@ from wiping.coaching.force import ForceCoaching
 from wiping.coaching.gesture import GestureCoaching
 from wiping.demonstration import Demonstration
 from wiping.dmp import PeriodicDMP
+from wiping.patterns import PatternDemonstration
 from wiping.perception import FrameObserver, Perception
 from wiping.runner.surface_frame import TILT_DOFS, SurfaceFrame
 from wiping.scenario import Scenario
@@ -85,10 +86,21 @@ def start_height(scenario: Scenario, surface_z: float) -> float:
 
 
 def make_demonstration(scenario: Scenario) -> Demonstration:
-    """The demonstrated stroke of a scenario, centred on the surface's work point, at the
-    person's period (``tempo.demo_period_s``, by default ``task.period_s``)."""
+    """The demonstrated stroke of a scenario (or its 2-D pattern, ``task.pattern``), centred on
+    the surface's work point, at the person's period (``tempo.demo_period_s``, by default
+    ``task.period_s``)."""
     task, surface = scenario.task, scenario.surface
     period = scenario.tempo.demo_period_s
+    if task.pattern != "line":  # a 2-D pattern (wiping.patterns)
+        return PatternDemonstration(
+            period_s=task.period_s if period is None else period,
+            stroke_m=task.stroke_m,
+            center=(surface.work_x_m, surface.work_y_m),
+            seed=scenario.seed,
+            kind=task.pattern,
+            width_m=task.width_m,
+            ratio=task.ratio,
+        )
     return Demonstration(
         period_s=task.period_s if period is None else period,
         stroke_m=task.stroke_m,
