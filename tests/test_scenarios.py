@@ -333,6 +333,41 @@ def test_sinusoidal_surface_diff() -> None:
     assert rms("sinusoidal_surface", "diff")[19] < 1.0
 
 
+# --- area wiping: the dirt a 2-D pattern wipes off (wiping.patterns, wiping.coverage) -----------
+
+
+def coverage(name: str, method: str) -> dict:
+    r = result(name).runs[method]
+    assert r.status == "ok", r.reason
+    return r.metrics
+
+
+def test_area_lissajous_diff_cleans_the_rectangle_and_holds_the_force() -> None:
+    m = coverage("area_lissajous", "diff")
+    assert m["coverage_cells"] == 48 * 32  # 0.24 x 0.16 m in 5 mm cells
+    assert m["coverage_final"] >= 0.98
+    assert m["force_rms_per_period"][19] < 0.5
+    assert m["time_to_95pct_s"] is not None
+    per = m["coverage_per_period"]
+    assert len(per) == 20 and np.all(np.diff(per) >= 0.0)
+
+
+def test_area_lissajous_dirt_maps_are_per_period_and_the_update_is_cheap() -> None:
+    r = result("area_lissajous").runs["diff"]
+    s = r.series
+    assert s["dirt_maps"].shape == (20, *s["dirt_final"].shape)
+    assert s["coverage"].shape == s["t"].shape
+    assert r.metrics["coverage_seconds"] < 0.1 * r.wall_seconds
+
+
+def test_area_wavy_diff_covers_more_than_velocity_resolved() -> None:
+    """Where velocity-resolved loses contact on the 10 mm waves the dirt stays."""
+    diff, vr = coverage("area_wavy", "diff"), coverage("area_wavy", "velocity_resolved")
+    assert diff["coverage_final"] > vr["coverage_final"]
+    assert diff["dirt_remaining"] < vr["dirt_remaining"]
+    assert diff["contact_fraction_last_period"] > vr["contact_fraction_last_period"]
+
+
 # --- tempo_follow: the person's tempo (docs/method.md, section 11) ------------------------------
 
 

@@ -46,7 +46,7 @@ import numpy as np
 from wiping._validation import check_choice, check_range, check_vector
 from wiping.errors import ConfigError
 from wiping.patterns import pattern_path
-from wiping.scene.surface import SurfaceParams, closest_point, surface_normal
+from wiping.scene.surface import SurfaceParams, closest_point, surface_height, surface_normal
 
 if TYPE_CHECKING:
     from wiping.demonstration import Demonstration
@@ -184,6 +184,26 @@ class DirtMap:
         self._k = params.wear_m_per_n / (math.pi * pad_radius * pad_radius)
         self._prev: np.ndarray | None = None
 
+    @classmethod
+    def from_arrays(cls, arrays: dict[str, np.ndarray]) -> DirtMap:
+        """A fresh (all-dirty) layer of the grid, target and law that :func:`replay` stored."""
+        cell, min_force, wear, radius = (float(v) for v in arrays["dirt_params"])
+        params = CoverageParams(cell_m=cell, min_force_n=min_force, wear_m_per_n=wear)
+        x, y = arrays["dirt_x"], arrays["dirt_y"]
+        self = cls.__new__(cls)
+        self.params, self.radius = params, radius
+        self.grid = Grid(
+            (x[0] - cell / 2, x[-1] + cell / 2, y[0] - cell / 2, y[-1] + cell / 2), cell
+        )
+        self.grid.nx, self.grid.ny, self.grid.x, self.grid.y = x.size, y.size, x.copy(), y.copy()
+        self.dirt = np.ones((y.size, x.size))
+        self.target = np.array(arrays["dirt_target"], dtype=bool)
+        self.n_target = int(self.target.sum())
+        self.n_clean = 0
+        self._k = wear / (math.pi * radius * radius)
+        self._prev = None
+        return self
+
     @property
     def coverage(self) -> float:
         """The clean share of the target region now."""
@@ -237,34 +257,38 @@ class Replay:
 
 def replay(
     dirt: DirtMap,
-    series: dict[str, np.ndarray],
-    surface: SurfaceParams,
+    t: np.ndarray,
+    period: np.ndarray,
+    contact: np.ndarray,
+    normal_force: np.ndarray,
     frame_ticks: np.ndarray | None = None,
 ) -> Replay:
-    """Wipe ``dirt`` with a run's recorded ticks (``pad_center``, ``force_true``, ``period``,
-    ``t``); returns the per-period maps and the coverage metrics (module docstring).
+    """Wipe ``dirt`` with a run's ticks: run time ``t``, ``period``, the contact points
+    (n, 3) and normal forces (n,) of :func:`contact_data`; returns the maps and the metrics.
 
     Arrays: ``dirt_maps`` (K, ny, nx), the map at the end of adaptation periods 1..K;
     ``dirt_final`` (ny, nx); ``dirt_target`` (the region's mask); ``dirt_x``, ``dirt_y`` (cell
-    centres, m); ``coverage`` (n,), the clean share after every tick. ``frame_ticks`` (sorted
-    tick indices) add ``dirt_frames`` (len, ny, nx), the map after each of those ticks.
+    centres, m); ``dirt_params`` (cell_m, min_force_n, wear_m_per_n, pad radius: what
+    :meth:`DirtMap.from_arrays` needs); ``coverage`` (n,), the clean share after every tick.
+    ``frame_ticks`` (tick indices) add ``dirt_frames`` (len, ny, nx), the map after each of
+    those ticks as uint8 (255 = untouched).
     """
     t0 = time.perf_counter()
-    n = series["t"].size
-    period = series["period"]
-    contact, fn = contact_data(surface, series["pad_center"], series["force_true"])
+    n = t.size
     cov = np.zeros(n)
     maps: list[np.ndarray] = []
     frames: list[np.ndarray] = []
-    want = set() if frame_ticks is None else {int(i) for i in frame_ticks}
+    want = np.zeros(n, dtype=bool)
+    if frame_ticks is not None:
+        want[np.asarray(frame_ticks, dtype=np.intp)] = True
     for i in range(n):
-        dirt.step(contact[i], float(fn[i]))
+        dirt.step(contact[i], float(normal_force[i]))
         cov[i] = dirt.coverage
         if period[i] >= 1 and (i + 1 == n or period[i + 1] > period[i]):
             maps.append(dirt.dirt.copy())
-        if i in want:
-            frames.append(dirt.dirt.copy())
-    g = dirt.grid
+        if want[i]:
+            frames.append(np.rint(255.0 * dirt.dirt).astype(np.uint8))
+    g, p = dirt.grid, dirt.params
     shape = (0, g.ny, g.nx)
     arrays = {
         "dirt_maps": np.stack(maps) if maps else np.zeros(shape),
@@ -272,13 +296,29 @@ def replay(
         "dirt_target": dirt.target.copy(),
         "dirt_x": g.x.copy(),
         "dirt_y": g.y.copy(),
+        "dirt_params": np.array([p.cell_m, p.min_force_n, p.wear_m_per_n, dirt.radius]),
         "coverage": cov,
     }
     if frame_ticks is not None:
-        arrays["dirt_frames"] = np.stack(frames) if frames else np.zeros(shape)
-    metrics = coverage_metrics(arrays, series["t"])
+        arrays["dirt_frames"] = np.stack(frames) if frames else np.zeros(shape, dtype=np.uint8)
+    metrics = coverage_metrics(arrays, t)
     metrics["coverage_seconds"] = time.perf_counter() - t0
     return Replay(arrays, metrics)
+
+
+def replay_series(series: dict[str, np.ndarray], frame_ticks: np.ndarray) -> np.ndarray:
+    """The dirt after each of ``frame_ticks`` (uint8 maps, :func:`replay`) of a run whose series
+    holds the dirt layer (:func:`wipe`): a fresh layer of the same grid, target and law, wiped
+    again from the recorded ``contact_point`` and ``normal_force``."""
+    out = replay(
+        DirtMap.from_arrays(series),
+        series["t"],
+        series["period"],
+        series["contact_point"],
+        series["normal_force"],
+        frame_ticks,
+    )
+    return out.arrays["dirt_frames"]
 
 
 def coverage_metrics(arrays: dict[str, np.ndarray], t: np.ndarray) -> dict[str, Any]:
@@ -312,8 +352,13 @@ def dirt_map(scenario: Scenario, demo: Demonstration) -> DirtMap:
 
 def wipe(scenario: Scenario, demo: Demonstration, series: dict[str, np.ndarray]) -> float:
     """Replay a finished run's ``series`` over a fresh dirt layer and add :func:`replay`'s arrays
-    to it (the metrics then find them, :func:`wiping.metrics.run_metrics`); returns the replay's
-    wall time, s."""
-    out = replay(dirt_map(scenario, demo), series, scenario.surface)
+    to it (the metrics then find them, :func:`wiping.metrics.run_metrics`) with its inputs,
+    ``contact_point`` (n, 3) and ``normal_force`` (n,), and the table's height at the cells,
+    ``dirt_z`` (ny, nx); returns the replay's wall time, s."""
+    contact, fn = contact_data(scenario.surface, series["pad_center"], series["force_true"])
+    out = replay(dirt_map(scenario, demo), series["t"], series["period"], contact, fn)
     series.update(out.arrays)
+    series["contact_point"], series["normal_force"] = contact, fn
+    x, y = np.meshgrid(series["dirt_x"], series["dirt_y"])
+    series["dirt_z"] = surface_height(scenario.surface, x, y)
     return float(out.metrics["coverage_seconds"])

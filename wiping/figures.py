@@ -6,7 +6,8 @@ saves them. The numbering follows the paper: Fig. 1 height and force against tim
 Fig. 3 force against x up and down a slope, Fig. 4 the three laws compared, Fig. 5 a
 sinusoidal force reference, Figs. 6–7 coaching; with the camera, the tracked markers against
 their true positions; :func:`fig_tempo` (not in the paper) the DMP's frequency against the
-person's; with an estimated surface normal also :func:`wiping.figures_normal.fig_normal_following`.
+person's; with an estimated surface normal also :func:`wiping.figures_normal.fig_normal_following`;
+with a dirt layer (``coverage``) the dirt maps, :func:`wiping.figures_coverage.fig_dirt_maps`.
 """
 
 from __future__ import annotations
@@ -281,6 +282,11 @@ def make_figures(scenario: Scenario, runs: Mapping[str, RunResult], out_dir: Pat
     }
     if len(ok) > 1:
         paths.append(save(fig_compare(ok), out_dir / "compare.png"))
+    dirty = {k: r for k, r in runs.items() if "dirt_final" in r.series and r.series["t"].size > 1}
+    if dirty and scenario.coverage is not None:  # area wiping (wiping.figures_coverage)
+        from wiping.figures_coverage import fig_dirt_maps
+
+        paths.append(save(fig_dirt_maps(scenario, dirty), out_dir / "dirt_maps.png"))
     if ok and scenario.orientation.estimated:
         from wiping.figures_normal import fig_normal_following
 

@@ -53,7 +53,8 @@ class RerunTap(Tap):
     arrow), and between frames the tick returns after one comparison; ``finish`` sends the eight
     time series and the DMP path of every period — for a run with an estimated surface normal
     also the tool axis and the estimated and true normals as arrows at the display rate, and
-    their three series — and closes the recording.
+    their three series; for a run with a dirt layer (``coverage``) the dirt on the table at the
+    display rate — and closes the recording.
 
     Args:
         params: Sink and rates (``RerunParams``).
@@ -121,8 +122,25 @@ class RerunTap(Tap):
             )
         if result.normal_estimated:
             self._record_normals(result)
+        if "dirt_final" in s and s["t"].size:
+            self._record_dirt(result)
         self.recorder.close()
         self.seconds += time.perf_counter() - t0
+
+    def _record_dirt(self, result: RunResult) -> None:
+        """The dirt layer on the table at the display rate (area wiping): the run's layer wiped
+        again from its recorded contact (:func:`wiping.coverage.replay_series`)."""
+        from wiping.coverage import replay_series
+        from wiping.viz.recorder import frame_indices
+
+        assert self.recorder is not None
+        s = result.series
+        i = frame_indices(s["t"], self.params.rate_hz)
+        frames = replay_series(s, i)
+        x, y = np.meshgrid(s["dirt_x"], s["dirt_y"])
+        cells = np.stack([x.ravel(), y.ravel(), s["dirt_z"].ravel() + 0.001], axis=1)
+        cell = float(s["dirt_params"][0])
+        self.recorder.record_dirt(s["t"][i], cells, frames.reshape(frames.shape[0], -1), cell)
 
     def _record_normals(self, result: RunResult) -> None:
         """The tool axis and the normals at the display rate, and their series (estimated normal

@@ -110,6 +110,12 @@ NORMAL_FORCE = "plots/normal_force"
 PLOT_NORMAL_ANGLE = "plots/normal_angle"
 TOOL_AXIS_ERROR = "plots/normal_angle/tool_axis"
 NORMAL_ESTIMATE_ERROR = "plots/normal_angle/estimate"
+DIRT = "world/dirt"
+"""The dirt layer on the table (area wiping, :mod:`wiping.coverage`): one coloured point per
+cell, its colour per display frame."""
+DIRT_CLEAN_RGB = np.array([235.0, 235.0, 225.0])
+DIRT_DIRTY_RGB = np.array([120.0, 80.0, 40.0])
+"""The colours of a clean and of an untouched cell (linear in the dirt between them)."""
 
 #: Series name (keyword of :meth:`RerunRecorder.record_series`) -> entity path.
 SERIES: dict[str, str] = {
@@ -516,6 +522,34 @@ class RerunRecorder:
             )
         self._normals_layout = True
         self.rec.send_blueprint(blueprint(self._normals_layout, self._camera_layout))
+
+    def record_dirt(
+        self, t: Sequence[float] | np.ndarray, cells: np.ndarray, frames: np.ndarray, cell_m: float
+    ) -> None:
+        """Send the dirt layer as an image on the table: the cells as points (``cells``, (m, 3)
+        world, just above the top, static), their colours per display frame (``frames``, (n, m)
+        dirt as uint8, 255 = untouched), one ``send_columns``.
+
+        Raises:
+            ConfigError: ``frames`` is not (len(t), m).
+        """
+        tt = np.array(t, dtype=float).reshape(-1)
+        pts = np.asarray(cells, dtype=float)
+        f = np.asarray(frames)
+        if f.shape != (tt.size, pts.shape[0]):
+            raise ConfigError(f"frames must have shape ({tt.size}, {pts.shape[0]}), got {f.shape}")
+        self.rec.log(DIRT, rr.Points3D(pts, radii=0.5 * cell_m), static=True)
+        if tt.size == 0:
+            return
+        share = f.astype(float)[..., None] / 255.0
+        rgb = np.rint(DIRT_CLEAN_RGB + share * (DIRT_DIRTY_RGB - DIRT_CLEAN_RGB)).astype(np.uint8)
+        colors = np.concatenate([rgb, np.full((*rgb.shape[:2], 1), 255, np.uint8)], axis=2)
+        packed = colors.reshape(-1, 4)
+        self.rec.send_columns(
+            DIRT,
+            indexes=[rr.TimeColumn(TIMELINE, duration=tt)],
+            columns=rr.Points3D.columns(colors=packed).partition([pts.shape[0]] * tt.size),
+        )
 
     def record_path(
         self,
