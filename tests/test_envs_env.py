@@ -222,6 +222,29 @@ def test_the_reward_is_the_mean_relative_force_error_and_the_contact_loss() -> N
     assert terms["force"] + terms["contact"] == pytest.approx(steps[-1][1])
 
 
+def test_with_a_dirt_layer_the_reward_adds_the_coverage_gain() -> None:
+    """The coverage terms sum to the clean share the episode wiped, as the run's layer finds it."""
+    from wiping.coverage import contact_data, dirt_map, replay
+
+    sets = ["task.pattern=ellipse", "task.periods=2", "task.start=contact", "task.demo=batch"]
+    sets.append("coverage.cell_m=0.005")
+    e = WipingEnv("flat_acquire", sets=sets, method="diff", decimation=50, coverage_weight=2.0)
+    e.reset(seed=0)
+    steps = _rollout(e, ZERO)
+    gains = [st[4]["reward_terms"]["coverage"] for st in steps]
+    assert min(gains) >= 0.0 and max(gains) > 0.0
+    for st in steps:
+        t = st[4]["reward_terms"]
+        assert t["force"] + t["contact"] + t["coverage"] == pytest.approx(st[1])
+    s = e.episode_series()
+    contact, fn = contact_data(e.scenario.surface, s["pad_center"], s["force_true"])
+    assert e._parts is not None
+    layer = dirt_map(e.scenario, e._parts.demo)
+    final = replay(layer, s["t"], s["period"], contact, fn).metrics["coverage_final"]
+    assert sum(gains) == pytest.approx(2.0 * final, abs=1e-12)
+    e.close()
+
+
 def test_a_divergence_terminates_with_the_runners_reason_and_a_penalty() -> None:
     e = WipingEnv("tilted_compare", sets=[*SHORT, "force.safety_limit_n=20"], decimation=5)
     e.reset(seed=0)

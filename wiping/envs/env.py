@@ -42,7 +42,8 @@ as it would in a run. Values are clipped to the space's bounds (:func:`observati
 **Reward** per step, the mean over its ticks of −((F − F0)/F0)² minus ``contact_loss_penalty``
 for each tick without contact (F below :data:`CONTACT_THRESHOLD_N`), F the simulator's contact
 force along the force direction (the force the runner's RMS measures), plus
-:meth:`WipingEnv.coverage_gain` (0 until the area-wiping model exists). A diverging step is
+:meth:`WipingEnv.coverage_gain` (with a ``coverage`` section the weighted growth of the clean
+share of the dirt layer, else 0). A diverging step is
 rewarded −``divergence_penalty``, by default the reward of losing contact for the rest of the
 nominal episode, so that diverging never pays.
 
@@ -67,6 +68,7 @@ from gymnasium import spaces
 
 from wiping._validation import check_choice, check_int, check_nonnegative, check_positive
 from wiping.config_io import apply_overrides, from_mapping, to_mapping
+from wiping.coverage import DirtMap, contact_data, dirt_map
 from wiping.envs.agent import AgentLaw
 from wiping.errors import ActionError, ConfigError, DivergenceError, WipingError
 from wiping.experiment import load_scenario
@@ -191,6 +193,8 @@ class WipingEnv(gym.Env[np.ndarray, np.ndarray]):
         decimation: task ticks per step (the action is repeated), at most one nominal period.
         action_scale: the action's value at ±1, in the mode's units; ``None``: the default.
         contact_loss_penalty: subtracted from a tick's reward without contact, ≥ 0.
+        coverage_weight: the weight of :meth:`coverage_gain` (a scenario with a ``coverage``
+            section), ≥ 0.
         divergence_penalty: the reward of a diverging step is minus this; ``None``: the
             reward of losing contact for the rest of the episode.
         render_mode: ``None`` or ``"rgb_array"`` (offscreen, ``MUJOCO_GL=egl`` headless).
@@ -211,6 +215,7 @@ class WipingEnv(gym.Env[np.ndarray, np.ndarray]):
         decimation: int = 1,
         action_scale: float | None = None,
         contact_loss_penalty: float = 1.0,
+        coverage_weight: float = 1.0,
         divergence_penalty: float | None = None,
         render_mode: str | None = None,
         width: int = 480,
@@ -236,6 +241,7 @@ class WipingEnv(gym.Env[np.ndarray, np.ndarray]):
             else check_positive("action_scale", action_scale)
         )
         self.contact_loss_penalty = check_nonnegative("contact_loss_penalty", contact_loss_penalty)
+        self.coverage_weight = check_nonnegative("coverage_weight", coverage_weight)
         self.divergence_penalty = (
             None
             if divergence_penalty is None
@@ -268,6 +274,10 @@ class WipingEnv(gym.Env[np.ndarray, np.ndarray]):
         """The ticks of the current step so far, their force terms' sum and their contact losses."""
         self._renderer: Any = None
         self._render_model: Any = None
+        self._dirt: DirtMap | None = None
+        """The episode's dirt layer (a scenario with a ``coverage`` section), else ``None``."""
+        self._dirt_tick = 0
+        """The first recorded tick the dirt layer has not yet been wiped with."""
         self._render_camera: Any = None
 
     # -- episode -------------------------------------------------------------------------------
@@ -339,6 +349,9 @@ class WipingEnv(gym.Env[np.ndarray, np.ndarray]):
                 f"the episode diverged during the {stage} stage: floating-point error ({exc})"
             ) from exc
         self._parts, self._loop, self._agent = parts, loop, agent
+        self._dirt = None if sc.coverage is None else dirt_map(sc, parts.demo)
+        self._dirt_tick = 0
+        self.coverage_gain()  # the demonstration's ticks wipe too, before any reward
 
     def step(
         self, action: np.ndarray
@@ -450,10 +463,25 @@ class WipingEnv(gym.Env[np.ndarray, np.ndarray]):
     def coverage_gain(self) -> float:
         """The reward's coverage term for the step just taken.
 
-        A hook for area wiping: with a dirt-coverage model it is the (weighted) share of the
-        surface newly wiped in the step; until that model exists it is 0.
+        With a ``coverage`` section (area wiping, :mod:`wiping.coverage`): ``coverage_weight``
+        times the growth of the target region's clean share (dirt below 0.1) over the ticks since
+        the last call, the episode's dirt layer wiped with their true contact (the pad's foot
+        point and the normal force, as a run's layer after it); over an episode the terms sum to
+        ``coverage_weight`` times the clean share the agent's steps added. Without one, 0.
         """
-        return 0.0
+        dirt, loop = self._dirt, self._loop
+        if dirt is None or loop is None:
+            return 0.0
+        before = dirt.coverage
+        data, n, i0 = loop.series.data, loop.series.n, self._dirt_tick
+        if n > i0:
+            contact, fn = contact_data(
+                self.scenario.surface, data["pad_center"][i0:n], data["force_true"][i0:n]
+            )
+            for c, f in zip(contact, fn, strict=True):
+                dirt.step(c, float(f))
+        self._dirt_tick = n
+        return self.coverage_weight * (dirt.coverage - before)
 
     # -- what the agent sees -------------------------------------------------------------------
 
