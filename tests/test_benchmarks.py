@@ -11,7 +11,15 @@ from helpers import needs_gl
 
 
 def test_every_area_is_listed() -> None:
-    assert AREAS == ("cell", "dmp", "runner", "envelope", "perception")
+    assert AREAS == ("cell", "dmp", "runner", "envelope", "perception", "env", "coverage")
+
+
+def test_coverage_benchmark_reports_the_dirt_updates_share() -> None:
+    from wiping.benchmarks import coverage
+
+    out = coverage.run(periods=1)
+    assert 0.0 < out["coverage_share_of_run"] < 1.0
+    assert out["coverage_update_us_per_tick"] > 0.0
 
 
 @needs_gl

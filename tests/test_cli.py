@@ -33,6 +33,8 @@ def test_list_shows_every_bundled_scenario_on_one_line() -> None:
     names = [line.split()[0] for line in out.stdout.splitlines()]
     assert names == sorted(
         [
+            "area_lissajous",
+            "area_wavy",
             "bowl_surface",
             "coaching_force",
             "coaching_gesture",
@@ -366,7 +368,7 @@ def test_sweep_out_that_cannot_be_written_is_found_before_any_job(
         (
             ["bench", "--only", "xyz"],
             "wiping: error: argument --only: invalid choice: 'xyz' (choose from 'cell', 'dmp', "
-            "'runner', 'envelope', 'perception', 'env') (see 'wiping bench --help')",
+            "'runner', 'envelope', 'perception', 'env', 'coverage') (see 'wiping bench --help')",
         ),
         (
             ["run", "flat_acquire", "--frobnicate"],

@@ -11,7 +11,7 @@ import importlib
 import importlib.util
 from typing import Any
 
-AREAS = ("cell", "dmp", "runner", "envelope", "perception", "env")
+AREAS = ("cell", "dmp", "runner", "envelope", "perception", "env", "coverage")
 """The benchmark areas, one module each."""
 OPTIONAL = {"env": "gymnasium"}
 """Areas that need an optional extra (``rl``), and the package they import: without it a run of
