@@ -100,6 +100,12 @@ def test_the_scenario_makes_the_pattern_and_checks_it() -> None:
         (["task.ratio=[1, 2, 3]"], "task.ratio must have 2 elements, got 3"),
         (["task.pattern=spiral"], None),
         (
+            ["task.pattern=ellipse", "surface.kind=bowl", "surface.radius_m=0.3"],
+            "surface.radius_m must be in [0.3076, 2] for a bowl with task.stroke_m = 0.12, "
+            "task.width_m = 0.05 and tool.pad_radius_m = 0.025 (the normal within 25° of "
+            "vertical over the stroke, the radius at least twice the pad's), got 0.3",
+        ),
+        (
             ["task.pattern=ellipse", "task.width_m=0.2", "surface.work_y_m=0.1"],
             "task.width_m must keep the pattern within the robot's reach, |surface.work_y_m| + "
             "task.width_m <= 0.25 m, got 0.3",

@@ -391,16 +391,21 @@ class Scenario:
             )
 
     def _check_surface_fits(self) -> None:
-        """A curved top must keep its normal within 25° of vertical over the stroke and be
+        """A curved top must keep its normal within 25° of vertical over the stroke (on a bowl,
+        over a 2-D pattern's corners too) and be
         curved at most half as much as the pad (so the pad touches it at one point and keeps
         contact in its hollows)."""
         surface, pad = self.surface, self.tool.pad_radius_m
         if surface.kind in ("cylinder", "bowl"):
-            r_min = max(self.task.stroke_m / math.sin(math.radians(MAX_SLOPE_DEG)), 2.0 * pad)
+            reach, what = self.task.stroke_m, f"task.stroke_m = {self.task.stroke_m:g}"
+            if surface.kind == "bowl" and self.task.pattern != "line":  # a 2-D pattern's corner
+                reach = math.hypot(self.task.stroke_m, self.task.width_m)
+                what += f", task.width_m = {self.task.width_m:g}"
+            r_min = max(reach / math.sin(math.radians(MAX_SLOPE_DEG)), 2.0 * pad)
             if surface.radius_m < r_min:
                 raise ConfigError(
                     f"surface.radius_m must be in [{r_min:.4g}, 2] for a {surface.kind} with "
-                    f"task.stroke_m = {self.task.stroke_m:g} and tool.pad_radius_m = {pad:g} "
+                    f"{what} and tool.pad_radius_m = {pad:g} "
                     f"(the normal within {MAX_SLOPE_DEG:g}° of vertical over the stroke, the "
                     f"radius at least twice the pad's), got {surface.radius_m:g}"
                 )
