@@ -100,6 +100,12 @@ def test_the_scenario_makes_the_pattern_and_checks_it() -> None:
         (["task.ratio=[1, 2, 3]"], "task.ratio must have 2 elements, got 3"),
         (["task.pattern=spiral"], None),
         (
+            ["task.pattern=lissajous", "dmp.phase_source=afo"],
+            "dmp.phase_source must be 'constant' with task.pattern = 'lissajous' and task.ratio "
+            "= [5, 3] (the oscillator locks to the tool's x, which turns 5 times a period), got "
+            "'afo'",
+        ),
+        (
             ["task.pattern=ellipse", "surface.kind=bowl", "surface.radius_m=0.3"],
             "surface.radius_m must be in [0.3076, 2] for a bowl with task.stroke_m = 0.12, "
             "task.width_m = 0.05 and tool.pad_radius_m = 0.025 (the normal within 25° of "

@@ -369,6 +369,12 @@ class Scenario:
                     f"task.width_m must keep the pattern within the robot's reach, "
                     f"|surface.work_y_m| + task.width_m <= {PATTERN_REACH_Y_M:g} m, got {y:.4g}"
                 )
+        if task.pattern == "lissajous" and task.ratio[0] != 1 and self.dmp.phase_source == "afo":
+            raise ConfigError(
+                f"dmp.phase_source must be 'constant' with task.pattern = 'lissajous' and "
+                f"task.ratio = {list(task.ratio)} (the oscillator locks to the tool's x, which "
+                f"turns {task.ratio[0]} times a period), got 'afo'"
+            )
         cov, pad = self.coverage, self.tool.pad_radius_m
         if cov is not None and cov.cell_m > pad:
             raise ConfigError(
