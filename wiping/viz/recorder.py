@@ -35,6 +35,12 @@ and, for a run with an estimated surface normal (:meth:`RerunRecorder.record_nor
     plots/normal_angle/tool_axis  Scalars (``tool_axis_error``: tool axis to normal, deg)
     plots/normal_angle/estimate   Scalars (``normal_estimate_error``: n̂ to normal, deg)
 
+and, for a run with a dirt layer (area wiping, :meth:`RerunRecorder.record_dirt`)::
+
+    world/dirt                    Points3D: one point per dirt cell just above the table (static),
+                                  its colour per display frame (brown: untouched, light: clean),
+                                  all frames in one ``send_columns``
+
 Time is the duration timeline ``sim_time`` (simulated seconds); log time is not recorded, so the
 same run gives the same ``.rrd``. The blueprint puts the 3-D view of ``world`` beside a column of
 five plots (force, error, tool height, tutor force, Ω).
