@@ -475,7 +475,13 @@ class WipingEnv(gym.Env[np.ndarray, np.ndarray]):
         else:
             cell = parts.cell
             o[2:5], o[6:9] = cell.measured_force_world(), cell.tool_tip_pos()
-            o[9:12], o[12:15] = cell.tool_tip_vel(), dmp.y
+            o[9:12] = cell.tool_tip_vel()
+            if parts.frame is None:
+                o[12:15] = dmp.y
+            else:  # the DMP's 5 DOFs mapped to the tool tip's target (eq. (25))
+                pos, vel = np.zeros(3), np.zeros(3)
+                parts.frame.target(dmp.y, dmp.yd, pos, vel)
+                o[12:15] = pos
         np.minimum(o, self._obs_high, out=o)  # (np.clip's dispatch alone costs about 10 µs)
         np.maximum(o, self._obs_low, out=o)
         return o
