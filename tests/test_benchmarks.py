@@ -11,7 +11,7 @@ from helpers import needs_gl
 
 
 def test_every_area_is_listed() -> None:
-    assert AREAS == ("cell", "dmp", "runner", "envelope", "perception")
+    assert AREAS == ("cell", "dmp", "runner", "envelope", "perception", "env")
 
 
 @needs_gl
