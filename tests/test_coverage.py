@@ -56,6 +56,18 @@ def test_nothing_is_removed_below_the_minimum_force() -> None:
     assert dirt.coverage == 0.0
 
 
+def test_non_finite_ticks_wipe_nothing() -> None:
+    """A diverged run's last samples (NaN, huge) leave the layer as it was."""
+    dirt = DirtMap(CoverageParams(min_force_n=0.0), R, line_path(), WORK)
+    dirt.step(np.array([0.55, 0.0, 0.35]), 6.0)
+    dirt.step(np.array([np.nan, 0.0, 0.35]), 6.0)
+    dirt.step(np.array([0.56, 0.0, 0.35]), np.nan)
+    dirt.step(np.array([1e300, 0.0, 0.35]), 6.0)
+    dirt.step(np.array([1e300, 1e300, 0.35]), 6.0)
+    dirt.step(np.array([0.57, 0.0, 0.35]), -3.0)  # pulling: nothing
+    assert np.all(dirt.dirt == 1.0)
+
+
 def test_the_clean_count_is_kept_incrementally_and_deterministically() -> None:
     runs = []
     for _ in range(2):

@@ -38,6 +38,7 @@ from __future__ import annotations
 
 import math
 import time
+from collections.abc import Sequence
 from dataclasses import dataclass
 from typing import TYPE_CHECKING, Any, Literal
 
@@ -125,7 +126,7 @@ class Grid:
             mask[j0:j1, i0:i1] |= d2 <= r2
         return mask
 
-    def window(self, p: np.ndarray, radius: float) -> tuple[int, int, int, int]:
+    def window(self, p: Sequence[float] | np.ndarray, radius: float) -> tuple[int, int, int, int]:
         """Index ranges [i0, i1) × [j0, j1) of the cells that a disk at ``p`` may cover."""
         c = self.cell
         i0 = max(0, math.floor((p[0] - radius - self.x0) / c))
@@ -214,12 +215,14 @@ class DirtMap:
         ``normal_force`` (N); the cells under the disk at the segment's midpoint lose
         1 − exp(−k p Δs) of their dirt."""
         prev, self._prev = self._prev, contact
-        if prev is None or normal_force < self.params.min_force_n:
+        if prev is None or not normal_force >= max(self.params.min_force_n, 0.0):
+            return  # also a NaN force (a diverged run's last ticks)
+        c0, c1, c2 = (float(v) for v in contact)
+        p0, p1, p2 = (float(v) for v in prev)
+        ds = math.hypot(c0 - p0, c1 - p1, c2 - p2)  # Python floats: no numpy warnings
+        if not 0.0 < ds < 1.0:  # not moving, or a jump no tick makes (a diverged run)
             return
-        ds = float(np.linalg.norm(contact - prev))
-        if ds == 0.0:
-            return
-        mid = 0.5 * (contact + prev)
+        mid = (0.5 * (c0 + p0), 0.5 * (c1 + p1))
         g, r = self.grid, self.radius
         i0, i1, j0, j1 = g.window(mid, r)
         d2 = (g.x[i0:i1] - mid[0])[None, :] ** 2 + (g.y[j0:j1] - mid[1])[:, None] ** 2
@@ -355,7 +358,8 @@ def wipe(scenario: Scenario, demo: Demonstration, series: dict[str, np.ndarray])
     to it (the metrics then find them, :func:`wiping.metrics.run_metrics`) with its inputs,
     ``contact_point`` (n, 3) and ``normal_force`` (n,), and the table's height at the cells,
     ``dirt_z`` (ny, nx); returns the replay's wall time, s."""
-    contact, fn = contact_data(scenario.surface, series["pad_center"], series["force_true"])
+    with np.errstate(all="ignore"):  # a diverged run's last samples may be huge or NaN
+        contact, fn = contact_data(scenario.surface, series["pad_center"], series["force_true"])
     out = replay(dirt_map(scenario, demo), series["t"], series["period"], contact, fn)
     series.update(out.arrays)
     series["contact_point"], series["normal_force"] = contact, fn
