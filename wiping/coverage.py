@@ -19,9 +19,10 @@ for every task tick in which the normal force F_n (the true contact force along 
 normal at the contact point) is at least ``min_force_n``; Δs is the contact point's sliding
 distance over the tick, r the pad radius (the wiping face is taken as a disk of the pad's radius
 around the contact point, pressed uniformly) and k = ``wear_m_per_n`` the one parameter of the
-law. The default k = 0.015 m/N removes 95 % of a cell's dirt in one pass through the pad's centre
-at 6 N (k p 2r = 3.0), and only about 60 % along a chord at 0.8 r: edge cells need several
-passes, and where contact is lost or the force drops below ``min_force_n`` the dirt stays.
+law. The default k = 0.015 m/N removes 90 % of a cell's dirt in one pass through the pad's centre
+at 6 N (p = 3056 Pa, k p 2r = 2.3: it leaves 0.101, a hair above the clean level), and about
+75 % along a chord at 0.8 r (k p 1.2 r = 1.4): cells need more than one pass, and where contact
+is lost or the force drops below ``min_force_n`` the dirt stays.
 
 **Metrics.** A cell is *clean* when its dirt is below :data:`CLEAN_LEVEL` (0.1). The target region
 is the pattern's swept band (cells within :data:`BAND_SHARE` · r of the nominal path) or, with
