@@ -1,8 +1,9 @@
 """The one interface every adaptation or coaching law implements.
 
 A law owns one DMP degree of freedom. When adaptation starts the law takes the DMP over on that
-DOF (:meth:`AdaptationLaw.start`: the DOF's learning mode, a fresh covariance row Pi(0), and the
-law's own state from the DMP's αz, βz, Ω and output). Then, once per task tick, the runner hands
+DOF (:meth:`AdaptationLaw.start`: the DOF's learning mode, its covariance row at the periodic
+steady state p̄ that the gains per period assume, and the law's own state from the DMP's αz, βz,
+Ω and output; a filter of the law starts at its first input, :meth:`AdaptationLaw.step`). Then, once per task tick, the runner hands
 it an :class:`Observation` (what the sensors and the tutor show at that instant) and the law
 answers with a :class:`LawStep`: either an error for the DMP's weight update with an external
 error (eqs. (7)–(8) fed by eqs. (14), (16), (17)–(19)), or a new reference trajectory sample to
@@ -119,10 +120,14 @@ class AdaptationLaw(ABC):
         self._gain = math.nan
 
     def start(self, dmp: PeriodicDMP) -> None:
-        """Take the DMP over on :attr:`dof`: put it in :attr:`mode` with a fresh covariance
-        Pi(0), then :meth:`reset` from the DMP's output, Ω, αz and βz. The DMP's parameters and
-        amplitude r are kept for :meth:`pass_gain`."""
-        dmp.restart_learning([self.dof], self.mode)
+        """Take the DMP over on :attr:`dof`: put it in :attr:`mode` with every kernel's P at its
+        periodic steady state p̄ (:meth:`~wiping.dmp.primitive.PeriodicDMP.steady_covariance`,
+        the p̄ of :meth:`pass_gain`), then :meth:`reset` from the DMP's output, Ω, αz and βz. The
+        DMP's parameters and amplitude r are kept for :meth:`pass_gain`.
+
+        P = p̄ rather than a fresh Pi(0): the per-period gains divide by G = r² p̄ n_T Γ̄, which
+        a fresh P = 1 would exceed by 1/p̄ = 20× in the first pass (``docs/method.md``, §10)."""
+        dmp.restart_learning([self.dof], self.mode, dmp.steady_covariance())
         p = dmp.params
         self._dmp_config = (p, dmp.amplitude)
         self._gain_key = (math.nan, math.nan)

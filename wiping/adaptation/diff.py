@@ -9,7 +9,7 @@ for the DMP's spring–damper system, i.e. eq. (6) applied to ε with the goal t
 
 with F the force along the controlled direction and ``s = −1`` (the DOF points away from
 the surface, :data:`~wiping.adaptation.base.SIGN`). ε̇ and ε̈ come from a critically
-damped state-variable filter of ε.
+damped state-variable filter of ε, which starts at the first ε at rest (ε̇ = ε̈ = 0).
 
 The gain is given per period, as Direct's: ``kl`` (:class:`DiffGains`) is the depth, in metres,
 by which a constant force error of 1 N moves the commanded path in one period. For a constant
@@ -71,15 +71,23 @@ class Diff(AdaptationLaw):
         self._filter = StateVariableFilter(self.gains.filter_hz)
         self._alpha_z = 8.0
         self._beta_z = 2.0
+        self._primed = False
 
     def reset(self, y0: float, omega: float, alpha_z: float, beta_z: float) -> None:
+        """Keep αz, βz; the filter starts at the first ε, at rest (:meth:`step`)."""
         self._alpha_z, self._beta_z = alpha_z, beta_z
-        self._filter.reset(0.0)
+        self._primed = False
 
     def step(self, obs: Observation) -> LawStep:
+        """Eq. (16) for this tick. On the first tick after :meth:`reset` the filter is set to
+        ε at rest (ε̇ = ε̈ = 0) before its update: started at 0 it would see a step of ε and
+        differentiate it (a kick of the DMP's acceleration on the first tick)."""
         err = obs.force_ref - obs.normal_force()
         eps = SIGN * self.gains.per_tick(self.pass_gain(obs)) * err
         f = self._filter
+        if not self._primed:
+            f.reset(eps)
+            self._primed = True
         f.update(eps, obs.dt)
         w = obs.omega
         e = f.accel / (w * w) + self._alpha_z * self._beta_z * f.value + self._alpha_z / w * f.rate

@@ -57,15 +57,21 @@ class VelocityResolved(AdaptationLaw):
         self._rate_filter = StateVariableFilter(self.gains.filter_hz)
         self._integral = 0.0
         self._y0 = 0.0
+        self._primed = False
 
     def reset(self, y0: float, omega: float, alpha_z: float, beta_z: float) -> None:
         self._y0 = y0
         self._integral = 0.0
-        self._rate_filter.reset(0.0)
+        self._primed = False
 
     def step(self, obs: Observation) -> LawStep:
+        """Eqs. (12)–(13) for this tick; the error's filter starts at the first error, at rest
+        (no derivative kick on the first tick)."""
         err = obs.force_ref - obs.normal_force()
         g = self.gains
+        if not self._primed:
+            self._rate_filter.reset(err)
+            self._primed = True
         self._integral += g.kp * err * obs.dt
         y_ref = self._y0 + SIGN * (self._integral + g.kd * err)
         # ẏ_r of eq. (12); the derivative of the (filtered) error for kd, and ÿ_r, come

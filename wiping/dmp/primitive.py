@@ -531,15 +531,42 @@ class PeriodicDMP:
         self._rls.mixed(sel.tiled(bank.gamma_row, phase), sel.lam, t, rows, others, learn_lam)
 
     # ================================================================== modes
-    def restart_learning(self, dofs: Iterable[int], mode: Mode | str) -> None:
-        """Put ``dofs`` in ``mode`` with a fresh covariance Pi(0) = ``params.p_init`` on every
-        kernel: what a law does when it takes a DOF over (weights are kept)."""
+    def restart_learning(
+        self, dofs: Iterable[int], mode: Mode | str, p: float | None = None
+    ) -> None:
+        """Put ``dofs`` in ``mode`` with every kernel's covariance set to ``p`` (weights kept).
+
+        Args:
+            dofs: the DOFs.
+            mode: "learn", "adapt" or "repeat".
+            p: the covariance Pi every kernel of ``dofs`` restarts from, in [p_min, p_max].
+                ``None`` (the RLS's own restart) gives a fresh ``params.p_init``: the weights
+                are then as open to new data as before any sample. A force law passes
+                :meth:`steady_covariance` instead (``AdaptationLaw.start``), so that its gain
+                per period holds from the first tick (``docs/method.md``, section 10).
+
+        Raises:
+            ConfigError: a DOF out of range, an unknown mode or ``p`` out of its bounds (then
+                nothing changes).
+        """
         rows = list(dofs)
         for d in rows:
             check_int("dof", d, 0, self._n - 1)
-        self._P[rows] = self.params.p_init
+        check_choice("mode", mode, MODES)
+        if p is None:
+            p = self.params.p_init
+        elif not self._p_min <= p <= self._p_max:
+            raise ConfigError(f"p must be in [{self._p_min:g}, {self._p_max:g}], got {p:g}")
+        self._P[rows] = p
         self._rls.reset_bounds()
         self.set_mode(rows, mode)
+
+    def steady_covariance(self) -> float:
+        """p̄ = min(max(p_min, (1 − λ)/(r² Γ̄)), p_max), the P an excited kernel of this DMP sits at
+        (:func:`wiping.dmp.rls.steady_covariance`, with the current amplitude r)."""
+        return rls.steady_covariance(
+            self.params.width, self._lam, self._p_min, self._p_max, self._r
+        )
 
     def set_mode(self, dof_or_dofs: int | Iterable[int], mode: Mode | str) -> None:
         """Put one DOF or several in ``mode``.

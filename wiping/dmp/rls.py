@@ -449,6 +449,32 @@ def mean_activation(width: float, samples: float) -> float:
     return float(np.mean(np.exp(width * (np.cos(phases) - 1.0))))
 
 
+CONTINUOUS_SAMPLES = 4096
+"""Samples of one period at which :func:`mean_activation` equals its continuous limit I0(h) e^(−h)
+to rounding for every valid h (the kernel's width 1/√h stays above 3 samples up to h = 5e4)."""
+
+
+def steady_covariance(
+    width: float, forgetting: float, p_min: float, p_max: float, r: float = 1.0
+) -> float:
+    """p̄, the P at which a kernel sits while it is excited once per period.
+
+    p̄ = min( max( p_min, (1 − λ) / (r² Γ̄) ), p_max ),   Γ̄ = I0(h) e^(−h)
+
+    — the floor, or the fixed point of eq. (8) under periodic excitation if that is higher
+    (:func:`pass_gain`'s G ≈ r² p̄ n_T Γ̄). Γ̄ is the continuous mean activation (the sampled one of
+    any n_T ≫ √h is the same to rounding). 0.05 at the defaults (the floor binds).
+
+    Args:
+        width: h of eq. (4).
+        forgetting: λ of eq. (8).
+        p_min, p_max: the bounds on P.
+        r: the amplitude r of eq. (3).
+    """
+    gbar = mean_activation(width, CONTINUOUS_SAMPLES)
+    return min(max(p_min, (1.0 - forgetting) / (r * r * gbar)), p_max)
+
+
 def pass_gain(
     width: float,
     ticks_per_period: float,

@@ -35,8 +35,9 @@ from wiping.scene.surface import surface_height
 from wiping.tempo import PersonTempo
 from wiping.tutor import MarkerHold, Tutor
 
-CONTACT_PENETRATION_M = 0.0005
-"""Steady penetration of the pad into the table with the default ``solimp`` (≈ 0.5 mm)."""
+CONTACT_PENETRATION_M = 0.00057
+"""Steady penetration of the pad into the table with the default ``solimp`` dmin = 0.05: 0.57 mm at
+6 N on the box (0.50 mm at 3.1 N, 0.60 mm at 7.1 N; 0.51 mm at 6 N with dmin = 0.1)."""
 Z_DOF = 2
 """The DMP DOF along the surface normal, adapted by the force law (x = 0, y = 1, z = 2)."""
 X_DOF = 0

@@ -39,8 +39,10 @@ class ToolParams:
         pad_radius_m: radius of the spherical pad, m, in [0.01, 0.04]; its lowest point stays at the
             tool tip (flange to tip 0.13 m).
         contact_solimp: the pad contact's ``solimp`` (dmin, dmax, width, midpoint, power). The
-            default dmin = 0.1 lets the pad sit ≈ 0.5 mm deep instead of at distance 0, which stops
-            it popping off the table while sliding.
+            default dmin = 0.05 lets the pad sit ≈ 0.57 mm deep at 6 N instead of at distance 0,
+            which stops it popping off the table while sliding, also at 4 N, T = 1.5 s or
+            μ = 0.2, where dmin = 0.1 still lost a few samples every period
+            (``docs/simulation.md``, section 3).
         contact_solref: the pad contact's ``solref`` (time constant s, damping ratio).
     """
 
@@ -48,7 +50,7 @@ class ToolParams:
     damping_n_s_per_m: float = 30.0
     friction: float = 0.3
     pad_radius_m: float = 0.025
-    contact_solimp: tuple[float, float, float, float, float] = (0.1, 0.95, 0.002, 0.5, 2.0)
+    contact_solimp: tuple[float, float, float, float, float] = (0.05, 0.95, 0.002, 0.5, 2.0)
     contact_solref: tuple[float, float] = (0.004, 1.0)
 
     def __post_init__(self) -> None:
