@@ -65,7 +65,7 @@
       <default class="tool_collision">
         <geom contype="2" conaffinity="0" group="3" rgba="0.5 0.5 0.9 0.4" density="0"/>
         <default class="tool_pad">
-          <geom contype="1" priority="1" friction="0.3" solref="0.004" solimp="0.1 0.95 0.002" rgba="0.95 0.85 0.2 1"/>
+          <geom contype="1" priority="1" friction="0.3" solref="0.004" solimp="0.05 0.95 0.002" rgba="0.95 0.85 0.2 1"/>
         </default>
       </default>
     </default>

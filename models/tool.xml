@@ -16,8 +16,9 @@
     k_env an explicit parameter (the pad contact's solimp below is what stops the contact chattering;
     docs/simulation.md).
   - pad: sphere of radius 25 mm (the sponge's rounded bottom), friction mu = 0.3, priority 1 so its
-    friction and solver parameters decide the pad contact. solimp 0.1 0.95 0.002 lets the contact sit
-    at about 0.5 mm penetration instead of at distance 0, which stops it popping off while sliding.
+    friction and solver parameters decide the pad contact. solimp 0.05 0.95 0.002 lets the contact sit
+    at about 0.57 mm penetration at 6 N instead of at distance 0, which stops it popping off while
+    sliding (wiping.scene.tool.ToolParams.contact_solimp is the default; the builder sets it).
   - sites: ft_site (flange), tool_tip (pad bottom, moves with the sponge), tcp (tool body, at the pad
     bottom for zero compression; a rigid frame for IK/impedance that is not affected by sponge_joint).
   Contact bits: the pad has contype 1 / conaffinity 0 (touches only geoms with conaffinity bit 1, i.e.
@@ -39,7 +40,7 @@
         <geom group="3" contype="2" conaffinity="0" density="0" rgba="0.5 0.5 0.9 0.4"/>
         <default class="tool_pad">
           <geom contype="1" conaffinity="0" condim="3" priority="1" friction="0.3 0.005 0.0001"
-                solimp="0.1 0.95 0.002 0.5 2" solref="0.004 1" rgba="0.95 0.85 0.2 1"/>
+                solimp="0.05 0.95 0.002 0.5 2" solref="0.004 1" rgba="0.95 0.85 0.2 1"/>
         </default>
       </default>
     </default>

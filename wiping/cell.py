@@ -35,7 +35,7 @@ exerts on the tool: pressing down on a table (z up) gives a positive z component
 :meth:`WipingCell.tool_tip_pos` is the pad bottom (moves with the sponge); targets refer to the pad
 bottom at zero compression (the rigid ``tcp`` site). In a static contact the TCP sits ``F / k_env``
 below the contact point (the sponge's compression) and the target ``F (1/k_env + 1/K_z)`` below it
-(the sponge and the impedance's z spring in series), plus the soft contact's ≈ 0.5 mm
+(the sponge and the impedance's z spring in series), plus the soft contact's ≈ 0.57 mm
 penetration.
 
 No module-level state (but MuJoCo's warning handler, which is the process's): every cell owns its

@@ -67,10 +67,11 @@ HFIELD_BASE_M = 0.02
 #: The sphere-height-field collider reports one contact per grid prism touching the pad, and the
 #: prisms sharing the nearest vertex report the same point: typically 6-10 coincident contacts.
 #: N parallel soft contacts of impedance d act like one of d_eff = N d / (1 + (N - 1) d), which
-#: for d = 0.1, N = 8 is 0.47 and brings back the popping that solimp dmin = 0.1 removes on the
-#: box (measured: 96.9 % contact and 25 N spikes sliding at 0.38 m/s). The height-field geom
-#: therefore takes over the pad's contact parameters (priority 2 > the pad's 1, same friction and
-#: solref) with dmin divided by this number (then 100 % contact, no spikes).
+#: for d = 0.1, N = 8 is 0.47 and brings back the popping that a small dmin removes on the box
+#: (measured with the earlier dmin 0.1: 96.9 % contact and 25 N spikes sliding at 0.38 m/s). The
+#: height-field geom therefore takes over the pad's contact parameters (priority 2 > the pad's 1,
+#: same friction and solref) with dmin divided by this number, so that d_eff ≈ N d ≈ dmin while
+#: d is small (0.092 for dmin 0.1, 0.048 for the default 0.05; then 100 % contact, no spikes).
 HFIELD_DMIN_DIVISOR = 8.0
 #: Where the markers start (out of the way), m.
 MARKER_START: tuple[tuple[float, float, float], tuple[float, float, float]] = (
