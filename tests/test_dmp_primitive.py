@@ -27,6 +27,7 @@ from wiping.dmp import (
     activations,
     batch_rls,
     forcing_target,
+    rls,
 )
 from wiping.dmp.rls import KernelRLS
 
@@ -795,3 +796,37 @@ def test_mixed_update_is_learn_then_adapt_in_one_pass(error: str, p_min: float) 
     if error == "local":
         np.testing.assert_array_equal(one.weights[3:], two.weights[3:])
     np.testing.assert_array_equal(one.weights[0], np.zeros(25))
+
+
+# --- restart of learning (a law taking a DOF over) ---------------------------------------------
+
+
+def test_restart_learning_takes_p_or_the_fresh_p_init() -> None:
+    """The DMP's own restart gives Pi(0); a given P must lie within [p_min, p_max], and a bad P
+    or mode changes nothing."""
+    dmp = PeriodicDMP(DMPParams(), goal=[0.0, 0.0], omega=math.pi)
+    dmp.restart_learning([0], "adapt", 0.2)
+    np.testing.assert_array_equal(dmp.P[0], 0.2)
+    dmp.restart_learning([1], "learn")
+    np.testing.assert_array_equal(dmp.P[1], dmp.params.p_init)
+    with pytest.raises(ConfigError, match=r"^p must be in \[0\.05, 1\], got 2$"):
+        dmp.restart_learning([0], "adapt", 2.0)
+    with pytest.raises(ConfigError, match=r"^mode"):
+        dmp.restart_learning([0], "wipe", 0.1)
+    assert dmp.modes == ("adapt", "learn")
+    np.testing.assert_array_equal(dmp.P[0], 0.2)
+
+
+def test_steady_covariance_is_the_floor_or_the_forgetting_fixed_point() -> None:
+    """p̄ = min(max(p_min, (1 − λ)/(r² Γ̄)), p_max): the floor at the defaults, the fixed point of
+    (8) without it (where pass_gain's G = r² p̄ n_T Γ̄ ≈ (1 − λ) n_T), capped at p_max."""
+    assert PeriodicDMP(DMPParams(), goal=[0.0], omega=1.0).steady_covariance() == 0.05
+    gbar = rls.mean_activation(62.5, 500)
+    low = PeriodicDMP(DMPParams(p_min=0.0, forgetting=0.999), goal=[0.0], omega=1.0)
+    assert low.amplitude == 1.0
+    assert low.steady_covariance() == pytest.approx(0.001 / gbar, rel=1e-12)
+    assert low.steady_covariance() * 500 * gbar == pytest.approx(
+        rls.pass_gain(62.5, 500, 0.999, 0.0, 1.0), rel=0.01
+    )
+    capped = PeriodicDMP(DMPParams(p_min=0.0, forgetting=0.9), goal=[0.0], omega=1.0)
+    assert capped.steady_covariance() == 1.0

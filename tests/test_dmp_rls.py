@@ -10,7 +10,7 @@ from hypothesis import given, settings
 from hypothesis import strategies as st
 
 from wiping.dmp import activations, batch_ls, batch_lwr, batch_rls, forcing_target
-from wiping.dmp.rls import KernelRLS
+from wiping.dmp.rls import KernelRLS, steady_covariance
 
 
 def _run_online(
@@ -180,3 +180,17 @@ def test_kernel_rls_reads_p_through_a_flat_view() -> None:
     q[1, 3] = 0.06  # written from outside, then reset_bounds
     core.reset_bounds()
     assert (core.lo, core.hi) == (0.06, 0.5)
+
+
+def test_steady_covariance_is_the_fixed_point_of_eq8_under_periodic_excitation() -> None:
+    """Without the floor, the RLS's P of a kernel excited once per period (n_T = 500, λ = 0.999,
+    r = 2) settles at p̄ = (1 − λ)/(r² Γ̄) (to the ripple within a period); floor and cap bound it."""
+    h, lam, r, n_t = 62.5, 0.999, 2.0, 500
+    pbar = steady_covariance(h, lam, 0.0, 1e300, r)
+    phases = 2.0 * np.pi * np.arange(60 * n_t) / n_t
+    gammas = np.exp(h * (np.cos(phases) - 1.0)).reshape(-1, 1)  # one kernel at φ = 0
+    _, p = _run_online(gammas, np.zeros((gammas.shape[0], 1)), r, lam, 1.0)
+    assert p[0, 0] == pytest.approx(pbar, rel=0.02)
+    assert steady_covariance(h, lam, 0.05, 1.0, r) == 0.05
+    assert steady_covariance(h, 0.9, 0.0, 0.2, r) == 0.2
+    assert steady_covariance(h, lam, 0.0, 1e300, 1.0) == pytest.approx(4.0 * pbar, rel=1e-12)
