@@ -37,6 +37,7 @@ def test_list_shows_every_bundled_scenario_on_one_line() -> None:
             "coaching_force",
             "coaching_gesture",
             "cylinder_surface",
+            "coaching_obstacle",
             "flat_acquire",
             "sinusoidal_force",
             "sinusoidal_surface",
@@ -237,6 +238,56 @@ def test_task_rate_must_divide_the_physics_rate() -> None:
     assert "control.task_hz must divide physics_hz (1000) into a whole number" in line
 
 
+def test_camera_scenario_without_offscreen_gl_fails_in_one_line_before_running(
+    tmp_path: Path,
+) -> None:
+    """A broken GL backend (MUJOCO_GL=disable: none at all): the camera scenario says what to
+    install, exit 2, and writes nothing; with the oracle the same scenario runs."""
+    import os
+
+    env = {**os.environ, "MUJOCO_GL": "disable"}
+    out_dir = tmp_path / "out"
+    args = [sys.executable, "-m", "wiping", "run", "coaching_gesture", "--out", str(out_dir)]
+    bad = subprocess.run(args, capture_output=True, text=True, cwd=ROOT, env=env, timeout=600)
+    assert bad.returncode == 2, bad
+    lines = bad.stderr.strip().splitlines()
+    assert len(lines) == 1, bad.stderr
+    assert lines[0].startswith(
+        "wiping: error: coaching.perception = 'camera' needs offscreen OpenGL "
+        "(MUJOCO_GL='disable'): install Mesa's EGL (apt-get install libegl1 libgl1-mesa-dri)"
+    ), lines[0]
+    assert not out_dir.exists()
+    oracle = ["--set", "coaching.perception=oracle", *SHORT]
+    ok = subprocess.run(
+        [*args, *oracle], capture_output=True, text=True, cwd=ROOT, env=env, timeout=600
+    )
+    assert ok.returncode == 0, ok.stderr
+    assert json.loads((out_dir / "metrics.json").read_text())["runs"]["diff"]["status"] == "ok"
+
+
+def test_camera_scenario_runs_headless_without_mujoco_gl_set(tmp_path: Path) -> None:
+    """The command picks EGL itself before MuJoCo is imported (nothing in the environment)."""
+    import os
+
+    env = {
+        k: v
+        for k, v in os.environ.items()
+        if k not in ("MUJOCO_GL", "PYOPENGL_PLATFORM", "DISPLAY", "WAYLAND_DISPLAY")
+    }
+    args = [sys.executable, "-m", "wiping", "run", "coaching_gesture", "--out", str(tmp_path)]
+    out = subprocess.run(
+        [*args, "--set", "task.periods=1", "--quiet", "--no-figures"],
+        capture_output=True,
+        text=True,
+        cwd=ROOT,
+        env=env,
+        timeout=600,
+    )
+    assert out.returncode == 0, out.stderr
+    run = json.loads((tmp_path / "metrics.json").read_text())["runs"]["diff"]
+    assert run["camera_frames"] == 60
+
+
 # ------------------------------------------------------------ checked before anything runs
 
 
@@ -315,7 +366,7 @@ def test_sweep_out_that_cannot_be_written_is_found_before_any_job(
         (
             ["bench", "--only", "xyz"],
             "wiping: error: argument --only: invalid choice: 'xyz' (choose from 'cell', 'dmp', "
-            "'runner', 'envelope', 'env') (see 'wiping bench --help')",
+            "'runner', 'envelope', 'perception', 'env') (see 'wiping bench --help')",
         ),
         (
             ["run", "flat_acquire", "--frobnicate"],

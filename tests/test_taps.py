@@ -76,14 +76,45 @@ def test_viewer_cli_exits_cleanly_without_display(
 @pytest.mark.skipif(
     shutil.which("xvfb-run") is None, reason="needs Xvfb (Debian's xvfb) for a display"
 )
-def test_viewer_runs_on_a_virtual_display(tmp_path: Path) -> None:
-    # the passive viewer opens on Xvfb, the run is paced to real time and completes
+@pytest.mark.parametrize("scenario", ["coaching_force", "coaching_gesture"])
+def test_viewer_runs_on_a_virtual_display(tmp_path: Path, scenario: str) -> None:
+    """The passive viewer opens on Xvfb, the run is paced to real time and completes, and the
+    process exits cleanly (with the camera's EGL context too: the viewer's render thread is
+    joined before GLFW terminates at exit, which crashed the process when it was not)."""
     out = subprocess.run(
         ["xvfb-run", "-a", "-s", "-screen 0 1280x720x24", sys.executable, "-m", "wiping", "run",
-         "coaching_force", "--viewer", "--set", "task.periods=1", "--out", str(tmp_path)],
+         scenario, "--viewer", "--set", "task.periods=1", "--out", str(tmp_path)],
         capture_output=True, text=True, timeout=600, cwd=ROOT,
     )  # fmt: skip
     assert out.returncode == 0, out.stderr
     assert "diff" in out.stdout
     assert (tmp_path / "metrics.json").exists()
     assert (tmp_path / "diff_coaching_path.png").exists()
+
+
+def test_rerun_save_of_a_camera_run_has_every_camera_frame(tmp_path: Path) -> None:
+    """Gesture coaching seen by the camera: one image (with its detection boxes) per camera
+    frame, the first one exposed before the recorder opens included; the marker-tracking figure."""
+    code = cli.main(
+        [
+            "run",
+            "coaching_gesture",
+            "--set",
+            "task.periods=3",
+            "--rerun",
+            "save",
+            "--out",
+            str(tmp_path),
+            "--quiet",
+        ]
+    )
+    assert code == 0
+    rows: dict[str, int] = {}
+    for c in RrdReader(tmp_path / "diff.rrd").stream().to_chunks():
+        if not c.is_static:
+            rows[c.entity_path] = rows.get(c.entity_path, 0) + c.num_rows
+    frames = 3 * 2 * 30  # 3 periods of 2 s at 30 Hz
+    assert rows["/camera/image"] == frames
+    assert rows["/camera/image/detections"] == frames
+    assert rows["/world/markers"] == frames
+    assert (tmp_path / "diff_marker_tracking.png").stat().st_size > 10_000

@@ -17,7 +17,10 @@ from typing import NoReturn
 
 from wiping.benchmarks import AREAS
 from wiping.errors import ConfigError, WipingError
-from wiping.scenario import bundled_scenarios, resolve_scenario
+
+# ``wiping.scenario`` (and so MuJoCo, which picks its OpenGL backend from MUJOCO_GL when it is
+# imported) is imported inside the commands, after main() has set MUJOCO_GL: the headless
+# default EGL serves --video and the camera of gesture coaching.
 
 
 class _Parser(argparse.ArgumentParser):
@@ -123,6 +126,7 @@ def cmd_envelope(args: argparse.Namespace) -> int:
 
 def cmd_list() -> int:
     from wiping.config_io import load_toml
+    from wiping.scenario import bundled_scenarios
 
     for name, path in bundled_scenarios().items():
         try:
@@ -165,6 +169,7 @@ def cmd_sweep(args: argparse.Namespace) -> int:
 
 def cmd_run(args: argparse.Namespace) -> int:
     from wiping.experiment import run_cli
+    from wiping.scenario import resolve_scenario
 
     return run_cli(
         resolve_scenario(args.scenario),
@@ -184,7 +189,7 @@ def cmd_run(args: argparse.Namespace) -> int:
 def main(argv: Sequence[str] | None = None) -> int:
     """Entry point of the ``wiping`` command."""
     args = _parser().parse_args(argv)
-    os.environ.setdefault("MUJOCO_GL", "egl")  # offscreen rendering for --video
+    os.environ.setdefault("MUJOCO_GL", "egl")  # offscreen rendering: --video, the camera
     try:
         if args.command == "list":
             return cmd_list()

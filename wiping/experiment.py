@@ -34,6 +34,7 @@ from wiping.scenario import Scenario, resolve_scenario, scenario_runs
 
 if TYPE_CHECKING:
     from wiping.cell import WipingCell
+    from wiping.perception import CameraFrame
     from wiping.taps import Tap
 
 
@@ -160,6 +161,10 @@ def _run_with_taps(
         for tap in taps:
             tap.tick(cell, t)
 
+    def on_frame(frame: CameraFrame) -> None:
+        for tap in taps:
+            tap.frame(frame)
+
     with Progress(1.0, f"{scenario.name}/{name}", quiet=quiet) as bar:
         last = [0.0]
 
@@ -168,7 +173,12 @@ def _run_with_taps(
             last[0] = frac
 
         result = run_method(
-            scenario, method, name=name, progress=progress, on_tick=on_tick if taps else None
+            scenario,
+            method,
+            name=name,
+            progress=progress,
+            on_tick=on_tick if taps else None,
+            on_frame=on_frame if taps else None,
         )
     for tap in taps:
         tap.finish(result)
@@ -193,6 +203,10 @@ def run_cli(
     from wiping.taps import RerunSession, VideoTap, ViewerTap
 
     scenario = load_scenario(path, sets)
+    if scenario.coaching.uses_camera:  # one line before anything runs where GL is missing
+        from wiping.perception import check_offscreen_gl
+
+        check_offscreen_gl()
     if viewer:
         ViewerTap()  # fails early, with a clear message, where there is no display
         # the person at the viewer is the tutor: no simulated pushes

@@ -63,7 +63,8 @@ class Observation:
         direction: Unit vector along which the force is controlled (out of the surface): world
             z, or the estimated surface normal (:mod:`wiping.adaptation.normal`).
         tool_pos: Tool-tip position (m).
-        markers: Positions of the gesture markers, shape (k, 3), or ``None``.
+        markers: Positions of the gesture markers, shape (k, 3), or ``None``; a row of NaN is
+            a marker the camera's tracker has lost.
         in_contact: Whether the normal estimate saw the pad pressing at this tick (always true
             when the normal is world z).
     """

@@ -12,11 +12,18 @@
   point, from the surface's formulas: metrics only);
 * scalars (:data:`SERIES_1D`): ``t`` (the run's clock, 0 at the first recorded tick), ``phase``,
   ``force_ref`` (F0(φ)), ``signal`` (the force law's error signal), ``error`` (its DMP error),
-  ``coach_error``, ``surface_z`` (the table under the tool), ``marker_dist``, ``omega`` (the
-  DMP's Ω at the tick, rad/s: constant, or the oscillator's estimate Ω̂), ``omega_true`` (the
-  person's frequency, :meth:`wiping.tempo.PersonTempo.omega_true`; never shown to the robot);
+  ``coach_error`` (x) and ``coach_error_y`` (y), ``surface_z`` (the table under the tool),
+  ``marker_dist`` (tool to the nearest true marker), ``markers_seen`` (1 when gesture coaching had
+  both markers at that tick: always with the oracle, while the camera's tracker holds them),
+  ``omega`` (the DMP's Ω at the tick, rad/s: constant, or the oscillator's estimate Ω̂),
+  ``omega_true`` (the person's frequency, :meth:`wiping.tempo.PersonTempo.omega_true`; never
+  shown to the robot);
 * ``period`` (int): the DMP period, from 1 in adaptation (demonstration periods are ≤ 0),
   counted by the wraps of the DMP's phase;
+
+with the camera (``coaching.perception = "camera"``), one row per camera frame
+(:data:`wiping.perception.LOG_KEYS`): ``camera_t``, ``camera_truth``, ``camera_detected``,
+``camera_visible``, ``camera_pixel``, ``camera_box``, ``camera_pixels``;
 
 and, once per period, snapshots at the end of each adaptation period: ``weights`` and ``P``
 (shape (K, n_dofs, N)) and ``weights_period`` (K,), the first (period 0) being the state
@@ -54,8 +61,10 @@ SERIES_1D = (
     "signal",
     "error",
     "coach_error",
+    "coach_error_y",
     "surface_z",
     "marker_dist",
+    "markers_seen",
     "omega",
     "omega_true",
 )
@@ -72,6 +81,10 @@ class RunResult:
     series: dict[str, np.ndarray] = field(default_factory=dict)
     metrics: dict[str, Any] = field(default_factory=dict)
     coached_periods: tuple[int, ...] = ()
+    camera_seconds: float = 0.0
+    """Wall time the camera's set-up, rendering and tracking took (s; 0 without a camera)."""
+    wall_seconds: float = 0.0
+    """Wall time of the whole run, assembly to metrics (s)."""
     normal_estimated: bool = False
     """Whether the run estimated the surface normal (``orientation.normal = "estimated"``)."""
 
