@@ -307,12 +307,6 @@ def test_coaching_obstacle_moves_the_middle_of_the_stroke_sideways() -> None:
     assert m["lateral_force_peak_after_n"] <= m["lateral_force_peak_before_n"] + 1.0
 
 
-@pytest.mark.xfail(
-    strict=True,
-    reason="one 4 ms tick at 0 N in period 18 (φ = 3.98 rad, y = −2.1 cm): the pad's soft contact "
-    "pops for a single sample (the README's limitation; with the previous Diff gain it did not "
-    "here); every other sample from period 2 on is within 5.5–6.3 N",
-)
 def test_coaching_obstacle_keeps_6n_from_the_second_period_to_the_end() -> None:
     """z force 6 ± 1.5 N in every sample from the second period to the end (the first ticks after
     the warm-up are the start transient of every batch-started scenario)."""
@@ -519,17 +513,17 @@ WAVE_REASON = (
 )
 
 
-@pytest.mark.xfail(strict=True, reason=WAVE_REASON + "normal-force RMS20 6.5 N (0.60 N without)")
+@pytest.mark.xfail(strict=True, reason=WAVE_REASON + "normal-force RMS20 6.6 N (0.74 N without)")
 def test_wavy_surface_following_normal_force() -> None:
     assert normal_figures(result_with("wavy_surface"), "diff")["force"] < 1.0
 
 
-@pytest.mark.xfail(strict=True, reason=WAVE_REASON + "tool-axis RMS20 11.9° (15.6° without)")
+@pytest.mark.xfail(strict=True, reason=WAVE_REASON + "tool-axis RMS20 9.1° (15.6° without)")
 def test_wavy_surface_following_tool_axis() -> None:
     assert normal_figures(result_with("wavy_surface"), "diff")["axis"] < 5.0
 
 
-@pytest.mark.xfail(strict=True, reason=WAVE_REASON + "contact 74 % from period 3 (100 % without)")
+@pytest.mark.xfail(strict=True, reason=WAVE_REASON + "contact 83 % from period 3 (99.99 % without)")
 def test_wavy_surface_following_contact() -> None:
     assert normal_figures(result_with("wavy_surface"), "diff")["contact"] >= 0.98
 

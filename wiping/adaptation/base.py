@@ -1,15 +1,15 @@
 """The one interface every adaptation or coaching law implements.
 
-A law owns one DMP degree of freedom. When adaptation starts the law takes the DMP over on that
-DOF (:meth:`AdaptationLaw.start`: the DOF's learning mode, its covariance row at the periodic
-steady state p̄ that the gains per period assume, and the law's own state from the DMP's αz, βz,
-Ω and output; a filter of the law starts at its first input, :meth:`AdaptationLaw.step`). Then, once per task tick, the runner hands
-it an :class:`Observation` (what the sensors and the tutor show at that instant) and the law
-answers with a :class:`LawStep`: either an error for the DMP's weight update with an external
-error (eqs. (7)–(8) fed by eqs. (14), (16), (17)–(19)), or a new reference trajectory sample to
-be learned through eqs. (6)–(9) (the velocity-resolved baseline), plus an optional
-acceleration-level coupling term (eq. 15). The runner collects the steps of all laws into one
-:class:`~wiping.dmp.primitive.DMPUpdate`, which the DMP applies in one update, so that every
+A law owns one DMP degree of freedom. When adaptation starts the law takes the DMP over on that DOF
+(:meth:`AdaptationLaw.start`: the DOF's learning mode, its covariance row at the periodic steady
+state p̄ that the gains per period assume, and the law's own state from the DMP's αz, βz, Ω and
+output; a filter of the law starts at its first input, :meth:`AdaptationLaw.step`). Then, once per
+task tick, the runner hands it an :class:`Observation` (what the sensors and the tutor show at that
+instant) and the law answers with a :class:`LawStep`: either an error for the DMP's weight update
+with an external error (eqs. (7)–(8) fed by eqs. (14), (16), (17)–(19)), or a new reference
+trajectory sample to be learned through eqs. (6)–(9) (the velocity-resolved baseline), plus an
+optional acceleration-level coupling term (eq. 15). The runner collects the steps of all laws into
+one :class:`~wiping.dmp.primitive.DMPUpdate`, which the DMP applies in one update, so that every
 kernel's P is updated exactly once per tick.
 
 Force laws control the force along an explicit unit vector, :attr:`Observation.direction`
