@@ -459,26 +459,7 @@ def test_no_law_diverges_in_the_default_envelope() -> None:
     assert recorded()["diverged"] == []
 
 
-DIFF_BEST_AT_20 = (
-    "18/21 conditions (86 %): Diff's RMS at period 20 is 0.61 N at force.target_n=4, 0.61 N at "
-    "task.period_s=1.5 and 0.61 N at fast_noisy (>= 0.5 N): at F0 = 4 N and at T = 1.5 s the pad "
-    "pops off the table for single samples every period (contact 98.4-99.5 %; each lost sample "
-    "is an error of F0), which no law or gain removes (docs/envelope.md, README)"
-)
-
-
-@pytest.mark.parametrize(
-    "claim",
-    [
-        pytest.param(
-            name,
-            marks=pytest.mark.xfail(strict=True, reason=DIFF_BEST_AT_20)
-            if name == "diff_best_at_20"
-            else (),
-        )
-        for name in CLAIMS
-    ],
-)
+@pytest.mark.parametrize("claim", list(CLAIMS))
 def test_each_claim_holds_in_95_percent_of_the_default_envelope(claim: str) -> None:
     c = recorded()["claims"][claim]
     assert c["of"] == 21 and c["not_evaluated"] == 0
