@@ -108,11 +108,13 @@ def test_same_scenario_and_seed_give_identical_metrics(tmp_path: Path) -> None:
 
 
 def test_a_diverging_run_is_recorded_and_the_others_complete(tmp_path: Path) -> None:
+    """Diff at the top of its gain range hits the 100 N limit in period 1 (measured: 101.8 N at
+    t = 0.34 s). (Direct at kl = 1 no longer does since the laws start at P = p̄.)"""
     out = wiping(
         "run",
         "tilted_compare",
         "--set",
-        "gains.direct.kl=1.0",
+        "gains.diff.kl=1.0",
         *SHORT,
         "--out",
         str(tmp_path),
@@ -120,11 +122,11 @@ def test_a_diverging_run_is_recorded_and_the_others_complete(tmp_path: Path) -> 
     assert out.returncode == 1
     assert "diverged" in out.stderr
     runs = json.loads((tmp_path / "metrics.json").read_text())["runs"]
-    assert runs["direct"]["status"] == "diverged"
-    assert runs["direct"]["reason"]
+    assert runs["diff"]["status"] == "diverged"
+    assert runs["diff"]["reason"]
     assert runs["velocity_resolved"]["status"] == "ok"
-    assert runs["diff"]["status"] == "ok"
-    kept = np.load(tmp_path / "direct.npz")
+    assert runs["direct"]["status"] == "ok"
+    kept = np.load(tmp_path / "diff.npz")
     assert 0 < kept["t"].shape[0] < 2 * 500  # the data until it stopped
 
 

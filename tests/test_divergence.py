@@ -20,8 +20,10 @@ AT = re.compile(r" at t = (\d+\.\d{3}) s$")
 
 
 def test_divergence_reason_gives_the_time_within_the_recorded_series() -> None:
-    sc = wiping.load_scenario("tilted_compare", ["task.periods=2", "gains.direct.kl=1.0"])
-    r = run_method(sc, "direct")
+    # Diff at the top of its gain range hits the 100 N limit in period 1 (Direct at kl = 1 no
+    # longer does since the laws start at P = p̄)
+    sc = wiping.load_scenario("tilted_compare", ["task.periods=2", "gains.diff.kl=1.0"])
+    r = run_method(sc, "diff")
     assert r.status == "diverged"
     assert r.reason is not None and r.reason.startswith("measured contact force ")
     m = AT.search(r.reason)
