@@ -83,9 +83,14 @@ def test_force_coaching_gives_its_dof_the_error_footprint() -> None:
     law = ForceCoaching(ForceCoachingGains(spread_rad=0.25), dof=1, axis=(0.0, 1.0, 0.0))
     law.start(dmp)
     assert dmp.modes[1] == "adapt"
-    dmp.update_from_error([0.0, 0.01, 0.0])
-    # the footprint reaches kernels well away from φ = 0 (plain Γ would leave them at ~0)
-    assert dmp.weights[1, 3] > 1e-5
+    plain = PeriodicDMP(DMPParams(), goal=[0.0, 0.0, 0.0], omega=math.pi)
+    plain.restart_learning([1], "adapt", plain.steady_covariance())  # the same start, no footprint
+    for d in (dmp, plain):
+        d.update_from_error([0.0, 0.01, 0.0])
+    # the footprint reaches kernels well away from φ = 0 (plain Γ leaves them at ~0): 1e-5 per
+    # unit P (the law starts at P = p̄ = 0.05; measured 3.3e-6, plain 2e-11)
+    assert dmp.weights[1, 3] > 1e-5 * dmp.steady_covariance()
+    assert dmp.weights[1, 3] > 1e4 * plain.weights[1, 3]
     assert law.step(make_obs(force=(10.0, -9.0, 6.0))).error == pytest.approx(0.065 * -5.0)
 
 
