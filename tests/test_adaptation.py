@@ -72,6 +72,19 @@ def test_diff_eq16_steady_state_is_alpha_beta_epsilon() -> None:
     assert step.error == pytest.approx(8.0 * 2.0 * -1e-3 / G_NOMINAL, rel=1e-6)
 
 
+@pytest.mark.parametrize("law", [Diff(DiffGains(kl=1e-3)), VelocityResolved()])
+def test_filters_start_at_the_first_error_without_a_kick(law: Diff | VelocityResolved) -> None:
+    """A constant error from the first tick on: Diff's e is αz βz ε at once (ε̇ = ε̈ = 0), and
+    the velocity-resolved ÿ_ref is 0 (the filter starts at the first error, not at 0)."""
+    law.reset(y0=0.0, omega=math.pi, alpha_z=8.0, beta_z=2.0)
+    for _ in range(3):
+        step = law.step(obs(5.0))
+        if isinstance(law, Diff):
+            assert step.error == pytest.approx(8.0 * 2.0 * -1e-3 / G_NOMINAL, rel=1e-12)
+        else:
+            assert step.reference is not None and step.reference[2] == 0.0
+
+
 def test_diff_uses_derivatives_of_a_ramp() -> None:
     law = Diff(DiffGains(kl=1.0, filter_hz=20.0))
     law.reset(y0=0.0, omega=2.0, alpha_z=8.0, beta_z=2.0)
@@ -159,7 +172,10 @@ def test_start_takes_the_dmp_over_on_its_dof() -> None:
     law = VelocityResolved(dof=2)
     law.start(dmp)
     assert dmp.modes == ("repeat", "repeat", "learn")
-    np.testing.assert_array_equal(dmp.P[2], dmp.params.p_init)
+    # P at its periodic steady state (the floor here), not a fresh Pi(0) = 1: the gains per
+    # period hold from the first pass
+    np.testing.assert_array_equal(dmp.P[2], dmp.params.p_min)
+    np.testing.assert_array_equal(dmp.P[:2], np.array(P)[:2])
     ref = law.step(obs(6.0)).reference  # no error: the reference stays at the DMP's output
     assert ref is not None and ref[0] == pytest.approx(dmp.y[2])
     diff = Diff(dof=2)
