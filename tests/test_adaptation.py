@@ -172,15 +172,18 @@ def test_start_takes_the_dmp_over_on_its_dof() -> None:
     law = VelocityResolved(dof=2)
     law.start(dmp)
     assert dmp.modes == ("repeat", "repeat", "learn")
-    # P at its periodic steady state (the floor here), not a fresh Pi(0) = 1: the gains per
-    # period hold from the first pass
-    np.testing.assert_array_equal(dmp.P[2], dmp.params.p_min)
+    # a law that has the DMP learn its reference restarts P fresh, as for a demonstration
+    np.testing.assert_array_equal(dmp.P[2], dmp.params.p_init)
     np.testing.assert_array_equal(dmp.P[:2], np.array(P)[:2])
     ref = law.step(obs(6.0)).reference  # no error: the reference stays at the DMP's output
     assert ref is not None and ref[0] == pytest.approx(dmp.y[2])
     diff = Diff(dof=2)
     diff.start(dmp)
     assert dmp.modes[2] == "adapt"
+    # an error-driven law: P at its periodic steady state (the floor here), not a fresh
+    # Pi(0) = 1, so that the gains per period hold from the first pass
+    np.testing.assert_array_equal(dmp.P[2], dmp.params.p_min)
+    np.testing.assert_array_equal(dmp.P[:2], np.array(P)[:2])
 
 
 def test_pass_gain_is_r2_p_floor_ticks_mean_activation() -> None:

@@ -121,14 +121,23 @@ class AdaptationLaw(ABC):
         self._gain = math.nan
 
     def start(self, dmp: PeriodicDMP) -> None:
-        """Take the DMP over on :attr:`dof`: put it in :attr:`mode` with every kernel's P at its
-        periodic steady state p̄ (:meth:`~wiping.dmp.primitive.PeriodicDMP.steady_covariance`,
-        the p̄ of :meth:`pass_gain`), then :meth:`reset` from the DMP's output, Ω, αz and βz. The
-        DMP's parameters and amplitude r are kept for :meth:`pass_gain`.
+        """Take the DMP over on :attr:`dof`: put it in :attr:`mode`, then :meth:`reset` from the
+        DMP's output, Ω, αz and βz. The DMP's parameters and amplitude r are kept for
+        :meth:`pass_gain`.
 
-        P = p̄ rather than a fresh Pi(0): the per-period gains divide by G = r² p̄ n_T Γ̄, which
-        a fresh P = 1 would exceed by 1/p̄ = 20× in the first pass (``docs/method.md``, §10)."""
-        dmp.restart_learning([self.dof], self.mode, dmp.steady_covariance())
+        The covariance every kernel of the DOF restarts from depends on the mode:
+
+        - "adapt" (an error drives the weights, eq. (14)): P at its periodic steady state p̄
+          (:meth:`~wiping.dmp.primitive.PeriodicDMP.steady_covariance`, the p̄ of
+          :meth:`pass_gain`). The per-period gains divide by G = r² p̄ n_T Γ̄, which a fresh
+          P = 1 would exceed by 1/p̄ = 20× in the first pass (``docs/method.md``, §10).
+        - "learn" (the DMP learns a reference the law builds, eqs. (6)–(9)): a fresh
+          Pi(0) = ``p_init``, as when the demonstration was learned. Such a law has no gain
+          per period; a DMP that learns its reference at p̄ follows it 1/p̄ times slower (on
+          ``flat_acquire`` the velocity-resolved law's mean force from period 5 is then off
+          by 0.50 N instead of 0.09 N)."""
+        p = dmp.steady_covariance() if self.mode == "adapt" else None
+        dmp.restart_learning([self.dof], self.mode, p)
         p = dmp.params
         self._dmp_config = (p, dmp.amplitude)
         self._gain_key = (math.nan, math.nan)
