@@ -16,10 +16,30 @@ Each task tick solves one quadratic program in the joint displacement ``Δq`` (m
 mink's configuration holds the whole model, including the sponge's slide joint. The IK keeps it
 frozen at 0 (zero compression), where ``tool_tip`` coincides with the rigid ``tcp`` site: targets
 are poses of the uncompressed pad bottom. Freezing a dof and deleting it are the same QP (mink's
-``DofFreezingTask`` note), so the default backend ``"bounds"`` assembles the QP from the mink tasks'
-weighted residuals on the arm's dofs and hands the two box limits to daqp as simple bounds;
-``"solve_ik"`` calls ``mink.solve_ik`` with a ``DofFreezingTask`` equality constraint instead (same
-solution, about 2.5 × slower; the tests check they agree).
+``DofFreezingTask`` note), so the default backend ``"bounds"`` assembles the QP itself on the arm's
+dofs and hands the two box limits to daqp as simple bounds; ``"solve_ik"`` calls
+``mink.solve_ik`` with a ``DofFreezingTask`` equality constraint instead (the reference; the tests
+check the two agree).
+
+The ``"bounds"`` backend first builds the frame task in **world** axes from ``mj_jacSite`` on the
+IK's own MjData (``J_w``, world-aligned at the site) with the residual target
+``r_w = (ρ, θ) = (p* − p, log(R* Rᵀ))`` (world rotation vector, from quaternions)::
+
+    min_Δq  ½ ‖W_f (J_w Δq − α r_w)‖² + ½ ‖W_p (Δq + α_p (q − q*))‖² + ½ μ ‖Δq‖²
+
+mink's body-frame form is ``e_f = −log(T*⁻¹ T)``, ``J_f = −jlog(T*⁻¹ T) J_b`` with
+``J_b = diag(Rᵀ, Rᵀ) J_w``. For a small error ``jlog = I + O(e)`` and
+``e_f = −diag(Rᵀ, Rᵀ) r_w + O(e²)``: the two residuals differ by a rotation, which leaves each
+cost block's norm and so the QP unchanged, plus second-order terms, of which the largest couple
+the two halves, ``O(|θ| |ρ|)`` (the translation part of the SE(3) log and ``jlog``'s off-diagonal
+block). While no bound is active the frame task is met exactly (up to the posture regulariser,
+``c_p² = 10⁻⁶``), and the two forms give ``Δq`` that differ by about ``0.8 |θ| |ρ|`` (rad, for
+``ρ`` in m and ``θ`` in rad; measured against ``mink.solve_ik``). The backend keeps the world
+form when ``|θ| (|ρ| + |θ| · 1 m) ≤`` :data:`WORLD_RESIDUAL_TOL` (10⁻⁹ m rad, so ``Δq`` within
+about 10⁻⁹ rad: while wiping ``θ`` is about 10⁻⁶ rad and ``ρ`` below 1.5 mm) and no bound is
+active at its solution; otherwise (a bound binds and the residual's weighting matters at first
+order, or the tick's error is large) it solves again with mink's own ``FrameTask.compute_error``
+and ``compute_jacobian``, i.e. exactly mink's QP.
 
 ``solve_ik`` closes the whole task error in one ``dt``: targets must move smoothly (the cell feeds
 the target of the next task tick); a large jump is spread over several ticks by the velocity limit.
@@ -29,6 +49,7 @@ reference stays feasible and smooth while the arm is held back by contact.
 
 from __future__ import annotations
 
+import math
 from collections.abc import Sequence
 from ctypes import c_int
 from dataclasses import dataclass
@@ -42,6 +63,10 @@ from wiping._validation import check_choice, check_nonnegative, check_range
 from wiping.errors import ConfigError, DivergenceError, ModelError
 
 BACKENDS: tuple[str, ...] = ("bounds", "solve_ik")
+WORLD_RESIDUAL_TOL = 1e-9
+"""Largest ``|θ| (|ρ| + |θ| · 1 m)`` (m rad) of a tick's task error for which the ``"bounds"``
+backend keeps its world-frame residuals: mink's body-frame residuals differ from them by terms of
+this order, which change ``Δq`` by about as much (measured: 0.8 rad per m rad)."""
 
 
 @dataclass(frozen=True)
@@ -181,21 +206,28 @@ class TaskIK:
         self._lim = np.zeros(n)
         self._nlim = np.zeros(n)
         self._lim_dt = -1.0
-        self._diag = np.diag_indices(n)
-        # Task weights (mink's residual form, see _solve_bounds).
+        # Task weights (mink's residual form, see _solve_qp).
         fcost = np.asarray(self.frame.cost, dtype=float)
-        self._fcost_col = fcost[:, None].copy()
-        self._fcost_neg = -self.frame.gain * fcost
+        self._fcost_neg = -self.frame.gain * fcost  # r_f = −α diag(c_f) e_f
+        self._fcost_pos = -self._fcost_neg  # r_f = α diag(c_f) r_w
+        self._fcost_row_neg = -fcost[None, :]  # −W_fᵀ = −(diag(c_f) J)ᵀ
         pcost = float(np.asarray(self.posture.cost)[0])
         if not np.all(np.asarray(self.posture.cost)[:n] == pcost):
             raise ModelError("the posture cost must be the same for every arm joint")
-        self._pcost = pcost
         self._pcost_sq = pcost * pcost
         self._pcost_neg = -self.posture.gain * pcost
         self._q_post = np.array(self.q_rest[:n])
         self._damping = float(params.damping)
-        self._Wf = np.zeros((6, n))
-        self._rf = np.zeros(6)
+        # c = M_c z with z = [r_f; q; 1] and M_c = [−W_fᵀ, α_p c_p² I, −α_p c_p² q*] (_solve_qp).
+        k_post = self.posture.gain * self._pcost_sq
+        self._z = np.zeros(6 + n + 1)
+        self._z[6 + n] = 1.0
+        self._rf, self._zq = self._z[:6], self._z[6 : 6 + n]
+        self._rf_pos, self._rf_rot = self._z[:3], self._z[3:6]
+        self._Mc = np.zeros((n, 6 + n + 1))
+        self._Mc[:, 6 : 6 + n] = k_post * np.eye(n)
+        self._Mc[:, 6 + n] = -k_post * self._q_post
+        self._WfT_neg = self._Mc[:, :6]  # view: −W_fᵀ
         self._rp = np.zeros(n)
         self._lb = np.zeros(n)
         self._ub = np.zeros(n)
@@ -203,10 +235,22 @@ class TaskIK:
         self._sense = np.zeros(n, dtype=c_int)
         self._A0 = np.zeros((0, n))
         self._H = np.zeros((n, n))
+        self._Hdiag = self._H.reshape(-1)[:: n + 1]
         self._c = np.zeros(n)
         self._v = np.zeros(model.nv)
         self.qd_ref = self._v[:n]
         self.q = self.cfg.data.qpos[:n]  # view: the reference configuration
+        # World-frame frame task (see the module docstring): views into the IK's own MjData.
+        d = self.cfg.data
+        self._J = np.zeros((6, model.nv))
+        self._jacp, self._jacr = self._J[:3], self._J[3:]
+        self._JnT = self._J[:, :n].T
+        self._site_pos = d.site_xpos[self.frame_site_id]
+        self._site_mat = d.site_xmat[self.frame_site_id]
+        self._quat_site = np.zeros(4)
+        self._rot_body = np.zeros(3)
+        self.exact_solves = 0
+        """Ticks of the ``"bounds"`` backend that solved again with mink's residuals."""
 
     def reset(self, q_arm: np.ndarray) -> None:
         """Restart the reference at the arm configuration ``q_arm`` (sponge at rest)."""
@@ -223,15 +267,29 @@ class TaskIK:
     def solve(self, pos: np.ndarray, quat: np.ndarray | None, dt: float) -> JointReference:
         """One IK step toward the target pose (``quat`` wxyz; ``None``: tool pointing down).
 
-        Integrates the reference configuration by ``Δq`` and returns it with ``q̇_ref = Δq/dt``.
+        Integrates the reference configuration by ``Δq`` and returns it with ``q̇_ref = Δq/dt``
+        (copies; :meth:`step` is the same step without them).
         """
+        self.step(pos, quat, dt)
+        return JointReference(q=np.array(self.q), qd=np.array(self.qd_ref))
+
+    def step(self, pos: np.ndarray, quat: np.ndarray | None, dt: float) -> None:
+        """:meth:`solve` in place: afterwards :attr:`q` and :attr:`qd_ref` (views of the IK's own
+        buffers, valid until the next step) hold ``q_ref`` and ``q̇_ref``, and the IK's MjData
+        holds the kinematics of ``q_ref`` (:meth:`site_pose`)."""
+        quat_t = self.home_quat if quat is None else quat
+        if self.params.backend == "solve_ik":
+            self._set_mink_target(pos, quat_t)
+            v = self._solve_mink(dt)
+        else:
+            v = self._solve_bounds(pos, quat_t, dt)
+        self.cfg.integrate_inplace(v, dt)
+
+    def _set_mink_target(self, pos: np.ndarray, quat: np.ndarray) -> None:
         tgt = self._target
-        tgt[:4] = self.home_quat if quat is None else quat
+        tgt[:4] = quat
         tgt[4:] = pos
         self.frame.set_target(mink.SE3(wxyz_xyz=tgt))
-        v = self._solve_mink(dt) if self.params.backend == "solve_ik" else self._solve_bounds(dt)
-        self.cfg.integrate_inplace(v, dt)
-        return JointReference(q=np.array(self.q), qd=np.array(self.qd_ref))
 
     def _solve_mink(self, dt: float) -> np.ndarray:
         p = self.params
@@ -248,35 +306,51 @@ class TaskIK:
         self._v[self.n :] = 0.0
         return self._v
 
-    def _solve_bounds(self, dt: float) -> np.ndarray:
-        """The QP of ``mink.solve_ik`` on the arm's dofs, with the limits as simple bounds.
+    def _world_residual(self, pos: np.ndarray, quat: np.ndarray) -> bool:
+        """``−W_fᵀ = −(diag(c_f) J_w)ᵀ`` and ``r_f = α diag(c_f) r_w`` of the world-frame frame
+        task (module docstring): ``r_w = (ρ, θ)`` with ``ρ = p* − p`` and ``θ = R b``, where
+        ``b = log(q̄ q*)`` (``mju_subQuat``) is the rotation from the site's orientation ``q``
+        (matrix ``R``) to the target's ``q*`` in site axes. Returns whether
+        ``|θ| (|ρ| + |θ| · 1 m)`` is within :data:`WORLD_RESIDUAL_TOL` (the second-order terms in
+        which the two forms differ)."""
+        m, d = self.model, self.cfg.data
+        mujoco.mj_jacSite(m, d, self._jacp, self._jacr, self.frame_site_id)
+        np.multiply(self._JnT, self._fcost_row_neg, out=self._WfT_neg)
+        np.subtract(pos, self._site_pos, out=self._rf_pos)
+        qs, b = self._quat_site, self._rot_body
+        mujoco.mju_mat2Quat(qs, self._site_mat)
+        mujoco.mju_subQuat(b, quat, qs)
+        mujoco.mju_rotVecQuat(self._rf_rot, b, qs)
+        px, py, pz, rx, ry, rz = self._rf.tolist()
+        rho = math.sqrt(px * px + py * py + pz * pz)
+        theta = math.sqrt(rx * rx + ry * ry + rz * rz)
+        self._rf *= self._fcost_pos
+        return theta * (rho + theta * 1.0) <= WORLD_RESIDUAL_TOL
 
-        mink's weighted residuals: frame ``W_f = diag(c_f) J_f``, ``r_f = −α diag(c_f) e_f``,
-        ``μ_f = λ_f ‖r_f‖²``; posture ``W_p = c_p I``, ``r_p = −α_p c_p (q − q*)``, ``μ_p`` alike;
-        ``H = Σ Wᵀ W + (μ + damping) I``, ``c = −Σ rᵀ W``.
-        """
-        n, cfg, frame, post = self.n, self.cfg, self.frame, self.posture
+    def _mink_residual(self, pos: np.ndarray, quat: np.ndarray) -> None:
+        """``−W_fᵀ`` and ``r_f`` from mink's body-frame task: ``W_f = diag(c_f) J_f``,
+        ``r_f = −α diag(c_f) e_f``."""
+        cfg, frame = self.cfg, self.frame
+        self._set_mink_target(pos, quat)
         err = frame.compute_error(cfg)
         jac = frame.compute_jacobian(cfg)
-        Wf = self._Wf
-        np.multiply(jac[:, :n], self._fcost_col, out=Wf)
-        rf = self._rf
-        np.multiply(err, self._fcost_neg, out=rf)
-        rp = self._rp
-        np.subtract(self.q, self._q_post, out=rp)
-        rp *= self._pcost_neg
-        mu = self._damping
-        if frame.lm_damping > 0.0:
-            mu += frame.lm_damping * float(rf @ rf)
-        if post.lm_damping > 0.0:
-            mu += post.lm_damping * float(rp @ rp)
-        H, c = self._H, self._c
-        np.dot(Wf.T, Wf, out=H)
-        H[self._diag] += self._pcost_sq + mu
-        np.dot(rf, Wf, out=c)
-        c += self._pcost * rp
-        np.negative(c, out=c)
-        # Bounds: γ (q_min − q) ≤ Δq ≤ γ (q_max − q) and |Δq| ≤ q̇_max dt.
+        np.multiply(jac[:, : self.n].T, self._fcost_row_neg, out=self._WfT_neg)
+        np.multiply(err, self._fcost_neg, out=self._rf)
+
+    def _solve_bounds(self, pos: np.ndarray, quat: np.ndarray, dt: float) -> np.ndarray:
+        """The QP of ``mink.solve_ik`` on the arm's dofs, with the limits as simple bounds: world
+        residuals first; mink's own if a bound is active at that solution or the error's
+        second-order terms exceed :data:`WORLD_RESIDUAL_TOL` (module docstring)."""
+        small = self._world_residual(pos, quat)
+        self._bounds(dt)
+        if self._solve_qp(dt) or not small:
+            self.exact_solves += 1
+            self._mink_residual(pos, quat)
+            self._solve_qp(dt)
+        return self._v
+
+    def _bounds(self, dt: float) -> None:
+        """``max(γ (q_min − q), −q̇_max dt) ≤ Δq ≤ min(γ (q_max − q), q̇_max dt)``."""
         if dt != self._lim_dt:
             np.multiply(self.qd_max, dt, out=self._lim)
             np.negative(self._lim, out=self._nlim)
@@ -287,12 +361,37 @@ class TaskIK:
         np.minimum(self._ub, self._lim, out=self._ub)
         np.subtract(self._glower, gq, out=self._lb)
         np.maximum(self._lb, self._nlim, out=self._lb)
-        x, _, flag, _ = daqp.solve(H, c, self._A0, self._ub, self._lb, self._sense)
+
+    def _solve_qp(self, dt: float) -> bool:
+        """Solve the QP of the current ``W_f``, ``r_f`` with daqp; ``q̇_ref = Δq/dt``. Returns
+        whether a bound is active at the solution.
+
+        mink's weighted residuals: frame ``W_f``, ``r_f``, ``μ_f = λ_f ‖r_f‖²``; posture
+        ``W_p = c_p I``, ``r_p = −α_p c_p (q − q*)``, ``μ_p`` alike;
+        ``H = W_fᵀ W_f + (c_p² + μ) I`` with ``μ = damping + μ_f + μ_p``, and
+        ``c = −W_fᵀ r_f − c_p r_p = −W_fᵀ r_f + α_p c_p² (q − q*)``, one product ``M_c z``.
+        """
+        rf, H, c, WfT_neg = self._rf, self._H, self._c, self._WfT_neg
+        mu = self._damping
+        if self.frame.lm_damping > 0.0:
+            mu += self.frame.lm_damping * float(rf @ rf)
+        if self.posture.lm_damping > 0.0:
+            rp = self._rp
+            np.subtract(self.q, self._q_post, out=rp)
+            rp *= self._pcost_neg
+            mu += self.posture.lm_damping * float(rp @ rp)
+        np.dot(WfT_neg, WfT_neg.T, out=H)
+        self._Hdiag += self._pcost_sq + mu
+        np.copyto(self._zq, self.q)
+        np.dot(self._Mc, self._z, out=c)
+        x, _, flag, info = daqp.solve(H, c, self._A0, self._ub, self._lb, self._sense)
         if flag < 1:
             raise DivergenceError(f"IK: daqp found no solution (exit flag {flag})")
-        np.clip(x, self._lb, self._ub, out=x)  # remove daqp's feasibility tolerance (~1e-9)
+        # remove daqp's feasibility tolerance (~1e-9)
+        np.minimum(x, self._ub, out=x)
+        np.maximum(x, self._lb, out=x)
         np.divide(x, dt, out=self.qd_ref)
-        return self._v
+        return int(np.count_nonzero(info["lam"])) > 0
 
 
 __all__ = ["BACKENDS", "IKParams", "JointReference", "TaskIK"]
