@@ -64,7 +64,7 @@ from wiping._validation import (
 from wiping.control.ik import IKParams, TaskIK
 from wiping.control.impedance import CartesianImpedance, ImpedanceParams
 from wiping.control.sensor import FTSensor, SensorParams, check_filter_rate, pad_contact_force_world
-from wiping.control.setpoint import Setpoint, next_setpoint
+from wiping.control.setpoint import SetpointPair
 from wiping.errors import ConfigError, DivergenceError, ModelError
 from wiping.scene import builder, tool
 from wiping.scene.builder import SceneParams, build_model
@@ -72,6 +72,7 @@ from wiping.scene.robots import RobotSpec, get_robot
 from wiping.scene.surface import SurfaceParams
 
 SETPOINT_MODES: tuple[str, ...] = ("interpolate", "hold")
+TORQUE_LAWS: tuple[str, ...] = ("linearized", "exact")
 FRAME_SITES: tuple[str, ...] = (tool.TOOL_TIP_SITE, builder.TCP_SITE)
 """Sites of the cell's tool the IK may position: the pad's lowest point, or the rigid tool tip."""
 MAX_PHYSICS_HZ = 20000.0
@@ -93,6 +94,11 @@ class ControlParams(ImpedanceParams):
         dynamics_every: refresh ``Λ``, ``D`` and the nullspace projector every this many task
             ticks, in [1, 1000] (default 4: 62.5 Hz at the default rates; the configuration moves
             a few milliradians in that time).
+        torque_law: ``"linearized"`` (default): the impedance law is linearised about the state
+            of a tick's first physics step and evaluated as an affine function of ``q``, ``q̇``
+            (plus MuJoCo's exact ``qfrc_bias``) at every physics step of the tick
+            (:meth:`~wiping.control.impedance.CartesianImpedance.linearize`); ``"exact"``: the
+            full law at every physics step (module docstring).
         ik: the differential IK's weights and limits (:class:`~wiping.control.ik.IKParams`);
             its ``frame_site`` is the point the cell positions, one of :data:`FRAME_SITES`.
     """
@@ -101,6 +107,7 @@ class ControlParams(ImpedanceParams):
     task_hz: float = 250.0
     setpoint_mode: str = "interpolate"
     dynamics_every: int = 4
+    torque_law: str = "linearized"
     ik: IKParams = field(default_factory=IKParams)
 
     def __post_init__(self) -> None:
@@ -114,6 +121,7 @@ class ControlParams(ImpedanceParams):
         check_task_rate(self.task_hz, self.physics_hz)
         check_choice("setpoint_mode", self.setpoint_mode, SETPOINT_MODES)
         check_int("dynamics_every", self.dynamics_every, 1, 1000)
+        check_choice("torque_law", self.torque_law, TORQUE_LAWS)
         if not isinstance(self.ik, IKParams):
             raise ConfigError(f"ik must be an IKParams, got {type(self.ik).__name__}")
         check_choice("ik.frame_site", self.ik.frame_site, FRAME_SITES)
@@ -219,7 +227,9 @@ class WipingCell:
         self._has_quat = False
         self._has_vel = False
         self._interpolate = ctl.setpoint_mode == "interpolate"
-        self._setpoint = Setpoint.at_rest(np.zeros(3), np.eye(3), np.zeros(robot.ndof))
+        self._linear = ctl.torque_law == "linearized"
+        self._setpoints = SetpointPair(robot.ndof, self.task_dt)
+        self._ref_x, self._ref_R = self.ik.site_views(self._tcp_id)
         self._raw_force = self.sensor.raw_wrench_site[:3]
         self._dyn_every = ctl.dynamics_every
         self._force_limit_sq = config.safety_limit_n**2
@@ -243,7 +253,7 @@ class WipingCell:
         q_home = np.array(d.qpos[:n])
         self.ik.reset(q_home)
         x, R = self.ik.site_pose(self._tcp_id)
-        self._setpoint = Setpoint.at_rest(x, R, q_home)
+        self._setpoints.reset(x, R, q_home)
         self.impedance.set_reference(x, R, np.zeros(6), q_home, np.zeros(n))
         self.impedance.set_feedforward(np.zeros(n), np.zeros(n))
         self.impedance.update_dynamics()
@@ -323,32 +333,36 @@ class WipingCell:
         """The control chain of one tick up to the torque law: target → IK → setpoint →
         impedance reference (module docstring)."""
         ik, imp = self.ik, self.impedance
-        quat = self._target_quat if self._has_quat else None
-        ref = ik.solve(self._target_pos, quat, self.task_dt)
-        x, R = ik.site_pose(self._tcp_id)
-        velocity = self._target_vel if self._has_vel else None
-        prev = self._setpoint
-        new = next_setpoint(prev, ref, x, R, self.task_dt, velocity)
-        start = prev if self._interpolate else new
-        imp.set_reference(start.x, new.R, new.twist, start.q, new.qd)
+        ik.step(self._target_pos, self._target_quat if self._has_quat else None, self.task_dt)
+        prev = self._setpoints.previous
+        new = self._setpoints.advance(
+            ik.q, ik.qd_ref, self._ref_x, self._ref_R, self._target_vel if self._has_vel else None
+        )
         if self._interpolate:
+            imp.set_reference(prev.x, new.R, new.twist, prev.q, new.qd)
             imp.interpolate_to(new.x, new.q, self.substeps)
+        else:
+            imp.set_reference(new.x, new.R, new.twist, new.q, new.qd)
         imp.set_feedforward(new.qdd, new.qd)
-        self._setpoint = new
 
     def step_task(self) -> None:
         """One task tick: IK and setpoint, then ``substeps`` physics steps with the impedance at
-        the physics rate and one F/T sample per step; then the stability check."""
+        the physics rate (``control.torque_law``) and one F/T sample per step; then the stability
+        check."""
         self._command()
         m, d = self.model, self.data
         step1, step2 = mujoco.mj_step1, mujoco.mj_step2
         imp = self.impedance
-        compute = imp.compute
         record = self.sensor.record
         step1(m, d)
         if self._tick % self._dyn_every == 0:
             imp.update_dynamics()
         self._tick += 1
+        if self._linear:
+            imp.linearize(self.substeps)
+            compute = imp.compute_linearized
+        else:
+            compute = imp.compute
         compute()
         step2(m, d)
         record(0)

@@ -206,6 +206,11 @@ class TaskIK:
         self._lim = np.zeros(n)
         self._nlim = np.zeros(n)
         self._lim_dt = -1.0
+        self._init_qp(model)
+
+    def _init_qp(self, model: mujoco.MjModel) -> None:
+        """Weights and buffers of the ``"bounds"`` backend's QP (no allocation per tick)."""
+        n, params = self.n, self.params
         # Task weights (mink's residual form, see _solve_qp).
         fcost = np.asarray(self.frame.cost, dtype=float)
         self._fcost_neg = -self.frame.gain * fcost  # r_f = −α diag(c_f) e_f
@@ -258,6 +263,16 @@ class TaskIK:
         q[: self.n] = q_arm
         self.cfg.update(q)
         self._v[:] = 0.0
+
+    def site_views(self, site_id: int) -> tuple[np.ndarray, np.ndarray]:
+        """Position (3) and 3 × 3 orientation of a site at the reference configuration as
+        read-only views of the IK's own MjData: they follow every :meth:`step` and :meth:`reset`
+        (do not keep values across them; :meth:`site_pose` gives copies)."""
+        d = self.cfg.data
+        pos, mat = d.site_xpos[site_id], d.site_xmat[site_id].reshape(3, 3)
+        pos.flags.writeable = False
+        mat.flags.writeable = False
+        return pos, mat
 
     def site_pose(self, site_id: int) -> tuple[np.ndarray, np.ndarray]:
         """Position and 3 × 3 orientation of a site at the reference configuration (copies)."""

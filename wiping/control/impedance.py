@@ -41,6 +41,7 @@ import mujoco
 import numpy as np
 
 from wiping._validation import check_choice, check_range, check_vector
+from wiping.control.gather import gather_index
 from wiping.errors import ConfigError, ModelError
 
 PROJECTORS: tuple[str, ...] = ("dynamic", "pseudoinverse")
@@ -206,8 +207,10 @@ class CartesianImpedance:
         self.lo = np.array(model.actuator_ctrlrange[:, 0])
         self.hi = np.array(model.actuator_ctrlrange[:, 1])
         # Per-step buffers.
-        self.J = np.zeros((6, nv))  # world-aligned site Jacobian [jacp; jacr]
+        self._JJd = np.zeros((12, nv))  # [J; J̇]
+        self.J = self._JJd[:6]  # world-aligned site Jacobian [jacp; jacr]
         self._jacp, self._jacr = self.J[:3], self.J[3:]
+        self._jdp, self._jdr = self._JJd[6:9], self._JJd[9:]
         self._JT = self.J.T
         self._ev = np.zeros(12)  # [e (6); ẋ − ẋ_ref (6)]
         self._G = np.zeros((6, 12))  # [diag K, −diag D]
@@ -220,13 +223,54 @@ class CartesianImpedance:
         self._w[2 * n] = 1.0
         self._NG = np.zeros((n, 2 * n + 1))  # [Nᵀ diag K_n, −Nᵀ diag D_n, τ_ff] (arm block)
         self._NGq, self._NGqd = self._NG[:, :n], self._NG[:, n : 2 * n]
+        self._NGT = self._NG.T
         self._tff = self._NG[:, 2 * n]  # view: the feedforward column
         self._qdd = np.zeros(nv)
         self._Mqdd = np.zeros(nv)
         self._feedforward = params.feedforward
         self._joint_damping = np.array(model.dof_damping[:n])
         self._tn = np.zeros(n)
-        # Per-tick buffers.
+        self._init_dynamics(nv)
+        self._init_linearized(model)
+        # Reference.
+        self.x_ref = np.zeros(3)
+        self.R_ref = np.eye(3)
+        self._R9 = self.R_ref.reshape(9)
+        self.xd_ref = self._ev2[6:]  # view: ẋ_ref also feeds the linearised law
+        self.q_ref = self._W2T[0, :n]  # view, likewise
+        self._qd_neg = self._W2T[0, n : 2 * n]
+        self.qd_ref = np.zeros(n)
+        self._Mrot = np.zeros((3, 9))
+        self._Mrot27 = self._Mrot.reshape(27)
+        self.dx = np.zeros(3)
+        self.dq = self._W2T[1, :n]  # view
+        self._Kdx = self._UT[1, :3]
+        self._Kp = np.array(self.K[:3])
+        self._interp = False
+        # Views into MjData (fixed buffers for the lifetime of ``data``).
+        xpos = data.site_xpos[self.site_id]
+        xmat = data.site_xmat[self.site_id]
+        self._xpos, self._xmat = xpos, xmat
+        self._q_n, self._qvel_n, self._bias_n = data.qpos[:n], data.qvel[:n], data.qfrc_bias[:n]
+        self._ctrl = data.ctrl
+        self._gather = gather_index(data, (self._q_n, self._qvel_n, self._bias_n))
+        self._resize_steps(1)
+        self._hot = (
+            model, data, self.site_id, self._jacp, self._jacr, self.J, self._JT,
+            self._ev[0:3], self._ev[3:6], self._ev[6:12], self._ev, self._G, self.F,
+            self._tau_full, self._w, self._w[:n], self._w[n : 2 * n], self._NG, self._tn, self.tau,
+            self.lo, self.hi, data.ctrl, xpos, xmat, data.qpos[:n], data.qvel[:n], data.qvel,
+            data.qfrc_bias[:n], self.x_ref, self._Mrot, self.xd_ref, self.q_ref, self.qd_ref,
+            self.dx, self.dq,
+        )  # fmt: skip
+        self.set_reference(
+            np.array(xpos), np.array(xmat).reshape(3, 3), np.zeros(6), np.array(data.qpos[:n]),
+            np.zeros(n),
+        )  # fmt: skip
+
+    def _init_dynamics(self, nv: int) -> None:
+        """Buffers of :meth:`update_dynamics`."""
+        n = self.n
         self._X = np.zeros((6, nv))  # J M⁻¹
         self._A = np.zeros((6, 6))  # J M⁻¹ Jᵀ
         self._Adiag = self._A.reshape(-1)[::7]
@@ -240,33 +284,46 @@ class CartesianImpedance:
         self._dn = np.zeros(n)
         self.D = np.zeros(6)
         self.Lambda: np.ndarray = np.eye(6)
-        # Reference.
-        self.x_ref = np.zeros(3)
-        self.R_ref = np.eye(3)
-        self._R9 = self.R_ref.reshape(9)
-        self.xd_ref = np.zeros(6)
-        self.q_ref = np.zeros(n)
-        self.qd_ref = np.zeros(n)
-        self._Mrot = np.zeros((3, 9))
-        self._Mrot27 = self._Mrot.reshape(27)
-        self.dx = np.zeros(3)
-        self.dq = np.zeros(n)
-        self._interp = False
-        # Views into MjData (fixed buffers for the lifetime of ``data``).
-        xpos = data.site_xpos[self.site_id]
-        xmat = data.site_xmat[self.site_id]
-        self._hot = (
-            model, data, self.site_id, self._jacp, self._jacr, self.J, self._JT,
-            self._ev[0:3], self._ev[3:6], self._ev[6:12], self._ev, self._G, self.F,
-            self._tau_full, self._w, self._w[:n], self._w[n : 2 * n], self._NG, self._tn, self.tau,
-            self.lo, self.hi, data.ctrl, xpos, xmat, data.qpos[:n], data.qvel[:n], data.qvel,
-            data.qfrc_bias[:n], self.x_ref, self._Mrot, self.xd_ref, self.q_ref, self.qd_ref,
-            self.dx, self.dq,
-        )  # fmt: skip
-        self.set_reference(
-            np.array(xpos), np.array(xmat).reshape(3, 3), np.zeros(6), np.array(data.qpos[:n]),
-            np.zeros(n),
-        )  # fmt: skip
+
+    def _init_linearized(self, model: mujoco.MjModel) -> None:
+        """Buffers of :meth:`linearize` and :meth:`compute_linearized` (no allocation per tick)."""
+        n = self.n
+        self._NGsT = np.zeros((2 * n, n))  # [−(Nᵀ diag K_n)ᵀ; (−Nᵀ diag D_n)ᵀ]
+        self._negKD3 = np.zeros((6, 2, 1))  # rows: (−K_j, −D_j)
+        self._negKD3[:, 0, 0] = -self.K
+        self._Q3 = np.zeros((6, 2, n))
+        self._Q = self._Q3.reshape(6, 2 * n)  # [−K J, −D J] (arm columns)
+        self._QK = self._Q3[:, 0, :]  # view: −K J
+        self._Jn = self.J[:, :n]
+        self._Jn3 = self.J[:, None, :n]
+        self._ev2 = np.zeros(12)  # [e(q0) (6); ẋ_ref (6)]
+        self._ev2_pos, self._ev2_rot = self._ev2[:3], self._ev2[3:6]
+        self._G2 = np.zeros((6, 12))  # [diag K, diag D]
+        self._G2[:, :6] = np.diag(self.K)
+        self._G2d = self._G2.reshape(-1)[6::13]  # view: the D diagonal
+        self._UT = np.zeros((2, 6))  # [K e0 + D ẋ_ref + K J q0; K (Δx, 0)]
+        self._u = self._UT[0]
+        self._W2T = np.zeros((2, 2 * n + 1))  # [q_ref0, −q̇_ref, 1; Δq, 0, 0]
+        self._W2T[0, 2 * n] = 1.0
+        self._t6 = np.zeros(6)
+        self._t2n = np.zeros((2, n))
+        self._C01 = np.zeros((2, n))  # [c0; c1]
+        self._v6 = np.zeros(6)
+        self._Jdn = self._JJd[6:, :n]
+        self._JJdnT = self._JJd[:, :n].T
+        self._a6 = np.zeros(6)
+        self._z12 = np.zeros(12)  # [−h D J̇ q̇; h F]
+        self._z12a, self._z12b = self._z12[:6], self._z12[6:]
+        self._h = float(model.opt.timestep)
+        self._negDh = np.zeros(6)
+        self._corr = np.zeros(n)
+        self._site_body = int(model.site_bodyid[self.site_id])
+        self._i = 0
+        self._steps = 0
+        # MuJoCo clamps ctrl to ctrlrange itself when every actuator is ctrllimited.
+        self._mujoco_clamps = bool(np.all(model.actuator_ctrllimited)) and not (
+            model.opt.disableflags & mujoco.mjtDisableBit.mjDSBL_CLAMPCTRL
+        )
 
     # -- reference ---------------------------------------------------------------------------
 
@@ -286,6 +343,7 @@ class CartesianImpedance:
         np.copyto(self.xd_ref, xd_ref)
         np.copyto(self.q_ref, q_ref)
         np.copyto(self.qd_ref, qd_ref)
+        np.negative(qd_ref, out=self._qd_neg)
         self._interp = False
 
     def set_feedforward(self, qdd_ref: np.ndarray, qd_ref: np.ndarray) -> None:
@@ -315,6 +373,7 @@ class CartesianImpedance:
         self.dx *= inv
         np.subtract(q_end, self.q_ref, out=self.dq)
         self.dq *= inv
+        np.multiply(self._Kp, self.dx, out=self._Kdx)
         self._interp = True
 
     # -- slowly varying terms ----------------------------------------------------------------
@@ -339,6 +398,9 @@ class CartesianImpedance:
         np.sqrt(D, out=D)
         D *= self._two_zeta
         np.negative(D, out=self._Gd)
+        np.copyto(self._G2d, D)
+        np.negative(D, out=self._negKD3[:, 1, 0])
+        np.multiply(D, -self._h, out=self._negDh)
         # Arm block of Nᵀ: I − Jᵀ Λ J M⁻¹ (dynamic) or I − Jᵀ (J Jᵀ)⁻¹ J (pseudo-inverse).
         if self._dynamic:
             np.dot(Lam, X, out=Y)
@@ -356,6 +418,8 @@ class CartesianImpedance:
         dn *= self._m2zeta_n  # −D_n
         np.multiply(N, self._kn, out=self._NGq)
         np.multiply(N, dn, out=self._NGqd)
+        np.negative(self._NGq.T, out=self._NGsT[: self.n])
+        np.copyto(self._NGsT[self.n :], self._NGqd.T)
 
     @property
     def nullspace_damping(self) -> np.ndarray:
@@ -388,4 +452,109 @@ class CartesianImpedance:
         if self._interp:  # the setpoint of the next step (state time + one step)
             x_ref += dx
             q_ref += dq
+        return ctrl
+
+    # -- the linearised law ------------------------------------------------------------------
+
+    def _resize_steps(self, steps: int) -> None:
+        """Buffers of the linearised law for ticks of ``steps`` physics steps: ``Pᵀ``
+        (``(3n + steps) × n``) and one input row ``[q; q̇; b; one-hot(i)]`` per step."""
+        n = self.n
+        self._steps = steps
+        self._PT = np.zeros((3 * n + steps, n))  # [Aᵀ; Bᵀ; I; (c0 + i c1)ᵀ for each i]
+        self._PT[2 * n : 3 * n] = np.eye(n)
+        self._PT_AB, self._PT_C = self._PT[: 2 * n], self._PT[3 * n :]
+        self._rows = np.zeros((steps, 3 * n + steps))
+        self._rows[:, 3 * n :] = np.eye(steps)
+        self._row = [self._rows[i] for i in range(steps)]
+        self._row_in = [self._rows[i, : 3 * n] for i in range(steps)]
+        self._row_parts = [(r[:n], r[n : 2 * n], r[2 * n : 3 * n]) for r in self._row_in]
+        self._iv = np.stack([np.ones(steps), np.arange(steps, dtype=float)], axis=1)  # [1, i]
+
+    def linearize(self, steps: int = 1) -> None:
+        """Linearise the law about the current state for the next ``steps`` calls of
+        :meth:`compute_linearized` (one task tick).
+
+        Call it where :meth:`compute` would run first (after ``mj_step1``), after
+        :meth:`set_reference`, :meth:`interpolate_to`, :meth:`set_feedforward` and any
+        :meth:`update_dynamics` of the tick. With ``q0`` the arm's configuration now, ``J`` its
+        site Jacobian (arm columns) and ``e0 = e(q0)`` the pose error, the law of the ``i``-th
+        call (from 0) is taken with ``J`` fixed, ``e(q) ≈ e0 − J (q − q0)`` and the setpoint
+        ``x_ref + i Δx``, ``q_ref + i Δq``::
+
+            τ_i = clip(A q + B q̇ + c0 + i c1 + b(q, q̇))          b = qfrc_bias of that step
+            A   = −Jᵀ K J − Nᵀ K_n                              B = −Jᵀ D J − Nᵀ D_n
+            c0  = Jᵀ (K e0 + D ẋ_ref + K J q0) + Nᵀ (K_n q_ref + D_n q̇_ref) + τ_ff
+            c1  = Jᵀ K (Δx, 0) + Nᵀ K_n Δq
+
+        ``τ_0`` is the exact law at ``q0``. ``J`` held over the tick errs by ``J(q_i) − J(q0) ≈
+        i h J̇`` (``h`` the physics step) in the damping term ``D J q̇`` and in ``Jᵀ F``; that first
+        order in time is added to ``c1`` from ``J̇`` (``mj_jacDot``), ``q̇0`` and the wrench
+        ``F0 = K e0 − D (J q̇0 − ẋ_ref)`` of this state::
+
+            c1 += h (J̇ᵀ F0 − Jᵀ D J̇ q̇0)
+
+        What remains is of second order in the time since ``q0`` (the curvature of ``e``, the
+        change of ``J̇``, ``F`` and ``q̇``), plus, for the orientation, the orientation error times
+        the motion: the small-angle error's exact derivative is ``−½ (tr E − E) J_r`` with
+        ``E = R_ref Rᵀ``, which is ``−J_r`` at ``E = I``.
+
+        Stored as ``Pᵀ = [Aᵀ; Bᵀ; I; (c0 + i c1)ᵀ ...]``, so that ``τ_i = Pᵀᵀ [q; q̇; b; u_i]``
+        (``u_i`` the ``i``-th unit vector) is one product: ``[Aᵀ; Bᵀ] = [−K J, −D J]ᵀ J +
+        [−(Nᵀ K_n)ᵀ; (−Nᵀ D_n)ᵀ]`` and ``[c0ᵀ; c1ᵀ] = U J + W Gᵀ``, with ``U``'s rows
+        ``K e0 + D ẋ_ref + K J q0`` and ``K (Δx, 0)``, ``W``'s rows ``(q_ref, −q̇_ref, 1)`` and
+        ``(Δq, 0, 0)`` and ``G = [Nᵀ K_n, −Nᵀ D_n, τ_ff]``. Also sets :attr:`F` to ``F0``.
+        """
+        if steps != self._steps:
+            self._resize_steps(steps)
+        Jn, UT, ev2, C01 = self._Jn, self._UT, self._ev2, self._C01
+        mujoco.mj_jacSite(self.model, self.data, self._jacp, self._jacr, self.site_id)
+        np.multiply(self._Jn3, self._negKD3, out=self._Q3)
+        self._Q.T.dot(Jn, out=self._PT_AB)
+        self._PT_AB += self._NGsT
+        np.subtract(self.x_ref, self._xpos, out=self._ev2_pos)
+        self._Mrot.dot(self._xmat, out=self._ev2_rot)
+        u = self._u
+        self._G2.dot(ev2, out=u)  # K e0 + D ẋ_ref
+        Jn.dot(self._qvel_n, out=self._v6)
+        self._v6 *= self.D
+        np.subtract(u, self._v6, out=self.F)
+        self._QK.dot(self._q_n, out=self._t6)
+        u -= self._t6  # + K J q0
+        UT.dot(Jn, out=C01)
+        self._W2T.dot(self._NGT, out=self._t2n)
+        C01 += self._t2n
+        if not self._interp:
+            C01[1] = 0.0
+        # first order in time of J(q): J(q_i) ≈ J + i h J̇, with J̇ q̇ and F of this state
+        mujoco.mj_jacDot(self.model, self.data, self._jdp, self._jdr, self._xpos, self._site_body)
+        self._Jdn.dot(self._qvel_n, out=self._a6)
+        np.multiply(self._a6, self._negDh, out=self._z12a)
+        np.multiply(self.F, self._h, out=self._z12b)
+        self._JJdnT.dot(self._z12, out=self._corr)
+        C01[1] += self._corr
+        self._iv.dot(C01, out=self._PT_C)
+        self._i = 0
+
+    def compute_linearized(self) -> np.ndarray:
+        """The law of :meth:`linearize` for the next physics step of the tick: writes the torques
+        into ``data.ctrl`` and returns them (a view; do not keep). Between ``mj_step1`` and
+        ``mj_step2``, like :meth:`compute`. The model's actuators are ``ctrllimited``, so MuJoCo
+        clamps ``ctrl`` to ``ctrlrange`` as the exact law's clip does, and ``ctrl`` holds the
+        unclipped torques (clipped here when the model does not clamp)."""
+        i = self._i
+        g = self._gather
+        if g is None:
+            q, qd, b = self._row_parts[i]
+            q[...] = self._q_n
+            qd[...] = self._qvel_n
+            b[...] = self._bias_n
+        else:
+            g[0].take(g[1], out=self._row_in[i], mode="clip")
+        ctrl = self._ctrl
+        self._row[i].dot(self._PT, out=ctrl)
+        if not self._mujoco_clamps:
+            np.minimum(ctrl, self.hi, out=ctrl)
+            np.maximum(ctrl, self.lo, out=ctrl)
+        self._i = i + 1
         return ctrl
