@@ -231,6 +231,9 @@ class WipingCell:
         self._setpoints = SetpointPair(robot.ndof, self.task_dt)
         self._ref_x, self._ref_R = self.ik.site_views(self._tcp_id)
         self._raw_force = self.sensor.raw_wrench_site[:3]
+        self._warnings = self.data.warning.number  # live view of MuJoCo's warning counters
+        self._tip_pos = self.data.site_xpos[self._tip_id]
+        self._qvel = self.data.qvel
         self._dyn_every = ctl.dynamics_every
         self._force_limit_sq = config.safety_limit_n**2
         self._fresh = True
@@ -285,8 +288,9 @@ class WipingCell:
         if np.shape(pos) != (3,):
             raise ConfigError(f"pos must have 3 elements, got shape {np.shape(pos)}")
         tp = self._target_pos
-        tp[:] = pos
-        if not math.isfinite(float(tp[0] + tp[1] + tp[2])):
+        tp[...] = pos
+        a, b, c = tp.tolist()
+        if not math.isfinite(a + b + c):
             raise DivergenceError(f"non-finite target position {tp.tolist()}")
         if vel is None:
             self._has_vel = False
@@ -294,8 +298,9 @@ class WipingCell:
             if np.shape(vel) != (3,):
                 raise ConfigError(f"vel must have 3 elements, got shape {np.shape(vel)}")
             tv = self._target_vel
-            tv[:] = vel
-            if not math.isfinite(float(tv[0] + tv[1] + tv[2])):
+            tv[...] = vel
+            a, b, c = tv.tolist()
+            if not math.isfinite(a + b + c):
                 raise DivergenceError(f"non-finite target velocity {tv.tolist()}")
             self._has_vel = True
         if quat is None:
@@ -380,18 +385,17 @@ class WipingCell:
         :meth:`reset`), a non-finite velocity (MuJoCo itself flags non-finite qpos/qvel/qacc) or a
         measured contact force above ``safety_limit_n`` (last sample of the tick). The reason
         carries no time: the caller knows its own clock."""
-        d = self.data
-        counts = d.warning.number
-        if counts.any():
+        counts = self._warnings
+        if np.count_nonzero(counts):
             i = int(np.flatnonzero(counts)[0])
             raise DivergenceError(
-                f"MuJoCo warning {mujoco.mjtWarning(i).name} (info {d.warning[i].lastinfo})"
+                f"MuJoCo warning {mujoco.mjtWarning(i).name} (info {self.data.warning[i].lastinfo})"
             )
-        qv = d.qvel
-        if not math.isfinite(float(qv @ qv)):
+        qv = self._qvel
+        if not math.isfinite(qv.dot(qv)):
             raise DivergenceError("non-finite state")
         f = self._raw_force
-        if not float(f @ f) <= self._force_limit_sq:
+        if not f.dot(f) <= self._force_limit_sq:
             raise DivergenceError(
                 f"measured contact force {math.sqrt(float(f @ f)):.1f} N exceeds the safety "
                 f"limit of {self.config.safety_limit_n:g} N"
@@ -438,8 +442,9 @@ class WipingCell:
 
     def tool_tip_pos(self) -> np.ndarray:
         """Position of the ``tool_tip`` site (pad bottom, moves with the sponge), world, m."""
-        self._refresh()
-        return np.array(self.data.site_xpos[self._tip_id])
+        if not self._fresh:
+            self._refresh()
+        return self._tip_pos.copy()
 
     def tool_tip_vel(self) -> np.ndarray:
         """Linear velocity of the ``tool_tip`` site, world, m/s."""

@@ -57,9 +57,12 @@ import mujoco
 import numpy as np
 
 from wiping._validation import check_choice, check_int, check_range, check_vector
+from wiping.control.gather import gather_index
 from wiping.errors import ConfigError, ModelError
 
 WEIGHT_MODES: tuple[str, ...] = ("model", "none")
+NOISE_BATCH = 1024
+"""Samples of sensor noise drawn at once (the largest block of samples a tick may record)."""
 
 
 @dataclass(frozen=True)
@@ -215,18 +218,21 @@ def pad_contact_force_world(
     ``+frameᵀ f``, on ``geom1`` its negative.
     """
     res = np.zeros(3) if out is None else out
-    res[:] = 0.0
+    res[...] = 0.0
+    if data.ncon == 0:
+        return res
+    con = data.contact
     f6 = np.zeros(6)
-    for i in range(data.ncon):
-        con = data.contact[i]
-        if con.geom2 == geom_id:
-            sign = 1.0
-        elif con.geom1 == geom_id:
-            sign = -1.0
-        else:
-            continue
-        mujoco.mj_contactForce(model, data, i, f6)
-        res += sign * (con.frame.reshape(3, 3).T @ f6[:3])
+    fw = np.zeros(3)
+    frames = con.frame.reshape(-1, 3, 3)
+    for i, (g1, g2) in enumerate(zip(con.geom1.tolist(), con.geom2.tolist(), strict=True)):
+        if g2 == geom_id or g1 == geom_id:
+            mujoco.mj_contactForce(model, data, i, f6)
+            f6[:3].dot(frames[i], out=fw)  # frameᵀ f
+            if g2 == geom_id:
+                res += fw
+            else:
+                res -= fw
     return res
 
 
@@ -278,24 +284,37 @@ class FTSensor:
         else:
             self._W = np.zeros((6, 9))
         # Views into MjData (fixed buffers for the lifetime of ``data``).
-        if tadr == fadr + 3:
-            self._raw_views: tuple[np.ndarray, ...] = (data.sensordata[fadr : fadr + 6],)
-        else:
-            self._raw_views = (data.sensordata[fadr : fadr + 3], data.sensordata[tadr : tadr + 3])
-        self._xmat_view = data.site_xmat[self.site_id]
+        self._live = (
+            data.sensordata[fadr : fadr + 3],
+            data.sensordata[tadr : tadr + 3],
+            data.site_xmat[self.site_id],
+        )
+        self._xmat_view = self._live[2]
+        self._gather = gather_index(data, self._live)
         self._std = np.array([params.noise_std_n] * 3 + [params.noise_std_nm] * 3)
         self._bias = np.concatenate([params.bias_n, params.bias_nm]).astype(float)
         self._noisy = bool(np.any(self._std > 0.0))
         self._A, self._B, self._C, self._D = lowpass_state_space(
             params.filter_order, params.filter_hz, dt
         )
-        self._WT = np.ascontiguousarray(self._W.T)
+        # est = [f_s, τ_s, vec(R), 1] M_est: M_est = [−I; Wᵀ; −(bias + tare offset)] (16 × 6)
+        self._M_est = np.zeros((16, 6))
+        self._M_est[:6] = -np.eye(6)
+        self._M_est[6:15] = self._W.T
+        self._neg_shift = self._M_est[15]
         self._filtered = self._A.shape[0] > 0
         self._offset = np.zeros(6)
         self._shift = np.zeros(6)
         self.wrench_site = np.zeros(6)
         self.raw_wrench_site = np.zeros(6)
         self._xmat9 = np.zeros(9)
+        self._xmat33 = self._xmat9.reshape(3, 3)
+        self._force_view = self.wrench_site[:3]
+        # The noise, drawn NOISE_BATCH samples at a time from the same generator: the same
+        # numbers in the same order as one draw per sample.
+        self._noise = np.zeros((NOISE_BATCH, 6))
+        self._noise_rows = [self._noise[k:] for k in range(NOISE_BATCH)]
+        self._noise_next = NOISE_BATCH
         self.resize(block)
 
     # -- buffers -----------------------------------------------------------------------------
@@ -303,26 +322,28 @@ class FTSensor:
     def resize(self, block: int) -> None:
         """Allocate the recording buffers for blocks of up to ``block`` samples (and reset)."""
         check_int("block", block, 1)
+        if block > NOISE_BATCH:
+            raise ValueError(f"block must be at most {NOISE_BATCH}, got {block}")
         self.block = block
         ns = self._A.shape[0]
         self._ns = ns
-        self._raw = np.zeros((block, 6))
-        self._xmat = np.zeros((block, 9))
+        # One row per sample: [f_s (3), τ_s (3), vec(R) (9), 1].
+        self._rec = np.zeros((block, 16))
+        self._rec[:, 15] = 1.0
+        self._rec_in = [self._rec[i, :15] for i in range(block)]
+        self._rec_parts = [(r[:3], r[3:6], r[6:15]) for r in self._rec_in]
         # Z = [filter state S (ns rows); estimates U (block rows)]: one product advances the filter.
         self._Z = np.zeros((ns + block, 6))
         self._state = self._Z[:ns]
-        self._out = np.zeros((ns + block, 6))
-        self._noise = np.zeros((block, 6))
-        self._raw_rows = [self._raw[i] for i in range(block)]
-        self._xmat_rows = [self._xmat[i] for i in range(block)]
-        self._raw_rows_split = [(row[:3], row[3:]) for row in self._raw_rows]
+        self._out = np.zeros((ns + 1, 6))
         self._block_cache: dict[int, tuple[np.ndarray, ...]] = {}
         self.reset()
 
     def _views(self, n: int) -> tuple[np.ndarray, ...]:
         """Buffers and the filter matrix of a block of ``n`` samples (cached).
 
-        ``[S'; Y] = [[Aⁿ, Γ], [O, T]] [S; U]`` (:func:`block_matrices`).
+        ``[S'; y_n] = [[Aⁿ, Γ], [O_n, T_n]] [S; U]`` (:func:`block_matrices`; only the last
+        output row, the tick's measurement, is kept).
         """
         views = self._block_cache.get(n)
         if views is None:
@@ -330,11 +351,10 @@ class FTSensor:
                 raise ValueError(f"block size must be in [1, {self.block}], got {n}")
             ns = self._ns
             O, T, An, Gam = block_matrices(self._A, self._B, self._C, self._D, n)
-            big = np.block([[An, Gam], [O, T]]) if ns else T
+            big = np.block([[An, Gam], [O[-1:], T[-1:]]]) if ns else T[-1:]
             views = (
-                self._raw[:n], self._xmat[:n], self._Z[ns : ns + n], self._noise[:n],
-                self._Z[: ns + n], self._out[: ns + n], self._out[:ns], self._out[ns + n - 1],
-                self._Z[ns + n - 1], self._xmat[n - 1], big,
+                self._rec[:n], self._Z[ns : ns + n], self._Z[: ns + n], self._Z[ns + n - 1],
+                self._rec[n - 1, 6:15], big,
             )  # fmt: skip
             self._block_cache[n] = views
         return views
@@ -344,6 +364,7 @@ class FTSensor:
         value = np.zeros(6) if wrench_site is None else np.asarray(wrench_site, dtype=float)
         self._offset[:] = 0.0
         self._shift[:] = self._bias
+        np.negative(self._shift, out=self._neg_shift)
         self._state[:] = steady_state(self._A, self._B, value)
         self.wrench_site[:] = value
         self.raw_wrench_site[:] = value
@@ -353,33 +374,40 @@ class FTSensor:
 
     def record(self, i: int) -> None:
         """Copy the current raw reading and site orientation into row ``i`` of the block."""
-        views = self._raw_views
-        if len(views) == 1:
-            np.copyto(self._raw_rows[i], views[0])
+        g = self._gather
+        if g is None:
+            f, t, r = self._rec_parts[i]
+            f[...], t[...], r[...] = self._live
         else:
-            f, t = self._raw_rows_split[i]
-            np.copyto(f, views[0])
-            np.copyto(t, views[1])
-        np.copyto(self._xmat_rows[i], self._xmat_view)
+            g[0].take(g[1], out=self._rec_in[i], mode="clip")
 
     def process(self, n: int) -> None:
-        """Turn the first ``n`` recorded samples into contact-wrench estimates and filter them."""
-        raw, xmat, est, noise, Z, out, out_state, y_last, est_last, xmat_last, big = self._views(n)
-        np.dot(xmat, self._WT, out=est)  # −(m g_S, c × m g_S)
-        est -= raw
-        est -= self._shift  # bias + tare offset
+        """Turn the first ``n`` recorded samples into contact-wrench estimates and filter them:
+        ``U = [f̃_s, τ̃_s, vec(R), 1] M_est − noise`` (module docstring), then the filter."""
+        rec, est, Z, est_last, xmat_last, big = self._views(n)
+        rec.dot(self._M_est, out=est)  # −(f_s, τ_s) − (m g_S, c × m g_S) − bias − tare offset
         if self._noisy:
-            self._rng.standard_normal(out=noise)
-            noise *= self._std
-            est -= noise
-        np.copyto(self.raw_wrench_site, est_last)
-        np.copyto(self._xmat9, xmat_last)
+            k = self._noise_next
+            if k + n > NOISE_BATCH:
+                self._draw_noise()
+                k = 0
+            est -= self._noise_rows[k][:n]
+            self._noise_next = k + n
+        self.raw_wrench_site[...] = est_last
+        self._xmat9[...] = xmat_last
         if self._filtered:
-            np.dot(big, Z, out=out)
-            np.copyto(self._state, out_state)
-            np.copyto(self.wrench_site, y_last)
+            out = self._out
+            big.dot(Z, out=out)
+            ns = self._ns
+            self._state[...] = out[:ns]
+            self.wrench_site[...] = out[ns]
         else:
-            np.copyto(self.wrench_site, est_last)
+            self.wrench_site[...] = est_last
+
+    def _draw_noise(self) -> None:
+        """The next NOISE_BATCH samples of noise, ``σ ∘ n``, ``n ~ N(0, I)``."""
+        self._rng.standard_normal(out=self._noise)
+        self._noise *= self._std
 
     def update(self) -> None:
         """Record and process one sample (the current state of ``data``)."""
@@ -391,6 +419,7 @@ class FTSensor:
         w = self.wrench_site.copy()
         self._offset += w
         self._shift += w
+        np.negative(self._shift, out=self._neg_shift)
         self._state -= steady_state(self._A, self._B, w)
         self.wrench_site[:] = 0.0
 
@@ -417,5 +446,5 @@ class FTSensor:
         return self._xmat9.reshape(3, 3)
 
     def force_world(self) -> np.ndarray:
-        """Filtered contact force on the tool, world frame, N (``R f_c``)."""
-        return self.xmat @ self.wrench_site[:3]
+        """Filtered contact force on the tool, world frame, N (``R f_c``; a new array)."""
+        return self._xmat33.dot(self._force_view)
