@@ -229,7 +229,7 @@ class WipingCell:
         self._interpolate = ctl.setpoint_mode == "interpolate"
         self._linear = ctl.torque_law == "linearized"
         self._setpoints = SetpointPair(robot.ndof, self.task_dt)
-        self._ref_x, self._ref_R = self.ik.site_views(self._tcp_id)
+        self._setpoints.connect(*self.ik.reference_sources(self._tcp_id))
         self._raw_force = self.sensor.raw_wrench_site[:3]
         self._warnings = self.data.warning.number  # live view of MuJoCo's warning counters
         self._tip_pos = self.data.site_xpos[self._tip_id]
@@ -337,18 +337,9 @@ class WipingCell:
     def _command(self) -> None:
         """The control chain of one tick up to the torque law: target → IK → setpoint →
         impedance reference (module docstring)."""
-        ik, imp = self.ik, self.impedance
-        ik.step(self._target_pos, self._target_quat if self._has_quat else None, self.task_dt)
-        prev = self._setpoints.previous
-        new = self._setpoints.advance(
-            ik.q, ik.qd_ref, self._ref_x, self._ref_R, self._target_vel if self._has_vel else None
-        )
-        if self._interpolate:
-            imp.set_reference(prev.x, new.R, new.twist, prev.q, new.qd)
-            imp.interpolate_to(new.x, new.q, self.substeps)
-        else:
-            imp.set_reference(new.x, new.R, new.twist, new.q, new.qd)
-        imp.set_feedforward(new.qdd, new.qd)
+        self.ik.step(self._target_pos, self._target_quat if self._has_quat else None, self.task_dt)
+        self._setpoints.advance(self._target_vel if self._has_vel else None)
+        self.impedance.set_tick(self._setpoints, self.substeps, self._interpolate)
 
     def step_task(self) -> None:
         """One task tick: IK and setpoint, then ``substeps`` physics steps with the impedance at

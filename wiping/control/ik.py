@@ -60,6 +60,7 @@ import mujoco
 import numpy as np
 
 from wiping._validation import check_choice, check_nonnegative, check_range
+from wiping.control.orientation import ORIENT_L, orientation_error_map
 from wiping.errors import ConfigError, DivergenceError, ModelError
 
 BACKENDS: tuple[str, ...] = ("bounds", "solve_ik")
@@ -206,6 +207,7 @@ class TaskIK:
         self._lim = np.zeros(n)
         self._nlim = np.zeros(n)
         self._lim_dt = -1.0
+        self._mink_backend = params.backend == "solve_ik"
         self._init_qp(model)
 
     def _init_qp(self, model: mujoco.MjModel) -> None:
@@ -213,9 +215,9 @@ class TaskIK:
         n, params = self.n, self.params
         # Task weights (mink's residual form, see _solve_qp).
         fcost = np.asarray(self.frame.cost, dtype=float)
-        self._fcost_neg = -self.frame.gain * fcost  # r_f = −α diag(c_f) e_f
-        self._fcost_pos = -self._fcost_neg  # r_f = α diag(c_f) r_w
-        self._fcost_row_neg = -fcost[None, :]  # −W_fᵀ = −(diag(c_f) J)ᵀ
+        self._fcost_col = fcost[:, None].copy()  # W_f = diag(c_f) J
+        self._fcost_pos = self.frame.gain * fcost  # −r_f = α diag(c_f) (−r_w) or α diag(c_f) e_f
+        self._unit_costs = bool(np.all(self._fcost_pos == 1.0) and np.all(fcost == 1.0))
         pcost = float(np.asarray(self.posture.cost)[0])
         if not np.all(np.asarray(self.posture.cost)[:n] == pcost):
             raise ModelError("the posture cost must be the same for every arm joint")
@@ -223,39 +225,57 @@ class TaskIK:
         self._pcost_neg = -self.posture.gain * pcost
         self._q_post = np.array(self.q_rest[:n])
         self._damping = float(params.damping)
-        # c = M_c z with z = [r_f; q; 1] and M_c = [−W_fᵀ, α_p c_p² I, −α_p c_p² q*] (_solve_qp).
+        self._lm_frame = float(self.frame.lm_damping)
+        self._lm_post = float(self.posture.lm_damping)
+        # z = [−r_f (6); q (n); 1]; S = [W_f; α_p c_p² I; −α_p c_p² q*ᵀ] ((7 + n) × nv), so that
+        # c = S[:, :n]ᵀ z and H = W_fᵀ W_f + (c_p² + μ) I; the bounds are LU = M_b z (_solve_qp).
         k_post = self.posture.gain * self._pcost_sq
-        self._z = np.zeros(6 + n + 1)
-        self._z[6 + n] = 1.0
-        self._rf, self._zq = self._z[:6], self._z[6 : 6 + n]
-        self._rf_pos, self._rf_rot = self._z[:3], self._z[3:6]
-        self._Mc = np.zeros((n, 6 + n + 1))
-        self._Mc[:, 6 : 6 + n] = k_post * np.eye(n)
-        self._Mc[:, 6 + n] = -k_post * self._q_post
-        self._WfT_neg = self._Mc[:, :6]  # view: −W_fᵀ
+        m = 6 + n + 1
+        self._z = np.zeros(m)
+        self._z[m - 1] = 1.0
+        self._z6, self._zq = self._z[:6], self._z[6 : 6 + n]
+        self._z_pos, self._z_rot4, self._z7 = self._z[:3], self._z[3:7], self._z[:7]
+        self._S = np.zeros((m, model.nv))
+        self._S[6 : 6 + n, :n] = k_post * np.eye(n)
+        self._S[6 + n, :n] = -k_post * self._q_post
+        self._Wf = self._S[:6]
+        self._jacp, self._jacr = self._S[:3], self._S[3:6]
+        self._Wfn, self._SnT = self._S[:6, :n], self._S[:, :n].T
+        self._Mb = np.zeros((2 * n, m))  # [γ q_max − γ q; γ q_min − γ q]
+        self._Mb[:n, 6 : 6 + n] = -self._gain * np.eye(n)
+        self._Mb[n:, 6 : 6 + n] = -self._gain * np.eye(n)
+        self._Mb[:n, m - 1] = self._gupper
+        self._Mb[n:, m - 1] = self._glower
+        self._LU = np.zeros(2 * n)
+        self._ub, self._lb = self._LU[:n], self._LU[n:]
         self._rp = np.zeros(n)
-        self._lb = np.zeros(n)
-        self._ub = np.zeros(n)
-        self._tmp = np.zeros(n)
         self._sense = np.zeros(n, dtype=c_int)
         self._A0 = np.zeros((0, n))
         self._H = np.zeros((n, n))
         self._Hdiag = self._H.reshape(-1)[:: n + 1]
         self._c = np.zeros(n)
-        self._v = np.zeros(model.nv)
+        self._v = self.cfg.data.qvel  # q̇_ref lives in the IK's own (otherwise unused) qvel
+        self._v[:] = 0.0
         self.qd_ref = self._v[:n]
         self.q = self.cfg.data.qpos[:n]  # view: the reference configuration
         # World-frame frame task (see the module docstring): views into the IK's own MjData.
         d = self.cfg.data
-        self._J = np.zeros((6, model.nv))
-        self._jacp, self._jacr = self._J[:3], self._J[3:]
-        self._JnT = self._J[:, :n].T
         self._site_pos = d.site_xpos[self.frame_site_id]
         self._site_mat = d.site_xmat[self.frame_site_id]
-        self._quat_site = np.zeros(4)
-        self._rot_body = np.zeros(3)
+        # [−θ; tr(R* Rᵀ)] = M_z vec(R), M_z = [−M(R*); vec(R*)ᵀ] (M: orientation_error_map)
+        self._Mz = np.zeros((4, 9))
+        self._Mz9 = self._Mz.reshape(36)
+        self._Mz_home = self._orientation_rows(self.home_quat)
+        self._R9 = np.zeros(9)
         self.exact_solves = 0
         """Ticks of the ``"bounds"`` backend that solved again with mink's residuals."""
+
+    @staticmethod
+    def _orientation_rows(quat: np.ndarray) -> np.ndarray:
+        """``M_z = [−M(R*); vec(R*)ᵀ]`` (4 × 9) of a target orientation ``q*`` (wxyz)."""
+        R = np.zeros(9)
+        mujoco.mju_quat2Mat(R, np.asarray(quat, dtype=float))
+        return np.vstack([-orientation_error_map(R.reshape(3, 3)), R])
 
     def reset(self, q_arm: np.ndarray) -> None:
         """Restart the reference at the arm configuration ``q_arm`` (sponge at rest)."""
@@ -263,6 +283,18 @@ class TaskIK:
         q[: self.n] = q_arm
         self.cfg.update(q)
         self._v[:] = 0.0
+
+    def reference_sources(
+        self, site_id: int
+    ) -> tuple[mujoco.MjData, np.ndarray, np.ndarray, np.ndarray, np.ndarray]:
+        """The IK's MjData and read-only views of ``q_ref``, ``q̇_ref`` and the position and
+        3 × 3 orientation of a site at ``q_ref``, all in that MjData (one gather can read them,
+        :mod:`wiping.control.gather`); they follow every :meth:`step` and :meth:`reset`."""
+        pos, mat = self.site_views(site_id)
+        q, qd = self.q.view(), self.qd_ref.view()
+        q.flags.writeable = False
+        qd.flags.writeable = False
+        return self.cfg.data, q, qd, pos, mat
 
     def site_views(self, site_id: int) -> tuple[np.ndarray, np.ndarray]:
         """Position (3) and 3 × 3 orientation of a site at the reference configuration as
@@ -292,12 +324,11 @@ class TaskIK:
         """:meth:`solve` in place: afterwards :attr:`q` and :attr:`qd_ref` (views of the IK's own
         buffers, valid until the next step) hold ``q_ref`` and ``q̇_ref``, and the IK's MjData
         holds the kinematics of ``q_ref`` (:meth:`site_pose`)."""
-        quat_t = self.home_quat if quat is None else quat
-        if self.params.backend == "solve_ik":
-            self._set_mink_target(pos, quat_t)
+        if self._mink_backend:
+            self._set_mink_target(pos, self.home_quat if quat is None else quat)
             v = self._solve_mink(dt)
         else:
-            v = self._solve_bounds(pos, quat_t, dt)
+            v = self._solve_bounds(pos, quat, dt)
         self.cfg.integrate_inplace(v, dt)
 
     def _set_mink_target(self, pos: np.ndarray, quat: np.ndarray) -> None:
@@ -321,61 +352,55 @@ class TaskIK:
         self._v[self.n :] = 0.0
         return self._v
 
-    def _world_residual(self, pos: np.ndarray, quat: np.ndarray) -> bool:
-        """``−W_fᵀ = −(diag(c_f) J_w)ᵀ`` and ``r_f = α diag(c_f) r_w`` of the world-frame frame
-        task (module docstring): ``r_w = (ρ, θ)`` with ``ρ = p* − p`` and ``θ = R b``, where
-        ``b = log(q̄ q*)`` (``mju_subQuat``) is the rotation from the site's orientation ``q``
-        (matrix ``R``) to the target's ``q*`` in site axes. Returns whether
-        ``|θ| (|ρ| + |θ| · 1 m)`` is within :data:`WORLD_RESIDUAL_TOL` (the second-order terms in
-        which the two forms differ)."""
-        m, d = self.model, self.cfg.data
-        mujoco.mj_jacSite(m, d, self._jacp, self._jacr, self.frame_site_id)
-        np.multiply(self._JnT, self._fcost_row_neg, out=self._WfT_neg)
-        np.subtract(pos, self._site_pos, out=self._rf_pos)
-        qs, b = self._quat_site, self._rot_body
-        mujoco.mju_mat2Quat(qs, self._site_mat)
-        mujoco.mju_subQuat(b, quat, qs)
-        mujoco.mju_rotVecQuat(self._rf_rot, b, qs)
-        px, py, pz, rx, ry, rz = self._rf.tolist()
+    def _world_residual(self, pos: np.ndarray, quat: np.ndarray | None) -> bool:
+        """``W_f = diag(c_f) J_w`` and ``−r_f = α diag(c_f) (−r_w)`` of the world-frame frame
+        task (module docstring): ``−r_w = (p − p*, −θ)`` with ``θ = M(R*) vec(R) =
+        ½ vee(R* Rᵀ − R R*ᵀ)`` (``sin``, not the angle: equal to ``O(θ³)``, and only used for
+        ``θ`` of 10⁻⁵ rad or less). Returns whether the world form is kept: the rotation is
+        within 90° (``tr(R* Rᵀ) > 1``) and ``|θ| (|ρ| + |θ| · 1 m)`` within
+        :data:`WORLD_RESIDUAL_TOL` (the second-order terms in which the two forms differ)."""
+        mujoco.mj_jacSite(self.model, self.cfg.data, self._jacp, self._jacr, self.frame_site_id)
+        np.subtract(self._site_pos, pos, out=self._z_pos)
+        if quat is None:
+            Mz = self._Mz_home
+        else:
+            Mz = self._Mz
+            mujoco.mju_quat2Mat(self._R9, quat)
+            _NEG_ORIENT_L.dot(self._R9, out=self._Mz9[:27])
+            Mz[3] = self._R9
+        Mz.dot(self._site_mat, out=self._z_rot4)  # [−θ; tr] (tr sits where q is copied later)
+        px, py, pz, rx, ry, rz, tr = self._z7.tolist()
         rho = math.sqrt(px * px + py * py + pz * pz)
         theta = math.sqrt(rx * rx + ry * ry + rz * rz)
-        self._rf *= self._fcost_pos
-        return theta * (rho + theta * 1.0) <= WORLD_RESIDUAL_TOL
+        if not self._unit_costs:
+            self._Wf *= self._fcost_col
+            self._z6 *= self._fcost_pos
+        return tr > 1.0 and theta * (rho + theta * 1.0) <= WORLD_RESIDUAL_TOL
 
     def _mink_residual(self, pos: np.ndarray, quat: np.ndarray) -> None:
-        """``−W_fᵀ`` and ``r_f`` from mink's body-frame task: ``W_f = diag(c_f) J_f``,
-        ``r_f = −α diag(c_f) e_f``."""
+        """``W_f`` and ``−r_f`` from mink's body-frame task: ``W_f = diag(c_f) J_f``,
+        ``−r_f = α diag(c_f) e_f``."""
         cfg, frame = self.cfg, self.frame
         self._set_mink_target(pos, quat)
         err = frame.compute_error(cfg)
         jac = frame.compute_jacobian(cfg)
-        np.multiply(jac[:, : self.n].T, self._fcost_row_neg, out=self._WfT_neg)
-        np.multiply(err, self._fcost_neg, out=self._rf)
+        np.multiply(jac, self._fcost_col, out=self._Wf)
+        np.multiply(err, self._fcost_pos, out=self._z6)
 
-    def _solve_bounds(self, pos: np.ndarray, quat: np.ndarray, dt: float) -> np.ndarray:
+    def _solve_bounds(self, pos: np.ndarray, quat: np.ndarray | None, dt: float) -> np.ndarray:
         """The QP of ``mink.solve_ik`` on the arm's dofs, with the limits as simple bounds: world
-        residuals first; mink's own if a bound is active at that solution or the error's
-        second-order terms exceed :data:`WORLD_RESIDUAL_TOL` (module docstring)."""
-        small = self._world_residual(pos, quat)
-        self._bounds(dt)
-        if self._solve_qp(dt) or not small:
-            self.exact_solves += 1
-            self._mink_residual(pos, quat)
-            self._solve_qp(dt)
-        return self._v
-
-    def _bounds(self, dt: float) -> None:
-        """``max(γ (q_min − q), −q̇_max dt) ≤ Δq ≤ min(γ (q_max − q), q̇_max dt)``."""
+        residuals first; mink's own if a bound is active at that solution or the world form is
+        not kept (module docstring, :meth:`_world_residual`)."""
         if dt != self._lim_dt:
             np.multiply(self.qd_max, dt, out=self._lim)
             np.negative(self._lim, out=self._nlim)
             self._lim_dt = dt
-        gq = self._tmp
-        np.multiply(self.q, self._gain, out=gq)
-        np.subtract(self._gupper, gq, out=self._ub)
-        np.minimum(self._ub, self._lim, out=self._ub)
-        np.subtract(self._glower, gq, out=self._lb)
-        np.maximum(self._lb, self._nlim, out=self._lb)
+        small = self._world_residual(pos, quat)
+        if self._solve_qp(dt) or not small:
+            self.exact_solves += 1
+            self._mink_residual(pos, self.home_quat if quat is None else quat)
+            self._solve_qp(dt)
+        return self._v
 
     def _solve_qp(self, dt: float) -> bool:
         """Solve the QP of the current ``W_f``, ``r_f`` with daqp; ``q̇_ref = Δq/dt``. Returns
@@ -384,29 +409,38 @@ class TaskIK:
         mink's weighted residuals: frame ``W_f``, ``r_f``, ``μ_f = λ_f ‖r_f‖²``; posture
         ``W_p = c_p I``, ``r_p = −α_p c_p (q − q*)``, ``μ_p`` alike;
         ``H = W_fᵀ W_f + (c_p² + μ) I`` with ``μ = damping + μ_f + μ_p``, and
-        ``c = −W_fᵀ r_f − c_p r_p = −W_fᵀ r_f + α_p c_p² (q − q*)``, one product ``M_c z``.
+        ``c = −W_fᵀ r_f − c_p r_p = W_fᵀ (−r_f) + α_p c_p² (q − q*) = S[:, :n]ᵀ z``. Bounds:
+        ``max(γ (q_min − q), −q̇_max dt) ≤ Δq ≤ min(γ (q_max − q), q̇_max dt)``, the first
+        terms as one product ``M_b z``.
         """
-        rf, H, c, WfT_neg = self._rf, self._H, self._c, self._WfT_neg
+        H, z6 = self._H, self._z6
         mu = self._damping
-        if self.frame.lm_damping > 0.0:
-            mu += self.frame.lm_damping * float(rf @ rf)
-        if self.posture.lm_damping > 0.0:
+        if self._lm_frame > 0.0:
+            mu += self._lm_frame * float(z6 @ z6)
+        if self._lm_post > 0.0:
             rp = self._rp
             np.subtract(self.q, self._q_post, out=rp)
             rp *= self._pcost_neg
-            mu += self.posture.lm_damping * float(rp @ rp)
-        np.dot(WfT_neg, WfT_neg.T, out=H)
+            mu += self._lm_post * float(rp @ rp)
+        Wf = self._Wfn
+        Wf.T.dot(Wf, out=H)
         self._Hdiag += self._pcost_sq + mu
-        np.copyto(self._zq, self.q)
-        np.dot(self._Mc, self._z, out=c)
-        x, _, flag, info = daqp.solve(H, c, self._A0, self._ub, self._lb, self._sense)
+        self._zq[...] = self.q
+        self._SnT.dot(self._z, out=self._c)
+        self._Mb.dot(self._z, out=self._LU)
+        ub, lb = self._ub, self._lb
+        np.minimum(ub, self._lim, out=ub)
+        np.maximum(lb, self._nlim, out=lb)
+        x, _, flag, info = daqp.solve(H, self._c, self._A0, ub, lb, self._sense)
         if flag < 1:
             raise DivergenceError(f"IK: daqp found no solution (exit flag {flag})")
         # remove daqp's feasibility tolerance (~1e-9)
-        np.minimum(x, self._ub, out=x)
-        np.maximum(x, self._lb, out=x)
+        np.minimum(x, ub, out=x)
+        np.maximum(x, lb, out=x)
         np.divide(x, dt, out=self.qd_ref)
         return int(np.count_nonzero(info["lam"])) > 0
 
+
+_NEG_ORIENT_L = -ORIENT_L
 
 __all__ = ["BACKENDS", "IKParams", "JointReference", "TaskIK"]

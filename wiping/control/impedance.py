@@ -35,6 +35,7 @@ kinematics, ``qfrc_bias`` and the mass-matrix factorisation of the current state
 
 from __future__ import annotations
 
+import math
 from dataclasses import dataclass
 
 import mujoco
@@ -42,13 +43,12 @@ import numpy as np
 
 from wiping._validation import check_choice, check_range, check_vector
 from wiping.control.gather import gather_index
+from wiping.control.orientation import ORIENT_L as _ORIENT_L
+from wiping.control.orientation import orientation_error_map as orientation_error_map
+from wiping.control.setpoint import SetpointLayout, SetpointPair
 from wiping.errors import ConfigError, ModelError
 
 PROJECTORS: tuple[str, ...] = ("dynamic", "pseudoinverse")
-
-# Index pairs of the vee of the skew part of E = R_ref Rᵀ: e_i = ½ (E[a_i, b_i] − E[b_i, a_i]).
-_VEE_A = np.array([2, 0, 1])
-_VEE_B = np.array([1, 2, 0])
 
 
 @dataclass(frozen=True)
@@ -133,34 +133,6 @@ def nullspace_projector_t(
     return np.eye(nv) - J.T @ np.linalg.solve(JJt, J)
 
 
-def orientation_error_map(R_ref: np.ndarray, out: np.ndarray | None = None) -> np.ndarray:
-    """``M`` (3 × 9) with ``M @ vec(R) = ½ vee(R_ref Rᵀ − R R_refᵀ)`` (``vec`` row-major).
-
-    ``E = R_ref Rᵀ`` has ``E_ab = Σ_l R_ref[a, l] R[b, l]``, which is linear in ``vec(R)``; the
-    error is ``sin θ · axis`` of the rotation from ``R`` to ``R_ref`` (world frame), ≈ ``θ · axis``.
-    ``M`` is itself linear in ``vec(R_ref)``: ``vec(M) = L vec(R_ref)`` with a constant ``L``.
-    """
-    res = np.zeros((3, 9)) if out is None else out
-    np.dot(_ORIENT_L, np.ravel(R_ref), out=res.reshape(27))
-    return res
-
-
-def _orientation_l() -> np.ndarray:
-    """The constant ``L`` (27 × 9) of :func:`orientation_error_map`."""
-    L4 = np.zeros((3, 3, 3, 9))  # (component i, block b, column l) x vec(R_ref)
-    for i in range(3):
-        a, b = int(_VEE_A[i]), int(_VEE_B[i])
-        for col in range(3):
-            L4[i, b, col, 3 * a + col] += 0.5  # +½ R_ref[a, l] R[b, l]
-            L4[i, a, col, 3 * b + col] -= 0.5  # −½ R_ref[b, l] R[a, l]
-    L = L4.reshape(27, 9)
-    L.setflags(write=False)
-    return L
-
-
-_ORIENT_L = _orientation_l()
-
-
 # --------------------------------------------------------------------------------------------------
 # The controller
 
@@ -206,47 +178,10 @@ class CartesianImpedance:
         self._dynamic = params.projector == "dynamic"
         self.lo = np.array(model.actuator_ctrlrange[:, 0])
         self.hi = np.array(model.actuator_ctrlrange[:, 1])
-        # Per-step buffers.
-        self._JJd = np.zeros((12, nv))  # [J; J̇]
-        self.J = self._JJd[:6]  # world-aligned site Jacobian [jacp; jacr]
-        self._jacp, self._jacr = self.J[:3], self.J[3:]
-        self._jdp, self._jdr = self._JJd[6:9], self._JJd[9:]
-        self._JT = self.J.T
-        self._ev = np.zeros(12)  # [e (6); ẋ − ẋ_ref (6)]
-        self._G = np.zeros((6, 12))  # [diag K, −diag D]
-        self._G[:, :6] = np.diag(self.K)
-        self._Gd = self._G.reshape(-1)[6::13]  # view: the −D diagonal
-        self.F = np.zeros(6)
-        self._tau_full = np.zeros(nv)
-        self.tau = self._tau_full[:n]
-        self._w = np.zeros(2 * n + 1)  # [q_ref − q; q̇ − q̇_ref; 1]
-        self._w[2 * n] = 1.0
-        self._NG = np.zeros((n, 2 * n + 1))  # [Nᵀ diag K_n, −Nᵀ diag D_n, τ_ff] (arm block)
-        self._NGq, self._NGqd = self._NG[:, :n], self._NG[:, n : 2 * n]
-        self._NGT = self._NG.T
-        self._tff = self._NG[:, 2 * n]  # view: the feedforward column
-        self._qdd = np.zeros(nv)
-        self._Mqdd = np.zeros(nv)
-        self._feedforward = params.feedforward
-        self._joint_damping = np.array(model.dof_damping[:n])
-        self._tn = np.zeros(n)
+        self._init_step_buffers(model)
         self._init_dynamics(nv)
+        self._init_reference(model)
         self._init_linearized(model)
-        # Reference.
-        self.x_ref = np.zeros(3)
-        self.R_ref = np.eye(3)
-        self._R9 = self.R_ref.reshape(9)
-        self.xd_ref = self._ev2[6:]  # view: ẋ_ref also feeds the linearised law
-        self.q_ref = self._W2T[0, :n]  # view, likewise
-        self._qd_neg = self._W2T[0, n : 2 * n]
-        self.qd_ref = np.zeros(n)
-        self._Mrot = np.zeros((3, 9))
-        self._Mrot27 = self._Mrot.reshape(27)
-        self.dx = np.zeros(3)
-        self.dq = self._W2T[1, :n]  # view
-        self._Kdx = self._UT[1, :3]
-        self._Kp = np.array(self.K[:3])
-        self._interp = False
         # Views into MjData (fixed buffers for the lifetime of ``data``).
         xpos = data.site_xpos[self.site_id]
         xmat = data.site_xmat[self.site_id]
@@ -268,6 +203,37 @@ class CartesianImpedance:
             np.zeros(n),
         )  # fmt: skip
 
+    def _init_step_buffers(self, model: mujoco.MjModel) -> None:
+        """Buffers of :meth:`compute` and the Jacobians."""
+        n, nv = self.n, model.nv
+        self._JJd = np.zeros((12, nv))  # [J; J̇]
+        self.J = self._JJd[:6]  # world-aligned site Jacobian [jacp; jacr]
+        self._jacp, self._jacr = self.J[:3], self.J[3:]
+        self._jdp, self._jdr = self._JJd[6:9], self._JJd[9:]
+        self._JT = self.J.T
+        self._ev = np.zeros(12)  # [e (6); ẋ − ẋ_ref (6)]
+        self._G = np.zeros((6, 12))  # [diag K, −diag D]
+        self._G[:, :6] = np.diag(self.K)
+        self._Gd = self._G.reshape(-1)[6::13]  # view: the −D diagonal
+        self.F = np.zeros(6)
+        self._tau_full = np.zeros(nv)
+        self.tau = self._tau_full[:n]
+        self._w = np.zeros(2 * n + 1)  # [q_ref − q; q̇ − q̇_ref; 1]
+        self._w[2 * n] = 1.0
+        self._NG = np.zeros((n, 2 * n + 1))  # [Nᵀ diag K_n, −Nᵀ diag D_n, τ_ff] (arm block)
+        self._NGq, self._NGqd = self._NG[:, :n], self._NG[:, n : 2 * n]
+        self._NGT = self._NG.T
+        # view: NG3[r, 0, c] = (Nᵀ K_n)[r, c], NG3[r, 1, c] = (−Nᵀ D_n)[r, c]
+        self._NG3 = self._NG[:, : 2 * n].reshape(n, 2, n)
+        self._tff = self._NG[:, 2 * n]  # view: the feedforward column
+        self._Mqdd = np.zeros(nv)
+        self._Mqdd_n = self._Mqdd[:n]
+        self._feedforward = self.params.feedforward
+        self._joint_damping = np.array(model.dof_damping[:n])
+        self._tn = np.zeros(n)
+        if not np.shares_memory(self._NG3, self._NG):
+            raise AssertionError("NG3 must be a view of NG")  # pragma: no cover
+
     def _init_dynamics(self, nv: int) -> None:
         """Buffers of :meth:`update_dynamics`."""
         n = self.n
@@ -278,17 +244,65 @@ class CartesianImpedance:
         self._Yn = self._Y[:, :n]
         self._JTn = self.J[:, :n].T
         self._N = np.zeros((n, n))
-        self._Ndiag = self._N.reshape(-1)[:: n + 1]
+        self._N3 = self._N[:, None, :]
+        self._eye_n = np.eye(n)
         self._Mfull = np.zeros((nv, nv))
         self._Mdiag = self._Mfull.reshape(-1)[:: nv + 1][:n]
-        self._dn = np.zeros(n)
+        self._KnDn = np.zeros((2, n))  # [K_n; −D_n]
+        self._KnDn[0] = self.params.nullspace_stiffness_nm_per_rad
+        self._dn = self._KnDn[1]
+        self._dn_scale = self._m2zeta_n * math.sqrt(self.params.nullspace_stiffness_nm_per_rad)
+        self._D_scale = self._two_zeta * np.sqrt(self.K)  # D = 2 ζ √K √Λ_ii
         self.D = np.zeros(6)
         self.Lambda: np.ndarray = np.eye(6)
+
+    def _init_reference(self, model: mujoco.MjModel) -> None:
+        """The reference: one vector :attr:`_refv` whose slices are the setpoint quantities of
+        :meth:`set_reference`, :meth:`interpolate_to`, :meth:`set_feedforward` and the
+        linearised law, so that :meth:`set_tick` writes them all with one product."""
+        n, nv = self.n, model.nv
+        sizes = (
+            ("ev2", 12), ("W2T", 2 * (2 * n + 1)), ("Kdx6", 6), ("x_ref", 3), ("dx", 3),
+            ("qd_ref", n), ("qdd", nv), ("Bqd", n), ("R_ref", 9), ("Mrot", 27),
+        )  # fmt: skip
+        self._ref_slices: dict[str, slice] = {}
+        start = 0
+        for name, size in sizes:
+            self._ref_slices[name] = slice(start, start + size)
+            start += size
+        self._refv = np.zeros(start)
+        v = {name: self._refv[sl] for name, sl in self._ref_slices.items()}
+        self._ev2 = v["ev2"]  # [e(q0) (6); ẋ_ref (6)] of the linearised law
+        self._ev2_pos, self._ev2_rot = self._ev2[:3], self._ev2[3:6]
+        self._W2T = v["W2T"].reshape(2, 2 * n + 1)  # [q_ref, −q̇_ref, 1; Δq, 0, 0]
+        self._W2T[0, 2 * n] = 1.0
+        self._Kdx6 = v["Kdx6"]  # [K Δx; 0]
+        self._Kdx = self._Kdx6[:3]
+        self.x_ref = v["x_ref"]
+        self.dx = v["dx"]
+        self.qd_ref = v["qd_ref"]
+        self._qdd = v["qdd"]  # q̈_ref (nv; the sponge's entry stays 0)
+        self._Bqd = v["Bqd"]
+        self._R9 = v["R_ref"]
+        self.R_ref = self._R9.reshape(3, 3)
+        self.R_ref[...] = np.eye(3)
+        self._Mrot27 = v["Mrot"]
+        self._Mrot = self._Mrot27.reshape(3, 9)
+        self.xd_ref = self._ev2[6:]
+        self.q_ref = self._W2T[0, :n]
+        self._qd_neg = self._W2T[0, n : 2 * n]
+        self.dq = self._W2T[1, :n]
+        self._Kp = np.array(self.K[:3])
+        self._interp = False
+        self._tick_maps: dict[tuple[int, int, bool], np.ndarray] = {}
 
     def _init_linearized(self, model: mujoco.MjModel) -> None:
         """Buffers of :meth:`linearize` and :meth:`compute_linearized` (no allocation per tick)."""
         n = self.n
         self._NGsT = np.zeros((2 * n, n))  # [−(Nᵀ diag K_n)ᵀ; (−Nᵀ diag D_n)ᵀ]
+        self._NGsT3 = self._NGsT.reshape(2, n, n)
+        self._NG3T = self._NG3.transpose(1, 2, 0)
+        self._sgn3 = np.array([-1.0, 1.0]).reshape(2, 1, 1)
         self._negKD3 = np.zeros((6, 2, 1))  # rows: (−K_j, −D_j)
         self._negKD3[:, 0, 0] = -self.K
         self._Q3 = np.zeros((6, 2, n))
@@ -296,27 +310,23 @@ class CartesianImpedance:
         self._QK = self._Q3[:, 0, :]  # view: −K J
         self._Jn = self.J[:, :n]
         self._Jn3 = self.J[:, None, :n]
-        self._ev2 = np.zeros(12)  # [e(q0) (6); ẋ_ref (6)]
-        self._ev2_pos, self._ev2_rot = self._ev2[:3], self._ev2[3:6]
+        self._JJdn = self._JJd[:, :n]
         self._G2 = np.zeros((6, 12))  # [diag K, diag D]
         self._G2[:, :6] = np.diag(self.K)
         self._G2d = self._G2.reshape(-1)[6::13]  # view: the D diagonal
-        self._UT = np.zeros((2, 6))  # [K e0 + D ẋ_ref + K J q0; K (Δx, 0)]
-        self._u = self._UT[0]
-        self._W2T = np.zeros((2, 2 * n + 1))  # [q_ref0, −q̇_ref, 1; Δq, 0, 0]
-        self._W2T[0, 2 * n] = 1.0
+        self._U12 = np.zeros((2, 12))  # [u, 0; K (Δx, 0) − h D J̇ q̇, h F]
+        self._u = self._U12[0, :6]
+        self._U12_1a, self._U12_1b = self._U12[1, :6], self._U12[1, 6:]
+        self._v12 = np.zeros(12)  # [J q̇; J̇ q̇]
+        self._B12 = np.zeros(12)  # [−D J q̇; −h D J̇ q̇]
+        self._B12a, self._B12b = self._B12[:6], self._B12[6:]
+        self._h = float(model.opt.timestep)
+        self._negDD = np.zeros((2, 6))  # [−D; −h D]
+        self._negDD12 = self._negDD.reshape(12)
+        self._neg_1_h = np.array([[-1.0], [-self._h]])
         self._t6 = np.zeros(6)
         self._t2n = np.zeros((2, n))
         self._C01 = np.zeros((2, n))  # [c0; c1]
-        self._v6 = np.zeros(6)
-        self._Jdn = self._JJd[6:, :n]
-        self._JJdnT = self._JJd[:, :n].T
-        self._a6 = np.zeros(6)
-        self._z12 = np.zeros(12)  # [−h D J̇ q̇; h F]
-        self._z12a, self._z12b = self._z12[:6], self._z12[6:]
-        self._h = float(model.opt.timestep)
-        self._negDh = np.zeros(6)
-        self._corr = np.zeros(n)
         self._site_body = int(model.site_bodyid[self.site_id])
         self._i = 0
         self._steps = 0
@@ -337,12 +347,12 @@ class CartesianImpedance:
     ) -> None:
         """Setpoint: TCP position (m), orientation (3 × 3), twist ``(v, ω)`` (world; m/s, rad/s),
         joint reference and its velocity for the posture term. Clears the interpolation."""
-        np.copyto(self.x_ref, x_ref)
-        np.copyto(self.R_ref, R_ref)
-        np.dot(_ORIENT_L, self._R9, out=self._Mrot27)
-        np.copyto(self.xd_ref, xd_ref)
-        np.copyto(self.q_ref, q_ref)
-        np.copyto(self.qd_ref, qd_ref)
+        self.x_ref[...] = x_ref
+        self.R_ref[...] = R_ref
+        _ORIENT_L.dot(self._R9, out=self._Mrot27)
+        self.xd_ref[...] = xd_ref
+        self.q_ref[...] = q_ref
+        self.qd_ref[...] = qd_ref
         np.negative(qd_ref, out=self._qd_neg)
         self._interp = False
 
@@ -355,7 +365,66 @@ class CartesianImpedance:
         self._qdd[: self.n] = qdd_ref
         mujoco.mj_mulM(self.model, self.data, self._Mqdd, self._qdd)
         np.multiply(self._joint_damping, qd_ref, out=self._tff)
-        self._tff += self._Mqdd[: self.n]
+        self._tff += self._Mqdd_n
+
+    def set_tick(self, pair: SetpointPair, steps: int, interpolate: bool = True) -> None:
+        """The reference of one tick from the two setpoints of ``pair`` (its ``previous`` and
+        ``latest``, one vector :attr:`~wiping.control.setpoint.SetpointPair.stacked`): with
+        ``start = previous`` (``interpolate``) or ``latest``, the same as::
+
+            set_reference(start.x, latest.R, latest.twist, start.q, latest.qd)
+            interpolate_to(latest.x, latest.q, steps)          # if interpolate
+            set_feedforward(latest.qdd, latest.qd)
+
+        as one product ``r = L [previous; latest; 1]`` of a constant ``L`` (per layout, ``steps``
+        and mode) that writes every reference quantity (``x_ref``, ``R_ref``, its orientation
+        map, ``ẋ_ref``, ``q_ref``, ``q̇_ref``, ``Δx``, ``Δq``, ``K Δx``, ``q̈_ref``, ``B q̇_ref``),
+        plus ``mj_mulM`` for ``M q̈_ref``."""
+        key = (pair.layout.n, steps, interpolate)
+        L = self._tick_maps.get(key)
+        if L is None:
+            L = self._tick_maps[key] = self._tick_map(pair.layout, steps, interpolate)
+        L.dot(pair.stacked, out=self._refv)
+        if self._feedforward:
+            mujoco.mj_mulM(self.model, self.data, self._Mqdd, self._qdd)
+            np.add(self._Bqd, self._Mqdd_n, out=self._tff)
+        self._interp = interpolate
+
+    def _tick_map(self, layout: SetpointLayout, steps: int, interpolate: bool) -> np.ndarray:
+        """``L`` of :meth:`set_tick`: rows the entries of :attr:`_refv`, columns the entries of
+        ``[previous row; latest row]`` of a :class:`~wiping.control.setpoint.SetpointPair`."""
+        n = self.n
+        if layout.n != n:
+            raise ConfigError(f"the setpoints have {layout.n} joints, the impedance {n}")
+        size, f = layout.size, layout.slices()
+        L = np.zeros((self._refv.size, 2 * size))
+
+        def cols(name: str, new: bool) -> np.ndarray:
+            sl = f[name]
+            return np.arange(sl.start, sl.stop) + (size if new else 0)
+
+        def put(dest: str, lo: int, src: str, new: bool, scale: np.ndarray | float = 1.0) -> None:
+            c = cols(src, new)
+            rows = self._ref_slices[dest].start + lo + np.arange(c.size)
+            L[rows, c] += scale
+
+        inv = 1.0 / steps if interpolate else 0.0
+        put("ev2", 6, "twist", True)
+        put("W2T", 0, "q", not interpolate)
+        put("W2T", n, "qd", True, -1.0)
+        put("W2T", 2 * n, "one", True)
+        for new, sign in ((True, inv), (False, -inv)):
+            put("W2T", 2 * n + 1, "q", new, sign)
+            put("Kdx6", 0, "x", new, sign * self._Kp)
+            put("dx", 0, "x", new, sign)
+        put("x_ref", 0, "x", not interpolate)
+        put("qd_ref", 0, "qd", True)
+        put("qdd", 0, "qdd", True)
+        put("Bqd", 0, "qd", True, self._joint_damping)
+        put("R_ref", 0, "R", True)
+        mrot = self._ref_slices["Mrot"]
+        L[mrot, cols("R", True)] = _ORIENT_L
+        return L
 
     def angular_velocity_from(self, R_prev: np.ndarray, dt: float, out: np.ndarray) -> None:
         """``ω ≈ ½ vee(R_ref R_prevᵀ − R_prev R_refᵀ) / dt`` (world): the twist that turned
@@ -383,43 +452,40 @@ class CartesianImpedance:
 
         Needs the kinematics and mass-matrix factorisation of the current state (after ``mj_step1``
         or ``mj_forward``). Same results as :func:`task_inertia`, :func:`damping_from_ratio` and
-        :func:`nullspace_projector_t`, without allocating the intermediate products.
+        :func:`nullspace_projector_t`, without allocating the intermediate products:
+        ``D = 2 ζ √K √Λ_ii``, ``D_n = 2 ζ_n √K_n √M_ii``, and the nullspace columns
+        ``[Nᵀ K_n, −Nᵀ D_n]`` and their transposes for the linearised law in one product each.
         """
         m, d = self.model, self.data
         J, X, A, Y, N = self.J, self._X, self._A, self._Y, self._N
         mujoco.mj_jacSite(m, d, self._jacp, self._jacr, self.site_id)
         mujoco.mj_solveM(m, d, X, J)  # rows of J M⁻¹ (M symmetric)
-        np.dot(X, self._JT, out=A)
+        X.dot(self._JT, out=A)
         self._Adiag += self._reg
         Lam: np.ndarray = np.linalg.inv(A)
         self.Lambda = Lam
         D = self.D
-        np.multiply(self.K, np.diagonal(Lam), out=D)
-        np.sqrt(D, out=D)
-        D *= self._two_zeta
+        np.sqrt(Lam.diagonal(), out=D)
+        D *= self._D_scale
         np.negative(D, out=self._Gd)
-        np.copyto(self._G2d, D)
+        self._G2d[...] = D
         np.negative(D, out=self._negKD3[:, 1, 0])
-        np.multiply(D, -self._h, out=self._negDh)
+        np.multiply(D, self._neg_1_h, out=self._negDD)
         # Arm block of Nᵀ: I − Jᵀ Λ J M⁻¹ (dynamic) or I − Jᵀ (J Jᵀ)⁻¹ J (pseudo-inverse).
         if self._dynamic:
-            np.dot(Lam, X, out=Y)
+            Lam.dot(X, out=Y)
         else:
             JJt = J @ self._JT
             JJt.flat[::7] += self._reg
             Y[:] = np.linalg.solve(JJt, J)
-        np.dot(self._JTn, self._Yn, out=N)
-        np.negative(N, out=N)
-        self._Ndiag += 1.0
+        self._JTn.dot(self._Yn, out=N)
+        np.subtract(self._eye_n, N, out=N)
         mujoco.mj_fullM(m, d, self._Mfull)
         dn = self._dn
-        np.multiply(self._kn, self._Mdiag, out=dn)
-        np.sqrt(dn, out=dn)
-        dn *= self._m2zeta_n  # −D_n
-        np.multiply(N, self._kn, out=self._NGq)
-        np.multiply(N, dn, out=self._NGqd)
-        np.negative(self._NGq.T, out=self._NGsT[: self.n])
-        np.copyto(self._NGsT[self.n :], self._NGqd.T)
+        np.sqrt(self._Mdiag, out=dn)
+        dn *= self._dn_scale  # −D_n
+        np.multiply(self._N3, self._KnDn, out=self._NG3)
+        np.multiply(self._NG3T, self._sgn3, out=self._NGsT3)
 
     @property
     def nullspace_damping(self) -> np.ndarray:
@@ -507,32 +573,26 @@ class CartesianImpedance:
         """
         if steps != self._steps:
             self._resize_steps(steps)
-        Jn, UT, ev2, C01 = self._Jn, self._UT, self._ev2, self._C01
-        mujoco.mj_jacSite(self.model, self.data, self._jacp, self._jacr, self.site_id)
+        m, d, Jn, JJdn, u = self.model, self.data, self._Jn, self._JJdn, self._u
+        mujoco.mj_jacSite(m, d, self._jacp, self._jacr, self.site_id)
+        mujoco.mj_jacDot(m, d, self._jdp, self._jdr, self._xpos, self._site_body)
         np.multiply(self._Jn3, self._negKD3, out=self._Q3)
         self._Q.T.dot(Jn, out=self._PT_AB)
         self._PT_AB += self._NGsT
         np.subtract(self.x_ref, self._xpos, out=self._ev2_pos)
         self._Mrot.dot(self._xmat, out=self._ev2_rot)
-        u = self._u
-        self._G2.dot(ev2, out=u)  # K e0 + D ẋ_ref
-        Jn.dot(self._qvel_n, out=self._v6)
-        self._v6 *= self.D
-        np.subtract(u, self._v6, out=self.F)
+        self._G2.dot(self._ev2, out=u)  # K e0 + D ẋ_ref
+        JJdn.dot(self._qvel_n, out=self._v12)  # [J q̇0; J̇ q̇0]
+        np.multiply(self._v12, self._negDD12, out=self._B12)
+        np.add(u, self._B12a, out=self.F)  # F0
+        np.add(self._Kdx6, self._B12b, out=self._U12_1a)  # K (Δx, 0) − h D J̇ q̇0
+        np.multiply(self.F, self._h, out=self._U12_1b)  # h F0
         self._QK.dot(self._q_n, out=self._t6)
         u -= self._t6  # + K J q0
-        UT.dot(Jn, out=C01)
+        C01 = self._C01
+        self._U12.dot(JJdn, out=C01)  # [Jᵀ u; Jᵀ (K (Δx, 0) − h D J̇ q̇0) + J̇ᵀ h F0]
         self._W2T.dot(self._NGT, out=self._t2n)
         C01 += self._t2n
-        if not self._interp:
-            C01[1] = 0.0
-        # first order in time of J(q): J(q_i) ≈ J + i h J̇, with J̇ q̇ and F of this state
-        mujoco.mj_jacDot(self.model, self.data, self._jdp, self._jdr, self._xpos, self._site_body)
-        self._Jdn.dot(self._qvel_n, out=self._a6)
-        np.multiply(self._a6, self._negDh, out=self._z12a)
-        np.multiply(self.F, self._h, out=self._z12b)
-        self._JJdnT.dot(self._z12, out=self._corr)
-        C01[1] += self._corr
         self._iv.dot(C01, out=self._PT_C)
         self._i = 0
 

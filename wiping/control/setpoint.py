@@ -13,9 +13,11 @@ joint acceleration. With the forward kinematics of the reference, ``x_ref(k+1)``
 
 A :class:`Setpoint` holds these numbers for the end of one tick; :func:`next_setpoint` derives the
 next one from the previous one and a new joint reference. :class:`SetpointPair` computes the same
-numbers into two preallocated setpoints that it owns and alternates (no allocation per tick; the
-cell's form). Nothing here writes into another object's buffers: the cell hands the values to
-the impedance, which copies them.
+numbers into two setpoints it owns (the previous and the latest), preallocated as the two rows of
+one array in the layout of :class:`SetpointLayout` — the cell's form, with no allocation per tick
+and few NumPy calls: one gather reads the IK's reference, one difference gives ``q̈_ref`` and
+``v_ref`` together. Nothing here writes into another object's buffers: the impedance reads the
+pair (:meth:`~wiping.control.impedance.CartesianImpedance.set_tick`) into its own.
 """
 
 from __future__ import annotations
@@ -24,8 +26,8 @@ from dataclasses import dataclass
 
 import numpy as np
 
+from wiping.control.gather import gather_index
 from wiping.control.ik import JointReference
-from wiping.control.impedance import orientation_error_map
 
 
 @dataclass(frozen=True)
@@ -88,7 +90,7 @@ def next_setpoint(
         twist[:3] *= rate
     else:
         twist[:3] = velocity
-    twist[3:] = orientation_error_map(R) @ np.ravel(prev.R)
+    twist[3:] = _VEE_HALF @ (np.asarray(R) @ np.asarray(prev.R).T).reshape(9)
     twist[3:] /= dt
     qdd = ref.qd - prev.qd
     qdd *= rate
@@ -107,13 +109,55 @@ def _vee_half() -> np.ndarray:
 _VEE_HALF = _vee_half()
 
 
-class SetpointPair:
-    """The setpoints of consecutive ticks in two preallocated :class:`Setpoint` s.
+@dataclass(frozen=True)
+class SetpointLayout:
+    """Where a setpoint's numbers sit in one row of a :class:`SetpointPair` (``n`` joints)::
 
-    :meth:`advance` writes the next setpoint into the older of the two (the same numbers as
-    :func:`next_setpoint`, with ``ω_ref = V vec(R_ref(k+1) R_ref(k)ᵀ) / T`` and
-    ``V vec(E) = ½ vee(E − Eᵀ)``) and returns it; :attr:`previous` is the other one. A setpoint
-    it returned stays valid until the second :meth:`advance` after it.
+        [ q (n) | q̇ (n) | x (3) | vec(R) (9) | q̈ (n) | v (3) | ω (3) | 1 ]
+
+    ``[q̇, x]`` and ``[q̈, v]`` are adjacent in the same order, so that one difference of the
+    former gives the latter; ``(v, ω)`` is the twist; the last entry is the constant 1 (affine
+    maps of a row are one product).
+    """
+
+    n: int
+
+    @property
+    def size(self) -> int:
+        """Length of a row."""
+        return 3 * self.n + 19
+
+    def slices(self) -> dict[str, slice]:
+        """The fields' slices: ``q``, ``qd``, ``x``, ``R``, ``qdd``, ``twist``, ``one`` and the
+        blocks ``source`` (``q, q̇, x, R``: what the IK gives), ``rate_in`` (``q̇, x``) and
+        ``rate_out`` (``q̈, v``)."""
+        n = self.n
+        return {
+            "q": slice(0, n),
+            "qd": slice(n, 2 * n),
+            "x": slice(2 * n, 2 * n + 3),
+            "R": slice(2 * n + 3, 2 * n + 12),
+            "qdd": slice(2 * n + 12, 3 * n + 12),
+            "twist": slice(3 * n + 12, 3 * n + 18),
+            "one": slice(3 * n + 18, 3 * n + 19),
+            "source": slice(0, 2 * n + 12),
+            "rate_in": slice(n, 2 * n + 3),
+            "rate_out": slice(2 * n + 12, 3 * n + 15),
+        }
+
+
+class SetpointPair:
+    """The setpoints of the last two ticks (the cell's preallocated form of
+    :func:`next_setpoint`).
+
+    Row 0 of :attr:`rows` is :attr:`previous`, row 1 :attr:`latest` (:class:`Setpoint` s whose
+    arrays are views of those rows, layout :class:`SetpointLayout`); :attr:`stacked` is both rows
+    as one vector. :meth:`advance` moves the latest setpoint to row 0 and computes the next one
+    into row 1 from the sources given to :meth:`connect` (the IK's ``q_ref``, ``q̇_ref`` and the
+    site pose of ``q_ref``, read, never written): ``q̈ = (q̇ − q̇_prev)/T`` and
+    ``v = (x − x_prev)/T`` in one difference (or ``v`` = the target velocity), and
+    ``ω = V vec(R R_prevᵀ) / T`` with ``V vec(E) = ½ vee(E − Eᵀ)``. The numbers are those of
+    :func:`next_setpoint`; the two setpoints change at every :meth:`advance`.
 
     Args:
         n: the arm's joint count.
@@ -121,57 +165,74 @@ class SetpointPair:
     """
 
     def __init__(self, n: int, dt: float) -> None:
-        self._sp = [Setpoint.at_rest(np.zeros(3), np.eye(3), np.zeros(n)) for _ in range(2)]
-        self._cur = 0
+        self.layout = SetpointLayout(n)
+        sl = self.layout.slices()
+        self.rows = np.zeros((2, self.layout.size))
+        self.rows[:, sl["one"]] = 1.0
+        self.stacked = self.rows.reshape(-1)
+        self.previous, self.latest = (
+            Setpoint(
+                x=r[sl["x"]],
+                R=r[sl["R"]].reshape(3, 3),
+                q=r[sl["q"]],
+                qd=r[sl["qd"]],
+                twist=r[sl["twist"]],
+                qdd=r[sl["qdd"]],
+            )
+            for r in self.rows
+        )
+        self._prev_row, self._row = self.rows[0], self.rows[1]
+        new = self.rows[1]
+        self._source = new[sl["source"]]
+        self._source_parts = (new[sl["q"]], new[sl["qd"]], new[sl["x"]], new[sl["R"]])
+        self._rate_in_new, self._rate_in_prev = new[sl["rate_in"]], self.rows[0, sl["rate_in"]]
+        self._rate_out = new[sl["rate_out"]]
+        self._v, self._w = self.latest.twist[:3], self.latest.twist[3:]
+        self._R_prev_T = self.previous.R.T
+        self._R_new = self.latest.R
         self._rate = 1.0 / dt
         self._V = _VEE_HALF * self._rate
         self._E = np.zeros((3, 3))
         self._E9 = self._E.reshape(9)
-        self._views = [(sp.twist[:3], sp.twist[3:]) for sp in self._sp]
+        self._sources: tuple[np.ndarray, ...] = ()
+        self._gather: tuple[np.ndarray, np.ndarray] | None = None
 
-    @property
-    def previous(self) -> Setpoint:
-        """The setpoint of the last :meth:`advance` (or :meth:`reset`)."""
-        return self._sp[self._cur]
+    def connect(
+        self, data: object, q: np.ndarray, qd: np.ndarray, x: np.ndarray, R: np.ndarray
+    ) -> None:
+        """The arrays :meth:`advance` reads: ``q_ref``, ``q̇_ref``, the site position and 3 × 3
+        orientation of ``q_ref``, all views of one :class:`mujoco.MjData` ``data`` (then one
+        gather reads them all, see :mod:`wiping.control.gather`) or of any arrays."""
+        self._sources = (q, qd, x, R.reshape(9))
+        self._gather = gather_index(data, self._sources) if hasattr(data, "nbuffer") else None
 
     def reset(self, x: np.ndarray, R: np.ndarray, q: np.ndarray) -> None:
         """Both setpoints at rest at pose ``(x, R)`` and configuration ``q``."""
-        for sp in self._sp:
+        for sp in (self.previous, self.latest):
             np.copyto(sp.x, x)
             np.copyto(sp.R, R)
             np.copyto(sp.q, q)
             for a in (sp.qd, sp.twist, sp.qdd):
-                a[:] = 0.0
+                a[...] = 0.0
 
-    def advance(
-        self,
-        q: np.ndarray,
-        qd: np.ndarray,
-        x: np.ndarray,
-        R: np.ndarray,
-        velocity: np.ndarray | None = None,
-    ) -> Setpoint:
-        """The setpoint at the end of the next tick (:func:`next_setpoint`'s arguments: the IK's
-        ``q_ref``, ``q̇_ref``, the site pose ``x``, ``R`` of ``q_ref``, the target velocity)."""
-        prev = self._sp[self._cur]
-        self._cur = nxt = 1 - self._cur
-        new = self._sp[nxt]
-        v, w = self._views[nxt]
-        rate = self._rate
-        if velocity is None:
-            np.subtract(x, prev.x, out=v)
-            v *= rate
+    def advance(self, velocity: np.ndarray | None = None) -> Setpoint:
+        """The setpoint at the end of the next tick, from the connected sources (and the target
+        velocity, m/s, or ``None``: the finite difference); returns :attr:`latest`."""
+        self._prev_row[...] = self._row
+        g = self._gather
+        if g is None:
+            q, qd, x, R = self._source_parts
+            q[...], qd[...], x[...], R[...] = self._sources
         else:
-            np.copyto(v, velocity)
-        np.dot(R, prev.R.T, out=self._E)
-        np.dot(self._V, self._E9, out=w)
-        np.subtract(qd, prev.qd, out=new.qdd)
-        np.multiply(new.qdd, rate, out=new.qdd)
-        np.copyto(new.x, x)
-        np.copyto(new.R, R)
-        np.copyto(new.q, q)
-        np.copyto(new.qd, qd)
-        return new
+            g[0].take(g[1], out=self._source, mode="clip")
+        out = self._rate_out
+        np.subtract(self._rate_in_new, self._rate_in_prev, out=out)
+        out *= self._rate
+        if velocity is not None:
+            self._v[...] = velocity
+        self._R_new.dot(self._R_prev_T, out=self._E)
+        self._V.dot(self._E9, out=self._w)
+        return self.latest
 
 
-__all__ = ["Setpoint", "SetpointPair", "next_setpoint"]
+__all__ = ["Setpoint", "SetpointLayout", "SetpointPair", "next_setpoint"]
