@@ -206,7 +206,10 @@ class CartesianImpedance:
     def _init_step_buffers(self, model: mujoco.MjModel) -> None:
         """Buffers of :meth:`compute` and the Jacobians."""
         n, nv = self.n, model.nv
-        self._JJd = np.zeros((12, nv))  # [J; J̇]
+        # [J; J̇; Gᵀ] with G = [Nᵀ K_n, −Nᵀ D_n, τ_ff] (n × (2n + 1), arm block; sponge column 0):
+        # the linearised law's constant terms are one product of this stack (linearize).
+        self._BIG = np.zeros((12 + 2 * n + 1, nv))
+        self._JJd = self._BIG[:12]  # [J; J̇]
         self.J = self._JJd[:6]  # world-aligned site Jacobian [jacp; jacr]
         self._jacp, self._jacr = self.J[:3], self.J[3:]
         self._jdp, self._jdr = self._JJd[6:9], self._JJd[9:]
@@ -220,9 +223,8 @@ class CartesianImpedance:
         self.tau = self._tau_full[:n]
         self._w = np.zeros(2 * n + 1)  # [q_ref − q; q̇ − q̇_ref; 1]
         self._w[2 * n] = 1.0
-        self._NG = np.zeros((n, 2 * n + 1))  # [Nᵀ diag K_n, −Nᵀ diag D_n, τ_ff] (arm block)
+        self._NG = self._BIG[12:, :n].T  # view: [Nᵀ diag K_n, −Nᵀ diag D_n, τ_ff] (arm block)
         self._NGq, self._NGqd = self._NG[:, :n], self._NG[:, n : 2 * n]
-        self._NGT = self._NG.T
         # view: NG3[r, 0, c] = (Nᵀ K_n)[r, c], NG3[r, 1, c] = (−Nᵀ D_n)[r, c]
         self._NG3 = self._NG[:, : 2 * n].reshape(n, 2, n)
         self._tff = self._NG[:, 2 * n]  # view: the feedforward column
@@ -262,7 +264,7 @@ class CartesianImpedance:
         linearised law, so that :meth:`set_tick` writes them all with one product."""
         n, nv = self.n, model.nv
         sizes = (
-            ("ev2", 12), ("W2T", 2 * (2 * n + 1)), ("Kdx6", 6), ("x_ref", 3), ("dx", 3),
+            ("ev2", 12), ("Uext", 2 * (12 + 2 * n + 1)), ("Kdx6", 6), ("x_ref", 3), ("dx", 3),
             ("qd_ref", n), ("qdd", nv), ("Bqd", n), ("R_ref", 9), ("Mrot", 27),
         )  # fmt: skip
         self._ref_slices: dict[str, slice] = {}
@@ -274,7 +276,10 @@ class CartesianImpedance:
         v = {name: self._refv[sl] for name, sl in self._ref_slices.items()}
         self._ev2 = v["ev2"]  # [e(q0) (6); ẋ_ref (6)] of the linearised law
         self._ev2_pos, self._ev2_rot = self._ev2[:3], self._ev2[3:6]
-        self._W2T = v["W2T"].reshape(2, 2 * n + 1)  # [q_ref, −q̇_ref, 1; Δq, 0, 0]
+        # [U | W] with U = [u, 0; K (Δx, 0) − h D J̇ q̇, h F] (linearize) and
+        # W = [q_ref, −q̇_ref, 1; Δq, 0, 0]: [c0; c1] = [U | W] [J; J̇; Gᵀ].
+        self._Uext = v["Uext"].reshape(2, 12 + 2 * n + 1)
+        self._U12, self._W2T = self._Uext[:, :12], self._Uext[:, 12:]
         self._W2T[0, 2 * n] = 1.0
         self._Kdx6 = v["Kdx6"]  # [K Δx; 0]
         self._Kdx = self._Kdx6[:3]
@@ -311,10 +316,10 @@ class CartesianImpedance:
         self._Jn = self.J[:, :n]
         self._Jn3 = self.J[:, None, :n]
         self._JJdn = self._JJd[:, :n]
+        self._BIGn = self._BIG[:, :n]
         self._G2 = np.zeros((6, 12))  # [diag K, diag D]
         self._G2[:, :6] = np.diag(self.K)
         self._G2d = self._G2.reshape(-1)[6::13]  # view: the D diagonal
-        self._U12 = np.zeros((2, 12))  # [u, 0; K (Δx, 0) − h D J̇ q̇, h F]
         self._u = self._U12[0, :6]
         self._U12_1a, self._U12_1b = self._U12[1, :6], self._U12[1, 6:]
         self._v12 = np.zeros(12)  # [J q̇; J̇ q̇]
@@ -325,9 +330,10 @@ class CartesianImpedance:
         self._negDD12 = self._negDD.reshape(12)
         self._neg_1_h = np.array([[-1.0], [-self._h]])
         self._t6 = np.zeros(6)
-        self._t2n = np.zeros((2, n))
-        self._C01 = np.zeros((2, n))  # [c0; c1]
         self._site_body = int(model.site_bodyid[self.site_id])
+        self._PT = np.zeros((3 * n + 2, n))  # [Aᵀ; Bᵀ; I; c0ᵀ; c1ᵀ]
+        self._PT[2 * n : 3 * n] = np.eye(n)
+        self._PT_AB, self._PT_C = self._PT[: 2 * n], self._PT[3 * n :]
         self._i = 0
         self._steps = 0
         # MuJoCo clamps ctrl to ctrlrange itself when every actuator is ctrllimited.
@@ -398,32 +404,33 @@ class CartesianImpedance:
             raise ConfigError(f"the setpoints have {layout.n} joints, the impedance {n}")
         size, f = layout.size, layout.slices()
         L = np.zeros((self._refv.size, 2 * size))
+        base = int(self._refv.__array_interface__["data"][0])
 
-        def cols(name: str, new: bool) -> np.ndarray:
-            sl = f[name]
-            return np.arange(sl.start, sl.stop) + (size if new else 0)
-
-        def put(dest: str, lo: int, src: str, new: bool, scale: np.ndarray | float = 1.0) -> None:
-            c = cols(src, new)
-            rows = self._ref_slices[dest].start + lo + np.arange(c.size)
-            L[rows, c] += scale
+        def put(dest: np.ndarray, src: str, new: bool, scale: np.ndarray | float = 1.0) -> None:
+            """``dest`` (a 1-D view of ``_refv``) += ``scale`` × field ``src`` of a row."""
+            start = (int(dest.__array_interface__["data"][0]) - base) // 8
+            rows = start + dest.strides[0] // 8 * np.arange(dest.size)
+            sl = f[src]
+            L[rows, np.arange(sl.start, sl.stop) + (size if new else 0)] += scale
 
         inv = 1.0 / steps if interpolate else 0.0
-        put("ev2", 6, "twist", True)
-        put("W2T", 0, "q", not interpolate)
-        put("W2T", n, "qd", True, -1.0)
-        put("W2T", 2 * n, "one", True)
+        W = self._W2T
+        put(self.xd_ref, "twist", True)
+        put(self.q_ref, "q", not interpolate)
+        put(self._qd_neg, "qd", True, -1.0)
+        put(W[0, 2 * n :], "one", True)
         for new, sign in ((True, inv), (False, -inv)):
-            put("W2T", 2 * n + 1, "q", new, sign)
-            put("Kdx6", 0, "x", new, sign * self._Kp)
-            put("dx", 0, "x", new, sign)
-        put("x_ref", 0, "x", not interpolate)
-        put("qd_ref", 0, "qd", True)
-        put("qdd", 0, "qdd", True)
-        put("Bqd", 0, "qd", True, self._joint_damping)
-        put("R_ref", 0, "R", True)
+            put(self.dq, "q", new, sign)
+            put(self._Kdx, "x", new, sign * self._Kp)
+            put(self.dx, "x", new, sign)
+        put(self.x_ref, "x", not interpolate)
+        put(self.qd_ref, "qd", True)
+        put(self._qdd[:n], "qdd", True)
+        put(self._Bqd, "qd", True, self._joint_damping)
+        put(self._R9, "R", True)
         mrot = self._ref_slices["Mrot"]
-        L[mrot, cols("R", True)] = _ORIENT_L
+        R = f["R"]
+        L[mrot, R.start + size : R.stop + size] = _ORIENT_L
         return L
 
     def angular_velocity_from(self, R_prev: np.ndarray, dt: float, out: np.ndarray) -> None:
@@ -523,19 +530,15 @@ class CartesianImpedance:
     # -- the linearised law ------------------------------------------------------------------
 
     def _resize_steps(self, steps: int) -> None:
-        """Buffers of the linearised law for ticks of ``steps`` physics steps: ``Pᵀ``
-        (``(3n + steps) × n``) and one input row ``[q; q̇; b; one-hot(i)]`` per step."""
+        """One input row ``[q; q̇; b; 1; i]`` per physics step of a tick of ``steps``."""
         n = self.n
         self._steps = steps
-        self._PT = np.zeros((3 * n + steps, n))  # [Aᵀ; Bᵀ; I; (c0 + i c1)ᵀ for each i]
-        self._PT[2 * n : 3 * n] = np.eye(n)
-        self._PT_AB, self._PT_C = self._PT[: 2 * n], self._PT[3 * n :]
-        self._rows = np.zeros((steps, 3 * n + steps))
-        self._rows[:, 3 * n :] = np.eye(steps)
+        self._rows = np.zeros((steps, 3 * n + 2))
+        self._rows[:, 3 * n] = 1.0
+        self._rows[:, 3 * n + 1] = np.arange(steps)
         self._row = [self._rows[i] for i in range(steps)]
         self._row_in = [self._rows[i, : 3 * n] for i in range(steps)]
         self._row_parts = [(r[:n], r[n : 2 * n], r[2 * n : 3 * n]) for r in self._row_in]
-        self._iv = np.stack([np.ones(steps), np.arange(steps, dtype=float)], axis=1)  # [1, i]
 
     def linearize(self, steps: int = 1) -> None:
         """Linearise the law about the current state for the next ``steps`` calls of
@@ -589,11 +592,7 @@ class CartesianImpedance:
         np.multiply(self.F, self._h, out=self._U12_1b)  # h F0
         self._QK.dot(self._q_n, out=self._t6)
         u -= self._t6  # + K J q0
-        C01 = self._C01
-        self._U12.dot(JJdn, out=C01)  # [Jᵀ u; Jᵀ (K (Δx, 0) − h D J̇ q̇0) + J̇ᵀ h F0]
-        self._W2T.dot(self._NGT, out=self._t2n)
-        C01 += self._t2n
-        self._iv.dot(C01, out=self._PT_C)
+        self._Uext.dot(self._BIGn, out=self._PT_C)  # [c0; c1]
         self._i = 0
 
     def compute_linearized(self) -> np.ndarray:
