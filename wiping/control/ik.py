@@ -269,6 +269,13 @@ class TaskIK:
         self._R9 = np.zeros(9)
         self.exact_solves = 0
         """Ticks of the ``"bounds"`` backend that solved again with mink's residuals."""
+        self._lm = self._lm_frame > 0.0 or self._lm_post > 0.0
+        self._h_shift = self._pcost_sq + self._damping
+        self._qp_hot = (
+            self._H, self._Hdiag, self._Wfn.T, self._Wfn, self._zq, self.q, self._SnT, self._z,
+            self._c, self._Mb, self._LU, self._ub, self._lb, self._lim, self._nlim, self._A0,
+            self._sense, self.qd_ref,
+        )  # fmt: skip
 
     @staticmethod
     def _orientation_rows(quat: np.ndarray) -> np.ndarray:
@@ -413,32 +420,36 @@ class TaskIK:
         ``max(γ (q_min − q), −q̇_max dt) ≤ Δq ≤ min(γ (q_max − q), q̇_max dt)``, the first
         terms as one product ``M_b z``.
         """
-        H, z6 = self._H, self._z6
-        mu = self._damping
-        if self._lm_frame > 0.0:
-            mu += self._lm_frame * float(z6 @ z6)
-        if self._lm_post > 0.0:
-            rp = self._rp
-            np.subtract(self.q, self._q_post, out=rp)
-            rp *= self._pcost_neg
-            mu += self._lm_post * float(rp @ rp)
-        Wf = self._Wfn
-        Wf.T.dot(Wf, out=H)
-        self._Hdiag += self._pcost_sq + mu
-        self._zq[...] = self.q
-        self._SnT.dot(self._z, out=self._c)
-        self._Mb.dot(self._z, out=self._LU)
-        ub, lb = self._ub, self._lb
-        np.minimum(ub, self._lim, out=ub)
-        np.maximum(lb, self._nlim, out=lb)
-        x, _, flag, info = daqp.solve(H, self._c, self._A0, ub, lb, self._sense)
+        H, Hdiag, WfT, Wf, zq, q, SnT, z, c, Mb, LU, ub, lb, lim, nlim, A0, sense, qd = self._qp_hot
+        mu = self._h_shift
+        if self._lm:
+            mu += self._lm_mu()
+        WfT.dot(Wf, out=H)
+        Hdiag += mu
+        zq[...] = q
+        SnT.dot(z, out=c)
+        Mb.dot(z, out=LU)
+        np.minimum(ub, lim, out=ub)
+        np.maximum(lb, nlim, out=lb)
+        x, _, flag, info = daqp.solve(H, c, A0, ub, lb, sense)
         if flag < 1:
             raise DivergenceError(f"IK: daqp found no solution (exit flag {flag})")
         # remove daqp's feasibility tolerance (~1e-9)
         np.minimum(x, ub, out=x)
         np.maximum(x, lb, out=x)
-        np.divide(x, dt, out=self.qd_ref)
-        return int(np.count_nonzero(info["lam"])) > 0
+        np.divide(x, dt, out=qd)
+        return bool(np.count_nonzero(info["lam"]))
+
+    def _lm_mu(self) -> float:
+        """The Levenberg-Marquardt terms ``μ_f + μ_p`` (zero by default)."""
+        z6 = self._z6
+        mu = self._lm_frame * float(z6 @ z6)
+        if self._lm_post > 0.0:
+            rp = self._rp
+            np.subtract(self.q, self._q_post, out=rp)
+            rp *= self._pcost_neg
+            mu += self._lm_post * float(rp @ rp)
+        return mu
 
 
 _NEG_ORIENT_L = -ORIENT_L

@@ -133,6 +133,20 @@ def nullspace_projector_t(
     return np.eye(nv) - J.T @ np.linalg.solve(JJt, J)
 
 
+def _two_terms(L: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+    """``(index, coef)`` (each 2 × rows) with ``L v = coef[0] ∘ v[index[0]] + coef[1] ∘
+    v[index[1]]`` for a matrix with at most two non-zeros per row."""
+    index = np.zeros((2, L.shape[0]), dtype=np.intp)
+    coef = np.zeros((2, L.shape[0]))
+    for r, row in enumerate(L):
+        (nz,) = np.nonzero(row)
+        if nz.size > 2:
+            raise ValueError(f"row {r} has {nz.size} non-zeros")
+        index[: nz.size, r] = nz
+        coef[: nz.size, r] = row[nz]
+    return index, coef
+
+
 # --------------------------------------------------------------------------------------------------
 # The controller
 
@@ -299,7 +313,8 @@ class CartesianImpedance:
         self.dq = self._W2T[1, :n]
         self._Kp = np.array(self.K[:3])
         self._interp = False
-        self._tick_maps: dict[tuple[int, int, bool], np.ndarray] = {}
+        self._tick_maps: dict[tuple[int, int, bool], tuple[np.ndarray, np.ndarray]] = {}
+        self._tick_buf = np.zeros((2, self._refv.size))
 
     def _init_linearized(self, model: mujoco.MjModel) -> None:
         """Buffers of :meth:`linearize` and :meth:`compute_linearized` (no allocation per tick)."""
@@ -382,15 +397,21 @@ class CartesianImpedance:
             interpolate_to(latest.x, latest.q, steps)          # if interpolate
             set_feedforward(latest.qdd, latest.qd)
 
-        as one product ``r = L [previous; latest; 1]`` of a constant ``L`` (per layout, ``steps``
+        as one linear map ``r = L [previous; latest]`` of a constant ``L`` (per layout, ``steps``
         and mode) that writes every reference quantity (``x_ref``, ``R_ref``, its orientation
         map, ``ẋ_ref``, ``q_ref``, ``q̇_ref``, ``Δx``, ``Δq``, ``K Δx``, ``q̈_ref``, ``B q̇_ref``),
-        plus ``mj_mulM`` for ``M q̈_ref``."""
+        plus ``mj_mulM`` for ``M q̈_ref``. Every row of ``L`` has at most two non-zeros, so it is
+        applied as ``r = c₁ ∘ v[j₁] + c₂ ∘ v[j₂]`` (one gather, a product and a sum: a few kB
+        instead of a dense matrix)."""
         key = (pair.layout.n, steps, interpolate)
-        L = self._tick_maps.get(key)
-        if L is None:
-            L = self._tick_maps[key] = self._tick_map(pair.layout, steps, interpolate)
-        L.dot(pair.stacked, out=self._refv)
+        tm = self._tick_maps.get(key)
+        if tm is None:
+            tm = self._tick_maps[key] = _two_terms(self._tick_map(pair.layout, steps, interpolate))
+        index, coef = tm
+        buf = self._tick_buf
+        pair.stacked.take(index, out=buf, mode="clip")
+        buf *= coef
+        np.add(buf[0], buf[1], out=self._refv)
         if self._feedforward:
             mujoco.mj_mulM(self.model, self.data, self._Mqdd, self._qdd)
             np.add(self._Bqd, self._Mqdd_n, out=self._tff)
