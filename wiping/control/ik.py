@@ -271,6 +271,10 @@ class TaskIK:
         """Ticks of the ``"bounds"`` backend that solved again with mink's residuals."""
         self._lm = self._lm_frame > 0.0 or self._lm_post > 0.0
         self._h_shift = self._pcost_sq + self._damping
+        self._res_hot = (
+            model, d, self._jacp, self._jacr, self.frame_site_id, self._site_pos, self._z_pos,
+            self._site_mat, self._z_rot4, self._z7,
+        )  # fmt: skip
         self._qp_hot = (
             self._H, self._Hdiag, self._Wfn.T, self._Wfn, self._zq, self.q, self._SnT, self._z,
             self._c, self._Mb, self._LU, self._ub, self._lb, self._lim, self._nlim, self._A0,
@@ -333,10 +337,22 @@ class TaskIK:
         holds the kinematics of ``q_ref`` (:meth:`site_pose`)."""
         if self._mink_backend:
             self._set_mink_target(pos, self.home_quat if quat is None else quat)
-            v = self._solve_mink(dt)
-        else:
-            v = self._solve_bounds(pos, quat, dt)
-        self.cfg.integrate_inplace(v, dt)
+            self.cfg.integrate_inplace(self._solve_mink(dt), dt)
+            return
+        # The "bounds" backend: world residuals first; mink's own if a bound is active at that
+        # solution or the world form is not kept (module docstring, _world_residual).
+        if dt != self._lim_dt:
+            np.multiply(self.qd_max, dt, out=self._lim)
+            np.negative(self._lim, out=self._nlim)
+            self._lim_dt = dt
+        keep = self._world_residual(pos, quat)
+        if self._solve_qp(dt) or not keep:
+            self.exact_solves += 1
+            self._mink_residual(pos, self.home_quat if quat is None else quat)
+            self._solve_qp(dt)
+        cfg = self.cfg
+        mujoco.mj_integratePos(cfg.model, cfg.data.qpos, self._v, dt)  # = integrate_inplace
+        cfg.update()
 
     def _set_mink_target(self, pos: np.ndarray, quat: np.ndarray) -> None:
         tgt = self._target
@@ -366,8 +382,9 @@ class TaskIK:
         ``θ`` of 10⁻⁵ rad or less). Returns whether the world form is kept: the rotation is
         within 90° (``tr(R* Rᵀ) > 1``) and ``|θ| (|ρ| + |θ| · 1 m)`` within
         :data:`WORLD_RESIDUAL_TOL` (the second-order terms in which the two forms differ)."""
-        mujoco.mj_jacSite(self.model, self.cfg.data, self._jacp, self._jacr, self.frame_site_id)
-        np.subtract(self._site_pos, pos, out=self._z_pos)
+        m, d, jacp, jacr, sid, site_pos, z_pos, site_mat, z_rot4, z7 = self._res_hot
+        mujoco.mj_jacSite(m, d, jacp, jacr, sid)
+        np.subtract(site_pos, pos, out=z_pos)
         if quat is None:
             Mz = self._Mz_home
         else:
@@ -375,8 +392,8 @@ class TaskIK:
             mujoco.mju_quat2Mat(self._R9, quat)
             _NEG_ORIENT_L.dot(self._R9, out=self._Mz9[:27])
             Mz[3] = self._R9
-        Mz.dot(self._site_mat, out=self._z_rot4)  # [−θ; tr] (tr sits where q is copied later)
-        px, py, pz, rx, ry, rz, tr = self._z7.tolist()
+        Mz.dot(site_mat, out=z_rot4)  # [−θ; tr] (tr sits where q is copied later)
+        px, py, pz, rx, ry, rz, tr = z7.tolist()
         rho = math.sqrt(px * px + py * py + pz * pz)
         theta = math.sqrt(rx * rx + ry * ry + rz * rz)
         if not self._unit_costs:
@@ -393,21 +410,6 @@ class TaskIK:
         jac = frame.compute_jacobian(cfg)
         np.multiply(jac, self._fcost_col, out=self._Wf)
         np.multiply(err, self._fcost_pos, out=self._z6)
-
-    def _solve_bounds(self, pos: np.ndarray, quat: np.ndarray | None, dt: float) -> np.ndarray:
-        """The QP of ``mink.solve_ik`` on the arm's dofs, with the limits as simple bounds: world
-        residuals first; mink's own if a bound is active at that solution or the world form is
-        not kept (module docstring, :meth:`_world_residual`)."""
-        if dt != self._lim_dt:
-            np.multiply(self.qd_max, dt, out=self._lim)
-            np.negative(self._lim, out=self._nlim)
-            self._lim_dt = dt
-        small = self._world_residual(pos, quat)
-        if self._solve_qp(dt) or not small:
-            self.exact_solves += 1
-            self._mink_residual(pos, self.home_quat if quat is None else quat)
-            self._solve_qp(dt)
-        return self._v
 
     def _solve_qp(self, dt: float) -> bool:
         """Solve the QP of the current ``W_f``, ``r_f`` with daqp; ``q̇_ref = Δq/dt``. Returns
