@@ -13,11 +13,19 @@ table, 1 kHz physics, 250 Hz task layer), presses the pad on the table at about 
   loop's last torques held (``bare_in_contact_fraction``: bursts that end in contact);
 
 each the minimum over the chunks (the least disturbed measurement). Also reported:
-``realtime_factor = 1000 µs / loop_us``, ``loop_over_mj_step`` (target ≤ 6), and a breakdown
-measured on the same states: ``impedance_us`` (one :meth:`CartesianImpedance.compute`),
-``dynamics_us`` (one :meth:`CartesianImpedance.update_dynamics`, every ``dynamics_every`` ticks),
-``ik_us`` (one IK solve, once per tick), ``ik_amortized_us`` (``ik_us`` per physics step),
-``sensor_us`` (recording one sample plus processing one tick's block, per physics step).
+``realtime_factor = 1000 µs / loop_us``, ``loop_over_mj_step`` (target ≤ 3), and a breakdown
+measured on the same states (µs per call): ``impedance_us`` (one physics step of the torque law in
+use, :meth:`~wiping.control.impedance.CartesianImpedance.compute_linearized` by default),
+``impedance_exact_us`` (one :meth:`~wiping.control.impedance.CartesianImpedance.compute`, the
+exact law), ``linearize_us`` (one
+:meth:`~wiping.control.impedance.CartesianImpedance.linearize`, once per tick), ``dynamics_us``
+(one :meth:`~wiping.control.impedance.CartesianImpedance.update_dynamics`, every
+``dynamics_every`` ticks), ``ik_us`` (one :meth:`~wiping.control.ik.TaskIK.step`, once per
+tick), ``ik_amortized_us`` (``ik_us`` per physics step), ``setpoint_us`` (the tick's setpoint and
+impedance reference: :meth:`~wiping.control.setpoint.SetpointPair.advance` and
+:meth:`~wiping.control.impedance.CartesianImpedance.set_tick`), ``sensor_us`` (recording one
+sample plus processing one tick's block, per physics step); ``ik_exact_fraction`` is the share of
+the timed ticks whose IK solved again with mink's own residuals.
 """
 
 from __future__ import annotations
@@ -115,8 +123,10 @@ def run(
     spec = mujoco.mjtState.mjSTATE_INTEGRATION
     state = np.zeros(mujoco.mj_stateSize(m, spec))
     scratch = mujoco.MjData(m)
-    loop, bare, imp, dyn, ik, sens = [], [], [], [], [], []
+    loop, bare = [], []
+    parts: dict[str, list[float]] = {}
     contact: list[float] = []
+    exact0 = cell.ik.exact_solves
     for _ in range(chunks):
         loop.append(_time_loop(cell, centre, chunk_ticks, t))
         t += chunk_ticks * cell.task_dt
@@ -125,43 +135,72 @@ def run(
         us, frac = _time_bare(m, scratch, state, chunk_ticks * cell.substeps, burst)
         bare.append(us)
         contact.append(frac)
-        # Breakdown on the cell's current state (after mj_forward, as after mj_step1).
-        mujoco.mj_forward(m, d)
-        imp.append(_time_call(cell.impedance.compute, 2000))
-        dyn.append(_time_call(cell.impedance.update_dynamics, 500))
-        sens.append(_time_call(lambda: cell.sensor.record(0), 2000) + 0.0)
-        sens[-1] += _time_call(lambda: cell.sensor.process(cell.substeps), 500) / cell.substeps
-        ik.append(_time_ik(cell, centre, t, 200))
+        for name, us in _breakdown(cell, centre, t).items():
+            parts.setdefault(name, []).append(us)
         mujoco.mj_setState(m, d, state, spec)
         mujoco.mj_forward(m, d)
+    ticks = chunks * chunk_ticks
     loop_us = float(min(loop))
     mj_step_us = float(min(bare))
-    ik_us = float(min(ik))
-    return {
+    out = {
         "mj_step_us": mj_step_us,
         "loop_us": loop_us,
         "realtime_factor": 1000.0 / loop_us,
         "loop_over_mj_step": loop_us / mj_step_us,
-        "impedance_us": float(min(imp)),
-        "dynamics_us": float(min(dyn)),
-        "ik_us": ik_us,
-        "ik_amortized_us": ik_us / cell.substeps,
-        "sensor_us": float(min(sens)),
-        "bare_in_contact_fraction": float(np.mean(contact)),
+    }
+    out.update({name: float(min(v)) for name, v in parts.items()})
+    out["ik_amortized_us"] = out["ik_us"] / cell.substeps
+    out["ik_exact_fraction"] = (cell.ik.exact_solves - exact0) / ticks
+    out["bare_in_contact_fraction"] = float(np.mean(contact))
+    return out
+
+
+def _breakdown(cell: WipingCell, centre: np.ndarray, t: float) -> dict[str, float]:
+    """The per-call costs of the module docstring on the cell's current state (after
+    ``mj_forward``, as after ``mj_step1``); the caller restores the state afterwards."""
+    m, d, imp, sensor, n = cell.model, cell.data, cell.impedance, cell.sensor, cell.substeps
+    mujoco.mj_forward(m, d)
+    imp.linearize(n)
+
+    def linearized() -> None:
+        imp._i = 0  # one call of the tick, again
+        imp.compute_linearized()
+
+    law = linearized if cell.config.control.torque_law == "linearized" else imp.compute
+    pair = cell._setpoints
+
+    def setpoint() -> None:
+        pair.advance(None)
+        imp.set_tick(pair, n, True)
+
+    return {
+        "impedance_us": _time_call(law, 2000),
+        "impedance_exact_us": _time_call(imp.compute, 2000),
+        "linearize_us": _time_call(lambda: imp.linearize(n), 1000),
+        "dynamics_us": _time_call(imp.update_dynamics, 500),
+        "setpoint_us": _time_call(setpoint, 1000),
+        "sensor_us": _time_call(lambda: sensor.record(0), 2000)
+        + _time_call(lambda: sensor.process(n), 500) / n,
+        "ik_us": _time_ik(cell, centre, t, 200),
     }
 
 
 def _time_ik(cell: WipingCell, centre: np.ndarray, t: float, calls: int) -> float:
-    """One IK solve on a copy of the cell's reference configuration, µs."""
+    """One IK step (the cell's, :meth:`~wiping.control.ik.TaskIK.step`) along the stroke from
+    the cell's reference configuration, which is restored afterwards, µs."""
     ik = cell.ik
-    q_saved = np.array(ik.cfg.data.qpos)
+    data = ik.cfg.data
+    q_saved, qd_saved = np.array(data.qpos), np.array(data.qvel)
+    exact = ik.exact_solves
     tgt = np.zeros(3)
     dt = cell.task_dt
     start = time.perf_counter()
     for i in range(calls):
-        ik.solve(_target(centre, t + i * dt, tgt), None, dt)
+        ik.step(_target(centre, t + (i + 1) * dt, tgt), None, dt)
     elapsed = (time.perf_counter() - start) / calls * 1e6
+    data.qvel[:] = qd_saved
     ik.cfg.update(q_saved)
+    ik.exact_solves = exact
     return elapsed
 
 
