@@ -254,6 +254,7 @@ class TaskIK:
         self._H = np.zeros((n, n))
         self._Hdiag = self._H.reshape(-1)[:: n + 1]
         self._c = np.zeros(n)
+        self._dq = np.zeros(n)
         self._v = self.cfg.data.qvel  # q̇_ref lives in the IK's own (otherwise unused) qvel
         self._v[:] = 0.0
         self.qd_ref = self._v[:n]
@@ -350,9 +351,9 @@ class TaskIK:
             self.exact_solves += 1
             self._mink_residual(pos, self.home_quat if quat is None else quat)
             self._solve_qp(dt)
-        cfg = self.cfg
-        mujoco.mj_integratePos(cfg.model, cfg.data.qpos, self._v, dt)  # = integrate_inplace
-        cfg.update()
+        q = self.q
+        q += self._dq  # q_ref += Δq (hinges: integrate_inplace's q + q̇_ref dt)
+        self.cfg.update()
 
     def _set_mink_target(self, pos: np.ndarray, quat: np.ndarray) -> None:
         tgt = self._target
@@ -440,6 +441,7 @@ class TaskIK:
         np.minimum(x, ub, out=x)
         np.maximum(x, lb, out=x)
         np.divide(x, dt, out=qd)
+        self._dq = x
         return bool(np.count_nonzero(info["lam"]))
 
     def _lm_mu(self) -> float:

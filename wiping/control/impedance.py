@@ -36,6 +36,7 @@ kinematics, ``qfrc_bias`` and the mass-matrix factorisation of the current state
 from __future__ import annotations
 
 import math
+from collections.abc import Callable
 from dataclasses import dataclass
 
 import mujoco
@@ -220,13 +221,19 @@ class CartesianImpedance:
     def _init_step_buffers(self, model: mujoco.MjModel) -> None:
         """Buffers of :meth:`compute` and the Jacobians."""
         n, nv = self.n, model.nv
-        # [J; J̇; Gᵀ] with G = [Nᵀ K_n, −Nᵀ D_n, τ_ff] (n × (2n + 1), arm block; sponge column 0):
-        # the linearised law's constant terms are one product of this stack (linearize).
-        self._BIG = np.zeros((12 + 2 * n + 1, nv))
-        self._JJd = self._BIG[:12]  # [J; J̇]
-        self.J = self._JJd[:6]  # world-aligned site Jacobian [jacp; jacr]
+        # The stack [Gᵀ; J̇; J; I] (rows; arm columns used, the sponge's column stays 0) with
+        # G = [Nᵀ K_n, −Nᵀ D_n, τ_ff] (n × (2n + 1)): [Gᵀ; J̇; J] gives the linearised law's
+        # constant terms and [J; I] its stiffness and damping matrices, one product each.
+        g0 = 2 * n + 1
+        self._BIG = np.zeros((g0 + 12 + n, nv))
+        self._BIG[g0 + 12 :, :n] = np.eye(n)
+        self._JdJ = self._BIG[g0 : g0 + 12]  # [J̇; J]
+        self._JdJ_n = self._JdJ[:, :n]
+        self.J = self._BIG[g0 + 6 : g0 + 12]  # world-aligned site Jacobian [jacp; jacr]
         self._jacp, self._jacr = self.J[:3], self.J[3:]
-        self._jdp, self._jdr = self._JJd[6:9], self._JJd[9:]
+        self._jdp, self._jdr = self._BIG[g0 : g0 + 3], self._BIG[g0 + 3 : g0 + 6]
+        self._GJdJ_n = self._BIG[: g0 + 12, :n]
+        self._JI_n = self._BIG[g0 + 6 :, :n]
         self._JT = self.J.T
         self._ev = np.zeros(12)  # [e (6); ẋ − ẋ_ref (6)]
         self._G = np.zeros((6, 12))  # [diag K, −diag D]
@@ -237,7 +244,7 @@ class CartesianImpedance:
         self.tau = self._tau_full[:n]
         self._w = np.zeros(2 * n + 1)  # [q_ref − q; q̇ − q̇_ref; 1]
         self._w[2 * n] = 1.0
-        self._NG = self._BIG[12:, :n].T  # view: [Nᵀ diag K_n, −Nᵀ diag D_n, τ_ff] (arm block)
+        self._NG = self._BIG[:g0, :n].T  # view: [Nᵀ diag K_n, −Nᵀ diag D_n, τ_ff] (arm block)
         self._NGq, self._NGqd = self._NG[:, :n], self._NG[:, n : 2 * n]
         # view: NG3[r, 0, c] = (Nᵀ K_n)[r, c], NG3[r, 1, c] = (−Nᵀ D_n)[r, c]
         self._NG3 = self._NG[:, : 2 * n].reshape(n, 2, n)
@@ -278,8 +285,8 @@ class CartesianImpedance:
         linearised law, so that :meth:`set_tick` writes them all with one product."""
         n, nv = self.n, model.nv
         sizes = (
-            ("ev2", 12), ("Uext", 2 * (12 + 2 * n + 1)), ("Kdx6", 6), ("x_ref", 3), ("dx", 3),
-            ("qd_ref", n), ("qdd", nv), ("Bqd", n), ("R_ref", 9), ("Mrot", 27),
+            ("ev2", 12), ("Uext", 2 * (2 * n + 1 + 12)), ("Kdx6", 6), ("x_ref", 3), ("dx", 3),
+            ("xd_ref", 6), ("qd_ref", n), ("qdd", nv), ("Bqd", n), ("R_ref", 9), ("Mrot", 27),
         )  # fmt: skip
         self._ref_slices: dict[str, slice] = {}
         start = 0
@@ -288,13 +295,17 @@ class CartesianImpedance:
             start += size
         self._refv = np.zeros(start)
         v = {name: self._refv[sl] for name, sl in self._ref_slices.items()}
-        self._ev2 = v["ev2"]  # [e(q0) (6); ẋ_ref (6)] of the linearised law
+        self._ev2 = v["ev2"]  # [e(q0) (6); −ẋ_ref (6)] of the linearised law
         self._ev2_pos, self._ev2_rot = self._ev2[:3], self._ev2[3:6]
-        # [U | W] with U = [u, 0; K (Δx, 0) − h D J̇ q̇, h F] (linearize) and
-        # W = [q_ref, −q̇_ref, 1; Δq, 0, 0]: [c0; c1] = [U | W] [J; J̇; Gᵀ].
-        self._Uext = v["Uext"].reshape(2, 12 + 2 * n + 1)
-        self._U12, self._W2T = self._Uext[:, :12], self._Uext[:, 12:]
+        # [W | U_J̇ | U_J] with W = [q_ref, −q̇_ref, 1; Δq, 0, 0] and (linearize)
+        # U_J̇ = [0; h F], U_J = [u; K (Δx, 0) − h D J̇ q̇]: [c0; c1] = [W | U_J̇ | U_J] [Gᵀ; J̇; J].
+        g0 = 2 * n + 1
+        self._Uext = v["Uext"].reshape(2, g0 + 12)
+        self._W2T = self._Uext[:, :g0]
         self._W2T[0, 2 * n] = 1.0
+        self._u = self._Uext[0, g0 + 6 :]
+        self._hF = self._Uext[1, g0 : g0 + 6]
+        self._c1J = self._Uext[1, g0 + 6 :]
         self._Kdx6 = v["Kdx6"]  # [K Δx; 0]
         self._Kdx = self._Kdx6[:3]
         self.x_ref = v["x_ref"]
@@ -307,7 +318,8 @@ class CartesianImpedance:
         self.R_ref[...] = np.eye(3)
         self._Mrot27 = v["Mrot"]
         self._Mrot = self._Mrot27.reshape(3, 9)
-        self.xd_ref = self._ev2[6:]
+        self.xd_ref = v["xd_ref"]
+        self._xd_neg = self._ev2[6:]
         self.q_ref = self._W2T[0, :n]
         self._qd_neg = self._W2T[0, n : 2 * n]
         self.dq = self._W2T[1, :n]
@@ -319,32 +331,29 @@ class CartesianImpedance:
     def _init_linearized(self, model: mujoco.MjModel) -> None:
         """Buffers of :meth:`linearize` and :meth:`compute_linearized` (no allocation per tick)."""
         n = self.n
-        self._NGsT = np.zeros((2 * n, n))  # [−(Nᵀ diag K_n)ᵀ; (−Nᵀ diag D_n)ᵀ]
-        self._NGsT3 = self._NGsT.reshape(2, n, n)
+        # QN = [Qᵀ | NGsT]: Q = [−K J, −D J] (6 × 2n), NGsT = [−(Nᵀ K_n)ᵀ; (−Nᵀ D_n)ᵀ] (2n × n),
+        # so that [Aᵀ; Bᵀ] = QN [J; I] (linearize).
+        self._QN = np.zeros((2 * n, 6 + n))
+        self._Q3 = self._QN[:, :6].T.reshape(
+            6, 2, n
+        )  # view: Q3[j, 0] = −K_j J_j, Q3[j, 1] = −D_j J_j
+        self._NGsT3 = self._QN[:, 6:].reshape(2, n, n)  # view
+        if not (np.shares_memory(self._Q3, self._QN) and np.shares_memory(self._NGsT3, self._QN)):
+            raise AssertionError("Q3 and NGsT3 must be views of QN")  # pragma: no cover
         self._NG3T = self._NG3.transpose(1, 2, 0)
         self._sgn3 = np.array([-1.0, 1.0]).reshape(2, 1, 1)
-        self._negKD3 = np.zeros((6, 2, 1))  # rows: (−K_j, −D_j)
-        self._negKD3[:, 0, 0] = -self.K
-        self._Q3 = np.zeros((6, 2, n))
-        self._Q = self._Q3.reshape(6, 2 * n)  # [−K J, −D J] (arm columns)
-        self._QK = self._Q3[:, 0, :]  # view: −K J
-        self._Jn = self.J[:, :n]
-        self._Jn3 = self.J[:, None, :n]
-        self._JJdn = self._JJd[:, :n]
-        self._BIGn = self._BIG[:, :n]
-        self._G2 = np.zeros((6, 12))  # [diag K, diag D]
-        self._G2[:, :6] = np.diag(self.K)
-        self._G2d = self._G2.reshape(-1)[6::13]  # view: the D diagonal
-        self._u = self._U12[0, :6]
-        self._U12_1a, self._U12_1b = self._U12[1, :6], self._U12[1, 6:]
-        self._v12 = np.zeros(12)  # [J q̇; J̇ q̇]
-        self._B12 = np.zeros(12)  # [−D J q̇; −h D J̇ q̇]
-        self._B12a, self._B12b = self._B12[:6], self._B12[6:]
         self._h = float(model.opt.timestep)
-        self._negDD = np.zeros((2, 6))  # [−D; −h D]
-        self._negDD12 = self._negDD.reshape(12)
-        self._neg_1_h = np.array([[-1.0], [-self._h]])
-        self._t6 = np.zeros(6)
+        # Coef = [0, −h D; −K, −D] (12 × 2): [J̇; J] [q0, q̇0] ∘ Coef gives −h D J̇ q̇0, −K J q0 and
+        # −D J q̇0 at once; its lower block, read as (6, 2, 1), is the (−K, −D) of Q3.
+        self._Coef = np.zeros((12, 2))
+        self._Coef[6:, 0] = -self.K
+        self._Coef_D = self._Coef[:, 1].reshape(2, 6)  # view: [−h D; −D]
+        self._neg_h_1 = np.array([[-self._h], [-1.0]])
+        self._negKD3 = self._Coef[6:].reshape(6, 2, 1)
+        self._Jn3 = self.J[:, None, :n]
+        self._V2 = np.zeros((12, 2))  # [J̇; J] [q0, q̇0]
+        self._W2 = np.zeros((12, 2))
+        self._mhDJdqd, self._mKJq, self._mDJqd = self._W2[:6, 1], self._W2[6:, 0], self._W2[6:, 1]
         self._site_body = int(model.site_bodyid[self.site_id])
         self._PT = np.zeros((3 * n + 2, n))  # [Aᵀ; Bᵀ; I; c0ᵀ; c1ᵀ]
         self._PT[2 * n : 3 * n] = np.eye(n)
@@ -372,6 +381,7 @@ class CartesianImpedance:
         self.R_ref[...] = R_ref
         _ORIENT_L.dot(self._R9, out=self._Mrot27)
         self.xd_ref[...] = xd_ref
+        np.negative(xd_ref, out=self._xd_neg)
         self.q_ref[...] = q_ref
         self.qd_ref[...] = qd_ref
         np.negative(qd_ref, out=self._qd_neg)
@@ -437,6 +447,7 @@ class CartesianImpedance:
         inv = 1.0 / steps if interpolate else 0.0
         W = self._W2T
         put(self.xd_ref, "twist", True)
+        put(self._xd_neg, "twist", True, -1.0)
         put(self.q_ref, "q", not interpolate)
         put(self._qd_neg, "qd", True, -1.0)
         put(W[0, 2 * n :], "one", True)
@@ -496,9 +507,7 @@ class CartesianImpedance:
         np.sqrt(Lam.diagonal(), out=D)
         D *= self._D_scale
         np.negative(D, out=self._Gd)
-        self._G2d[...] = D
-        np.negative(D, out=self._negKD3[:, 1, 0])
-        np.multiply(D, self._neg_1_h, out=self._negDD)
+        np.multiply(D, self._neg_h_1, out=self._Coef_D)  # [−h D; −D] (also Q3's −D)
         # Arm block of Nᵀ: I − Jᵀ Λ J M⁻¹ (dynamic) or I − Jᵀ (J Jᵀ)⁻¹ J (pseudo-inverse).
         if self._dynamic:
             Lam.dot(X, out=Y)
@@ -560,6 +569,11 @@ class CartesianImpedance:
         self._row = [self._rows[i] for i in range(steps)]
         self._row_in = [self._rows[i, : 3 * n] for i in range(steps)]
         self._row_parts = [(r[:n], r[n : 2 * n], r[2 * n : 3 * n]) for r in self._row_in]
+        self._q0qd0 = self._rows[0, : 2 * n].reshape(2, n).T  # view (n × 2): [q0, q̇0]
+        g = self._gather
+        self._gather_idx: np.ndarray = np.zeros(0, dtype=np.intp) if g is None else g[1]
+        take: Callable[..., np.ndarray] | None = None if g is None else g[0].take
+        self._step_calls = [(take, self._row_in[i], self._row[i].dot) for i in range(steps)]
 
     def linearize(self, steps: int = 1) -> None:
         """Linearise the law about the current state for the next ``steps`` calls of
@@ -597,24 +611,34 @@ class CartesianImpedance:
         """
         if steps != self._steps:
             self._resize_steps(steps)
-        m, d, Jn, JJdn, u = self.model, self.data, self._Jn, self._JJdn, self._u
+        m, d, u = self.model, self.data, self._u
         mujoco.mj_jacSite(m, d, self._jacp, self._jacr, self.site_id)
         mujoco.mj_jacDot(m, d, self._jdp, self._jdr, self._xpos, self._site_body)
+        self._read_row0()  # [q0, q̇0, b0] (compute_linearized's first call uses it)
         np.multiply(self._Jn3, self._negKD3, out=self._Q3)
-        self._Q.T.dot(Jn, out=self._PT_AB)
-        self._PT_AB += self._NGsT
+        self._QN.dot(self._JI_n, out=self._PT_AB)  # [Aᵀ; Bᵀ] = [−K J, −D J]ᵀ J + NGsT
         np.subtract(self.x_ref, self._xpos, out=self._ev2_pos)
         self._Mrot.dot(self._xmat, out=self._ev2_rot)
-        self._G2.dot(self._ev2, out=u)  # K e0 + D ẋ_ref
-        JJdn.dot(self._qvel_n, out=self._v12)  # [J q̇0; J̇ q̇0]
-        np.multiply(self._v12, self._negDD12, out=self._B12)
-        np.add(u, self._B12a, out=self.F)  # F0
-        np.add(self._Kdx6, self._B12b, out=self._U12_1a)  # K (Δx, 0) − h D J̇ q̇0
-        np.multiply(self.F, self._h, out=self._U12_1b)  # h F0
-        self._QK.dot(self._q_n, out=self._t6)
-        u -= self._t6  # + K J q0
-        self._Uext.dot(self._BIGn, out=self._PT_C)  # [c0; c1]
+        self._G.dot(self._ev2, out=u)  # K e0 + D ẋ_ref
+        self._JdJ_n.dot(self._q0qd0, out=self._V2)  # [J̇; J] [q0, q̇0]
+        np.multiply(self._V2, self._Coef, out=self._W2)
+        np.add(u, self._mDJqd, out=self.F)  # F0
+        np.multiply(self.F, self._h, out=self._hF)
+        np.add(self._Kdx6, self._mhDJdqd, out=self._c1J)  # K (Δx, 0) − h D J̇ q̇0
+        u -= self._mKJq  # + K J q0
+        self._Uext.dot(self._GJdJ_n, out=self._PT_C)  # [c0; c1]
         self._i = 0
+
+    def _read_row0(self) -> None:
+        """The first input row ``[q0; q̇0; b0]`` of the tick (the state now)."""
+        take, row_in, _ = self._step_calls[0]
+        if take is None:
+            q, qd, b = self._row_parts[0]
+            q[...] = self._q_n
+            qd[...] = self._qvel_n
+            b[...] = self._bias_n
+        else:
+            take(self._gather_idx, out=row_in, mode="clip")
 
     def compute_linearized(self) -> np.ndarray:
         """The law of :meth:`linearize` for the next physics step of the tick: writes the torques
@@ -623,18 +647,20 @@ class CartesianImpedance:
         clamps ``ctrl`` to ``ctrlrange`` as the exact law's clip does, and ``ctrl`` holds the
         unclipped torques (clipped here when the model does not clamp)."""
         i = self._i
-        g = self._gather
-        if g is None:
+        self._i = i + 1
+        read, row_in, dot = self._step_calls[i]
+        if not i:
+            pass  # linearize read the first row
+        elif read is None:
             q, qd, b = self._row_parts[i]
             q[...] = self._q_n
             qd[...] = self._qvel_n
             b[...] = self._bias_n
         else:
-            g[0].take(g[1], out=self._row_in[i], mode="clip")
+            read(self._gather_idx, out=row_in, mode="clip")
         ctrl = self._ctrl
-        self._row[i].dot(self._PT, out=ctrl)
+        dot(self._PT, out=ctrl)
         if not self._mujoco_clamps:
             np.minimum(ctrl, self.hi, out=ctrl)
             np.maximum(ctrl, self.lo, out=ctrl)
-        self._i = i + 1
         return ctrl

@@ -51,6 +51,7 @@ contacts.
 from __future__ import annotations
 
 import math
+from collections.abc import Callable
 from dataclasses import dataclass
 
 import mujoco
@@ -290,7 +291,9 @@ class FTSensor:
             data.site_xmat[self.site_id],
         )
         self._xmat_view = self._live[2]
-        self._gather = gather_index(data, self._live)
+        g = gather_index(data, self._live)
+        self._take: Callable[..., np.ndarray] | None = None if g is None else g[0].take
+        self._take_idx: np.ndarray = np.zeros(0, dtype=np.intp) if g is None else g[1]
         self._std = np.array([params.noise_std_n] * 3 + [params.noise_std_nm] * 3)
         self._bias = np.concatenate([params.bias_n, params.bias_nm]).astype(float)
         self._noisy = bool(np.any(self._std > 0.0))
@@ -374,12 +377,12 @@ class FTSensor:
 
     def record(self, i: int) -> None:
         """Copy the current raw reading and site orientation into row ``i`` of the block."""
-        g = self._gather
-        if g is None:
+        take = self._take
+        if take is None:
             f, t, r = self._rec_parts[i]
             f[...], t[...], r[...] = self._live
         else:
-            g[0].take(g[1], out=self._rec_in[i], mode="clip")
+            take(self._take_idx, out=self._rec_in[i], mode="clip")
 
     def process(self, n: int) -> None:
         """Turn the first ``n`` recorded samples into contact-wrench estimates and filter them:
