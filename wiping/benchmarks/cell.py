@@ -198,8 +198,8 @@ def _time_ik(cell: WipingCell, centre: np.ndarray, t: float, calls: int) -> floa
     for i in range(calls):
         ik.step(_target(centre, t + (i + 1) * dt, tgt), None, dt)
     elapsed = (time.perf_counter() - start) / calls * 1e6
+    ik.reset(q_saved[: ik.n])
     data.qvel[:] = qd_saved
-    ik.cfg.update(q_saved)
     ik.exact_solves = exact
     return elapsed
 

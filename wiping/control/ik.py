@@ -247,6 +247,10 @@ class TaskIK:
         self._Mb[:n, m - 1] = self._gupper
         self._Mb[n:, m - 1] = self._glower
         self._LU = np.zeros(2 * n)
+        self._lim2 = np.zeros(2 * n)  # [q̇_max dt; −q̇_max dt]
+        self._margin = np.zeros(2 * n)
+        self._margin_scale = np.zeros(2 * n)  # [1/(γ q̇_max dt); −1/(γ q̇_max dt)]
+        self._free_ticks = 0
         self._ub, self._lb = self._LU[:n], self._LU[n:]
         self._rp = np.zeros(n)
         self._sense = np.zeros(n, dtype=c_int)
@@ -278,8 +282,7 @@ class TaskIK:
         )  # fmt: skip
         self._qp_hot = (
             self._H, self._Hdiag, self._Wfn.T, self._Wfn, self._zq, self.q, self._SnT, self._z,
-            self._c, self._Mb, self._LU, self._ub, self._lb, self._lim, self._nlim, self._A0,
-            self._sense, self.qd_ref,
+            self._c, self._Mb, self._LU, self._ub, self._lb, self._A0, self._sense, self.qd_ref,
         )  # fmt: skip
 
     @staticmethod
@@ -295,6 +298,7 @@ class TaskIK:
         q[: self.n] = q_arm
         self.cfg.update(q)
         self._v[:] = 0.0
+        self._free_ticks = 0
 
     def reference_sources(
         self, site_id: int
@@ -343,9 +347,7 @@ class TaskIK:
         # The "bounds" backend: world residuals first; mink's own if a bound is active at that
         # solution or the world form is not kept (module docstring, _world_residual).
         if dt != self._lim_dt:
-            np.multiply(self.qd_max, dt, out=self._lim)
-            np.negative(self._lim, out=self._nlim)
-            self._lim_dt = dt
+            self._set_velocity_bounds(dt)
         keep = self._world_residual(pos, quat)
         if self._solve_qp(dt) or not keep:
             self.exact_solves += 1
@@ -354,6 +356,17 @@ class TaskIK:
         q = self.q
         q += self._dq  # q_ref += Δq (hinges: integrate_inplace's q + q̇_ref dt)
         self.cfg.update()
+
+    def _set_velocity_bounds(self, dt: float) -> None:
+        """``±q̇_max dt`` and the scales of :meth:`_position_bounds`' margin."""
+        n = self.n
+        np.multiply(self.qd_max, dt, out=self._lim)
+        np.negative(self._lim, out=self._nlim)
+        self._lim2[:n], self._lim2[n:] = self._lim, self._nlim
+        inv = 1.0 / (self._gain * self._lim)
+        self._margin_scale[:n], self._margin_scale[n:] = inv, -inv
+        self._lim_dt = dt
+        self._free_ticks = 0
 
     def _set_mink_target(self, pos: np.ndarray, quat: np.ndarray) -> None:
         tgt = self._target
@@ -423,7 +436,7 @@ class TaskIK:
         ``max(γ (q_min − q), −q̇_max dt) ≤ Δq ≤ min(γ (q_max − q), q̇_max dt)``, the first
         terms as one product ``M_b z``.
         """
-        H, Hdiag, WfT, Wf, zq, q, SnT, z, c, Mb, LU, ub, lb, lim, nlim, A0, sense, qd = self._qp_hot
+        H, Hdiag, WfT, Wf, zq, q, SnT, z, c, Mb, LU, ub, lb, A0, sense, qd = self._qp_hot
         mu = self._h_shift
         if self._lm:
             mu += self._lm_mu()
@@ -431,9 +444,11 @@ class TaskIK:
         Hdiag += mu
         zq[...] = q
         SnT.dot(z, out=c)
-        Mb.dot(z, out=LU)
-        np.minimum(ub, lim, out=ub)
-        np.maximum(lb, nlim, out=lb)
+        if self._free_ticks > 0:  # the bounds are ±q̇_max dt (set by _position_bounds)
+            self._free_ticks -= 1
+        else:
+            Mb.dot(z, out=LU)
+            self._position_bounds()
         x, _, flag, info = daqp.solve(H, c, A0, ub, lb, sense)
         if flag < 1:
             raise DivergenceError(f"IK: daqp found no solution (exit flag {flag})")
@@ -443,6 +458,22 @@ class TaskIK:
         np.divide(x, dt, out=qd)
         self._dq = x
         return bool(np.count_nonzero(info["lam"]))
+
+    def _position_bounds(self) -> None:
+        """Clamp the raw bounds ``LU = [γ (q_max − q); γ (q_min − q)]`` by the velocity limit and
+        count the ticks for which the position limits cannot bind.
+
+        While ``γ (q_max − q) ≥ q̇_max dt`` (and likewise below) the bounds are exactly
+        ``±q̇_max dt``; as ``|Δq| ≤ q̇_max dt`` per tick, that lasts at least
+        ``t = min_j (γ (q_max − q)_j − q̇_max,j dt) / (γ q̇_max,j dt)`` more ticks (and likewise
+        below); the next ``⌊t⌋ − 1`` ticks then skip the computation."""
+        LU, ub, lb = self._LU, self._ub, self._lb
+        np.subtract(LU, self._lim2, out=self._margin)
+        self._margin *= self._margin_scale
+        ticks = math.floor(float(self._margin.min())) - 1
+        np.minimum(ub, self._lim, out=ub)
+        np.maximum(lb, self._nlim, out=lb)
+        self._free_ticks = ticks if ticks > 0 else 0
 
     def _lm_mu(self) -> float:
         """The Levenberg-Marquardt terms ``μ_f + μ_p`` (zero by default)."""

@@ -221,19 +221,22 @@ class CartesianImpedance:
     def _init_step_buffers(self, model: mujoco.MjModel) -> None:
         """Buffers of :meth:`compute` and the Jacobians."""
         n, nv = self.n, model.nv
-        # The stack [Gᵀ; J̇; J; I] (rows; arm columns used, the sponge's column stays 0) with
+        # MuJoCo writes [J̇; J] (12 × nv, the sponge's column is 0); linearize copies its arm
+        # columns into the stack [Gᵀ; J̇; J; I] (contiguous, n columns) with
         # G = [Nᵀ K_n, −Nᵀ D_n, τ_ff] (n × (2n + 1)): [Gᵀ; J̇; J] gives the linearised law's
         # constant terms and [J; I] its stiffness and damping matrices, one product each.
         g0 = 2 * n + 1
-        self._BIG = np.zeros((g0 + 12 + n, nv))
-        self._BIG[g0 + 12 :, :n] = np.eye(n)
-        self._JdJ = self._BIG[g0 : g0 + 12]  # [J̇; J]
-        self._JdJ_n = self._JdJ[:, :n]
-        self.J = self._BIG[g0 + 6 : g0 + 12]  # world-aligned site Jacobian [jacp; jacr]
+        self._JdJ_full = np.zeros((12, nv))
+        self.J = self._JdJ_full[6:]  # world-aligned site Jacobian [jacp; jacr]
         self._jacp, self._jacr = self.J[:3], self.J[3:]
-        self._jdp, self._jdr = self._BIG[g0 : g0 + 3], self._BIG[g0 + 3 : g0 + 6]
-        self._GJdJ_n = self._BIG[: g0 + 12, :n]
-        self._JI_n = self._BIG[g0 + 6 :, :n]
+        self._jdp, self._jdr = self._JdJ_full[:3], self._JdJ_full[3:6]
+        self._JdJ_arm = self._JdJ_full[:, :n]
+        self._BIG = np.zeros((g0 + 12 + n, n))
+        self._BIG[g0 + 12 :] = np.eye(n)
+        self._JdJ_n = self._BIG[g0 : g0 + 12]  # [J̇; J] (arm)
+        self._GJdJ_n = self._BIG[: g0 + 12]
+        self._JI_n = self._BIG[g0 + 6 :]
+        self._Jn3 = self._BIG[g0 + 6 : g0 + 12, None, :]  # view (6, 1, n): J (arm)
         self._JT = self.J.T
         self._ev = np.zeros(12)  # [e (6); ẋ − ẋ_ref (6)]
         self._G = np.zeros((6, 12))  # [diag K, −diag D]
@@ -244,7 +247,7 @@ class CartesianImpedance:
         self.tau = self._tau_full[:n]
         self._w = np.zeros(2 * n + 1)  # [q_ref − q; q̇ − q̇_ref; 1]
         self._w[2 * n] = 1.0
-        self._NG = self._BIG[:g0, :n].T  # view: [Nᵀ diag K_n, −Nᵀ diag D_n, τ_ff] (arm block)
+        self._NG = self._BIG[:g0].T  # view: [Nᵀ diag K_n, −Nᵀ diag D_n, τ_ff] (arm block)
         self._NGq, self._NGqd = self._NG[:, :n], self._NG[:, n : 2 * n]
         # view: NG3[r, 0, c] = (Nᵀ K_n)[r, c], NG3[r, 1, c] = (−Nᵀ D_n)[r, c]
         self._NG3 = self._NG[:, : 2 * n].reshape(n, 2, n)
@@ -350,7 +353,6 @@ class CartesianImpedance:
         self._Coef_D = self._Coef[:, 1].reshape(2, 6)  # view: [−h D; −D]
         self._neg_h_1 = np.array([[-self._h], [-1.0]])
         self._negKD3 = self._Coef[6:].reshape(6, 2, 1)
-        self._Jn3 = self.J[:, None, :n]
         self._V2 = np.zeros((12, 2))  # [J̇; J] [q0, q̇0]
         self._W2 = np.zeros((12, 2))
         self._mhDJdqd, self._mKJq, self._mDJqd = self._W2[:6, 1], self._W2[6:, 0], self._W2[6:, 1]
@@ -614,6 +616,7 @@ class CartesianImpedance:
         m, d, u = self.model, self.data, self._u
         mujoco.mj_jacSite(m, d, self._jacp, self._jacr, self.site_id)
         mujoco.mj_jacDot(m, d, self._jdp, self._jdr, self._xpos, self._site_body)
+        self._JdJ_n[...] = self._JdJ_arm
         self._read_row0()  # [q0, q̇0, b0] (compute_linearized's first call uses it)
         np.multiply(self._Jn3, self._negKD3, out=self._Q3)
         self._QN.dot(self._JI_n, out=self._PT_AB)  # [Aᵀ; Bᵀ] = [−K J, −D J]ᵀ J + NGsT
