@@ -249,16 +249,15 @@ class CartesianImpedance:
         self._w[2 * n] = 1.0
         self._NG = self._BIG[:g0].T  # view: [Nᵀ diag K_n, −Nᵀ diag D_n, τ_ff] (arm block)
         self._NGq, self._NGqd = self._NG[:, :n], self._NG[:, n : 2 * n]
-        # view: NG3[r, 0, c] = (Nᵀ K_n)[r, c], NG3[r, 1, c] = (−Nᵀ D_n)[r, c]
-        self._NG3 = self._NG[:, : 2 * n].reshape(n, 2, n)
+        # view: Gᵀ's first 2n rows as (2, n, n),
+        # [0, c, r] = (Nᵀ K_n)[r, c] and [1, c, r] = (−Nᵀ D_n)[r, c]
+        self._GT3 = self._BIG[: 2 * n].reshape(2, n, n)
         self._tff = self._NG[:, 2 * n]  # view: the feedforward column
         self._Mqdd = np.zeros(nv)
         self._Mqdd_n = self._Mqdd[:n]
         self._feedforward = self.params.feedforward
         self._joint_damping = np.array(model.dof_damping[:n])
         self._tn = np.zeros(n)
-        if not np.shares_memory(self._NG3, self._NG):
-            raise AssertionError("NG3 must be a view of NG")  # pragma: no cover
 
     def _init_dynamics(self, nv: int) -> None:
         """Buffers of :meth:`update_dynamics`."""
@@ -270,13 +269,13 @@ class CartesianImpedance:
         self._Yn = self._Y[:, :n]
         self._JTn = self.J[:, :n].T
         self._N = np.zeros((n, n))
-        self._N3 = self._N[:, None, :]
+        self._NT = self._N.T
         self._eye_n = np.eye(n)
         self._Mfull = np.zeros((nv, nv))
         self._Mdiag = self._Mfull.reshape(-1)[:: nv + 1][:n]
-        self._KnDn = np.zeros((2, n))  # [K_n; −D_n]
+        self._KnDn = np.zeros((2, n, 1))  # [K_n; −D_n] as columns
         self._KnDn[0] = self.params.nullspace_stiffness_nm_per_rad
-        self._dn = self._KnDn[1]
+        self._dn = self._KnDn[1, :, 0]
         self._dn_scale = self._m2zeta_n * math.sqrt(self.params.nullspace_stiffness_nm_per_rad)
         self._D_scale = self._two_zeta * np.sqrt(self.K)  # D = 2 ζ √K √Λ_ii
         self.D = np.zeros(6)
@@ -343,7 +342,6 @@ class CartesianImpedance:
         self._NGsT3 = self._QN[:, 6:].reshape(2, n, n)  # view
         if not (np.shares_memory(self._Q3, self._QN) and np.shares_memory(self._NGsT3, self._QN)):
             raise AssertionError("Q3 and NGsT3 must be views of QN")  # pragma: no cover
-        self._NG3T = self._NG3.transpose(1, 2, 0)
         self._sgn3 = np.array([-1.0, 1.0]).reshape(2, 1, 1)
         self._h = float(model.opt.timestep)
         # Coef = [0, −h D; −K, −D] (12 × 2): [J̇; J] [q0, q̇0] ∘ Coef gives −h D J̇ q̇0, −K J q0 and
@@ -523,8 +521,8 @@ class CartesianImpedance:
         dn = self._dn
         np.sqrt(self._Mdiag, out=dn)
         dn *= self._dn_scale  # −D_n
-        np.multiply(self._N3, self._KnDn, out=self._NG3)
-        np.multiply(self._NG3T, self._sgn3, out=self._NGsT3)
+        np.multiply(self._NT, self._KnDn, out=self._GT3)  # Gᵀ rows: (Nᵀ K_n)ᵀ, (−Nᵀ D_n)ᵀ
+        np.multiply(self._GT3, self._sgn3, out=self._NGsT3)
 
     @property
     def nullspace_damping(self) -> np.ndarray:
