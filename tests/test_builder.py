@@ -16,6 +16,7 @@ from wiping.scene.builder import (
     FT_FORCE_SENSOR,
     FT_SITE,
     FT_TORQUE_SENSOR,
+    HAND_BODY,
     HFIELD_DMIN_DIVISOR,
     HOME_KEY,
     MARKER_BODIES,
@@ -32,7 +33,7 @@ from wiping.scene.builder import (
     tool_mass,
 )
 from wiping.scene.robots import MODELS_DIR, TOOL_LENGTH_M, get_robot
-from wiping.scene.surface import SurfaceParams, surface_height, surface_normal
+from wiping.scene.surface import SurfaceParams, closest_point, surface_height, surface_normal
 from wiping.scene.tool import (
     PAD_GEOM,
     SPONGE_BODY,
@@ -213,12 +214,31 @@ def test_two_models_are_independent() -> None:
 def test_markers() -> None:
     assert all(mujoco.mj_name2id(build_model(SceneParams()), 1, b) == -1 for b in MARKER_BODIES)
     model = build_model(SceneParams(markers=True))
-    for name in MARKER_BODIES:
+    for name in (*MARKER_BODIES, HAND_BODY):
         body = model.body(name)
         assert model.body_mocapid[body.id] >= 0
         for g in range(body.geomadr[0], body.geomadr[0] + body.geomnum[0]):
             assert model.geom_contype[g] == 0 and model.geom_conaffinity[g] == 0
-    assert model.nmocap == 2 and model.nq == 8
+            assert model.geom_rgba[g][3] == 1.0  # opaque: the camera sees them
+    assert model.nmocap == 3 and model.nq == 8
+
+
+def test_camera_is_added_with_its_pose_and_intrinsics() -> None:
+    from wiping.scene.camera import CAMERA_NAME, CameraParams
+
+    assert build_model(SceneParams()).ncam == 0
+    params = CameraParams(position_m=(0.2, -0.4, 1.0), look_at_m=(0.6, 0.0, 0.35), fovy_deg=30.0)
+    model = build_model(SceneParams(camera=params))
+    cam = model.camera(CAMERA_NAME)
+    data = mujoco.MjData(model)
+    mujoco.mj_forward(model, data)  # cameras are placed by mj_camlight
+    np.testing.assert_allclose(data.cam_xpos[cam.id], params.position_m, atol=1e-9)
+    axis = -data.cam_xmat[cam.id].reshape(3, 3)[:, 2]  # MuJoCo cameras look along -z
+    look = np.subtract(params.look_at_m, params.position_m)
+    np.testing.assert_allclose(axis, look / np.linalg.norm(look), atol=1e-9)
+    assert data.cam_xmat[cam.id].reshape(3, 3)[2, 1] > 0.0  # image up has world +z in it
+    assert model.cam_fovy[cam.id] == pytest.approx(30.0)
+    assert list(model.cam_resolution[cam.id]) == [160, 120]
 
 
 @pytest.mark.parametrize("robot", ROBOTS)
@@ -440,3 +460,42 @@ def test_sponge_hangs_at_zero_in_free_air(k_env: float) -> None:
     assert data.ncon == 0
     assert abs(data.joint(SPONGE_JOINT).qpos[0]) < 2e-6
     assert data.sensor(FT_FORCE_SENSOR).data[2] == pytest.approx(-tool_mass(model) * G, rel=1e-3)
+
+
+@pytest.mark.parametrize(
+    ("surface", "tolerance_deg"),
+    [
+        (SurfaceParams(kind="cylinder", radius_m=0.3), 0.1),  # a primitive: exact
+        (SurfaceParams(kind="bowl", radius_m=0.5), 1.0),  # a height field
+    ],
+    ids=["cylinder", "bowl"],
+)
+def test_pad_contact_on_curved_tops(surface: SurfaceParams, tolerance_deg: float) -> None:
+    """The pad pressed off-centre on the cylinder (a MuJoCo cylinder primitive) and the bowl (a
+    height field with the softened contact): the contact force balances the sponge and points
+    along the normal at the foot point of the pad's centre (surface.closest_point)."""
+    params = SceneParams(surface=surface)
+    model = build_model(params)
+    geom = model.geom(SURFACE_GEOM)
+    kind = (
+        mujoco.mjtGeom.mjGEOM_CYLINDER
+        if surface.kind == "cylinder"
+        else mujoco.mjtGeom.mjGEOM_HFIELD
+    )
+    assert geom.type[0] == kind
+    x = 0.55 + 0.08
+    data = _press(model, np.array([x, 0.0, float(surface_height(surface, x, 0.0)) - 0.008]))
+    contacts = _pad_contacts(model, data)
+    assert contacts
+    force = np.zeros(3)
+    for i, f6 in contacts:
+        force += f6[0] * data.contact[i].frame.reshape(3, 3)[0]
+    if model.geom(PAD_GEOM).id == data.contact[contacts[0][0]].geom1:
+        force = -force
+    foot = closest_point(surface, np.array(data.geom(PAD_GEOM).xpos))
+    n = surface_normal(surface, foot[0], foot[1])
+    angle = math.degrees(math.acos(min(1.0, float(force @ n) / np.linalg.norm(force))))
+    assert angle < tolerance_deg
+    compression = data.joint(SPONGE_JOINT).qpos[0]
+    axis = -data.site("tcp").xmat.reshape(3, 3)[:, 2]  # up the tool axis
+    assert float(force @ axis) == pytest.approx(params.tool.k_env_n_per_m * compression, rel=0.05)

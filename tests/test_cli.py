@@ -33,14 +33,19 @@ def test_list_shows_every_bundled_scenario_on_one_line() -> None:
     names = [line.split()[0] for line in out.stdout.splitlines()]
     assert names == sorted(
         [
+            "bowl_surface",
             "coaching_force",
             "coaching_gesture",
+            "cylinder_surface",
+            "coaching_obstacle",
             "flat_acquire",
             "sinusoidal_force",
             "sinusoidal_surface",
             "tempo_follow",
+            "steep_tilt",
             "tilted_compare",
             "tilted_velocity_resolved",
+            "wavy_surface",
         ]
     )
 
@@ -158,7 +163,7 @@ def test_wrong_type_and_out_of_range_name_key_and_range() -> None:
     line = one_line_error(wiping("run", "flat_acquire", "--set", "force.target_n=abc"))
     assert "force.target_n must be a number, got 'abc'" in line
     line = one_line_error(wiping("run", "flat_acquire", "--set", "surface.tilt_deg=50"))
-    assert "surface.tilt_deg must be in [0, 45), got 50" in line
+    assert "surface.tilt_deg must be in [0, 25], got 50" in line
     line = one_line_error(wiping("run", "flat_acquire", "--set", "robot=ur5"))
     assert "robot must be one of 'iiwa14', 'lwr4', 'panda', got 'ur5'" in line
     line = one_line_error(wiping("run", "flat_acquire", "--set", "task.periods=0"))
@@ -231,6 +236,56 @@ def test_an_output_directory_that_cannot_be_made_is_one_line(tmp_path: Path) -> 
 def test_task_rate_must_divide_the_physics_rate() -> None:
     line = one_line_error(wiping("run", "flat_acquire", "--set", "control.task_hz=300"))
     assert "control.task_hz must divide physics_hz (1000) into a whole number" in line
+
+
+def test_camera_scenario_without_offscreen_gl_fails_in_one_line_before_running(
+    tmp_path: Path,
+) -> None:
+    """A broken GL backend (MUJOCO_GL=disable: none at all): the camera scenario says what to
+    install, exit 2, and writes nothing; with the oracle the same scenario runs."""
+    import os
+
+    env = {**os.environ, "MUJOCO_GL": "disable"}
+    out_dir = tmp_path / "out"
+    args = [sys.executable, "-m", "wiping", "run", "coaching_gesture", "--out", str(out_dir)]
+    bad = subprocess.run(args, capture_output=True, text=True, cwd=ROOT, env=env, timeout=600)
+    assert bad.returncode == 2, bad
+    lines = bad.stderr.strip().splitlines()
+    assert len(lines) == 1, bad.stderr
+    assert lines[0].startswith(
+        "wiping: error: coaching.perception = 'camera' needs offscreen OpenGL "
+        "(MUJOCO_GL='disable'): install Mesa's EGL (apt-get install libegl1 libgl1-mesa-dri)"
+    ), lines[0]
+    assert not out_dir.exists()
+    oracle = ["--set", "coaching.perception=oracle", *SHORT]
+    ok = subprocess.run(
+        [*args, *oracle], capture_output=True, text=True, cwd=ROOT, env=env, timeout=600
+    )
+    assert ok.returncode == 0, ok.stderr
+    assert json.loads((out_dir / "metrics.json").read_text())["runs"]["diff"]["status"] == "ok"
+
+
+def test_camera_scenario_runs_headless_without_mujoco_gl_set(tmp_path: Path) -> None:
+    """The command picks EGL itself before MuJoCo is imported (nothing in the environment)."""
+    import os
+
+    env = {
+        k: v
+        for k, v in os.environ.items()
+        if k not in ("MUJOCO_GL", "PYOPENGL_PLATFORM", "DISPLAY", "WAYLAND_DISPLAY")
+    }
+    args = [sys.executable, "-m", "wiping", "run", "coaching_gesture", "--out", str(tmp_path)]
+    out = subprocess.run(
+        [*args, "--set", "task.periods=1", "--quiet", "--no-figures"],
+        capture_output=True,
+        text=True,
+        cwd=ROOT,
+        env=env,
+        timeout=600,
+    )
+    assert out.returncode == 0, out.stderr
+    run = json.loads((tmp_path / "metrics.json").read_text())["runs"]["diff"]
+    assert run["camera_frames"] == 60
 
 
 # ------------------------------------------------------------ checked before anything runs
@@ -306,12 +361,12 @@ def test_sweep_out_that_cannot_be_written_is_found_before_any_job(
         (
             ["bogus"],
             "wiping: error: argument command: invalid choice: 'bogus' (choose from 'list', "
-            "'run', 'sweep', 'bench') (see 'wiping --help')",
+            "'run', 'envelope', 'sweep', 'bench') (see 'wiping --help')",
         ),
         (
             ["bench", "--only", "xyz"],
             "wiping: error: argument --only: invalid choice: 'xyz' (choose from 'cell', 'dmp', "
-            "'runner') (see 'wiping bench --help')",
+            "'runner', 'envelope', 'perception', 'env') (see 'wiping bench --help')",
         ),
         (
             ["run", "flat_acquire", "--frobnicate"],
@@ -466,3 +521,53 @@ def test_a_bad_oscillator_gain_is_one_line_and_exit_2() -> None:
         " · dmp.afo.learning_rate = 495 (above it the oscillator's Euler step overshoots and "
         "cannot converge at the task rate), got 600"
     ]
+
+
+@pytest.mark.parametrize(
+    ("sets", "message"),
+    [
+        (["surface.tilt_deg=30"], "wiping: error: surface.tilt_deg must be in [0, 25], got 30"),
+        (
+            ["surface.radius_m=0.2"],
+            "wiping: error: surface.radius_m must be in [0.2839, 2] for a cylinder with "
+            "task.stroke_m = 0.12 and tool.pad_radius_m = 0.025 (the normal within 25° of "
+            "vertical over the stroke, the radius at least twice the pad's), got 0.2",
+        ),
+        (
+            ["task.stroke_m=0.01", "surface.radius_m=0.04"],
+            "wiping: error: surface.radius_m must be in [0.05, 2] for a cylinder with "
+            "task.stroke_m = 0.01 and tool.pad_radius_m = 0.025 (the normal within 25° of "
+            "vertical over the stroke, the radius at least twice the pad's), got 0.04",
+        ),
+    ],
+)
+def test_steep_or_small_curved_tables_exit_2_naming_key_and_range(
+    sets: list[str], message: str
+) -> None:
+    """Bad input of surface-normal following: a tilt above 25°, a radius too small for the
+    stroke or the pad (cylinder_surface)."""
+    args = [a for s in sets for a in ("--set", s)]
+    scenario = "steep_tilt" if sets[0].startswith("surface.tilt") else "cylinder_surface"
+    assert one_line_error(wiping("run", scenario, *args)) == message
+
+
+@pytest.mark.parametrize(
+    ("sets", "message"),
+    [
+        (
+            ["surface.amplitude_m=0.012"],
+            "wiping: error: surface.amplitude_m must be in (0, 0.0118744] for wavelength_m = 0.16 "
+            "(the steepest slope 2π amplitude_m / wavelength_m within tan 25°), got 0.012",
+        ),
+        (
+            ["surface.wavelength_m=0.05", "surface.amplitude_m=0.0035"],
+            "wiping: error: surface.amplitude_m must be in (0, 0.001267] for surface.wavelength_m "
+            "= 0.05 and tool.pad_radius_m = 0.025 (the hollows' radius of curvature 1 / "
+            "(amplitude_m (2π / wavelength_m)²) at least twice the pad's, so that the pad keeps "
+            "contact), got 0.0035",
+        ),
+    ],
+)
+def test_too_steep_a_wave_exits_2_naming_key_and_range(sets: list[str], message: str) -> None:
+    args = [a for s in sets for a in ("--set", s)]
+    assert one_line_error(wiping("run", "wavy_surface", *args)) == message

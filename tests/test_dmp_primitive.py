@@ -459,6 +459,7 @@ def test_hot_path_allocates_nothing(params: DMPParams) -> None:
     def tick() -> None:
         dmp.learn_from_reference(y, yd, ydd)
         dmp.update_from_error(e)
+        dmp.update(y, yd, ydd, e)  # learning and adapted DOFs: the one-pass update
         dmp.step(DT, cpl)
         dmp.step(DT)
 
@@ -767,3 +768,69 @@ def test_fit_batch_with_an_oscillator_out_of_its_bounds_changes_nothing() -> Non
         dmp.fit_batch(T_FIT, S_FIT, set_goal=True)  # Ω = 2π / 1 s
     assert str(info.value) == "omega must be in [1, 3] (AFO bounds), got 6.28319"
     assert np.all(dmp.weights == 0.0) and dmp.goal[0] == 0.2 and dmp.omega == 2.0
+
+
+@pytest.mark.parametrize("error", ["local", "global"])
+@pytest.mark.parametrize("p_min", [0.05, 1e-4])
+def test_mixed_update_is_learn_then_adapt_in_one_pass(error: str, p_min: float) -> None:
+    """With DOFs learning and DOFs adapted, update() does both in one pass (KernelRLS.mixed):
+    the same weights and P as learn_from_reference() followed by update_from_error(), the
+    learning rows bit for bit, the adapted ones to rounding (floor binding or not)."""
+    params = DMPParams(learning_error=error, p_min=p_min)
+    one, two = (PeriodicDMP(params, goal=np.zeros(5), omega=math.pi) for _ in range(2))
+    for dmp in (one, two):
+        dmp.set_mode([0], "repeat")
+        dmp.set_mode([1, 2], "adapt")
+        dmp.set_mode([3, 4], "learn")
+    rng = np.random.default_rng(4)
+    for _ in range(1500):
+        y, yd, ydd, e = rng.normal(size=(4, 5))
+        one.update(y, yd, ydd, e)
+        two.learn_from_reference(y, yd, ydd)
+        two.update_from_error(e)
+        one.step(0.004)
+        two.step(0.004)
+    np.testing.assert_array_equal(one.P, two.P)
+    np.testing.assert_allclose(one.weights, two.weights, rtol=0, atol=1e-12)
+    if error == "local":
+        np.testing.assert_array_equal(one.weights[3:], two.weights[3:])
+    np.testing.assert_array_equal(one.weights[0], np.zeros(25))
+
+
+# --- error footprint, eq. (7b) ------------------------------------------------------------------
+
+
+def test_error_footprint_spreads_the_same_total_gain_over_a_wider_window() -> None:
+    from wiping.dmp.kernels import activations, kernel_centres
+
+    params = DMPParams()
+    plain = PeriodicDMP(params, goal=[0.0, 0.0], omega=math.pi, phase=1.0)
+    wide = PeriodicDMP(params, goal=[0.0, 0.0], omega=math.pi, phase=1.0)
+    for d in (plain, wide):
+        d.set_mode([0, 1], "adapt")
+    wide.set_error_footprint([0], 0.25)
+    plain.update_from_error([0.01, 0.01])
+    wide.update_from_error([0.01, 0.01])
+    # y (no footprint) is updated as before; x by Γ̃ = exp(16 (cos(φ − c) − 1)) · ΣΓ / ΣΓ̃
+    np.testing.assert_array_equal(wide.weights[1], plain.weights[1])
+    gamma = activations(1.0, params.n_kernels, params.width)
+    wider = np.exp(16.0 * (np.cos(1.0 - kernel_centres(params.n_kernels)) - 1.0))
+    wider *= gamma.sum() / wider.sum()
+    p0 = params.p_init
+    expected = wider * np.minimum(p0 / (params.forgetting + wider * p0), params.p_ceiling) * 0.01
+    np.testing.assert_allclose(wide.weights[0], expected, rtol=1e-9, atol=1e-15)
+    assert wide.weights[0].sum() > 0.0
+    assert np.count_nonzero(wide.weights[0] > 1e-4) > np.count_nonzero(plain.weights[0] > 1e-4)
+    wide.set_error_footprint([0], None)  # back to eq. (7): Γ P' e with P' = P / (λ + Γ P)
+    before, p_before = wide.weights.copy(), wide.P.copy()
+    wide.update_from_error([0.01, 0.0])
+    p_new = np.minimum(p_before[0] / (params.forgetting + gamma * p_before[0]), params.p_ceiling)
+    increment = wide.weights[0] - before[0]
+    np.testing.assert_allclose(increment, gamma * p_new * 0.01, rtol=1e-9, atol=1e-15)
+
+
+@pytest.mark.parametrize("spread", [0.0, -1.0, 3.2])
+def test_error_footprint_refuses_widths_outside_0_pi(spread: float) -> None:
+    dmp = PeriodicDMP(DMPParams(), goal=[0.0], omega=math.pi)
+    with pytest.raises(ConfigError, match=r"^spread_rad must be in \(0, 3\.14159\], got "):
+        dmp.set_error_footprint([0], spread)

@@ -11,7 +11,7 @@ import wiping
 from wiping import ConfigError
 from wiping.cell import ControlParams
 from wiping.config_io import from_mapping, load_toml, to_mapping
-from wiping.scenario import ForceSection, Scenario, TaskSection
+from wiping.scenario import ForceSection, Scenario, TaskSection, scenario_runs
 
 SCENARIOS = Path(__file__).resolve().parents[1] / "scenarios"
 
@@ -71,7 +71,7 @@ def test_load_scenario_takes_a_bundled_name() -> None:
             ["control.physics_hz=0.5", "control.task_hz=0.5", "task.period_s=20"],
             "sensor.filter_hz must be < control.physics_hz / 2 (0.25 Hz), got 20",
         ),
-        (["surface.amplitude_m=0.03"], "surface.amplitude_m must be in [0, 0.02], got 0.03"),
+        (["surface.amplitude_m=0.03"], "surface.amplitude_m must be in [0, 0.015], got 0.03"),
         (
             ["control.stiffness_n_per_m=[1000,1000,0]"],
             "control.stiffness_n_per_m must be in [10, 1e+06], got 0",
@@ -102,6 +102,37 @@ def test_cross_field_constraints_name_the_scenario_keys(sets: list[str], message
 def test_the_exact_integrator_lifts_the_euler_limit() -> None:
     sc = wiping.load_scenario("tilted_compare", ["dmp.alpha_z=1000", "dmp.integrator=exact"])
     assert sc.dmp.alpha_z == 1000.0
+
+
+@pytest.mark.parametrize(
+    ("sets", "message"),
+    [
+        (
+            ["coaching.perception=kinect"],
+            "coaching.perception must be one of 'camera', 'oracle', got 'kinect'",
+        ),
+        (["coaching.camera.rate_hz=300"], "coaching.camera.rate_hz must be in (0, 250], got 300"),
+        (
+            ["control.task_hz=20"],
+            "coaching.camera.rate_hz must be <= control.task_hz (20), got 30",
+        ),
+        (["coaching.tracker.hold_s=-1"], "coaching.tracker.hold_s must be in [0, 10], got -1"),
+        (
+            ["coaching.camera.look_at_m=[0.25, -0.35, 1.1]"],
+            "coaching.camera.look_at_m must be at least 0.1 m from position_m, got 0 m",
+        ),
+    ],
+)
+def test_camera_keys_are_checked_with_their_scenario_key(sets: list[str], message: str) -> None:
+    with pytest.raises(ConfigError) as info:
+        wiping.load_scenario(SCENARIOS / "coaching_gesture.toml", sets)
+    assert str(info.value) == message
+
+
+def test_gesture_scenarios_see_through_the_camera_by_default() -> None:
+    sc = wiping.load_scenario(SCENARIOS / "coaching_gesture.toml")
+    assert sc.coaching.perception == "camera" and sc.coaching.uses_camera
+    assert not wiping.load_scenario(SCENARIOS / "coaching_force.toml").coaching.uses_camera
 
 
 @pytest.mark.parametrize(
@@ -240,3 +271,32 @@ def test_the_oscillator_gains_at_the_edge_load() -> None:
     sc = wiping.load_scenario("tempo_follow", ["dmp.afo.coupling=494.9", "dmp.afo.omega_max=51"])
     assert sc.dmp.phase_source == "afo" and sc.dmp.afo.coupling == 494.9
     assert wiping.load_scenario("tempo_follow", ["task.periods=3"]).task.periods == 3  # lead cut
+
+
+def test_orientation_compare_adds_the_run_without_following() -> None:
+    sc = wiping.load_scenario("steep_tilt")
+    runs = scenario_runs(sc)
+    assert [(name, method) for name, method, _ in runs] == [
+        ("diff", "diff"),
+        ("diff_fixed", "diff"),
+    ]
+    assert runs[0][2] is sc
+    fixed = runs[1][2].orientation
+    assert (fixed.normal, fixed.follow, fixed.compare) == ("estimated", False, False)
+    assert dataclasses.replace(runs[1][2], orientation=sc.orientation) == sc
+    plain = wiping.load_scenario("tilted_compare")
+    assert [name for name, _, _ in scenario_runs(plain)] == plain.methods
+
+
+def test_the_new_sections_keys_and_defaults_keep_the_paper_scenarios_on_world_z() -> None:
+    for name in ("flat_acquire", "tilted_compare", "sinusoidal_surface", "coaching_force"):
+        assert not wiping.load_scenario(name).orientation.estimated
+    with pytest.raises(ConfigError) as exc:
+        wiping.load_scenario("tilted_compare", ["orientation.follow=true"])
+    assert str(exc.value) == (
+        "orientation.follow must be false with normal = 'z' (the tool follows the estimated "
+        "normal: normal = 'estimated'), got true"
+    )
+    with pytest.raises(ConfigError) as exc:
+        wiping.load_scenario("bowl_surface", ["surface.radius_m=0.25"])
+    assert str(exc.value).startswith("surface.radius_m must be in [0.2839, 2] for a bowl with")

@@ -16,6 +16,7 @@ import numpy as np
 import pytest
 
 from wiping import metrics
+from wiping.envelope.claims import CLAIMS, Outcome
 from wiping.experiment import ScenarioResult, load_scenario, run
 from wiping.scenario import CoachingSection
 from wiping.scene import panda
@@ -98,6 +99,65 @@ def test_tilted_hysteresis_ordering() -> None:
     assert h["velocity_resolved"] > 1.0
 
 
+# --- the same claims at other stroke periods and task rates ------------------------------------
+# The gains are per period (docs/method.md, section 9), so the defaults must hold the Fig. 4
+# claims at T = 1.5, 2, 3 s and at task rates of 250 and 500 Hz (physics stays at 1 kHz). The
+# claims are those of the tests above (wiping.envelope.claims, one function per test).
+
+PERIODS_S = (1.5, 2.0, 3.0)
+TASK_HZ = (250.0, 500.0)
+
+
+@cache
+def tilted(period_s: float, task_hz: float) -> Outcome:
+    if (period_s, task_hz) == (2.0, 250.0):
+        res = result("tilted_compare")
+    else:
+        sets = [f"task.period_s={period_s}", f"control.task_hz={task_hz}"]
+        res = run(load_scenario(SCENARIOS / "tilted_compare.toml", sets))
+    runs = {
+        m: {
+            "status": r.status,
+            "reason": r.reason,
+            "rms": r.metrics["force_rms_per_period"],
+            "hysteresis": r.metrics["hysteresis"],
+        }
+        for m, r in res.runs.items()
+    }
+    return Outcome(runs, res.scenario.task.periods)
+
+
+POPS = (
+    "Diff's RMS at period 20 is {} N (>= 0.5 N): at T = 1.5 s the pad pops off the table for "
+    "single samples every period (contact 99.4 %; each lost sample is an error of F0 = 6 N), for "
+    "every law and gain; without the pops Diff's error is 0.28 N (measured at 10 N)"
+)
+KNOWN = {
+    (1.5, 250.0, "diff_best_at_20"): POPS.format("0.607"),
+    (1.5, 500.0, "diff_best_at_20"): POPS.format("0.522"),
+}
+
+
+def _cells() -> list[object]:
+    out: list[object] = []
+    for period_s in PERIODS_S:
+        for task_hz in TASK_HZ:
+            for claim in CLAIMS:
+                reason = KNOWN.get((period_s, task_hz, claim))
+                marks = [pytest.mark.xfail(strict=True, reason=reason)] if reason else []
+                out.append(pytest.param(period_s, task_hz, claim, marks=marks))
+    return out
+
+
+@pytest.mark.slow
+@pytest.mark.parametrize(("period_s", "task_hz", "claim"), _cells())
+def test_tilted_compare_claims_hold_across_period_and_task_rate(
+    period_s: float, task_hz: float, claim: str
+) -> None:
+    verdict = CLAIMS[claim](tilted(period_s, task_hz))
+    assert verdict.holds, verdict.reason
+
+
 def test_tilted_velocity_resolved_shows_hysteresis() -> None:
     r = result("tilted_velocity_resolved").runs["velocity_resolved"]
     assert r.status == "ok"
@@ -133,6 +193,16 @@ def test_coaching_force_path_stays_and_contact_force_is_kept() -> None:
     assert m["coaching_force_z_max_n"] <= 7.5
 
 
+def test_coaching_force_learned_change_is_smooth() -> None:
+    """After the pushes the peak lateral force at the sensor per period stays within 1 N of the
+    pre-coaching peak (friction and the tool's inertia): the learned change asks the arm for no
+    more than it can follow (without the error footprint it saturated the elbow: 4.4 N)."""
+    m = result("coaching_force").runs["diff"].metrics
+    before, after = m["lateral_force_peak_before_n"], m["lateral_force_peak_after_n"]
+    assert 1.5 < before < 3.0
+    assert after <= before + 1.0, (before, after)
+
+
 def test_friction_alone_does_not_coach() -> None:
     base = load_scenario(SCENARIOS / "coaching_force.toml")
     sc = dataclasses.replace(
@@ -166,6 +236,94 @@ def test_coaching_gesture_moves_path_away_from_marker_near_its_phase() -> None:
     assert abs(wrap(m["path_change_phase_rad"] - closest_phase)) <= 0.6
     assert m["path_change_share_outside"] <= 0.10
     assert m["drift_per_period_m"] < 1e-3
+
+
+def test_coaching_gesture_sees_the_markers_through_the_camera() -> None:
+    """Eq. (19) from the tracked markers (the scenario's default perception): detection error
+    over the frames in which a marker is visible, mean ≤ 5 mm and max ≤ 15 mm, detected in ≥ 90 %
+    of them; the arm does hide the markers in some frames."""
+    res = result("coaching_gesture")
+    assert res.scenario.coaching.perception == "camera"
+    m = res.runs["diff"].metrics
+    err = m["marker_detection_error_m"]
+    assert err["mean"] <= 0.005, err
+    assert err["max"] <= 0.015, err
+    assert m["marker_detection_rate"] >= 0.90
+    frames_held = 4 * 2 * 30 * 2  # 4 periods of 2 s at 30 Hz, both markers
+    assert 0.6 * frames_held < m["marker_visible_frames"] < frames_held  # some are hidden
+
+
+def test_coaching_gesture_tracker_bridges_the_arm_and_drops_the_withdrawn_hand() -> None:
+    """While the hand is held the law always has both markers (the tracker holds them through
+    the frames in which the arm hides them); once the hand is withdrawn they are dropped within
+    the hold time plus a frame and the latency."""
+    res = result("coaching_gesture")
+    r = res.runs["diff"]
+    s = r.series
+    c, hold = res.scenario.coaching, res.scenario.coaching.tracker.hold_s
+    t0 = float(s["t"][np.argmax(s["period"] == r.coached_periods[0])])
+    t1 = float(s["t"][np.argmax(s["period"] == r.coached_periods[-1] + 1)])  # withdrawn
+    frame = 1.0 / c.camera.rate_hz
+    late = c.camera.latency_s + frame + 0.004
+    seen = s["markers_seen"] > 0.5
+    held = (s["t"] >= t0 + late) & (s["t"] < t1)
+    assert seen[held].all()
+    assert not seen[s["t"] < t0].any()
+    gone = s["t"] >= t1 + hold + late
+    assert not seen[gone].any()
+    assert seen[(s["t"] >= t1) & (s["t"] < t1 + hold)].all()  # held, not yet dropped
+
+
+def test_coaching_gesture_records_what_the_camera_cost() -> None:
+    """The camera's share of the run's wall time is a benchmark figure (``wiping bench --only
+    perception``, README): it depends on the machine's load, so it is not asserted here; the run
+    reports it, and it is a part of the run."""
+    r = result("coaching_gesture").runs["diff"]
+    assert 0.0 < r.camera_seconds < r.wall_seconds
+
+
+def test_coaching_gesture_with_the_oracle_still_runs() -> None:
+    """The tutor's scripted positions instead of the camera: no rendering, same criteria."""
+    res = run(load_scenario(SCENARIOS / "coaching_gesture.toml", ["coaching.perception=oracle"]))
+    r = res.runs["diff"]
+    assert r.status == "ok", r.reason
+    assert "camera_t" not in r.series and r.camera_seconds == 0.0
+    assert r.metrics["path_change_signed_m"] < -0.005
+    assert r.metrics["path_change_share_outside"] <= 0.10
+
+
+def test_coaching_obstacle_moves_the_middle_of_the_stroke_sideways() -> None:
+    """Pushes in −y at φ = π (the middle of the stroke, moving −x) reshape y there: ≥ 3 cm,
+    ≤ 10 % of the change more than 0.8 rad away, no drift; x keeps its path; z force 6 ± 1.5 N
+    while coaching (the metric of ``coaching_force``); the lateral peak as in item 5."""
+    res = result("coaching_obstacle")
+    r = res.runs["diff"]
+    assert r.status == "ok", r.reason
+    m = r.metrics
+    pushed = res.scenario.coaching.pushes[0].phase_rad
+    assert m["path_change_y_m"] >= 0.03
+    assert m["path_change_y_signed_m"] < 0.0  # the way it was pushed
+    assert 0.0 <= wrap(m["path_change_y_phase_rad"] - pushed) <= 0.6
+    assert m["path_change_y_share_outside"] <= 0.10
+    assert m["drift_y_per_period_m"] < 1e-3
+    assert m["path_change_m"] < 1e-3  # x is not coached by sideways pushes
+    assert m["coaching_force_z_min_n"] >= 4.5
+    assert m["coaching_force_z_max_n"] <= 7.5
+    assert m["lateral_force_peak_after_n"] <= m["lateral_force_peak_before_n"] + 1.0
+
+
+@pytest.mark.xfail(
+    strict=True,
+    reason="one 4 ms tick at 0 N in period 18 (φ = 3.98 rad, y = −2.1 cm): the pad's soft contact "
+    "pops for a single sample (the README's limitation; with the previous Diff gain it did not "
+    "here); every other sample from period 2 on is within 5.5–6.3 N",
+)
+def test_coaching_obstacle_keeps_6n_from_the_second_period_to_the_end() -> None:
+    """z force 6 ± 1.5 N in every sample from the second period to the end (the first ticks after
+    the warm-up are the start transient of every batch-started scenario)."""
+    s = result("coaching_obstacle").runs["diff"].series
+    fz = s["force_true"][s["period"] >= 2, 2]
+    assert fz.min() >= 4.5 and fz.max() <= 7.5, (fz.min(), fz.max())
 
 
 # --- sinusoidal surface -----------------------------------------------------------------------
@@ -270,3 +428,96 @@ def test_tilted_compare_with_the_panda() -> None:
     h = {m: r[m].metrics["hysteresis"] for m in r}
     assert h["diff"] <= h["direct"] < h["velocity_resolved"]
     assert h["velocity_resolved"] > 1.0
+
+
+# --- surface-normal following ------------------------------------------------------------------
+
+
+@cache
+def result_with(name: str, *sets: str) -> ScenarioResult:
+    return run(load_scenario(SCENARIOS / f"{name}.toml", list(sets)))
+
+
+def normal_figures(res: ScenarioResult, run_name: str) -> dict[str, float]:
+    """RMS20 of the normal force and of the tool-axis angle, and the contact share from period 3
+    (every period is 500 samples, so the mean of the per-period shares)."""
+    r = res.runs[run_name]
+    assert r.status == "ok", r.reason
+    m = r.metrics
+    assert len(m["normal_force_rms_per_period"]) == 20
+    return {
+        "force": m["normal_force_rms_per_period"][19],
+        "axis": m["tool_axis_error_deg_per_period"][19],
+        "contact": float(np.mean(m["contact_fraction_per_period"][2:])),
+    }
+
+
+KUKA = ["iiwa14", "lwr4"]
+
+
+@pytest.mark.parametrize("robot", KUKA)
+def test_steep_tilt_following_keeps_force_axis_and_contact(robot: str) -> None:
+    f = normal_figures(result_with("steep_tilt", f"robot={robot}"), "diff")
+    assert f["force"] < 0.5
+    assert f["axis"] < 3.0
+    assert f["contact"] >= 0.99
+
+
+@pytest.mark.parametrize(
+    "robot",
+    [
+        "iiwa14",
+        pytest.param(
+            "lwr4",
+            marks=pytest.mark.xfail(
+                strict=True,
+                reason="on the LWR 4+ following costs normal force: RMS20 0.13 N with it against "
+                "0.11 N without (tool axis 1.9° against 20°): with the tool tilted 20° joint 6 "
+                "comes within 3 % of its ±120° limit at the far end of the stroke, which cuts "
+                "the stroke there by 2.4 cm and disturbs the force",
+            ),
+        ),
+    ],
+)
+def test_steep_tilt_following_beats_the_fixed_tool_on_both(robot: str) -> None:
+    res = result_with("steep_tilt", f"robot={robot}")
+    on, off = normal_figures(res, "diff"), normal_figures(res, "diff_fixed")
+    assert on["axis"] < off["axis"]
+    assert on["force"] < off["force"]
+
+
+@pytest.mark.parametrize("name", ["cylinder_surface", "bowl_surface"])
+def test_curved_tables_with_following(name: str) -> None:
+    f = normal_figures(result_with(name), "diff")
+    assert f["force"] < 1.0
+    assert f["axis"] < 5.0
+    assert f["contact"] >= 0.98
+
+
+WAVE_REASON = (
+    "the 10 mm, 16 cm wave turns its normal by ±21° at up to 310°/s at the stroke's speed "
+    "(0.36 m/s over the crests), more than the iiwa's wrist (135°/s) and its elbow (75°/s, "
+    "already at 99 % on the plain stroke) can follow while holding the tip: with following "
+)
+
+
+@pytest.mark.xfail(strict=True, reason=WAVE_REASON + "normal-force RMS20 6.5 N (0.60 N without)")
+def test_wavy_surface_following_normal_force() -> None:
+    assert normal_figures(result_with("wavy_surface"), "diff")["force"] < 1.0
+
+
+@pytest.mark.xfail(strict=True, reason=WAVE_REASON + "tool-axis RMS20 11.9° (15.6° without)")
+def test_wavy_surface_following_tool_axis() -> None:
+    assert normal_figures(result_with("wavy_surface"), "diff")["axis"] < 5.0
+
+
+@pytest.mark.xfail(strict=True, reason=WAVE_REASON + "contact 74 % from period 3 (100 % without)")
+def test_wavy_surface_following_contact() -> None:
+    assert normal_figures(result_with("wavy_surface"), "diff")["contact"] >= 0.98
+
+
+def test_wavy_surface_without_following_keeps_contact_and_force() -> None:
+    """What the wave allows at this speed: the estimated normal for the force, the tool down."""
+    f = normal_figures(result_with("wavy_surface"), "diff_fixed")
+    assert f["force"] < 1.0
+    assert f["contact"] >= 0.98

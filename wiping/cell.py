@@ -217,6 +217,8 @@ class WipingCell:
             bid = mujoco.mj_name2id(m, mujoco.mjtObj.mjOBJ_BODY, name)
             if bid >= 0 and m.body_mocapid[bid] >= 0:
                 self._markers.append(int(m.body_mocapid[bid]))
+        hand = mujoco.mj_name2id(m, mujoco.mjtObj.mjOBJ_BODY, builder.HAND_BODY)
+        self._hand = int(m.body_mocapid[hand]) if hand >= 0 else -1
         self.impedance = CartesianImpedance(m, d, ctl, site=builder.TCP_SITE)
         robot = self.robot
         self.ik = TaskIK(m, robot.joint_names, robot.qd_max, robot.home, ctl.ik)
@@ -410,6 +412,13 @@ class WipingCell:
         self.data.mocap_pos[self._markers[i]] = pos
         self._fresh = False
 
+    def set_hand(self, pos: np.ndarray) -> None:
+        """Move the tutor's hand (mocap body ``hand``; scenes with markers) to ``pos``, world, m."""
+        if self._hand < 0:
+            raise ConfigError("this scene has no hand (SceneParams.markers = False)")
+        self.data.mocap_pos[self._hand] = pos
+        self._fresh = False
+
     # -- state -------------------------------------------------------------------------------
 
     def _refresh(self) -> None:
@@ -444,6 +453,25 @@ class WipingCell:
             self.model, self.data, mujoco.mjtObj.mjOBJ_SITE, self._tip_id, self._vel6, 0
         )
         return self._vel6[3:].copy()
+
+    def tcp_twist(self) -> tuple[np.ndarray, np.ndarray]:
+        """Angular and linear velocity of the rigid ``tcp`` site (the pad bottom at zero
+        compression), world, rad/s and m/s: joint kinematics only (what encoders measure)."""
+        self._refresh()
+        mujoco.mj_objectVelocity(
+            self.model, self.data, mujoco.mjtObj.mjOBJ_SITE, self._tcp_id, self._vel6, 0
+        )
+        return self._vel6[:3].copy(), self._vel6[3:].copy()
+
+    def tool_axis(self) -> np.ndarray:
+        """Unit tool axis, from the flange toward the pad (``tcp``'s z axis), world."""
+        self._refresh()
+        return np.array(self.data.site_xmat[self._tcp_id][[2, 5, 8]])
+
+    def pad_center(self) -> np.ndarray:
+        """Centre of the spherical pad (moves with the sponge), world, m."""
+        self._refresh()
+        return np.array(self.data.geom_xpos[self._pad_id])
 
     def measured_force_world(self) -> np.ndarray:
         """Filtered F/T estimate of the contact force on the tool, world frame, N."""

@@ -1,4 +1,4 @@
-"""The ``wiping`` command: ``list``, ``run``, ``sweep`` and ``bench``.
+"""The ``wiping`` command: ``list``, ``run``, ``envelope``, ``sweep`` and ``bench``.
 
 Exit codes: 0 success, 1 a run diverged (the other runs still complete), 2 bad input
 (one line on stderr, no traceback: also for the command line itself, such as an unknown
@@ -15,8 +15,12 @@ from collections.abc import Sequence
 from pathlib import Path
 from typing import NoReturn
 
+from wiping.benchmarks import AREAS
 from wiping.errors import ConfigError, WipingError
-from wiping.scenario import bundled_scenarios, resolve_scenario
+
+# ``wiping.scenario`` (and so MuJoCo, which picks its OpenGL backend from MUJOCO_GL when it is
+# imported) is imported inside the commands, after main() has set MUJOCO_GL: the headless
+# default EGL serves --video and the camera of gesture coaching.
 
 
 class _Parser(argparse.ArgumentParser):
@@ -60,17 +64,69 @@ def _parser() -> argparse.ArgumentParser:
     )
     run.add_argument("--quiet", action="store_true")
     run.add_argument("--no-figures", action="store_true")
-    sw = sub.add_parser("sweep", help="the fair-gain sweep on the tilted table (a few minutes)")
+    env = sub.add_parser(
+        "envelope", help="the Fig. 4 claims over an envelope of conditions, on Dask"
+    )
+    env.add_argument(
+        "envelope", nargs="?", default="default", help="a bundled envelope name or a TOML path"
+    )
+    env.add_argument(
+        "--out", type=_folder, default=None, help="output directory (out/envelope/<name>)"
+    )
+    _add_engine_options(env)
+    env.add_argument("--periods", type=int, default=None, help="adaptation periods per run")
+    env.add_argument("--quiet", action="store_true")
+    env.add_argument("--no-figures", action="store_true")
+    sw = sub.add_parser(
+        "sweep", help="the robust fair-gain sweep on the envelope's hard conditions, on Dask"
+    )
     sw.add_argument("--periods", type=int, default=60)
     sw.add_argument("--out", type=_folder, default=Path("out/sweep"))
-    sw.add_argument("--workers", type=int, default=2)
+    sw.add_argument(
+        "--envelope", default="default", help="the envelope whose [sweep] hard conditions to use"
+    )
+    _add_engine_options(sw)
+    sw.add_argument("--quiet", action="store_true")
     bench = sub.add_parser("bench", help="print benchmark figures as JSON")
-    bench.add_argument("--only", choices=("cell", "dmp", "runner"), default=None)
+    bench.add_argument("--only", choices=AREAS, default=None)
     return ap
+
+
+def _add_engine_options(p: argparse.ArgumentParser) -> None:
+    p.add_argument(
+        "--scheduler",
+        default=None,
+        metavar="ADDRESS",
+        help="tcp://HOST:PORT of a Dask scheduler (default $DASK_SCHEDULER_ADDRESS, else a local "
+        "cluster)",
+    )
+    p.add_argument(
+        "--workers", type=int, default=None, help="local cluster processes (default: all cores)"
+    )
+
+
+def cmd_envelope(args: argparse.Namespace) -> int:
+    from wiping.envelope import format_claims, load_envelope, run_envelope
+
+    env = load_envelope(args.envelope, periods=args.periods)
+    out = args.out or Path("out") / "envelope" / env.name
+    summary = run_envelope(
+        env,
+        out,
+        scheduler=args.scheduler,
+        workers=args.workers,
+        quiet=args.quiet,
+        figures=not args.no_figures,
+    )
+    if not args.quiet:
+        print(format_claims(summary))
+        print(f"outputs in {out}")
+    return 0 if not summary["diverged"] else 1
 
 
 def cmd_list() -> int:
     from wiping.config_io import load_toml
+    from wiping.scenario import bundled_scenarios
 
     for name, path in bundled_scenarios().items():
         try:
@@ -88,20 +144,24 @@ def cmd_bench(only: str | None) -> int:
     return 0
 
 
-def cmd_sweep(periods: int, out: Path, workers: int) -> int:
+def cmd_sweep(args: argparse.Namespace) -> int:
     from wiping.atomic import dump_json
-    from wiping.experiment import load_scenario
-    from wiping.outputs import OutputSet
-    from wiping.sweep import check_sweep, plot, sweep
+    from wiping.envelope import check_writable, load_envelope
+    from wiping.sweep import check_sweep, hard_conditions, plot, sweep
 
-    check_sweep(periods, workers, "--")
-    scenario = load_scenario(resolve_scenario("tilted_compare"))
-    outputs = OutputSet.open(out)  # checked and locked before the first job
-    result = sweep(scenario, periods, workers=workers)
-    dump_json(outputs.place("sweep.json"), result)
-    plot(result, outputs.place("sweep.png"))
-    outputs.commit(command="sweep")
-    outputs.close()
+    check_sweep(args.periods, args.workers, "--")
+    conditions = hard_conditions(load_envelope(args.envelope, periods=args.periods))
+    check_writable(args.out)
+    result = sweep(
+        conditions,
+        args.periods,
+        cache_dir=args.out,
+        scheduler=args.scheduler,
+        workers=args.workers,
+        quiet=args.quiet,
+    )
+    dump_json(args.out / "sweep.json", result)
+    plot(result, args.out / "sweep.png")
     for method, info in result["laws"].items():
         print(f"{method:18s} critical {info['critical_gain']}  fair {info['fair_gain']}")
     return 0
@@ -109,6 +169,7 @@ def cmd_sweep(periods: int, out: Path, workers: int) -> int:
 
 def cmd_run(args: argparse.Namespace) -> int:
     from wiping.experiment import run_cli
+    from wiping.scenario import resolve_scenario
 
     return run_cli(
         resolve_scenario(args.scenario),
@@ -128,14 +189,16 @@ def cmd_run(args: argparse.Namespace) -> int:
 def main(argv: Sequence[str] | None = None) -> int:
     """Entry point of the ``wiping`` command."""
     args = _parser().parse_args(argv)
-    os.environ.setdefault("MUJOCO_GL", "egl")  # offscreen rendering for --video
+    os.environ.setdefault("MUJOCO_GL", "egl")  # offscreen rendering: --video, the camera
     try:
         if args.command == "list":
             return cmd_list()
         if args.command == "bench":
             return cmd_bench(args.only)
         if args.command == "sweep":
-            return cmd_sweep(args.periods, args.out, args.workers)
+            return cmd_sweep(args)
+        if args.command == "envelope":
+            return cmd_envelope(args)
         return cmd_run(args)
     except WipingError as exc:
         print(f"wiping: error: {exc}", file=sys.stderr)

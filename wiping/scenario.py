@@ -2,8 +2,9 @@
 
 A scenario is one experiment of the paper: a cell (robot, table, tool, sensor,
 controller), a task (period, stroke, number of periods, how it starts), a force
-reference, DMP settings, the gains of each law, a tutor, and the list of methods to
-run (each method is one run of the same cell). The sections are the parts' own parameter
+reference, DMP settings, the gains of each law, a tutor, surface-normal following
+(``orientation``), and the list of methods to run (each method is one run of the same cell; with
+``orientation.compare`` two, :func:`scenario_runs`). The sections are the parts' own parameter
 classes, so there is one schema; every field validates itself, and :class:`Scenario` checks
 what couples sections. The TOML loader (:mod:`wiping.config_io`) reports errors with the
 field's dotted path.
@@ -13,6 +14,7 @@ Units are SI and appear in the field names (``_m``, ``_s``, ``_n``, ``_hz``, ``_
 
 from __future__ import annotations
 
+import dataclasses
 import math
 import os
 import re
@@ -23,6 +25,8 @@ from typing import Literal
 from wiping._validation import check_choice, check_int, check_range, check_vector
 from wiping.adaptation.diff import DiffGains
 from wiping.adaptation.direct import DirectGains
+from wiping.adaptation.normal import OrientationParams, estimate_delay
+from wiping.adaptation.tilt import MAX_LEAD_S
 from wiping.adaptation.velocity_resolved import VelocityResolvedGains
 from wiping.cell import ControlParams
 from wiping.coaching.force import ForceCoachingGains
@@ -30,8 +34,10 @@ from wiping.coaching.gesture import GestureGains
 from wiping.control.sensor import SensorParams, check_filter_rate
 from wiping.dmp.params import DMPParams, euler_step_limit
 from wiping.errors import ConfigError
+from wiping.perception.tracker import TrackerParams
+from wiping.scene.camera import CameraParams
 from wiping.scene.robots import robot_names
-from wiping.scene.surface import SurfaceParams
+from wiping.scene.surface import MAX_SLOPE_DEG, SurfaceParams, max_curvature
 from wiping.scene.tool import ToolParams
 from wiping.tempo import TempoParams
 from wiping.tutor import Push
@@ -69,6 +75,9 @@ NAME_RE = re.compile(r"[A-Za-z0-9][A-Za-z0-9_.-]{0,99}")
 
 METHODS = ("velocity_resolved", "direct", "diff")
 """Force-adaptation laws on the DOF along the surface normal (see :mod:`wiping.adaptation`)."""
+
+FIXED_SUFFIX = "_fixed"
+"""Name suffix of the run without orientation following that ``orientation.compare`` adds."""
 
 
 @dataclass(frozen=True)
@@ -151,9 +160,10 @@ class ForceSection:
 class GainsSection:
     """One gain set per law, for every scenario (each law's defaults live with the law).
 
-    The force-law defaults are the *fair gains* of ``wiping sweep`` (half of each law's
-    largest gain without error growth over 60 periods on the 5° tilt; see
-    :mod:`wiping.sweep` and ``docs/method.md``).
+    The force-law defaults are the *fair gains* of ``wiping sweep`` (half of each law's smallest
+    critical gain — the largest without error growth over 60 periods — over the default
+    envelope's hard conditions; see :mod:`wiping.sweep` and ``docs/method.md``). Direct's and
+    Diff's ``kl`` are per period (m/(N·period)), the velocity-resolved ``kp`` in m/(N·s).
     """
 
     velocity_resolved: VelocityResolvedGains = field(default_factory=VelocityResolvedGains)
@@ -177,7 +187,7 @@ class MarkerSection:
     first_period: int = 2
     last_period: int = 6
     up: bool = False
-    spacing_m: float = 0.02
+    spacing_m: float = 0.04
 
     def __post_init__(self) -> None:
         for x in check_vector("position", self.position, 3):
@@ -191,17 +201,38 @@ class MarkerSection:
 
 @dataclass(frozen=True)
 class CoachingSection:
-    """Coaching of the x DOF: by force (the tutor's pushes, :class:`wiping.tutor.Push`) or by
-    gesture (a hand held near the path, :class:`MarkerSection`)."""
+    """Coaching of the path in the table's plane: by force (the tutor's pushes,
+    :class:`wiping.tutor.Push`, reshape x and y) or by gesture (a hand held near the path,
+    :class:`MarkerSection`, reshapes x).
+
+    Attributes:
+        mode: ``"none"``, ``"force"`` or ``"gesture"``.
+        pushes: the tutor's pushes (``[[coaching.pushes]]``).
+        marker: the pointing hand (gesture coaching).
+        perception: how gesture coaching sees the markers: ``"camera"`` (the simulated camera
+            and tracker, :mod:`wiping.perception`; needs offscreen OpenGL) or ``"oracle"`` (the
+            tutor's scripted positions).
+        camera: the fixed camera (:class:`~wiping.scene.camera.CameraParams`).
+        tracker: the marker tracker (:class:`~wiping.perception.tracker.TrackerParams`).
+    """
 
     mode: Literal["none", "force", "gesture"] = "none"
     pushes: list[Push] = field(default_factory=list)
     marker: MarkerSection | None = None
+    perception: Literal["camera", "oracle"] = "camera"
+    camera: CameraParams = field(default_factory=CameraParams)
+    tracker: TrackerParams = field(default_factory=TrackerParams)
 
     def __post_init__(self) -> None:
         check_choice("mode", self.mode, ("none", "force", "gesture"))
+        check_choice("perception", self.perception, ("camera", "oracle"))
         if self.mode == "gesture" and self.marker is None:
             raise ConfigError("marker must be given when mode = 'gesture'")
+
+    @property
+    def uses_camera(self) -> bool:
+        """Gesture coaching from the camera (the only user of the camera)."""
+        return self.mode == "gesture" and self.perception == "camera"
 
 
 @dataclass(frozen=True)
@@ -212,9 +243,10 @@ class Scenario:
     :class:`~wiping.scene.surface.SurfaceParams`, ``tool``: :class:`~wiping.scene.tool.ToolParams`,
     ``sensor``: :class:`~wiping.control.sensor.SensorParams`, ``control``:
     :class:`~wiping.cell.ControlParams`, ``dmp``: :class:`~wiping.dmp.params.DMPParams`,
-    ``gains.<law>``: the law's gains class, ``tempo``: :class:`~wiping.tempo.TempoParams`), so
-    every default and range is written once, there. ``name`` (:data:`NAME_RE`) is one path
-    component, as it names the default output folder.
+    ``gains.<law>``: the law's gains class, ``tempo``: :class:`~wiping.tempo.TempoParams`,
+    ``orientation``: :class:`~wiping.adaptation.normal.OrientationParams`), so every default and
+    range is written once, there. ``name`` (:data:`NAME_RE`) is one path component, as it names
+    the default output folder.
     What couples two sections is checked here, with the scenario keys in the message: a scenario
     that loads runs.
     """
@@ -234,6 +266,7 @@ class Scenario:
     gains: GainsSection = field(default_factory=GainsSection)
     coaching: CoachingSection = field(default_factory=CoachingSection)
     tempo: TempoParams = field(default_factory=TempoParams)
+    orientation: OrientationParams = field(default_factory=OrientationParams)
 
     def __post_init__(self) -> None:
         if not (isinstance(self.name, str) and NAME_RE.fullmatch(self.name)):
@@ -252,8 +285,15 @@ class Scenario:
         self._check_rates()
         check_filter_rate(self.sensor.filter_hz, self.control.physics_hz)
         self._check_dmp_step()
+        if self.coaching.camera.rate_hz > self.control.task_hz:
+            raise ConfigError(
+                f"coaching.camera.rate_hz must be <= control.task_hz ({self.control.task_hz:g}), "
+                f"got {self.coaching.camera.rate_hz:g}"
+            )
         self._check_oscillator()
         self._check_tempo()
+        self._check_surface_fits()
+        self._check_orientation()
         if self.force.target_n >= self.force.safety_limit_n:
             raise ConfigError(
                 f"force.target_n must be < force.safety_limit_n ({self.force.safety_limit_n:g}), "
@@ -272,6 +312,44 @@ class Scenario:
             raise ConfigError(
                 f"task.period_s must be a whole number of task steps (1 / control.task_hz = "
                 f"{task_dt:g} s), got {self.task.period_s:g}"
+            )
+
+    def _check_orientation(self) -> None:
+        """With the estimated normal's lag compensated, the delay it predicts over must stay
+        within :data:`~wiping.adaptation.tilt.MAX_LEAD_S` (the filters' cut-offs set it)."""
+        o = self.orientation
+        if not (o.estimated and o.lag_compensation):
+            return
+        delay = estimate_delay(o, self.sensor.equivalent_cutoff_hz())
+        if delay > MAX_LEAD_S:
+            raise ConfigError(
+                f"orientation.lag_compensation must be false when the normal estimate lags by "
+                f"more than {MAX_LEAD_S:g} s (raise orientation.filter_hz, "
+                f"orientation.reference_hz or sensor.filter_hz), got a lag of {delay:.3g} s"
+            )
+
+    def _check_surface_fits(self) -> None:
+        """A curved top must keep its normal within 25° of vertical over the stroke and be
+        curved at most half as much as the pad (so the pad touches it at one point and keeps
+        contact in its hollows)."""
+        surface, pad = self.surface, self.tool.pad_radius_m
+        if surface.kind in ("cylinder", "bowl"):
+            r_min = max(self.task.stroke_m / math.sin(math.radians(MAX_SLOPE_DEG)), 2.0 * pad)
+            if surface.radius_m < r_min:
+                raise ConfigError(
+                    f"surface.radius_m must be in [{r_min:.4g}, 2] for a {surface.kind} with "
+                    f"task.stroke_m = {self.task.stroke_m:g} and tool.pad_radius_m = {pad:g} "
+                    f"(the normal within {MAX_SLOPE_DEG:g}° of vertical over the stroke, the "
+                    f"radius at least twice the pad's), got {surface.radius_m:g}"
+                )
+        if surface.kind == "sinusoidal" and max_curvature(surface) * 2.0 * pad > 1.0:
+            k = 2.0 * math.pi / surface.wavelength_m
+            a_max = 1.0 / (2.0 * pad * k * k)
+            raise ConfigError(
+                f"surface.amplitude_m must be in (0, {a_max:.4g}] for surface.wavelength_m = "
+                f"{surface.wavelength_m:g} and tool.pad_radius_m = {pad:g} (the hollows' radius "
+                f"of curvature 1 / (amplitude_m (2π / wavelength_m)²) at least twice the pad's, "
+                f"so that the pad keeps contact), got {surface.amplitude_m:g}"
             )
 
     def _check_dmp_step(self) -> None:
@@ -341,3 +419,22 @@ class Scenario:
                 "fit is cut into whole periods, so it is given the period; use task.demo = "
                 f"'online'), got {self.tempo.demo_period_s:g}"
             )
+
+
+def scenario_runs(scenario: Scenario) -> list[tuple[str, str, Scenario]]:
+    """The runs of a scenario, in order: ``(run name, method, scenario of the run)``.
+
+    One run per method, named by it; with ``orientation.compare`` each is followed by its twin
+    without orientation following (``orientation.follow = false``), named
+    ``<method>_fixed`` (:data:`FIXED_SUFFIX`).
+    """
+    out: list[tuple[str, str, Scenario]] = []
+    fixed = None
+    if scenario.orientation.compare:
+        o = dataclasses.replace(scenario.orientation, follow=False, compare=False)
+        fixed = dataclasses.replace(scenario, orientation=o)
+    for method in scenario.methods:
+        out.append((method, method, scenario))
+        if fixed is not None:
+            out.append((method + FIXED_SUFFIX, method, fixed))
+    return out

@@ -25,15 +25,20 @@ from wiping.errors import ConfigError, WipingError
 
 if TYPE_CHECKING:
     from wiping.cell import WipingCell
+    from wiping.perception import CameraFrame
     from wiping.runner import RunResult
     from wiping.viz.recorder import RerunParams, RerunRecorder
     from wiping.viz.server import RerunServer, ServeParams
 
 
 class Tap:
-    """Base class: ``tick`` after every task tick, ``finish`` once with the result."""
+    """Base class: ``tick`` after every task tick, ``frame`` with every camera frame (gesture
+    coaching from the camera), ``finish`` once with the result."""
 
     def tick(self, cell: WipingCell, t: float) -> None:  # pragma: no cover - interface
+        pass
+
+    def frame(self, frame: CameraFrame) -> None:  # pragma: no cover - interface
         pass
 
     def finish(self, result: RunResult) -> None:  # pragma: no cover - interface
@@ -46,7 +51,9 @@ class RerunTap(Tap):
     On the first tick it opens the recording (geometry, blueprint); on each tick the recorder's
     display-rate throttle decides whether to take a frame (body poses and the contact-force
     arrow), and between frames the tick returns after one comparison; ``finish`` sends the eight
-    time series and the DMP path of every period, and closes the recording.
+    time series and the DMP path of every period — for a run with an estimated surface normal
+    also the tool axis and the estimated and true normals as arrows at the display rate, and
+    their three series — and closes the recording.
 
     Args:
         params: Sink and rates (``RerunParams``).
@@ -58,6 +65,8 @@ class RerunTap(Tap):
         self.recorder: RerunRecorder | None = None
         self.seconds = 0.0
         """Wall time spent in this tap (s), to report what recording costs."""
+        self._early: list[tuple[float, np.ndarray, np.ndarray, np.ndarray, np.ndarray, np.ndarray]]
+        self._early = []
 
     def tick(self, cell: WipingCell, t: float) -> None:
         if self.recorder is not None and not self.recorder.frame_due(t):
@@ -68,9 +77,25 @@ class RerunTap(Tap):
 
             self.recorder = RerunRecorder(cell.model, self.params, recording_id=self.run_name)
             self.recorder.frame_due(t)  # the first frame
+            for early in self._early:  # camera frames exposed before the first tick
+                self.recorder.record_camera(*early)
+            self._early.clear()
         self.recorder.record_frame(
             t, cell.data, cell.tool_tip_pos(), cell.true_contact_force_world()
         )
+        self.seconds += time.perf_counter() - t0
+
+    def frame(self, frame: CameraFrame) -> None:
+        """Log a camera frame: the image with the detections, and the markers in 3-D."""
+        t0 = time.perf_counter()
+        dets = frame.detections
+        pixels = np.stack([d.pixel for d in dets])
+        boxes = np.stack([d.box for d in dets])
+        found = np.stack([d.position for d in dets])
+        if self.recorder is None:  # the recorder opens at the first tick, with the model
+            self._early.append((frame.t, frame.rgb.copy(), pixels, boxes, found, frame.truth))
+        else:
+            self.recorder.record_camera(frame.t, frame.rgb, pixels, boxes, found, frame.truth)
         self.seconds += time.perf_counter() - t0
 
     def finish(self, result: RunResult) -> None:
@@ -94,8 +119,38 @@ class RerunTap(Tap):
             self.recorder.record_path(
                 f"period_{int(k)}", s["target"][sel], t=float(s["t"][sel][-1])
             )
+        if result.normal_estimated:
+            self._record_normals(result)
         self.recorder.close()
         self.seconds += time.perf_counter() - t0
+
+    def _record_normals(self, result: RunResult) -> None:
+        """The tool axis and the normals at the display rate, and their series (estimated normal
+        only)."""
+        from wiping.metrics_normal import angle_deg
+
+        assert self.recorder is not None
+        s = result.series
+        t = s["t"]
+        if t.size == 0:
+            return
+        n_true = s["normal_true"]
+        self.recorder.record_series(
+            t,
+            normal_force=np.sum(s["force_true"] * n_true, axis=1),
+            tool_axis_error=angle_deg(-s["tool_axis"], n_true),
+            normal_estimate_error=angle_deg(s["normal_est"], n_true),
+        )
+        from wiping.viz.recorder import frame_indices
+
+        i = frame_indices(t, self.params.rate_hz)  # the display frames of the poses
+        self.recorder.record_normals(
+            t[i],
+            s["tool_pos"][i],
+            tool_axis=-s["tool_axis"][i],
+            estimated=s["normal_est"][i],
+            true=n_true[i],
+        )
 
 
 class RerunSession:
@@ -275,6 +330,7 @@ class ViewerTap(Tap):
                 "run headless, or record with --rerun save / --video FILE.mp4"
             )
         self.viewer: Any = None
+        self._threads: list[threading.Thread] = []
         self._start = 0.0
         self._next_sync = 0.0
 
@@ -282,7 +338,9 @@ class ViewerTap(Tap):
         if self.viewer is None:
             import mujoco.viewer
 
+            before = set(threading.enumerate())
             self.viewer = mujoco.viewer.launch_passive(cell.model, cell.data)
+            self._threads = [t for t in threading.enumerate() if t not in before]
             self._start = time.perf_counter() - t
         if t < self._next_sync or not self.viewer.is_running():
             return
@@ -295,3 +353,7 @@ class ViewerTap(Tap):
     def finish(self, result: RunResult) -> None:
         if self.viewer is not None:
             self.viewer.close()
+            # wait for the viewer's render thread to end: at exit GLFW terminates (an atexit
+            # handler), and a render loop still running then crashes the process
+            for thread in self._threads:
+                thread.join(timeout=5.0)

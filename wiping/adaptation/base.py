@@ -12,15 +12,22 @@ acceleration-level coupling term (eq. 15). The runner collects the steps of all 
 kernel's P is updated exactly once per tick.
 
 Force laws control the force along an explicit unit vector, :attr:`Observation.direction`
-(world z on a flat or tilted table), and move their DOF along it: the DOF's positive sense points
-away from the surface, so too little force must lower it, ``e = −k (F0 − F)`` with
+(world z, or the estimated surface normal), and move their DOF along it: the DOF's positive sense
+points away from the surface, so too little force must lower it, ``e = −k (F0 − F)`` with
 ``F = force · direction``.
 
 Adding a law means subclassing :class:`AdaptationLaw`; the runner does not change.
+
+Gains per period. A law in mode "adapt" feeds an error into eq. (7) at every tick, so what a
+per-tick gain does over a stroke depends on the number of ticks per period, the kernels and the
+floor on P. :meth:`AdaptationLaw.pass_gain` gives the DMP's gain per period G
+(:func:`wiping.dmp.rls.pass_gain`) for the Ω and dt of an observation; the force laws state their
+gains per period and divide by it (``docs/method.md``, section 9).
 """
 
 from __future__ import annotations
 
+import math
 from abc import ABC, abstractmethod
 from dataclasses import dataclass, field
 from typing import TYPE_CHECKING, ClassVar, Literal
@@ -28,6 +35,8 @@ from typing import TYPE_CHECKING, ClassVar, Literal
 import numpy as np
 
 from wiping._validation import check_int
+from wiping.dmp.params import DMPParams
+from wiping.dmp.rls import pass_gain
 
 if TYPE_CHECKING:
     from wiping.dmp.primitive import PeriodicDMP
@@ -50,10 +59,13 @@ class Observation:
             F/T sensor after tare and filtering (N). Pressing down on a table gives
             ``force[2] > 0``.
         force_ref: Desired contact force F0(φ) (N), positive = pressing.
-        direction: Unit vector along which the force is controlled (out of the surface;
-            world z today).
+        direction: Unit vector along which the force is controlled (out of the surface): world
+            z, or the estimated surface normal (:mod:`wiping.adaptation.normal`).
         tool_pos: Tool-tip position (m).
-        markers: Positions of the gesture markers, shape (k, 3), or ``None``.
+        markers: Positions of the gesture markers, shape (k, 3), or ``None``; a row of NaN is
+            a marker the camera's tracker has lost.
+        in_contact: Whether the normal estimate saw the pad pressing at this tick (always true
+            when the normal is world z).
     """
 
     t: float
@@ -65,6 +77,7 @@ class Observation:
     tool_pos: np.ndarray
     direction: np.ndarray = field(default_factory=lambda: np.array([0.0, 0.0, 1.0]))
     markers: np.ndarray | None = None
+    in_contact: bool = True
 
     def normal_force(self) -> float:
         """The measured force along :attr:`direction`, N."""
@@ -102,13 +115,34 @@ class AdaptationLaw(ABC):
 
     def __init__(self, dof: int) -> None:
         self.dof = check_int("dof", dof, 0)
+        self._dmp_config: tuple[DMPParams, float] = (DMPParams(), 1.0)
+        self._gain_key = (math.nan, math.nan)
+        self._gain = math.nan
 
     def start(self, dmp: PeriodicDMP) -> None:
         """Take the DMP over on :attr:`dof`: put it in :attr:`mode` with a fresh covariance
-        Pi(0), then :meth:`reset` from the DMP's output, Ω, αz and βz."""
+        Pi(0), then :meth:`reset` from the DMP's output, Ω, αz and βz. The DMP's parameters and
+        amplitude r are kept for :meth:`pass_gain`."""
         dmp.restart_learning([self.dof], self.mode)
         p = dmp.params
+        self._dmp_config = (p, dmp.amplitude)
+        self._gain_key = (math.nan, math.nan)
         self.reset(float(dmp.y[self.dof]), dmp.omega, p.alpha_z, p.beta)
+
+    def pass_gain(self, obs: Observation) -> float:
+        """G = r² p̄ n_T Γ̄ of the DMP this law drives, with n_T = 2π / (Ω dt) from ``obs``.
+
+        The share of a constant error e that a weight (and the forcing term) takes up in one
+        period (:func:`wiping.dmp.rls.pass_gain`); cached while Ω and dt stay the same. Before
+        :meth:`start` the DMP is taken to have the default :class:`~wiping.dmp.params.DMPParams`.
+        """
+        key = (obs.omega, obs.dt)
+        if key != self._gain_key:
+            p, r = self._dmp_config
+            n_t = 2.0 * math.pi / (obs.omega * obs.dt)
+            self._gain = pass_gain(p.width, n_t, p.forgetting, p.p_min, p.p_ceiling, r)
+            self._gain_key = key
+        return self._gain
 
     def reset(self, y0: float, omega: float, alpha_z: float, beta_z: float) -> None:  # noqa: B027
         """Initialise internal state; ``y0`` is the DMP output on :attr:`dof` (no state here)."""

@@ -41,7 +41,13 @@ from typing import Literal
 import numpy as np
 from numpy.typing import ArrayLike, NDArray
 
-from wiping._validation import check_choice, check_int, check_positive, check_vector
+from wiping._validation import (
+    check_choice,
+    check_int,
+    check_positive,
+    check_range,
+    check_vector,
+)
 from wiping.dmp import rls
 from wiping.dmp.derivatives import METHODS as DERIVATIVE_METHODS
 from wiping.dmp.derivatives import periodic_derivatives
@@ -204,6 +210,9 @@ class PeriodicDMP:
         self._yd = np.zeros(n)
         self._rls = rls.KernelRLS(self._w, self._P, self._lam, self._p_min, self._p_max, self._r)
         self._shape = (n,)
+        # error footprints (eq. 7b): DOF -> bank of the wider activation; one spare gain matrix
+        self._footprints: dict[int, KernelBank] = {}
+        self._gm_spread = np.zeros((n, nk))
 
         self._y_ro = _readonly(self._y)
         self._z_ro = _readonly(self._z)
@@ -400,6 +409,23 @@ class PeriodicDMP:
             ConfigError: a reference of the wrong length or not finite, or a forcing target
                 that overflows.
         """
+        self._learning_target(y_ref, yd_ref, ydd_ref)
+        sel = self._learn_sel
+        if not sel.any:
+            return
+        t = self._t
+        phase = self._phase_source._phase
+        bank = self._bank
+        bank.evaluate(phase)
+        gm = sel.tiled(bank.gamma_row, phase)
+        if self._global:
+            self._subtract_forcing(t)
+            self._rls.adapt(gm, sel.lam, t)
+        else:
+            self._rls.learn(gm, sel.lam, t)
+
+    def _learning_target(self, y_ref: ArrayLike, yd_ref: ArrayLike, ydd_ref: ArrayLike) -> None:
+        """Eq. (6) divided by r, per DOF, into ``self._t`` (checked finite)."""
         # the stack [ÿ_ref; y_ref; ẏ_ref; αz βz g / r] of eq. (6)
         shape = self._shape
         r0, r1, r2_ = self._ref_rows
@@ -424,23 +450,14 @@ class PeriodicDMP:
         np.dot(t, t, out=self._s0)
         if not math.isfinite(self._s0):
             self._check_references()
-        sel = self._learn_sel
-        if not sel.any:
-            return
-        phase = src._phase
-        bank = self._bank
-        bank.evaluate(phase)
-        gm = sel.tiled(bank.gamma_row, phase)
-        if self._global:
-            # e / r = f_targ / r − f(φ) / r, the same for every kernel
-            fa = self._fa
-            np.dot(self._wa, bank.gamma, out=fa)
-            self._sc0.fill(1.0 / fa.item(self._n))
-            np.multiply(self._fa_head, self._sc0, out=self._tmp)
-            np.subtract(t, self._tmp, out=t)
-            self._rls.adapt(gm, sel.lam, t)
-        else:
-            self._rls.learn(gm, sel.lam, t)
+
+    def _subtract_forcing(self, t: FloatArray) -> None:
+        """t ← t − f(φ) / r (eq. (9g)), with the kernels evaluated at the current phase."""
+        fa = self._fa
+        np.dot(self._wa, self._bank.gamma, out=fa)
+        self._sc0.fill(1.0 / fa.item(self._n))
+        np.multiply(self._fa_head, self._sc0, out=self._tmp)
+        np.subtract(t, self._tmp, out=t)
 
     def _set_coef(self, omega: float) -> None:
         inv_r = 1.0 / self._r
@@ -479,7 +496,51 @@ class PeriodicDMP:
         bank.evaluate(phase)
         t = self._t
         np.multiply(ev, self._inv_r0, out=t)
-        self._rls.adapt(sel.tiled(bank.gamma_row, phase), sel.lam, t)
+        gm = sel.tiled(bank.gamma_row, phase)
+        if self._footprints:
+            gm = self._spread(gm, sel, phase)
+        self._rls.adapt(gm, sel.lam, t)
+
+    def _spread(self, gm: FloatArray, sel: rls.RowSelection, phase: float) -> FloatArray:
+        """The gains Γ r² of eq. (7) with the rows of DOFs that have an error footprint
+        replaced by the footprint's activations, scaled to the same sum (eq. 7b)."""
+        out = self._gm_spread
+        np.copyto(out, gm)
+        total = float(self._bank.gamma.sum())
+        for dof, fb in self._footprints.items():
+            g = fb.evaluate(phase)
+            np.multiply(g, sel.mask_r2.item(dof) * total / float(g.sum()), out=out[dof])
+        return out
+
+    def set_error_footprint(self, dofs: Iterable[int], spread_rad: float | None) -> None:
+        """Spread the external error of ``dofs`` over the kernels with a wider activation.
+
+        With a footprint of phase width σ (``spread_rad``) the update (7)–(8) of those DOFs uses,
+        in place of Γi(φ),
+
+            (7b)  Γ̃i(φ) = exp( h̃ (cos(φ − ci) − 1) ) · Σj Γj(φ) / Σj exp( h̃ (cos(φ − cj) − 1) ),
+                  h̃ = 1 / σ²
+
+        a von Mises window of standard deviation about σ around the current phase, scaled to the
+        same total gain, so an error moves the weights of a wider, smooth neighbourhood of
+        kernels instead of the one or two nearest. The forcing term (3) still uses the narrow
+        Γi. Used by force coaching (``gains.force_coaching.spread_rad``); ``docs/method.md``.
+
+        Args:
+            dofs: the DOFs.
+            spread_rad: σ in rad, in (0, π]; ``None`` removes the footprint (plain eq. (7)).
+
+        Raises:
+            ConfigError: a DOF out of range or σ outside (0, π].
+        """
+        rows = [check_int("dof", d, 0, self._n - 1) for d in dofs]
+        if spread_rad is None:
+            for d in rows:
+                self._footprints.pop(d, None)
+            return
+        sigma = check_range("spread_rad", spread_rad, 0.0, math.pi, lo_open=True)
+        for d in rows:
+            self._footprints[d] = KernelBank(self.params.n_kernels, 1.0 / (sigma * sigma))
 
     def update(self, y_ref: ArrayLike, yd_ref: ArrayLike, ydd_ref: ArrayLike, e: ArrayLike) -> None:
         """One RLS update of every DOF by its mode, at the current phase.
@@ -488,12 +549,39 @@ class PeriodicDMP:
         (:meth:`learn_from_reference`), DOFs in "adapt" take the external error ``e`` through
         eqs. (7)–(8) (:meth:`update_from_error`), DOFs in "repeat" are left alone. Every
         argument has one entry per DOF; the entries a DOF's mode does not use are ignored but
-        must be finite.
+        must be finite. With DOFs in both modes the two updates are done in one pass over the
+        kernels (:meth:`~wiping.dmp.rls.KernelRLS.mixed`; the same numbers up to rounding).
         """
+        if self._learn_sel.any and self._adapt_sel.any:
+            self._update_mixed(y_ref, yd_ref, ydd_ref, e)
+            return
         if self._learn_sel.any:
             self.learn_from_reference(y_ref, yd_ref, ydd_ref)
         if self._adapt_sel.any:
             self.update_from_error(e)
+
+    def _update_mixed(
+        self, y_ref: ArrayLike, yd_ref: ArrayLike, ydd_ref: ArrayLike, e: ArrayLike
+    ) -> None:
+        """:meth:`update` with DOFs in "learn" and in "adapt": one pass (eqs. (6)–(9) and
+        (7)–(8))."""
+        self._learning_target(y_ref, yd_ref, ydd_ref)
+        ev = self._vector("e", e)
+        t = self._t
+        phase = self._phase_source._phase
+        bank = self._bank
+        bank.evaluate(phase)
+        if self._global:
+            self._subtract_forcing(t)
+        # t ← f_targ / r on the learning DOFs, e / r on the adapted ones (float masks: a
+        # boolean ``where=`` would allocate)
+        learn_vec, adapt_vec, rows, others, learn_lam = self._mixed_masks
+        np.multiply(t, learn_vec, out=t)
+        np.multiply(ev, adapt_vec, out=self._tmp)
+        np.multiply(self._tmp, self._inv_r0, out=self._tmp)
+        np.add(t, self._tmp, out=t)
+        sel = self._update_sel
+        self._rls.mixed(sel.tiled(bank.gamma_row, phase), sel.lam, t, rows, others, learn_lam)
 
     # ================================================================== modes
     def restart_learning(self, dofs: Iterable[int], mode: Mode | str) -> None:
@@ -529,8 +617,15 @@ class PeriodicDMP:
 
     def _update_masks(self) -> None:
         modes = np.array(self._modes)
-        self._learn_sel = self._rls.selection(modes == "learn")
+        learn = modes == "learn"
+        self._learn_sel = self._rls.selection(learn)
         self._adapt_sel = self._rls.selection(modes == "adapt")
+        self._update_sel = self._rls.selection(modes != "repeat")
+        # the rows of KernelRLS.mixed's learning form (none with the global error, eq. (9g))
+        adapt = (modes == "adapt").astype(float)
+        rows = np.repeat((learn & (not self._global)).astype(float)[:, None], self._w.shape[1], 1)
+        lam_rows = rows * self._update_sel.lam
+        self._mixed_masks = (1.0 - adapt, adapt, rows, 1.0 - rows, lam_rows)
 
     # ================================================================== direct access
     def set_weights(self, weights: ArrayLike, P: ArrayLike | None = None) -> None:

@@ -1,9 +1,13 @@
 """One task tick of a run, in the order the data flows::
 
     tutor acts ─► sensors ─► Observation ─► laws ─► DMP update ─► DMP step ─► target ─► cell
-    push,        F/T, pose                (10)–(19)   (6)–(9)        (1)–(5)             IK,
-    markers                                                                              impedance,
-                                                                                         physics
+    push,        F/T, pose,               (10)–(19)   (6)–(9)        (1)–(5)             IK,
+    markers,     camera                                                                  impedance,
+    hand                                                                                 physics
+
+The markers gesture coaching sees are the tutor's own positions (``coaching.perception =
+"oracle"``) or what the camera's tracker reports (``"camera"``, :mod:`wiping.perception`: a frame
+every 1/30 s, 33 ms old, held while a marker is hidden, NaN once dropped).
 
 During the online demonstration the laws are replaced by the demonstrated reference (x, y learn
 it through eqs. (6)–(9)) and the target's x, y are the demonstration's. While the person leads the
@@ -16,6 +20,10 @@ Periods are counted by the wraps of the DMP's phase (:meth:`ClosedLoop.period`),
 that they follow a varying Ω; with a constant Ω a period is exactly ``ticks_per_period`` ticks.
 :class:`ClosedLoop` holds the buffers of one run and records every tick into a
 :class:`~wiping.runner.result.Series`.
+
+With an estimated normal (``orientation.normal = "estimated"``) the sensors also update the normal
+estimate, which becomes the force laws' direction; the tilt laws add the tilt DOFs' references
+to the same DMP update, and the target is eq. (25) of :mod:`wiping.runner.surface_frame`.
 """
 
 from __future__ import annotations
@@ -31,6 +39,7 @@ from wiping.dmp.phase import AdaptiveFrequencyOscillator
 from wiping.errors import DivergenceError
 from wiping.runner.assembly import Parts
 from wiping.runner.result import Series
+from wiping.scene.builder import HAND_OFFSET_M
 
 TWO_PI = 2.0 * math.pi
 Motion = tuple[np.ndarray, np.ndarray]
@@ -56,8 +65,19 @@ class ClosedLoop:
         self.push = np.zeros(3)
         self.target, self.target_vel = np.zeros(3), np.zeros(3)
         self.obs = Observation(0.0, self.dt, 0.0, parts.omega, np.zeros(3), 0.0, np.zeros(3))
-        self._signal = self._err_force = self._err_coach = 0.0
+        self.true_markers: np.ndarray | None = None
+        """The tutor's marker positions at this tick (what the camera should see)."""
+        self._signal = self._err_force = 0.0
+        self._err_coach = np.zeros(n)
+        """This tick's coaching error per DOF (x: ``coach_error``, y: ``coach_error_y``)."""
         self.dmp_pos = np.zeros(3)
+        self.target_offset = 0.0
+        """A displacement of every tick's target along the force direction
+        (:attr:`Observation.direction <wiping.adaptation.base.Observation.direction>`), m; 0 in a
+        run, set by a caller that corrects the target (the Gym environment's ``"offset"`` action,
+        :mod:`wiping.envs`). Its change over the tick, divided by dt, is added to the target
+        velocity (as the cell's own finite difference of a moving target would be)."""
+        self._offset_before = 0.0
         self._omega = parts.omega
         surface, task = parts.scenario.surface, parts.scenario.task
         self._u_center, self._u_scale = surface.work_x_m, 1.0 / task.stroke_m
@@ -113,7 +133,7 @@ class ClosedLoop:
         dmp = self.parts.dmp
         period, phase = self.period(), dmp.phase
         self._omega = dmp.omega
-        self.dmp_pos[:] = dmp.y
+        self.dmp_pos[:] = dmp.y[:3]
         obs = self._sense(period, phase)
         if in_demo:
             hand: Motion | None = self._learn_demonstration()
@@ -133,14 +153,20 @@ class ClosedLoop:
             mk = tutor.markers.positions(period)
             cell.set_marker(0, mk[0])
             cell.set_marker(1, mk[1])
+            cell.set_hand(tutor.markers.hand_position(period, HAND_OFFSET_M))
             obs.markers = mk
+            self.true_markers = mk
         if tutor.pushes:  # otherwise leave xfrc_applied alone (a viewer may push)
             tutor.push_force(period, phase, self._omega, self.push)
             cell.apply_tool_force(self.push)
         obs.t, obs.phase, obs.omega = self.t, phase, self._omega
         obs.force = cell.measured_force_world()
         obs.force_ref = p.scenario.force.reference(phase)
-        obs.tool_pos = cell.tool_tip_pos()
+        obs.tool_pos = cell.tool_tip_pos()  # also brings the kinematics up to date
+        if p.perception is not None:
+            obs.markers = p.perception.step(self.t, cell.data)
+        if p.frame is not None:
+            p.frame.sense(cell, obs)
         return obs
 
     def _learn_demonstration(self) -> Motion:
@@ -148,21 +174,24 @@ class ClosedLoop:
         pos, vel, acc = self.parts.demo.sample(self.t)
         self.y_ref[:2], self.yd_ref[:2], self.ydd_ref[:2] = pos[:2], vel[:2], acc[:2]
         self.coupling[:] = 0.0
-        self._signal = self._err_force = self._err_coach = 0.0
+        self._signal = self._err_force = 0.0
+        self._err_coach[:] = 0.0
         self.parts.dmp.update(self.y_ref, self.yd_ref, self.ydd_ref, self.error)
         return pos, vel
 
     def _learn_from_laws(self, obs: Observation) -> None:
         """Every law answers the observation; the DMP applies all answers in one update."""
         self.coupling[:] = 0.0
-        self._err_coach = 0.0
+        self._err_coach[:] = 0.0
         for i, law in enumerate(self.parts.laws):
             st = law.step(obs)
             self._put(law.dof, st)
             if i == 0:  # the force law
                 self._signal, self._err_force = st.signal, st.error
             else:
-                self._err_coach = st.error
+                self._err_coach[law.dof] = st.error
+        for law in self.parts.tilt_laws:
+            self._put(law.dof, law.step(obs))
         self.parts.dmp.update(self.y_ref, self.yd_ref, self.ydd_ref, self.error)
 
     def _lead(self, period: int) -> Motion | None:
@@ -183,15 +212,26 @@ class ClosedLoop:
 
     def _act(self, hand: Motion | None, signal: float | None) -> None:
         """The DMP steps (its phase source with the input ``signal``); its output (x, y from the
-        demonstration or the leading hand while the person moves the tool) is the cell's target
-        for the next tick."""
+        demonstration or the leading hand while the person moves the tool), moved by
+        :attr:`target_offset` along the force direction (and its velocity by the offset's rate),
+        is the cell's target for the next tick."""
         dmp, cell = self.parts.dmp, self.parts.cell
         dmp.step(self.dt, self.coupling, signal)
-        self.target[:] = dmp.y
-        self.target_vel[:] = dmp.yd
+        quat = None
+        if self.parts.frame is None:
+            self.target[:] = dmp.y
+            self.target_vel[:] = dmp.yd
+        else:
+            quat = self.parts.frame.target(dmp.y, dmp.yd, self.target, self.target_vel)
         if hand is not None:
             self.target[:2], self.target_vel[:2] = hand[0][:2], hand[1][:2]
-        cell.set_target(self.target, self.target_vel)
+        offset, before = self.target_offset, self._offset_before
+        if offset or before:
+            direction = self.obs.direction
+            self.target += offset * direction
+            self.target_vel += ((offset - before) / self.dt) * direction
+            self._offset_before = offset
+        cell.set_target(self.target, self.target_vel, quat)
         cell.step_task()
 
     def _record(self, period: int, phase: float) -> None:
@@ -211,13 +251,21 @@ class ClosedLoop:
         r["force_ref"][i] = obs.force_ref
         r["signal"][i] = self._signal
         r["error"][i] = self._err_force
-        r["coach_error"][i] = self._err_coach
+        r["coach_error"][i] = self._err_coach[0]
+        r["coach_error_y"][i] = self._err_coach[1]
         r["dmp_pos"][i] = self.dmp_pos
         r["omega"][i] = self._omega
         r["omega_true"][i] = self.parts.person.omega_true(self.t)
+        r["tool_axis"][i] = cell.tool_axis()
+        r["pad_center"][i] = cell.pad_center()
+        r["normal_est"][i] = obs.direction
+        frame = self.parts.frame
+        r["normal_dmp"][i] = obs.direction if frame is None else frame.learned_normal
         if obs.markers is not None:
+            r["markers_seen"][i] = float(np.isfinite(obs.markers[:2]).all())
+        if self.true_markers is not None:
             r["marker_dist"][i] = float(
-                np.min(np.linalg.norm(obs.markers - r["tool_pos"][i], axis=1))
+                np.min(np.linalg.norm(self.true_markers - r["tool_pos"][i], axis=1))
             )
         s.n += 1
         self.tick_index += 1

@@ -5,14 +5,25 @@
 * 3-vectors (world frame, SI units; :data:`SERIES_3D`): ``tool_pos``, ``tool_vel`` (tool tip),
   ``target``, ``target_vel`` (the DMP's target), ``force_meas`` (F/T estimate), ``force_true``
   (``mj_contactForce``), ``push_force`` (the tutor's push), ``dmp_pos`` (the DMP's own output
-  y at the tick's phase, before its step: the target but while the person leads the tool);
+  y at the tick's phase, before its step: the target but while the person leads the tool),
+  ``tool_axis`` (unit, flange toward the pad), ``pad_center``, ``normal_est`` (the force laws'
+  direction: the estimated normal, or world z), ``normal_dmp`` (the DMP's learned normal n(r),
+  eq. (25); world z without tilt DOFs), ``normal_true`` (the table's normal at the pad's contact
+  point, from the surface's formulas: metrics only);
 * scalars (:data:`SERIES_1D`): ``t`` (the run's clock, 0 at the first recorded tick), ``phase``,
   ``force_ref`` (F0(φ)), ``signal`` (the force law's error signal), ``error`` (its DMP error),
-  ``coach_error``, ``surface_z`` (the table under the tool), ``marker_dist``, ``omega`` (the
-  DMP's Ω at the tick, rad/s: constant, or the oscillator's estimate Ω̂), ``omega_true`` (the
-  person's frequency, :meth:`wiping.tempo.PersonTempo.omega_true`; never shown to the robot);
+  ``coach_error`` (x) and ``coach_error_y`` (y), ``surface_z`` (the table under the tool),
+  ``marker_dist`` (tool to the nearest true marker), ``markers_seen`` (1 when gesture coaching had
+  both markers at that tick: always with the oracle, while the camera's tracker holds them),
+  ``omega`` (the DMP's Ω at the tick, rad/s: constant, or the oscillator's estimate Ω̂),
+  ``omega_true`` (the person's frequency, :meth:`wiping.tempo.PersonTempo.omega_true`; never
+  shown to the robot);
 * ``period`` (int): the DMP period, from 1 in adaptation (demonstration periods are ≤ 0),
   counted by the wraps of the DMP's phase;
+
+with the camera (``coaching.perception = "camera"``), one row per camera frame
+(:data:`wiping.perception.LOG_KEYS`): ``camera_t``, ``camera_truth``, ``camera_detected``,
+``camera_visible``, ``camera_pixel``, ``camera_box``, ``camera_pixels``;
 
 and, once per period, snapshots at the end of each adaptation period: ``weights`` and ``P``
 (shape (K, n_dofs, N)) and ``weights_period`` (K,), the first (period 0) being the state
@@ -26,7 +37,7 @@ from typing import Any
 
 import numpy as np
 
-from wiping.scene.surface import SurfaceParams, surface_height
+from wiping.scene.surface import SurfaceParams, closest_point, surface_height, surface_normal
 
 SERIES_3D = (
     "tool_pos",
@@ -37,6 +48,11 @@ SERIES_3D = (
     "force_true",
     "push_force",
     "dmp_pos",
+    "tool_axis",
+    "pad_center",
+    "normal_est",
+    "normal_dmp",
+    "normal_true",
 )
 SERIES_1D = (
     "t",
@@ -45,8 +61,10 @@ SERIES_1D = (
     "signal",
     "error",
     "coach_error",
+    "coach_error_y",
     "surface_z",
     "marker_dist",
+    "markers_seen",
     "omega",
     "omega_true",
 )
@@ -63,6 +81,12 @@ class RunResult:
     series: dict[str, np.ndarray] = field(default_factory=dict)
     metrics: dict[str, Any] = field(default_factory=dict)
     coached_periods: tuple[int, ...] = ()
+    camera_seconds: float = 0.0
+    """Wall time the camera's set-up, rendering and tracking took (s; 0 without a camera)."""
+    wall_seconds: float = 0.0
+    """Wall time of the whole run, assembly to metrics (s)."""
+    normal_estimated: bool = False
+    """Whether the run estimated the surface normal (``orientation.normal = "estimated"``)."""
 
     def summary(self) -> dict[str, Any]:
         """The run's entry in ``metrics.json``."""
@@ -103,6 +127,8 @@ class Series:
         out = {k: v[: self.n].copy() for k, v in self.data.items()}
         tool = out["tool_pos"]
         out["surface_z"] = np.asarray(surface_height(surface, tool[:, 0], tool[:, 1]))
+        foot = closest_point(surface, out["pad_center"])
+        out["normal_true"] = surface_normal(surface, foot[:, 0], foot[:, 1]).reshape(-1, 3)
         if self._snapshots:
             out["weights_period"] = np.array([k for k, _, _ in self._snapshots], dtype=np.int64)
             out["weights"] = np.stack([w for _, w, _ in self._snapshots])

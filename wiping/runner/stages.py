@@ -11,7 +11,8 @@
 4. :func:`adapt` (periods 1..``task.periods``): the laws take their DOFs over
    (:meth:`~wiping.adaptation.base.AdaptationLaw.start`), then the robot follows the DMP, whose
    normal DOF the force law adapts and whose stroke DOF the coaching law reshapes (or the person,
-   who may lead the tool for some periods, :mod:`wiping.tempo`).
+   who may lead the tool for some periods, :mod:`wiping.tempo`; and, with an estimated normal,
+   whose tilt DOFs the tilt laws learn).
 
 The recorded stages run by periods of the DMP's phase (:meth:`ClosedLoop.period`): with a
 constant Ω that is ``ticks_per_period`` ticks a period, with an oscillator as long as its phase
@@ -40,7 +41,7 @@ def settle(parts: Parts) -> None:
     first point (:meth:`~wiping.cell.WipingCell.move_to`, a smoothstep ramp), then hold it."""
     cell, dmp = parts.cell, parts.dmp
     cell.reset()
-    first = dmp.y.copy()
+    first = dmp.y[:3].copy()  # the tilt DOFs (if any) start at 0: the target is (x, y, z)
     if parts.demo_ticks:
         first[:2] = parts.demo.sample(0.0)[0][:2]
     ramp = round(SETTLE_RAMP_SHARE * SETTLE_S / cell.task_dt)
@@ -65,20 +66,28 @@ def warm_up(parts: Parts) -> None:
     for k in range(ramp + parts.ticks_per_period - ramp // 2):
         dmp.omega = omega * min((k + 0.5) / ramp, 1.0) if k < ramp else omega
         dmp.step(dt)
-        cell.set_target(dmp.y, dmp.yd)
+        if parts.frame is None:
+            cell.set_target(dmp.y, dmp.yd)
+        else:
+            parts.frame.set_cell_target(cell, dmp.y, dmp.yd)
         cell.step_task()
 
 
+def tick(loop: ClosedLoop, in_demo: bool = False) -> None:
+    """One recorded tick as the stages run it: a stalled phase raises
+    :class:`~wiping.errors.DivergenceError`, else :meth:`ClosedLoop.tick`."""
+    loop.check_stall()
+    loop.tick(in_demo)
+
+
 def _ticks(loop: ClosedLoop, last_period: int, in_demo: bool, progress: Progress | None) -> None:
-    """Tick until the DMP's phase enters period ``last_period + 1`` (a stalled phase raises
-    :class:`~wiping.errors.DivergenceError`)."""
+    """Tick until the DMP's phase enters period ``last_period + 1``."""
     total = loop.parts.n_ticks
     every = max(total // 100, 1)
     while loop.period() <= last_period:
         if progress is not None and loop.tick_index % every == 0:
             progress(min(loop.tick_index / total, 1.0))
-        loop.check_stall()
-        loop.tick(in_demo)
+        tick(loop, in_demo)
 
 
 def demonstrate(loop: ClosedLoop, progress: Progress | None = None) -> None:
@@ -94,10 +103,22 @@ def demonstrate(loop: ClosedLoop, progress: Progress | None = None) -> None:
     loop.parts.person.end_demonstration(loop.t, dmp.phase_unwrapped)
 
 
-def adapt(loop: ClosedLoop, progress: Progress | None = None) -> None:
-    """The adaptation periods: every law takes its DOF over, then the loop runs."""
+def start_adaptation(loop: ClosedLoop) -> None:
+    """The start of :func:`adapt`: every law takes its DOF over, and the DMP's weights are kept
+    as the period-0 snapshot."""
     parts = loop.parts
-    for law in parts.laws:
+    for law in [*parts.laws, *parts.tilt_laws]:
         law.start(parts.dmp)
     loop.series.snapshot(0, parts.dmp.weights, parts.dmp.P)
-    _ticks(loop, parts.scenario.task.periods, False, progress)
+
+
+def adaptation_done(loop: ClosedLoop) -> bool:
+    """Whether the DMP's phase has left the last adaptation period, ``task.periods``."""
+    return loop.period() > loop.parts.scenario.task.periods
+
+
+def adapt(loop: ClosedLoop, progress: Progress | None = None) -> None:
+    """The adaptation periods: :func:`start_adaptation`, then the loop runs (:func:`tick`) until
+    :func:`adaptation_done`."""
+    start_adaptation(loop)
+    _ticks(loop, loop.parts.scenario.task.periods, False, progress)

@@ -17,8 +17,23 @@ global stream is never used, so recorders in one process never mix). Entity path
     plots/error                   Scalars (``error``: the adaptation law's error signal)
     plots/tool_height             Scalars (``tool_height``)
     plots/tutor_force             Scalars (``tutor_force``)
+    camera/image                  Image: the cell camera's frame (gesture coaching with
+                                  ``coaching.perception = "camera"``), at the camera's rate
+    camera/image/detections       Boxes2D: the detected markers' pixel boxes, labelled, per frame
+    world/markers                 Points3D: the marker centres detected in the frame (coloured)
+                                  and the true ones (white, smaller), per camera frame
     plots/omega/estimate          Scalars (``omega_estimate``: the DMP's Ω, the oscillator's Ω̂)
     plots/omega/true              Scalars (``omega_true``: the person's frequency)
+
+and, for a run with an estimated surface normal (:meth:`RerunRecorder.record_normals`)::
+
+    world/normals/tool_axis       Arrows3D: the tool axis (reversed, so that it points out of the
+                                  table like the normals) at the tool tip, per display frame
+    world/normals/estimated       Arrows3D: the estimated normal n̂, per display frame
+    world/normals/true            Arrows3D: the table's true normal under the pad, per frame
+    plots/normal_force            Scalars (``normal_force``: the true force along the normal)
+    plots/normal_angle/tool_axis  Scalars (``tool_axis_error``: tool axis to normal, deg)
+    plots/normal_angle/estimate   Scalars (``normal_estimate_error``: n̂ to normal, deg)
 
 Time is the duration timeline ``sim_time`` (simulated seconds); log time is not recorded, so the
 same run gives the same ``.rrd``. The blueprint puts the 3-D view of ``world`` beside a column of
@@ -80,9 +95,21 @@ FORCE_TRUE = "plots/force/true"
 ERROR = "plots/error"
 TOOL_HEIGHT = "plots/tool_height"
 TUTOR_FORCE = "plots/tutor_force"
+CAMERA_IMAGE = "camera/image"
+CAMERA_DETECTIONS = "camera/image/detections"
+MARKERS = "world/markers"
+MARKER_COLORS = ((230, 40, 40), (40, 90, 230))
+"""Drawing colours of ``marker1`` and ``marker2``."""
 PLOT_OMEGA = "plots/omega"
 OMEGA_ESTIMATE = "plots/omega/estimate"
 OMEGA_TRUE = "plots/omega/true"
+NORMAL_TOOL_AXIS = "world/normals/tool_axis"
+NORMAL_ESTIMATED = "world/normals/estimated"
+NORMAL_TRUE = "world/normals/true"
+NORMAL_FORCE = "plots/normal_force"
+PLOT_NORMAL_ANGLE = "plots/normal_angle"
+TOOL_AXIS_ERROR = "plots/normal_angle/tool_axis"
+NORMAL_ESTIMATE_ERROR = "plots/normal_angle/estimate"
 
 #: Series name (keyword of :meth:`RerunRecorder.record_series`) -> entity path.
 SERIES: dict[str, str] = {
@@ -94,6 +121,9 @@ SERIES: dict[str, str] = {
     "tutor_force": TUTOR_FORCE,
     "omega_estimate": OMEGA_ESTIMATE,
     "omega_true": OMEGA_TRUE,
+    "normal_force": NORMAL_FORCE,
+    "tool_axis_error": TOOL_AXIS_ERROR,
+    "normal_estimate_error": NORMAL_ESTIMATE_ERROR,
 }
 
 # Legend name and colour of each series.
@@ -106,6 +136,16 @@ _SERIES_STYLE: dict[str, tuple[str, tuple[int, int, int]]] = {
     TUTOR_FORCE: ("tutor force", (140, 86, 75)),
     OMEGA_ESTIMATE: ("DMP's Ω̂", (31, 119, 180)),
     OMEGA_TRUE: ("person's Ω", (60, 60, 60)),
+    NORMAL_FORCE: ("normal force", (44, 160, 44)),
+    TOOL_AXIS_ERROR: ("tool axis", (255, 127, 14)),
+    NORMAL_ESTIMATE_ERROR: ("estimate", (31, 119, 180)),
+}
+
+#: Entity path -> colour of the normal arrows.
+_NORMAL_ARROWS: dict[str, tuple[int, int, int]] = {
+    NORMAL_TOOL_AXIS: (255, 127, 14),
+    NORMAL_ESTIMATED: (31, 119, 180),
+    NORMAL_TRUE: (40, 40, 40),
 }
 
 #: Where a recording goes: an ``.rrd`` file, a native viewer started for it, or a running server.
@@ -128,6 +168,7 @@ class RerunParams:
         rate_hz: Display rate of body poses and the force arrow [Hz] (an upper bound; see the
             module's cost model).
         force_scale: Length of the force arrow per newton [m/N].
+        normal_length: Length of the normal and tool-axis arrows [m].
         groups: MuJoCo geom groups to draw (3, collision-only by convention, is left out).
         buffer_frames: Display frames buffered before they are sent.
 
@@ -142,6 +183,7 @@ class RerunParams:
     port: int = 9876
     rate_hz: float = 30.0
     force_scale: float = 0.01
+    normal_length: float = 0.08
     groups: tuple[int, ...] = (0, 1, 2)
     buffer_frames: int = 256
 
@@ -157,27 +199,59 @@ class RerunParams:
         check_int("port", self.port, 1, 65535)
         check_positive("rate_hz", self.rate_hz)
         check_positive("force_scale", self.force_scale)
+        check_positive("normal_length", self.normal_length)
         check_int("buffer_frames", self.buffer_frames, 1)
 
 
-def blueprint() -> rrb.Blueprint:
+def frame_indices(t: np.ndarray, rate_hz: float) -> np.ndarray:
+    """The indices of the samples at times ``t`` that :meth:`RerunRecorder.frame_due` would take
+    as display frames (the first, then the first at least ``1/rate_hz`` after the previous).
+
+    Args:
+        t: Non-decreasing times [s].
+        rate_hz: The display rate [Hz].
+
+    Returns:
+        The indices, in order.
+    """
+    out, next_t, period = [], -np.inf, 1.0 / rate_hz
+    for i, ti in enumerate(np.asarray(t, dtype=float)):
+        if ti >= next_t:
+            out.append(i)
+            next_t = ti + period - 1e-9
+    return np.array(out, dtype=np.intp)
+
+
+def blueprint(normals: bool = False, camera: bool = False) -> rrb.Blueprint:
     """The layout a recording opens with.
+
+    Args:
+        normals: add the plots of surface-normal following (normal force, angles).
+        camera: add the camera's image (with the detections) at the top of the plot column.
 
     Returns:
         The 3-D view of ``world`` (3/5 of the width) beside a column of plots: force (measured,
         reference, true), error signal, tool height, tutor force, Ω (the DMP's and the
-        person's).
+        person's), and with ``normals`` the normal force and the tool-axis and estimate errors.
     """
+    plots: list[rrb.View] = [
+        rrb.TimeSeriesView(origin=PLOT_FORCE, name="Force [N]"),
+        rrb.TimeSeriesView(origin=ERROR, name="Error signal"),
+        rrb.TimeSeriesView(origin=TOOL_HEIGHT, name="Tool height [m]"),
+        rrb.TimeSeriesView(origin=TUTOR_FORCE, name="Tutor force [N]"),
+        rrb.TimeSeriesView(origin=PLOT_OMEGA, name="Ω [rad/s]"),
+    ]
+    if normals:
+        plots += [
+            rrb.TimeSeriesView(origin=NORMAL_FORCE, name="Normal force [N]"),
+            rrb.TimeSeriesView(origin=PLOT_NORMAL_ANGLE, name="Angle to the normal [deg]"),
+        ]
+    if camera:
+        plots.insert(0, rrb.Spatial2DView(origin=CAMERA_IMAGE, name="Camera"))
     return rrb.Blueprint(
         rrb.Horizontal(
             rrb.Spatial3DView(origin=WORLD, name="Scene"),
-            rrb.Vertical(
-                rrb.TimeSeriesView(origin=PLOT_FORCE, name="Force [N]"),
-                rrb.TimeSeriesView(origin=ERROR, name="Error signal"),
-                rrb.TimeSeriesView(origin=TOOL_HEIGHT, name="Tool height [m]"),
-                rrb.TimeSeriesView(origin=TUTOR_FORCE, name="Tutor force [N]"),
-                rrb.TimeSeriesView(origin=PLOT_OMEGA, name="Ω [rad/s]"),
-            ),
+            rrb.Vertical(*plots),
             column_shares=[3, 2],
         ),
     )
@@ -250,6 +324,8 @@ class RerunRecorder:
         self._arrow_o = np.zeros((nf, 3))
         self._arrow_v = np.zeros((nf, 3))
         self._n = 0
+        self._camera_layout = False
+        self._normals_layout = False
         self.rec = rr.RecordingStream(
             application_id, recording_id=recording_id or str(uuid.uuid4())
         )
@@ -294,6 +370,8 @@ class RerunRecorder:
             rr.Arrows3D.from_fields(colors=[(230, 30, 30)], radii=[0.004]),
             static=True,
         )
+        for path, color in _NORMAL_ARROWS.items():
+            rec.log(path, rr.Arrows3D.from_fields(colors=[color], radii=[0.0025]), static=True)
         rec.send_blueprint(blueprint())
 
     # -- per tick --------------------------------------------------------------------------------
@@ -394,6 +472,51 @@ class RerunRecorder:
                 columns=rr.Scalars.columns(scalars=np.ascontiguousarray(arr)),
             )
 
+    def record_normals(
+        self,
+        t: Sequence[float] | np.ndarray,
+        origin: np.ndarray,
+        *,
+        tool_axis: np.ndarray,
+        estimated: np.ndarray,
+        true: np.ndarray,
+    ) -> None:
+        """Send the tool axis and the estimated and true normals as arrows, one row per time,
+        one ``send_columns`` each, and switch the blueprint to the one with the normal plots.
+
+        Args:
+            t: Times [s], shape (n,) (the caller picks the display frames).
+            origin: Where the arrows start (the tool tip), (n, 3) world [m].
+            tool_axis: The tool axis pointing out of the table (the flange-to-pad direction
+                reversed), (n, 3) unit vectors.
+            estimated: The estimated normal, (n, 3).
+            true: The table's true normal, (n, 3).
+
+        Raises:
+            ConfigError: An array whose shape is not (n, 3).
+        """
+        tt = np.array(t, dtype=float).reshape(-1)
+        arrays = {NORMAL_TOOL_AXIS: tool_axis, NORMAL_ESTIMATED: estimated, NORMAL_TRUE: true}
+        o = np.asarray(origin, dtype=float)
+        named = {"origin": o, "tool_axis": tool_axis, "estimated": estimated, "true": true}
+        for name, arr in named.items():
+            if np.shape(arr) != (tt.size, 3):
+                raise ConfigError(f"{name} must have shape ({tt.size}, 3), got {np.shape(arr)}")
+        if tt.size == 0:
+            return
+        length = self.params.normal_length
+        for path, vectors in arrays.items():
+            self.rec.send_columns(
+                path,
+                indexes=[rr.TimeColumn(TIMELINE, duration=tt)],
+                columns=rr.Arrows3D.columns(
+                    origins=np.ascontiguousarray(o),
+                    vectors=length * np.asarray(vectors, dtype=float),
+                ),
+            )
+        self._normals_layout = True
+        self.rec.send_blueprint(blueprint(self._normals_layout, self._camera_layout))
+
     def record_path(
         self,
         name: str,
@@ -421,6 +544,55 @@ class RerunRecorder:
         self.rec.log(
             f"{DMP_PATH}/{entity_name(name, 'path')}",
             rr.LineStrips3D([arr], colors=[color], radii=[0.002]),
+        )
+
+    def record_camera(
+        self,
+        t: float,
+        rgb: np.ndarray,
+        pixels: np.ndarray,
+        boxes: np.ndarray,
+        detected: np.ndarray,
+        truth: np.ndarray,
+    ) -> None:
+        """Log one camera frame: the image, the detections on it, the markers in 3-D.
+
+        The first call switches the layout to :func:`blueprint` with the camera's view.
+
+        Args:
+            t: The frame's exposure time [s].
+            rgb: The image, (H, W, 3) uint8.
+            pixels: (n, 2) pixel centroids of the markers, NaN rows for markers not detected
+                (the boxes are drawn for the detected ones).
+            boxes: (n, 4) their boxes (u_min, v_min, u_max, v_max), NaN rows likewise.
+            detected: (n, 3) the markers' centres detected in this frame (NaN: not seen).
+            truth: (n, 3) the markers' true centres.
+        """
+        rec = self.rec
+        if not self._camera_layout:
+            self._camera_layout = True
+            rec.send_blueprint(blueprint(self._normals_layout, self._camera_layout))
+        rec.set_time(TIMELINE, duration=t)
+        rec.log(CAMERA_IMAGE, rr.Image(rgb))
+        seen = np.flatnonzero(np.isfinite(pixels[:, 0]))
+        colors = [MARKER_COLORS[i % 2] for i in seen]
+        rec.log(
+            CAMERA_DETECTIONS,
+            rr.Boxes2D(
+                array=boxes[seen],
+                array_format=rr.Box2DFormat.XYXY,
+                colors=colors,
+                labels=[f"marker{i + 1}" for i in seen],
+            ),
+        )
+        kept = np.flatnonzero(np.isfinite(detected[:, 0]))
+        rec.log(
+            MARKERS,
+            rr.Points3D(
+                np.concatenate([detected[kept], truth]),
+                colors=[MARKER_COLORS[i % 2] for i in kept] + [(250, 250, 250)] * len(truth),
+                radii=[0.006] * len(kept) + [0.003] * len(truth),
+            ),
         )
 
     def close(self) -> None:
