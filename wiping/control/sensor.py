@@ -459,3 +459,7 @@ class FTSensor:
     def force_world(self) -> np.ndarray:
         """Filtered contact force on the tool, world frame, N (``R f_c``; a new array)."""
         return self._xmat33.dot(self._force_view)
+
+    def force_world_into(self, out: np.ndarray) -> None:
+        """:meth:`force_world` written into ``out`` (a contiguous float array of shape (3,))."""
+        self._xmat33.dot(self._force_view, out=out)

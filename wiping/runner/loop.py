@@ -241,12 +241,9 @@ class ClosedLoop:
         r["t"][i] = self.t
         r["phase"][i] = phase
         r["period"][i] = period
-        r["tool_pos"][i] = cell.tool_tip_pos()
-        r["tool_vel"][i] = cell.tool_tip_vel()
+        cell.record_state(i, s.state_rows)
         r["target"][i] = self.target
         r["target_vel"][i] = self.target_vel
-        r["force_meas"][i] = cell.measured_force_world()
-        r["force_true"][i] = cell.true_contact_force_world()
         r["push_force"][i] = self.push
         r["force_ref"][i] = obs.force_ref
         r["signal"][i] = self._signal
@@ -256,8 +253,6 @@ class ClosedLoop:
         r["dmp_pos"][i] = self.dmp_pos
         r["omega"][i] = self._omega
         r["omega_true"][i] = self.parts.person.omega_true(self.t)
-        r["tool_axis"][i] = cell.tool_axis()
-        r["pad_center"][i] = cell.pad_center()
         r["normal_est"][i] = obs.direction
         frame = self.parts.frame
         r["normal_dmp"][i] = obs.direction if frame is None else frame.learned_normal

@@ -54,6 +54,8 @@ SERIES_3D = (
     "normal_dmp",
     "normal_true",
 )
+STATE_KEYS = ("tool_pos", "tool_vel", "tool_axis", "pad_center", "force_meas", "force_true")
+"""The cell's state in a row, in the order of :meth:`wiping.cell.WipingCell.record_state`."""
 SERIES_1D = (
     "t",
     "phase",
@@ -106,6 +108,12 @@ class Series:
         self.data.update({k: np.zeros(n) for k in SERIES_1D})
         self.data["period"] = np.zeros(n, dtype=np.int64)
         self._snapshots: list[tuple[int, np.ndarray, np.ndarray]] = []
+        self.state_rows: tuple[np.ndarray, ...] = ()
+        """The buffers :meth:`wiping.cell.WipingCell.record_state` writes (:data:`STATE_KEYS`)."""
+        self._bind()
+
+    def _bind(self) -> None:
+        self.state_rows = tuple(self.data[k] for k in STATE_KEYS)
 
     def make_room(self) -> None:
         """Make sure that row :attr:`n` exists (doubling every buffer when it does not)."""
@@ -117,6 +125,7 @@ class Series:
             grown = np.zeros((new, *v.shape[1:]), dtype=v.dtype)
             grown[:size] = v
             self.data[k] = grown
+        self._bind()
 
     def snapshot(self, period: int, weights: np.ndarray, P: np.ndarray) -> None:
         """Keep a copy of the DMP's weights and covariances at the end of ``period``."""
