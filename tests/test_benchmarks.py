@@ -32,3 +32,25 @@ def test_perception_benchmark_reports_the_camera_share() -> None:
         assert math.isfinite(out[key]), key
     assert 0.0 < out["camera_share_of_run"] < 1.0
     assert out["camera_frames"] == 2 * 30  # one period of 2 s at 30 Hz
+
+
+def test_runner_length_figures_are_reported_and_sane() -> None:
+    """The run-length figures of ``wiping bench --long`` (here 1 and 2 periods of one law, each
+    in its own process): every key present, positive and finite, the memory above the series."""
+    from wiping.benchmarks import runner
+
+    out = runner.length_figures(short=1, long=2, methods=("diff",))
+    assert set(out) == {
+        "runner_period_s_1",
+        "runner_period_s_2",
+        "runner_period_growth",
+        "runner_peak_rss_mb_2",
+        "runner_series_mb_2",
+        "runner_npz_mb_2",
+    }
+    for key, value in out.items():
+        assert math.isfinite(value) and value > 0.0, key
+    # 2 periods at 250 Hz: 1000 rows of about 50 float64 columns (plus two weight snapshots)
+    assert 0.3 < out["runner_series_mb_2"] < 5.0
+    assert out["runner_npz_mb_2"] >= 0.9 * out["runner_series_mb_2"]  # uncompressed
+    assert out["runner_peak_rss_mb_2"] > 10 * out["runner_series_mb_2"]

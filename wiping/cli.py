@@ -89,6 +89,12 @@ def _parser() -> argparse.ArgumentParser:
     sw.add_argument("--quiet", action="store_true")
     bench = sub.add_parser("bench", help="print benchmark figures as JSON")
     bench.add_argument("--only", choices=AREAS, default=None)
+    bench.add_argument(
+        "--long",
+        action="store_true",
+        help="add the run-length figures (10 and 60 periods of tilted_compare: peak memory, "
+        "series size, cost per period); about a minute more",
+    )
     return ap
 
 
@@ -137,10 +143,10 @@ def cmd_list() -> int:
     return 0
 
 
-def cmd_bench(only: str | None) -> int:
+def cmd_bench(only: str | None, long: bool = False) -> int:
     from wiping.benchmarks import run_all
 
-    print(json.dumps(run_all(only), indent=2, sort_keys=True))
+    print(json.dumps(run_all(only, long), indent=2, sort_keys=True))
     return 0
 
 
@@ -194,7 +200,7 @@ def main(argv: Sequence[str] | None = None) -> int:
         if args.command == "list":
             return cmd_list()
         if args.command == "bench":
-            return cmd_bench(args.only)
+            return cmd_bench(args.only, args.long)
         if args.command == "sweep":
             return cmd_sweep(args)
         if args.command == "envelope":

@@ -18,12 +18,17 @@ OPTIONAL = {"env": "gymnasium"}
 every area skips them."""
 
 
-def run_all(only: str | None = None) -> dict[str, Any]:
-    """Run the benchmarks of every area (or only one) and merge their figures."""
+LONG = ("runner",)
+"""Areas whose ``run`` takes ``long=True`` for figures that need long runs (``--long``)."""
+
+
+def run_all(only: str | None = None, long: bool = False) -> dict[str, Any]:
+    """Run the benchmarks of every area (or only one) and merge their figures; ``long`` adds
+    the long-run figures of the areas in :data:`LONG`."""
     out: dict[str, Any] = {}
     for area in AREAS if only is None else (only,):
         if only is None and area in OPTIONAL and importlib.util.find_spec(OPTIONAL[area]) is None:
             continue  # its extra is not installed; ``--only`` says so
         module = importlib.import_module(f"wiping.benchmarks.{area}")
-        out.update(module.run())
+        out.update(module.run(long=True) if long and area in LONG else module.run())
     return out
