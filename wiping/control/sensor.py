@@ -228,16 +228,21 @@ def pad_contact_force_world(
     """
     res = np.zeros(3) if out is None else out
     res[...] = 0.0
-    if data.ncon == 0:
+    ncon = data.ncon
+    if ncon == 0:
         return res
     con = data.contact
-    f6 = np.zeros(6)
-    fw = np.zeros(3)
-    frames = con.frame.reshape(-1, 3, 3)
-    for i, (g1, g2) in enumerate(zip(con.geom1.tolist(), con.geom2.tolist(), strict=True)):
-        if g2 == geom_id or g1 == geom_id:
+    first, second = con.geom1.tolist(), con.geom2.tolist()
+    frames = None
+    for i in range(ncon):
+        g2 = second[i]
+        if g2 == geom_id or first[i] == geom_id:
+            if frames is None:
+                frames = con.frame.reshape(-1, 3, 3)
+                f6 = np.empty(6)
+                f3, fw = f6[:3], np.empty(3)
             mujoco.mj_contactForce(model, data, i, f6)
-            f6[:3].dot(frames[i], out=fw)  # frameᵀ f
+            f3.dot(frames[i], out=fw)  # frameᵀ f
             if g2 == geom_id:
                 res += fw
             else:
