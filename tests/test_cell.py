@@ -85,7 +85,12 @@ def test_two_cells_in_one_process_are_independent() -> None:
 
 
 def test_hold_mode_and_other_rates_also_track() -> None:
-    for kwargs in ({"setpoint_mode": "hold"}, {"task_hz": 500.0}, {"physics_hz": 2000.0}):
+    for kwargs in (
+        {"setpoint_mode": "hold"},
+        {"task_hz": 500.0},
+        {"physics_hz": 2000.0},
+        {"torque_law": "exact"},
+    ):
         cell = WipingCell(CellConfig(control=ControlParams(**kwargs)))  # type: ignore[arg-type]
         ctl = cell.config.control
         assert cell.substeps == round(ctl.physics_hz / ctl.task_hz)
@@ -206,6 +211,10 @@ def test_unstable_gains_are_caught() -> None:
             "setpoint_mode must be one of 'interpolate', 'hold', got 'spline'",
         ),
         ({"dynamics_every": 0}, "dynamics_every must be in [1, 1000], got 0"),
+        (
+            {"torque_law": "full"},
+            "torque_law must be one of 'linearized', 'exact', got 'full'",
+        ),
         ({"ik": {"posture_cost": 1.0}}, "ik must be an IKParams, got dict"),
     ],
 )

@@ -197,3 +197,33 @@ def test_bad_impedance_params(kwargs: dict[str, object], message: str) -> None:
     with pytest.raises(ConfigError) as exc:
         ImpedanceParams(**kwargs)  # type: ignore[arg-type]
     assert str(exc.value) == message
+
+
+def test_linearized_law_is_exact_at_the_first_step_and_close_after() -> None:
+    """The default torque law: at a tick's first physics step it is the exact law (to rounding);
+    at the other steps it is within 0.1 N m of it while wiping in contact (measured 0.03 N m,
+    docs/simulation.md section 6), with torques of tens of N m."""
+    from wiping.benchmarks.cell import _approach, _target, _wiping_cell
+
+    cell, centre = _wiping_cell()
+    _approach(cell, centre, 1.5)
+    imp, first, later, size = cell.impedance, [], [], []
+    linearized = imp.compute_linearized
+
+    def both() -> np.ndarray:
+        exact = np.array(imp.compute())
+        lin = linearized()
+        err = float(np.max(np.abs(np.clip(lin, imp.lo, imp.hi) - exact)))
+        (first if imp._i == 1 else later).append(err)
+        size.append(float(np.max(np.abs(exact))))
+        return lin
+
+    imp.compute_linearized = both  # type: ignore[method-assign]
+    tgt = np.zeros(3)
+    for i in range(250):  # 1 s of the stroke
+        cell.set_target(_target(centre, (i + 1) * cell.task_dt, tgt))
+        cell.step_task()
+    assert len(first) == 250 and len(later) == 750
+    assert max(first) < 1e-9
+    assert max(later) < 0.1
+    assert min(size) > 10.0
