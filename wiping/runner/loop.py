@@ -86,7 +86,7 @@ class ClosedLoop:
         self._period = -(2**62)
         self.period_start_tick = 0
         """The tick at which the current period began."""
-        src = parts.dmp.phase_source
+        src = self._src = parts.dmp.phase_source
         slowest = src.omega
         if isinstance(src, AdaptiveFrequencyOscillator):
             slowest = src.params.omega_min
@@ -107,8 +107,8 @@ class ClosedLoop:
         recorded tick is in the first demonstration period (or period 1 without one). The count
         never goes back (an oscillator's phase may step back across a wrap).
         """
-        dmp = self.parts.dmp
-        turns = math.floor((dmp.phase_unwrapped + 0.5 * dmp.omega * self.dt) / TWO_PI)
+        src = self._src  # the DMP's phase source: its Φ and Ω without the DMP's properties
+        turns = math.floor((src.phase_unwrapped + 0.5 * src.omega * self.dt) / TWO_PI)
         if self._turn_base is None:
             self._turn_base = turns - self._first_period
         k = turns - self._turn_base
