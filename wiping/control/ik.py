@@ -236,8 +236,10 @@ class TaskIK:
         self._z6, self._zq = self._z[:6], self._z[6 : 6 + n]
         self._z_pos, self._z_rot4, self._z7 = self._z[:3], self._z[3:7], self._z[:7]
         self._S = np.zeros((m, model.nv))
-        self._S[6 : 6 + n, :n] = k_post * np.eye(n)
-        self._S[6 + n, :n] = -k_post * self._q_post
+        for j in range(n):  # scalar by scalar: a huge cost times a zero entry stays zero
+            self._S[6 + j, j] = k_post
+            if self._q_post[j] != 0.0:
+                self._S[6 + n, j] = -k_post * float(self._q_post[j])
         self._Wf = self._S[:6]
         self._jacp, self._jacr = self._S[:3], self._S[3:6]
         self._Wfn, self._SnT = self._S[:6, :n], self._S[:, :n].T
