@@ -64,7 +64,7 @@ from wiping._validation import (
 from wiping.control.ik import IKParams, TaskIK
 from wiping.control.impedance import CartesianImpedance, ImpedanceParams
 from wiping.control.sensor import FTSensor, SensorParams, check_filter_rate, pad_contact_force_world
-from wiping.control.setpoint import Setpoint, next_setpoint
+from wiping.control.setpoint import SetpointPair
 from wiping.errors import ConfigError, DivergenceError, ModelError
 from wiping.scene import builder, tool
 from wiping.scene.builder import SceneParams, build_model
@@ -72,6 +72,7 @@ from wiping.scene.robots import RobotSpec, get_robot
 from wiping.scene.surface import SurfaceParams
 
 SETPOINT_MODES: tuple[str, ...] = ("interpolate", "hold")
+TORQUE_LAWS: tuple[str, ...] = ("linearized", "exact")
 FRAME_SITES: tuple[str, ...] = (tool.TOOL_TIP_SITE, builder.TCP_SITE)
 """Sites of the cell's tool the IK may position: the pad's lowest point, or the rigid tool tip."""
 MAX_PHYSICS_HZ = 20000.0
@@ -93,6 +94,11 @@ class ControlParams(ImpedanceParams):
         dynamics_every: refresh ``Λ``, ``D`` and the nullspace projector every this many task
             ticks, in [1, 1000] (default 4: 62.5 Hz at the default rates; the configuration moves
             a few milliradians in that time).
+        torque_law: ``"linearized"`` (default): the impedance law is linearised about the state
+            of a tick's first physics step and evaluated as an affine function of ``q``, ``q̇``
+            (plus MuJoCo's exact ``qfrc_bias``) at every physics step of the tick
+            (:meth:`~wiping.control.impedance.CartesianImpedance.linearize`); ``"exact"``: the
+            full law at every physics step (module docstring).
         ik: the differential IK's weights and limits (:class:`~wiping.control.ik.IKParams`);
             its ``frame_site`` is the point the cell positions, one of :data:`FRAME_SITES`.
     """
@@ -101,6 +107,7 @@ class ControlParams(ImpedanceParams):
     task_hz: float = 250.0
     setpoint_mode: str = "interpolate"
     dynamics_every: int = 4
+    torque_law: str = "linearized"
     ik: IKParams = field(default_factory=IKParams)
 
     def __post_init__(self) -> None:
@@ -114,6 +121,7 @@ class ControlParams(ImpedanceParams):
         check_task_rate(self.task_hz, self.physics_hz)
         check_choice("setpoint_mode", self.setpoint_mode, SETPOINT_MODES)
         check_int("dynamics_every", self.dynamics_every, 1, 1000)
+        check_choice("torque_law", self.torque_law, TORQUE_LAWS)
         if not isinstance(self.ik, IKParams):
             raise ConfigError(f"ik must be an IKParams, got {type(self.ik).__name__}")
         check_choice("ik.frame_site", self.ik.frame_site, FRAME_SITES)
@@ -221,8 +229,15 @@ class WipingCell:
         self._has_quat = False
         self._has_vel = False
         self._interpolate = ctl.setpoint_mode == "interpolate"
-        self._setpoint = Setpoint.at_rest(np.zeros(3), np.eye(3), np.zeros(robot.ndof))
+        self._linear = ctl.torque_law == "linearized"
+        self._setpoints = SetpointPair(robot.ndof, self.task_dt)
+        self._setpoints.connect(*self.ik.reference_sources(self._tcp_id))
         self._raw_force = self.sensor.raw_wrench_site[:3]
+        self._warnings = self.data.warning.number  # live view of MuJoCo's warning counters
+        self._tip_pos = self.data.site_xpos[self._tip_id]
+        self._qvel = self.data.qvel
+        self._tcp_axis = self.data.site_xmat[self._tcp_id][2::3]  # live views for record_state
+        self._pad_pos = self.data.geom_xpos[self._pad_id]
         self._dyn_every = ctl.dynamics_every
         self._force_limit_sq = config.safety_limit_n**2
         self._fresh = True
@@ -245,7 +260,7 @@ class WipingCell:
         q_home = np.array(d.qpos[:n])
         self.ik.reset(q_home)
         x, R = self.ik.site_pose(self._tcp_id)
-        self._setpoint = Setpoint.at_rest(x, R, q_home)
+        self._setpoints.reset(x, R, q_home)
         self.impedance.set_reference(x, R, np.zeros(6), q_home, np.zeros(n))
         self.impedance.set_feedforward(np.zeros(n), np.zeros(n))
         self.impedance.update_dynamics()
@@ -277,8 +292,9 @@ class WipingCell:
         if np.shape(pos) != (3,):
             raise ConfigError(f"pos must have 3 elements, got shape {np.shape(pos)}")
         tp = self._target_pos
-        tp[:] = pos
-        if not math.isfinite(float(tp[0] + tp[1] + tp[2])):
+        tp[...] = pos
+        a, b, c = tp.tolist()
+        if not math.isfinite(a + b + c):
             raise DivergenceError(f"non-finite target position {tp.tolist()}")
         if vel is None:
             self._has_vel = False
@@ -286,8 +302,9 @@ class WipingCell:
             if np.shape(vel) != (3,):
                 raise ConfigError(f"vel must have 3 elements, got shape {np.shape(vel)}")
             tv = self._target_vel
-            tv[:] = vel
-            if not math.isfinite(float(tv[0] + tv[1] + tv[2])):
+            tv[...] = vel
+            a, b, c = tv.tolist()
+            if not math.isfinite(a + b + c):
                 raise DivergenceError(f"non-finite target velocity {tv.tolist()}")
             self._has_vel = True
         if quat is None:
@@ -324,33 +341,28 @@ class WipingCell:
     def _command(self) -> None:
         """The control chain of one tick up to the torque law: target → IK → setpoint →
         impedance reference (module docstring)."""
-        ik, imp = self.ik, self.impedance
-        quat = self._target_quat if self._has_quat else None
-        ref = ik.solve(self._target_pos, quat, self.task_dt)
-        x, R = ik.site_pose(self._tcp_id)
-        velocity = self._target_vel if self._has_vel else None
-        prev = self._setpoint
-        new = next_setpoint(prev, ref, x, R, self.task_dt, velocity)
-        start = prev if self._interpolate else new
-        imp.set_reference(start.x, new.R, new.twist, start.q, new.qd)
-        if self._interpolate:
-            imp.interpolate_to(new.x, new.q, self.substeps)
-        imp.set_feedforward(new.qdd, new.qd)
-        self._setpoint = new
+        self.ik.step(self._target_pos, self._target_quat if self._has_quat else None, self.task_dt)
+        self._setpoints.advance(self._target_vel if self._has_vel else None)
+        self.impedance.set_tick(self._setpoints, self.substeps, self._interpolate)
 
     def step_task(self) -> None:
         """One task tick: IK and setpoint, then ``substeps`` physics steps with the impedance at
-        the physics rate and one F/T sample per step; then the stability check."""
+        the physics rate (``control.torque_law``) and one F/T sample per step; then the stability
+        check."""
         self._command()
         m, d = self.model, self.data
         step1, step2 = mujoco.mj_step1, mujoco.mj_step2
         imp = self.impedance
-        compute = imp.compute
         record = self.sensor.record
         step1(m, d)
         if self._tick % self._dyn_every == 0:
             imp.update_dynamics()
         self._tick += 1
+        if self._linear:
+            imp.linearize(self.substeps)
+            compute = imp.compute_linearized
+        else:
+            compute = imp.compute
         compute()
         step2(m, d)
         record(0)
@@ -368,18 +380,17 @@ class WipingCell:
         :meth:`reset`), a non-finite velocity (MuJoCo itself flags non-finite qpos/qvel/qacc) or a
         measured contact force above ``safety_limit_n`` (last sample of the tick). The reason
         carries no time: the caller knows its own clock."""
-        d = self.data
-        counts = d.warning.number
-        if counts.any():
+        counts = self._warnings
+        if np.count_nonzero(counts):
             i = int(np.flatnonzero(counts)[0])
             raise DivergenceError(
-                f"MuJoCo warning {mujoco.mjtWarning(i).name} (info {d.warning[i].lastinfo})"
+                f"MuJoCo warning {mujoco.mjtWarning(i).name} (info {self.data.warning[i].lastinfo})"
             )
-        qv = d.qvel
-        if not math.isfinite(float(qv @ qv)):
+        qv = self._qvel
+        if not math.isfinite(qv.dot(qv)):
             raise DivergenceError("non-finite state")
         f = self._raw_force
-        if not float(f @ f) <= self._force_limit_sq:
+        if not f.dot(f) <= self._force_limit_sq:
             raise DivergenceError(
                 f"measured contact force {math.sqrt(float(f @ f)):.1f} N exceeds the safety "
                 f"limit of {self.config.safety_limit_n:g} N"
@@ -433,8 +444,9 @@ class WipingCell:
 
     def tool_tip_pos(self) -> np.ndarray:
         """Position of the ``tool_tip`` site (pad bottom, moves with the sponge), world, m."""
-        self._refresh()
-        return np.array(self.data.site_xpos[self._tip_id])
+        if not self._fresh:
+            self._refresh()
+        return self._tip_pos.copy()
 
     def tool_tip_vel(self) -> np.ndarray:
         """Linear velocity of the ``tool_tip`` site, world, m/s."""
@@ -471,6 +483,26 @@ class WipingCell:
         """Ground truth: sum of ``mj_contactForce`` over the pad's contacts, force on the pad,
         world frame, N (of the last physics step, like the sensor's last sample)."""
         return pad_contact_force_world(self.model, self.data, self._pad_id, self._f_true).copy()
+
+    def record_state(self, i: int, rows: tuple[np.ndarray, ...]) -> None:
+        """Write row ``i`` of the recorded state, one kinematics refresh for all of it.
+
+        ``rows`` are ``(tool_pos, tool_vel, tool_axis, pad_center, force_meas, force_true)``,
+        arrays of shape (n, 3); row ``i`` of each gets what :meth:`tool_tip_pos`,
+        :meth:`tool_tip_vel`, :meth:`tool_axis`, :meth:`pad_center`,
+        :meth:`measured_force_world` and :meth:`true_contact_force_world` return (the same
+        values, written in place instead of returned as new arrays).
+        """
+        self._refresh()
+        m, d = self.model, self.data
+        pos, vel, axis, pad, meas, true = rows
+        pos[i] = self._tip_pos
+        mujoco.mj_objectVelocity(m, d, mujoco.mjtObj.mjOBJ_SITE, self._tip_id, self._vel6, 0)
+        vel[i] = self._vel6[3:]
+        axis[i] = self._tcp_axis
+        pad[i] = self._pad_pos
+        self.sensor.force_world_into(meas[i])
+        pad_contact_force_world(m, d, self._pad_id, true[i])
 
     def _sponge_free_q(self) -> float:
         """Sponge coordinate where the spring carries the sponge's own weight (no contact)."""

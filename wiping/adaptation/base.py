@@ -136,8 +136,8 @@ class AdaptationLaw(ABC):
           per period; a DMP that learns its reference at p̄ follows it 1/p̄ times slower (on
           ``flat_acquire`` the velocity-resolved law's mean force from period 5 is then off
           by 0.50 N instead of 0.09 N)."""
-        p = dmp.steady_covariance() if self.mode == "adapt" else None
-        dmp.restart_learning([self.dof], self.mode, p)
+        p0 = dmp.steady_covariance() if self.mode == "adapt" else None
+        dmp.restart_learning([self.dof], self.mode, p0)
         p = dmp.params
         self._dmp_config = (p, dmp.amplitude)
         self._gain_key = (math.nan, math.nan)

@@ -35,19 +35,21 @@ kinematics, ``qfrc_bias`` and the mass-matrix factorisation of the current state
 
 from __future__ import annotations
 
+import math
+from collections.abc import Callable
 from dataclasses import dataclass
 
 import mujoco
 import numpy as np
 
 from wiping._validation import check_choice, check_range, check_vector
+from wiping.control.gather import gather_index
+from wiping.control.orientation import ORIENT_L as _ORIENT_L
+from wiping.control.orientation import orientation_error_map as orientation_error_map
+from wiping.control.setpoint import SetpointLayout, SetpointPair
 from wiping.errors import ConfigError, ModelError
 
 PROJECTORS: tuple[str, ...] = ("dynamic", "pseudoinverse")
-
-# Index pairs of the vee of the skew part of E = R_ref Rᵀ: e_i = ½ (E[a_i, b_i] − E[b_i, a_i]).
-_VEE_A = np.array([2, 0, 1])
-_VEE_B = np.array([1, 2, 0])
 
 
 @dataclass(frozen=True)
@@ -132,32 +134,18 @@ def nullspace_projector_t(
     return np.eye(nv) - J.T @ np.linalg.solve(JJt, J)
 
 
-def orientation_error_map(R_ref: np.ndarray, out: np.ndarray | None = None) -> np.ndarray:
-    """``M`` (3 × 9) with ``M @ vec(R) = ½ vee(R_ref Rᵀ − R R_refᵀ)`` (``vec`` row-major).
-
-    ``E = R_ref Rᵀ`` has ``E_ab = Σ_l R_ref[a, l] R[b, l]``, which is linear in ``vec(R)``; the
-    error is ``sin θ · axis`` of the rotation from ``R`` to ``R_ref`` (world frame), ≈ ``θ · axis``.
-    ``M`` is itself linear in ``vec(R_ref)``: ``vec(M) = L vec(R_ref)`` with a constant ``L``.
-    """
-    res = np.zeros((3, 9)) if out is None else out
-    np.dot(_ORIENT_L, np.ravel(R_ref), out=res.reshape(27))
-    return res
-
-
-def _orientation_l() -> np.ndarray:
-    """The constant ``L`` (27 × 9) of :func:`orientation_error_map`."""
-    L4 = np.zeros((3, 3, 3, 9))  # (component i, block b, column l) x vec(R_ref)
-    for i in range(3):
-        a, b = int(_VEE_A[i]), int(_VEE_B[i])
-        for col in range(3):
-            L4[i, b, col, 3 * a + col] += 0.5  # +½ R_ref[a, l] R[b, l]
-            L4[i, a, col, 3 * b + col] -= 0.5  # −½ R_ref[b, l] R[a, l]
-    L = L4.reshape(27, 9)
-    L.setflags(write=False)
-    return L
-
-
-_ORIENT_L = _orientation_l()
+def _two_terms(L: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+    """``(index, coef)`` (each 2 × rows) with ``L v = coef[0] ∘ v[index[0]] + coef[1] ∘
+    v[index[1]]`` for a matrix with at most two non-zeros per row."""
+    index = np.zeros((2, L.shape[0]), dtype=np.intp)
+    coef = np.zeros((2, L.shape[0]))
+    for r, row in enumerate(L):
+        (nz,) = np.nonzero(row)
+        if nz.size > 2:
+            raise ValueError(f"row {r} has {nz.size} non-zeros")
+        index[: nz.size, r] = nz
+        coef[: nz.size, r] = row[nz]
+    return index, coef
 
 
 # --------------------------------------------------------------------------------------------------
@@ -205,56 +193,18 @@ class CartesianImpedance:
         self._dynamic = params.projector == "dynamic"
         self.lo = np.array(model.actuator_ctrlrange[:, 0])
         self.hi = np.array(model.actuator_ctrlrange[:, 1])
-        # Per-step buffers.
-        self.J = np.zeros((6, nv))  # world-aligned site Jacobian [jacp; jacr]
-        self._jacp, self._jacr = self.J[:3], self.J[3:]
-        self._JT = self.J.T
-        self._ev = np.zeros(12)  # [e (6); ẋ − ẋ_ref (6)]
-        self._G = np.zeros((6, 12))  # [diag K, −diag D]
-        self._G[:, :6] = np.diag(self.K)
-        self._Gd = self._G.reshape(-1)[6::13]  # view: the −D diagonal
-        self.F = np.zeros(6)
-        self._tau_full = np.zeros(nv)
-        self.tau = self._tau_full[:n]
-        self._w = np.zeros(2 * n + 1)  # [q_ref − q; q̇ − q̇_ref; 1]
-        self._w[2 * n] = 1.0
-        self._NG = np.zeros((n, 2 * n + 1))  # [Nᵀ diag K_n, −Nᵀ diag D_n, τ_ff] (arm block)
-        self._NGq, self._NGqd = self._NG[:, :n], self._NG[:, n : 2 * n]
-        self._tff = self._NG[:, 2 * n]  # view: the feedforward column
-        self._qdd = np.zeros(nv)
-        self._Mqdd = np.zeros(nv)
-        self._feedforward = params.feedforward
-        self._joint_damping = np.array(model.dof_damping[:n])
-        self._tn = np.zeros(n)
-        # Per-tick buffers.
-        self._X = np.zeros((6, nv))  # J M⁻¹
-        self._A = np.zeros((6, 6))  # J M⁻¹ Jᵀ
-        self._Adiag = self._A.reshape(-1)[::7]
-        self._Y = np.zeros((6, nv))
-        self._Yn = self._Y[:, :n]
-        self._JTn = self.J[:, :n].T
-        self._N = np.zeros((n, n))
-        self._Ndiag = self._N.reshape(-1)[:: n + 1]
-        self._Mfull = np.zeros((nv, nv))
-        self._Mdiag = self._Mfull.reshape(-1)[:: nv + 1][:n]
-        self._dn = np.zeros(n)
-        self.D = np.zeros(6)
-        self.Lambda: np.ndarray = np.eye(6)
-        # Reference.
-        self.x_ref = np.zeros(3)
-        self.R_ref = np.eye(3)
-        self._R9 = self.R_ref.reshape(9)
-        self.xd_ref = np.zeros(6)
-        self.q_ref = np.zeros(n)
-        self.qd_ref = np.zeros(n)
-        self._Mrot = np.zeros((3, 9))
-        self._Mrot27 = self._Mrot.reshape(27)
-        self.dx = np.zeros(3)
-        self.dq = np.zeros(n)
-        self._interp = False
+        self._init_step_buffers(model)
+        self._init_dynamics(nv)
+        self._init_reference(model)
+        self._init_linearized(model)
         # Views into MjData (fixed buffers for the lifetime of ``data``).
         xpos = data.site_xpos[self.site_id]
         xmat = data.site_xmat[self.site_id]
+        self._xpos, self._xmat = xpos, xmat
+        self._q_n, self._qvel_n, self._bias_n = data.qpos[:n], data.qvel[:n], data.qfrc_bias[:n]
+        self._ctrl = data.ctrl
+        self._gather = gather_index(data, (self._q_n, self._qvel_n, self._bias_n))
+        self._resize_steps(1)
         self._hot = (
             model, data, self.site_id, self._jacp, self._jacr, self.J, self._JT,
             self._ev[0:3], self._ev[3:6], self._ev[6:12], self._ev, self._G, self.F,
@@ -268,6 +218,153 @@ class CartesianImpedance:
             np.zeros(n),
         )  # fmt: skip
 
+    def _init_step_buffers(self, model: mujoco.MjModel) -> None:
+        """Buffers of :meth:`compute` and the Jacobians."""
+        n, nv = self.n, model.nv
+        # MuJoCo writes [J̇; J] (12 × nv, the sponge's column is 0); linearize copies its arm
+        # columns into the stack [Gᵀ; J̇; J; I] (contiguous, n columns) with
+        # G = [Nᵀ K_n, −Nᵀ D_n, τ_ff] (n × (2n + 1)): [Gᵀ; J̇; J] gives the linearised law's
+        # constant terms and [J; I] its stiffness and damping matrices, one product each.
+        g0 = 2 * n + 1
+        self._JdJ_full = np.zeros((12, nv))
+        self.J = self._JdJ_full[6:]  # world-aligned site Jacobian [jacp; jacr]
+        self._jacp, self._jacr = self.J[:3], self.J[3:]
+        self._jdp, self._jdr = self._JdJ_full[:3], self._JdJ_full[3:6]
+        self._JdJ_arm = self._JdJ_full[:, :n]
+        self._BIG = np.zeros((g0 + 12 + n, n))
+        self._BIG[g0 + 12 :] = np.eye(n)
+        self._JdJ_n = self._BIG[g0 : g0 + 12]  # [J̇; J] (arm)
+        self._GJdJ_n = self._BIG[: g0 + 12]
+        self._JI_n = self._BIG[g0 + 6 :]
+        self._Jn3 = self._BIG[g0 + 6 : g0 + 12, None, :]  # view (6, 1, n): J (arm)
+        self._JT = self.J.T
+        self._ev = np.zeros(12)  # [e (6); ẋ − ẋ_ref (6)]
+        self._G = np.zeros((6, 12))  # [diag K, −diag D]
+        self._G[:, :6] = np.diag(self.K)
+        self._Gd = self._G.reshape(-1)[6::13]  # view: the −D diagonal
+        self.F = np.zeros(6)
+        self._tau_full = np.zeros(nv)
+        self.tau = self._tau_full[:n]
+        self._w = np.zeros(2 * n + 1)  # [q_ref − q; q̇ − q̇_ref; 1]
+        self._w[2 * n] = 1.0
+        self._NG = self._BIG[:g0].T  # view: [Nᵀ diag K_n, −Nᵀ diag D_n, τ_ff] (arm block)
+        self._NGq, self._NGqd = self._NG[:, :n], self._NG[:, n : 2 * n]
+        # view: Gᵀ's first 2n rows as (2, n, n),
+        # [0, c, r] = (Nᵀ K_n)[r, c] and [1, c, r] = (−Nᵀ D_n)[r, c]
+        self._GT3 = self._BIG[: 2 * n].reshape(2, n, n)
+        self._tff = self._NG[:, 2 * n]  # view: the feedforward column
+        self._Mqdd = np.zeros(nv)
+        self._Mqdd_n = self._Mqdd[:n]
+        self._feedforward = self.params.feedforward
+        self._joint_damping = np.array(model.dof_damping[:n])
+        self._tn = np.zeros(n)
+
+    def _init_dynamics(self, nv: int) -> None:
+        """Buffers of :meth:`update_dynamics`."""
+        n = self.n
+        self._X = np.zeros((6, nv))  # J M⁻¹
+        self._A = np.zeros((6, 6))  # J M⁻¹ Jᵀ
+        self._Adiag = self._A.reshape(-1)[::7]
+        self._Y = np.zeros((6, nv))
+        self._Yn = self._Y[:, :n]
+        self._JTn = self.J[:, :n].T
+        self._N = np.zeros((n, n))
+        self._NT = self._N.T
+        self._eye_n = np.eye(n)
+        self._Mfull = np.zeros((nv, nv))
+        self._Mdiag = self._Mfull.reshape(-1)[:: nv + 1][:n]
+        self._KnDn = np.zeros((2, n, 1))  # [K_n; −D_n] as columns
+        self._KnDn[0] = self.params.nullspace_stiffness_nm_per_rad
+        self._dn = self._KnDn[1, :, 0]
+        self._dn_scale = self._m2zeta_n * math.sqrt(self.params.nullspace_stiffness_nm_per_rad)
+        self._D_scale = self._two_zeta * np.sqrt(self.K)  # D = 2 ζ √K √Λ_ii
+        self.D = np.zeros(6)
+        self.Lambda: np.ndarray = np.eye(6)
+
+    def _init_reference(self, model: mujoco.MjModel) -> None:
+        """The reference: one vector :attr:`_refv` whose slices are the setpoint quantities of
+        :meth:`set_reference`, :meth:`interpolate_to`, :meth:`set_feedforward` and the
+        linearised law, so that :meth:`set_tick` writes them all with one product."""
+        n, nv = self.n, model.nv
+        sizes = (
+            ("ev2", 12), ("Uext", 2 * (2 * n + 1 + 12)), ("Kdx6", 6), ("x_ref", 3), ("dx", 3),
+            ("xd_ref", 6), ("qd_ref", n), ("qdd", nv), ("Bqd", n), ("R_ref", 9), ("Mrot", 27),
+        )  # fmt: skip
+        self._ref_slices: dict[str, slice] = {}
+        start = 0
+        for name, size in sizes:
+            self._ref_slices[name] = slice(start, start + size)
+            start += size
+        self._refv = np.zeros(start)
+        v = {name: self._refv[sl] for name, sl in self._ref_slices.items()}
+        self._ev2 = v["ev2"]  # [e(q0) (6); −ẋ_ref (6)] of the linearised law
+        self._ev2_pos, self._ev2_rot = self._ev2[:3], self._ev2[3:6]
+        # [W | U_J̇ | U_J] with W = [q_ref, −q̇_ref, 1; Δq, 0, 0] and (linearize)
+        # U_J̇ = [0; h F], U_J = [u; K (Δx, 0) − h D J̇ q̇]: [c0; c1] = [W | U_J̇ | U_J] [Gᵀ; J̇; J].
+        g0 = 2 * n + 1
+        self._Uext = v["Uext"].reshape(2, g0 + 12)
+        self._W2T = self._Uext[:, :g0]
+        self._W2T[0, 2 * n] = 1.0
+        self._u = self._Uext[0, g0 + 6 :]
+        self._hF = self._Uext[1, g0 : g0 + 6]
+        self._c1J = self._Uext[1, g0 + 6 :]
+        self._Kdx6 = v["Kdx6"]  # [K Δx; 0]
+        self._Kdx = self._Kdx6[:3]
+        self.x_ref = v["x_ref"]
+        self.dx = v["dx"]
+        self.qd_ref = v["qd_ref"]
+        self._qdd = v["qdd"]  # q̈_ref (nv; the sponge's entry stays 0)
+        self._Bqd = v["Bqd"]
+        self._R9 = v["R_ref"]
+        self.R_ref = self._R9.reshape(3, 3)
+        self.R_ref[...] = np.eye(3)
+        self._Mrot27 = v["Mrot"]
+        self._Mrot = self._Mrot27.reshape(3, 9)
+        self.xd_ref = v["xd_ref"]
+        self._xd_neg = self._ev2[6:]
+        self.q_ref = self._W2T[0, :n]
+        self._qd_neg = self._W2T[0, n : 2 * n]
+        self.dq = self._W2T[1, :n]
+        self._Kp = np.array(self.K[:3])
+        self._interp = False
+        self._tick_maps: dict[tuple[int, int, bool], tuple[np.ndarray, np.ndarray]] = {}
+        self._tick_buf = np.zeros((2, self._refv.size))
+
+    def _init_linearized(self, model: mujoco.MjModel) -> None:
+        """Buffers of :meth:`linearize` and :meth:`compute_linearized` (no allocation per tick)."""
+        n = self.n
+        # QN = [Qᵀ | NGsT]: Q = [−K J, −D J] (6 × 2n), NGsT = [−(Nᵀ K_n)ᵀ; (−Nᵀ D_n)ᵀ] (2n × n),
+        # so that [Aᵀ; Bᵀ] = QN [J; I] (linearize).
+        self._QN = np.zeros((2 * n, 6 + n))
+        self._Q3 = self._QN[:, :6].T.reshape(
+            6, 2, n
+        )  # view: Q3[j, 0] = −K_j J_j, Q3[j, 1] = −D_j J_j
+        self._NGsT3 = self._QN[:, 6:].reshape(2, n, n)  # view
+        if not (np.shares_memory(self._Q3, self._QN) and np.shares_memory(self._NGsT3, self._QN)):
+            raise AssertionError("Q3 and NGsT3 must be views of QN")  # pragma: no cover
+        self._sgn3 = np.array([-1.0, 1.0]).reshape(2, 1, 1)
+        self._h = float(model.opt.timestep)
+        # Coef = [0, −h D; −K, −D] (12 × 2): [J̇; J] [q0, q̇0] ∘ Coef gives −h D J̇ q̇0, −K J q0 and
+        # −D J q̇0 at once; its lower block, read as (6, 2, 1), is the (−K, −D) of Q3.
+        self._Coef = np.zeros((12, 2))
+        self._Coef[6:, 0] = -self.K
+        self._Coef_D = self._Coef[:, 1].reshape(2, 6)  # view: [−h D; −D]
+        self._neg_h_1 = np.array([[-self._h], [-1.0]])
+        self._negKD3 = self._Coef[6:].reshape(6, 2, 1)
+        self._V2 = np.zeros((12, 2))  # [J̇; J] [q0, q̇0]
+        self._W2 = np.zeros((12, 2))
+        self._mhDJdqd, self._mKJq, self._mDJqd = self._W2[:6, 1], self._W2[6:, 0], self._W2[6:, 1]
+        self._site_body = int(model.site_bodyid[self.site_id])
+        self._PT = np.zeros((3 * n + 2, n))  # [Aᵀ; Bᵀ; I; c0ᵀ; c1ᵀ]
+        self._PT[2 * n : 3 * n] = np.eye(n)
+        self._PT_AB, self._PT_C = self._PT[: 2 * n], self._PT[3 * n :]
+        self._i = 0
+        self._steps = 0
+        # MuJoCo clamps ctrl to ctrlrange itself when every actuator is ctrllimited.
+        self._mujoco_clamps = bool(np.all(model.actuator_ctrllimited)) and not (
+            model.opt.disableflags & mujoco.mjtDisableBit.mjDSBL_CLAMPCTRL
+        )
+
     # -- reference ---------------------------------------------------------------------------
 
     def set_reference(
@@ -280,12 +377,14 @@ class CartesianImpedance:
     ) -> None:
         """Setpoint: TCP position (m), orientation (3 × 3), twist ``(v, ω)`` (world; m/s, rad/s),
         joint reference and its velocity for the posture term. Clears the interpolation."""
-        np.copyto(self.x_ref, x_ref)
-        np.copyto(self.R_ref, R_ref)
-        np.dot(_ORIENT_L, self._R9, out=self._Mrot27)
-        np.copyto(self.xd_ref, xd_ref)
-        np.copyto(self.q_ref, q_ref)
-        np.copyto(self.qd_ref, qd_ref)
+        self.x_ref[...] = x_ref
+        self.R_ref[...] = R_ref
+        _ORIENT_L.dot(self._R9, out=self._Mrot27)
+        self.xd_ref[...] = xd_ref
+        np.negative(xd_ref, out=self._xd_neg)
+        self.q_ref[...] = q_ref
+        self.qd_ref[...] = qd_ref
+        np.negative(qd_ref, out=self._qd_neg)
         self._interp = False
 
     def set_feedforward(self, qdd_ref: np.ndarray, qd_ref: np.ndarray) -> None:
@@ -297,7 +396,74 @@ class CartesianImpedance:
         self._qdd[: self.n] = qdd_ref
         mujoco.mj_mulM(self.model, self.data, self._Mqdd, self._qdd)
         np.multiply(self._joint_damping, qd_ref, out=self._tff)
-        self._tff += self._Mqdd[: self.n]
+        self._tff += self._Mqdd_n
+
+    def set_tick(self, pair: SetpointPair, steps: int, interpolate: bool = True) -> None:
+        """The reference of one tick from the two setpoints of ``pair`` (its ``previous`` and
+        ``latest``, one vector :attr:`~wiping.control.setpoint.SetpointPair.stacked`): with
+        ``start = previous`` (``interpolate``) or ``latest``, the same as::
+
+            set_reference(start.x, latest.R, latest.twist, start.q, latest.qd)
+            interpolate_to(latest.x, latest.q, steps)          # if interpolate
+            set_feedforward(latest.qdd, latest.qd)
+
+        as one linear map ``r = L [previous; latest]`` of a constant ``L`` (per layout, ``steps``
+        and mode) that writes every reference quantity (``x_ref``, ``R_ref``, its orientation
+        map, ``ẋ_ref``, ``q_ref``, ``q̇_ref``, ``Δx``, ``Δq``, ``K Δx``, ``q̈_ref``, ``B q̇_ref``),
+        plus ``mj_mulM`` for ``M q̈_ref``. Every row of ``L`` has at most two non-zeros, so it is
+        applied as ``r = c₁ ∘ v[j₁] + c₂ ∘ v[j₂]`` (one gather, a product and a sum: a few kB
+        instead of a dense matrix)."""
+        key = (pair.layout.n, steps, interpolate)
+        tm = self._tick_maps.get(key)
+        if tm is None:
+            tm = self._tick_maps[key] = _two_terms(self._tick_map(pair.layout, steps, interpolate))
+        index, coef = tm
+        buf = self._tick_buf
+        pair.stacked.take(index, out=buf, mode="clip")
+        buf *= coef
+        np.add(buf[0], buf[1], out=self._refv)
+        if self._feedforward:
+            mujoco.mj_mulM(self.model, self.data, self._Mqdd, self._qdd)
+            np.add(self._Bqd, self._Mqdd_n, out=self._tff)
+        self._interp = interpolate
+
+    def _tick_map(self, layout: SetpointLayout, steps: int, interpolate: bool) -> np.ndarray:
+        """``L`` of :meth:`set_tick`: rows the entries of :attr:`_refv`, columns the entries of
+        ``[previous row; latest row]`` of a :class:`~wiping.control.setpoint.SetpointPair`."""
+        n = self.n
+        if layout.n != n:
+            raise ConfigError(f"the setpoints have {layout.n} joints, the impedance {n}")
+        size, f = layout.size, layout.slices()
+        L = np.zeros((self._refv.size, 2 * size))
+        base = int(self._refv.__array_interface__["data"][0])
+
+        def put(dest: np.ndarray, src: str, new: bool, scale: np.ndarray | float = 1.0) -> None:
+            """``dest`` (a 1-D view of ``_refv``) += ``scale`` × field ``src`` of a row."""
+            start = (int(dest.__array_interface__["data"][0]) - base) // 8
+            rows = start + dest.strides[0] // 8 * np.arange(dest.size)
+            sl = f[src]
+            L[rows, np.arange(sl.start, sl.stop) + (size if new else 0)] += scale
+
+        inv = 1.0 / steps if interpolate else 0.0
+        W = self._W2T
+        put(self.xd_ref, "twist", True)
+        put(self._xd_neg, "twist", True, -1.0)
+        put(self.q_ref, "q", not interpolate)
+        put(self._qd_neg, "qd", True, -1.0)
+        put(W[0, 2 * n :], "one", True)
+        for new, sign in ((True, inv), (False, -inv)):
+            put(self.dq, "q", new, sign)
+            put(self._Kdx, "x", new, sign * self._Kp)
+            put(self.dx, "x", new, sign)
+        put(self.x_ref, "x", not interpolate)
+        put(self.qd_ref, "qd", True)
+        put(self._qdd[:n], "qdd", True)
+        put(self._Bqd, "qd", True, self._joint_damping)
+        put(self._R9, "R", True)
+        mrot = self._ref_slices["Mrot"]
+        R = f["R"]
+        L[mrot, R.start + size : R.stop + size] = _ORIENT_L
+        return L
 
     def angular_velocity_from(self, R_prev: np.ndarray, dt: float, out: np.ndarray) -> None:
         """``ω ≈ ½ vee(R_ref R_prevᵀ − R_prev R_refᵀ) / dt`` (world): the twist that turned
@@ -315,6 +481,7 @@ class CartesianImpedance:
         self.dx *= inv
         np.subtract(q_end, self.q_ref, out=self.dq)
         self.dq *= inv
+        np.multiply(self._Kp, self.dx, out=self._Kdx)
         self._interp = True
 
     # -- slowly varying terms ----------------------------------------------------------------
@@ -324,38 +491,38 @@ class CartesianImpedance:
 
         Needs the kinematics and mass-matrix factorisation of the current state (after ``mj_step1``
         or ``mj_forward``). Same results as :func:`task_inertia`, :func:`damping_from_ratio` and
-        :func:`nullspace_projector_t`, without allocating the intermediate products.
+        :func:`nullspace_projector_t`, without allocating the intermediate products:
+        ``D = 2 ζ √K √Λ_ii``, ``D_n = 2 ζ_n √K_n √M_ii``, and the nullspace columns
+        ``[Nᵀ K_n, −Nᵀ D_n]`` and their transposes for the linearised law in one product each.
         """
         m, d = self.model, self.data
         J, X, A, Y, N = self.J, self._X, self._A, self._Y, self._N
         mujoco.mj_jacSite(m, d, self._jacp, self._jacr, self.site_id)
         mujoco.mj_solveM(m, d, X, J)  # rows of J M⁻¹ (M symmetric)
-        np.dot(X, self._JT, out=A)
+        X.dot(self._JT, out=A)
         self._Adiag += self._reg
         Lam: np.ndarray = np.linalg.inv(A)
         self.Lambda = Lam
         D = self.D
-        np.multiply(self.K, np.diagonal(Lam), out=D)
-        np.sqrt(D, out=D)
-        D *= self._two_zeta
+        np.sqrt(Lam.diagonal(), out=D)
+        D *= self._D_scale
         np.negative(D, out=self._Gd)
+        np.multiply(D, self._neg_h_1, out=self._Coef_D)  # [−h D; −D] (also Q3's −D)
         # Arm block of Nᵀ: I − Jᵀ Λ J M⁻¹ (dynamic) or I − Jᵀ (J Jᵀ)⁻¹ J (pseudo-inverse).
         if self._dynamic:
-            np.dot(Lam, X, out=Y)
+            Lam.dot(X, out=Y)
         else:
             JJt = J @ self._JT
             JJt.flat[::7] += self._reg
             Y[:] = np.linalg.solve(JJt, J)
-        np.dot(self._JTn, self._Yn, out=N)
-        np.negative(N, out=N)
-        self._Ndiag += 1.0
+        self._JTn.dot(self._Yn, out=N)
+        np.subtract(self._eye_n, N, out=N)
         mujoco.mj_fullM(m, d, self._Mfull)
         dn = self._dn
-        np.multiply(self._kn, self._Mdiag, out=dn)
-        np.sqrt(dn, out=dn)
-        dn *= self._m2zeta_n  # −D_n
-        np.multiply(N, self._kn, out=self._NGq)
-        np.multiply(N, dn, out=self._NGqd)
+        np.sqrt(self._Mdiag, out=dn)
+        dn *= self._dn_scale  # −D_n
+        np.multiply(self._NT, self._KnDn, out=self._GT3)  # Gᵀ rows: (Nᵀ K_n)ᵀ, (−Nᵀ D_n)ᵀ
+        np.multiply(self._GT3, self._sgn3, out=self._NGsT3)
 
     @property
     def nullspace_damping(self) -> np.ndarray:
@@ -388,4 +555,113 @@ class CartesianImpedance:
         if self._interp:  # the setpoint of the next step (state time + one step)
             x_ref += dx
             q_ref += dq
+        return ctrl
+
+    # -- the linearised law ------------------------------------------------------------------
+
+    def _resize_steps(self, steps: int) -> None:
+        """One input row ``[q; q̇; b; 1; i]`` per physics step of a tick of ``steps``."""
+        n = self.n
+        self._steps = steps
+        self._rows = np.zeros((steps, 3 * n + 2))
+        self._rows[:, 3 * n] = 1.0
+        self._rows[:, 3 * n + 1] = np.arange(steps)
+        self._row = [self._rows[i] for i in range(steps)]
+        self._row_in = [self._rows[i, : 3 * n] for i in range(steps)]
+        self._row_parts = [(r[:n], r[n : 2 * n], r[2 * n : 3 * n]) for r in self._row_in]
+        self._q0qd0 = self._rows[0, : 2 * n].reshape(2, n).T  # view (n × 2): [q0, q̇0]
+        g = self._gather
+        self._gather_idx: np.ndarray = np.zeros(0, dtype=np.intp) if g is None else g[1]
+        take: Callable[..., np.ndarray] | None = None if g is None else g[0].take
+        self._step_calls = [(take, self._row_in[i], self._row[i].dot) for i in range(steps)]
+
+    def linearize(self, steps: int = 1) -> None:
+        """Linearise the law about the current state for the next ``steps`` calls of
+        :meth:`compute_linearized` (one task tick).
+
+        Call it where :meth:`compute` would run first (after ``mj_step1``), after
+        :meth:`set_reference`, :meth:`interpolate_to`, :meth:`set_feedforward` and any
+        :meth:`update_dynamics` of the tick. With ``q0`` the arm's configuration now, ``J`` its
+        site Jacobian (arm columns) and ``e0 = e(q0)`` the pose error, the law of the ``i``-th
+        call (from 0) is taken with ``J`` fixed, ``e(q) ≈ e0 − J (q − q0)`` and the setpoint
+        ``x_ref + i Δx``, ``q_ref + i Δq``::
+
+            τ_i = clip(A q + B q̇ + c0 + i c1 + b(q, q̇))          b = qfrc_bias of that step
+            A   = −Jᵀ K J − Nᵀ K_n                              B = −Jᵀ D J − Nᵀ D_n
+            c0  = Jᵀ (K e0 + D ẋ_ref + K J q0) + Nᵀ (K_n q_ref + D_n q̇_ref) + τ_ff
+            c1  = Jᵀ K (Δx, 0) + Nᵀ K_n Δq
+
+        ``τ_0`` is the exact law at ``q0``. ``J`` held over the tick errs by ``J(q_i) − J(q0) ≈
+        i h J̇`` (``h`` the physics step) in the damping term ``D J q̇`` and in ``Jᵀ F``; that first
+        order in time is added to ``c1`` from ``J̇`` (``mj_jacDot``), ``q̇0`` and the wrench
+        ``F0 = K e0 − D (J q̇0 − ẋ_ref)`` of this state::
+
+            c1 += h (J̇ᵀ F0 − Jᵀ D J̇ q̇0)
+
+        What remains is of second order in the time since ``q0`` (the curvature of ``e``, the
+        change of ``J̇``, ``F`` and ``q̇``), plus, for the orientation, the orientation error times
+        the motion: the small-angle error's exact derivative is ``−½ (tr E − E) J_r`` with
+        ``E = R_ref Rᵀ``, which is ``−J_r`` at ``E = I``.
+
+        Stored as ``Pᵀ = [Aᵀ; Bᵀ; I; (c0 + i c1)ᵀ ...]``, so that ``τ_i = Pᵀᵀ [q; q̇; b; u_i]``
+        (``u_i`` the ``i``-th unit vector) is one product: ``[Aᵀ; Bᵀ] = [−K J, −D J]ᵀ J +
+        [−(Nᵀ K_n)ᵀ; (−Nᵀ D_n)ᵀ]`` and ``[c0ᵀ; c1ᵀ] = U J + W Gᵀ``, with ``U``'s rows
+        ``K e0 + D ẋ_ref + K J q0`` and ``K (Δx, 0)``, ``W``'s rows ``(q_ref, −q̇_ref, 1)`` and
+        ``(Δq, 0, 0)`` and ``G = [Nᵀ K_n, −Nᵀ D_n, τ_ff]``. Also sets :attr:`F` to ``F0``.
+        """
+        if steps != self._steps:
+            self._resize_steps(steps)
+        m, d, u = self.model, self.data, self._u
+        mujoco.mj_jacSite(m, d, self._jacp, self._jacr, self.site_id)
+        mujoco.mj_jacDot(m, d, self._jdp, self._jdr, self._xpos, self._site_body)
+        self._JdJ_n[...] = self._JdJ_arm
+        self._read_row0()  # [q0, q̇0, b0] (compute_linearized's first call uses it)
+        np.multiply(self._Jn3, self._negKD3, out=self._Q3)
+        self._QN.dot(self._JI_n, out=self._PT_AB)  # [Aᵀ; Bᵀ] = [−K J, −D J]ᵀ J + NGsT
+        np.subtract(self.x_ref, self._xpos, out=self._ev2_pos)
+        self._Mrot.dot(self._xmat, out=self._ev2_rot)
+        self._G.dot(self._ev2, out=u)  # K e0 + D ẋ_ref
+        self._JdJ_n.dot(self._q0qd0, out=self._V2)  # [J̇; J] [q0, q̇0]
+        np.multiply(self._V2, self._Coef, out=self._W2)
+        np.add(u, self._mDJqd, out=self.F)  # F0
+        np.multiply(self.F, self._h, out=self._hF)
+        np.add(self._Kdx6, self._mhDJdqd, out=self._c1J)  # K (Δx, 0) − h D J̇ q̇0
+        u -= self._mKJq  # + K J q0
+        self._Uext.dot(self._GJdJ_n, out=self._PT_C)  # [c0; c1]
+        self._i = 0
+
+    def _read_row0(self) -> None:
+        """The first input row ``[q0; q̇0; b0]`` of the tick (the state now)."""
+        take, row_in, _ = self._step_calls[0]
+        if take is None:
+            q, qd, b = self._row_parts[0]
+            q[...] = self._q_n
+            qd[...] = self._qvel_n
+            b[...] = self._bias_n
+        else:
+            take(self._gather_idx, out=row_in, mode="clip")
+
+    def compute_linearized(self) -> np.ndarray:
+        """The law of :meth:`linearize` for the next physics step of the tick: writes the torques
+        into ``data.ctrl`` and returns them (a view; do not keep). Between ``mj_step1`` and
+        ``mj_step2``, like :meth:`compute`. The model's actuators are ``ctrllimited``, so MuJoCo
+        clamps ``ctrl`` to ``ctrlrange`` as the exact law's clip does, and ``ctrl`` holds the
+        unclipped torques (clipped here when the model does not clamp)."""
+        i = self._i
+        self._i = i + 1
+        read, row_in, dot = self._step_calls[i]
+        if not i:
+            pass  # linearize read the first row
+        elif read is None:
+            q, qd, b = self._row_parts[i]
+            q[...] = self._q_n
+            qd[...] = self._qvel_n
+            b[...] = self._bias_n
+        else:
+            read(self._gather_idx, out=row_in, mode="clip")
+        ctrl = self._ctrl
+        dot(self._PT, out=ctrl)
+        if not self._mujoco_clamps:
+            np.minimum(ctrl, self.hi, out=ctrl)
+            np.maximum(ctrl, self.lo, out=ctrl)
         return ctrl

@@ -86,7 +86,7 @@ class ClosedLoop:
         self._period = -(2**62)
         self.period_start_tick = 0
         """The tick at which the current period began."""
-        src = parts.dmp.phase_source
+        src = self._src = parts.dmp.phase_source
         slowest = src.omega
         if isinstance(src, AdaptiveFrequencyOscillator):
             slowest = src.params.omega_min
@@ -107,8 +107,8 @@ class ClosedLoop:
         recorded tick is in the first demonstration period (or period 1 without one). The count
         never goes back (an oscillator's phase may step back across a wrap).
         """
-        dmp = self.parts.dmp
-        turns = math.floor((dmp.phase_unwrapped + 0.5 * dmp.omega * self.dt) / TWO_PI)
+        src = self._src  # the DMP's phase source: its Φ and Ω without the DMP's properties
+        turns = math.floor((src.phase_unwrapped + 0.5 * src.omega * self.dt) / TWO_PI)
         if self._turn_base is None:
             self._turn_base = turns - self._first_period
         k = turns - self._turn_base
@@ -241,12 +241,9 @@ class ClosedLoop:
         r["t"][i] = self.t
         r["phase"][i] = phase
         r["period"][i] = period
-        r["tool_pos"][i] = cell.tool_tip_pos()
-        r["tool_vel"][i] = cell.tool_tip_vel()
+        cell.record_state(i, s.state_rows)
         r["target"][i] = self.target
         r["target_vel"][i] = self.target_vel
-        r["force_meas"][i] = cell.measured_force_world()
-        r["force_true"][i] = cell.true_contact_force_world()
         r["push_force"][i] = self.push
         r["force_ref"][i] = obs.force_ref
         r["signal"][i] = self._signal
@@ -256,8 +253,6 @@ class ClosedLoop:
         r["dmp_pos"][i] = self.dmp_pos
         r["omega"][i] = self._omega
         r["omega_true"][i] = self.parts.person.omega_true(self.t)
-        r["tool_axis"][i] = cell.tool_axis()
-        r["pad_center"][i] = cell.pad_center()
         r["normal_est"][i] = obs.direction
         frame = self.parts.frame
         r["normal_dmp"][i] = obs.direction if frame is None else frame.learned_normal
