@@ -512,10 +512,11 @@ def test_steep_tilt_following_beats_the_fixed_tool_on_both(robot: str) -> None:
 
 CYLINDER_FORCE = (
     "on the convex cylinder following costs normal force at the far end of the stroke: RMS20 "
-    "1.08 N with it against 0.12 N without (tool axis 2.9° against 12.9°); the error sits where "
+    "1.18 N with it against 0.12 N without (tool axis 2.0° against 12.9°); the error sits where "
     "the stroke, 0.167 m in x against 0.215 m without, turns at x > 0.6 m (2.1-2.6 N RMS in "
     "those twelfths of period 20, <= 0.6 N elsewhere). kl = 2e-3, the smallest gain measured "
-    "that keeps contact from period 2, gives 1.08 N; higher gains give 1.2-1.5 N; the default "
+    "that keeps contact from period 2, gave 1.08 N with the exact torque law; higher gains "
+    "give 1.2-1.5 N; the default "
     "7.07e-4 gives 0.995 N but loses contact in periods 1-5 (95.5 % from period 3)"
 )
 
@@ -548,17 +549,17 @@ WAVE_REASON = (
 )
 
 
-@pytest.mark.xfail(strict=True, reason=WAVE_REASON + "normal-force RMS20 6.6 N (0.74 N without)")
+@pytest.mark.xfail(strict=True, reason=WAVE_REASON + "normal-force RMS20 5.9 N (0.74 N without)")
 def test_wavy_surface_following_normal_force() -> None:
     assert normal_figures(result_with("wavy_surface"), "diff")["force"] < 1.0
 
 
-@pytest.mark.xfail(strict=True, reason=WAVE_REASON + "tool-axis RMS20 9.1° (15.6° without)")
+@pytest.mark.xfail(strict=True, reason=WAVE_REASON + "tool-axis RMS20 11.9° (15.6° without)")
 def test_wavy_surface_following_tool_axis() -> None:
     assert normal_figures(result_with("wavy_surface"), "diff")["axis"] < 5.0
 
 
-@pytest.mark.xfail(strict=True, reason=WAVE_REASON + "contact 83 % from period 3 (99.99 % without)")
+@pytest.mark.xfail(strict=True, reason=WAVE_REASON + "contact 76 % from period 3 (99.99 % without)")
 def test_wavy_surface_following_contact() -> None:
     assert normal_figures(result_with("wavy_surface"), "diff")["contact"] >= 0.98
 
