@@ -516,8 +516,8 @@ CYLINDER_FORCE = (
     "the stroke, 0.167 m in x against 0.215 m without, turns at x > 0.6 m (2.1-2.6 N RMS in "
     "those twelfths of period 20, <= 0.6 N elsewhere). kl = 2e-3, the smallest gain measured "
     "that keeps contact from period 2, gave 1.08 N with the exact torque law; higher gains "
-    "give 1.2-1.5 N; the default "
-    "7.07e-4 gives 0.995 N but loses contact in periods 1-5 (95.5 % from period 3)"
+    "give 1.2-1.5 N; 7.07e-4 (the default before the sweep's re-run) gave 0.995 N but lost "
+    "contact in periods 1-5 (95.5 % from period 3)"
 )
 
 
@@ -549,17 +549,17 @@ WAVE_REASON = (
 )
 
 
-@pytest.mark.xfail(strict=True, reason=WAVE_REASON + "normal-force RMS20 5.9 N (0.74 N without)")
+@pytest.mark.xfail(strict=True, reason=WAVE_REASON + "normal-force RMS20 6.4 N (0.77 N without)")
 def test_wavy_surface_following_normal_force() -> None:
     assert normal_figures(result_with("wavy_surface"), "diff")["force"] < 1.0
 
 
-@pytest.mark.xfail(strict=True, reason=WAVE_REASON + "tool-axis RMS20 11.9° (15.6° without)")
+@pytest.mark.xfail(strict=True, reason=WAVE_REASON + "tool-axis RMS20 11.5° (15.6° without)")
 def test_wavy_surface_following_tool_axis() -> None:
     assert normal_figures(result_with("wavy_surface"), "diff")["axis"] < 5.0
 
 
-@pytest.mark.xfail(strict=True, reason=WAVE_REASON + "contact 76 % from period 3 (99.99 % without)")
+@pytest.mark.xfail(strict=True, reason=WAVE_REASON + "contact 83 % from period 3 (100 % without)")
 def test_wavy_surface_following_contact() -> None:
     assert normal_figures(result_with("wavy_surface"), "diff")["contact"] >= 0.98
 

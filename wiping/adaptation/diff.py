@@ -47,7 +47,7 @@ class DiffGains:
         filter_hz: cut-off of the state-variable filter that gives ε̇ and ε̈, Hz, in (0, 100].
     """
 
-    kl: float = 7.07e-4
+    kl: float = 1.41e-3
     filter_hz: float = 8.0
 
     def __post_init__(self) -> None:
