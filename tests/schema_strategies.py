@@ -21,14 +21,13 @@ import functools
 import json
 import math
 import re
-import types
 import typing
 from dataclasses import dataclass
 from typing import Any, Literal
 
 from hypothesis import strategies as st
 
-from wiping.config_io import from_mapping
+from wiping.config_io import _dataclass_in, _is_union, from_mapping
 from wiping.errors import ConfigError
 from wiping.scenario import Scenario
 
@@ -63,17 +62,6 @@ def dotted(path: Path) -> str:
     for tok in path:
         out += f"[{tok}]" if isinstance(tok, int) else (f".{tok}" if out else tok)
     return out
-
-
-def _is_union(tp: Any) -> bool:
-    return typing.get_origin(tp) in (typing.Union, types.UnionType)
-
-
-def _dataclass_in(tp: Any) -> type | None:
-    if _is_union(tp):
-        found = [a for a in typing.get_args(tp) if _dataclass_in(a) is not None]
-        return found[0] if len(found) == 1 else None
-    return tp if isinstance(tp, type) and dataclasses.is_dataclass(tp) else None
 
 
 def _default(f: dataclasses.Field[Any]) -> Any:

@@ -30,14 +30,20 @@ def force_rms_per_period(
 ) -> list[float]:
     """RMS of F − F0 in each adaptation period 1..K (K = the last period with samples; for a
     run that stopped early the last entry covers a partial period)."""
+    return per_period(period, force - force_ref)
+
+
+def per_period(period: np.ndarray, values: np.ndarray, how: str = "rms") -> list[float]:
+    """``how`` (``"rms"`` or ``"mean"``) of ``values`` in each adaptation period 1..K (K = the
+    last period with samples; the series stops at the first period without any)."""
     k_max = int(period.max()) if period.size else 0
     out: list[float] = []
     for k in range(1, k_max + 1):
         sel = period == k
         if not np.any(sel):
             break
-        err = force[sel] - force_ref[sel]
-        out.append(float(np.sqrt(np.mean(err * err))))
+        v = values[sel]
+        out.append(float(np.sqrt(np.mean(v * v)) if how == "rms" else np.mean(v)))
     return out
 
 

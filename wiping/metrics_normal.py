@@ -21,6 +21,8 @@ from typing import Any
 
 import numpy as np
 
+from wiping.metrics import per_period
+
 CONTACT_N = 0.05
 """Normal force above which a sample counts as in contact, N (as :func:`wiping.metrics.
 contact_fraction`)."""
@@ -30,19 +32,6 @@ def angle_deg(a: np.ndarray, b: np.ndarray) -> np.ndarray:
     """Angle between the rows of two arrays of unit vectors, deg."""
     c = np.clip(np.sum(a * b, axis=-1), -1.0, 1.0)
     return np.degrees(np.arccos(c))
-
-
-def per_period(period: np.ndarray, values: np.ndarray, how: str = "rms") -> list[float]:
-    """``how`` (``"rms"`` or ``"mean"``) of ``values`` in each adaptation period 1..K."""
-    k_max = int(period.max()) if period.size else 0
-    out: list[float] = []
-    for k in range(1, k_max + 1):
-        sel = period == k
-        if not np.any(sel):
-            break
-        v = values[sel]
-        out.append(float(np.sqrt(np.mean(v * v)) if how == "rms" else np.mean(v)))
-    return out
 
 
 def normal_metrics(series: dict[str, np.ndarray]) -> dict[str, Any]:

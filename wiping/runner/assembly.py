@@ -91,10 +91,11 @@ def make_demonstration(scenario: Scenario) -> Demonstration:
     the surface's work point, at the person's period (``tempo.demo_period_s``, by default
     ``task.period_s``)."""
     task, surface = scenario.task, scenario.surface
-    period = scenario.tempo.demo_period_s
+    given = scenario.tempo.demo_period_s
+    period = task.period_s if given is None else given
     if task.pattern != "line":  # a 2-D pattern (wiping.patterns)
         return PatternDemonstration(
-            period_s=task.period_s if period is None else period,
+            period_s=period,
             stroke_m=task.stroke_m,
             center=(surface.work_x_m, surface.work_y_m),
             seed=scenario.seed,
@@ -103,7 +104,7 @@ def make_demonstration(scenario: Scenario) -> Demonstration:
             ratio=task.ratio,
         )
     return Demonstration(
-        period_s=task.period_s if period is None else period,
+        period_s=period,
         stroke_m=task.stroke_m,
         center=(surface.work_x_m, surface.work_y_m),
         variability=task.variability,
