@@ -564,6 +564,41 @@ def test_wavy_surface_following_contact() -> None:
     assert normal_figures(result_with("wavy_surface"), "diff")["contact"] >= 0.98
 
 
+@pytest.mark.parametrize(
+    ("robot", "period_s"),
+    [("iiwa14", 3.0), ("lwr4", 2.0)],
+    ids=["iiwa14-T3s", "lwr4-T2s"],
+)
+def test_cylinder_following_meets_the_criteria_where_the_elbow_allows(
+    robot: str, period_s: float
+) -> None:
+    """Where the convex cylinder's criteria hold. Measured peak elbow speed over its spec limit
+    from period 3, with following: iiwa 2.13 at T = 2 s (0.87 without following; the expected
+    failure above), 1.07 at 3 s; the LWR 4+ (elbow 128 °/s against the iiwa's 75 °/s) 1.02 at
+    2 s."""
+    res = result_with(
+        "cylinder_surface",
+        f"robot={robot}",
+        f"task.period_s={period_s}",
+        "orientation.compare=false",
+    )
+    f = normal_figures(res, "diff")
+    assert f["force"] < 1.0
+    assert f["axis"] < 5.0
+    assert f["contact"] >= 0.98
+
+
+def test_wavy_surface_following_meets_the_criteria_at_a_period_the_wrist_allows() -> None:
+    """Where the wave's criteria hold: at T = 6 s the normal turns at up to ≈ 103 °/s over the
+    crests, within the iiwa's wrist (135 °/s); at 2 s it needs 310 °/s (the expected failures
+    above)."""
+    res = result_with("wavy_surface", "task.period_s=6", "orientation.compare=false")
+    f = normal_figures(res, "diff")
+    assert f["force"] < 1.0
+    assert f["axis"] < 5.0
+    assert f["contact"] >= 0.98
+
+
 def test_wavy_surface_without_following_keeps_contact_and_force() -> None:
     """What the wave allows at this speed: the estimated normal for the force, the tool down."""
     f = normal_figures(result_with("wavy_surface"), "diff_fixed")
