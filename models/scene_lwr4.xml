@@ -170,12 +170,12 @@
       </body>
     </body>
     <body name="table" pos="0.55 0 0">
-      <geom name="surface" size="0.3 0.35 0.02" pos="0 0 0.33" type="box" conaffinity="3" material="table_top"/>
-      <geom size="0.28 0.33 0.03" pos="0 0 0.275" type="box" contype="0" conaffinity="0" group="2" material="table_frame"/>
-      <geom size="0.025 0.025 0.3225" pos="-0.25 -0.3 -0.0775" type="box" contype="0" conaffinity="0" group="2" material="table_frame"/>
-      <geom size="0.025 0.025 0.3225" pos="-0.25 0.3 -0.0775" type="box" contype="0" conaffinity="0" group="2" material="table_frame"/>
-      <geom size="0.025 0.025 0.3225" pos="0.25 -0.3 -0.0775" type="box" contype="0" conaffinity="0" group="2" material="table_frame"/>
-      <geom size="0.025 0.025 0.3225" pos="0.25 0.3 -0.0775" type="box" contype="0" conaffinity="0" group="2" material="table_frame"/>
+      <geom name="surface" size="0.25 0.35 0.02" pos="0 0 0.33" type="box" conaffinity="3" material="table_top"/>
+      <geom size="0.23 0.33 0.03" pos="0 0 0.275" type="box" contype="0" conaffinity="0" group="2" material="table_frame"/>
+      <geom size="0.025 0.025 0.3225" pos="-0.2 -0.3 -0.0775" type="box" contype="0" conaffinity="0" group="2" material="table_frame"/>
+      <geom size="0.025 0.025 0.3225" pos="-0.2 0.3 -0.0775" type="box" contype="0" conaffinity="0" group="2" material="table_frame"/>
+      <geom size="0.025 0.025 0.3225" pos="0.2 -0.3 -0.0775" type="box" contype="0" conaffinity="0" group="2" material="table_frame"/>
+      <geom size="0.025 0.025 0.3225" pos="0.2 0.3 -0.0775" type="box" contype="0" conaffinity="0" group="2" material="table_frame"/>
     </body>
   </worldbody>
 

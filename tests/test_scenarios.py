@@ -487,22 +487,7 @@ def test_steep_tilt_following_keeps_force_axis_and_contact(robot: str) -> None:
     assert f["contact"] >= 0.99
 
 
-@pytest.mark.parametrize(
-    "robot",
-    [
-        "iiwa14",
-        pytest.param(
-            "lwr4",
-            marks=pytest.mark.xfail(
-                strict=True,
-                reason="on the LWR 4+ following costs normal force: RMS20 0.23 N with it against "
-                "0.076 N without (tool axis 1.9° against 20°): with the tool tilted 20° joint 6 "
-                "comes within 3 % of its ±120° limit at the far end of the stroke, which cuts "
-                "the stroke there (0.182 m in x against 0.203 m) and disturbs the force",
-            ),
-        ),
-    ],
-)
+@pytest.mark.parametrize("robot", KUKA)
 def test_steep_tilt_following_beats_the_fixed_tool_on_both(robot: str) -> None:
     res = result_with("steep_tilt", f"robot={robot}")
     on, off = normal_figures(res, "diff"), normal_figures(res, "diff_fixed")

@@ -352,7 +352,8 @@ class Scenario:
     def _check_pattern(self) -> None:
         """A 2-D pattern must stay within the robot's reach (:data:`PATTERN_REACH_X_M`,
         :data:`PATTERN_REACH_Y_M`; on the table it stays, as ± 0.2 m plus the pad is inside the
-        top's ± 0.30 × ± 0.35 m); the dirt cells must not be larger than the pad."""
+        top's ± 0.25 m (a board; ± 0.30 m a height field) × ± 0.35 m); the dirt cells must not
+        be larger than the pad."""
         task, surface = self.task, self.surface
         if task.pattern != "line":
             lo, hi = PATTERN_REACH_X_M

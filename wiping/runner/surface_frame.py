@@ -20,9 +20,9 @@ world x (cos θ along the slope; 0.88 and 0.94 on 20°).
 
 (The alternative that keeps the demonstrated x, p = (x, y, h0 + (z − h0)/n_z), also has unit
 gain along n on a plane, but it puts the far end of the stroke 2.5 cm further out on the 20°
-tilt, where both KUKA arms are near a limit — the iiwa's elbow speed, the LWR's joint 6 — and
-measured on ``steep_tilt`` it doubled the normal-force RMS20 with following: 0.19 against 0.09 N
-on the iiwa, 0.37 against 0.19 N on the LWR 4+.)
+tilt, where the iiwa's elbow is near its speed limit, and measured on ``steep_tilt`` (with the
+board's earlier half length of 0.30 m) it doubled the normal-force RMS20 with following: 0.19
+against 0.09 N on the iiwa, 0.37 against 0.19 N on the LWR 4+.)
 
 With ``orientation.follow`` the orientation target is R(r) applied to the tool's nominal
 orientation (pointing down): the tool axis points along −n(r). The impedance's rotational

@@ -60,9 +60,16 @@ HOME_KEY = "home"
 DEFAULT_TIMESTEP_S = 0.001
 """Physics step of a scene built without an explicit one (the static scene files)."""
 
-#: Half extents of the table top (x, y) and half thickness of the box top, m.
+#: Half extents of the table top (x, y) and half thickness of the box top, m. ``TABLE_HALF_X_M`` is
+#: the height fields' half length along x (their grid's spacing follows from it).
 TABLE_HALF_X_M = 0.30
 TABLE_HALF_Y_M = 0.35
+BOARD_HALF_X_M = 0.25
+"""Half length of a box table (flat or tilted) along its slope, m: it covers the longest stroke
+(``task.stroke_m`` ≤ 0.2 m) and the pad, and keeps a steep board's near edge out of the arm's way —
+tilted by θ about the work point, the edge toward the robot rises by this length times sin θ (at
+20° a half length of 0.30 m put it at 0.27 m from the base, 0.10 m above the work point, where
+the LWR 4+'s forearm struck it at the far end of the stroke)."""
 TABLE_HALF_THICKNESS_M = 0.02
 #: Height-field base thickness below its lowest point, m.
 HFIELD_BASE_M = 0.02
@@ -267,6 +274,7 @@ def _add_table(spec: mujoco.MjSpec, params: SceneParams) -> None:
         )
         return  # a drum standing on the floor: no apron, no legs
     else:
+        hx = BOARD_HALF_X_M
         theta = math.radians(surface.tilt_deg) if surface.kind == "tilted" else 0.0
         normal = np.array([math.sin(theta), 0.0, math.cos(theta)])
         centre = np.array([0.0, 0.0, h]) - ht * normal
