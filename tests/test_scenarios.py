@@ -16,8 +16,10 @@ import numpy as np
 import pytest
 
 from wiping import metrics
+from wiping.cell import WipingCell
 from wiping.envelope.claims import CLAIMS, Outcome
 from wiping.experiment import ScenarioResult, load_scenario, run
+from wiping.runner import run_method
 from wiping.scenario import CoachingSection
 from wiping.scene import panda
 
@@ -493,6 +495,28 @@ def test_steep_tilt_following_beats_the_fixed_tool_on_both(robot: str) -> None:
     on, off = normal_figures(res, "diff"), normal_figures(res, "diff_fixed")
     assert on["axis"] < off["axis"]
     assert on["force"] < off["force"]
+
+
+@pytest.mark.parametrize("robot", KUKA)
+def test_steep_tilt_only_the_pad_touches_the_board(robot: str) -> None:
+    """With following, nothing but the pad touches the 20° board: its edge toward the robot rises
+    by the board's half length times sin 20° (with 0.30 m the LWR 4+'s forearm struck it at the
+    far end of the stroke, 141 N m on joint 2)."""
+    sc = load_scenario(
+        SCENARIOS / "steep_tilt.toml", [f"robot={robot}", "orientation.compare=false"]
+    )
+    others: set[tuple[int, int]] = set()
+
+    def tap(cell: WipingCell, t: float) -> None:
+        pad = cell.model.geom("pad").id
+        con = cell.data.contact
+        for g1, g2 in zip(con.geom1.tolist(), con.geom2.tolist(), strict=True):
+            if pad not in (g1, g2):
+                others.add((g1, g2))
+
+    res = run_method(sc, "diff", on_tick=tap)
+    assert res.status == "ok", res.reason
+    assert others == set()
 
 
 CYLINDER_FORCE = (
