@@ -61,9 +61,16 @@ from wiping._validation import (
     check_task_rate,
     check_vector,
 )
+from wiping.control.gather import gather_index
 from wiping.control.ik import IKParams, TaskIK
 from wiping.control.impedance import CartesianImpedance, ImpedanceParams
-from wiping.control.sensor import FTSensor, SensorParams, check_filter_rate, pad_contact_force_world
+from wiping.control.sensor import (
+    FTSensor,
+    PadContactForce,
+    SensorParams,
+    check_filter_rate,
+    pad_contact_force_world,
+)
 from wiping.control.setpoint import SetpointPair
 from wiping.errors import ConfigError, DivergenceError, ModelError
 from wiping.scene import builder, tool
@@ -243,6 +250,9 @@ class WipingCell:
         self._fresh = True
         self._vel6 = np.zeros(6)
         self._f_true = np.zeros(3)
+        self._true_force = PadContactForce(m, d, self._pad_id)
+        # state_into's tool_pos, tool_axis, pad_center in one gather (None: array by array)
+        self._pose_gather = gather_index(d, (self._tip_pos, self._tcp_axis, self._pad_pos))
         self.reset()
 
     # -- lifecycle -------------------------------------------------------------------------
@@ -503,6 +513,27 @@ class WipingCell:
         pad[i] = self._pad_pos
         self.sensor.force_world_into(meas[i])
         pad_contact_force_world(m, d, self._pad_id, true[i])
+
+    def state_into(self, out: np.ndarray) -> None:
+        """The recorded state into ``out``, a contiguous float array of shape (21,), with one
+        kinematics refresh: ``(tool_pos, tool_axis, pad_center, ω_tip, tool_vel, force_meas,
+        force_true)``, 3 entries each, the values :meth:`tool_tip_pos`, :meth:`tool_axis`,
+        :meth:`pad_center`, the tool tip's angular velocity (world), :meth:`tool_tip_vel`,
+        :meth:`measured_force_world` and :meth:`true_contact_force_world` return (the first
+        three read in one gather, :mod:`wiping.control.gather`)."""
+        if not self._fresh:
+            self._refresh()
+        g = self._pose_gather
+        if g is None:
+            out[0:3] = self._tip_pos
+            out[3:6] = self._tcp_axis
+            out[6:9] = self._pad_pos
+        else:
+            g[0].take(g[1], out=out[:9], mode="clip")
+        m, d = self.model, self.data
+        mujoco.mj_objectVelocity(m, d, mujoco.mjtObj.mjOBJ_SITE, self._tip_id, out[9:15], 0)
+        self.sensor.force_world_into(out[15:18])
+        self._true_force.into(out[18:21])
 
     def _sponge_free_q(self) -> float:
         """Sponge coordinate where the spring carries the sponge's own weight (no contact)."""

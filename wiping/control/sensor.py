@@ -250,6 +250,45 @@ def pad_contact_force_world(
     return res
 
 
+class PadContactForce:
+    """:func:`pad_contact_force_world` with its buffers kept: the same operations on the same
+    numbers (so the same sum, bit for bit), fewer Python objects per call.
+
+    Args:
+        model: the model.
+        data: the MjData whose contacts are summed.
+        geom_id: the pad geom.
+    """
+
+    def __init__(self, model: mujoco.MjModel, data: mujoco.MjData, geom_id: int) -> None:
+        self._model, self._data, self._geom = model, data, geom_id
+        self._f6 = np.zeros(6)
+        self._f3 = self._f6[:3]
+        self._fw = np.zeros(3)
+
+    def into(self, out: np.ndarray) -> None:
+        """The sum of the pad's contact forces, world frame, N, written into ``out`` (shape (3,),
+        contiguous)."""
+        out.fill(0.0)
+        data = self._data
+        ncon = data.ncon
+        if ncon == 0:
+            return
+        con = data.contact
+        pad, f6, f3, fw = self._geom, self._f6, self._f3, self._fw
+        frames = None
+        for i, (g1, g2) in enumerate(con.geom.tolist()):
+            if g2 == pad or g1 == pad:
+                if frames is None:
+                    frames = con.frame
+                mujoco.mj_contactForce(self._model, data, i, f6)
+                f3.dot(frames[i].reshape(3, 3), out=fw)  # frameᵀ f
+                if g2 == pad:
+                    out += fw
+                else:
+                    out -= fw
+
+
 # --------------------------------------------------------------------------------------------------
 # The sensor
 

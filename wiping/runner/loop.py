@@ -58,19 +58,30 @@ class ClosedLoop:
         self.dt = parts.cell.task_dt
         self.tick_index = 0
         """Ticks done; the run clock is ``tick_index · dt``."""
-        self.series = Series(parts.n_ticks)
+        self.series = series = Series(parts.n_ticks)
         n = parts.dmp.n_dofs
         self.y_ref, self.yd_ref, self.ydd_ref = np.zeros(n), np.zeros(n), np.zeros(n)
         self.error, self.coupling = np.zeros(n), np.zeros(n)
-        self.push = np.zeros(3)
-        self.target, self.target_vel = np.zeros(3), np.zeros(3)
+        # the tick's push, target and DMP output are the recorded row's own entries
+        self.push = series.field("push_force")
+        self.target, self.target_vel = series.field("target"), series.field("target_vel")
         self.obs = Observation(0.0, self.dt, 0.0, parts.omega, np.zeros(3), 0.0, np.zeros(3))
         self.true_markers: np.ndarray | None = None
         """The tutor's marker positions at this tick (what the camera should see)."""
         self._signal = self._err_force = 0.0
         self._err_coach = np.zeros(n)
         """This tick's coaching error per DOF (x: ``coach_error``, y: ``coach_error_y``)."""
-        self.dmp_pos = np.zeros(3)
+        self.dmp_pos = series.field("dmp_pos")
+        self._normal_est, self._normal_dmp = series.field("normal_est"), series.field("normal_dmp")
+        self._scalars = tuple(
+            series.column(k)
+            for k in (
+                "t", "phase", "force_ref", "signal", "error", "coach_error", "coach_error_y",
+                "omega", "omega_true",
+            )
+        )  # fmt: skip
+        self._markers_col = (series.column("markers_seen"), series.column("marker_dist"))
+        self._marker_row = False
         self.target_offset = 0.0
         """A displacement of every tick's target along the force direction
         (:attr:`Observation.direction <wiping.adaptation.base.Observation.direction>`), m; 0 in a
@@ -235,37 +246,43 @@ class ClosedLoop:
         cell.step_task()
 
     def _record(self, period: int, phase: float) -> None:
+        """The tick's row of the series: the cell's state, the loop's values (the push, target
+        and DMP output are written in place as the tick runs), one store."""
         s, cell, obs = self.series, self.parts.cell, self.obs
-        s.make_room()
-        i, r = s.n, s.data
-        r["t"][i] = self.t
-        r["phase"][i] = phase
-        r["period"][i] = period
-        cell.record_state(i, s.state_rows)
-        r["target"][i] = self.target
-        r["target_vel"][i] = self.target_vel
-        r["push_force"][i] = self.push
-        r["force_ref"][i] = obs.force_ref
-        r["signal"][i] = self._signal
-        r["error"][i] = self._err_force
-        r["coach_error"][i] = self._err_coach[0]
-        r["coach_error_y"][i] = self._err_coach[1]
-        r["dmp_pos"][i] = self.dmp_pos
-        r["omega"][i] = self._omega
-        r["omega_true"][i] = self.parts.person.omega_true(self.t)
-        r["normal_est"][i] = obs.direction
+        row = s.row
+        cell.state_into(s.state)
+        t = self.t
+        c_t, c_phase, c_fref, c_sig, c_err, c_cx, c_cy, c_om, c_omt = self._scalars
+        row[c_t] = t
+        row[c_phase] = phase
+        row[c_fref] = obs.force_ref
+        row[c_sig] = self._signal
+        row[c_err] = self._err_force
+        row[c_cx] = self._err_coach.item(0)
+        row[c_cy] = self._err_coach.item(1)
+        row[c_om] = self._omega
+        row[c_omt] = self.parts.person.omega_true(t)
+        self._normal_est[...] = obs.direction
         frame = self.parts.frame
-        r["normal_dmp"][i] = obs.direction if frame is None else frame.learned_normal
-        if obs.markers is not None:
-            r["markers_seen"][i] = float(np.isfinite(obs.markers[:2]).all())
-        if self.true_markers is not None:
-            r["marker_dist"][i] = float(
-                np.min(np.linalg.norm(self.true_markers - r["tool_pos"][i], axis=1))
-            )
-        s.n += 1
+        self._normal_dmp[...] = obs.direction if frame is None else frame.learned_normal
+        if obs.markers is not None or self.true_markers is not None or self._marker_row:
+            self._record_markers(row)
+        s.commit(period)
         self.tick_index += 1
         if period >= 1 and self.period() > period:  # the phase wrapped: period ended
             dmp = self.parts.dmp
             s.snapshot(period, dmp.weights, dmp.P)
         if self.on_tick is not None:
             self.on_tick(cell, self.t - self.dt)
+
+    def _record_markers(self, row: np.ndarray) -> None:
+        """``markers_seen`` and ``marker_dist`` of the row (0 at a tick without markers)."""
+        seen, dist = self._markers_col
+        obs = self.obs
+        self._marker_row = True
+        row[seen] = 0.0 if obs.markers is None else float(np.isfinite(obs.markers[:2]).all())
+        if self.true_markers is None:
+            row[dist] = 0.0
+        else:
+            tool = self.series.field("tool_pos")
+            row[dist] = float(np.min(np.linalg.norm(self.true_markers - tool, axis=1)))

@@ -95,37 +95,103 @@ class RunResult:
         return {"method": self.method, "status": self.status, "reason": self.reason, **self.metrics}
 
 
+ROW_3D = (
+    "tool_pos",
+    "tool_axis",
+    "pad_center",
+    "tool_omega",
+    "tool_vel",
+    "force_meas",
+    "force_true",
+    "target",
+    "target_vel",
+    "push_force",
+    "dmp_pos",
+    "normal_est",
+    "normal_dmp",
+    "normal_true",
+)
+"""The 3-vectors of a recorded row, in its order: first the cell's state as
+:meth:`wiping.cell.WipingCell.state_into` writes it (``tool_omega``, the tool tip's angular
+velocity, is written with ``tool_vel`` and not kept), then the loop's."""
+STATE_SIZE = 21
+"""The entries of the cell's state at the head of a row (seven 3-vectors)."""
+
+
 class Series:
     """Preallocated task-rate time series of one run, filled row by row.
 
     ``n`` rows are allocated first (the nominal length of the run); :meth:`make_room` doubles
     the buffers when a run with a varying Ω needs more.
+
+    Every float series is a column (or three) of one block of rows: a tick fills :attr:`row`
+    through views of it (:meth:`field`; the cell's state, :attr:`state`, in one call) and
+    :meth:`commit` stores it as row :attr:`n` in one copy. :attr:`data` holds, per series name, the
+    column views of the block (``period``, the one integer series, its own array), so writing
+    ``data[name][i]`` still works; :meth:`finish` returns contiguous copies.
     """
 
     def __init__(self, n: int) -> None:
         self.n = 0
-        self.data: dict[str, np.ndarray] = {k: np.zeros((n, 3)) for k in SERIES_3D}
-        self.data.update({k: np.zeros(n) for k in SERIES_1D})
-        self.data["period"] = np.zeros(n, dtype=np.int64)
+        keys = [*ROW_3D, *SERIES_1D]
+        self._cols: dict[str, slice | int] = {}
+        col = 0
+        for k in keys:
+            if k in SERIES_1D:
+                self._cols[k] = col
+                col += 1
+            else:
+                self._cols[k] = slice(col, col + 3)
+                col += 3
+        self.row = np.zeros(col)
+        """The row being recorded (the loop writes it through :meth:`field` views)."""
+        self.state = self.row[:STATE_SIZE]
+        """The cell's state, the head of :attr:`row` (:meth:`wiping.cell.WipingCell.state_into`)."""
+        self._block = np.zeros((n, col))
+        self._period = np.zeros(n, dtype=np.int64)
+        self.data: dict[str, np.ndarray] = {}
         self._snapshots: list[tuple[int, np.ndarray, np.ndarray]] = []
         self.state_rows: tuple[np.ndarray, ...] = ()
         """The buffers :meth:`wiping.cell.WipingCell.record_state` writes (:data:`STATE_KEYS`)."""
         self._bind()
 
     def _bind(self) -> None:
+        block = self._block
+        self.data = {k: block[:, self._cols[k]] for k in (*SERIES_3D, *SERIES_1D)}
+        self.data["period"] = self._period
         self.state_rows = tuple(self.data[k] for k in STATE_KEYS)
+
+    def field(self, key: str) -> np.ndarray:
+        """The view of :attr:`row` that series ``key`` is recorded from: shape (3,) or ()."""
+        col = self._cols[key]
+        return self.row[col] if isinstance(col, slice) else self.row[col : col + 1].reshape(())
+
+    def column(self, key: str) -> int:
+        """The index in :attr:`row` of scalar series ``key`` (or the first entry of a 3-vector)."""
+        col = self._cols[key]
+        return col.start if isinstance(col, slice) else col
 
     def make_room(self) -> None:
         """Make sure that row :attr:`n` exists (doubling every buffer when it does not)."""
-        size = self.data["t"].shape[0]
+        size = self._period.shape[0]
         if self.n < size:
             return
         new = max(2 * size, 1)
-        for k, v in self.data.items():
-            grown = np.zeros((new, *v.shape[1:]), dtype=v.dtype)
-            grown[:size] = v
-            self.data[k] = grown
+        block = np.zeros((new, self._block.shape[1]))
+        block[:size] = self._block
+        period = np.zeros(new, dtype=np.int64)
+        period[:size] = self._period
+        self._block, self._period = block, period
         self._bind()
+
+    def commit(self, period: int) -> None:
+        """Store :attr:`row` and ``period`` as row :attr:`n` (made room for) and count it."""
+        i = self.n
+        if i >= self._period.shape[0]:
+            self.make_room()
+        self._block[i] = self.row
+        self._period[i] = period
+        self.n = i + 1
 
     def snapshot(self, period: int, weights: np.ndarray, P: np.ndarray) -> None:
         """Keep a copy of the DMP's weights and covariances at the end of ``period``."""
