@@ -265,6 +265,9 @@ class TaskIK:
         self._v[:] = 0.0
         self.qd_ref = self._v[:n]
         self.q = self.cfg.data.qpos[:n]  # view: the reference configuration
+        # Configuration.update() without a q is mj_kinematics and mj_comPos (and the equality
+        # constraints, which this model has none of): called directly on the hot path
+        self._fk = (model, self.cfg.data) if model.neq == 0 else None
         # World-frame frame task (see the module docstring): views into the IK's own MjData.
         d = self.cfg.data
         self._site_pos = d.site_xpos[self.frame_site_id]
@@ -357,7 +360,12 @@ class TaskIK:
             self._solve_qp(dt)
         q = self.q
         q += self._dq  # q_ref += Δq (hinges: integrate_inplace's q + q̇_ref dt)
-        self.cfg.update()
+        fk = self._fk
+        if fk is None:
+            self.cfg.update()
+        else:
+            mujoco.mj_kinematics(*fk)
+            mujoco.mj_comPos(*fk)
 
     def _set_velocity_bounds(self, dt: float) -> None:
         """``±q̇_max dt`` and the scales of :meth:`_position_bounds`' margin."""

@@ -51,6 +51,20 @@ from wiping.errors import ConfigError, ModelError
 
 PROJECTORS: tuple[str, ...] = ("dynamic", "pseudoinverse")
 
+try:  # numpy.linalg.inv's own kernel (the same LAPACK call), without its argument checks
+    from numpy.linalg import _umath_linalg
+
+    _INV_KERNEL: Callable[..., np.ndarray] | None = _umath_linalg.inv
+except (ImportError, AttributeError):  # pragma: no cover - another numpy layout
+    _INV_KERNEL = None
+
+
+def _inv(a: np.ndarray) -> np.ndarray:
+    """``a⁻¹`` of a square float64 matrix, as :func:`numpy.linalg.inv` computes it."""
+    if _INV_KERNEL is None:  # pragma: no cover
+        return np.linalg.inv(a)
+    return _INV_KERNEL(a, signature="d->d")
+
 
 @dataclass(frozen=True)
 class ImpedanceParams:
@@ -501,7 +515,7 @@ class CartesianImpedance:
         mujoco.mj_solveM(m, d, X, J)  # rows of J M⁻¹ (M symmetric)
         X.dot(self._JT, out=A)
         self._Adiag += self._reg
-        Lam: np.ndarray = np.linalg.inv(A)
+        Lam: np.ndarray = _inv(A)
         self.Lambda = Lam
         D = self.D
         np.sqrt(Lam.diagonal(), out=D)

@@ -82,6 +82,8 @@ class ClosedLoop:
         )  # fmt: skip
         self._markers_col = (series.column("markers_seen"), series.column("marker_dist"))
         self._marker_row = False
+        self._coupled = False
+        """Whether a law gave a non-zero coupling term this tick."""
         self.target_offset = 0.0
         """A displacement of every tick's target along the force direction
         (:attr:`Observation.direction <wiping.adaptation.base.Observation.direction>`), m; 0 in a
@@ -185,6 +187,7 @@ class ClosedLoop:
         pos, vel, acc = self.parts.demo.sample(self.t)
         self.y_ref[:2], self.yd_ref[:2], self.ydd_ref[:2] = pos[:2], vel[:2], acc[:2]
         self.coupling[:] = 0.0
+        self._coupled = False
         self._signal = self._err_force = 0.0
         self._err_coach[:] = 0.0
         self.parts.dmp.update(self.y_ref, self.yd_ref, self.ydd_ref, self.error)
@@ -193,6 +196,7 @@ class ClosedLoop:
     def _learn_from_laws(self, obs: Observation) -> None:
         """Every law answers the observation; the DMP applies all answers in one update."""
         self.coupling[:] = 0.0
+        self._coupled = False
         self._err_coach[:] = 0.0
         for i, law in enumerate(self.parts.laws):
             st = law.step(obs)
@@ -216,6 +220,8 @@ class ClosedLoop:
     def _put(self, dof: int, st: LawStep) -> None:
         """A law's answer into the DMP update: a reference to learn, or an external error."""
         self.coupling[dof] = st.coupling
+        if st.coupling:
+            self._coupled = True
         if st.reference is not None:
             self.y_ref[dof], self.yd_ref[dof], self.ydd_ref[dof] = st.reference
         else:
@@ -227,7 +233,8 @@ class ClosedLoop:
         :attr:`target_offset` along the force direction (and its velocity by the offset's rate),
         is the cell's target for the next tick."""
         dmp, cell = self.parts.dmp, self.parts.cell
-        dmp.step(self.dt, self.coupling, signal)
+        # without a coupling term the DMP steps without one (the same numbers, fewer operations)
+        dmp.step(self.dt, self.coupling if self._coupled else None, signal)
         quat = None
         if self.parts.frame is None:
             self.target[:] = dmp.y
