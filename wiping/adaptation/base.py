@@ -82,7 +82,7 @@ class Observation:
 
     def normal_force(self) -> float:
         """The measured force along :attr:`direction`, N."""
-        return float(self.force @ self.direction)
+        return float(np.dot(self.force, self.direction))
 
 
 @dataclass

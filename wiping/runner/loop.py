@@ -84,6 +84,7 @@ class ClosedLoop:
         self._marker_row = False
         self._coupled = False
         """Whether a law gave a non-zero coupling term this tick."""
+        self._coaching = len(parts.laws) > 1
         self.target_offset = 0.0
         """A displacement of every tick's target along the force direction
         (:attr:`Observation.direction <wiping.adaptation.base.Observation.direction>`), m; 0 in a
@@ -143,9 +144,9 @@ class ClosedLoop:
 
     def tick(self, in_demo: bool) -> None:
         """One task tick of the demonstration (``in_demo``) or of adaptation."""
-        dmp = self.parts.dmp
-        period, phase = self.period(), dmp.phase
-        self._omega = dmp.omega
+        dmp, src = self.parts.dmp, self._src
+        period, phase = self.period(), src.phase  # the DMP's φ and Ω are its phase source's
+        self._omega = src.omega
         self.dmp_pos[:] = dmp.y[:3]
         obs = self._sense(period, phase)
         if in_demo:
@@ -197,7 +198,8 @@ class ClosedLoop:
         """Every law answers the observation; the DMP applies all answers in one update."""
         self.coupling[:] = 0.0
         self._coupled = False
-        self._err_coach[:] = 0.0
+        if self._coaching:  # only a coaching law writes it
+            self._err_coach[:] = 0.0
         for i, law in enumerate(self.parts.laws):
             st = law.step(obs)
             self._put(law.dof, st)
