@@ -281,6 +281,9 @@ class TaskIK:
         """Ticks of the ``"bounds"`` backend that solved again with mink's residuals."""
         self._lm = self._lm_frame > 0.0 or self._lm_post > 0.0
         self._h_shift = self._pcost_sq + self._damping
+        # scalars of the per-tick ufuncs as 0-d arrays (a Python float is converted every call)
+        self._h_shift0 = np.array(self._h_shift)
+        self._dt0 = np.array(1.0)
         self._res_hot = (
             model, d, self._jacp, self._jacr, self.frame_site_id, self._site_pos, self._z_pos,
             self._site_mat, self._z_rot4, self._z7,
@@ -376,6 +379,7 @@ class TaskIK:
         inv = 1.0 / (self._gain * self._lim)
         self._margin_scale[:n], self._margin_scale[n:] = inv, -inv
         self._lim_dt = dt
+        self._dt0[...] = dt
         self._free_ticks = 0
 
     def _set_mink_target(self, pos: np.ndarray, quat: np.ndarray) -> None:
@@ -447,11 +451,8 @@ class TaskIK:
         terms as one product ``M_b z``.
         """
         H, Hdiag, WfT, Wf, zq, q, SnT, z, c, Mb, LU, ub, lb, A0, sense, qd = self._qp_hot
-        mu = self._h_shift
-        if self._lm:
-            mu += self._lm_mu()
         WfT.dot(Wf, out=H)
-        Hdiag += mu
+        Hdiag += (self._h_shift + self._lm_mu()) if self._lm else self._h_shift0  # + μ I
         zq[...] = q
         SnT.dot(z, out=c)
         if self._free_ticks > 0:  # the bounds are ±q̇_max dt (set by _position_bounds)
@@ -465,7 +466,7 @@ class TaskIK:
         # remove daqp's feasibility tolerance (~1e-9)
         np.minimum(x, ub, out=x)
         np.maximum(x, lb, out=x)
-        np.divide(x, dt, out=qd)
+        np.divide(x, self._dt0 if dt == self._lim_dt else dt, out=qd)
         self._dq = x
         return bool(np.count_nonzero(info["lam"]))
 

@@ -358,6 +358,7 @@ class CartesianImpedance:
             raise AssertionError("Q3 and NGsT3 must be views of QN")  # pragma: no cover
         self._sgn3 = np.array([-1.0, 1.0]).reshape(2, 1, 1)
         self._h = float(model.opt.timestep)
+        self._h0 = np.array(self._h)  # 0-d: no conversion of a Python float per call
         # Coef = [0, −h D; −K, −D] (12 × 2): [J̇; J] [q0, q̇0] ∘ Coef gives −h D J̇ q̇0, −K J q0 and
         # −D J q̇0 at once; its lower block, read as (6, 2, 1), is the (−K, −D) of Q3.
         self._Coef = np.zeros((12, 2))
@@ -638,7 +639,7 @@ class CartesianImpedance:
         self._JdJ_n.dot(self._q0qd0, out=self._V2)  # [J̇; J] [q0, q̇0]
         np.multiply(self._V2, self._Coef, out=self._W2)
         np.add(u, self._mDJqd, out=self.F)  # F0
-        np.multiply(self.F, self._h, out=self._hF)
+        np.multiply(self.F, self._h0, out=self._hF)
         np.add(self._Kdx6, self._mhDJdqd, out=self._c1J)  # K (Δx, 0) − h D J̇ q̇0
         u -= self._mKJq  # + K J q0
         self._Uext.dot(self._GJdJ_n, out=self._PT_C)  # [c0; c1]

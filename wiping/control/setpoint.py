@@ -191,6 +191,7 @@ class SetpointPair:
         self._R_prev_T = self.previous.R.T
         self._R_new = self.latest.R
         self._rate = 1.0 / dt
+        self._rate0 = np.array(self._rate)  # 0-d: no conversion of a Python float per call
         self._V = _VEE_HALF * self._rate
         self._E = np.zeros((3, 3))
         self._E9 = self._E.reshape(9)
@@ -227,7 +228,7 @@ class SetpointPair:
             g[0].take(g[1], out=self._source, mode="clip")
         out = self._rate_out
         np.subtract(self._rate_in_new, self._rate_in_prev, out=out)
-        out *= self._rate
+        out *= self._rate0
         if velocity is not None:
             self._v[...] = velocity
         self._R_new.dot(self._R_prev_T, out=self._E)

@@ -69,7 +69,7 @@ class KernelBank:
             trig[0] = math.cos(phase)
             trig[1] = math.sin(phase)
             g = self.gamma
-            np.dot(trig, self._coef, out=g)
+            trig.dot(self._coef, out=g)
             np.exp(g, out=g)
             self._phase = phase
         return self.gamma

@@ -358,18 +358,18 @@ class PeriodicDMP:
         # [y, z] ← S [y, z, f + αz βz g + d] = Ss [y, z, u'] + S[:, 2] ⊗ (αz βz g + d), with
         # Ss = S whose input column is scaled by r / Σ Γ (two scalar writes).
         u = self._u
-        np.dot(self._wa, self._bank.evaluate(src._phase), out=u)
+        self._wa.dot(self._bank.evaluate(src._phase), out=u)
         scale = self._r / u.item(self._n)
         ss, sm = self._Ss, self._S
         ss[0, 2] = sm.item(0, 2) * scale
         ss[1, 2] = sm.item(1, 2) * scale
-        np.dot(ss, self._xa, out=self._xn)
+        ss.dot(self._xa, out=self._xn)
         if coupling is None:
             c = self._c
         else:
             c = self._cd
-            np.copyto(self._drow_head, self._vector("coupling", coupling))
-            np.dot(self._scol, self._drow, out=c)  # S[:, 2] ⊗ d
+            self._drow_head[...] = self._vector("coupling", coupling)
+            self._scol.dot(self._drow, out=c)  # S[:, 2] ⊗ d
             np.add(c, self._c, out=c)
         np.add(self._xn, c, out=self._xs)  # (1)–(2)
         src.step(dt, signal)  # (5)
@@ -389,7 +389,7 @@ class PeriodicDMP:
     def _vector(self, name: str, value: ArrayLike) -> FloatArray:
         """``value`` as a finite vector of n_dofs (no copy for an ndarray of that shape)."""
         if type(value) is np.ndarray and value.shape == self._shape and value.dtype is _F64:
-            np.dot(value, value, out=self._s0)  # finite unless NaN/inf (or overflow)
+            value.dot(value, out=self._s0)  # finite unless NaN/inf (or overflow)
             if math.isfinite(self._s0):
                 return value
         return check_vector(name, value, self._n)
@@ -446,15 +446,15 @@ class PeriodicDMP:
             self._set_coef(src._omega)
         t = self._t
         # (6) divided by r: (ÿ/Ω² + αβ y + α ẏ/Ω − αβ g) / r
-        np.dot(self._coef, self._ref, out=t)
-        np.dot(t, t, out=self._s0)
+        self._coef.dot(self._ref, out=t)
+        t.dot(t, out=self._s0)
         if not math.isfinite(self._s0):
             self._check_references()
 
     def _subtract_forcing(self, t: FloatArray) -> None:
         """t ← t − f(φ) / r (eq. (9g)), with the kernels evaluated at the current phase."""
         fa = self._fa
-        np.dot(self._wa, self._bank.gamma, out=fa)
+        self._wa.dot(self._bank.gamma, out=fa)
         self._sc0.fill(1.0 / fa.item(self._n))
         np.multiply(self._fa_head, self._sc0, out=self._tmp)
         np.subtract(t, self._tmp, out=t)
@@ -505,7 +505,7 @@ class PeriodicDMP:
         """The gains Γ r² of eq. (7) with the rows of DOFs that have an error footprint
         replaced by the footprint's activations, scaled to the same sum (eq. 7b)."""
         out = self._gm_spread
-        np.copyto(out, gm)
+        out[...] = gm
         total = float(self._bank.gamma.sum())
         for dof, fb in self._footprints.items():
             g = fb.evaluate(phase)

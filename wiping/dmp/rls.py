@@ -110,7 +110,7 @@ class RowSelection:
             The (n_dofs, N) buffer :attr:`gm` (owned by the selection).
         """
         if phase != self._phase:
-            np.dot(self.mask_r2, gamma_row, out=self.gm)
+            self.mask_r2.dot(gamma_row, out=self.gm)
             self._phase = phase
         return self.gm
 
@@ -232,15 +232,15 @@ class KernelRLS:
         np.multiply(p, gm, out=q)  # q = Γ r² P
         np.add(q, lam, out=d)  # D = λ + q
         np.divide(p, d, out=p)  # (8)
-        np.copyto(self._diag_view, target_over_r)
+        self._diag_view[...] = target_over_r
         if self._clipped():
             np.multiply(gm, p, out=q)  # the gain Γ r² P with the clipped P
-            np.dot(self._diag, q, out=t)  # gain · f/r
+            self._diag.dot(q, out=t)  # gain · f/r
             np.multiply(q, w, out=self._u)  # gain · w
             np.subtract(t, self._u, out=t)
             np.add(w, t, out=w)  # (7) with (9)
             return
-        np.dot(self._diag, q, out=t)  # q f/r
+        self._diag.dot(q, out=t)  # q f/r
         if self.lam != 1.0:
             np.multiply(lam, w, out=self._u)  # λ w
             np.add(t, self._u, out=t)
@@ -266,8 +266,8 @@ class KernelRLS:
             np.multiply(gm, p, out=q)  # the gain Γ r² P with the clipped P
         else:
             np.divide(q, d, out=q)  # the same gain, q / D
-        np.copyto(self._diag_view, error_over_r)
-        np.dot(self._diag, q, out=t)
+        self._diag_view[...] = error_over_r
+        self._diag.dot(q, out=t)
         np.add(self.w, t, out=self.w)  # (7)
 
     def mixed(
@@ -300,16 +300,16 @@ class KernelRLS:
         np.multiply(p, gm, out=q)  # q = Γ r² P
         np.add(q, lam, out=d)  # D = λ + q
         np.divide(p, d, out=p)  # (8)
-        np.copyto(self._diag_view, target_over_r)
+        self._diag_view[...] = target_over_r
         if self._clipped():
             np.multiply(gm, p, out=q)  # the gain with the clipped P
-            np.dot(self._diag, q, out=t)  # gain · t
+            self._diag.dot(q, out=t)  # gain · t
             np.multiply(learn_rows, w, out=u)
             np.multiply(q, u, out=u)  # gain · L w
             np.subtract(t, u, out=t)
             np.add(w, t, out=w)
             return
-        np.dot(self._diag, q, out=t)  # q t
+        self._diag.dot(q, out=t)  # q t
         np.multiply(d, other_rows, out=u)
         np.add(u, learn_lam, out=u)  # A
         np.multiply(u, w, out=u)
