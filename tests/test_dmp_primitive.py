@@ -513,8 +513,11 @@ def _old_clipped(self: KernelRLS) -> bool:
     return True
 
 
-def _long_run(params: DMPParams) -> tuple[np.ndarray, np.ndarray, np.ndarray, list[float]]:
-    """4000 ticks of learn + adapt + step with mode changes: (y per tick, w, P, bounds)."""
+def _long_run(
+    params: DMPParams,
+) -> tuple[np.ndarray, np.ndarray, np.ndarray, list[tuple[float, float, float, float]]]:
+    """4000 ticks of learn + adapt + step with mode changes: (y per tick, w, P, and per tick
+    the RLS's bound lo, min P, max P and its bound hi)."""
     dmp = PeriodicDMP(params, CENTRE, OMEGA, phase=0.3)
     n = 4000
     y, yd, ydd = demo(np.arange(n) * DT)
@@ -528,7 +531,7 @@ def _long_run(params: DMPParams) -> tuple[np.ndarray, np.ndarray, np.ndarray, li
         dmp.learn_from_reference(y[k], yd[k], ydd[k])
         dmp.update_from_error(np.array([0.0, 0.2 * math.sin(0.01 * k), 0.5 * math.cos(0.003 * k)]))
         out[k] = dmp.step(DT)
-        bounds += [dmp._rls.lo, dmp._rls.hi]
+        bounds.append((dmp._rls.lo, float(dmp.P.min()), float(dmp.P.max()), dmp._rls.hi))
     return out, dmp.weights.copy(), dmp.P.copy(), bounds
 
 
@@ -551,7 +554,10 @@ def test_allocation_free_clipping_is_bit_identical(
     old = _long_run(params)
     for a, b in zip(new[:3], old[:3], strict=True):
         assert np.array_equal(a, b)
-    assert new[3] == old[3]  # the same bounds, so the same updates inspect P
+    # the bounds always hold, which is what makes the lazy inspection exact; they differ from
+    # the reference's, which tightens both sides whenever it reads P (the one-sided reads ran)
+    assert all(lo <= p_lo and p_hi <= hi for lo, p_lo, p_hi, hi in new[3])
+    assert any(b[0] != c[0] or b[3] != c[3] for b, c in zip(new[3], old[3], strict=True))
     assert new[2].min() == params.p_min  # the floor did bite
 
 

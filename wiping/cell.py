@@ -299,7 +299,7 @@ class WipingCell:
             quat: orientation (w, x, y, z) of the ``tool_tip`` site; ``None``: tool pointing down
                 (the ``home`` orientation).
         """
-        if np.shape(pos) != (3,):
+        if (type(pos) is not np.ndarray or pos.shape != (3,)) and np.shape(pos) != (3,):
             raise ConfigError(f"pos must have 3 elements, got shape {np.shape(pos)}")
         tp = self._target_pos
         tp[...] = pos
@@ -309,7 +309,7 @@ class WipingCell:
         if vel is None:
             self._has_vel = False
         else:
-            if np.shape(vel) != (3,):
+            if (type(vel) is not np.ndarray or vel.shape != (3,)) and np.shape(vel) != (3,):
                 raise ConfigError(f"vel must have 3 elements, got shape {np.shape(vel)}")
             tv = self._target_vel
             tv[...] = vel

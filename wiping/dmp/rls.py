@@ -128,13 +128,15 @@ class KernelRLS:
     [P / (λ + r² P), P / λ] (0 <= Γ <= 1; floating-point rounding is monotonic), so the
     scalar bounds ``lo <= min P`` and ``hi >= max P`` follow ``lo ← min(lo, lo / (λ + r² lo))``
     and ``hi ← hi / λ``; P is inspected (and, if needed, clipped, with the form of (7) that
-    uses the clipped P) only when a bound crosses p_min or p_max. Whether P is clipped
+    uses the clipped P) only when a bound crosses p_min or p_max, and only on that side. Whether
+    P is clipped
     depends on P alone, so results do not depend on the bounds' history (a reloaded DMP
     continues bit for bit). The lower recursion never crosses its fixed point (1 − λ)/r², so
     when that is above p_min (e.g. 5e-4 at λ = 0.9995, r = 1, above p_min = 1e-4) the floor
     can never bite and is not tracked. With the package default p_min = 0.05 it bites on
-    every update once the kernels have converged, so P is inspected every update: that
-    inspection allocates nothing either (:meth:`_min_max`). Call :meth:`reset_bounds`
+    every update once the kernels have converged, so min P is read every update (max P only
+    when ``hi`` passes p_max): that inspection allocates nothing either (:meth:`_min`). Call
+    :meth:`reset_bounds`
     whenever P is written from outside.
 
     Args:
@@ -319,37 +321,58 @@ class KernelRLS:
     def _clipped(self) -> bool:
         """Apply the floor and ceiling to the new P.
 
-        The scalar bounds decide whether P has to be inspected at all; whether it is
-        clipped depends on P alone, so the result does not depend on the bounds' history.
-        The inspection allocates nothing (:meth:`_min_max`).
+        The scalar bounds decide whether P has to be inspected at all, and on which side: the
+        floor only when ``lo`` has fallen below p_min (then min P is read), the ceiling only
+        when ``hi`` has risen above p_max (then max P); a side whose bound holds cannot clip
+        (its clip would change nothing). Whether P is clipped depends on P alone, so the result
+        does not depend on the bounds' history. The inspection allocates nothing
+        (:meth:`_min`, :meth:`_max`).
 
         Returns:
             True if the floor or the ceiling changed P.
         """
         lam = self.lam
-        maybe = False
+        floor = ceiling = False
         if self._track_floor:
             lo = self.lo
             lo_next = lo / (lam + self.r2 * lo)
             if lo_next < lo:
                 lo = lo_next
             if lo < self.p_min:
-                maybe = True
+                floor = True
             self.lo = lo
         if lam != 1.0:
             self.hi /= lam
             if self.hi > self.p_max:
-                maybe = True
-        if not maybe:
-            return False
-        p = self.p
-        lo, hi = self._min_max()
-        self.lo, self.hi = max(lo, self.p_min), min(hi, self.p_max)
-        if lo >= self.p_min and hi <= self.p_max:
-            return False
-        np.maximum(p, self._p_min_full, out=p)
-        np.minimum(p, self._p_max_full, out=p)
-        return True
+                ceiling = True
+        clipped = False
+        if floor:
+            lo = self._min()
+            self.lo = max(lo, self.p_min)
+            if not lo >= self.p_min:  # NaN too, as min P propagates it
+                np.maximum(self.p, self._p_min_full, out=self.p)
+                self.hi = max(self.hi, self.p_min)  # still >= max P
+                clipped = True
+        if ceiling:
+            hi = self._max()
+            self.hi = min(hi, self.p_max)
+            if not hi <= self.p_max:
+                np.minimum(self.p, self._p_max_full, out=self.p)
+                self.lo = min(self.lo, self.p_max)  # still <= min P
+                clipped = True
+        return clipped
+
+    def _min(self) -> float:
+        """min P (NaN if there is one: argmin gives the first NaN), allocating nothing."""
+        flat = self._p_flat
+        flat.argmin(out=self._i_min)
+        return flat.item(self._i_min.item())
+
+    def _max(self) -> float:
+        """max P (NaN if there is one), allocating nothing."""
+        flat = self._p_flat
+        flat.argmax(out=self._i_max)
+        return flat.item(self._i_max.item())
 
     def _min_max(self) -> tuple[float, float]:
         """(min P, max P): the values of ``p.min()``, ``p.max()`` (NaN too), allocating nothing.

@@ -147,7 +147,7 @@ class ClosedLoop:
         dmp, src = self.parts.dmp, self._src
         period, phase = self.period(), src.phase  # the DMP's φ and Ω are its phase source's
         self._omega = src.omega
-        self.dmp_pos[:] = dmp.y[:3]
+        self.dmp_pos[...] = dmp.y[:3]
         obs = self._sense(period, phase)
         if in_demo:
             hand: Motion | None = self._learn_demonstration()
@@ -196,7 +196,7 @@ class ClosedLoop:
 
     def _learn_from_laws(self, obs: Observation) -> None:
         """Every law answers the observation; the DMP applies all answers in one update."""
-        self.coupling[:] = 0.0
+        self.coupling[...] = 0.0
         self._coupled = False
         if self._coaching:  # only a coaching law writes it
             self._err_coach[:] = 0.0
@@ -239,8 +239,8 @@ class ClosedLoop:
         dmp.step(self.dt, self.coupling if self._coupled else None, signal)
         quat = None
         if self.parts.frame is None:
-            self.target[:] = dmp.y
-            self.target_vel[:] = dmp.yd
+            self.target[...] = dmp.y
+            self.target_vel[...] = dmp.yd
         else:
             quat = self.parts.frame.target(dmp.y, dmp.yd, self.target, self.target_vel)
         if hand is not None:
