@@ -265,6 +265,9 @@ class TaskIK:
         self._v[:] = 0.0
         self.qd_ref = self._v[:n]
         self.q = self.cfg.data.qpos[:n]  # view: the reference configuration
+        # Configuration.update() without a q is mj_kinematics and mj_comPos (and the equality
+        # constraints, which this model has none of): called directly on the hot path
+        self._fk = (model, self.cfg.data) if model.neq == 0 else None
         # World-frame frame task (see the module docstring): views into the IK's own MjData.
         d = self.cfg.data
         self._site_pos = d.site_xpos[self.frame_site_id]
@@ -278,6 +281,9 @@ class TaskIK:
         """Ticks of the ``"bounds"`` backend that solved again with mink's residuals."""
         self._lm = self._lm_frame > 0.0 or self._lm_post > 0.0
         self._h_shift = self._pcost_sq + self._damping
+        # scalars of the per-tick ufuncs as 0-d arrays (a Python float is converted every call)
+        self._h_shift0 = np.array(self._h_shift)
+        self._dt0 = np.array(1.0)
         self._res_hot = (
             model, d, self._jacp, self._jacr, self.frame_site_id, self._site_pos, self._z_pos,
             self._site_mat, self._z_rot4, self._z7,
@@ -357,7 +363,12 @@ class TaskIK:
             self._solve_qp(dt)
         q = self.q
         q += self._dq  # q_ref += Δq (hinges: integrate_inplace's q + q̇_ref dt)
-        self.cfg.update()
+        fk = self._fk
+        if fk is None:
+            self.cfg.update()
+        else:
+            mujoco.mj_kinematics(*fk)
+            mujoco.mj_comPos(*fk)
 
     def _set_velocity_bounds(self, dt: float) -> None:
         """``±q̇_max dt`` and the scales of :meth:`_position_bounds`' margin."""
@@ -368,6 +379,7 @@ class TaskIK:
         inv = 1.0 / (self._gain * self._lim)
         self._margin_scale[:n], self._margin_scale[n:] = inv, -inv
         self._lim_dt = dt
+        self._dt0[...] = dt
         self._free_ticks = 0
 
     def _set_mink_target(self, pos: np.ndarray, quat: np.ndarray) -> None:
@@ -439,11 +451,8 @@ class TaskIK:
         terms as one product ``M_b z``.
         """
         H, Hdiag, WfT, Wf, zq, q, SnT, z, c, Mb, LU, ub, lb, A0, sense, qd = self._qp_hot
-        mu = self._h_shift
-        if self._lm:
-            mu += self._lm_mu()
         WfT.dot(Wf, out=H)
-        Hdiag += mu
+        Hdiag += (self._h_shift + self._lm_mu()) if self._lm else self._h_shift0  # + μ I
         zq[...] = q
         SnT.dot(z, out=c)
         if self._free_ticks > 0:  # the bounds are ±q̇_max dt (set by _position_bounds)
@@ -457,7 +466,7 @@ class TaskIK:
         # remove daqp's feasibility tolerance (~1e-9)
         np.minimum(x, ub, out=x)
         np.maximum(x, lb, out=x)
-        np.divide(x, dt, out=qd)
+        np.divide(x, self._dt0 if dt == self._lim_dt else dt, out=qd)
         self._dq = x
         return bool(np.count_nonzero(info["lam"]))
 
