@@ -282,3 +282,12 @@ def test_tcp_twist_is_the_motion_of_the_tcp() -> None:
     fd = (p[2:] - p[:-2]) / (2 * cell.task_dt)
     assert np.max(np.abs(v[1:-1] - fd)) < 0.003  # m/s, against a peak of 0.075
     assert v[:, 0].max() > 0.06
+
+
+def test_joint_speed_ratio_is_the_fastest_joint_against_its_rating() -> None:
+    cell = WipingCell(CellConfig())
+    qd_max = np.asarray(cell.robot.qd_max)
+    assert cell.joint_speed_ratio() == 0.0  # at rest after reset
+    cell.data.qvel[: cell.robot.ndof] = 0.5 * qd_max
+    cell.data.qvel[3] = -1.5 * qd_max[3]
+    assert cell.joint_speed_ratio() == pytest.approx(1.5)

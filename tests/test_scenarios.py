@@ -483,10 +483,12 @@ KUKA = ["iiwa14", "lwr4"]
 
 @pytest.mark.parametrize("robot", KUKA)
 def test_steep_tilt_following_keeps_force_axis_and_contact(robot: str) -> None:
-    f = normal_figures(result_with("steep_tilt", f"robot={robot}"), "diff")
+    res = result_with("steep_tilt", f"robot={robot}")
+    f = normal_figures(res, "diff")
     assert f["force"] < 0.5
     assert f["axis"] < 3.0
     assert f["contact"] >= 0.99
+    assert joint_speed_peak(res, "diff") <= 1.0  # iiwa 0.98, LWR 4+ 0.63: within their ratings
 
 
 @pytest.mark.parametrize("robot", KUKA)
@@ -573,18 +575,23 @@ def test_wavy_surface_following_contact() -> None:
     assert normal_figures(result_with("wavy_surface"), "diff")["contact"] >= 0.98
 
 
+def joint_speed_peak(res: ScenarioResult, run_name: str) -> float:
+    """The peak, from period 3, of the arm's fastest joint against its rated speed."""
+    return max(res.runs[run_name].metrics["joint_speed_peak_per_period"][2:])
+
+
 @pytest.mark.parametrize(
     ("robot", "period_s"),
-    [("iiwa14", 3.0), ("lwr4", 2.0)],
-    ids=["iiwa14-T3s", "lwr4-T2s"],
+    [("iiwa14", 4.0), ("lwr4", 2.0)],
+    ids=["iiwa14-T4s", "lwr4-T2s"],
 )
 def test_cylinder_following_meets_the_criteria_where_the_elbow_allows(
     robot: str, period_s: float
 ) -> None:
-    """Where the convex cylinder's criteria hold. Measured peak elbow speed over its spec limit
-    from period 3, with following: iiwa 2.13 at T = 2 s (0.87 without following; the expected
-    failure above), 1.07 at 3 s; the LWR 4+ (elbow 128 °/s against the iiwa's 75 °/s) 1.02 at
-    2 s."""
+    """Where the convex cylinder's criteria hold. Peak joint speed over its rating from period 3,
+    with following: iiwa 2.13 at T = 2 s (0.87 without following; the expected failure above),
+    1.07 at 3 s (0.375 N), 0.91 at 4 s; the LWR 4+ (elbow 128 °/s against the iiwa's 75 °/s)
+    1.02 at 2 s."""
     res = result_with(
         "cylinder_surface",
         f"robot={robot}",
@@ -595,12 +602,32 @@ def test_cylinder_following_meets_the_criteria_where_the_elbow_allows(
     assert f["force"] < 1.0
     assert f["axis"] < 5.0
     assert f["contact"] >= 0.98
+    if robot == "iiwa14":
+        assert joint_speed_peak(res, "diff") <= 1.0
+
+
+def test_cylinder_following_at_2s_asks_the_iiwa_beyond_its_rated_joint_speed() -> None:
+    """Why the iiwa's cylinder misses its force criterion at T = 2 s: with following its elbow
+    would have to run at about twice its rated speed (without following it stays below it)."""
+    res = result_with("cylinder_surface")
+    assert joint_speed_peak(res, "diff") > 1.5
+    assert joint_speed_peak(res, "diff_fixed") < 1.0
+
+
+@pytest.mark.parametrize("name", ["tilted_compare", "area_lissajous"])
+def test_bundled_strokes_stay_within_the_arms_rated_joint_speeds(name: str) -> None:
+    """The paper's stroke (±0.12 m at T = 2 s) and the area pattern ask at most 93 % and 90 % of
+    a joint's rated speed (the iiwa's elbow) of every law, from period 3. (A person's push may
+    ask more: 1.04 in the last push of ``coaching_force``, 0.95 in its other periods.)"""
+    for run_name in result(name).runs:
+        assert joint_speed_peak(result(name), run_name) <= 1.0, run_name
 
 
 def test_wavy_surface_following_meets_the_criteria_at_a_period_the_wrist_allows() -> None:
     """Where the wave's criteria hold: at T = 6 s the normal turns at up to ≈ 103 °/s over the
     crests, within the iiwa's wrist (135 °/s); at 2 s it needs 310 °/s (the expected failures
-    above)."""
+    above). The elbow still peaks at 1.24 times its rated speed here (turning the tool moves the
+    wrist centre): a figure better than a real arm could give, as the README says."""
     res = result_with("wavy_surface", "task.period_s=6", "orientation.compare=false")
     f = normal_figures(res, "diff")
     assert f["force"] < 1.0

@@ -243,6 +243,9 @@ class WipingCell:
         self._warnings = self.data.warning.number  # live view of MuJoCo's warning counters
         self._tip_pos = self.data.site_xpos[self._tip_id]
         self._qvel = self.data.qvel
+        self._arm_qvel = self._qvel[: robot.ndof]  # the arm's dofs first (the impedance checks)
+        self._inv_qd_max = 1.0 / np.asarray(robot.qd_max, dtype=float)
+        self._qd_ratio = np.zeros(robot.ndof)
         self._tcp_axis = self.data.site_xmat[self._tcp_id][2::3]  # live views for record_state
         self._pad_pos = self.data.geom_xpos[self._pad_id]
         self._dyn_every = ctl.dynamics_every
@@ -513,6 +516,16 @@ class WipingCell:
         pad[i] = self._pad_pos
         self.sensor.force_world_into(meas[i])
         pad_contact_force_world(m, d, self._pad_id, true[i])
+
+    def joint_speed_ratio(self) -> float:
+        """The arm's fastest joint against its rated speed now, ``max_i |q̇_i| / q̇_max,i`` (the
+        spec's limits, :attr:`~wiping.scene.robots.RobotSpec.qd_max`). Above 1 the simulated arm
+        moves faster than the real one may: MuJoCo's joints have no speed limit, only the IK's
+        reference is limited (to ``control.ik.velocity_scale`` of the spec)."""
+        r = self._qd_ratio
+        np.abs(self._arm_qvel, out=r)
+        r *= self._inv_qd_max
+        return float(r.max())
 
     def state_into(self, out: np.ndarray) -> None:
         """The recorded state into ``out``, a contiguous float array of shape (21,), with one

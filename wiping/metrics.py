@@ -156,7 +156,10 @@ def run_metrics(
     ``force_rms_per_period`` (true normal force against F0(φ), per adaptation period),
     ``hysteresis`` (central 80 % of the stroke, the samples of the last
     :data:`HYSTERESIS_PERIODS` periods pooled), ``contact_fraction``,
-    ``periods_to_1N``, the last period's mean force, RMS and contact share, for coached
+    ``periods_to_1N``, ``joint_speed_peak_per_period`` (the peak of the arm's fastest joint
+    against its rated speed, :meth:`wiping.cell.WipingCell.joint_speed_ratio`: above 1 the run
+    asked more of the arm than the real one gives), the last period's mean force, RMS and
+    contact share, for coached
     runs the path-change figures of :func:`coaching_metrics`, where the person's tempo is
     part of the scenario (or an oscillator drives the phase) those of :func:`tempo_metrics`, and
     the per-period figures of surface-normal following
@@ -179,6 +182,9 @@ def _run_metrics(
         "hysteresis": None,
         "contact_fraction": contact_fraction(period, fz) if period.size else 0.0,
         "periods_to_1N": periods_to(rms, 1.0),
+        "joint_speed_peak_per_period": max_per_period(
+            period, s["joint_speed_ratio"], range(1, int(period.max(initial=0)) + 1)
+        ),
     }
     if rms:
         last = period == period.max()

@@ -77,7 +77,7 @@ class ClosedLoop:
             series.column(k)
             for k in (
                 "t", "phase", "force_ref", "signal", "error", "coach_error", "coach_error_y",
-                "omega", "omega_true",
+                "omega", "omega_true", "joint_speed_ratio",
             )
         )  # fmt: skip
         self._markers_col = (series.column("markers_seen"), series.column("marker_dist"))
@@ -261,7 +261,7 @@ class ClosedLoop:
         row = s.row
         cell.state_into(s.state)
         t = self.t
-        c_t, c_phase, c_fref, c_sig, c_err, c_cx, c_cy, c_om, c_omt = self._scalars
+        c_t, c_phase, c_fref, c_sig, c_err, c_cx, c_cy, c_om, c_omt, c_js = self._scalars
         row[c_t] = t
         row[c_phase] = phase
         row[c_fref] = obs.force_ref
@@ -271,6 +271,7 @@ class ClosedLoop:
         row[c_cy] = self._err_coach.item(1)
         row[c_om] = self._omega
         row[c_omt] = self.parts.person.omega_true(t)
+        row[c_js] = cell.joint_speed_ratio()
         self._normal_est[...] = obs.direction
         frame = self.parts.frame
         self._normal_dmp[...] = obs.direction if frame is None else frame.learned_normal

@@ -17,7 +17,8 @@
   both markers at that tick: always with the oracle, while the camera's tracker holds them),
   ``omega`` (the DMP's Ω at the tick, rad/s: constant, or the oscillator's estimate Ω̂),
   ``omega_true`` (the person's frequency, :meth:`wiping.tempo.PersonTempo.omega_true`; never
-  shown to the robot);
+  shown to the robot), ``joint_speed_ratio`` (the arm's fastest joint against its rated speed,
+  :meth:`wiping.cell.WipingCell.joint_speed_ratio`);
 * ``period`` (int): the DMP period, from 1 in adaptation (demonstration periods are ≤ 0),
   counted by the wraps of the DMP's phase;
 
@@ -69,6 +70,7 @@ SERIES_1D = (
     "markers_seen",
     "omega",
     "omega_true",
+    "joint_speed_ratio",
 )
 
 
