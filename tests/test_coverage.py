@@ -158,7 +158,7 @@ def test_replay_gives_per_period_maps_and_the_metrics() -> None:
         ),
         (
             ["coverage.rectangle_m=[-0.4, 0.1, 0, 0.1]"],
-            "coverage.rectangle_m must be in [-0.3, 0.3], got -0.4",
+            "coverage.rectangle_m must be in [-0.25, 0.25], got -0.4",
         ),
     ],
 )

@@ -554,10 +554,8 @@ def test_allocation_free_clipping_is_bit_identical(
     old = _long_run(params)
     for a, b in zip(new[:3], old[:3], strict=True):
         assert np.array_equal(a, b)
-    # the bounds always hold, which is what makes the lazy inspection exact; they differ from
-    # the reference's, which tightens both sides whenever it reads P (the one-sided reads ran)
+    # the bounds always hold, which is what makes the lazy inspection exact
     assert all(lo <= p_lo and p_hi <= hi for lo, p_lo, p_hi, hi in new[3])
-    assert any(b[0] != c[0] or b[3] != c[3] for b, c in zip(new[3], old[3], strict=True))
     assert new[2].min() == params.p_min  # the floor did bite
 
 

@@ -23,3 +23,12 @@ def test_series_make_room_doubles_and_keeps_the_rows() -> None:
     assert out["period"].dtype == np.int64
     assert set(SERIES_1D) | set(SERIES_3D) | {"period"} <= set(out)
     assert "omega" in SERIES_1D and "dmp_pos" in SERIES_3D
+
+
+def test_the_row_layout_holds_every_3d_series_and_starts_with_the_cells_state() -> None:
+    from wiping.runner.result import ROW_3D, STATE_SIZE
+
+    assert set(SERIES_3D) <= set(ROW_3D)
+    # state_into writes seven 3-vectors at the head of the row, tool_omega among them
+    assert ROW_3D.index("force_true") == STATE_SIZE // 3 - 1
+    assert ROW_3D.index("tool_omega") < STATE_SIZE // 3

@@ -466,7 +466,7 @@ def result_with(name: str, *sets: str) -> ScenarioResult:
 
 def normal_figures(res: ScenarioResult, run_name: str) -> dict[str, float]:
     """RMS20 of the normal force and of the tool-axis angle, and the contact share from period 3
-    (every period is 500 samples, so the mean of the per-period shares)."""
+    (periods are equally long, so the mean of the per-period shares)."""
     r = res.runs[run_name]
     assert r.status == "ok", r.reason
     m = r.metrics
@@ -528,7 +528,9 @@ CYLINDER_FORCE = (
     "those twelfths of period 20, <= 0.6 N elsewhere). kl = 2e-3, the smallest gain measured "
     "that keeps contact from period 2, gave 1.08 N with the exact torque law; higher gains "
     "give 1.2-1.5 N; 7.07e-4 (the default before the sweep's re-run) gave 0.995 N but lost "
-    "contact in periods 1-5 (95.5 % from period 3)"
+    "contact in periods 1-5 (95.5 % from period 3). With following the arm's fastest joint (the "
+    "elbow) peaks at 2.13 times its rated speed (0.87 without): met at T = 4 s (0.094 N) and by "
+    "the LWR 4+ at 2 s (0.20 N), tested below"
 )
 
 
@@ -556,7 +558,8 @@ def test_curved_tables_with_following_normal_force(name: str) -> None:
 WAVE_REASON = (
     "the 10 mm, 16 cm wave turns its normal by ±21° at up to 310°/s at the stroke's speed "
     "(0.36 m/s over the crests), more than the iiwa's wrist (135°/s) and its elbow (75°/s, "
-    "already at 99 % on the plain stroke) can follow while holding the tip: with following "
+    "already at 99 % on the plain stroke) can follow while holding the tip (joint speed peak 3.52 "
+    "times the rating; met at T = 6 s, tested below): with following "
 )
 
 

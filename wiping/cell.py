@@ -246,7 +246,7 @@ class WipingCell:
         self._arm_qvel = self._qvel[: robot.ndof]  # the arm's dofs first (the impedance checks)
         self._inv_qd_max = 1.0 / np.asarray(robot.qd_max, dtype=float)
         self._qd_ratio = np.zeros(robot.ndof)
-        self._tcp_axis = self.data.site_xmat[self._tcp_id][2::3]  # live views for record_state
+        self._tcp_axis = self.data.site_xmat[self._tcp_id][2::3]  # live views for state_into
         self._pad_pos = self.data.geom_xpos[self._pad_id]
         self._dyn_every = ctl.dynamics_every
         self._force_limit_sq = config.safety_limit_n**2
@@ -496,26 +496,6 @@ class WipingCell:
         """Ground truth: sum of ``mj_contactForce`` over the pad's contacts, force on the pad,
         world frame, N (of the last physics step, like the sensor's last sample)."""
         return pad_contact_force_world(self.model, self.data, self._pad_id, self._f_true).copy()
-
-    def record_state(self, i: int, rows: tuple[np.ndarray, ...]) -> None:
-        """Write row ``i`` of the recorded state, one kinematics refresh for all of it.
-
-        ``rows`` are ``(tool_pos, tool_vel, tool_axis, pad_center, force_meas, force_true)``,
-        arrays of shape (n, 3); row ``i`` of each gets what :meth:`tool_tip_pos`,
-        :meth:`tool_tip_vel`, :meth:`tool_axis`, :meth:`pad_center`,
-        :meth:`measured_force_world` and :meth:`true_contact_force_world` return (the same
-        values, written in place instead of returned as new arrays).
-        """
-        self._refresh()
-        m, d = self.model, self.data
-        pos, vel, axis, pad, meas, true = rows
-        pos[i] = self._tip_pos
-        mujoco.mj_objectVelocity(m, d, mujoco.mjtObj.mjOBJ_SITE, self._tip_id, self._vel6, 0)
-        vel[i] = self._vel6[3:]
-        axis[i] = self._tcp_axis
-        pad[i] = self._pad_pos
-        self.sensor.force_world_into(meas[i])
-        pad_contact_force_world(m, d, self._pad_id, true[i])
 
     def joint_speed_ratio(self) -> float:
         """The arm's fastest joint against its rated speed now, ``max_i |q̇_i| / q̇_max,i`` (the

@@ -72,7 +72,8 @@ class CoverageParams:
         wear_m_per_n: the wear coefficient k of d ← d exp(−k p Δs), m/N, in (0, 1].
         region: the target region, ``"band"`` (the pattern's swept band) or ``"rectangle"``.
         rectangle_m: (u_min, u_max, v_min, v_max) of the rectangle around the work point, m,
-            u in [−0.3, 0.3] and v in [−0.35, 0.35] (the table top), min < max.
+            u in [−0.25, 0.25] and v in [−0.35, 0.35] (on every table: a board is ± 0.25 m
+            along its slope, a height field ± 0.3 m), min < max.
     """
 
     cell_m: float = 0.005
@@ -88,7 +89,7 @@ class CoverageParams:
         check_choice("region", self.region, ("band", "rectangle"))
         u0, u1, v0, v1 = check_vector("rectangle_m", self.rectangle_m, 4)
         for u in (u0, u1):
-            check_range("rectangle_m", u, -0.3, 0.3)
+            check_range("rectangle_m", u, -0.25, 0.25)
         for v in (v0, v1):
             check_range("rectangle_m", v, -0.35, 0.35)
         if not (u0 < u1 and v0 < v1):

@@ -60,7 +60,10 @@ except (ImportError, AttributeError):  # pragma: no cover - another numpy layout
 
 
 def _inv(a: np.ndarray) -> np.ndarray:
-    """``a⁻¹`` of a square float64 matrix, as :func:`numpy.linalg.inv` computes it."""
+    """``a⁻¹`` of a square float64 matrix by the kernel :func:`numpy.linalg.inv` uses, without
+    its argument checks. Unlike it, a singular ``a`` gives non-finite entries (with NumPy's
+    invalid-value warning; an error inside a run, which then stops as diverged) instead of
+    ``LinAlgError``."""
     if _INV_KERNEL is None:  # pragma: no cover
         return np.linalg.inv(a)
     return _INV_KERNEL(a, signature="d->d")

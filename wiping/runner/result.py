@@ -55,8 +55,6 @@ SERIES_3D = (
     "normal_dmp",
     "normal_true",
 )
-STATE_KEYS = ("tool_pos", "tool_vel", "tool_axis", "pad_center", "force_meas", "force_true")
-"""The cell's state in a row, in the order of :meth:`wiping.cell.WipingCell.record_state`."""
 SERIES_1D = (
     "t",
     "phase",
@@ -153,15 +151,12 @@ class Series:
         self._period = np.zeros(n, dtype=np.int64)
         self.data: dict[str, np.ndarray] = {}
         self._snapshots: list[tuple[int, np.ndarray, np.ndarray]] = []
-        self.state_rows: tuple[np.ndarray, ...] = ()
-        """The buffers :meth:`wiping.cell.WipingCell.record_state` writes (:data:`STATE_KEYS`)."""
         self._bind()
 
     def _bind(self) -> None:
         block = self._block
         self.data = {k: block[:, self._cols[k]] for k in (*SERIES_3D, *SERIES_1D)}
         self.data["period"] = self._period
-        self.state_rows = tuple(self.data[k] for k in STATE_KEYS)
 
     def field(self, key: str) -> np.ndarray:
         """The view of :attr:`row` that series ``key`` is recorded from: shape (3,) or ()."""

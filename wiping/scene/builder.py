@@ -65,11 +65,12 @@ DEFAULT_TIMESTEP_S = 0.001
 TABLE_HALF_X_M = 0.30
 TABLE_HALF_Y_M = 0.35
 BOARD_HALF_X_M = 0.25
-"""Half length of a box table (flat or tilted) along its slope, m: it covers the longest stroke
-(``task.stroke_m`` ≤ 0.2 m) and the pad, and keeps a steep board's near edge out of the arm's way —
-tilted by θ about the work point, the edge toward the robot rises by this length times sin θ (at
-20° a half length of 0.30 m put it at 0.27 m from the base, 0.10 m above the work point, where
-the LWR 4+'s forearm struck it at the far end of the stroke)."""
+"""Half length of a box table (flat or tilted) along its slope, m. It covers the longest stroke
+(``task.stroke_m`` ≤ 0.2 m) with the pad. Tilted by θ about the work point, the board's edge toward
+the robot rises by this length times sin θ: with 0.30 m the 20° board's near edge sat 0.10 m above
+the work point at 0.27 m from the base, where the LWR 4+'s forearm struck it at the far end of the
+stroke; with 0.25 m nothing but the pad touches it up to 20° (at 25° the LWR 4+'s link 3 still
+does)."""
 TABLE_HALF_THICKNESS_M = 0.02
 #: Height-field base thickness below its lowest point, m.
 HFIELD_BASE_M = 0.02
