@@ -222,7 +222,8 @@ def _add_table(spec: mujoco.MjSpec, params: SceneParams) -> None:
     """Table body ``table`` with the ``surface`` geom (formulas in :mod:`wiping.scene.surface`)."""
     surface = params.surface
     xw, yw, h = surface.work_point
-    hx, hy, ht = TABLE_HALF_X_M, TABLE_HALF_Y_M, TABLE_HALF_THICKNESS_M
+    hx = TABLE_HALF_X_M if surface.kind in HFIELD_KINDS else BOARD_HALF_X_M
+    hy, ht = TABLE_HALF_Y_M, TABLE_HALF_THICKNESS_M
     table = spec.worldbody.add_body(name=TABLE_BODY, pos=[xw, yw, 0.0])
     material = spec.add_material(name="table_top", rgba=[0.82, 0.8, 0.76, 1.0])
     material.reflectance = 0.05
@@ -275,7 +276,6 @@ def _add_table(spec: mujoco.MjSpec, params: SceneParams) -> None:
         )
         return  # a drum standing on the floor: no apron, no legs
     else:
-        hx = BOARD_HALF_X_M
         theta = math.radians(surface.tilt_deg) if surface.kind == "tilted" else 0.0
         normal = np.array([math.sin(theta), 0.0, math.cos(theta)])
         centre = np.array([0.0, 0.0, h]) - ht * normal
