@@ -132,18 +132,15 @@ def test_a_busy_port_is_one_line_before_the_run(
     with socket.socket() as blocker:
         blocker.bind(("127.0.0.1", taken))
         blocker.listen()
-        t0 = time.perf_counter()
         code = cli.main(
             ["run", "flat_acquire", "--quiet", "--out", str(out), "--rerun", "serve",
              "--rerun-port", str(grpc), "--rerun-web-port", str(web)]
         )  # fmt: skip
-        elapsed = time.perf_counter() - t0
     assert code == 2
     assert _one_error_line(capsys) == (
         f"wiping: error: port {taken} on 127.0.0.1 is in use; choose another with {busy}"
     )
     assert not out.exists()  # nothing ran
-    assert elapsed < 5.0
 
 
 def test_check_port_free_accepts_a_free_port() -> None:

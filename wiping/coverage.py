@@ -185,7 +185,7 @@ class DirtMap:
         self.n_target = int(self.target.sum())
         self.n_clean = 0
         self._k = params.wear_m_per_n / (math.pi * pad_radius * pad_radius)
-        self._prev: np.ndarray | None = None
+        self._prev: tuple[float, float, float] | None = None
 
     @classmethod
     def from_arrays(cls, arrays: dict[str, np.ndarray]) -> DirtMap:
@@ -216,25 +216,27 @@ class DirtMap:
         """One tick: the contact point (world, m) moved here from the last one pressing with
         ``normal_force`` (N); the cells under the disk at the segment's midpoint lose
         1 − exp(−k p Δs) of their dirt."""
-        prev, self._prev = self._prev, contact
+        c0, c1, c2 = contact.tolist()  # Python floats: no numpy warnings, fewer calls
+        prev, self._prev = self._prev, (c0, c1, c2)
         if prev is None or not normal_force >= max(self.params.min_force_n, 0.0):
             return  # also a NaN force (a diverged run's last ticks)
-        c0, c1, c2 = (float(v) for v in contact)
-        p0, p1, p2 = (float(v) for v in prev)
-        ds = math.hypot(c0 - p0, c1 - p1, c2 - p2)  # Python floats: no numpy warnings
+        p0, p1, p2 = prev
+        ds = math.hypot(c0 - p0, c1 - p1, c2 - p2)
         if not 0.0 < ds < 1.0:  # not moving, or a jump no tick makes (a diverged run)
             return
-        mid = (0.5 * (c0 + p0), 0.5 * (c1 + p1))
+        mx, my = 0.5 * (c0 + p0), 0.5 * (c1 + p1)
         g, r = self.grid, self.radius
-        i0, i1, j0, j1 = g.window(mid, r)
-        d2 = (g.x[i0:i1] - mid[0])[None, :] ** 2 + (g.y[j0:j1] - mid[1])[:, None] ** 2
-        under = d2 <= r * r
+        i0, i1, j0, j1 = g.window((mx, my), r)
+        dx, dy = g.x[i0:i1] - mx, g.y[j0:j1] - my
+        under = np.add.outer(dy * dy, dx * dx) <= r * r
         block = self.dirt[j0:j1, i0:i1]
-        target = self.target[j0:j1, i0:i1]
-        before = int(np.count_nonzero((block < CLEAN_LEVEL) & target))
-        block[under] *= math.exp(-self._k * normal_force * ds)
-        after = int(np.count_nonzero((block < CLEAN_LEVEL) & target))
-        self.n_clean += after - before
+        sub = block[under]
+        new = sub * math.exp(-self._k * normal_force * ds)
+        block[under] = new
+        # cells of the target that this tick made clean (dirt never grows back)
+        crossed = (new < CLEAN_LEVEL) & (sub >= CLEAN_LEVEL)
+        if crossed.any():
+            self.n_clean += int(np.count_nonzero(crossed & self.target[j0:j1, i0:i1][under]))
 
     def target_coverage(self) -> float:
         """The clean share of the target, counted afresh (equals :attr:`coverage`)."""
@@ -286,13 +288,22 @@ def replay(
     want = np.zeros(n, dtype=bool)
     if frame_ticks is not None:
         want[np.asarray(frame_ticks, dtype=np.intp)] = True
-    for i in range(n):
-        dirt.step(contact[i], float(normal_force[i]))
-        cov[i] = dirt.coverage
-        if period[i] >= 1 and (i + 1 == n or period[i + 1] > period[i]):
+    # the last tick of each adaptation period >= 1 (periods count up from 0)
+    ends = np.zeros(n, dtype=bool)
+    ends[:-1] = period[1:] > period[:-1]
+    ends[-1:] = True
+    ends &= period >= 1
+    step = dirt.step
+    for i, (c, f, end, frame) in enumerate(
+        zip(contact, normal_force.tolist(), ends.tolist(), want.tolist(), strict=True)
+    ):
+        step(c, f)
+        cov[i] = dirt.n_clean
+        if end:
             maps.append(dirt.dirt.copy())
-        if want[i]:
+        if frame:
             frames.append(np.rint(255.0 * dirt.dirt).astype(np.uint8))
+    cov /= max(dirt.n_target, 1)
     g, p = dirt.grid, dirt.params
     shape = (0, g.ny, g.nx)
     arrays = {
