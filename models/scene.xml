@@ -192,6 +192,7 @@
   <sensor>
     <force site="ft_site" name="ft_force"/>
     <torque site="ft_site" name="ft_torque"/>
+    <contact geom1="pad" data="force" reduce="netforce" name="pad_contact"/>
   </sensor>
 
   <keyframe>

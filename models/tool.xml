@@ -5,7 +5,9 @@
   pad. Flange to pad bottom (site tool_tip at zero compression, and the rigid site tcp): 0.13 m.
   - tool (0.4 kg): F/T sensor disk, holder. Sensors ft_force / ft_torque at ft_site report, in the
     ft_site frame, the wrench the flange applies to the tool subtree (tool + sponge): pressing down with
-    the tool vertical, F_z = F_contact - m_subtree g (docs/simulation.md).
+    the tool vertical, F_z = F_contact - m_subtree g (docs/simulation.md). Sensor pad_contact is
+    the ground truth: the net force of all the pad's contacts (reduce netforce, world frame), as
+    the pad pushes on what it touches; the cell records its negative, the force on the pad.
   - sponge (0.05 kg) on slide joint sponge_joint, axis -z: the joint coordinate is the sponge
     COMPRESSION (positive when the pad is pushed toward the flange). Stiffness = k_env (3000 N/m
     here; wiping.scene.builder sets it), damping 30 N s/m, range -5 mm .. +20 mm. springref =
@@ -79,5 +81,6 @@
   <sensor>
     <force name="ft_force" site="ft_site"/>
     <torque name="ft_torque" site="ft_site"/>
+    <contact name="pad_contact" geom1="pad" data="force" reduce="netforce"/>
   </sensor>
 </mujoco>

@@ -11,14 +11,16 @@ import pytest
 from wiping.cell import CellConfig, WipingCell
 from wiping.control.sensor import (
     FTSensor,
+    PadContactForce,
     SensorParams,
     block_matrices,
     lowpass_state_space,
     pad_contact_force_world,
     steady_state,
 )
-from wiping.errors import ConfigError
+from wiping.errors import ConfigError, ModelError
 from wiping.scene.builder import SceneParams, build_model
+from wiping.scene.surface import SurfaceParams
 
 from helpers import in_contact, sponge_compression
 
@@ -163,6 +165,33 @@ def test_ground_truth_is_zero_without_contact() -> None:
     assert not in_contact(cell)
     f = pad_contact_force_world(cell.model, cell.data, cell.model.geom("pad").id)
     np.testing.assert_array_equal(f, 0.0)
+
+
+def test_the_contact_sensor_sums_what_mj_contact_force_sums() -> None:
+    """The recorded ground truth (MuJoCo's contact sensor, netforce) against the Python sum of
+    ``mj_contactForce`` over the pad's contacts, pressing and sliding on a tilted table."""
+    tilted = SceneParams(surface=SurfaceParams(kind="tilted", tilt_deg=10.0))
+    cell = WipingCell(CellConfig(scene=tilted, sensor=NOISELESS))
+    _press(cell, 6.0)
+    pad = cell.model.geom("pad").id
+    start = cell.tool_tip_pos()
+    out = np.full(3, np.nan)
+    seen = 0
+    for k in range(1500):
+        dx = 0.05 * math.sin(2.0 * math.pi * k / 500)  # 0.05 m strokes along the slope
+        cell.set_target(start + np.array([dx, 0.0, -0.002 - math.tan(math.radians(10.0)) * dx]))
+        cell.step_task()
+        reference = pad_contact_force_world(cell.model, cell.data, pad)
+        cell._true_force.into(out)
+        np.testing.assert_allclose(out, reference, rtol=0.0, atol=1e-12)
+        seen += bool(np.any(reference))
+    assert seen > 1000  # most ticks in contact
+
+
+def test_a_model_without_the_pad_contact_sensor_is_one_line() -> None:
+    model = mujoco.MjModel.from_xml_string("<mujoco><worldbody/></mujoco>")
+    with pytest.raises(ModelError, match=r"^model lacks the pad's contact sensor: "):
+        PadContactForce(model, mujoco.MjData(model), "pad_contact")
 
 
 def test_external_push_below_the_sensor_is_measured() -> None:

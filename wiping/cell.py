@@ -69,7 +69,6 @@ from wiping.control.sensor import (
     PadContactForce,
     SensorParams,
     check_filter_rate,
-    pad_contact_force_world,
 )
 from wiping.control.setpoint import SetpointPair
 from wiping.errors import ConfigError, DivergenceError, ModelError
@@ -245,15 +244,13 @@ class WipingCell:
         self._qvel = self.data.qvel
         self._arm_qvel = self._qvel[: robot.ndof]  # the arm's dofs first (the impedance checks)
         self._inv_qd_max = 1.0 / np.asarray(robot.qd_max, dtype=float)
-        self._qd_ratio = np.zeros(robot.ndof)
         self._tcp_axis = self.data.site_xmat[self._tcp_id][2::3]  # live views for state_into
         self._pad_pos = self.data.geom_xpos[self._pad_id]
         self._dyn_every = ctl.dynamics_every
         self._force_limit_sq = config.safety_limit_n**2
         self._fresh = True
         self._vel6 = np.zeros(6)
-        self._f_true = np.zeros(3)
-        self._true_force = PadContactForce(m, d, self._pad_id)
+        self._true_force = PadContactForce(m, d, builder.PAD_CONTACT_SENSOR)
         # state_into's tool_pos, tool_axis, pad_center in one gather (None: array by array)
         self._pose_gather = gather_index(d, (self._tip_pos, self._tcp_axis, self._pad_pos))
         self.reset()
@@ -493,19 +490,21 @@ class WipingCell:
         return self.sensor.force_world()
 
     def true_contact_force_world(self) -> np.ndarray:
-        """Ground truth: sum of ``mj_contactForce`` over the pad's contacts, force on the pad,
-        world frame, N (of the last physics step, like the sensor's last sample)."""
-        return pad_contact_force_world(self.model, self.data, self._pad_id, self._f_true).copy()
+        """Ground truth: the sum of the pad's contact forces, force on the pad, world frame, N
+        (of the last physics step, like the sensor's last sample; the model's contact sensor,
+        :class:`~wiping.control.sensor.PadContactForce`)."""
+        out = np.empty(3)
+        self._true_force.into(out)
+        return out
 
     def joint_speed_ratio(self) -> float:
         """The arm's fastest joint against its rated speed now, ``max_i |q̇_i| / q̇_max,i`` (the
         spec's limits, :attr:`~wiping.scene.robots.RobotSpec.qd_max`). Above 1 the simulated arm
         moves faster than the real one may: MuJoCo's joints have no speed limit, only the IK's
         reference is limited (to ``control.ik.velocity_scale`` of the spec)."""
-        r = self._qd_ratio
-        np.abs(self._arm_qvel, out=r)
-        r *= self._inv_qd_max
-        return float(r.max())
+        r = (self._arm_qvel * self._inv_qd_max).tolist()  # |q̇ᵢ| / q̇ᵢ,max = |q̇ᵢ / q̇ᵢ,max|
+        peak = max(map(abs, r))
+        return peak if math.isfinite(sum(r)) else math.nan
 
     def state_into(self, out: np.ndarray) -> None:
         """The recorded state into ``out``, a contiguous float array of shape (21,), with one

@@ -251,42 +251,35 @@ def pad_contact_force_world(
 
 
 class PadContactForce:
-    """:func:`pad_contact_force_world` with its buffers kept: the same operations on the same
-    numbers (so the same sum, bit for bit), fewer Python objects per call.
+    """:func:`pad_contact_force_world` computed by MuJoCo: the model's contact sensor on the pad
+    (``data="force"``, ``reduce="netforce"``: the net force of all the pad's contacts, world
+    frame, as the pad pushes on what it touches), read as the force on the pad. It sums in C what
+    :func:`pad_contact_force_world` sums in Python, the same contacts and forces (equal to
+    rounding, ~1e-15 N), at the cost of a read instead of a loop over the contacts.
 
     Args:
-        model: the model.
-        data: the MjData whose contacts are summed.
-        geom_id: the pad geom.
+        model: the model; it must have the sensor ``sensor``.
+        data: the MjData it reads.
+        sensor: the contact sensor's name.
     """
 
-    def __init__(self, model: mujoco.MjModel, data: mujoco.MjData, geom_id: int) -> None:
-        self._model, self._data, self._geom = model, data, geom_id
-        self._f6 = np.zeros(6)
-        self._f3 = self._f6[:3]
-        self._fw = np.zeros(3)
+    def __init__(self, model: mujoco.MjModel, data: mujoco.MjData, sensor: str) -> None:
+        try:
+            sid = model.sensor(sensor).id
+        except KeyError as exc:
+            raise ModelError(f"model lacks the pad's contact sensor: {exc}") from exc
+        if (
+            int(model.sensor_type[sid]) != int(mujoco.mjtSensor.mjSENS_CONTACT)
+            or int(model.sensor_dim[sid]) != 3
+        ):
+            raise ModelError(f"sensor {sensor!r} is not a 3-value contact force sensor")
+        adr = int(model.sensor_adr[sid])
+        self._reading = data.sensordata[adr : adr + 3]  # a view: the current value
 
     def into(self, out: np.ndarray) -> None:
-        """The sum of the pad's contact forces, world frame, N, written into ``out`` (shape (3,),
-        contiguous)."""
-        out.fill(0.0)
-        data = self._data
-        ncon = data.ncon
-        if ncon == 0:
-            return
-        con = data.contact
-        pad, f6, f3, fw = self._geom, self._f6, self._f3, self._fw
-        frames = None
-        for i, (g1, g2) in enumerate(con.geom.tolist()):
-            if g2 == pad or g1 == pad:
-                if frames is None:
-                    frames = con.frame
-                mujoco.mj_contactForce(self._model, data, i, f6)
-                f3.dot(frames[i].reshape(3, 3), out=fw)  # frameᵀ f
-                if g2 == pad:
-                    out += fw
-                else:
-                    out -= fw
+        """The sum of the pad's contact forces, world frame, N, written into ``out`` (shape (3,)):
+        the force on the pad, of the last ``mj_step2`` or ``mj_forward``."""
+        np.subtract(0.0, self._reading, out=out)  # 0 − (+0) is +0, as the sum of no contacts
 
 
 # --------------------------------------------------------------------------------------------------
