@@ -4,14 +4,41 @@ asserted: the figures depend on the machine's load; the README has the measured 
 from __future__ import annotations
 
 import math
+from pathlib import Path
 
+import pytest
+
+from wiping import cli
 from wiping.benchmarks import AREAS
 
 from helpers import needs_gl
 
 
 def test_every_area_is_listed() -> None:
-    assert AREAS == ("cell", "dmp", "runner", "envelope", "perception", "env", "coverage")
+    assert AREAS == (
+        "cell", "dmp", "runner", "envelope", "perception", "env", "coverage", "instructions"
+    )  # fmt: skip
+
+
+def test_instruction_counts_of_a_tick_and_its_physics() -> None:
+    """callgrind counts (valgrind, installed by .ci/run): one period's ticks of tilted_compare."""
+    from wiping.benchmarks import instructions
+
+    out = instructions.run(short=1, long=2)
+    assert 2e5 < out["runner_instructions_per_tick"] < 1e7
+    assert 0.0 < out["runner_physics_instructions_per_tick"] < out["runner_instructions_per_tick"]
+    assert 0.0 < out["runner_physics_share"] < 1.0
+
+
+def test_the_instruction_benchmark_without_valgrind_is_one_line(
+    tmp_path: Path, monkeypatch: pytest.MonkeyPatch, capsys: pytest.CaptureFixture[str]
+) -> None:
+    monkeypatch.setenv("PATH", str(tmp_path))  # an empty folder: no valgrind on the PATH
+    assert cli.main(["bench", "--only", "instructions"]) == 2
+    assert capsys.readouterr().err == (
+        "wiping: error: bench --only instructions needs valgrind's callgrind: install it "
+        "(apt-get install valgrind)\n"
+    )
 
 
 def test_coverage_benchmark_reports_the_dirt_updates_share() -> None:

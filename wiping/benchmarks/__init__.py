@@ -9,13 +9,16 @@ from __future__ import annotations
 
 import importlib
 import importlib.util
+import shutil
 from typing import Any
 
-AREAS = ("cell", "dmp", "runner", "envelope", "perception", "env", "coverage")
+AREAS = ("cell", "dmp", "runner", "envelope", "perception", "env", "coverage", "instructions")
 """The benchmark areas, one module each."""
 OPTIONAL = {"env": "gymnasium"}
 """Areas that need an optional extra (``rl``), and the package they import: without it a run of
 every area skips them."""
+PROGRAMS = {"instructions": "valgrind"}
+"""Areas that need a program (a system package): without it a run of every area skips them."""
 
 
 LONG = ("runner",)
@@ -29,6 +32,8 @@ def run_all(only: str | None = None, long: bool = False) -> dict[str, Any]:
     for area in AREAS if only is None else (only,):
         if only is None and area in OPTIONAL and importlib.util.find_spec(OPTIONAL[area]) is None:
             continue  # its extra is not installed; ``--only`` says so
+        if only is None and area in PROGRAMS and shutil.which(PROGRAMS[area]) is None:
+            continue  # likewise
         module = importlib.import_module(f"wiping.benchmarks.{area}")
         out.update(module.run(long=True) if long and area in LONG else module.run())
     return out

@@ -1,0 +1,94 @@
+"""Instructions per task tick, counted by valgrind's callgrind: a speed figure that the machine's
+load does not move.
+
+Wall-clock figures (:mod:`wiping.benchmarks.runner`) on a shared 2-core machine drift by 10–50 %
+from one minute to the next; callgrind counts the instructions a program executes, which are the
+same for the same code, inputs and libraries whatever else runs (valgrind is a Debian package,
+``apt-get install valgrind``). Fewer instructions is not the same as less time (cache misses and
+the instructions' own costs differ), but for a change of Python code on the same libraries the
+two move together, and a ratio of counts compares two versions without noise.
+
+``runner_instructions_per_tick`` is the count of ``tilted_compare`` with the Diff law run for
+``long`` adaptation periods minus the same run for ``short`` periods, over the ticks between them
+(set-up, settle, warm-up and imports cancel, as in :mod:`~wiping.benchmarks.runner`);
+``runner_physics_instructions_per_tick`` is the part of it inside MuJoCo's ``mj_step1`` and
+``mj_step2`` (the physics, its sensors included), and ``runner_physics_share`` their ratio. Each
+run is a fresh process under callgrind (about 50 times slower than without: a minute or two in
+all).
+"""
+
+from __future__ import annotations
+
+import os
+import re
+import shutil
+import subprocess
+import sys
+import tempfile
+from pathlib import Path
+
+from wiping.errors import WipingError
+from wiping.experiment import load_scenario
+
+SCENARIO = Path(__file__).resolve().parents[2] / "scenarios" / "tilted_compare.toml"
+_RUN = (
+    "import sys\n"
+    "from wiping.experiment import load_scenario\n"
+    "from wiping.runner import run_method\n"
+    "run_method(load_scenario(sys.argv[1], [f'task.periods={sys.argv[2]}']), 'diff')\n"
+)
+_TOTAL = re.compile(r"Collected\s*:\s*(\d+)")
+_PHYSICS = re.compile(r"^\s*([\d,]+)\s.*:(mj_step1|mj_step2)\s\[", re.MULTILINE)
+
+
+def check_valgrind() -> tuple[str, str]:
+    """The paths of ``valgrind`` and ``callgrind_annotate``.
+
+    Raises:
+        WipingError: one of them is not installed (one line saying what to install).
+    """
+    valgrind, annotate = shutil.which("valgrind"), shutil.which("callgrind_annotate")
+    if valgrind is None or annotate is None:
+        raise WipingError(
+            "bench --only instructions needs valgrind's callgrind: install it "
+            "(apt-get install valgrind)"
+        )
+    return valgrind, annotate
+
+
+def count(periods: int) -> tuple[int, int]:
+    """Instructions of a ``periods``-period Diff run of ``tilted_compare`` in a fresh process
+    under callgrind: (the whole process, inside ``mj_step1`` and ``mj_step2``)."""
+    valgrind, annotate = check_valgrind()
+    with tempfile.TemporaryDirectory() as tmp:
+        out = Path(tmp) / "callgrind.out"
+        proc = subprocess.run(
+            [valgrind, "--tool=callgrind", f"--callgrind-out-file={out}", sys.executable,
+             "-c", _RUN, str(SCENARIO), str(periods)],
+            capture_output=True, text=True, check=False,
+            env={**os.environ, "PYTHONHASHSEED": "0"},  # the same dict and set orders each time
+        )  # fmt: skip
+        total = _TOTAL.search(proc.stderr)
+        if proc.returncode != 0 or total is None:
+            tail = proc.stderr.strip().splitlines()[-1:] or ["no output"]
+            raise WipingError(f"callgrind run failed (exit {proc.returncode}): {tail[0]}")
+        report = subprocess.run(
+            [annotate, "--inclusive=yes", str(out)], capture_output=True, text=True, check=True
+        ).stdout
+    physics: dict[str, int] = {}
+    for n, name in _PHYSICS.findall(report):
+        physics.setdefault(name, int(n.replace(",", "")))  # the first: the outermost entry
+    return int(total.group(1)), sum(physics.values())
+
+
+def run(short: int = 1, long: int = 3) -> dict[str, float]:
+    """Figures of the module docstring."""
+    sc = load_scenario(SCENARIO, [])
+    ticks = (long - short) * round(sc.task.period_s * sc.control.task_hz)
+    (a, pa), (b, pb) = count(short), count(long)
+    per_tick, physics = (b - a) / ticks, (pb - pa) / ticks
+    return {
+        "runner_instructions_per_tick": per_tick,
+        "runner_physics_instructions_per_tick": physics,
+        "runner_physics_share": physics / per_tick,
+    }
