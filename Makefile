@@ -1,7 +1,8 @@
 # Two entry points on a fresh machine:  `make demo`  and  `make test`.
 # `make demo` installs the package alone; `make test` adds the extras the tests need: `dev` (test
 # and lint tools), `robots` (example-robot-data, the Panda's URDF, about 440 MB) so that CI tests
-# the Panda too, and `rl` (Gymnasium, for the environment in wiping.envs).
+# the Panda too, and `rl` (Gymnasium, for the environment in wiping.envs). Both install with the
+# versions of constraints.txt (the ones the figures were measured with).
 PYTHON ?= python3
 VENV   ?= .venv
 BIN    := $(VENV)/bin
@@ -16,12 +17,12 @@ $(BIN)/python:
 	$(PYTHON) -m venv $(VENV)
 	$(BIN)/python -m pip install -q --upgrade pip
 
-$(STAMP): pyproject.toml | $(BIN)/python
-	$(BIN)/python -m pip install -q -e .
+$(STAMP): pyproject.toml constraints.txt | $(BIN)/python
+	$(BIN)/python -m pip install -q -c constraints.txt -e .
 	touch $(STAMP)
 
-$(TEST_STAMP): pyproject.toml | $(BIN)/python
-	$(BIN)/python -m pip install -q -e '.[$(TEST_EXTRAS)]'
+$(TEST_STAMP): pyproject.toml constraints.txt | $(BIN)/python
+	$(BIN)/python -m pip install -q -c constraints.txt -e '.[$(TEST_EXTRAS)]'
 	touch $(STAMP) $(TEST_STAMP)
 
 demo: $(STAMP)

@@ -4,6 +4,7 @@ asserted: the figures depend on the machine's load; the README has the measured 
 from __future__ import annotations
 
 import math
+import shutil
 from pathlib import Path
 
 import pytest
@@ -23,6 +24,9 @@ def test_every_area_is_listed() -> None:
 def test_instruction_counts_of_a_tick_and_its_physics() -> None:
     """callgrind counts (valgrind, installed by .ci/run): one period's ticks of tilted_compare."""
     from wiping.benchmarks import instructions
+
+    if shutil.which("valgrind") is None:
+        pytest.skip("needs valgrind (apt-get install valgrind)")
 
     out = instructions.run(short=1, long=2)
     assert 2e5 < out["runner_instructions_per_tick"] < 1e7
