@@ -21,17 +21,33 @@ def test_every_area_is_listed() -> None:
     )  # fmt: skip
 
 
+@pytest.mark.slow
 def test_instruction_counts_of_a_tick_and_its_physics() -> None:
     """callgrind counts (valgrind, installed by .ci/run): one period's ticks of tilted_compare."""
     from wiping.benchmarks import instructions
 
-    if shutil.which("valgrind") is None:
-        pytest.skip("needs valgrind (apt-get install valgrind)")
+    if any(shutil.which(p) is None for p in instructions.PROGRAMS):
+        pytest.skip("needs valgrind and callgrind_annotate (apt-get install valgrind)")
 
-    out = instructions.run(short=1, long=2)
+    out = instructions.run(short_periods=1, long_periods=2)
     assert 2e5 < out["runner_instructions_per_tick"] < 1e7
     assert 0.0 < out["runner_physics_instructions_per_tick"] < out["runner_instructions_per_tick"]
     assert 0.0 < out["runner_physics_share"] < 1.0
+
+
+@pytest.mark.parametrize("periods", [(2, 2), (0, 3), (3, 1)])
+def test_the_instruction_benchmark_needs_fewer_short_than_long_periods(
+    periods: tuple[int, int],
+) -> None:
+    from wiping.benchmarks import instructions
+    from wiping.errors import ConfigError
+
+    with pytest.raises(ConfigError) as err:
+        instructions.run(*periods)
+    assert str(err.value) == (
+        "short_periods and long_periods must be integers with 1 <= short < long, got "
+        f"{periods[0]} and {periods[1]}"
+    )
 
 
 def test_the_instruction_benchmark_without_valgrind_is_one_line(

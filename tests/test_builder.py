@@ -304,6 +304,28 @@ def test_panda_without_the_extra(monkeypatch: pytest.MonkeyPatch) -> None:
     )
 
 
+def test_a_scene_mujoco_cannot_parse_is_one_line(
+    tmp_path: Path, monkeypatch: pytest.MonkeyPatch
+) -> None:
+    """An element this MuJoCo does not know (as the pad's contact sensor before 3.3.5)."""
+    from wiping.scene import builder
+
+    tool = builder.TOOL_XML.read_text().replace("</sensor>", "<no_such_sensor/></sensor>")
+    (tmp_path / "tool.xml").write_text(tool)
+    monkeypatch.setattr(builder, "TOOL_XML", tmp_path / "tool.xml")
+    builder._composed_xml.cache_clear()  # it caches the files it read
+    try:
+        with pytest.raises(ModelError) as exc:
+            build_model(SceneParams())
+    finally:
+        builder._composed_xml.cache_clear()
+    message = str(exc.value)
+    assert message.startswith(
+        f"cannot parse the scene with mujoco {mujoco.__version__} (the models need mujoco>=3.3.5): "
+    )
+    assert "no_such_sensor" in message and "\n" not in message
+
+
 @pytest.mark.parametrize(("filename", "params"), list(STATIC_SCENES.items()))
 def test_static_scene_files_are_up_to_date(filename: str, params: SceneParams) -> None:
     """models/scene*.xml load alone and equal the builder's output (regenerate with

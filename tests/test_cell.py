@@ -291,5 +291,7 @@ def test_joint_speed_ratio_is_the_fastest_joint_against_its_rating() -> None:
     cell.data.qvel[: cell.robot.ndof] = 0.5 * qd_max
     cell.data.qvel[3] = -1.5 * qd_max[3]
     assert cell.joint_speed_ratio() == pytest.approx(1.5)
+    cell.data.qvel[6] = -np.inf
+    assert cell.joint_speed_ratio() == math.inf
     cell.data.qvel[5] = np.nan  # wherever it sits, a NaN velocity gives NaN
     assert math.isnan(cell.joint_speed_ratio())

@@ -349,7 +349,8 @@ def test_area_lissajous_dirt_maps_are_per_period() -> None:
     s = r.series
     assert s["dirt_maps"].shape == (20, *s["dirt_final"].shape)
     assert s["coverage"].shape == s["t"].shape
-    assert r.metrics["coverage_seconds"] > 0.0
+    assert np.all(np.diff(s["coverage"]) >= 0.0)  # dirt never grows back
+    np.testing.assert_array_equal(s["dirt_maps"][-1], s["dirt_final"])  # the run ends a period
 
 
 def test_area_wavy_diff_covers_more_than_velocity_resolved() -> None:

@@ -190,8 +190,32 @@ def test_the_contact_sensor_sums_what_mj_contact_force_sums() -> None:
 
 def test_a_model_without_the_pad_contact_sensor_is_one_line() -> None:
     model = mujoco.MjModel.from_xml_string("<mujoco><worldbody/></mujoco>")
-    with pytest.raises(ModelError, match=r"^model lacks the pad's contact sensor: "):
-        PadContactForce(model, mujoco.MjData(model), "pad_contact")
+    with pytest.raises(ModelError) as err:
+        PadContactForce(model, mujoco.MjData(model), "pad_contact", 0)
+    assert str(err.value) == (
+        "model lacks the pad's contact sensor 'pad_contact' (<contact name=\"pad_contact\" "
+        'geom1="pad" data="force" reduce="netforce"/> in models/tool.xml; mujoco>=3.3.5)'
+    )
+
+
+@pytest.mark.parametrize(
+    "attrs", ['geom1="pad" data="force"', 'geom1="pad" data="force torque" reduce="netforce"',
+              'geom1="table" data="force" reduce="netforce"']
+)  # fmt: skip
+def test_a_contact_sensor_that_is_not_the_pads_net_force_is_refused(attrs: str) -> None:
+    """Another reduce gives one contact's force in its contact frame, another geom1 the
+    opposite sign: both would be silently wrong."""
+    model = mujoco.MjModel.from_xml_string(
+        '<mujoco><worldbody><geom name="table" type="plane" size="1 1 1"/>'
+        '<body><freejoint/><geom name="pad" type="sphere" size="0.02"/></body></worldbody>'
+        f'<sensor><contact name="pad_contact" {attrs}/></sensor></mujoco>'
+    )
+    with pytest.raises(ModelError) as err:
+        PadContactForce(model, mujoco.MjData(model), "pad_contact", model.geom("pad").id)
+    assert str(err.value) == (
+        'sensor \'pad_contact\' must be <contact name="pad_contact" geom1="pad" data="force" '
+        'reduce="netforce"/> on the pad geom 1'
+    )
 
 
 def test_external_push_below_the_sensor_is_measured() -> None:

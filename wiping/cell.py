@@ -30,8 +30,9 @@ console and a ``MUJOCO_LOG.TXT`` in the current folder) is replaced, once a cell
 handler that logs them at ``INFO`` level (logger ``wiping.cell``): the divergence reports them.
 
 Forces: :meth:`WipingCell.measured_force_world` (F/T estimate, filtered) and
-:meth:`WipingCell.true_contact_force_world` (``mj_contactForce``) are the force the environment
-exerts on the tool: pressing down on a table (z up) gives a positive z component. Positions:
+:meth:`WipingCell.true_contact_force_world` (MuJoCo's contact sensor on the pad) are the force
+the environment exerts on the tool: pressing down on a table (z up) gives a positive z
+component. Positions:
 :meth:`WipingCell.tool_tip_pos` is the pad bottom (moves with the sponge); targets refer to the pad
 bottom at zero compression (the rigid ``tcp`` site). In a static contact the TCP sits ``F / k_env``
 below the contact point (the sponge's compression) and the target ``F (1/k_env + 1/K_z)`` below it
@@ -250,7 +251,7 @@ class WipingCell:
         self._force_limit_sq = config.safety_limit_n**2
         self._fresh = True
         self._vel6 = np.zeros(6)
-        self._true_force = PadContactForce(m, d, builder.PAD_CONTACT_SENSOR)
+        self._true_force = PadContactForce(m, d, builder.PAD_CONTACT_SENSOR, self._pad_id)
         # state_into's tool_pos, tool_axis, pad_center in one gather (None: array by array)
         self._pose_gather = gather_index(d, (self._tip_pos, self._tcp_axis, self._pad_pos))
         self.reset()
@@ -503,8 +504,7 @@ class WipingCell:
         moves faster than the real one may: MuJoCo's joints have no speed limit, only the IK's
         reference is limited (to ``control.ik.velocity_scale`` of the spec)."""
         r = (self._arm_qvel * self._inv_qd_max).tolist()  # |q̇ᵢ| / q̇ᵢ,max = |q̇ᵢ / q̇ᵢ,max|
-        peak = max(map(abs, r))
-        return peak if math.isfinite(sum(r)) else math.nan
+        return math.nan if any(map(math.isnan, r)) else max(map(abs, r))
 
     def state_into(self, out: np.ndarray) -> None:
         """The recorded state into ``out``, a contiguous float array of shape (21,), with one

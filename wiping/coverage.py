@@ -213,9 +213,9 @@ class DirtMap:
         return self.n_clean / self.n_target if self.n_target else 0.0
 
     def step(self, contact: np.ndarray, normal_force: float) -> None:
-        """One tick: the contact point (world, m) moved here from the last one pressing with
-        ``normal_force`` (N); the cells under the disk at the segment's midpoint lose
-        1 − exp(−k p Δs) of their dirt."""
+        """One tick: the contact point (world, m, a float array (3,)) moved here from the last one
+        pressing with ``normal_force`` (N); the cells under the disk at the segment's midpoint
+        lose 1 − exp(−k p Δs) of their dirt."""
         c0, c1, c2 = contact.tolist()  # Python floats: no numpy warnings, fewer calls
         prev, self._prev = self._prev, (c0, c1, c2)
         if prev is None or not normal_force >= max(self.params.min_force_n, 0.0):
@@ -288,7 +288,7 @@ def replay(
     want = np.zeros(n, dtype=bool)
     if frame_ticks is not None:
         want[np.asarray(frame_ticks, dtype=np.intp)] = True
-    # the last tick of each adaptation period >= 1 (periods count up from 0)
+    # the last tick of each adaptation period (periods never decrease; adaptation counts from 1)
     ends = np.zeros(n, dtype=bool)
     ends[:-1] = period[1:] > period[:-1]
     ends[-1:] = True

@@ -2,7 +2,7 @@
 
 Periods are the DMP's: sample i belongs to period ``period[i]``; adaptation periods are
 numbered from 1 (demonstration periods before them are ≤ 0). Forces are the simulator's
-true contact force (``mj_contactForce``), not the noisy sensor, unless stated.
+true contact force (MuJoCo's contact sensor on the pad), not the noisy F/T sensor, unless stated.
 """
 
 from __future__ import annotations

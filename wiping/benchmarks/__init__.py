@@ -17,8 +17,8 @@ AREAS = ("cell", "dmp", "runner", "envelope", "perception", "env", "coverage", "
 OPTIONAL = {"env": "gymnasium"}
 """Areas that need an optional extra (``rl``), and the package they import: without it a run of
 every area skips them."""
-PROGRAMS = {"instructions": "valgrind"}
-"""Areas that need a program (a system package): without it a run of every area skips them."""
+PROGRAMS = {"instructions": ("valgrind", "callgrind_annotate")}
+"""Areas that need programs (a system package): without them a run of every area skips them."""
 
 
 LONG = ("runner",)
@@ -32,7 +32,7 @@ def run_all(only: str | None = None, long: bool = False) -> dict[str, Any]:
     for area in AREAS if only is None else (only,):
         if only is None and area in OPTIONAL and importlib.util.find_spec(OPTIONAL[area]) is None:
             continue  # its extra is not installed; ``--only`` says so
-        if only is None and area in PROGRAMS and shutil.which(PROGRAMS[area]) is None:
+        if only is None and any(shutil.which(p) is None for p in PROGRAMS.get(area, ())):
             continue  # likewise
         module = importlib.import_module(f"wiping.benchmarks.{area}")
         out.update(module.run(long=True) if long and area in LONG else module.run())

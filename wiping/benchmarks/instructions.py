@@ -27,7 +27,7 @@ import sys
 import tempfile
 from pathlib import Path
 
-from wiping.errors import WipingError
+from wiping.errors import ConfigError, WipingError
 from wiping.experiment import load_scenario
 
 SCENARIO = Path(__file__).resolve().parents[2] / "scenarios" / "tilted_compare.toml"
@@ -41,13 +41,17 @@ _TOTAL = re.compile(r"Collected\s*:\s*(\d+)")
 _PHYSICS = re.compile(r"^\s*([\d,]+)\s.*:(mj_step1|mj_step2)\s\[", re.MULTILINE)
 
 
+PROGRAMS = ("valgrind", "callgrind_annotate")
+"""The programs this benchmark runs (both from Debian's ``valgrind``)."""
+
+
 def check_valgrind() -> tuple[str, str]:
     """The paths of ``valgrind`` and ``callgrind_annotate``.
 
     Raises:
         WipingError: one of them is not installed (one line saying what to install).
     """
-    valgrind, annotate = shutil.which("valgrind"), shutil.which("callgrind_annotate")
+    valgrind, annotate = (shutil.which(p) for p in PROGRAMS)
     if valgrind is None or annotate is None:
         raise WipingError(
             "bench --only instructions needs valgrind's callgrind: install it "
@@ -70,22 +74,42 @@ def count(periods: int) -> tuple[int, int]:
         )  # fmt: skip
         total = _TOTAL.search(proc.stderr)
         if proc.returncode != 0 or total is None:
-            tail = proc.stderr.strip().splitlines()[-1:] or ["no output"]
-            raise WipingError(f"callgrind run failed (exit {proc.returncode}): {tail[0]}")
-        report = subprocess.run(
-            [annotate, "--inclusive=yes", str(out)], capture_output=True, text=True, check=True
-        ).stdout
+            raise WipingError(
+                f"callgrind run failed (exit {proc.returncode}): {_last(proc.stderr)}"
+            )
+        annotated = subprocess.run(
+            [annotate, "--inclusive=yes", str(out)], capture_output=True, text=True, check=False
+        )
+        if annotated.returncode != 0:
+            raise WipingError(f"callgrind_annotate failed: {_last(annotated.stderr)}")
     physics: dict[str, int] = {}
-    for n, name in _PHYSICS.findall(report):
-        physics.setdefault(name, int(n.replace(",", "")))  # the first: the outermost entry
+    for n, name in _PHYSICS.findall(annotated.stdout):
+        physics.setdefault(name, int(n.replace(",", "")))  # inclusive: each function once
     return int(total.group(1)), sum(physics.values())
 
 
-def run(short: int = 1, long: int = 3) -> dict[str, float]:
-    """Figures of the module docstring."""
+def _last(stderr: str) -> str:
+    """The last line of a program's error output that is not valgrind's own (``==pid==``)."""
+    lines = [ln for ln in stderr.strip().splitlines() if ln.strip() and not ln.startswith("==")]
+    return lines[-1] if lines else "no output"
+
+
+def run(short_periods: int = 1, long_periods: int = 3) -> dict[str, float]:
+    """Figures of the module docstring (``short`` and ``long`` there: these period counts).
+
+    Raises:
+        ConfigError: not ``1 <= short_periods < long_periods``.
+    """
+    if not (isinstance(short_periods, int) and isinstance(long_periods, int)) or not (
+        1 <= short_periods < long_periods
+    ):
+        raise ConfigError(
+            f"short_periods and long_periods must be integers with 1 <= short < long, got "
+            f"{short_periods!r} and {long_periods!r}"
+        )
     sc = load_scenario(SCENARIO, [])
-    ticks = (long - short) * round(sc.task.period_s * sc.control.task_hz)
-    (a, pa), (b, pb) = count(short), count(long)
+    ticks = (long_periods - short_periods) * round(sc.task.period_s * sc.control.task_hz)
+    (a, pa), (b, pb) = count(short_periods), count(long_periods)
     per_tick, physics = (b - a) / ticks, (pb - pa) / ticks
     return {
         "runner_instructions_per_tick": per_tick,

@@ -44,8 +44,9 @@ Low-pass filter (per channel, at the physics rate, ``dt`` = physics step)
     (``Y = O S + T U``, ``S' = Aⁿ S + Γ U`` for the filter's state-space form ``(A, B, C, D)``),
     so it is exactly the per-sample filter, with fewer Python calls.
 
-Ground truth for tests: :func:`pad_contact_force_world` sums ``mj_contactForce`` over the pad's
-contacts.
+Ground truth: :class:`PadContactForce` reads MuJoCo's contact sensor on the pad (the recorded
+``force_true``); :func:`pad_contact_force_world` sums ``mj_contactForce`` over the pad's contacts
+in Python, the reference the tests hold it to.
 """
 
 from __future__ import annotations
@@ -250,6 +251,10 @@ def pad_contact_force_world(
     return res
 
 
+_REDUCE_NETFORCE = 3
+"""The contact sensor's ``reduce="netforce"`` (its second integer parameter)."""
+
+
 class PadContactForce:
     """:func:`pad_contact_force_world` computed by MuJoCo: the model's contact sensor on the pad
     (``data="force"``, ``reduce="netforce"``: the net force of all the pad's contacts, world
@@ -261,18 +266,38 @@ class PadContactForce:
         model: the model; it must have the sensor ``sensor``.
         data: the MjData it reads.
         sensor: the contact sensor's name.
+        geom_id: the pad geom, the sensor's ``geom1``.
+
+    Raises:
+        ModelError: no such sensor, or not a force-only netforce contact sensor on ``geom_id``
+            (another ``reduce`` gives one contact's force in its contact frame, another
+            ``geom1`` the opposite sign).
     """
 
-    def __init__(self, model: mujoco.MjModel, data: mujoco.MjData, sensor: str) -> None:
-        try:
-            sid = model.sensor(sensor).id
-        except KeyError as exc:
-            raise ModelError(f"model lacks the pad's contact sensor: {exc}") from exc
-        if (
-            int(model.sensor_type[sid]) != int(mujoco.mjtSensor.mjSENS_CONTACT)
-            or int(model.sensor_dim[sid]) != 3
-        ):
-            raise ModelError(f"sensor {sensor!r} is not a 3-value contact force sensor")
+    def __init__(
+        self, model: mujoco.MjModel, data: mujoco.MjData, sensor: str, geom_id: int
+    ) -> None:
+        spec = f'<contact name="{sensor}" geom1="pad" data="force" reduce="netforce"/>'
+        sid = mujoco.mj_name2id(model, mujoco.mjtObj.mjOBJ_SENSOR, sensor)
+        if sid < 0:
+            raise ModelError(
+                f"model lacks the pad's contact sensor {sensor!r} ({spec} in models/tool.xml; "
+                "mujoco>=3.3.5)"
+            )
+        found = (
+            int(model.sensor_type[sid]),
+            int(model.sensor_objtype[sid]),
+            int(model.sensor_objid[sid]),
+            tuple(int(v) for v in model.sensor_intprm[sid][:2]),
+        )
+        wanted = (
+            int(mujoco.mjtSensor.mjSENS_CONTACT),
+            int(mujoco.mjtObj.mjOBJ_GEOM),
+            geom_id,
+            (1 << int(mujoco.mjtConDataField.mjCONDATA_FORCE), _REDUCE_NETFORCE),
+        )
+        if found != wanted:
+            raise ModelError(f"sensor {sensor!r} must be {spec} on the pad geom {geom_id}")
         adr = int(model.sensor_adr[sid])
         self._reading = data.sensordata[adr : adr + 3]  # a view: the current value
 

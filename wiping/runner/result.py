@@ -4,7 +4,7 @@
 
 * 3-vectors (world frame, SI units; :data:`SERIES_3D`): ``tool_pos``, ``tool_vel`` (tool tip),
   ``target``, ``target_vel`` (the DMP's target), ``force_meas`` (F/T estimate), ``force_true``
-  (``mj_contactForce``), ``push_force`` (the tutor's push), ``dmp_pos`` (the DMP's own output
+  (the pad's contact sensor), ``push_force`` (the tutor's push), ``dmp_pos`` (the DMP's own output
   y at the tick's phase, before its step: the target but while the person leads the tool),
   ``tool_axis`` (unit, flange toward the pad), ``pad_center``, ``normal_est`` (the force laws'
   direction: the estimated normal, or world z), ``normal_dmp`` (the DMP's learned normal n(r),

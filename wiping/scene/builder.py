@@ -343,7 +343,14 @@ def build_spec(params: SceneParams, timestep_s: float = DEFAULT_TIMESTEP_S) -> m
     """
     check_positive("timestep_s", timestep_s)
     robot = get_robot(params.robot)
-    spec = mujoco.MjSpec.from_string(_composed_xml(robot.mjcf(), robot.attachment_site))
+    try:
+        spec = mujoco.MjSpec.from_string(_composed_xml(robot.mjcf(), robot.attachment_site))
+    except ValueError as exc:  # mujoco reports parse errors as ValueError, over several lines
+        first = " ".join(str(exc).split())
+        raise ModelError(
+            f"cannot parse the scene with mujoco {mujoco.__version__} (the models need "
+            f"mujoco>=3.3.5): {first}"
+        ) from exc
     spec.option.timestep = timestep_s
     configure_tool(spec, params.tool)
     _add_table(spec, params)
