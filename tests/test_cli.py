@@ -370,7 +370,8 @@ def test_sweep_out_that_cannot_be_written_is_found_before_any_job(
         (
             ["bench", "--only", "xyz"],
             "wiping: error: argument --only: invalid choice: 'xyz' (choose from 'cell', 'dmp', "
-            "'runner', 'envelope', 'perception', 'env', 'coverage') (see 'wiping bench --help')",
+            "'runner', 'envelope', 'perception', 'env', 'coverage', 'instructions') "
+            "(see 'wiping bench --help')",
         ),
         (
             ["run", "flat_acquire", "--frobnicate"],
