@@ -379,10 +379,7 @@ class KernelRLS:
 
         argmin/argmax give the first NaN if there is one, as min/max propagate it.
         """
-        flat = self._p_flat
-        flat.argmin(out=self._i_min)
-        flat.argmax(out=self._i_max)
-        return flat.item(self._i_min.item()), flat.item(self._i_max.item())
+        return self._min(), self._max()
 
 
 # --------------------------------------------------------------------------- batch forms
