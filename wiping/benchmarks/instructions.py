@@ -27,10 +27,11 @@ import sys
 import tempfile
 from pathlib import Path
 
+from wiping.benchmarks import PROGRAMS as AREA_PROGRAMS
+from wiping.benchmarks.runner import SCENARIO
 from wiping.errors import ConfigError, WipingError
 from wiping.experiment import load_scenario
 
-SCENARIO = Path(__file__).resolve().parents[2] / "scenarios" / "tilted_compare.toml"
 _RUN = (
     "import sys\n"
     "from wiping.experiment import load_scenario\n"
@@ -41,7 +42,7 @@ _TOTAL = re.compile(r"Collected\s*:\s*(\d+)")
 _PHYSICS = re.compile(r"^\s*([\d,]+)\s.*:(mj_step1|mj_step2)\s\[", re.MULTILINE)
 
 
-PROGRAMS = ("valgrind", "callgrind_annotate")
+PROGRAMS = AREA_PROGRAMS["instructions"]
 """The programs this benchmark runs (both from Debian's ``valgrind``)."""
 
 
