@@ -81,6 +81,7 @@ class ClosedLoop:
             )
         )  # fmt: skip
         self._markers_col = (series.column("markers_seen"), series.column("marker_dist"))
+        self._tool_pos = series.field("tool_pos")  # this tick's tool tip (marker_dist)
         self._marker_row = False
         self._coupled = False
         """Whether a law gave a non-zero coupling term this tick."""
@@ -294,5 +295,4 @@ class ClosedLoop:
         if self.true_markers is None:
             row[dist] = 0.0
         else:
-            tool = self.series.field("tool_pos")
-            row[dist] = float(np.min(np.linalg.norm(self.true_markers - tool, axis=1)))
+            row[dist] = float(np.min(np.linalg.norm(self.true_markers - self._tool_pos, axis=1)))

@@ -346,10 +346,10 @@ def build_spec(params: SceneParams, timestep_s: float = DEFAULT_TIMESTEP_S) -> m
     try:
         spec = mujoco.MjSpec.from_string(_composed_xml(robot.mjcf(), robot.attachment_site))
     except ValueError as exc:  # mujoco reports parse errors as ValueError, over several lines
-        first = " ".join(str(exc).split())
+        message = " ".join(str(exc).split())  # on one line
         raise ModelError(
             f"cannot parse the scene with mujoco {mujoco.__version__} (the models need "
-            f"mujoco>=3.3.5): {first}"
+            f"mujoco>=3.3.5): {message}"
         ) from exc
     spec.option.timestep = timestep_s
     configure_tool(spec, params.tool)
