@@ -3,7 +3,7 @@
 # and lint tools), `robots` (example-robot-data, the Panda's URDF, about 440 MB) so that CI tests
 # the Panda too, and `rl` (Gymnasium, for the environment in wiping.envs). Both install with the
 # versions of constraints.txt (the ones the figures were measured with). Both reinstall (so rebuild
-# the C extension of wiping/control/_physics_loop.c) when it or setup.py changes.
+# the C extension of wiping/cell/_physics_loop.c) when it or setup.py changes.
 PYTHON ?= python3
 VENV   ?= .venv
 BIN    := $(VENV)/bin
@@ -18,11 +18,11 @@ $(BIN)/python:
 	$(PYTHON) -m venv $(VENV)
 	$(BIN)/python -m pip install -q --upgrade pip
 
-$(STAMP): pyproject.toml constraints.txt setup.py wiping/control/_physics_loop.c | $(BIN)/python
+$(STAMP): pyproject.toml constraints.txt setup.py wiping/cell/_physics_loop.c | $(BIN)/python
 	$(BIN)/python -m pip install -q -c constraints.txt -e .
 	touch $(STAMP)
 
-$(TEST_STAMP): pyproject.toml constraints.txt setup.py wiping/control/_physics_loop.c | $(BIN)/python
+$(TEST_STAMP): pyproject.toml constraints.txt setup.py wiping/cell/_physics_loop.c | $(BIN)/python
 	$(BIN)/python -m pip install -q -c constraints.txt -e '.[$(TEST_EXTRAS)]'
 	touch $(STAMP) $(TEST_STAMP)
 

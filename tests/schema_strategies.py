@@ -1,7 +1,7 @@
 """Hypothesis strategies for the whole scenario schema, generated from the schema itself.
 
 The leaves (every key a scenario file can set) come from walking the dataclasses with
-:func:`dataclasses.fields` and :func:`typing.get_type_hints`, as :mod:`wiping.config_io` does; a
+:func:`dataclasses.fields` and :func:`typing.get_type_hints`, as :mod:`wiping.config.io` does; a
 ``list[SomeDataclass]`` field (``coaching.pushes``) is one leaf whose elements are tables of that
 dataclass's leaves. Each leaf's valid range is not written here either: it is *probed* from the
 schema's own messages (a value of 1e300 and -1e300 gives ``... must be in [lo, hi], got ...``),
@@ -27,9 +27,9 @@ from typing import Any, Literal
 
 from hypothesis import strategies as st
 
-from wiping.config_io import _dataclass_in, _is_union, from_mapping
+from wiping.config.io import _dataclass_in, _is_union, from_mapping
+from wiping.config.scenario import Scenario
 from wiping.errors import ConfigError
-from wiping.scenario import Scenario
 
 Path = tuple[str | int, ...]
 """A key as tokens: field names, and list indices for elements of a list of tables."""

@@ -11,8 +11,8 @@ from pathlib import Path
 import numpy as np
 import pytest
 
-import wiping.atomic
-from wiping.atomic import (
+import wiping.util.atomic
+from wiping.util.atomic import (
     atomic_path,
     atomic_save_npz,
     atomic_write_bytes,
@@ -146,7 +146,7 @@ def test_interrupted_dump_json_while_writing_keeps_old_file(
     def interrupt(*args: object) -> None:
         raise KeyboardInterrupt
 
-    monkeypatch.setattr(wiping.atomic.os, stage, interrupt)
+    monkeypatch.setattr(wiping.util.atomic.os, stage, interrupt)
     with pytest.raises(KeyboardInterrupt):
         dump_json(p, {"new": [1, 2, 3]})
     monkeypatch.undo()

@@ -199,7 +199,7 @@ def test_robot_without_its_optional_extra_exits_2(
 def test_interrupted_run_leaves_no_metrics_file(
     tmp_path: Path, monkeypatch: pytest.MonkeyPatch
 ) -> None:
-    import wiping.experiment as experiment
+    import wiping.app.experiment as experiment
 
     out = tmp_path / "out"
     out.mkdir()
@@ -297,8 +297,8 @@ def test_camera_scenario_runs_headless_without_mujoco_gl_set(tmp_path: Path) -> 
 
 def nothing_runs(monkeypatch: pytest.MonkeyPatch) -> None:
     """Make any run (or sweep job) fail the test: the error must come before it."""
-    import wiping.experiment as experiment
-    import wiping.sweep as sweep
+    import wiping.app.experiment as experiment
+    import wiping.envelope.sweep as sweep
 
     def must_not_run(*args: object, **kwargs: object) -> None:
         raise AssertionError("a run started")

@@ -13,8 +13,7 @@ import numpy as np
 import pytest
 
 from wiping import ConfigError
-from wiping._validation import check_int, check_positive, check_range
-from wiping.config_io import (
+from wiping.config.io import (
     apply_overrides,
     closest_key,
     from_mapping,
@@ -22,6 +21,7 @@ from wiping.config_io import (
     parse_override,
     to_mapping,
 )
+from wiping.util.validation import check_int, check_positive, check_range
 
 # ------------------------------------------------------------------ a small test schema
 

@@ -8,18 +8,10 @@ import numpy as np
 import pytest
 
 from wiping import ConfigError
-from wiping.coverage import (
-    BAND_SHARE,
-    CLEAN_LEVEL,
-    CoverageParams,
-    DirtMap,
-    Grid,
-    contact_data,
-    coverage_metrics,
-    replay,
-    replay_series,
-)
-from wiping.experiment import load_scenario
+from wiping.analysis.coverage import coverage_metrics
+from wiping.config.load import load_scenario
+from wiping.runner.dirt import replay, replay_series
+from wiping.scene.dirt import BAND_SHARE, CLEAN_LEVEL, CoverageParams, DirtMap, Grid, contact_data
 from wiping.scene.surface import SurfaceParams
 
 R = 0.025
@@ -130,8 +122,8 @@ def test_replay_gives_per_period_maps_and_the_metrics() -> None:
     assert a["dirt_maps"].shape[0] == 3
     np.testing.assert_array_equal(a["dirt_maps"][2], a["dirt_maps"][1])
     np.testing.assert_array_equal(a["dirt_final"], a["dirt_maps"][2])
-    m = out.metrics
-    assert m == {**coverage_metrics(a, series["t"]), "coverage_seconds": m["coverage_seconds"]}
+    assert out.seconds >= 0.0
+    m = coverage_metrics(a, series["t"])
     target = a["dirt_target"]
     assert m["coverage_final"] == pytest.approx(np.mean(a["dirt_final"][target] < CLEAN_LEVEL))
     assert m["dirt_remaining"] == pytest.approx(np.mean(a["dirt_final"][target]))

@@ -4,7 +4,7 @@ import numpy as np
 import pytest
 
 from wiping import ConfigError
-from wiping.demonstration import Demonstration
+from wiping.person.demonstration import Demonstration
 
 
 def test_stroke_bounds_and_periodicity() -> None:

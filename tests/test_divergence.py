@@ -14,7 +14,7 @@ import wiping
 from wiping import cli
 from wiping.adaptation.base import LawStep, Observation
 from wiping.adaptation.direct import Direct
-from wiping.runner import run_method
+from wiping.app.experiment import run_method
 
 AT = re.compile(r" at t = (\d+\.\d{3}) s$")
 
@@ -85,7 +85,7 @@ def test_the_command_prints_the_divergence_and_no_warning(
 def test_an_overflow_while_setting_up_is_a_recorded_divergence(
     monkeypatch: pytest.MonkeyPatch,
 ) -> None:
-    import wiping.runner as runner
+    import wiping.runner.run as runner
 
     real = runner.assemble
 

@@ -20,8 +20,8 @@ from hypothesis import HealthCheck, given, settings
 from hypothesis import strategies as st
 from hypothesis.extra import numpy as hnp
 
-import wiping.atomic
 import wiping.dmp.state as state_module
+import wiping.util.atomic
 from wiping import ConfigError, StateFileError
 from wiping.dmp import (
     SCHEMA_VERSION,
@@ -852,8 +852,8 @@ def test_state_files_go_through_the_package_atomic_writer(
     tmp_path: Path, monkeypatch: pytest.MonkeyPatch
 ) -> None:
     synced: list[Path] = []
-    real = wiping.atomic._fsync_file
-    monkeypatch.setattr(wiping.atomic, "_fsync_file", lambda p: (synced.append(p), real(p)))
+    real = wiping.util.atomic._fsync_file
+    monkeypatch.setattr(wiping.util.atomic, "_fsync_file", lambda p: (synced.append(p), real(p)))
     for suffix in (".npz", ".json"):
         path = write_state(_state(), tmp_path / f"s{suffix}")
         assert synced[-1].parent == tmp_path and synced[-1].name.startswith(".s.")

@@ -22,10 +22,10 @@ import pytest
 
 from wiping import ConfigError
 from wiping.adaptation import DiffGains, DirectGains
+from wiping.config.scenario import Scenario
 from wiping.envelope import envelope_jobs, load_envelope, run_envelope
 from wiping.envelope.claims import CLAIMS, Outcome, judge
 from wiping.envelope.engine import Cache, Engine, Job, job_digest
-from wiping.scenario import Scenario
 
 ROOT = Path(__file__).resolve().parents[1]
 TINY = """

@@ -15,11 +15,11 @@ import pytest
 gym = pytest.importorskip("gymnasium", reason="needs the optional extra 'rl'")
 
 from wiping import cli, load_scenario  # noqa: E402
+from wiping.app.experiment import run_method  # noqa: E402
+from wiping.config.load import bundled_scenarios  # noqa: E402
 from wiping.envs import ENV_ID, OBSERVATION, WipingEnv  # noqa: E402
 from wiping.envs.env import CONTACT_THRESHOLD_N, ERROR_SCALE, OFFSET_SCALE_M  # noqa: E402
 from wiping.errors import ActionError, ConfigError, DivergenceError, WipingError  # noqa: E402
-from wiping.runner import run_method  # noqa: E402
-from wiping.scenario import bundled_scenarios  # noqa: E402
 
 SHORT = ["task.periods=1"]
 ZERO = np.zeros(1, dtype=np.float32)
@@ -224,7 +224,9 @@ def test_the_reward_is_the_mean_relative_force_error_and_the_contact_loss() -> N
 
 def test_with_a_dirt_layer_the_reward_adds_the_coverage_gain() -> None:
     """The coverage terms sum to the clean share the episode wiped, as the run's layer finds it."""
-    from wiping.coverage import contact_data, dirt_map, replay
+    from wiping.analysis.coverage import coverage_metrics
+    from wiping.runner.dirt import dirt_map, replay
+    from wiping.scene.dirt import contact_data
 
     sets = ["task.pattern=ellipse", "task.periods=2", "task.start=contact", "task.demo=batch"]
     sets.append("coverage.cell_m=0.005")
@@ -240,7 +242,8 @@ def test_with_a_dirt_layer_the_reward_adds_the_coverage_gain() -> None:
     contact, fn = contact_data(e.scenario.surface, s["pad_center"], s["force_true"])
     assert e._parts is not None
     layer = dirt_map(e.scenario, e._parts.demo)
-    final = replay(layer, s["t"], s["period"], contact, fn).metrics["coverage_final"]
+    arrays = replay(layer, s["t"], s["period"], contact, fn).arrays
+    final = coverage_metrics(arrays, s["t"])["coverage_final"]
     assert sum(gains) == pytest.approx(2.0 * final, abs=1e-12)
     e.close()
 

@@ -13,9 +13,9 @@ gym = pytest.importorskip("gymnasium", reason="needs the optional extra 'rl'")
 from wiping import load_scenario  # noqa: E402
 from wiping.adaptation.diff import Diff  # noqa: E402
 from wiping.adaptation.direct import Direct, DirectGains  # noqa: E402
+from wiping.app.experiment import run_method  # noqa: E402
 from wiping.envs import ENV_ID, LawPolicy, WipingEnv  # noqa: E402
 from wiping.errors import ConfigError  # noqa: E402
-from wiping.runner import run_method  # noqa: E402
 
 PERIODS = 20
 

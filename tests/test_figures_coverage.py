@@ -1,4 +1,5 @@
-"""wiping.figures_coverage on a short real run (an ellipse with a dirt layer), and the Rerun
+"""wiping.analysis.figures.coverage on a short real run (an ellipse with a dirt layer), and the
+Rerun
 tap's dirt image for the same kind of run."""
 
 from __future__ import annotations
@@ -9,9 +10,9 @@ import pytest
 from rerun.chunk import RrdReader
 
 from wiping import cli
-from wiping.experiment import ScenarioResult, load_scenario, run
-from wiping.figures import make_figures
-from wiping.figures_coverage import fig_dirt_maps
+from wiping.analysis.figures import make_figures
+from wiping.analysis.figures.coverage import fig_dirt_maps
+from wiping.app.experiment import ScenarioResult, load_scenario, run
 from wiping.viz import recorder as rl
 
 SETS = [

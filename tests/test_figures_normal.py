@@ -1,4 +1,5 @@
-"""wiping.figures_normal on a short real run (steep_tilt, one period, both runs), and the Rerun
+"""wiping.analysis.figures.normal on a short real run (steep_tilt, one period, both runs), and the
+Rerun
 tap's normals for the same kind of run."""
 
 from __future__ import annotations
@@ -9,9 +10,9 @@ import pytest
 from rerun.chunk import RrdReader
 
 from wiping import cli
-from wiping.experiment import ScenarioResult, load_scenario, run
-from wiping.figures import make_figures
-from wiping.figures_normal import fig_normal_following
+from wiping.analysis.figures import make_figures
+from wiping.analysis.figures.normal import fig_normal_following
+from wiping.app.experiment import ScenarioResult, load_scenario, run
 from wiping.viz import recorder as rl
 
 

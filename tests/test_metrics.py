@@ -5,7 +5,7 @@ import math
 import numpy as np
 import pytest
 
-from wiping import metrics
+from wiping.analysis import metrics
 
 
 def test_force_rms_per_period_and_periods_to_1n() -> None:

@@ -1,4 +1,4 @@
-"""wiping.metrics_normal on synthetic series with known answers."""
+"""wiping.analysis.normal on synthetic series with known answers."""
 
 from __future__ import annotations
 
@@ -7,7 +7,8 @@ import math
 import numpy as np
 import pytest
 
-from wiping.metrics_normal import angle_deg, from_period, normal_metrics, per_period
+from wiping.analysis.normal import angle_deg, normal_metrics
+from wiping.analysis.periods import from_period, per_period
 
 
 def series(n_per: int = 100, periods: int = 3) -> dict[str, np.ndarray]:

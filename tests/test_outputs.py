@@ -10,9 +10,9 @@ from pathlib import Path
 
 import pytest
 
-import wiping.outputs as outputs_mod
+import wiping.app.outputs as outputs_mod
+from wiping.app.outputs import MANIFEST, OutputSet, check_new_file, describe_error, verify
 from wiping.errors import WipingError
-from wiping.outputs import MANIFEST, OutputSet, check_new_file, describe_error, verify
 
 
 def listing(d: Path) -> list[str]:

@@ -8,9 +8,9 @@ import numpy as np
 import pytest
 
 from wiping import ConfigError
-from wiping.demonstration import Demonstration
-from wiping.experiment import load_scenario
-from wiping.patterns import PatternDemonstration, harmonics, pattern_path
+from wiping.config.load import load_scenario
+from wiping.person.demonstration import Demonstration
+from wiping.person.patterns import PatternDemonstration, harmonics, pattern_path
 from wiping.runner.assembly import make_demonstration
 
 KINDS = ("ellipse", "figure8", "lissajous")

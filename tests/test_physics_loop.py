@@ -1,4 +1,4 @@
-"""The compiled physics steps of a tick (wiping.control.physics_loop): built, used by default, the
+"""The compiled physics steps of a tick (wiping.cell.physics_loop): built, used by default, the
 same numbers as the Python loop, MuJoCo's errors raised, the environment switch."""
 
 from __future__ import annotations
@@ -12,8 +12,7 @@ import mujoco
 import numpy as np
 import pytest
 
-from wiping.cell import CellConfig, ControlParams, WipingCell
-from wiping.control import physics_loop
+from wiping.cell import CellConfig, ControlParams, WipingCell, physics_loop
 from wiping.control.sensor import SensorParams
 from wiping.errors import ConfigError, DivergenceError
 from wiping.scene.builder import SceneParams
@@ -57,7 +56,7 @@ def test_the_extension_is_built_and_used_by_default(monkeypatch: pytest.MonkeyPa
     """The package's install builds the extension (CI too), and a default cell runs its
     physics steps through it."""
     monkeypatch.delenv(physics_loop.ENV, raising=False)
-    from wiping.control import _physics_loop  # noqa: F401  (fails if it was not built)
+    from wiping.cell import _physics_loop  # noqa: F401  (fails if it was not built)
 
     cell = WipingCell(CellConfig())
     assert physics_loop.why_not(cell.impedance, cell.sensor, cell.substeps) is None
@@ -88,7 +87,7 @@ def test_compiled_and_python_loops_give_the_same_ticks(
 
 
 def test_the_order_of_the_handed_over_buffers_is_the_c_codes() -> None:
-    from wiping.control import _physics_loop
+    from wiping.cell import _physics_loop
 
     assert physics_loop.layout() == _physics_loop.LAYOUT
     assert len(physics_loop.ADDRESSES) == _physics_loop.N_ADDRESSES
@@ -107,7 +106,7 @@ def test_a_build_of_another_c_file_or_a_buffer_it_cannot_take_is_not_used(
     is not this module's (a stale build), a buffer the loop refuses."""
     from types import SimpleNamespace
 
-    from wiping.control import _physics_loop
+    from wiping.cell import _physics_loop
 
     with monkeypatch.context() as m:
         m.setattr(physics_loop, "_physics_loop", SimpleNamespace(LAYOUT="old", Loop=None))
@@ -159,7 +158,7 @@ def test_a_mujoco_error_outside_the_loop_still_ends_the_process(tmp_path: Path) 
     script = (
         "import ctypes\n"
         "from wiping.cell import CellConfig, WipingCell\n"
-        "from wiping.control.physics_loop import _mujoco_library\n"
+        "from wiping.cell.physics_loop import _mujoco_library\n"
         "WipingCell(CellConfig(), physics_loop='compiled').step_task()\n"
         "_mujoco_library().mju_error(b'outside the loop')\n"
         "print('not reached')\n"
@@ -259,7 +258,7 @@ def test_compiled_without_the_extension(monkeypatch: pytest.MonkeyPatch) -> None
     with pytest.raises(ConfigError) as err:
         _cell(monkeypatch, "compiled")
     assert str(err.value) == (
-        "the compiled physics loop cannot be used: the extension wiping.control._physics_loop "
+        "the compiled physics loop cannot be used: the extension wiping.cell._physics_loop "
         "is not built (reinstall the package)"
     )
 
@@ -272,7 +271,7 @@ def test_a_mujoco_error_in_a_step_is_raised_and_the_handler_restored(
     (as the bindings do, and the Python loop does); the bindings raise their own as before."""
     import traceback
 
-    from wiping import cell as cell_module
+    from wiping.cell import cell as cell_module
     from wiping.scene import builder
 
     def small_arena(params: SceneParams, timestep_s: float, *, visual: bool) -> mujoco.MjModel:

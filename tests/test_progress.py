@@ -7,7 +7,7 @@ import io
 import pytest
 
 from wiping import ConfigError
-from wiping.progress import Progress
+from wiping.app.progress import Progress
 
 
 class FakeClock:

@@ -34,7 +34,7 @@ def test_the_gym_example_runs_the_diff_law_as_the_runner_does(
 ) -> None:
     pytest.importorskip("gymnasium", reason="needs the optional extra 'rl'")
     from wiping import load_scenario
-    from wiping.runner import run_method
+    from wiping.app.experiment import run_method
 
     (code,) = [b for b in _blocks() if "wiping/Wiping-v0" in b]
     assert '"task.periods=20"' in code

@@ -10,8 +10,9 @@ import numpy as np
 import pytest
 
 from wiping import load_scenario
+from wiping.app.experiment import run_method
 from wiping.errors import DivergenceError
-from wiping.runner import ClosedLoop, assemble, run_method, stages
+from wiping.runner import ClosedLoop, assemble, stages
 
 TWO_PI = 2.0 * math.pi
 

@@ -10,8 +10,8 @@ import pytest
 import wiping
 from wiping import ConfigError
 from wiping.cell import ControlParams
-from wiping.config_io import from_mapping, load_toml, to_mapping
-from wiping.scenario import ForceSection, Scenario, TaskSection, scenario_runs
+from wiping.config.io import from_mapping, load_toml, to_mapping
+from wiping.config.scenario import ForceSection, Scenario, TaskSection, scenario_runs
 
 SCENARIOS = Path(__file__).resolve().parents[1] / "scenarios"
 
@@ -24,7 +24,7 @@ def test_bundled_scenarios_load_and_round_trip(path: Path) -> None:
 
 
 def test_package_exposes_run_and_load_scenario() -> None:
-    assert wiping.run is wiping.experiment.run  # type: ignore[attr-defined]
+    assert wiping.run is wiping.app.experiment.run  # type: ignore[attr-defined]
     sc = wiping.load_scenario(SCENARIOS / "flat_acquire.toml", ["seed=2"])
     assert sc.seed == 2
 
@@ -177,12 +177,12 @@ def test_set_of_a_whole_section_keeps_the_file_keys() -> None:
 
 
 def test_bundled_scenarios_are_files_only(monkeypatch: pytest.MonkeyPatch, tmp_path: Path) -> None:
-    import wiping.scenario as scenario
+    import wiping.config.load as load
 
     (tmp_path / "real.toml").write_text('name = "real"\n')
     (tmp_path / "folder.toml").mkdir()
-    monkeypatch.setattr(scenario, "SCENARIO_DIR", tmp_path)
-    assert list(scenario.bundled_scenarios()) == ["real"]
+    monkeypatch.setattr(load, "SCENARIO_DIR", tmp_path)
+    assert list(load.bundled_scenarios()) == ["real"]
 
 
 @pytest.mark.parametrize(

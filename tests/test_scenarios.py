@@ -15,12 +15,11 @@ from pathlib import Path
 import numpy as np
 import pytest
 
-from wiping import metrics
+from wiping.analysis import metrics
+from wiping.app.experiment import ScenarioResult, load_scenario, run, run_method
 from wiping.cell import WipingCell
+from wiping.config.scenario import CoachingSection
 from wiping.envelope.claims import CLAIMS, Outcome
-from wiping.experiment import ScenarioResult, load_scenario, run
-from wiping.runner import run_method
-from wiping.scenario import CoachingSection
 from wiping.scene import panda
 
 SCENARIOS = Path(__file__).resolve().parents[1] / "scenarios"
@@ -324,7 +323,7 @@ def test_sinusoidal_surface_diff() -> None:
     assert rms("sinusoidal_surface", "diff")[19] < 1.0
 
 
-# --- area wiping: the dirt a 2-D pattern wipes off (wiping.patterns, wiping.coverage) -----------
+# --- area wiping: the dirt a 2-D pattern wipes off (wiping.person.patterns, wiping.analysis.coverag
 
 
 def coverage(name: str, method: str) -> dict:

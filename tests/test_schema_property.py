@@ -2,7 +2,8 @@
 naming the key, or it runs (a 1-period run) to the end, at worst with a recorded divergence.
 
 The keys and their ranges come from the schema itself (:mod:`schema_strategies`): every leaf of
-:class:`wiping.scenario.Scenario` can be drawn, with values in and out of range, at the ends of
+:class:`wiping.config.scenario.Scenario` can be drawn, with values in and out of range, at the ends
+of
 the range, NaN, ±inf, huge and tiny numbers, and wrong types, set with ``--set KEY=VALUE`` text on
 a bundled scenario as the command line does.
 """
@@ -33,13 +34,13 @@ from schema_strategies import (
     valid_value,
 )
 
-from wiping.atomic import dumps_json
-from wiping.config_io import from_mapping, load_toml, to_mapping
+from wiping.app.experiment import run_method
+from wiping.config.io import from_mapping, load_toml, to_mapping
+from wiping.config.load import bundled_scenarios, load_scenario
+from wiping.config.scenario import Scenario
 from wiping.errors import ConfigError
-from wiping.experiment import load_scenario
-from wiping.runner import run_method
 from wiping.runner.stages import SETTLE_S
-from wiping.scenario import Scenario, bundled_scenarios
+from wiping.util.atomic import dumps_json
 
 BASES = sorted(bundled_scenarios())
 LEAVES = leaves()

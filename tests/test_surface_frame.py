@@ -9,9 +9,9 @@ import numpy as np
 
 from wiping.adaptation.base import Observation
 from wiping.adaptation.normal import OrientationParams, normal_from_tilt
+from wiping.analysis.normal import angle_deg
 from wiping.cell import CellConfig, WipingCell
-from wiping.experiment import load_scenario
-from wiping.metrics_normal import angle_deg
+from wiping.config.load import load_scenario
 from wiping.runner.assembly import assemble
 from wiping.runner.loop import ClosedLoop
 from wiping.runner.stages import settle, warm_up

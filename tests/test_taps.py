@@ -11,7 +11,7 @@ import pytest
 from rerun.chunk import RrdReader
 
 from wiping import WipingError, cli
-from wiping.taps import ViewerTap
+from wiping.app.taps import ViewerTap
 
 ROOT = Path(__file__).resolve().parents[1]
 

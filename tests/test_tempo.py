@@ -8,8 +8,8 @@ import numpy as np
 import pytest
 
 from wiping import ConfigError
-from wiping.demonstration import Demonstration
-from wiping.tempo import PersonTempo, TempoParams
+from wiping.person.demonstration import Demonstration
+from wiping.person.tempo import PersonTempo, TempoParams
 
 TWO_PI = 2.0 * math.pi
 

@@ -6,7 +6,7 @@ import numpy as np
 import pytest
 
 from wiping import ConfigError
-from wiping.tutor import MarkerHold, Push, Tutor
+from wiping.person.tutor import MarkerHold, Push, Tutor
 
 
 def test_push_is_a_raised_cosine_in_phase_in_its_period_only() -> None:

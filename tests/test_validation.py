@@ -6,7 +6,7 @@ import numpy as np
 import pytest
 
 from wiping import ConfigError, WipingError
-from wiping._validation import (
+from wiping.util.validation import (
     check_choice,
     check_int,
     check_positive,
@@ -52,7 +52,7 @@ def test_int_choice_vector() -> None:
 
 
 def test_task_rate_divides_physics_rate() -> None:
-    from wiping._validation import check_task_rate
+    from wiping.util.validation import check_task_rate
 
     assert check_task_rate(250.0, 1000.0) == 4
     msg = r"^task_hz must divide physics_hz \(1000\) into a whole number of physics steps, got 300"

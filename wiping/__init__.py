@@ -13,12 +13,13 @@ __version__ = "0.1.0"
 
 
 _LAZY = ("run", "load_scenario", "write_outputs", "format_table")
-"""Names from :mod:`wiping.experiment`, imported on first use (``import wiping`` stays light)."""
+"""Names from :mod:`wiping.app.experiment`, imported on first use (``import wiping`` stays
+light)."""
 
 
 def __getattr__(name: str) -> object:
     if name in _LAZY:
-        from wiping import experiment
+        from wiping.app import experiment
 
         return getattr(experiment, name)
     raise AttributeError(f"module 'wiping' has no attribute {name!r}")
@@ -39,5 +40,6 @@ __all__ = [
     "format_table",
     "load_scenario",
     "run",
+    "run_method",
     "write_outputs",
 ]

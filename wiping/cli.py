@@ -18,7 +18,8 @@ from typing import NoReturn
 from wiping.benchmarks import AREAS
 from wiping.errors import ConfigError, WipingError
 
-# ``wiping.scenario`` (and so MuJoCo, which picks its OpenGL backend from MUJOCO_GL when it is
+# ``wiping.config.scenario`` (and so MuJoCo, which picks its OpenGL backend from MUJOCO_GL when it
+# is
 # imported) is imported inside the commands, after main() has set MUJOCO_GL: the headless
 # default EGL serves --video and the camera of gesture coaching.
 
@@ -131,8 +132,8 @@ def cmd_envelope(args: argparse.Namespace) -> int:
 
 
 def cmd_list() -> int:
-    from wiping.config_io import load_toml
-    from wiping.scenario import bundled_scenarios
+    from wiping.config.io import load_toml
+    from wiping.config.load import bundled_scenarios
 
     for name, path in bundled_scenarios().items():
         try:
@@ -151,9 +152,9 @@ def cmd_bench(only: str | None, long: bool = False) -> int:
 
 
 def cmd_sweep(args: argparse.Namespace) -> int:
-    from wiping.atomic import dump_json
     from wiping.envelope import check_writable, load_envelope
-    from wiping.sweep import check_sweep, hard_conditions, plot, sweep
+    from wiping.envelope.sweep import check_sweep, hard_conditions, plot, sweep
+    from wiping.util.atomic import dump_json
 
     check_sweep(args.periods, args.workers, "--")
     conditions = hard_conditions(load_envelope(args.envelope, periods=args.periods))
@@ -174,8 +175,8 @@ def cmd_sweep(args: argparse.Namespace) -> int:
 
 
 def cmd_run(args: argparse.Namespace) -> int:
-    from wiping.experiment import run_cli
-    from wiping.scenario import resolve_scenario
+    from wiping.app.experiment import run_cli
+    from wiping.config.load import resolve_scenario
 
     return run_cli(
         resolve_scenario(args.scenario),
@@ -210,7 +211,7 @@ def main(argv: Sequence[str] | None = None) -> int:
         print(f"wiping: error: {exc}", file=sys.stderr)
         return 2
     except OSError as exc:  # e.g. a full disk while writing the outputs
-        from wiping.outputs import describe_error
+        from wiping.app.outputs import describe_error
 
         print(f"wiping: error: {describe_error(exc)}", file=sys.stderr)
         return 2

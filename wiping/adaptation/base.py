@@ -35,9 +35,9 @@ from typing import TYPE_CHECKING, ClassVar, Literal
 
 import numpy as np
 
-from wiping._validation import check_int
 from wiping.dmp.params import DMPParams
 from wiping.dmp.rls import pass_gain
+from wiping.util.validation import check_int
 
 if TYPE_CHECKING:
     from wiping.dmp.primitive import PeriodicDMP

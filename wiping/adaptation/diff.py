@@ -29,9 +29,9 @@ from __future__ import annotations
 from dataclasses import dataclass
 from typing import ClassVar
 
-from wiping._validation import check_range
 from wiping.adaptation.base import SIGN, AdaptationLaw, LawStep, Mode, Observation
 from wiping.adaptation.filters import StateVariableFilter
+from wiping.util.validation import check_range
 
 
 @dataclass(frozen=True)

@@ -26,8 +26,8 @@ from __future__ import annotations
 from dataclasses import dataclass
 from typing import ClassVar
 
-from wiping._validation import check_range
 from wiping.adaptation.base import SIGN, AdaptationLaw, LawStep, Mode, Observation
+from wiping.util.validation import check_range
 
 
 @dataclass(frozen=True)

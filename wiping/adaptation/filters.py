@@ -5,7 +5,7 @@ from __future__ import annotations
 import math
 from dataclasses import dataclass, field
 
-from wiping._validation import check_positive
+from wiping.util.validation import check_positive
 
 
 @dataclass

@@ -62,8 +62,8 @@ from typing import Literal
 import numpy as np
 from numpy.typing import ArrayLike
 
-from wiping._validation import check_choice, check_range
 from wiping.errors import ConfigError
+from wiping.util.validation import check_choice, check_range
 
 NORMAL_SOURCES: tuple[str, ...] = ("z", "estimated")
 _SIN2_STEEPEST = math.sin(math.radians(30.0)) ** 2

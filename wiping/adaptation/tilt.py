@@ -35,10 +35,10 @@ from __future__ import annotations
 import math
 from typing import TYPE_CHECKING, ClassVar
 
-from wiping._validation import check_int, check_range
 from wiping.adaptation.base import AdaptationLaw, LawStep, Mode, Observation
 from wiping.adaptation.filters import StateVariableFilter
 from wiping.adaptation.normal import OrientationParams, estimate_delay, tilt_from_normal
+from wiping.util.validation import check_int, check_range
 
 if TYPE_CHECKING:
     from wiping.dmp.primitive import PeriodicDMP

@@ -15,7 +15,7 @@ builds it: :class:`~wiping.cell.WipingCell`'s ``visual``), presses the pad on th
 
 * ``loop_python_us``: ``loop_us`` of a second cell, wiping the same stroke at the same times,
   whose physics steps run in the Python loop instead of the compiled one
-  (:mod:`wiping.control.physics_loop`); ``compiled_loop_speedup`` is its ratio to ``loop_us``
+  (:mod:`wiping.cell.physics_loop`); ``compiled_loop_speedup`` is its ratio to ``loop_us``
   (the breakdown below runs on the first cell only, so the two cells' states drift apart a
   little; both wipe the same stroke in contact);
 

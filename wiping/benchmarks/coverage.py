@@ -1,7 +1,7 @@
-"""Benchmark of the dirt layer (area wiping, :mod:`wiping.coverage`) against the run it measures.
+"""Benchmark of the dirt layer (area wiping, :mod:`wiping.scene.dirt`) against the run it measures.
 
 ``coverage_share_of_run`` is the wall time of the dirt update (the replay of the run's recorded
-contact over the layer, :func:`wiping.coverage.wipe`) over the whole run's wall time, on
+contact over the layer, :func:`wiping.runner.dirt.wipe`) over the whole run's wall time, on
 ``area_lissajous`` with the Diff law (``periods`` adaptation periods of 10 s, 5 mm cells);
 ``coverage_update_us_per_tick`` is that time per recorded task tick.
 """
@@ -10,8 +10,8 @@ from __future__ import annotations
 
 from pathlib import Path
 
-from wiping.experiment import load_scenario
-from wiping.runner import run_method
+from wiping.app.experiment import run_method
+from wiping.config.load import load_scenario
 
 SCENARIO = Path(__file__).resolve().parents[2] / "scenarios" / "area_lissajous.toml"
 

@@ -19,8 +19,8 @@ import time
 from dataclasses import replace
 from pathlib import Path
 
+from wiping.config.load import load_scenario
 from wiping.envelope.engine import Cache, Engine, Job
-from wiping.experiment import load_scenario
 
 CONDITIONS = 8
 PERIODS = 5
@@ -38,8 +38,8 @@ def _jobs() -> list[Job]:
 
 def _warm() -> bool:
     """Import the runner and build one cell in this worker (so that the timed runs do not)."""
+    from wiping.config.scenario import Scenario
     from wiping.runner import assemble
-    from wiping.scenario import Scenario
 
     assemble(Scenario(), "diff")
     return True

@@ -29,13 +29,13 @@ from pathlib import Path
 
 from wiping.benchmarks import PROGRAMS as AREA_PROGRAMS
 from wiping.benchmarks.runner import SCENARIO
+from wiping.config.load import load_scenario
 from wiping.errors import ConfigError, WipingError
-from wiping.experiment import load_scenario
 
 _RUN = (
     "import sys\n"
-    "from wiping.experiment import load_scenario\n"
-    "from wiping.runner import run_method\n"
+    "from wiping.config.load import load_scenario\n"
+    "from wiping.app.experiment import run_method\n"
     "run_method(load_scenario(sys.argv[1], [f'task.periods={sys.argv[2]}']), 'diff')\n"
 )
 _TOTAL = re.compile(r"Collected\s*:\s*(\d+)")

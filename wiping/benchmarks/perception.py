@@ -24,9 +24,10 @@ from typing import Any
 import mujoco
 import numpy as np
 
-from wiping.experiment import load_scenario
+from wiping.app.experiment import run_method
+from wiping.config.load import load_scenario
 from wiping.perception.tracker import COLOUR_CHANNELS, detect, planes
-from wiping.runner import assemble, run_method
+from wiping.runner import assemble
 
 SCENARIO = Path(__file__).resolve().parents[2] / "scenarios" / "coaching_gesture.toml"
 

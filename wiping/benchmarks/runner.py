@@ -34,9 +34,9 @@ from typing import Any
 
 import numpy as np
 
-from wiping.atomic import atomic_save_npz
-from wiping.experiment import load_scenario
-from wiping.runner import run_method
+from wiping.app.experiment import run_method
+from wiping.config.load import load_scenario
+from wiping.util.atomic import atomic_save_npz
 
 SCENARIO = Path(__file__).resolve().parents[2] / "scenarios" / "tilted_compare.toml"
 MIB = 1024.0 * 1024.0

@@ -34,9 +34,9 @@ from typing import TYPE_CHECKING, ClassVar
 
 import numpy as np
 
-from wiping._validation import check_range, check_vector
 from wiping.adaptation.base import AdaptationLaw, LawStep, Mode, Observation
 from wiping.errors import ConfigError
+from wiping.util.validation import check_range, check_vector
 
 if TYPE_CHECKING:
     from wiping.dmp.primitive import PeriodicDMP

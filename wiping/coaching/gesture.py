@@ -25,9 +25,9 @@ from typing import ClassVar
 
 import numpy as np
 
-from wiping._validation import check_range
 from wiping.adaptation.base import AdaptationLaw, LawStep, Mode, Observation
 from wiping.errors import ConfigError
+from wiping.util.validation import check_range
 
 RADIUS_M = 0.1
 """Distance beyond which a gesture has no effect (eq. 19)."""

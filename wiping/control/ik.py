@@ -59,9 +59,9 @@ import mink
 import mujoco
 import numpy as np
 
-from wiping._validation import check_choice, check_nonnegative, check_range
 from wiping.control.orientation import ORIENT_L, orientation_error_map
 from wiping.errors import ConfigError, DivergenceError, ModelError
+from wiping.util.validation import check_choice, check_nonnegative, check_range
 
 BACKENDS: tuple[str, ...] = ("bounds", "solve_ik")
 WORLD_RESIDUAL_TOL = 1e-9

@@ -42,12 +42,12 @@ from dataclasses import dataclass
 import mujoco
 import numpy as np
 
-from wiping._validation import check_choice, check_range, check_vector
 from wiping.control.gather import gather_index
 from wiping.control.orientation import ORIENT_L as _ORIENT_L
 from wiping.control.orientation import orientation_error_map as orientation_error_map
 from wiping.control.setpoint import SetpointLayout, SetpointPair
 from wiping.errors import ConfigError, ModelError
+from wiping.util.validation import check_choice, check_range, check_vector
 
 PROJECTORS: tuple[str, ...] = ("dynamic", "pseudoinverse")
 
@@ -603,7 +603,7 @@ class CartesianImpedance:
 
     def linearized_buffers(self, steps: int) -> dict[str, np.ndarray] | None:
         """The buffers :meth:`linearize` and :meth:`compute_linearized` work on, by name, for a
-        compiled loop that does the same (:mod:`wiping.control.physics_loop`), with ``rows``
+        compiled loop that does the same (:mod:`wiping.cell.physics_loop`), with ``rows``
         sized for ticks of ``steps`` physics steps; they stay valid while the ticks keep
         ``steps``. ``None`` when the state is copied array by array
         (:func:`~wiping.control.gather.gather_index`) or MuJoCo does not clamp ``ctrl`` itself.
@@ -622,7 +622,7 @@ class CartesianImpedance:
 
     def dynamics_buffers(self) -> dict[str, np.ndarray] | None:
         """The buffers :meth:`update_dynamics` works on, by name, for a compiled loop that does
-        the same (:mod:`wiping.control.physics_loop`); ``None`` with the pseudo-inverse
+        the same (:mod:`wiping.cell.physics_loop`); ``None`` with the pseudo-inverse
         projector (which solves a linear system the loop does not)."""
         if not self._dynamic:
             return None
@@ -636,7 +636,7 @@ class CartesianImpedance:
     ) -> dict[str, np.ndarray]:
         """The buffers :meth:`set_tick` works on for ticks of ``steps`` physics steps from
         ``pair`` (in the mode ``interpolate``), by name, for a compiled loop that does the same
-        (:mod:`wiping.control.physics_loop`); valid as long as ``pair`` lives."""
+        (:mod:`wiping.cell.physics_loop`); valid as long as ``pair`` lives."""
         index, coef = self._tick_terms(pair.layout, steps, interpolate)
         return {
             "stacked": pair.stacked, "tick_index": index, "tick_coef": coef, "refv": self._refv,

@@ -58,9 +58,9 @@ from dataclasses import dataclass
 import mujoco
 import numpy as np
 
-from wiping._validation import check_choice, check_int, check_range, check_vector
 from wiping.control.gather import gather_index
 from wiping.errors import ConfigError, ModelError
+from wiping.util.validation import check_choice, check_int, check_range, check_vector
 
 WEIGHT_MODES: tuple[str, ...] = ("model", "none")
 NOISE_BATCH = 1024
@@ -457,7 +457,7 @@ class FTSensor:
 
     def kernel_buffers(self, n: int) -> dict[str, np.ndarray] | None:
         """The buffers :meth:`record` and :meth:`process` work on for blocks of ``n`` samples,
-        by name, for a compiled loop that does the same (:mod:`wiping.control.physics_loop`;
+        by name, for a compiled loop that does the same (:mod:`wiping.cell.physics_loop`;
         valid until :meth:`resize`); ``None`` when the reading is copied array by array
         (:func:`~wiping.control.gather.gather_index`)."""
         if self._gather is None:

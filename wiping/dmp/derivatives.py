@@ -21,8 +21,8 @@ import math
 import numpy as np
 from numpy.typing import NDArray
 
-from wiping._validation import check_choice, check_positive
 from wiping.errors import ConfigError
+from wiping.util.validation import check_choice, check_positive
 
 FloatArray = NDArray[np.float64]
 METHODS: tuple[str, ...] = ("fft", "central")

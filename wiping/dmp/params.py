@@ -19,14 +19,14 @@ import math
 from dataclasses import asdict, dataclass, field
 from typing import Any, Literal
 
-from wiping._validation import (
+from wiping.dmp.phase import AFOParams
+from wiping.errors import ConfigError
+from wiping.util.validation import (
     check_choice,
     check_finite,
     check_int,
     check_range,
 )
-from wiping.dmp.phase import AFOParams
-from wiping.errors import ConfigError
 
 Integrator = Literal["euler", "exact"]
 LearningError = Literal["local", "global"]

@@ -45,13 +45,13 @@ from typing import Any, ClassVar
 
 import numpy as np
 
-from wiping._validation import (
+from wiping.errors import ConfigError
+from wiping.util.validation import (
     check_finite,
     check_int,
     check_positive,
     check_range,
 )
-from wiping.errors import ConfigError
 
 TWO_PI = 2.0 * math.pi
 MAX_HARMONICS = 50

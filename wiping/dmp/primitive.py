@@ -41,13 +41,6 @@ from typing import Literal
 import numpy as np
 from numpy.typing import ArrayLike, NDArray
 
-from wiping._validation import (
-    check_choice,
-    check_int,
-    check_positive,
-    check_range,
-    check_vector,
-)
 from wiping.dmp import rls
 from wiping.dmp.derivatives import METHODS as DERIVATIVE_METHODS
 from wiping.dmp.derivatives import periodic_derivatives
@@ -62,6 +55,13 @@ from wiping.dmp.phase import (
 )
 from wiping.dmp.state import MODES, DMPState, read_state, write_state
 from wiping.errors import ConfigError, StateFileError
+from wiping.util.validation import (
+    check_choice,
+    check_int,
+    check_positive,
+    check_range,
+    check_vector,
+)
 
 FloatArray = NDArray[np.float64]
 _F64 = np.dtype(np.float64)

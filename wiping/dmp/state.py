@@ -18,7 +18,7 @@ than :data:`MAX_STATE_BYTES`, JSON nested too deeply, a phase source that cannot
 restored, ...) raises :class:`~wiping.errors.StateFileError` with a one-line message that
 names the file and what is wrong. :func:`write_state` applies the same checks before it
 touches the file, so it never writes a file that :func:`read_state` would refuse. Files are
-written with the package's atomic writer (:mod:`wiping.atomic`).
+written with the package's atomic writer (:mod:`wiping.util.atomic`).
 """
 
 from __future__ import annotations
@@ -40,10 +40,10 @@ from typing import Any, TypeGuard
 import numpy as np
 from numpy.typing import NDArray
 
-from wiping.atomic import atomic_write_bytes
 from wiping.dmp.params import DMPParams
 from wiping.dmp.phase import AFOParams, phase_source_from_state
 from wiping.errors import ConfigError, StateFileError
+from wiping.util.atomic import atomic_write_bytes
 
 FloatArray = NDArray[np.float64]
 

@@ -18,9 +18,9 @@ from dataclasses import replace
 from pathlib import Path
 from typing import Any
 
-from wiping.atomic import atomic_write_text
 from wiping.envelope.engine import Cache, Engine, Job, Result
 from wiping.envelope.spec import Condition, Envelope, load_envelope
+from wiping.util.atomic import atomic_write_text
 
 __all__ = [
     "Condition",
@@ -43,9 +43,9 @@ def envelope_jobs(env: Envelope) -> list[tuple[Condition, str, Job]]:
 
 
 def check_writable(out: Path) -> None:
-    """Check ``out`` as an output folder (:func:`wiping.outputs.check_folder`: one-line
+    """Check ``out`` as an output folder (:func:`wiping.app.outputs.check_folder`: one-line
     :class:`~wiping.errors.WipingError`), create it and write (then remove) a probe file in it."""
-    from wiping.outputs import check_folder
+    from wiping.app.outputs import check_folder
 
     check_folder(out)
     out.mkdir(parents=True, exist_ok=True)

@@ -37,11 +37,11 @@ from types import TracebackType
 from typing import Any
 
 from wiping import __version__
-from wiping.atomic import dump_json, dumps_json, to_json_value
-from wiping.config_io import to_mapping
+from wiping.app.progress import Progress
+from wiping.config.io import to_mapping
+from wiping.config.scenario import METHODS, Scenario
 from wiping.errors import ConfigError, WipingError
-from wiping.progress import Progress
-from wiping.scenario import METHODS, Scenario
+from wiping.util.atomic import dump_json, dumps_json, to_json_value
 
 RETRIES = 2
 """How often a job that raised is resubmitted before it counts as failed."""
@@ -104,7 +104,7 @@ def run_job(scenario: Scenario, method: str) -> Result:
     Returns ``status``, ``reason``, ``rms`` (force RMS per period), ``hysteresis``,
     ``contact_fraction``, ``periods_to_1N`` and ``wall_s`` (the run's wall time).
     """
-    from wiping.runner import run_method
+    from wiping.app.experiment import run_method
 
     t0 = time.perf_counter()
     r = run_method(scenario, method)

@@ -1,5 +1,5 @@
 """The envelope's outputs: ``envelope.csv``, ``claims.json`` and two figures, each written
-atomically (:mod:`wiping.atomic`).
+atomically (:mod:`wiping.util.atomic`).
 
 ``envelope.csv`` has one row per condition × method, in the design's order: ``condition``,
 ``kind``, the value of every factor, ``method``, ``status``, ``reason``, ``rms_1``, ``rms_10``,
@@ -28,9 +28,9 @@ from typing import Any
 
 import numpy as np
 
-from wiping.atomic import atomic_write_text, dump_json
 from wiping.envelope.claims import CLAIMS, Outcome, Verdict, judge
 from wiping.envelope.spec import Condition, Envelope
+from wiping.util.atomic import atomic_write_text, dump_json
 
 METRIC_COLUMNS = (
     "status",
@@ -171,7 +171,7 @@ def plot_by_factor(env: Envelope, rows: Sequence[Mapping[str, Any]], path: Path)
     matplotlib.use("Agg")
     import matplotlib.pyplot as plt
 
-    from wiping.figures import save
+    from wiping.analysis.figures import save
 
     metric = "rms_20" if env.periods >= 20 else "rms_last"
     keys = env.factor_keys
@@ -222,7 +222,7 @@ def plot_claims_map(env: Envelope, table: Mapping[str, Mapping[str, Verdict]], p
     import matplotlib.pyplot as plt
     from matplotlib.colors import ListedColormap
 
-    from wiping.figures import save
+    from wiping.analysis.figures import save
 
     names = list(CLAIMS)
     conds = list(table)

@@ -43,9 +43,10 @@ from dataclasses import dataclass, field
 from pathlib import Path
 from typing import Any, Literal
 
-from wiping.config_io import apply_overrides, check_key, from_mapping, load_toml
+from wiping.config.io import apply_overrides, check_key, from_mapping, load_toml
+from wiping.config.load import resolve_scenario
+from wiping.config.scenario import METHODS, Scenario
 from wiping.errors import ConfigError
-from wiping.scenario import METHODS, Scenario, resolve_scenario
 
 ENVELOPE_DIR = Path(
     os.environ.get("WIPING_ENVELOPES", Path(__file__).resolve().parents[2] / "envelopes")

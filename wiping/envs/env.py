@@ -66,13 +66,12 @@ import gymnasium as gym
 import numpy as np
 from gymnasium import spaces
 
-from wiping._validation import check_choice, check_int, check_nonnegative, check_positive
-from wiping.config_io import apply_overrides, from_mapping, to_mapping
-from wiping.coverage import DirtMap, contact_data, dirt_map
+from wiping.analysis.metrics import run_metrics
+from wiping.config.io import apply_overrides, from_mapping, to_mapping
+from wiping.config.load import load_scenario
+from wiping.config.scenario import METHODS, Scenario
 from wiping.envs.agent import AgentLaw
 from wiping.errors import ActionError, ConfigError, DivergenceError, WipingError
-from wiping.experiment import load_scenario
-from wiping.metrics import run_metrics
 from wiping.runner import (
     NUMERIC_ERRORS,
     ClosedLoop,
@@ -81,6 +80,7 @@ from wiping.runner import (
     coached,
     numeric_errors_raised,
 )
+from wiping.runner.dirt import dirt_map
 from wiping.runner.stages import (
     adaptation_done,
     demonstrate,
@@ -89,7 +89,8 @@ from wiping.runner.stages import (
     tick,
     warm_up,
 )
-from wiping.scenario import METHODS, Scenario
+from wiping.scene.dirt import DirtMap, contact_data
+from wiping.util.validation import check_choice, check_int, check_nonnegative, check_positive
 
 ACTION_MODES = ("offset", "coupling", "error")
 """What the action is (module docstring)."""
@@ -185,7 +186,8 @@ class WipingEnv(gym.Env[np.ndarray, np.ndarray]):
     """The wiping cell as a Gymnasium environment (module docstring).
 
     Args:
-        scenario: a bundled scenario name, a TOML path or a :class:`~wiping.scenario.Scenario`.
+        scenario: a bundled scenario name, a TOML path or a
+        :class:`~wiping.config.scenario.Scenario`.
         sets: ``--set``-style ``KEY=VALUE`` overrides (a list or one text).
         method: ``"none"`` (or ``None``): the agent replaces the force law; a law's name keeps
             it and the agent adds to it.
@@ -464,7 +466,7 @@ class WipingEnv(gym.Env[np.ndarray, np.ndarray]):
     def coverage_gain(self) -> float:
         """The reward's coverage term for the step just taken.
 
-        With a ``coverage`` section (area wiping, :mod:`wiping.coverage`): ``coverage_weight``
+        With a ``coverage`` section (area wiping, :mod:`wiping.scene.dirt`): ``coverage_weight``
         times the growth of the target region's clean share (dirt below 0.1) over the ticks since
         the last call, the episode's dirt layer wiped with their true contact (the pad's foot
         point and the normal force, as a run's layer after it); over an episode the terms sum to
@@ -534,7 +536,8 @@ class WipingEnv(gym.Env[np.ndarray, np.ndarray]):
         return self._loop.series.finish(self.scenario.surface)
 
     def episode_metrics(self) -> dict[str, Any]:
-        """The run metrics of the episode so far (:func:`wiping.metrics.run_metrics`), the same
+        """The run metrics of the episode so far (:func:`wiping.analysis.metrics.run_metrics`), the
+        same
         figures as a run's ``metrics.json`` (``force_rms_per_period``, ...)."""
         if self._parts is None:
             raise WipingError("call reset() before episode_metrics()")

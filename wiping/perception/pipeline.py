@@ -13,7 +13,8 @@ output is what gesture coaching, eq. (19), sees in ``coaching.perception = "came
 For scoring, every frame also records the markers' true centres (the rendered geoms' positions)
 and whether each was visible (:mod:`wiping.perception.visibility`); :meth:`Perception.log` returns
 the per-frame arrays that the run keeps (``camera_*`` in the series) and
-:func:`wiping.metrics.perception_metrics` scores. :attr:`Perception.seconds` is the wall time
+:func:`wiping.analysis.metrics.perception_metrics` scores. :attr:`Perception.seconds` is the wall
+time
 spent setting up, rendering and detecting (what the camera costs),
 :attr:`Perception.truth_seconds` that of the ground truth.
 """

@@ -43,7 +43,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from wiping._validation import check_int, check_range
+from wiping.util.validation import check_int, check_range
 
 COLOUR_CHANNELS: tuple[int, int] = (0, 2)
 """Dominant colour channel of ``marker1`` (red) and ``marker2`` (blue)."""

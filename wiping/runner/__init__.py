@@ -12,156 +12,39 @@ Data flow of one task tick (``control.task_hz``, default 250 Hz), in this order
 The package, in the order a run uses it: :mod:`~wiping.runner.assembly` builds the parts from the
 scenario, :mod:`~wiping.runner.stages` runs the stages (settle, warm-up or demonstration,
 adaptation), :mod:`~wiping.runner.loop` is one tick, :mod:`~wiping.runner.result` the recorded
-series; the per-run metrics come from :func:`wiping.metrics.run_metrics`.
-
-A run that goes unstable stops, is marked ``diverged`` with the reason and the time on the run's
-clock, and keeps the data recorded until then. Unstable means: the cell's checks (NaN, the force
-limit, a MuJoCo warning, no IK solution; :class:`~wiping.errors.DivergenceError`) or a
-floating-point overflow, division by zero or invalid operation anywhere in the loop (numpy's
-errors are raised, not warned, while a run steps, and a :class:`RuntimeWarning` or Python's
-:class:`OverflowError` counts the same), so that no warning reaches the console.
+series; :mod:`~wiping.runner.dirt` the dirt the pad wipes off, and :mod:`~wiping.runner.run` one
+whole
+run (:func:`simulate`). Nothing here computes a metric: :mod:`wiping.analysis` reads the finished
+run, and :func:`wiping.app.experiment.run_method` does both.
 """
 
 from __future__ import annotations
 
-import contextlib
-import time
-import warnings
-from collections.abc import Iterator
+from typing import Any
 
-import numpy as np
-
-from wiping import metrics
-from wiping.errors import DivergenceError
-from wiping.perception import FrameObserver
 from wiping.runner.assembly import Parts, assemble
 from wiping.runner.loop import ClosedLoop, OnTick
 from wiping.runner.result import SERIES_1D, SERIES_3D, RunResult, Series
-from wiping.runner.stages import Progress, adapt, demonstrate, settle, warm_up
-from wiping.scenario import Scenario
+from wiping.runner.run import NUMERIC_ERRORS, coached, numeric_errors_raised, simulate
+from wiping.runner.stages import Progress
 
 
-def run_method(
-    scenario: Scenario,
-    method: str,
-    *,
-    name: str | None = None,
-    on_tick: OnTick | None = None,
-    progress: Progress | None = None,
-    on_frame: FrameObserver | None = None,
-    visual: bool | None = None,
-) -> RunResult:
-    """Run ``scenario`` with force law ``method``; see the module docstring.
+def __getattr__(name: str) -> Any:
+    """``run_method``, which moved to :mod:`wiping.app.experiment` in 0.2 (this name goes in
+    0.3): a forwarding name with a :class:`DeprecationWarning`."""
+    if name == "run_method":
+        import warnings
 
-    Args:
-        scenario: the scenario (validated).
-        method: one of the scenario's methods.
-        name: the run's name (default: ``method``).
-        on_tick: called after every recorded task tick with the cell and the run time (for
-            recorders and viewers); it must not change the cell.
-        progress: called with the completed fraction (0..1) about 100 times per run.
-        on_frame: called with every camera frame (``coaching.perception = "camera"``); the
-            frame's image buffer is reused afterwards.
-        visual: whether the cell's model keeps the geoms that only show, for ``on_tick``
-            observers that render it (:class:`~wiping.cell.WipingCell`: the physics is the same
-            to the bit, a fifth faster without). Default: when there is an ``on_tick``. The
-            camera of a gesture scenario always has them.
+        warnings.warn(
+            "wiping.runner.run_method moved to wiping.app.experiment.run_method (also "
+            "wiping.run_method); the old name goes in 0.3",
+            DeprecationWarning,
+            stacklevel=2,
+        )
+        from wiping.app.experiment import run_method
 
-    Returns:
-        The run's series (with the camera's per-frame ``camera_*`` arrays when it has one),
-        metrics and status.
-
-    Raises:
-        WipingError: the scenario needs the camera and there is no offscreen OpenGL (one line,
-            before anything runs).
-    """
-    t_start = time.perf_counter()
-    try:
-        with _numeric_errors_raised():  # the set-up computes too (the DMP's batch fit)
-            keep = on_tick is not None if visual is None else visual
-            parts = assemble(scenario, method, on_frame, visual=keep)
-    except NUMERIC_ERRORS as exc:
-        result = RunResult(name=name or method, method=method, status="diverged")
-        result.reason = f"floating-point error ({exc}) during the set-up"
-        result.series = Series(0).finish(scenario.surface)
-        result.metrics = metrics.run_metrics(scenario, result.series, ())
-        return result
-    result = RunResult(name=name or method, method=method, coached_periods=coached(parts))
-    result.normal_estimated = scenario.orientation.estimated
-    loop = ClosedLoop(parts, on_tick)
-    try:
-        _run_stages(parts, loop, result, progress)
-    finally:
-        if parts.perception is not None:
-            parts.perception.close()
-    if progress is not None:
-        progress(1.0)
-    result.series = loop.series.finish(scenario.surface)
-    if parts.perception is not None:
-        result.series.update(parts.perception.log())
-        result.camera_seconds = parts.perception.seconds
-    dirt_s = None
-    if scenario.coverage is not None:  # the dirt layer, a measurement after the run
-        from wiping.coverage import wipe
-
-        dirt_s = wipe(scenario, parts.demo, result.series)
-    result.metrics = metrics.run_metrics(scenario, result.series, result.coached_periods)
-    if dirt_s is not None:
-        result.metrics["coverage_seconds"] = dirt_s
-    result.wall_seconds = time.perf_counter() - t_start
-    return result
-
-
-def _run_stages(
-    parts: Parts, loop: ClosedLoop, result: RunResult, progress: Progress | None
-) -> None:
-    """Settle, warm-up or demonstration, adaptation; a divergence marks ``result``."""
-    stage = "settle"
-    reason: str | None = None
-    try:
-        with _numeric_errors_raised():
-            settle(parts)
-            stage = "demonstration"
-            if parts.demo_ticks:
-                demonstrate(loop, progress)
-            else:
-                stage = "warm-up"
-                warm_up(parts)
-            stage = "adaptation"
-            adapt(loop, progress)
-    except DivergenceError as exc:
-        reason = exc.reason
-    except NUMERIC_ERRORS as exc:
-        reason = f"floating-point error ({exc})"
-    if reason is not None:
-        result.status = "diverged"
-        where = f"at t = {loop.t:.3f} s" if stage in ("demonstration", "adaptation") else ""
-        result.reason = f"{reason} {where or f'during the {stage} stage'}"
-
-
-NUMERIC_ERRORS = (FloatingPointError, OverflowError, RuntimeWarning)
-"""What a floating-point overflow, invalid operation or division by zero raises in a run."""
-
-
-@contextlib.contextmanager
-def _numeric_errors_raised() -> Iterator[None]:
-    """numpy's floating-point errors and any :class:`RuntimeWarning` raised, not printed."""
-    with np.errstate(over="raise", divide="raise", invalid="raise"), warnings.catch_warnings():
-        warnings.simplefilter("error", RuntimeWarning)
-        yield
-
-
-numeric_errors_raised = _numeric_errors_raised
-"""The context of a run's set-up and stages (numpy's errors and :class:`RuntimeWarning` raised
-as :data:`NUMERIC_ERRORS`), for a caller that runs the stages itself (:mod:`wiping.envs`)."""
-
-
-def coached(parts: Parts) -> tuple[int, ...]:
-    """The adaptation periods in which the tutor pushes or shows the markers."""
-    tutor = parts.tutor
-    if tutor.markers is not None:
-        return tuple(range(tutor.markers.first_period, tutor.markers.last_period + 1))
-    return tutor.pushed_periods
+        return run_method
+    raise AttributeError(f"module 'wiping.runner' has no attribute {name!r}")
 
 
 __all__ = [
@@ -173,8 +56,9 @@ __all__ = [
     "Parts",
     "Progress",
     "RunResult",
+    "Series",
     "assemble",
     "coached",
     "numeric_errors_raised",
-    "run_method",
+    "simulate",
 ]

@@ -28,16 +28,16 @@ from wiping.adaptation.velocity_resolved import VelocityResolved
 from wiping.cell import CellConfig, WipingCell
 from wiping.coaching.force import ForceCoaching
 from wiping.coaching.gesture import GestureCoaching
-from wiping.demonstration import Demonstration
+from wiping.config.scenario import Scenario
 from wiping.dmp import PeriodicDMP
-from wiping.patterns import PatternDemonstration
 from wiping.perception import FrameObserver, Perception
+from wiping.person.demonstration import Demonstration
+from wiping.person.patterns import PatternDemonstration
+from wiping.person.tempo import PersonTempo
+from wiping.person.tutor import MarkerHold, Tutor
 from wiping.runner.surface_frame import TILT_DOFS, SurfaceFrame
-from wiping.scenario import Scenario
 from wiping.scene.builder import TCP_SITE, SceneParams, tool_com_in_ft_frame, tool_mass
 from wiping.scene.surface import surface_height
-from wiping.tempo import PersonTempo
-from wiping.tutor import MarkerHold, Tutor
 
 CONTACT_PENETRATION_M = 0.00057
 """Steady penetration of the pad into the table with the default ``solimp`` dmin = 0.05: 0.57 mm at
@@ -93,7 +93,7 @@ def make_demonstration(scenario: Scenario) -> Demonstration:
     task, surface = scenario.task, scenario.surface
     given = scenario.tempo.demo_period_s
     period = task.period_s if given is None else given
-    if task.pattern != "line":  # a 2-D pattern (wiping.patterns)
+    if task.pattern != "line":  # a 2-D pattern (wiping.person.patterns)
         return PatternDemonstration(
             period_s=period,
             stroke_m=task.stroke_m,

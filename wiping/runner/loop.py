@@ -11,7 +11,8 @@ every 1/30 s, 33 ms old, held while a marker is hidden, NaN once dropped).
 
 During the online demonstration the laws are replaced by the demonstrated reference (x, y learn
 it through eqs. (6)–(9)) and the target's x, y are the demonstration's. While the person leads the
-tool in adaptation (:mod:`wiping.tempo`) the laws act as always, but the target's x, y are the
+tool in adaptation (:mod:`wiping.person.tempo`) the laws act as always, but the target's x, y are
+the
 person's hand. In both cases the DMP's phase source is fed the tool's x, normalised to
 u = (x − x_c) / A (x_c the work point, A = ``task.stroke_m``): an adaptive frequency oscillator
 adapts Ω and φ to it, a constant phase ignores it; otherwise the phase runs free.

@@ -16,7 +16,7 @@
   ``marker_dist`` (tool to the nearest true marker), ``markers_seen`` (1 when gesture coaching had
   both markers at that tick: always with the oracle, while the camera's tracker holds them),
   ``omega`` (the DMP's Ω at the tick, rad/s: constant, or the oscillator's estimate Ω̂),
-  ``omega_true`` (the person's frequency, :meth:`wiping.tempo.PersonTempo.omega_true`; never
+  ``omega_true`` (the person's frequency, :meth:`wiping.person.tempo.PersonTempo.omega_true`; never
   shown to the robot), ``joint_speed_ratio`` (the arm's fastest joint against its rated speed,
   :meth:`wiping.cell.WipingCell.joint_speed_ratio`);
 * ``period`` (int): the DMP period, from 1 in adaptation (demonstration periods are ≤ 0),
@@ -85,6 +85,8 @@ class RunResult:
     coached_periods: tuple[int, ...] = ()
     camera_seconds: float = 0.0
     """Wall time the camera's set-up, rendering and tracking took (s; 0 without a camera)."""
+    dirt_seconds: float | None = None
+    """Wall time of wiping the dirt layer after the run (s; ``None`` without one)."""
     wall_seconds: float = 0.0
     """Wall time of the whole run, assembly to metrics (s)."""
     normal_estimated: bool = False

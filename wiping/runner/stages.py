@@ -11,7 +11,8 @@
 4. :func:`adapt` (periods 1..``task.periods``): the laws take their DOFs over
    (:meth:`~wiping.adaptation.base.AdaptationLaw.start`), then the robot follows the DMP, whose
    normal DOF the force law adapts and whose stroke DOF the coaching law reshapes (or the person,
-   who may lead the tool for some periods, :mod:`wiping.tempo`; and, with an estimated normal,
+   who may lead the tool for some periods, :mod:`wiping.person.tempo`; and, with an estimated
+   normal,
    whose tilt DOFs the tilt laws learn).
 
 The recorded stages run by periods of the DMP's phase (:meth:`ClosedLoop.period`): with a
@@ -93,7 +94,7 @@ def _ticks(loop: ClosedLoop, last_period: int, in_demo: bool, progress: Progress
 def demonstrate(loop: ClosedLoop, progress: Progress | None = None) -> None:
     """The online demonstration (module docstring); x and y repeat afterwards, an oscillator
     keeps its series as the template it locks to, and the person notes how their phase leads
-    the DMP's (:meth:`wiping.tempo.PersonTempo.end_demonstration`)."""
+    the DMP's (:meth:`wiping.person.tempo.PersonTempo.end_demonstration`)."""
     _ticks(loop, 0, True, progress)
     dmp = loop.parts.dmp
     dmp.set_mode([0, 1], "repeat")

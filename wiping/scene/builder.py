@@ -34,7 +34,6 @@ from pathlib import Path
 import mujoco
 import numpy as np
 
-from wiping._validation import check_positive
 from wiping.errors import ConfigError, ModelError
 from wiping.scene.camera import CameraParams, add_camera
 from wiping.scene.robots import MODELS_DIR, get_robot
@@ -43,6 +42,7 @@ from wiping.scene.tool import (
     ToolParams,
     configure_tool,
 )
+from wiping.util.validation import check_positive
 
 WORLD_XML: Path = MODELS_DIR / "world.xml"
 TOOL_XML: Path = MODELS_DIR / "tool.xml"

@@ -27,8 +27,8 @@ from dataclasses import dataclass
 import mujoco
 import numpy as np
 
-from wiping._validation import check_int, check_range, check_vector
 from wiping.errors import ConfigError
+from wiping.util.validation import check_int, check_range, check_vector
 
 CAMERA_NAME = "work_camera"
 """The camera's name in the model."""

@@ -43,9 +43,9 @@ from pathlib import Path
 
 import numpy as np
 
-from wiping._validation import check_choice
 from wiping.errors import ConfigError
 from wiping.scene import panda
+from wiping.util.validation import check_choice
 
 #: Directory holding the MJCF files (``<repo>/models``).
 MODELS_DIR: Path = Path(__file__).resolve().parents[2] / "models"

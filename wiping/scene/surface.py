@@ -37,8 +37,8 @@ from dataclasses import dataclass
 import numpy as np
 from numpy.typing import ArrayLike
 
-from wiping._validation import check_choice, check_finite, check_positive, check_range
 from wiping.errors import ConfigError
+from wiping.util.validation import check_choice, check_finite, check_positive, check_range
 
 SURFACE_KINDS: tuple[str, ...] = ("flat", "tilted", "sinusoidal", "cylinder", "bowl")
 HFIELD_KINDS: tuple[str, ...] = ("sinusoidal", "bowl")
@@ -78,7 +78,8 @@ class SurfaceParams:
             within :data:`MAX_SLOPE_DEG`.
         wavelength_m: sinusoid wavelength λ, m, in [0.01, 100].
         radius_m: radius R of ``"cylinder"`` and ``"bowl"``, m, in (0, 2] (the scenario also
-            bounds it from below by the stroke and the pad, :class:`wiping.scenario.Scenario`).
+            bounds it from below by the stroke and the pad,
+            :class:`wiping.config.scenario.Scenario`).
         direction_deg: direction ψ of the sinusoid's coordinate s in the x-y plane, deg from +x.
         work_x_m, work_y_m: the work point, m, x in [0.35, 0.75], y in [-0.2, 0.2] (in front of
             the robot base, within reach of a ±0.12 m stroke).

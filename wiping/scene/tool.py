@@ -16,7 +16,7 @@ from dataclasses import dataclass
 
 import mujoco
 
-from wiping._validation import check_positive, check_range, check_vector
+from wiping.util.validation import check_positive, check_range, check_vector
 
 SPONGE_BODY = "sponge"
 SPONGE_JOINT = "sponge_joint"

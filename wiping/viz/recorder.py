@@ -79,8 +79,8 @@ import numpy as np
 import rerun as rr
 import rerun.blueprint as rrb
 
-from wiping._validation import check_choice, check_int, check_positive
 from wiping.errors import ConfigError, WipingError
+from wiping.util.validation import check_choice, check_int, check_positive
 from wiping.viz.geometry import (
     WORLD,
     GeomEntity,
@@ -117,7 +117,7 @@ PLOT_NORMAL_ANGLE = "plots/normal_angle"
 TOOL_AXIS_ERROR = "plots/normal_angle/tool_axis"
 NORMAL_ESTIMATE_ERROR = "plots/normal_angle/estimate"
 DIRT = "world/dirt"
-"""The dirt layer on the table (area wiping, :mod:`wiping.coverage`): one coloured point per
+"""The dirt layer on the table (area wiping, :mod:`wiping.scene.dirt`): one coloured point per
 cell, its colour per display frame."""
 DIRT_CLEAN_RGB = np.array([235.0, 235.0, 225.0])
 DIRT_DIRTY_RGB = np.array([120.0, 80.0, 40.0])

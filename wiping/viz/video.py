@@ -27,8 +27,8 @@ from typing import Any
 import mujoco
 import numpy as np
 
-from wiping._validation import check_int, check_positive
 from wiping.errors import ConfigError, WipingError
+from wiping.util.validation import check_int, check_positive
 
 #: Fallback look-at point of the default free camera: the work point (x = 0.55 m, y = 0).
 WORK_POINT = (0.55, 0.0, 0.2)

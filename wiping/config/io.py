@@ -22,7 +22,7 @@ that names the offending key by its full dotted path (list elements as ``runs[0]
 
 Convention for schema authors:
 Range and consistency checks live in each dataclass's ``__post_init__`` and use the
-:mod:`wiping._validation` helpers with the **bare field name** as ``name``
+:mod:`wiping.util.validation` helpers with the **bare field name** as ``name``
 (``check_range("tilt_deg", ...)``), so the message starts with that field name.
 :func:`from_mapping` catches the :class:`ConfigError` raised by the constructor and prefixes the
 dataclass's dotted path, turning ``tilt_deg must be ...`` into ``surface.tilt_deg must be ...``.

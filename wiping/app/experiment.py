@@ -4,7 +4,7 @@
 line's outputs: ``metrics.json``, one ``<run>.npz`` per run, figures, and optionally a
 Rerun recording, a video, or MuJoCo's interactive viewer.
 
-Outputs are one set (:mod:`wiping.outputs`): the files of a run (``metrics.json``, the
+Outputs are one set (:mod:`wiping.app.outputs`): the files of a run (``metrics.json``, the
 ``.npz`` series, the figures, ``--rerun save`` recordings and a ``--video`` inside the folder)
 are written into a hidden staging folder next to the output folder and swapped in as a whole
 when everything is written, so that after an interruption (Ctrl-C, SIGKILL) or a race the
@@ -18,6 +18,7 @@ from __future__ import annotations
 
 import dataclasses
 import sys
+import time
 from collections.abc import Sequence
 from dataclasses import dataclass, field
 from pathlib import Path
@@ -25,26 +26,34 @@ from typing import TYPE_CHECKING, Any
 
 import numpy as np
 
-from wiping.atomic import atomic_save_npz, dump_json
-from wiping.config_io import apply_overrides, from_mapping, load_toml, to_mapping
+from wiping.analysis.metrics import run_metrics
+from wiping.app.outputs import OutputSet, check_new_file
+from wiping.config.io import to_mapping
+from wiping.config.load import load_scenario
+from wiping.config.scenario import Scenario, scenario_runs
 from wiping.errors import WipingError
-from wiping.outputs import OutputSet, check_new_file
-from wiping.runner import RunResult, run_method
-from wiping.scenario import Scenario, resolve_scenario, scenario_runs
+from wiping.runner import RunResult, simulate
+from wiping.util.atomic import atomic_save_npz, dump_json
 
 if TYPE_CHECKING:
+    from wiping.app.taps import Tap
     from wiping.cell import WipingCell
     from wiping.perception import CameraFrame
-    from wiping.taps import Tap
 
 
-def load_scenario(path: str | Path, sets: Sequence[str] | str | None = ()) -> Scenario:
-    """Read a scenario (a bundled name such as ``"flat_acquire"`` or a TOML path), apply
-    ``--set``-style ``KEY=VALUE`` overrides (a list of them, one as a string, or ``None``),
-    validate."""
-    data = load_toml(resolve_scenario(path))
-    data = apply_overrides(data, sets, Scenario)
-    return from_mapping(Scenario, data)
+def run_method(scenario: Scenario, method: str, **kwargs: Any) -> RunResult:
+    """Run ``scenario`` with force law ``method`` and read the run's metrics: the closed loop
+    (:func:`wiping.runner.simulate`, which takes the keyword arguments: ``name``, ``on_tick``,
+    ``progress``, ``on_frame``, ``visual``), then :func:`wiping.analysis.metrics.run_metrics`
+    (``metrics.json``'s entry of the run, with the dirt replay's wall time as
+    ``coverage_seconds`` when there is a dirt layer)."""
+    t0 = time.perf_counter()
+    result = simulate(scenario, method, **kwargs)
+    result.metrics = run_metrics(scenario, result.series, result.coached_periods)
+    if result.dirt_seconds is not None:
+        result.metrics["coverage_seconds"] = result.dirt_seconds
+    result.wall_seconds = time.perf_counter() - t0
+    return result
 
 
 @dataclass
@@ -72,7 +81,7 @@ def run(
 ) -> ScenarioResult:
     """Run every method of ``scenario`` (a :class:`Scenario`, or a TOML path plus overrides).
 
-    Extra keyword arguments go to :func:`wiping.runner.run_method`.
+    Extra keyword arguments go to :func:`run_method`.
     """
     if not isinstance(scenario, Scenario):
         scenario = load_scenario(scenario, sets)
@@ -114,7 +123,7 @@ def write_files(result: ScenarioResult, folder: Path, figures: bool = True) -> N
         arrays = {k: np.asarray(v) for k, v in r.series.items()}
         atomic_save_npz(folder / f"{name}.npz", **arrays)
     if figures:
-        from wiping.figures import make_figures
+        from wiping.analysis.figures import make_figures
 
         make_figures(result.scenario, result.runs, folder)
     dump_json(folder / "metrics.json", result.metrics())
@@ -140,7 +149,7 @@ def video_paths(video: Path, methods: Sequence[str]) -> dict[str, Path]:
         several.
 
     Raises:
-        WipingError: not an ``.mp4``, or not writable (:func:`wiping.outputs.check_new_file`).
+        WipingError: not an ``.mp4``, or not writable (:func:`wiping.app.outputs.check_new_file`).
     """
     if video.suffix.lower() != ".mp4":
         raise WipingError(f"--video must be a file name ending in .mp4, got {str(video)!r}")
@@ -155,7 +164,7 @@ def _run_with_taps(
     scenario: Scenario, method: str, name: str, taps: list[Tap], quiet: bool
 ) -> RunResult:
     """One run ``name`` of ``scenario`` with its taps on every tick and a progress bar."""
-    from wiping.progress import Progress
+    from wiping.app.progress import Progress
 
     def on_tick(cell: WipingCell, t: float) -> None:
         for tap in taps:
@@ -200,7 +209,7 @@ def run_cli(
     figures: bool = True,
 ) -> int:
     """``wiping run``: returns the exit code (0 ok, 1 a run diverged)."""
-    from wiping.taps import RerunSession, VideoTap, ViewerTap
+    from wiping.app.taps import RerunSession, VideoTap, ViewerTap
 
     scenario = load_scenario(path, sets)
     if scenario.coaching.uses_camera:  # one line before anything runs where GL is missing

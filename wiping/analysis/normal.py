@@ -12,7 +12,7 @@ surface's formulas at the foot point of the pad's centre; the controller never s
 * ``contact_fraction_per_period``: share of samples with F · n > 0.05 N.
 
 Periods are the DMP's adaptation periods 1..K (the last one may be partial for a run that
-stopped early), as in :mod:`wiping.metrics`.
+stopped early), as in :mod:`wiping.analysis.metrics`.
 """
 
 from __future__ import annotations
@@ -21,10 +21,10 @@ from typing import Any
 
 import numpy as np
 
-from wiping.metrics import per_period
+from wiping.analysis.periods import per_period
 
 CONTACT_N = 0.05
-"""Normal force above which a sample counts as in contact, N (as :func:`wiping.metrics.
+"""Normal force above which a sample counts as in contact, N (as :func:`wiping.analysis.metrics.
 contact_fraction`)."""
 
 
@@ -54,8 +54,3 @@ def normal_metrics(series: dict[str, np.ndarray]) -> dict[str, Any]:
         values = out[key]
         out[key.replace("_per_period", "_last_period")] = values[-1] if values else None
     return out
-
-
-def from_period(values: list[float], first: int) -> list[float]:
-    """The entries of periods ``first``.. of a per-period list (periods count from 1)."""
-    return values[first - 1 :]

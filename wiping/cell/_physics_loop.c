@@ -1,4 +1,4 @@
-/* The physics-rate part of one task tick, compiled: see wiping/control/physics_loop.py, which
+/* The physics-rate part of one task tick, compiled: see wiping/cell/physics_loop.py, which
  * documents what this computes and hands over every buffer; the Python methods named below are
  * the reference this code mirrors operation by operation.
  *
@@ -480,15 +480,15 @@ static PyObject *Loop_run(Loop *self, PyObject *const *args, Py_ssize_t nargs)
 static PyMethodDef Loop_methods[] = {
     {"run", (PyCFunction)(void (*)(void))Loop_run, METH_FASTCALL,
      "run(noise_row, dynamics) -> int: one tick after its IK and setpoint (see "
-     "wiping.control.physics_loop); 1 when the stability check could fail."},
+     "wiping.cell.physics_loop); 1 when the stability check could fail."},
     {NULL, NULL, 0, NULL},
 };
 
 static PyTypeObject LoopType = {
-    PyVarObject_HEAD_INIT(NULL, 0).tp_name = "wiping.control._physics_loop.Loop",
+    PyVarObject_HEAD_INIT(NULL, 0).tp_name = "wiping.cell._physics_loop.Loop",
     .tp_basicsize = sizeof(Loop),
     .tp_flags = Py_TPFLAGS_DEFAULT,
-    .tp_doc = "The compiled physics steps of a task tick (see wiping.control.physics_loop).",
+    .tp_doc = "The compiled physics steps of a task tick (see wiping.cell.physics_loop).",
     .tp_new = PyType_GenericNew,
     .tp_init = (initproc)Loop_init,
     .tp_dealloc = (destructor)Loop_dealloc,
@@ -498,7 +498,7 @@ static PyTypeObject LoopType = {
 static struct PyModuleDef module = {
     PyModuleDef_HEAD_INIT,
     .m_name = "_physics_loop",
-    .m_doc = "The compiled physics steps of a task tick (see wiping.control.physics_loop).",
+    .m_doc = "The compiled physics steps of a task tick (see wiping.cell.physics_loop).",
     .m_size = -1,
 };
 

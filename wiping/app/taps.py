@@ -129,8 +129,8 @@ class RerunTap(Tap):
 
     def _record_dirt(self, result: RunResult) -> None:
         """The dirt layer on the table at the display rate (area wiping): the run's layer wiped
-        again from its recorded contact (:func:`wiping.coverage.replay_series`)."""
-        from wiping.coverage import replay_series
+        again from its recorded contact (:func:`wiping.runner.dirt.replay_series`)."""
+        from wiping.runner.dirt import replay_series
         from wiping.viz.recorder import frame_indices
 
         assert self.recorder is not None
@@ -145,7 +145,7 @@ class RerunTap(Tap):
     def _record_normals(self, result: RunResult) -> None:
         """The tool axis and the normals at the display rate, and their series (estimated normal
         only)."""
-        from wiping.metrics_normal import angle_deg
+        from wiping.analysis.normal import angle_deg
 
         assert self.recorder is not None
         s = result.series

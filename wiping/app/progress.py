@@ -17,7 +17,7 @@ from collections.abc import Callable
 from types import TracebackType
 from typing import TextIO
 
-from wiping._validation import check_int, check_nonnegative, check_positive
+from wiping.util.validation import check_int, check_nonnegative, check_positive
 
 
 def _isatty(stream: TextIO) -> bool:

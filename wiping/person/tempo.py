@@ -31,8 +31,8 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from wiping._validation import check_int, check_range
-from wiping.demonstration import Demonstration
+from wiping.person.demonstration import Demonstration
+from wiping.util.validation import check_int, check_range
 
 TWO_PI = 2.0 * math.pi
 

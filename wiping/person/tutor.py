@@ -12,13 +12,13 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from wiping._validation import (
+from wiping.errors import ConfigError
+from wiping.util.validation import (
     check_int,
     check_positive,
     check_range,
     check_vector,
 )
-from wiping.errors import ConfigError
 
 MAX_PUSH_N = 200.0
 """The strongest push a tutor gives, N (a firm human push is a few tens of newtons)."""

@@ -1,9 +1,9 @@
-"""The dirt layer on the table and how much of it a run wipes off (scenario section ``coverage``).
+"""The dirt layer on the table and its wear law (scenario section ``coverage``).
 
-A measurement of the world, like the true contact force: nothing here feeds the controller. It is
-computed from the run's recorded ground truth (the pad's centre and the true contact force, every
-task tick), after the run (:func:`replay`) or live, one tick at a time (:class:`DirtMap`, the
-Rerun image).
+A part of the world, like the table under it: nothing here feeds the controller. The runner
+wipes it with a run's recorded ground truth (:mod:`wiping.runner.dirt`: the pad's centre and the
+true contact force, every task tick), the Gym environment live, one tick at a time, and the
+coverage metrics read the maps it leaves (:mod:`wiping.analysis.coverage`).
 
 **Grid.** Square cells of side ``cell_m`` in the table's chart (u, v) = (x − x_w, y − y_w), each
 holding dirt d ∈ [0, 1] (1: as dirty as at the start). On a curved top the cell is the patch of
@@ -24,12 +24,9 @@ at 6 N (p = 3056 Pa, k p 2r = 2.3: it leaves 0.101, a hair above the clean level
 75 % along a chord at 0.8 r (k p 1.2 r = 1.4): cells need more than one pass, and where contact
 is lost or the force drops below ``min_force_n`` the dirt stays.
 
-**Metrics.** A cell is *clean* when its dirt is below :data:`CLEAN_LEVEL` (0.1). The target region
-is the pattern's swept band (cells within :data:`BAND_SHARE` · r of the nominal path) or, with
+A cell is *clean* when its dirt is below :data:`CLEAN_LEVEL` (0.1). The target region is the
+pattern's swept band (cells within :data:`BAND_SHARE` · r of the nominal path) or, with
 ``region = "rectangle"``, the rectangle ``rectangle_m`` around the work point.
-``coverage_per_period`` is the clean share of the target at the end of each adaptation period,
-``coverage_final`` at the end, ``dirt_remaining`` the target's mean dirt at the end and
-``time_to_95pct_s`` the run time at which the clean share first reached 95 % (``None`` if never).
 
 Each tick touches only the window of cells under the pad ((2r / cell_m + 1)² cells; vectorised
 numpy), and the clean count is kept incrementally, so the cost is independent of the grid's size.
@@ -38,28 +35,20 @@ numpy), and the clean count is kept incrementally, so the cost is independent of
 from __future__ import annotations
 
 import math
-import time
 from collections.abc import Sequence
 from dataclasses import dataclass
-from typing import TYPE_CHECKING, Any, Literal
+from typing import Literal
 
 import numpy as np
 
-from wiping._validation import check_choice, check_range, check_vector
 from wiping.errors import ConfigError
-from wiping.patterns import pattern_path
-from wiping.scene.surface import SurfaceParams, closest_point, surface_height, surface_normal
-
-if TYPE_CHECKING:
-    from wiping.demonstration import Demonstration
-    from wiping.scenario import Scenario
+from wiping.scene.surface import SurfaceParams, closest_point, surface_normal
+from wiping.util.validation import check_choice, check_range, check_vector
 
 CLEAN_LEVEL = 0.1
 """A cell is clean when its dirt is below this share of the initial dirt."""
 BAND_SHARE = 0.8
 """The swept band: cells whose centre lies within this share of the pad radius of the path."""
-COVERAGE_GOAL = 0.95
-"""The clean share ``time_to_95pct_s`` waits for."""
 
 
 @dataclass(frozen=True)
@@ -189,7 +178,8 @@ class DirtMap:
 
     @classmethod
     def from_arrays(cls, arrays: dict[str, np.ndarray]) -> DirtMap:
-        """A fresh (all-dirty) layer of the grid, target and law that :func:`replay` stored."""
+        """A fresh (all-dirty) layer of the grid, target and law that
+        :func:`wiping.runner.dirt.replay` stored."""
         cell, min_force, wear, radius = (float(v) for v in arrays["dirt_params"])
         params = CoverageParams(cell_m=cell, min_force_n=min_force, wear_m_per_n=wear)
         x, y = arrays["dirt_x"], arrays["dirt_y"]
@@ -252,130 +242,3 @@ def contact_data(
     foot = closest_point(surface, pad_center)
     normal = surface_normal(surface, foot[:, 0], foot[:, 1]).reshape(-1, 3)
     return foot, np.sum(force_true * normal, axis=1)
-
-
-@dataclass
-class Replay:
-    """What :func:`replay` returns: the series' arrays and the metrics."""
-
-    arrays: dict[str, np.ndarray]
-    metrics: dict[str, Any]
-
-
-def replay(
-    dirt: DirtMap,
-    t: np.ndarray,
-    period: np.ndarray,
-    contact: np.ndarray,
-    normal_force: np.ndarray,
-    frame_ticks: np.ndarray | None = None,
-) -> Replay:
-    """Wipe ``dirt`` with a run's ticks: run time ``t``, ``period``, the contact points
-    (n, 3) and normal forces (n,) of :func:`contact_data`; returns the maps and the metrics.
-
-    Arrays: ``dirt_maps`` (K, ny, nx), the map at the end of adaptation periods 1..K;
-    ``dirt_final`` (ny, nx); ``dirt_target`` (the region's mask); ``dirt_x``, ``dirt_y`` (cell
-    centres, m); ``dirt_params`` (cell_m, min_force_n, wear_m_per_n, pad radius: what
-    :meth:`DirtMap.from_arrays` needs); ``coverage`` (n,), the clean share after every tick.
-    ``frame_ticks`` (tick indices) add ``dirt_frames`` (len, ny, nx), the map after each of
-    those ticks as uint8 (255 = untouched).
-    """
-    t0 = time.perf_counter()
-    n = t.size
-    cov = np.zeros(n)
-    maps: list[np.ndarray] = []
-    frames: list[np.ndarray] = []
-    want = np.zeros(n, dtype=bool)
-    if frame_ticks is not None:
-        want[np.asarray(frame_ticks, dtype=np.intp)] = True
-    # the last tick of each adaptation period (periods never decrease; adaptation counts from 1)
-    ends = np.zeros(n, dtype=bool)
-    ends[:-1] = period[1:] > period[:-1]
-    ends[-1:] = True
-    ends &= period >= 1
-    step = dirt.step
-    for i, (c, f, end, frame) in enumerate(
-        zip(contact, normal_force.tolist(), ends.tolist(), want.tolist(), strict=True)
-    ):
-        step(c, f)
-        cov[i] = dirt.n_clean
-        if end:
-            maps.append(dirt.dirt.copy())
-        if frame:
-            frames.append(np.rint(255.0 * dirt.dirt).astype(np.uint8))
-    cov /= max(dirt.n_target, 1)
-    g, p = dirt.grid, dirt.params
-    shape = (0, g.ny, g.nx)
-    arrays = {
-        "dirt_maps": np.stack(maps) if maps else np.zeros(shape),
-        "dirt_final": dirt.dirt.copy(),
-        "dirt_target": dirt.target.copy(),
-        "dirt_x": g.x.copy(),
-        "dirt_y": g.y.copy(),
-        "dirt_params": np.array([p.cell_m, p.min_force_n, p.wear_m_per_n, dirt.radius]),
-        "coverage": cov,
-    }
-    if frame_ticks is not None:
-        arrays["dirt_frames"] = np.stack(frames) if frames else np.zeros(shape, dtype=np.uint8)
-    metrics = coverage_metrics(arrays, t)
-    metrics["coverage_seconds"] = time.perf_counter() - t0
-    return Replay(arrays, metrics)
-
-
-def replay_series(series: dict[str, np.ndarray], frame_ticks: np.ndarray) -> np.ndarray:
-    """The dirt after each of ``frame_ticks`` (uint8 maps, :func:`replay`) of a run whose series
-    holds the dirt layer (:func:`wipe`): a fresh layer of the same grid, target and law, wiped
-    again from the recorded ``contact_point`` and ``normal_force``."""
-    out = replay(
-        DirtMap.from_arrays(series),
-        series["t"],
-        series["period"],
-        series["contact_point"],
-        series["normal_force"],
-        frame_ticks,
-    )
-    return out.arrays["dirt_frames"]
-
-
-def coverage_metrics(arrays: dict[str, np.ndarray], t: np.ndarray) -> dict[str, Any]:
-    """``coverage_per_period``, ``coverage_final``, ``dirt_remaining``, ``time_to_95pct_s`` and
-    ``coverage_cells`` (the target's cell count) from :func:`replay`'s arrays (a run's series
-    after :func:`wipe`), ``t`` the run time of each tick."""
-    target = arrays["dirt_target"].astype(bool)
-    n_target = int(target.sum())
-    per_period = [
-        float(np.mean(m[target] < CLEAN_LEVEL)) if n_target else 0.0 for m in arrays["dirt_maps"]
-    ]
-    final = arrays["dirt_final"]
-    cov = arrays["coverage"]
-    reached = np.flatnonzero(cov >= COVERAGE_GOAL)
-    return {
-        "coverage_per_period": per_period,
-        "coverage_final": float(np.mean(final[target] < CLEAN_LEVEL)) if n_target else 0.0,
-        "dirt_remaining": float(np.mean(final[target])) if n_target else 1.0,
-        "time_to_95pct_s": float(t[reached[0]]) if reached.size else None,
-        "coverage_cells": n_target,
-    }
-
-
-def dirt_map(scenario: Scenario, demo: Demonstration) -> DirtMap:
-    """The fresh dirt layer of a run of ``scenario`` (it must have a ``coverage`` section)."""
-    assert scenario.coverage is not None
-    s = scenario.surface
-    work = np.array([s.work_x_m, s.work_y_m])
-    return DirtMap(scenario.coverage, scenario.tool.pad_radius_m, pattern_path(demo), work)
-
-
-def wipe(scenario: Scenario, demo: Demonstration, series: dict[str, np.ndarray]) -> float:
-    """Replay a finished run's ``series`` over a fresh dirt layer and add :func:`replay`'s arrays
-    to it (the metrics then find them, :func:`wiping.metrics.run_metrics`) with its inputs,
-    ``contact_point`` (n, 3) and ``normal_force`` (n,), and the table's height at the cells,
-    ``dirt_z`` (ny, nx); returns the replay's wall time, s."""
-    with np.errstate(all="ignore"):  # a diverged run's last samples may be huge or NaN
-        contact, fn = contact_data(scenario.surface, series["pad_center"], series["force_true"])
-    out = replay(dirt_map(scenario, demo), series["t"], series["period"], contact, fn)
-    series.update(out.arrays)
-    series["contact_point"], series["normal_force"] = contact, fn
-    x, y = np.meshgrid(series["dirt_x"], series["dirt_y"])
-    series["dirt_z"] = surface_height(scenario.surface, x, y)
-    return float(out.metrics["coverage_seconds"])

@@ -6,7 +6,7 @@ reference, DMP settings, the gains of each law, a tutor, surface-normal followin
 (``orientation``), and the list of methods to run (each method is one run of the same cell; with
 ``orientation.compare`` two, :func:`scenario_runs`). The sections are the parts' own parameter
 classes, so there is one schema; every field validates itself, and :class:`Scenario` checks
-what couples sections. The TOML loader (:mod:`wiping.config_io`) reports errors with the
+what couples sections. The TOML loader (:mod:`wiping.config.io`) reports errors with the
 field's dotted path.
 
 Units are SI and appear in the field names (``_m``, ``_s``, ``_n``, ``_hz``, ``_deg``).
@@ -16,13 +16,10 @@ from __future__ import annotations
 
 import dataclasses
 import math
-import os
 import re
 from dataclasses import dataclass, field
-from pathlib import Path
 from typing import Literal
 
-from wiping._validation import check_choice, check_int, check_range, check_vector
 from wiping.adaptation.diff import DiffGains
 from wiping.adaptation.direct import DirectGains
 from wiping.adaptation.normal import OrientationParams, estimate_delay
@@ -32,45 +29,18 @@ from wiping.cell import ControlParams
 from wiping.coaching.force import ForceCoachingGains
 from wiping.coaching.gesture import GestureGains
 from wiping.control.sensor import SensorParams, check_filter_rate
-from wiping.coverage import CoverageParams
 from wiping.dmp.params import DMPParams, euler_step_limit
 from wiping.errors import ConfigError
-from wiping.patterns import MAX_RATIO, PATTERNS
 from wiping.perception.tracker import TrackerParams
+from wiping.person.patterns import MAX_RATIO, PATTERNS
+from wiping.person.tempo import TempoParams
+from wiping.person.tutor import Push
 from wiping.scene.camera import CameraParams
+from wiping.scene.dirt import CoverageParams
 from wiping.scene.robots import robot_names
 from wiping.scene.surface import MAX_SLOPE_DEG, SurfaceParams, max_curvature
 from wiping.scene.tool import ToolParams
-from wiping.tempo import TempoParams
-from wiping.tutor import Push
-
-SCENARIO_DIR = Path(
-    os.environ.get("WIPING_SCENARIOS", Path(__file__).resolve().parents[1] / "scenarios")
-)
-"""Where bundled scenarios live: the repository's ``scenarios/`` (or ``$WIPING_SCENARIOS``)."""
-
-
-def bundled_scenarios() -> dict[str, Path]:
-    """Name → path of every bundled scenario TOML."""
-    if not SCENARIO_DIR.is_dir():
-        return {}
-    return {p.stem: p for p in sorted(SCENARIO_DIR.glob("*.toml")) if p.is_file()}
-
-
-def resolve_scenario(name_or_path: str | os.PathLike[str]) -> Path:
-    """A bundled scenario name or a TOML path; an unknown name lists the available ones."""
-    arg = str(name_or_path)
-    bundled = bundled_scenarios()
-    if arg in bundled:
-        return bundled[arg]
-    p = Path(arg)
-    if p.suffix == ".toml" or p.exists():
-        if not p.exists():
-            raise ConfigError(f"scenario file not found: {p}")
-        return p
-    names = ", ".join(bundled) or "(none found)"
-    raise ConfigError(f"unknown scenario {arg!r}; available: {names}")
-
+from wiping.util.validation import check_choice, check_int, check_range, check_vector
 
 NAME_RE = re.compile(r"[A-Za-z0-9][A-Za-z0-9_.-]{0,99}")
 """A scenario name: one safe path component (it is the default output folder ``out/<name>``)."""
@@ -105,8 +75,8 @@ class TaskSection:
             ``start_height_m`` above the surface).
         start_height_m: m, in [0, 0.2].
         variability: relative slow amplitude variation of the demonstration, in [0, 0.2].
-        pattern: the demonstrated path (:mod:`wiping.patterns`): ``"line"`` (the left–right
-            stroke of :mod:`wiping.demonstration`), ``"ellipse"``, ``"figure8"`` or
+        pattern: the demonstrated path (:mod:`wiping.person.patterns`): ``"line"`` (the left–right
+            stroke of :mod:`wiping.person.demonstration`), ``"ellipse"``, ``"figure8"`` or
             ``"lissajous"``; the 2-D patterns span ± ``stroke_m`` along x and ± ``width_m``
             along y.
         width_m: half extent of a 2-D pattern across the stroke (along y), m, in (0, 0.2].
@@ -194,7 +164,8 @@ class GainsSection:
 
     The force-law defaults are the *fair gains* of ``wiping sweep`` (half of each law's smallest
     critical gain — the largest without error growth over 60 periods — over the default
-    envelope's hard conditions; see :mod:`wiping.sweep` and ``docs/method.md``). Direct's and
+    envelope's hard conditions; see :mod:`wiping.envelope.sweep` and ``docs/method.md``). Direct's
+    and
     Diff's ``kl`` are per period (m/(N·period)), the velocity-resolved ``kp`` in m/(N·s).
     """
 
@@ -207,7 +178,7 @@ class GainsSection:
 
 @dataclass(frozen=True)
 class MarkerSection:
-    """A pointing hand held near the path (see :class:`wiping.tutor.MarkerHold`).
+    """A pointing hand held near the path (see :class:`wiping.person.tutor.MarkerHold`).
 
     ``position`` (m, each coordinate in [-2, 2]; its z above the surface when
     ``relative_to_surface``), ``first_period`` <= ``last_period`` in [1, 10000], ``spacing_m``
@@ -234,7 +205,7 @@ class MarkerSection:
 @dataclass(frozen=True)
 class CoachingSection:
     """Coaching of the path in the table's plane: by force (the tutor's pushes,
-    :class:`wiping.tutor.Push`, reshape x and y) or by gesture (a hand held near the path,
+    :class:`wiping.person.tutor.Push`, reshape x and y) or by gesture (a hand held near the path,
     :class:`MarkerSection`, reshapes x).
 
     Attributes:
@@ -275,9 +246,9 @@ class Scenario:
     :class:`~wiping.scene.surface.SurfaceParams`, ``tool``: :class:`~wiping.scene.tool.ToolParams`,
     ``sensor``: :class:`~wiping.control.sensor.SensorParams`, ``control``:
     :class:`~wiping.cell.ControlParams`, ``dmp``: :class:`~wiping.dmp.params.DMPParams`,
-    ``gains.<law>``: the law's gains class, ``tempo``: :class:`~wiping.tempo.TempoParams`,
+    ``gains.<law>``: the law's gains class, ``tempo``: :class:`~wiping.person.tempo.TempoParams`,
     ``orientation``: :class:`~wiping.adaptation.normal.OrientationParams`, ``coverage``: the
-    dirt layer, :class:`~wiping.coverage.CoverageParams`, absent by default), so every default and
+    dirt layer, :class:`~wiping.scene.dirt.CoverageParams`, absent by default), so every default and
     range is written once, there. ``name`` (:data:`NAME_RE`) is one path component, as it names
     the default output folder.
     What couples two sections is checked here, with the scenario keys in the message: a scenario

@@ -48,139 +48,23 @@ from __future__ import annotations
 
 import logging
 import math
-from dataclasses import dataclass, field
 
 import mujoco
 import numpy as np
 
-from wiping._validation import (
-    check_choice,
-    check_finite,
-    check_int,
-    check_positive,
-    check_range,
-    check_task_rate,
-    check_vector,
-)
+from wiping.cell.config import CellConfig
+from wiping.cell.physics_loop import PhysicsLoop, choice, compiled_loop
 from wiping.control.gather import gather_index
-from wiping.control.ik import IKParams, TaskIK
-from wiping.control.impedance import CartesianImpedance, ImpedanceParams
-from wiping.control.physics_loop import PhysicsLoop, choice, compiled_loop
-from wiping.control.sensor import (
-    FTSensor,
-    PadContactForce,
-    SensorParams,
-    check_filter_rate,
-)
+from wiping.control.ik import TaskIK
+from wiping.control.impedance import CartesianImpedance
+from wiping.control.sensor import FTSensor, PadContactForce
 from wiping.control.setpoint import SetpointPair
 from wiping.errors import ConfigError, DivergenceError, ModelError
 from wiping.scene import builder, tool
-from wiping.scene.builder import SceneParams, build_model
+from wiping.scene.builder import build_model
 from wiping.scene.robots import RobotSpec, get_robot
 from wiping.scene.surface import SurfaceParams
-
-SETPOINT_MODES: tuple[str, ...] = ("interpolate", "hold")
-TORQUE_LAWS: tuple[str, ...] = ("linearized", "exact")
-FRAME_SITES: tuple[str, ...] = (tool.TOOL_TIP_SITE, builder.TCP_SITE)
-"""Sites of the cell's tool the IK may position: the pad's lowest point, or the rigid tool tip."""
-MAX_PHYSICS_HZ = 20000.0
-MIN_RATE_HZ = 0.5
-"""Lowest physics and task rate, Hz: a period (at most 20 s) needs at least 10 task steps."""
-
-
-@dataclass(frozen=True)
-class ControlParams(ImpedanceParams):
-    """The controller: rates, the Cartesian impedance's gains (inherited from
-    :class:`~wiping.control.impedance.ImpedanceParams`) and the IK; also the ``control`` section
-    of a scenario.
-
-    Attributes:
-        physics_hz: physics and impedance rate, Hz, in [0.5, 20000].
-        task_hz: task (IK, DMP, laws) rate, Hz, in [0.5, physics_hz], with physics_hz / task_hz an
-            integer.
-        setpoint_mode: ``"interpolate"`` or ``"hold"`` (module docstring).
-        dynamics_every: refresh ``Λ``, ``D`` and the nullspace projector every this many task
-            ticks, in [1, 1000] (default 4: 62.5 Hz at the default rates; the configuration moves
-            a few milliradians in that time).
-        torque_law: ``"linearized"`` (default): the impedance law is linearised about the state
-            of a tick's first physics step and evaluated as an affine function of ``q``, ``q̇``
-            (plus MuJoCo's exact ``qfrc_bias``) at every physics step of the tick
-            (:meth:`~wiping.control.impedance.CartesianImpedance.linearize`); ``"exact"``: the
-            full law at every physics step (module docstring).
-        ik: the differential IK's weights and limits (:class:`~wiping.control.ik.IKParams`);
-            its ``frame_site`` is the point the cell positions, one of :data:`FRAME_SITES`.
-    """
-
-    physics_hz: float = 1000.0
-    task_hz: float = 250.0
-    setpoint_mode: str = "interpolate"
-    dynamics_every: int = 4
-    torque_law: str = "linearized"
-    ik: IKParams = field(default_factory=IKParams)
-
-    def __post_init__(self) -> None:
-        super().__post_init__()
-        physics = check_range("physics_hz", self.physics_hz, MIN_RATE_HZ, MAX_PHYSICS_HZ)
-        task = check_finite("task_hz", self.task_hz)
-        if not MIN_RATE_HZ <= task <= physics:
-            raise ConfigError(
-                f"task_hz must be in [{MIN_RATE_HZ:g}, physics_hz ({physics:g})], got {task:g}"
-            )
-        check_task_rate(self.task_hz, self.physics_hz)
-        check_choice("setpoint_mode", self.setpoint_mode, SETPOINT_MODES)
-        check_int("dynamics_every", self.dynamics_every, 1, 1000)
-        check_choice("torque_law", self.torque_law, TORQUE_LAWS)
-        if not isinstance(self.ik, IKParams):
-            raise ConfigError(f"ik must be an IKParams, got {type(self.ik).__name__}")
-        check_choice("ik.frame_site", self.ik.frame_site, FRAME_SITES)
-
-    @property
-    def substeps(self) -> int:
-        """Physics steps per task tick."""
-        return round(self.physics_hz / self.task_hz)
-
-
-@dataclass(frozen=True)
-class CellConfig:
-    """Everything that defines one cell.
-
-    Attributes:
-        scene: robot, table surface, tool (:class:`~wiping.scene.builder.SceneParams`).
-        sensor: F/T noise, bias and filter (:class:`~wiping.control.sensor.SensorParams`).
-        control: rates, impedance gains, IK (:class:`ControlParams`).
-        safety_limit_n: the cell stops (:class:`~wiping.errors.DivergenceError`) when the measured
-            contact force exceeds this, N, > 0 (default: no limit; a scenario sets
-            ``force.safety_limit_n``).
-        seed: seed of the sensor-noise generator, >= 0.
-    """
-
-    scene: SceneParams = field(default_factory=SceneParams)
-    sensor: SensorParams = field(default_factory=SensorParams)
-    control: ControlParams = field(default_factory=ControlParams)
-    safety_limit_n: float = math.inf
-    seed: int = 0
-
-    def __post_init__(self) -> None:
-        for name, cls in (
-            ("scene", SceneParams),
-            ("sensor", SensorParams),
-            ("control", ControlParams),
-        ):
-            value = getattr(self, name)
-            if not isinstance(value, cls):
-                raise ConfigError(
-                    f"{name} must be of type {cls.__name__}, got {type(value).__name__}"
-                )
-        check_filter_rate(self.sensor.filter_hz, self.control.physics_hz)
-        if not self.safety_limit_n > 0.0:
-            raise ConfigError(f"safety_limit_n must be > 0, got {self.safety_limit_n!r}")
-        check_int("seed", self.seed, 0)
-
-    @property
-    def robot(self) -> str:
-        """Robot name (``scene.robot``)."""
-        return self.scene.robot
-
+from wiping.util.validation import check_positive, check_vector
 
 _log = logging.getLogger(__name__)
 
@@ -197,7 +81,7 @@ class WipingCell:
         config: the cell.
         physics_loop: ``"auto"``, ``"compiled"`` or ``"python"``: who runs a tick's part after
             the IK and the setpoint (the impedance, the physics steps, the F/T processing) with
-            the linearised law (:mod:`wiping.control.physics_loop`; the same numbers to
+            the linearised law (:mod:`wiping.cell.physics_loop`; the same numbers to
             rounding); ``None``: as ``WIPING_PHYSICS_LOOP`` says, ``"auto"`` when unset.
         visual: keep the geoms that only show (default); ``False`` leaves them out of the model
             (:func:`~wiping.scene.builder.strip_visual`): the same physics to the bit, a fifth
@@ -270,7 +154,7 @@ class WipingCell:
         self._true_force = PadContactForce(m, d, builder.PAD_CONTACT_SENSOR, self._pad_id)
         # state_into's tool_pos, tool_axis, pad_center in one gather (None: array by array)
         self._pose_gather = gather_index(d, (self._tip_pos, self._tcp_axis, self._pad_pos))
-        # the linearised law's tick in C where it can be used (wiping.control.physics_loop)
+        # the linearised law's tick in C where it can be used (wiping.cell.physics_loop)
         self._loop: PhysicsLoop | None = None
         if self._linear:
             self._loop = compiled_loop(
@@ -394,7 +278,7 @@ class WipingCell:
         check."""
         due = self._tick % self._dyn_every == 0
         self._tick += 1
-        if self._loop is not None:  # the rest of the tick in C (wiping.control.physics_loop)
+        if self._loop is not None:  # the rest of the tick in C (wiping.cell.physics_loop)
             self._setpoint()
             suspect = self._loop.run(due)
             self._fresh = True  # the loop refreshed the kinematics

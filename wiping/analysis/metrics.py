@@ -9,50 +9,22 @@ from __future__ import annotations
 
 import itertools
 import math
-from collections.abc import Callable, Iterable
+from collections.abc import Callable
 from dataclasses import dataclass
 from typing import TYPE_CHECKING, Any
 
 import numpy as np
 
+from wiping.analysis.periods import force_rms_per_period, max_per_period, periods_to
+
 if TYPE_CHECKING:
-    from wiping.scenario import Scenario
+    from wiping.config.scenario import Scenario
 
 TWO_PI = 2.0 * math.pi
 HYSTERESIS_PERIODS = 5
 """Adaptation periods pooled for the hysteresis (the last ones): with Direct and Diff the
 up/down difference of one period is mostly sensor noise (≈ 0.05 N); pooled, its systematic part
 shows (≈ 0.02 N for Diff against ≈ 0.05 N for Direct on the 5° tilt)."""
-
-
-def force_rms_per_period(
-    period: np.ndarray, force: np.ndarray, force_ref: np.ndarray
-) -> list[float]:
-    """RMS of F − F0 in each adaptation period 1..K (K = the last period with samples; for a
-    run that stopped early the last entry covers a partial period)."""
-    return per_period(period, force - force_ref)
-
-
-def per_period(period: np.ndarray, values: np.ndarray, how: str = "rms") -> list[float]:
-    """``how`` (``"rms"`` or ``"mean"``) of ``values`` in each adaptation period 1..K (K = the
-    last period with samples; the series stops at the first period without any)."""
-    k_max = int(period.max()) if period.size else 0
-    out: list[float] = []
-    for k in range(1, k_max + 1):
-        sel = period == k
-        if not np.any(sel):
-            break
-        v = values[sel]
-        out.append(float(np.sqrt(np.mean(v * v)) if how == "rms" else np.mean(v)))
-    return out
-
-
-def periods_to(rms: list[float], threshold: float = 1.0) -> int | None:
-    """First period (1-based) whose RMS is below ``threshold``, or ``None``."""
-    for k, v in enumerate(rms, start=1):
-        if v < threshold:
-            return k
-    return None
 
 
 def contact_fraction(period: np.ndarray, force: np.ndarray, threshold_n: float = 0.05) -> float:
@@ -163,7 +135,7 @@ def run_metrics(
     runs the path-change figures of :func:`coaching_metrics`, where the person's tempo is
     part of the scenario (or an oscillator drives the phase) those of :func:`tempo_metrics`, and
     the per-period figures of surface-normal following
-    (:func:`wiping.metrics_normal.normal_metrics`).
+    (:func:`wiping.analysis.normal.normal_metrics`).
     """
     with np.errstate(over="ignore", invalid="ignore", divide="ignore"):
         # a diverged run's last samples may be huge: its metrics are then inf or NaN (JSON null)
@@ -205,12 +177,12 @@ def _run_metrics(
         out.update(perception_metrics(series))
     if scenario.tempo.active or scenario.dmp.phase_source == "afo":
         out.update(tempo_metrics(scenario, series))
-    if "dirt_final" in s:  # the dirt layer (wiping.coverage)
-        from wiping.coverage import coverage_metrics
+    if "dirt_final" in s:  # the dirt layer (wiping.runner.dirt)
+        from wiping.analysis.coverage import coverage_metrics
 
         out.update(coverage_metrics(s, s["t"]))
-    if "normal_true" in s:  # surface-normal following (wiping.metrics_normal)
-        from wiping.metrics_normal import normal_metrics
+    if "normal_true" in s:  # surface-normal following (wiping.analysis.normal)
+        from wiping.analysis.normal import normal_metrics
 
         out.update(normal_metrics(s))
     return out
@@ -332,11 +304,6 @@ def omega_error_pct(omega: np.ndarray, omega_true: np.ndarray) -> np.ndarray:
     return np.asarray(100.0 * np.abs(omega - omega_true) / omega_true)
 
 
-def max_per_period(period: np.ndarray, values: np.ndarray, periods: Iterable[int]) -> list[float]:
-    """max of ``values`` over the samples of each period in ``periods`` that has samples."""
-    return [float(values[period == k].max()) for k in periods if np.any(period == k)]
-
-
 def lock_time(t: np.ndarray, error: np.ndarray, threshold: float) -> float | None:
     """How long after ``t[0]`` the error falls below ``threshold`` for good (to the last
     sample), s; ``None`` when the last sample is not below it."""
@@ -392,7 +359,7 @@ def tempo_metrics(scenario: Scenario, series: dict[str, np.ndarray]) -> dict[str
     / ``shape_error_m_per_period``: the :func:`shape_error` of the DMP's own x(φ) (``dmp_pos``)
     against the demonstrated stroke, per period.
     """
-    from wiping.demonstration import Demonstration  # the stroke's nominal shape
+    from wiping.person.demonstration import Demonstration  # the stroke's nominal shape
 
     s, task, tempo = series, scenario.task, scenario.tempo
     period, t = s["period"], s["t"]

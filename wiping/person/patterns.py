@@ -1,6 +1,7 @@
 """Two-dimensional wiping patterns: the demonstrations of area wiping (``task.pattern``).
 
-Besides the human-like left–right stroke (``"line"``, :class:`~wiping.demonstration.Demonstration`)
+Besides the human-like left–right stroke (``"line"``,
+:class:`~wiping.person.demonstration.Demonstration`)
 a person wiping a region draws a closed path over it. Every pattern here is one sinusoid per axis
 of the table's chart, in the one phase φ = Ω t that all DMP DOFs share::
 
@@ -33,11 +34,12 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from wiping._validation import check_choice, check_int, check_positive
-from wiping.demonstration import Demonstration
+from wiping.person.demonstration import Demonstration
+from wiping.util.validation import check_choice, check_int, check_positive
 
 PATTERNS: tuple[str, ...] = ("line", "ellipse", "figure8", "lissajous")
-"""The values of ``task.pattern``; ``"line"`` is the stroke of :mod:`wiping.demonstration`."""
+"""The values of ``task.pattern``; ``"line"`` is the stroke of
+:mod:`wiping.person.demonstration`."""
 MAX_RATIO = 20
 """Largest entry of ``task.ratio`` (a path of 2(a + b) passes; more would outrun the DMP)."""
 
@@ -56,7 +58,7 @@ def harmonics(kind: str, ratio: tuple[int, int] = (3, 2)) -> tuple[int, int, flo
 class PatternDemonstration(Demonstration):
     """A 2-D pattern as a demonstration (module docstring); ``stroke_m`` is A, ``width_m`` B.
 
-    It answers what the runner asks a :class:`~wiping.demonstration.Demonstration`:
+    It answers what the runner asks a :class:`~wiping.person.demonstration.Demonstration`:
     :meth:`sample`, :meth:`at_phase` and :meth:`nominal_x`. The amplitude variation of the
     stroke (``variability``) is not applied.
     """

@@ -42,8 +42,8 @@ from collections.abc import Iterator
 from pathlib import Path
 from typing import Any
 
-from wiping.atomic import atomic_path, atomic_write_text
 from wiping.errors import WipingError
+from wiping.util.atomic import atomic_path, atomic_write_text
 
 try:
     import fcntl

@@ -1,19 +1,16 @@
-"""Figures in the paper's manner (matplotlib, Agg backend, PNG files written atomically).
+"""The figures in the paper's manner (matplotlib, Agg backend).
 
 Each function takes run results (see :class:`wiping.runner.RunResult`) and returns the
-``matplotlib.figure.Figure``; :func:`make_figures` picks those that fit a scenario and
-saves them. The numbering follows the paper: Fig. 1 height and force against time,
-Fig. 3 force against x up and down a slope, Fig. 4 the three laws compared, Fig. 5 a
+``matplotlib.figure.Figure``. The numbering follows the paper: Fig. 1 height and force against
+time, Fig. 3 force against x up and down a slope, Fig. 4 the three laws compared, Fig. 5 a
 sinusoidal force reference, Figs. 6–7 coaching; with the camera, the tracked markers against
 their true positions; :func:`fig_tempo` (not in the paper) the DMP's frequency against the
-person's; with an estimated surface normal also :func:`wiping.figures_normal.fig_normal_following`;
-with a dirt layer (``coverage``) the dirt maps, :func:`wiping.figures_coverage.fig_dirt_maps`.
+person's.
 """
 
 from __future__ import annotations
 
 from collections.abc import Mapping
-from pathlib import Path
 from typing import TYPE_CHECKING
 
 import matplotlib
@@ -23,11 +20,9 @@ import matplotlib.pyplot as plt
 import numpy as np
 from matplotlib.figure import Figure
 
-from wiping.atomic import atomic_path
-
 if TYPE_CHECKING:
+    from wiping.config.scenario import Scenario
     from wiping.runner import RunResult
-    from wiping.scenario import Scenario
 
 COLORS = {"velocity_resolved": "tab:red", "direct": "tab:blue", "diff": "tab:green"}
 
@@ -204,7 +199,7 @@ def fig_tempo(run: RunResult, scenario: Scenario) -> Figure:
     frequency, in Hz, with the demonstration and the lead shaded. Bottom: 100 |Ω̂ − Ω| / Ω (%)
     on a log scale, with the 1 % and 2 % lock thresholds of the metrics.
     """
-    from wiping.metrics import OMEGA_DEMO_PCT, OMEGA_LEAD_PCT, omega_error_pct
+    from wiping.analysis.metrics import OMEGA_DEMO_PCT, OMEGA_LEAD_PCT, omega_error_pct
 
     s = run.series
     t, period = s["t"], s["period"]
@@ -246,50 +241,3 @@ def fig_tempo(run: RunResult, scenario: Scenario) -> Figure:
         title += f", led at {tempo.lead_period_s:g} s"
     fig.suptitle(title, fontsize=10)
     return fig
-
-
-def save(fig: Figure, path: Path) -> Path:
-    """Write ``fig`` to ``path`` atomically and close it."""
-    with atomic_path(path) as tmp:
-        fig.savefig(tmp, dpi=110)
-    plt.close(fig)
-    return path
-
-
-def make_figures(scenario: Scenario, runs: Mapping[str, RunResult], out_dir: Path) -> list[Path]:
-    """Save the figures that fit ``scenario`` into ``out_dir``; returns their paths."""
-    out_dir.mkdir(parents=True, exist_ok=True)
-    paths = []
-    for name, run in runs.items():
-        if run.series["t"].size < 2:
-            continue
-        paths.append(save(fig_height_force(run), out_dir / f"{name}_height_force.png"))
-        if scenario.surface.kind == "tilted":
-            paths.append(save(fig_force_vs_x(run), out_dir / f"{name}_force_vs_x.png"))
-        if scenario.force.profile == "sinusoidal":
-            paths.append(save(fig_force_reference(run), out_dir / f"{name}_force_reference.png"))
-        if scenario.coaching.mode != "none":
-            paths.append(save(fig_coaching_path(run), out_dir / f"{name}_coaching_path.png"))
-            paths.append(save(fig_coaching_time(run), out_dir / f"{name}_coaching_time.png"))
-        if "camera_t" in run.series and run.series["camera_t"].size > 1:
-            paths.append(save(fig_marker_tracking(run), out_dir / f"{name}_marker_tracking.png"))
-        if scenario.tempo.active or scenario.dmp.phase_source == "afo":
-            paths.append(save(fig_tempo(run, scenario), out_dir / f"{name}_tempo.png"))
-    ok = {
-        k: r
-        for k, r in runs.items()
-        if r.series["t"].size > 1 and r.metrics["force_rms_per_period"]
-    }
-    if len(ok) > 1:
-        paths.append(save(fig_compare(ok), out_dir / "compare.png"))
-    dirty = {k: r for k, r in runs.items() if "dirt_final" in r.series and r.series["t"].size > 1}
-    if dirty and scenario.coverage is not None:  # area wiping (wiping.figures_coverage)
-        from wiping.figures_coverage import fig_dirt_maps
-
-        paths.append(save(fig_dirt_maps(scenario, dirty), out_dir / "dirt_maps.png"))
-    if ok and scenario.orientation.estimated:
-        from wiping.figures_normal import fig_normal_following
-
-        path = out_dir / "normal_following.png"
-        paths.append(save(fig_normal_following(ok), path))
-    return paths

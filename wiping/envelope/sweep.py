@@ -30,8 +30,8 @@ from typing import TYPE_CHECKING, Any
 
 import numpy as np
 
-from wiping._validation import check_int
-from wiping.scenario import Scenario
+from wiping.config.scenario import Scenario
+from wiping.util.validation import check_int
 
 if TYPE_CHECKING:
     from wiping.envelope import Envelope
@@ -190,7 +190,7 @@ def plot(result: dict[str, Any], path: Path) -> Path:
     import matplotlib.pyplot as plt
     from matplotlib.ticker import NullFormatter
 
-    from wiping.figures import save
+    from wiping.analysis.figures import save
 
     laws = result["laws"]
     k_last = result["periods"]

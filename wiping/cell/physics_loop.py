@@ -21,7 +21,7 @@ a fixed sequence of MuJoCo calls and small products (23 × 7, 16 × 6, ...) on p
 buffers: a few microseconds of arithmetic, which the Python calls around it (a dozen MuJoCo calls
 through the bindings and some thirty NumPy calls per tick, each with its argument handling) cost
 several times over. :class:`PhysicsLoop` runs it in C (the extension
-``wiping.control._physics_loop``, built with the package from ``_physics_loop.c``), one call per
+``wiping.cell._physics_loop``, built with the package from ``_physics_loop.c``), one call per
 tick, on the buffers the Python methods use, which they hand over by name
 (:meth:`~wiping.control.impedance.CartesianImpedance.linearized_buffers`,
 :meth:`~wiping.control.sensor.FTSensor.kernel_buffers`) and which are checked for type, layout
@@ -78,7 +78,7 @@ from wiping.control.setpoint import SetpointPair
 from wiping.errors import ConfigError
 
 try:
-    from wiping.control import _physics_loop
+    from wiping.cell import _physics_loop
 except ImportError:  # pragma: no cover - the package was installed without its C extension
     _physics_loop = None  # type: ignore[assignment]
 
@@ -334,7 +334,7 @@ def why_not(impedance: CartesianImpedance, sensor: FTSensor, steps: int) -> str 
     """Why the compiled loop cannot run ticks of ``steps`` physics steps with this impedance and
     sensor (``None``: it can)."""
     if _physics_loop is None:
-        return "the extension wiping.control._physics_loop is not built (reinstall the package)"
+        return "the extension wiping.cell._physics_loop is not built (reinstall the package)"
     if getattr(_physics_loop, "LAYOUT", None) != layout():
         return "the built extension is of another _physics_loop.c (rebuild: pip install -e .)"
     lib = _mujoco_library()

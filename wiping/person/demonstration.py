@@ -24,7 +24,7 @@ from dataclasses import dataclass, field
 
 import numpy as np
 
-from wiping._validation import check_nonnegative, check_positive, check_range
+from wiping.util.validation import check_nonnegative, check_positive, check_range
 
 
 @dataclass(frozen=True)

@@ -15,13 +15,14 @@ import numpy as np
 from matplotlib import pyplot as plt
 from matplotlib.figure import Figure
 
-from wiping.coverage import CLEAN_LEVEL, COVERAGE_GOAL, contact_data
+from wiping.analysis.coverage import COVERAGE_GOAL
+from wiping.scene.dirt import CLEAN_LEVEL, contact_data
 
 if TYPE_CHECKING:
     from matplotlib.axes import Axes
 
+    from wiping.config.scenario import Scenario
     from wiping.runner import RunResult
-    from wiping.scenario import Scenario
 
 COLORS = {"velocity_resolved": "tab:red", "direct": "tab:blue", "diff": "tab:green"}
 
@@ -47,7 +48,7 @@ def _map(ax: Axes, s: dict[str, np.ndarray], dirt: np.ndarray, title: str) -> No
 
 def fig_dirt_maps(scenario: Scenario, runs: Mapping[str, RunResult]) -> Figure:
     """The dirt maps of every run with a dirt layer and their coverage over time."""
-    from wiping.patterns import pattern_path
+    from wiping.person.patterns import pattern_path
     from wiping.runner.assembly import make_demonstration
 
     assert scenario.coverage is not None

@@ -1,0 +1,5 @@
+"""The application around a run: running a scenario's methods and writing their outputs
+(:mod:`~wiping.app.experiment`), output folders that are written as one set
+(:mod:`~wiping.app.outputs`), the observers a run can be watched through
+(:mod:`~wiping.app.taps`: Rerun, video, MuJoCo's viewer) and the progress bar
+(:mod:`~wiping.app.progress`)."""
