@@ -44,6 +44,17 @@ def sponge_compression(cell: WipingCell) -> float:
     return sign * (q - free)
 
 
+def press(cell: WipingCell, force_n: float, seconds: float = 2.0) -> None:
+    """Move onto the default table (top at z = 0.35 m) at the work point with the depth that gives
+    about ``force_n`` with the default sponge (3000 N/m) and z stiffness (2000 N/m), and hold."""
+    target = np.array([0.55, 0.0, 0.35 - force_n * (1.0 / 3000.0 + 1.0 / 2000.0)])
+    cell.move_to(target + np.array([0.0, 0.0, 0.01]), 1.0)
+    cell.move_to(target, 0.5)
+    for _ in range(round(seconds / cell.task_dt)):
+        cell.set_target(target)
+        cell.step_task()
+
+
 def joint_state(cell: WipingCell) -> tuple[np.ndarray, np.ndarray]:
     """The arm's joint angles (rad) and velocities (rad/s)."""
     n = cell.robot.ndof

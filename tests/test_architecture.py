@@ -259,9 +259,17 @@ def _private_names_defined(tree: ast.Module) -> set[str]:
     return {n for n in out if n.startswith("_") and not n.startswith("__")}
 
 
+THIRD_PARTY_PRIVATE = {
+    "_address": "MuJoCo's bindings: the address of an mjModel/mjData, the one handle on them that "
+    "C code can take (wiping.cell.physics_loop)",
+}
+"""Private names of other packages that are read on purpose, with why."""
+
+
 def test_no_module_reads_another_modules_private_names() -> None:
     """``obj._name`` only where the module itself defines ``_name`` (its own classes' state):
-    no module reaches into another's internals, for speed or otherwise."""
+    no module reaches into another's internals, for speed or otherwise (but
+    :data:`THIRD_PARTY_PRIVATE`)."""
     bad = []
     for path in _modules():
         tree = _tree(path)
@@ -269,7 +277,7 @@ def test_no_module_reads_another_modules_private_names() -> None:
         for node in ast.walk(tree):
             if not isinstance(node, ast.Attribute) or not node.attr.startswith("_"):
                 continue
-            if node.attr.startswith("__") or node.attr in own:
+            if node.attr.startswith("__") or node.attr in own or node.attr in THIRD_PARTY_PRIVATE:
                 continue
             value = node.value
             if isinstance(value, ast.Name) and value.id in ("self", "cls"):

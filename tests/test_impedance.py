@@ -142,7 +142,7 @@ def test_torques_are_clipped_to_the_actuator_limits() -> None:
     model, data = _home_data()
     imp = CartesianImpedance(model, data, ImpedanceParams(stiffness_n_per_m=(1e5, 1e5, 1e5)))
     x = data.site_xpos[model.site("tcp").id] + np.array([1.0, -1.0, 1.0])
-    imp.set_reference(x, np.eye(3), np.zeros(6), data.qpos[:7], np.zeros(7))
+    imp.reference.set_reference(x, np.eye(3), np.zeros(6), data.qpos[:7], np.zeros(7))
     imp.update_dynamics()
     tau = imp.compute()
     lo, hi = model.actuator_ctrlrange.T
@@ -159,7 +159,9 @@ def test_compute_renders_k_e_minus_d_velocity_error() -> None:
     x = data.site_xpos[model.site("tcp").id].copy()
     R = data.site_xmat[model.site("tcp").id].reshape(3, 3).copy()
     xd_ref = np.array([0.1, 0.0, 0.0, 0.0, 0.0, 0.2])
-    imp.set_reference(x + np.array([0.0, 0.002, 0.0]), R, xd_ref, data.qpos[:7], np.zeros(7))
+    imp.reference.set_reference(
+        x + np.array([0.0, 0.002, 0.0]), R, xd_ref, data.qpos[:7], np.zeros(7)
+    )
     imp.compute()
     expected = params.stiffness * np.array([0.0, 0.002, 0.0, 0.0, 0.0, 0.0]) + imp.D * xd_ref
     np.testing.assert_allclose(imp.F, expected, atol=1e-9)

@@ -1,5 +1,7 @@
-"""The compiled physics steps of a tick (wiping.cell.physics_loop): built, used by default, the
-same numbers as the Python loop, MuJoCo's errors raised, the environment switch."""
+"""The compiled tick (wiping.cell.physics_loop): built from the declaration of the tick's memory
+and used by default, refused when stale or handed a buffer it cannot take, MuJoCo's errors and
+callbacks' exceptions raised as through the bindings. The agreement with the Python tick and the
+choice between them: tests/test_loop.py."""
 
 from __future__ import annotations
 
@@ -13,8 +15,11 @@ import numpy as np
 import pytest
 
 from wiping.cell import CellConfig, ControlParams, WipingCell, physics_loop
+from wiping.cell import loop as tick_loop
+from wiping.cell.loop import PythonLoop
+from wiping.control import layout
 from wiping.control.sensor import SensorParams
-from wiping.errors import ConfigError, DivergenceError
+from wiping.errors import ConfigError
 from wiping.scene.builder import SceneParams
 from wiping.scene.tool import ToolParams
 
@@ -28,7 +33,7 @@ def _cell(
     **control: object,
 ) -> WipingCell:
     """A cell with μ = 0.3 whose loop is chosen by the environment variable."""
-    monkeypatch.setenv(physics_loop.ENV, loop)
+    monkeypatch.setenv(tick_loop.ENV, loop)
     config = CellConfig(
         scene=SceneParams(tool=ToolParams(friction=0.3)),
         sensor=sensor or SensorParams(),
@@ -55,44 +60,22 @@ def _wipe(cell: WipingCell, ticks: int) -> np.ndarray:
 def test_the_extension_is_built_and_used_by_default(monkeypatch: pytest.MonkeyPatch) -> None:
     """The package's install builds the extension (CI too), and a default cell runs its
     physics steps through it."""
-    monkeypatch.delenv(physics_loop.ENV, raising=False)
+    monkeypatch.delenv(tick_loop.ENV, raising=False)
     from wiping.cell import _physics_loop  # noqa: F401  (fails if it was not built)
 
     cell = WipingCell(CellConfig())
     assert physics_loop.why_not(cell.impedance, cell.sensor, cell.substeps) is None
-    assert isinstance(cell._loop, physics_loop.PhysicsLoop)
+    assert isinstance(cell.loop, physics_loop.PhysicsLoop)
 
 
-@pytest.mark.parametrize(
-    ("control", "sensor"),
-    [
-        ({}, SensorParams()),  # 0.2 N noise (batches of 1024 samples), 20 Hz filter
-        ({"setpoint_mode": "hold"}, SensorParams(noise_std_n=0.0, filter_order=0)),
-        ({"feedforward": False, "dynamics_every": 1}, SensorParams(filter_order=2)),
-        ({"task_hz": 500.0}, SensorParams()),  # 2 physics steps per tick
-        ({"task_hz": 125.0}, SensorParams()),  # 8
-    ],
-)
-def test_compiled_and_python_loops_give_the_same_ticks(
-    monkeypatch: pytest.MonkeyPatch, control: dict[str, object], sensor: SensorParams
-) -> None:
-    """1.7 s of ticks (the last second wiping in contact): the state, torques and F/T estimate
-    of every tick agree between the two loops to rounding (the products' terms are summed in
-    another order, Λ is inverted by another elimination)."""
-    a = _wipe(_cell(monkeypatch, "python", sensor, **control), 250)
-    b = _wipe(_cell(monkeypatch, "compiled", sensor, **control), 250)
-    scale = np.maximum(np.abs(a).max(axis=0), 1e-3)
-    assert (np.abs(b - a) / scale).max() < 1e-10
-    assert np.abs(a[:, -6:-3]).max() > 3.0  # in contact: the wrench is not trivially equal
-
-
-def test_the_order_of_the_handed_over_buffers_is_the_c_codes() -> None:
+def test_the_extension_was_built_from_the_declaration() -> None:
+    """The built extension's enums and layout string are those the declaration generates."""
     from wiping.cell import _physics_loop
 
-    assert physics_loop.layout() == _physics_loop.LAYOUT
-    assert len(physics_loop.ADDRESSES) == _physics_loop.N_ADDRESSES
-    assert len(physics_loop.SIZES) == _physics_loop.N_SIZES
-    assert len(physics_loop.SCALARS) == _physics_loop.N_SCALARS
+    assert layout.layout() == _physics_loop.LAYOUT
+    assert len(layout.addresses()) == _physics_loop.N_ADDRESSES
+    assert len(layout.SIZES) == _physics_loop.N_SIZES
+    assert len(layout.SCALARS) == _physics_loop.N_SCALARS
     with pytest.raises(ValueError, match=r"^addresses must be a tuple of \d+ items$"):
         _physics_loop.Loop((1, 2), (), (), RuntimeError, ())
     with pytest.raises(RuntimeError, match=r"^the loop was not initialised$"):
@@ -110,7 +93,7 @@ def test_a_build_of_another_c_file_or_a_buffer_it_cannot_take_is_not_used(
 
     with monkeypatch.context() as m:
         m.setattr(physics_loop, "_physics_loop", SimpleNamespace(LAYOUT="old", Loop=None))
-        assert _cell(monkeypatch, "auto")._loop is None
+        assert isinstance(_cell(monkeypatch, "auto").loop, PythonLoop)
         with pytest.raises(ConfigError) as err:
             _cell(monkeypatch, "compiled")
         assert str(err.value) == (
@@ -119,11 +102,11 @@ def test_a_build_of_another_c_file_or_a_buffer_it_cannot_take_is_not_used(
         )
     assert physics_loop._physics_loop is _physics_loop
 
-    def refuse(self: physics_loop.PhysicsLoop) -> None:
+    def refuse(buffers: object, workspace: object) -> None:
         raise ValueError("rows must be a C-contiguous float64 array of shape (4, 23)")
 
-    monkeypatch.setattr(physics_loop.PhysicsLoop, "_bind", refuse)
-    assert _cell(monkeypatch, "auto")._loop is None
+    monkeypatch.setattr(physics_loop, "check_buffers", refuse)
+    assert isinstance(_cell(monkeypatch, "auto").loop, PythonLoop)
     with pytest.raises(ConfigError) as err:
         _cell(monkeypatch, "compiled")
     assert str(err.value) == (
@@ -171,90 +154,10 @@ def test_a_mujoco_error_outside_the_loop_still_ends_the_process(tmp_path: Path) 
     assert "not reached" not in done.stdout
 
 
-@pytest.mark.parametrize("loop", ["python", "compiled"])
-def test_the_stability_check_stops_both_loops_alike(
-    monkeypatch: pytest.MonkeyPatch, loop: str
-) -> None:
-    """The compiled loop's pre-check hands over to the cell's check, which words the reason: a
-    force over the safety limit, at the same tick in both (a MuJoCo warning:
-    tests/test_cell.py)."""
-    monkeypatch.setenv(physics_loop.ENV, loop)
-    cell = WipingCell(CellConfig(safety_limit_n=20.0))
-    target = np.array([0.55, 0.0, TABLE_Z - 0.035])  # far too deep
-    with pytest.raises(DivergenceError) as exc:
-        cell.move_to(target, 2.0)
-    assert exc.value.reason == "measured contact force 20.1 N exceeds the safety limit of 20 N"
-    assert cell.data.time == pytest.approx(1.236, abs=1e-9)  # the same tick in both
-
-
-def test_the_pseudoinverse_projector_runs_the_python_loop(monkeypatch: pytest.MonkeyPatch) -> None:
-    assert _cell(monkeypatch, "auto", projector="pseudoinverse")._loop is None
-    with pytest.raises(ConfigError) as err:
-        _cell(monkeypatch, "compiled", projector="pseudoinverse")
-    assert str(err.value) == (
-        'the compiled physics loop cannot be used: the projector is "pseudoinverse" (the loop '
-        'implements the "dynamic" one)'
-    )
-
-
-def test_the_exact_law_and_the_python_choice_use_the_python_loop(
-    monkeypatch: pytest.MonkeyPatch,
-) -> None:
-    """``torque_law = "exact"`` has no linearised rows to hand over; ``python`` is asked for."""
-    assert _cell(monkeypatch, "python")._loop is None
-    exact = _cell(monkeypatch, "auto", torque_law="exact")
-    exact.step_task()
-    assert np.isfinite(exact.data.qpos).all()
-
-
-def test_a_reallocation_of_the_buffers_rebinds_the_loop(monkeypatch: pytest.MonkeyPatch) -> None:
-    """A linearisation for another number of steps reallocates the impedance's rows, a resize the
-    sensor's buffers; the next tick binds the C loop to the new ones and gives the Python loop's
-    numbers, the F/T estimate included (which a loop on the old buffers gets wrong)."""
-    ticks = []
-    for loop in ("python", "compiled"):
-        cell = _cell(monkeypatch, loop)
-        cell.step_task()
-        cell.impedance.linearize(2)
-        cell.sensor.resize(8)
-        for _ in range(5):
-            cell.step_task()
-        ticks.append(np.concatenate([cell.data.qpos, cell.data.ctrl, cell.sensor.wrench_site]))
-    assert cell._loop is not None
-    assert cell._loop._buffers[0] is cell.impedance._rows
-    assert cell._loop._buffers[1] is cell.sensor._rec
-    np.testing.assert_allclose(ticks[1], ticks[0], rtol=0.0, atol=1e-12)
-
-
-def test_the_argument_overrides_the_environment(monkeypatch: pytest.MonkeyPatch) -> None:
-    monkeypatch.setenv(physics_loop.ENV, "python")
-    assert isinstance(WipingCell(CellConfig(), physics_loop="auto")._loop, physics_loop.PhysicsLoop)
-    monkeypatch.setenv(physics_loop.ENV, "compiled")
-    assert WipingCell(CellConfig(), physics_loop="python")._loop is None
-
-
-def test_bad_choices_are_one_line(monkeypatch: pytest.MonkeyPatch) -> None:
-    monkeypatch.setenv(physics_loop.ENV, "fast")
-    with pytest.raises(ConfigError) as err:
-        WipingCell(CellConfig())
-    assert str(err.value) == (
-        "WIPING_PHYSICS_LOOP must be one of auto, compiled, python, got 'fast'"
-    )
-    with pytest.raises(ConfigError) as err:
-        WipingCell(CellConfig(), physics_loop="C")
-    assert str(err.value) == "physics_loop must be one of auto, compiled, python, got 'C'"
-    exact = CellConfig(control=ControlParams(torque_law="exact"))
-    with pytest.raises(ConfigError) as err:
-        WipingCell(exact, physics_loop="compiled")
-    assert str(err.value) == (
-        'the compiled physics loop cannot be used: it runs the "linearized" torque law, not "exact"'
-    )
-
-
 def test_compiled_without_the_extension(monkeypatch: pytest.MonkeyPatch) -> None:
     """Without the extension ``auto`` runs the Python loop and ``compiled`` says why it cannot."""
     monkeypatch.setattr(physics_loop, "_physics_loop", None)
-    assert _cell(monkeypatch, "auto")._loop is None
+    assert isinstance(_cell(monkeypatch, "auto").loop, PythonLoop)
     with pytest.raises(ConfigError) as err:
         _cell(monkeypatch, "compiled")
     assert str(err.value) == (
@@ -292,3 +195,23 @@ def test_a_mujoco_error_in_a_step_is_raised_and_the_handler_restored(
     assert messages[0] == messages[1]
     with pytest.raises(mujoco.FatalError, match=r"^mj_stackAlloc: out of memory"):
         mujoco.mj_step(cell.model, cell.data)  # the bindings' own handling, untouched
+
+
+@pytest.mark.parametrize(
+    ("name", "bad", "message"),
+    [
+        ("rows", np.zeros((3, 23)), "rows must be a C-contiguous float64 array of shape"),
+        ("index_law", np.zeros(21), "index_law must be of type intp, got float64"),
+        ("xmat", np.zeros(18)[::2], "xmat must be a C-contiguous float64 array of shape"),
+    ],
+)
+def test_a_buffer_not_as_declared_is_refused(name: str, bad: np.ndarray, message: str) -> None:
+    """Each buffer is checked against its declaration before its address is handed over."""
+    cell = WipingCell(CellConfig(), physics_loop="compiled")
+    ws = cell.workspace
+    buffers = {**ws.owned(), **cell.impedance.ports(), **cell.sensor.ports()}
+    buffers.update(qvel=cell.data.qvel, warnings=cell.data.warning.number)
+    buffers["stacked"] = cell.setpoints.stacked
+    physics_loop.check_buffers(buffers, ws)  # as the loop was handed them
+    with pytest.raises(ValueError, match=f"^{message}"):
+        physics_loop.check_buffers({**buffers, name: bad}, ws)

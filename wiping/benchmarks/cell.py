@@ -31,7 +31,7 @@ exact law), ``linearize_us`` (one
 ``dynamics_every`` ticks), ``ik_us`` (one :meth:`~wiping.control.ik.TaskIK.step`, once per
 tick), ``ik_amortized_us`` (``ik_us`` per physics step), ``setpoint_us`` (the tick's setpoint and
 impedance reference: :meth:`~wiping.control.setpoint.SetpointPair.advance` and
-:meth:`~wiping.control.impedance.CartesianImpedance.set_tick`), ``sensor_us`` (recording one
+:meth:`~wiping.control.reference.ImpedanceReference.set_tick`), ``sensor_us`` (recording one
 sample plus processing one tick's block, per physics step); ``ik_exact_fraction`` is the share of
 the timed ticks whose IK solved again with mink's own residuals.
 """
@@ -179,15 +179,15 @@ def _breakdown(cell: WipingCell, centre: np.ndarray, t: float) -> dict[str, floa
     imp.linearize(n)
 
     def linearized() -> None:
-        imp._i = 0  # one call of the tick, again
+        imp.rewind()  # one call of the tick, again
         imp.compute_linearized()
 
     law = linearized if cell.config.control.torque_law == "linearized" else imp.compute
-    pair = cell._setpoints
+    pair = cell.setpoints
 
     def setpoint() -> None:
         pair.advance(None)
-        imp.set_tick(pair, n, True)
+        imp.reference.set_tick(pair, n, True)
 
     return {
         "impedance_us": _time_call(law, 2000),

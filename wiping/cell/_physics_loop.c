@@ -1,10 +1,11 @@
 /* The physics-rate part of one task tick, compiled: see wiping/cell/physics_loop.py, which
- * documents what this computes and hands over every buffer; the Python methods named below are
- * the reference this code mirrors operation by operation.
+ * documents what this computes and hands over every buffer of the tick's workspace; the Python
+ * methods named below (wiping.cell.loop.PythonLoop runs them) are the reference this code
+ * mirrors operation by operation.
  *
  * run(noise_row, dynamics), after the IK and SetpointPair.advance of the tick:
  *
- *   1. CartesianImpedance.set_tick:   the tick's reference from the two setpoints, M q̈_ref
+ *   1. ImpedanceReference.set_tick: the tick's reference from the two setpoints, M q̈_ref
  *   2. mj_step1; if dynamics: CartesianImpedance.update_dynamics (Λ, D, Nᵀ, D_n)
  *   3. CartesianImpedance.linearize:  J, J̇ of the TCP site; the law τ_i = Pᵀ row_i of the tick
  *   4. for i in 0 .. steps-1:         mj_step1 (i > 0); row_i = (q, q̇, qfrc_bias); ctrl = Pᵀ row_i;
@@ -40,46 +41,11 @@ typedef void (*error_fn)(const char *msg);
 typedef void (*solve_m_fn)(const void *m, void *d, double *x, const double *y, int n);
 typedef void (*mul_m_fn)(const void *m, const void *d, double *res, const double *vec);
 
-/* The addresses, in the order of physics_loop.ADDRESSES. */
-enum {
-    A_STEP1, A_STEP2, A_JAC_SITE, A_JAC_DOT, A_SOLVE_M, A_MUL_M, A_KINEMATICS, A_COM_POS,
-    A_COM_VEL, A_USER_ERROR, A_MODEL, A_DATA,
-    /* the impedance (linearize, compute_linearized) */
-    A_JDJ, A_BIG, A_QN, A_COEF, A_MROT, A_XMAT, A_XREF, A_XPOS, A_EV2, A_G, A_UEXT, A_KDX6, A_F,
-    A_PT, A_ROWS, A_SPAN_LAW, A_INDEX_LAW, A_CTRL,
-    /* the impedance (update_dynamics, set_tick) */
-    A_X_MINV, A_A6, A_LAM, A_D_SCALE, A_D6, A_Y, A_N_T, A_MFULL, A_KNDN, A_STACKED, A_TICK_INDEX,
-    A_TICK_COEF, A_REFV, A_MQDD, A_QDD, A_BQD, A_TFF,
-    /* the sensor (record, process) */
-    A_REC, A_SPAN_REC, A_INDEX_REC, A_MEST, A_Z, A_NOISE, A_FILTER, A_OUT, A_RAW, A_XMAT9,
-    A_WRENCH,
-    /* the stability check */
-    A_WARNINGS, A_QVEL,
-    N_ADDRESSES
-};
-
-/* The sizes, in the order of physics_loop.SIZES. */
-enum {
-    S_N, S_NV, S_SITE, S_BODY, S_STEPS, S_N_IN, S_N_REC, S_NS, S_NOISY, S_NOISE_ROWS, S_NWARNING,
-    S_WARNING_STRIDE, S_NREF, S_FEEDFORWARD,
-    N_SIZES
-};
-
-/* The scalars, in the order of physics_loop.SCALARS. */
-enum { D_H, D_FORCE_LIMIT_SQ, D_REG, D_DN_SCALE, N_SCALARS };
-
-/* The three enums' names in their order, which physics_loop.layout() must equal (so that a build
- * of an older or newer _physics_loop.c is refused instead of handed the wrong addresses). Keep it
- * next to the enums and in step with them. */
-#define LAYOUT                                                                                   \
-    "mj_step1,mj_step2,mj_jacSite,mj_jacDot,mj_solveM,mj_mulM,mj_kinematics,mj_comPos,"          \
-    "mj_comVel,mju_user_error,model,data,jdj,big,qn,coef,mrot,xmat,x_ref,xpos,ev2,g,uext,kdx6,"  \
-    "f,pt,rows,span_law,index_law,ctrl,x_minv,a6,lam,d_scale,d6,y,n_t,mfull,kndn,stacked,"       \
-    "tick_index,tick_coef,refv,mqdd,qdd,bqd,tff,rec,span_rec,index_rec,mest,z,noise,filter,out," \
-    "raw,xmat9,wrench,warnings,qvel;"                                                            \
-    "n,nv,site,body,steps,n_in,n_rec,ns,noisy,noise_rows,nwarning,warning_stride,nref,"          \
-    "feedforward;"                                                                               \
-    "h,force_limit_sq,reg,dn_scale"
+/* The enums A_* (addresses), S_* (sizes) and D_* (scalars) and the LAYOUT string, generated at
+ * build time from the one declaration of the tick's memory, wiping/control/layout.py, so that a
+ * buffer is added there alone (and used here); physics_loop refuses a build whose LAYOUT differs
+ * from the declaration it runs with. */
+#include "_physics_loop_layout.h"
 
 /* MuJoCo's errors (mju_error, which must not return) outside a call of the Python bindings go to
  * the legacy global handler mju_user_error (the bindings set a thread-local handler of their own
@@ -210,7 +176,7 @@ static void gather(double *out, const double *span, const Py_ssize_t *index, Py_
         out[k] = span[index[k]];
 }
 
-/* CartesianImpedance.set_tick: refv = c₀ ∘ v[j₀] + c₁ ∘ v[j₁] of the setpoints' vector v, then
+/* ImpedanceReference.set_tick: refv = c₀ ∘ v[j₀] + c₁ ∘ v[j₁] of the setpoints' vector v, then
  * τ_ff = B q̇_ref + M q̈_ref (mj_mulM of the state before this tick's first step). */
 static void set_tick(Loop *self)
 {
@@ -221,9 +187,9 @@ static void set_tick(Loop *self)
     for (Py_ssize_t k = 0; k < r; k++)
         refv[k] = v[j[k]] * c[k] + v[j[r + k]] * c[r + k];
     if (self->s[S_FEEDFORWARD]) {
-        double *mqdd = D(A_MQDD), *tff = D(A_TFF);
+        double *mqdd = D(A_MQDD), *tff = D(A_BIG) + 2 * n * n; /* τ_ff: row 2n of the stack */
         const double *bqd = D(A_BQD);
-        ((mul_m_fn)self->a[A_MUL_M])(self->a[A_MODEL], self->a[A_DATA], mqdd, D(A_QDD));
+        ((mul_m_fn)self->a[A_MJ_MULM])(self->a[A_MODEL], self->a[A_DATA], mqdd, D(A_QDD));
         for (Py_ssize_t k = 0; k < n; k++)
             tff[k] = bqd[k] + mqdd[k];
     }
@@ -274,8 +240,8 @@ static void update_dynamics(Loop *self)
     double *Y = D(A_Y), *N = D(A_N_T), *G = D(A_G), *coef = D(A_COEF), *BIG = D(A_BIG);
     double *QN = D(A_QN), *kndn = D(A_KNDN), *mfull = D(A_MFULL);
     const double *J = JdJ + 6 * nv, *d_scale = D(A_D_SCALE), h = self->x[D_H];
-    ((jac_site_fn)self->a[A_JAC_SITE])(m, d, JdJ + 6 * nv, JdJ + 9 * nv, (int)self->s[S_SITE]);
-    ((solve_m_fn)self->a[A_SOLVE_M])(m, d, X, J, 6); /* rows of J M⁻¹ */
+    ((jac_site_fn)self->a[A_MJ_JACSITE])(m, d, JdJ + 6 * nv, JdJ + 9 * nv, (int)self->s[S_SITE]);
+    ((solve_m_fn)self->a[A_MJ_SOLVEM])(m, d, X, J, 6); /* rows of J M⁻¹ */
     for (int i = 0; i < 6; i++)
         for (int k = 0; k < 6; k++) {
             double sum = 0.0;
@@ -305,7 +271,7 @@ static void update_dynamics(Loop *self)
         e[v] = 0.0;
     for (Py_ssize_t i = 0; i < n; i++) {
         e[i] = 1.0;
-        ((mul_m_fn)self->a[A_MUL_M])(m, d, col, e);
+        ((mul_m_fn)self->a[A_MJ_MULM])(m, d, col, e);
         e[i] = 0.0;
         mfull[i * nv + i] = col[i];
         kndn[n + i] = sqrt(col[i]) * self->x[D_DN_SCALE]; /* −D_n */
@@ -327,9 +293,9 @@ static void linearize(Loop *self)
     double *JdJ = D(A_JDJ), *BIG = D(A_BIG), *QN = D(A_QN), *PT = D(A_PT);
     double *ev2 = D(A_EV2), *Uext = D(A_UEXT), *F = D(A_F);
     const double *coef = D(A_COEF), *row0 = D(A_ROWS);
-    ((jac_site_fn)self->a[A_JAC_SITE])(self->a[A_MODEL], self->a[A_DATA], JdJ + 6 * nv,
+    ((jac_site_fn)self->a[A_MJ_JACSITE])(self->a[A_MODEL], self->a[A_DATA], JdJ + 6 * nv,
                                        JdJ + 9 * nv, (int)self->s[S_SITE]);
-    ((jac_dot_fn)self->a[A_JAC_DOT])(self->a[A_MODEL], self->a[A_DATA], JdJ, JdJ + 3 * nv,
+    ((jac_dot_fn)self->a[A_MJ_JACDOT])(self->a[A_MODEL], self->a[A_DATA], JdJ, JdJ + 3 * nv,
                                      D(A_XPOS), (int)self->s[S_BODY]);
     double *JdJ_n = BIG + g0 * n; /* [J̇; J] (arm columns), rows g0 .. g0 + 11 of BIG */
     for (Py_ssize_t r = 0; r < 12; r++)
@@ -343,7 +309,7 @@ static void linearize(Loop *self)
             for (Py_ssize_t c = 0; c < n; c++)
                 QN[(a * n + c) * qn_cols + j] = JdJ_n[(6 + j) * n + c] * coef[(6 + j) * 2 + a];
     matmul(PT, QN, JdJ_n + 6 * n, 2 * n, qn_cols, n); /* [Aᵀ; Bᵀ] = QN [J; I] */
-    const double *x_ref = D(A_XREF), *xpos = D(A_XPOS);
+    const double *x_ref = D(A_X_REF), *xpos = D(A_XPOS);
     for (int k = 0; k < 3; k++)
         ev2[k] = x_ref[k] - xpos[k];
     matmul(ev2 + 3, D(A_MROT), D(A_XMAT), 3, 9, 1); /* the orientation error */
@@ -439,7 +405,7 @@ static PyObject *Loop_run(Loop *self, PyObject *const *args, Py_ssize_t nargs)
     }
     jmp_buf jump;
     jmp_buf *const outer = active_jump;
-    install_handler((error_fn *)self->a[A_USER_ERROR]);
+    install_handler((error_fn *)self->a[A_MJU_USER_ERROR]);
     active_jump = &jump;
     if (setjmp(jump)) {
         active_jump = outer;
@@ -449,7 +415,7 @@ static PyObject *Loop_run(Loop *self, PyObject *const *args, Py_ssize_t nargs)
     }
     const void *m = self->a[A_MODEL];
     void *d = self->a[A_DATA];
-    const step_fn step1 = (step_fn)self->a[A_STEP1], step2 = (step_fn)self->a[A_STEP2];
+    const step_fn step1 = (step_fn)self->a[A_MJ_STEP1], step2 = (step_fn)self->a[A_MJ_STEP2];
     const Py_ssize_t row_len = 3 * self->s[S_N] + 2;
     set_tick(self);
     step1(m, d);
@@ -470,9 +436,9 @@ static PyObject *Loop_run(Loop *self, PyObject *const *args, Py_ssize_t nargs)
     }
     process(self, steps, noise_row);
     const int flag = suspect(self);
-    ((step_fn)self->a[A_KINEMATICS])(m, d); /* WipingCell._refresh */
-    ((step_fn)self->a[A_COM_POS])(m, d);
-    ((step_fn)self->a[A_COM_VEL])(m, d);
+    ((step_fn)self->a[A_MJ_KINEMATICS])(m, d); /* WipingCell._refresh */
+    ((step_fn)self->a[A_MJ_COMPOS])(m, d);
+    ((step_fn)self->a[A_MJ_COMVEL])(m, d);
     active_jump = outer;
     return PyLong_FromLong(flag);
 }

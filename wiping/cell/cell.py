@@ -19,7 +19,10 @@ the impedance's setpoint (twist by finite difference, ``q̈_ref`` from the chang
 
 The orientation setpoint is the new one, held over the tick (it barely changes while wiping).
 ``Λ``, ``D`` and the nullspace projector are refreshed at the first physics step of every
-``control.dynamics_every``-th tick (default every 4th) and held in between.
+``control.dynamics_every``-th tick (default every 4th) and held in between. What follows the IK
+and the setpoint in a tick runs in a :class:`~wiping.cell.loop.TickLoop` (the Python reference or
+the compiled tick), on the memory of the cell's :attr:`~WipingCell.workspace`, which the
+impedance and the sensor share (:mod:`wiping.control.layout` declares it).
 
 Stability: after every tick the cell raises :class:`~wiping.errors.DivergenceError` (with a
 one-line ``reason``; the run adds the time) if MuJoCo raised any warning since
@@ -53,12 +56,14 @@ import mujoco
 import numpy as np
 
 from wiping.cell.config import CellConfig
-from wiping.cell.physics_loop import PhysicsLoop, choice, compiled_loop
+from wiping.cell.loop import TickLoop, make_loop
+from wiping.control.contact import PadContactForce
 from wiping.control.gather import gather_index
 from wiping.control.ik import TaskIK
 from wiping.control.impedance import CartesianImpedance
-from wiping.control.sensor import FTSensor, PadContactForce
+from wiping.control.sensor import FTSensor
 from wiping.control.setpoint import SetpointPair
+from wiping.control.workspace import Dims, Workspace
 from wiping.errors import ConfigError, DivergenceError, ModelError
 from wiping.scene import builder, tool
 from wiping.scene.builder import build_model
@@ -80,9 +85,9 @@ class WipingCell:
     Args:
         config: the cell.
         physics_loop: ``"auto"``, ``"compiled"`` or ``"python"``: who runs a tick's part after
-            the IK and the setpoint (the impedance, the physics steps, the F/T processing) with
-            the linearised law (:mod:`wiping.cell.physics_loop`; the same numbers to
-            rounding); ``None``: as ``WIPING_PHYSICS_LOOP`` says, ``"auto"`` when unset.
+            the IK and the setpoint (the impedance, the physics steps, the F/T processing;
+            :mod:`wiping.cell.loop`: the same numbers to rounding); ``None``: as
+            ``WIPING_PHYSICS_LOOP`` says, ``"auto"`` when unset.
         visual: keep the geoms that only show (default); ``False`` leaves them out of the model
             (:func:`~wiping.scene.builder.strip_visual`): the same physics to the bit, a fifth
             less per physics step, but nothing to render but the collision geoms.
@@ -104,8 +109,15 @@ class WipingCell:
         """Whether the model has the geoms that only show (the constructor's ``visual``)."""
         self.model = build_model(config.scene, timestep_s=self.physics_dt, visual=self.visual)
         self.data = mujoco.MjData(self.model)
-        m, d = self.model, self.data
         self.rng = np.random.default_rng(config.seed)
+        self._find_elements()
+        self._make_controller(physics_loop)
+        self._make_views()
+        self.reset()
+
+    def _find_elements(self) -> None:
+        """The model's contract elements the cell uses (ids), or a one-line ModelError."""
+        m = self.model
         try:
             self._tip_id = m.site(tool.TOOL_TIP_SITE).id
             self._tcp_id = m.site(builder.TCP_SITE).id
@@ -126,47 +138,56 @@ class WipingCell:
                 self._markers.append(int(m.body_mocapid[bid]))
         hand = mujoco.mj_name2id(m, mujoco.mjtObj.mjOBJ_BODY, builder.HAND_BODY)
         self._hand = int(m.body_mocapid[hand]) if hand >= 0 else -1
-        self.impedance = CartesianImpedance(m, d, ctl, site=builder.TCP_SITE)
-        robot = self.robot
+
+    def _make_controller(self, physics_loop: str | None) -> None:
+        """The control chain: the tick's workspace, the impedance, the IK, the F/T sensor, the
+        setpoints and the tick loop (:func:`~wiping.cell.loop.make_loop`)."""
+        m, d, config, robot = self.model, self.data, self.config, self.robot
+        ctl = config.control
+        self.workspace = Workspace(Dims(m.nu, m.nv, self.substeps, config.sensor.filter_order))
+        """The memory of the cell's ticks (:mod:`wiping.control.layout`)."""
+        self.impedance = CartesianImpedance(
+            m, d, ctl, site=builder.TCP_SITE, workspace=self.workspace
+        )
         self.ik = TaskIK(m, robot.joint_names, robot.qd_max, robot.home, ctl.ik)
-        self.sensor = FTSensor(m, d, config.sensor, self.physics_dt, self.rng, block=self.substeps)
+        self.sensor = FTSensor(
+            m, d, config.sensor, self.physics_dt, self.rng, block=self.substeps,
+            workspace=self.workspace,
+        )  # fmt: skip
+        self._interpolate = ctl.setpoint_mode == "interpolate"
+        self.setpoints = SetpointPair(robot.ndof, self.task_dt)
+        """The previous and the latest setpoint of the impedance (the IK's reference)."""
+        self.setpoints.connect(*self.ik.reference_sources(self._tcp_id))
+        self.loop: TickLoop = make_loop(
+            m, d, self.impedance, self.sensor, self.setpoints, self.substeps,
+            interpolate=self._interpolate, linearized=ctl.torque_law == "linearized",
+            force_limit_n=config.safety_limit_n, wanted=physics_loop,
+        )  # fmt: skip
+        """What runs a tick after its IK and setpoint (:mod:`wiping.cell.loop`)."""
+
+    def _make_views(self) -> None:
+        """Live views of MuJoCo's data for the recording and the stability check."""
+        m, d, robot = self.model, self.data, self.robot
         self._target_pos = np.zeros(3)
         self._target_quat = np.zeros(4)
         self._target_vel = np.zeros(3)
         self._has_quat = False
         self._has_vel = False
-        self._interpolate = ctl.setpoint_mode == "interpolate"
-        self._linear = ctl.torque_law == "linearized"
-        self._setpoints = SetpointPair(robot.ndof, self.task_dt)
-        self._setpoints.connect(*self.ik.reference_sources(self._tcp_id))
         self._raw_force = self.sensor.raw_wrench_site[:3]
-        self._warnings = self.data.warning.number  # live view of MuJoCo's warning counters
-        self._tip_pos = self.data.site_xpos[self._tip_id]
-        self._qvel = self.data.qvel
+        self._warnings = d.warning.number  # live view of MuJoCo's warning counters
+        self._tip_pos = d.site_xpos[self._tip_id]
+        self._qvel = d.qvel
         self._arm_qvel = self._qvel[: robot.ndof]  # the arm's dofs first (the impedance checks)
         self._inv_qd_max = 1.0 / np.asarray(robot.qd_max, dtype=float)
-        self._tcp_axis = self.data.site_xmat[self._tcp_id][2::3]  # live views for state_into
-        self._pad_pos = self.data.geom_xpos[self._pad_id]
-        self._dyn_every = ctl.dynamics_every
-        self._force_limit_sq = config.safety_limit_n**2
+        self._tcp_axis = d.site_xmat[self._tcp_id][2::3]  # live views for state_into
+        self._pad_pos = d.geom_xpos[self._pad_id]
+        self._dyn_every = self.config.control.dynamics_every
+        self._force_limit_sq = self.config.safety_limit_n**2
         self._fresh = True
         self._vel6 = np.zeros(6)
         self._true_force = PadContactForce(m, d, builder.PAD_CONTACT_SENSOR, self._pad_id)
         # state_into's tool_pos, tool_axis, pad_center in one gather (None: array by array)
         self._pose_gather = gather_index(d, (self._tip_pos, self._tcp_axis, self._pad_pos))
-        # the linearised law's tick in C where it can be used (wiping.cell.physics_loop)
-        self._loop: PhysicsLoop | None = None
-        if self._linear:
-            self._loop = compiled_loop(
-                m, d, self.impedance, self.sensor, self._setpoints, self.substeps,
-                self._interpolate, physics_loop, config.safety_limit_n,
-            )  # fmt: skip
-        elif choice(physics_loop) == "compiled":
-            raise ConfigError(
-                'the compiled physics loop cannot be used: it runs the "linearized" torque law, '
-                'not "exact"'
-            )
-        self.reset()
 
     # -- lifecycle -------------------------------------------------------------------------
 
@@ -183,9 +204,9 @@ class WipingCell:
         q_home = np.array(d.qpos[:n])
         self.ik.reset(q_home)
         x, R = self.ik.site_pose(self._tcp_id)
-        self._setpoints.reset(x, R, q_home)
-        self.impedance.set_reference(x, R, np.zeros(6), q_home, np.zeros(n))
-        self.impedance.set_feedforward(np.zeros(n), np.zeros(n))
+        self.setpoints.reset(x, R, q_home)
+        self.impedance.reference.set_reference(x, R, np.zeros(6), q_home, np.zeros(n))
+        self.impedance.reference.set_feedforward(np.zeros(n), np.zeros(n))
         self.impedance.update_dynamics()
         self.sensor.reset()
         tip, _ = self.ik.site_pose(self.ik.frame_site_id)
@@ -264,51 +285,19 @@ class WipingCell:
     def _setpoint(self) -> None:
         """The control chain of one tick up to the setpoint: target → IK → setpoint."""
         self.ik.step(self._target_pos, self._target_quat if self._has_quat else None, self.task_dt)
-        self._setpoints.advance(self._target_vel if self._has_vel else None)
-
-    def _command(self) -> None:
-        """The control chain of one tick up to the torque law: target → IK → setpoint →
-        impedance reference (module docstring)."""
-        self._setpoint()
-        self.impedance.set_tick(self._setpoints, self.substeps, self._interpolate)
+        self.setpoints.advance(self._target_vel if self._has_vel else None)
 
     def step_task(self) -> None:
-        """One task tick: IK and setpoint, then ``substeps`` physics steps with the impedance at
-        the physics rate (``control.torque_law``) and one F/T sample per step; then the stability
-        check."""
+        """One task tick: IK and setpoint, then the tick loop (:mod:`wiping.cell.loop`):
+        ``substeps`` physics steps with the impedance at the physics rate
+        (``control.torque_law``) and one F/T sample per step; then the stability check."""
         due = self._tick % self._dyn_every == 0
         self._tick += 1
-        if self._loop is not None:  # the rest of the tick in C (wiping.cell.physics_loop)
-            self._setpoint()
-            suspect = self._loop.run(due)
-            self._fresh = True  # the loop refreshed the kinematics
-            if suspect:
-                self._check()
-            return
-        self._command()
-        m, d = self.model, self.data
-        step1, step2 = mujoco.mj_step1, mujoco.mj_step2
-        imp = self.impedance
-        record = self.sensor.record
-        step1(m, d)
-        if due:
-            imp.update_dynamics()
-        if self._linear:
-            imp.linearize(self.substeps)
-            compute = imp.compute_linearized
-        else:
-            compute = imp.compute
-        compute()
-        step2(m, d)
-        record(0)
-        for i in range(1, self.substeps):
-            step1(m, d)
-            compute()
-            step2(m, d)
-            record(i)
-        self.sensor.process(self.substeps)
-        self._fresh = False
-        self._check()
+        self._setpoint()
+        suspect = self.loop.run(due)
+        self._fresh = self.loop.refreshes_kinematics
+        if suspect:
+            self._check()
 
     def _check(self) -> None:
         """Raise :class:`DivergenceError` on a MuJoCo warning (the counters are zeroed by

@@ -32,21 +32,14 @@ Noise and bias
     torque), drawn from a seeded :class:`numpy.random.Generator`. A bias ``b_f`` in the reading
     therefore appears as ``−b_f`` in the contact-force estimate (site frame).
 
-Low-pass filter (per channel, at the physics rate, ``dt`` = physics step)
-    * order 1 (matched pole): ``y_k = y_{k−1} + α (x_k − y_{k−1})``, ``α = 1 − exp(−2π f_c dt)``;
-    * order 2: Butterworth biquad from the bilinear transform with pre-warping,
-      ``K = tan(π f_c dt)``, ``b = (K², 2K², K²)/a₀``, ``a = (1, 2(K² − 1), 1 − √2 K + K²)/a₀``,
-      ``a₀ = 1 + √2 K + K²`` (unit DC gain);
-    * order 0: no filter.
+Low-pass filter
+    Per channel, at the physics rate: first order or a second-order Butterworth
+    (:mod:`wiping.control.lowpass`). Samples are recorded one per physics step and processed as a
+    block (:meth:`FTSensor.record`, :meth:`FTSensor.process`), exactly the per-sample filter.
 
-    Samples can be recorded one per physics step and processed as a block (:meth:`FTSensor.record`,
-    :meth:`FTSensor.process`); the block form evaluates the same recursion in closed form
-    (``Y = O S + T U``, ``S' = Aⁿ S + Γ U`` for the filter's state-space form ``(A, B, C, D)``),
-    so it is exactly the per-sample filter, with fewer Python calls.
-
-Ground truth: :class:`PadContactForce` reads MuJoCo's contact sensor on the pad (the recorded
-``force_true``); :func:`pad_contact_force_world` sums ``mj_contactForce`` over the pad's contacts
-in Python, the reference the tests hold it to.
+The buffers are the tick's workspace's (:mod:`wiping.control.layout`), so that the compiled tick
+records and filters in the same memory. The ground truth of the contact is
+:mod:`wiping.control.contact`.
 """
 
 from __future__ import annotations
@@ -59,12 +52,13 @@ import mujoco
 import numpy as np
 
 from wiping.control.gather import gather_index
+from wiping.control.layout import NOISE_BATCH
+from wiping.control.lowpass import block_matrices, lowpass_state_space, steady_state
+from wiping.control.workspace import Dims, Workspace
 from wiping.errors import ConfigError, ModelError
 from wiping.util.validation import check_choice, check_int, check_range, check_vector
 
 WEIGHT_MODES: tuple[str, ...] = ("model", "none")
-NOISE_BATCH = 1024
-"""Samples of sensor noise drawn at once (the largest block of samples a tick may record)."""
 
 
 @dataclass(frozen=True)
@@ -128,77 +122,6 @@ def check_filter_rate(filter_hz: float, physics_hz: float) -> None:
         )
 
 
-# --------------------------------------------------------------------------------------------------
-# Filter design (pure functions)
-
-
-def lowpass_state_space(
-    order: int, cutoff_hz: float, dt: float
-) -> tuple[np.ndarray, np.ndarray, np.ndarray, float]:
-    """Discrete state-space form ``s' = A s + B x``, ``y = C s + D x`` of the low-pass filter.
-
-    ``order`` 1: matched-pole first order; 2: Butterworth biquad (bilinear, pre-warped), in
-    transposed direct form II: ``y = b0 x + s1``, ``s1' = b1 x − a1 y + s2``,
-    ``s2' = b2 x − a2 y``.
-    ``order`` 0 returns an empty state (``y = x``). Every filter has unit DC gain.
-    """
-    if order == 0:
-        return np.zeros((0, 0)), np.zeros(0), np.zeros(0), 1.0
-    if order == 1:
-        alpha = 1.0 - math.exp(-2.0 * math.pi * cutoff_hz * dt)
-        return (
-            np.array([[1.0 - alpha]]),
-            np.array([alpha]),
-            np.array([1.0 - alpha]),
-            alpha,
-        )
-    k = math.tan(math.pi * cutoff_hz * dt)
-    a0 = 1.0 + math.sqrt(2.0) * k + k * k
-    b0 = k * k / a0
-    b1, b2 = 2.0 * b0, b0
-    a1 = 2.0 * (k * k - 1.0) / a0
-    a2 = (1.0 - math.sqrt(2.0) * k + k * k) / a0
-    A = np.array([[-a1, 1.0], [-a2, 0.0]])
-    B = np.array([b1 - a1 * b0, b2 - a2 * b0])
-    C = np.array([1.0, 0.0])
-    return A, B, C, b0
-
-
-def block_matrices(
-    A: np.ndarray, B: np.ndarray, C: np.ndarray, D: float, n: int
-) -> tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray]:
-    """Closed form of ``n`` filter steps: ``Y = O S + T U`` and ``S' = Aⁿ S + Γ U``.
-
-    Rows of ``U``/``Y`` are samples (``n × channels``), rows of ``S`` are the filter states
-    (``ns × channels``). ``O_k = C Aᵏ``, ``T_kj = C A^(k−j−1) B`` (j < k), ``T_kk = D``,
-    ``Γ_j = A^(n−1−j) B``.
-    """
-    ns = A.shape[0]
-    O = np.zeros((n, ns))
-    T = np.zeros((n, n))
-    G = np.zeros((ns, n))
-    powers = [np.eye(ns)]
-    for _ in range(n):
-        powers.append(powers[-1] @ A)
-    for k in range(n):
-        O[k] = C @ powers[k]
-        T[k, k] = D
-        for j in range(k):
-            T[k, j] = C @ powers[k - j - 1] @ B
-    for j in range(n):
-        G[:, j] = powers[n - 1 - j] @ B
-    return O, T, powers[n], G
-
-
-def steady_state(A: np.ndarray, B: np.ndarray, value: np.ndarray) -> np.ndarray:
-    """Filter state (``ns × channels``) whose output stays at ``value`` for a constant input."""
-    ns = A.shape[0]
-    if ns == 0:
-        return np.zeros((0, value.size))
-    s = np.linalg.solve(np.eye(ns) - A, B)
-    return np.outer(s, value)
-
-
 def gravity_wrench_map(mass: float, com_site: np.ndarray, gravity: np.ndarray) -> np.ndarray:
     """``W`` (6 × 9) with ``W @ vec(R) = (−m g_S, −c × m g_S)``, ``g_S = Rᵀ g``.
 
@@ -215,99 +138,6 @@ def gravity_wrench_map(mass: float, com_site: np.ndarray, gravity: np.ndarray) -
 
 
 # --------------------------------------------------------------------------------------------------
-# Ground truth
-
-
-def pad_contact_force_world(
-    model: mujoco.MjModel, data: mujoco.MjData, geom_id: int, out: np.ndarray | None = None
-) -> np.ndarray:
-    """Sum of the contact forces on geom ``geom_id`` (the pad), world frame, N.
-
-    ``mj_contactForce`` gives the force in the contact frame (rows of ``contact.frame``: normal,
-    tangents), the normal pointing from ``geom1`` to ``geom2``; the force on ``geom2`` is
-    ``+frameᵀ f``, on ``geom1`` its negative.
-    """
-    res = np.zeros(3) if out is None else out
-    res[...] = 0.0
-    ncon = data.ncon
-    if ncon == 0:
-        return res
-    con = data.contact
-    first, second = con.geom1.tolist(), con.geom2.tolist()
-    frames = None
-    for i in range(ncon):
-        g2 = second[i]
-        if g2 == geom_id or first[i] == geom_id:
-            if frames is None:
-                frames = con.frame.reshape(-1, 3, 3)
-                f6 = np.empty(6)
-                f3, fw = f6[:3], np.empty(3)
-            mujoco.mj_contactForce(model, data, i, f6)
-            f3.dot(frames[i], out=fw)  # frameᵀ f
-            if g2 == geom_id:
-                res += fw
-            else:
-                res -= fw
-    return res
-
-
-_REDUCE_NETFORCE = 3
-"""The contact sensor's ``reduce="netforce"`` (its second integer parameter)."""
-
-
-class PadContactForce:
-    """:func:`pad_contact_force_world` computed by MuJoCo: the model's contact sensor on the pad
-    (``data="force"``, ``reduce="netforce"``: the net force of all the pad's contacts, world
-    frame, as the pad pushes on what it touches), read as the force on the pad. It sums in C what
-    :func:`pad_contact_force_world` sums in Python, the same contacts and forces (equal to
-    rounding, ~1e-15 N), at the cost of a read instead of a loop over the contacts.
-
-    Args:
-        model: the model; it must have the sensor ``sensor``.
-        data: the MjData it reads.
-        sensor: the contact sensor's name.
-        geom_id: the pad geom, the sensor's ``geom1``.
-
-    Raises:
-        ModelError: no such sensor, or not a force-only netforce contact sensor on ``geom_id``
-            (another ``reduce`` gives one contact's force in its contact frame, another
-            ``geom1`` the opposite sign).
-    """
-
-    def __init__(
-        self, model: mujoco.MjModel, data: mujoco.MjData, sensor: str, geom_id: int
-    ) -> None:
-        spec = f'<contact name="{sensor}" geom1="pad" data="force" reduce="netforce"/>'
-        sid = mujoco.mj_name2id(model, mujoco.mjtObj.mjOBJ_SENSOR, sensor)
-        if sid < 0:
-            raise ModelError(
-                f"model lacks the pad's contact sensor {sensor!r} ({spec} in models/tool.xml; "
-                "mujoco>=3.3.5)"
-            )
-        found = (
-            int(model.sensor_type[sid]),
-            int(model.sensor_objtype[sid]),
-            int(model.sensor_objid[sid]),
-            tuple(int(v) for v in model.sensor_intprm[sid][:2]),
-        )
-        wanted = (
-            int(mujoco.mjtSensor.mjSENS_CONTACT),
-            int(mujoco.mjtObj.mjOBJ_GEOM),
-            geom_id,
-            (1 << int(mujoco.mjtConDataField.mjCONDATA_FORCE), _REDUCE_NETFORCE),
-        )
-        if found != wanted:
-            raise ModelError(f"sensor {sensor!r} must be {spec} on the pad geom {geom_id}")
-        adr = int(model.sensor_adr[sid])
-        self._reading = data.sensordata[adr : adr + 3]  # a view: the current value
-
-    def into(self, out: np.ndarray) -> None:
-        """The sum of the pad's contact forces, world frame, N, written into ``out`` (shape (3,)):
-        the force on the pad, of the last ``mj_step2`` or ``mj_forward``."""
-        np.subtract(0.0, self._reading, out=out)  # 0 − (+0) is +0, as the sum of no contacts
-
-
-# --------------------------------------------------------------------------------------------------
 # The sensor
 
 
@@ -318,6 +148,9 @@ class FTSensor:
     ``i`` of a block), then :meth:`process` once for the block; :meth:`update` does both for one
     sample. Results: :attr:`force_site`, :meth:`force_world`, :attr:`torque_site` (filtered),
     :attr:`raw_force_site` (weight-compensated, noisy, unfiltered, last sample).
+
+    ``workspace`` is the tick's memory, shared with the cell's impedance and loop (for blocks of
+    its ``steps`` samples); ``None``: one of its own, which :meth:`resize` may resize.
     """
 
     def __init__(
@@ -332,6 +165,7 @@ class FTSensor:
         force_sensor: str = "ft_force",
         torque_sensor: str = "ft_torque",
         block: int = 1,
+        workspace: Workspace | None = None,
     ) -> None:
         check_filter_rate(params.filter_hz, 1.0 / dt)
         self.params = params
@@ -343,17 +177,7 @@ class FTSensor:
             tadr = int(model.sensor_adr[model.sensor(torque_sensor).id])
         except KeyError as exc:
             raise ModelError(f"model lacks the F/T sensor elements: {exc}") from exc
-        body = int(model.site_bodyid[self.site_id])
-        mujoco_data = mujoco.MjData(model)
-        mujoco.mj_forward(model, mujoco_data)
-        r = mujoco_data.site_xmat[self.site_id].reshape(3, 3)
-        com_site = r.T @ (mujoco_data.subtree_com[body] - mujoco_data.site_xpos[self.site_id])
-        self.mass = float(model.body_subtreemass[body])
-        self.com_site = com_site
-        if params.weight_compensation == "model":
-            self._W = gravity_wrench_map(self.mass, com_site, np.array(model.opt.gravity))
-        else:
-            self._W = np.zeros((6, 9))
+        self._W = self._weight_map(model, params)
         # Views into MjData (fixed buffers for the lifetime of ``data``).
         self._live = (
             data.sensordata[fadr : fadr + 3],
@@ -371,46 +195,82 @@ class FTSensor:
         self._A, self._B, self._C, self._D = lowpass_state_space(
             params.filter_order, params.filter_hz, dt
         )
-        # est = [f_s, τ_s, vec(R), 1] M_est: M_est = [−I; Wᵀ; −(bias + tare offset)] (16 × 6)
-        self._M_est = np.zeros((16, 6))
+        self._init_buffers(model, block, workspace)
+        self.resize(block)
+
+    def _init_buffers(self, model: mujoco.MjModel, block: int, workspace: Workspace | None) -> None:
+        """The sensor's buffers in the tick's workspace (one of its own when ``None``)."""
+        g = self._gather
+        ns = self._A.shape[0]
+        if workspace is None:
+            workspace = Workspace.private(Dims(model.nu, model.nv, block, ns))
+        elif (workspace.dims.ns, workspace.dims.steps) != (ns, block):
+            raise ConfigError(f"workspace must be for ns = {ns}, steps = {block}: {workspace.dims}")
+        self.workspace = workspace
+        if g is not None:
+            workspace["index_rec"][...] = g[1]
+            self._take_idx = workspace["index_rec"]
+        # est = [f_s, τ_s, vec(R), 1] M_est, M_est = [−I; Wᵀ; −(bias + tare offset)] (16 × 6)
+        self._M_est = workspace["mest"]
         self._M_est[:6] = -np.eye(6)
         self._M_est[6:15] = self._W.T
         self._neg_shift = self._M_est[15]
         self._filtered = self._A.shape[0] > 0
         self._offset = np.zeros(6)
         self._shift = np.zeros(6)
-        self.wrench_site = np.zeros(6)
-        self.raw_wrench_site = np.zeros(6)
-        self._xmat9 = np.zeros(9)
+        self.wrench_site = workspace["wrench"]
+        self.raw_wrench_site = workspace["raw"]
+        self._xmat9 = workspace["xmat9"]
         self._xmat33 = self._xmat9.reshape(3, 3)
         self._force_view = self.wrench_site[:3]
         # The noise, drawn NOISE_BATCH samples at a time from the same generator: the same
         # numbers in the same order as one draw per sample.
-        self._noise = np.zeros((NOISE_BATCH, 6))
+        self._noise = workspace["noise"]
         self._noise_rows = [self._noise[k:] for k in range(NOISE_BATCH)]
         self._noise_next = NOISE_BATCH
-        self.resize(block)
+
+    def _weight_map(self, model: mujoco.MjModel, params: SensorParams) -> np.ndarray:
+        """The tool below the sensor (:attr:`mass`, :attr:`com_site`, at rest) and the map of
+        its weight for ``weight_compensation = "model"`` (:func:`gravity_wrench_map`; zero for
+        ``"none"``)."""
+        body = int(model.site_bodyid[self.site_id])
+        mujoco_data = mujoco.MjData(model)
+        mujoco.mj_forward(model, mujoco_data)
+        r = mujoco_data.site_xmat[self.site_id].reshape(3, 3)
+        com_site = r.T @ (mujoco_data.subtree_com[body] - mujoco_data.site_xpos[self.site_id])
+        self.mass = float(model.body_subtreemass[body])
+        self.com_site = com_site
+        if params.weight_compensation == "model":
+            return gravity_wrench_map(self.mass, com_site, np.array(model.opt.gravity))
+        return np.zeros((6, 9))
 
     # -- buffers -----------------------------------------------------------------------------
 
     def resize(self, block: int) -> None:
-        """Allocate the recording buffers for blocks of up to ``block`` samples (and reset)."""
+        """The recording buffers for blocks of up to ``block`` samples (and reset): the
+        workspace's, anew for another ``block`` (a sensor's own workspace only)."""
         check_int("block", block, 1)
         if block > NOISE_BATCH:
             raise ValueError(f"block must be at most {NOISE_BATCH}, got {block}")
         self.block = block
         ns = self._A.shape[0]
         self._ns = ns
+        ws = self.workspace
+        fresh = ws.shared and block == ws.dims.steps
         # One row per sample: [f_s (3), τ_s (3), vec(R) (9), 1].
-        self._rec = np.zeros((block, 16))
+        self._rec = ws["rec"] if fresh else ws.reallocate("rec", block)
+        self._rec[...] = 0.0
         self._rec[:, 15] = 1.0
         self._rec_in = [self._rec[i, :15] for i in range(block)]
         self._rec_parts = [(r[:3], r[3:6], r[6:15]) for r in self._rec_in]
         # Z = [filter state S (ns rows); estimates U (block rows)]: one product advances the filter.
-        self._Z = np.zeros((ns + block, 6))
+        self._Z = ws["z"] if fresh else ws.reallocate("z", block)
+        self._Z[...] = 0.0
         self._state = self._Z[:ns]
-        self._out = np.zeros((ns + 1, 6))
+        self._out = ws["out"]
         self._block_cache: dict[int, tuple[np.ndarray, ...]] = {}
+        if ws.dims.steps <= block:
+            self._views(ws.dims.steps)  # the filter matrix of the tick's block, in the workspace
         self.reset()
 
     def _views(self, n: int) -> tuple[np.ndarray, ...]:
@@ -426,6 +286,9 @@ class FTSensor:
             ns = self._ns
             O, T, An, Gam = block_matrices(self._A, self._B, self._C, self._D, n)
             big = np.block([[An, Gam], [O[-1:], T[-1:]]]) if ns else T[-1:]
+            if n == self.workspace.dims.steps:  # the tick's block: the compiled tick's matrix too
+                self.workspace["filter"][...] = big
+                big = self.workspace["filter"]
             views = (
                 self._rec[:n], self._Z[ns : ns + n], self._Z[: ns + n], self._Z[ns + n - 1],
                 self._rec[n - 1, 6:15], big,
@@ -455,20 +318,16 @@ class FTSensor:
         else:
             take(self._take_idx, out=self._rec_in[i], mode="clip")
 
-    def kernel_buffers(self, n: int) -> dict[str, np.ndarray] | None:
-        """The buffers :meth:`record` and :meth:`process` work on for blocks of ``n`` samples,
-        by name, for a compiled loop that does the same (:mod:`wiping.cell.physics_loop`;
-        valid until :meth:`resize`); ``None`` when the reading is copied array by array
-        (:func:`~wiping.control.gather.gather_index`)."""
-        if self._gather is None:
-            return None
-        *_, big = self._views(n)
-        return {
-            "rec": self._rec, "span_rec": self._gather[0], "index_rec": self._gather[1],
-            "mest": self._M_est, "z": self._Z, "noise": self._noise, "filter": big,
-            "out": self._out, "raw": self.raw_wrench_site, "xmat9": self._xmat9,
-            "wrench": self.wrench_site,
-        }  # fmt: skip
+    @property
+    def gathered(self) -> bool:
+        """Whether a sample is read in one gather by index
+        (:func:`~wiping.control.gather.gather_index`; else array by array)."""
+        return self._gather is not None
+
+    def ports(self) -> dict[str, np.ndarray]:
+        """The views of ``mjData`` a sample reads, by their names in
+        :data:`wiping.control.layout.BUFFERS` (only when :attr:`gathered`)."""
+        return {} if self._gather is None else {"span_rec": self._gather[0]}
 
     @property
     def filter_states(self) -> int:
