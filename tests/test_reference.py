@@ -56,5 +56,5 @@ def test_two_terms_splits_a_matrix_of_two_nonzeros_per_row() -> None:
     index, coef = two_terms(L)
     v = np.array([1.0, 10.0, 100.0, 1000.0])
     np.testing.assert_array_equal(coef[0] * v[index[0]] + coef[1] * v[index[1]], L @ v)
-    with pytest.raises(ValueError, match="^row 0 has 3 non-zeros$"):
+    with pytest.raises(ValueError, match=r"^row 0 has 3 non-zeros$"):
         two_terms(np.ones((1, 3)))
