@@ -38,10 +38,7 @@ from wiping.errors import ConfigError, ModelError
 from wiping.scene.camera import CameraParams, add_camera
 from wiping.scene.robots import MODELS_DIR, get_robot
 from wiping.scene.surface import HFIELD_KINDS, SurfaceParams, hfield_spacing, surface_height
-from wiping.scene.tool import (
-    ToolParams,
-    configure_tool,
-)
+from wiping.scene.tool import ToolParams, configure_tool
 from wiping.util.validation import check_positive
 
 WORLD_XML: Path = MODELS_DIR / "world.xml"
@@ -219,77 +216,114 @@ def _quat_about_y(angle_rad: float) -> list[float]:
     return [math.cos(angle_rad / 2.0), 0.0, math.sin(angle_rad / 2.0), 0.0]
 
 
+_TOP_CONTACT = {"contype": 1, "conaffinity": 3, "condim": 3}
+"""Collision attributes of the ``surface`` geom, whatever its kind."""
+
+
 def _add_table(spec: mujoco.MjSpec, params: SceneParams) -> None:
-    """Table body ``table`` with the ``surface`` geom (formulas in :mod:`wiping.scene.surface`)."""
+    """Table body ``table`` with the ``surface`` geom (formulas in :mod:`wiping.scene.surface`):
+    a height field, a cylinder or a box by the surface's kind, on a frame but the cylinder."""
     surface = params.surface
-    xw, yw, h = surface.work_point
-    hx = TABLE_HALF_X_M if surface.kind in HFIELD_KINDS else BOARD_HALF_X_M
-    hy, ht = TABLE_HALF_Y_M, TABLE_HALF_THICKNESS_M
+    xw, yw, _ = surface.work_point
     table = spec.worldbody.add_body(name=TABLE_BODY, pos=[xw, yw, 0.0])
     material = spec.add_material(name="table_top", rgba=[0.82, 0.8, 0.76, 1.0])
     material.reflectance = 0.05
     spec.add_material(name="table_frame", rgba=[0.35, 0.3, 0.26, 1.0])
-    common = {"contype": 1, "conaffinity": 3, "condim": 3}
     if surface.kind in HFIELD_KINDS:
-        delta = hfield_spacing(surface)
-        ncol = 2 * math.ceil(hx / delta) + 1
-        nrow = 2 * math.ceil(hy / delta) + 1
-        # Row r is y = (2 r/(nrow-1) - 1) hy, column c is x = (2 c/(ncol-1) - 1) hx (geom frame).
-        gx = xw + np.linspace(-hx, hx, ncol)
-        gy = yw + np.linspace(-hy, hy, nrow)
-        z = surface_height(surface, gx[None, :], gy[:, None])
-        zmin, zmax = float(z.min()), float(z.max())
-        span = max(zmax - zmin, 1e-6)
-        spec.add_hfield(
-            name=SURFACE_HFIELD,
-            size=[hx, hy, span, HFIELD_BASE_M],
-            nrow=nrow,
-            ncol=ncol,
-            userdata=((z - zmin) / span).ravel().tolist(),
-        )
-        solimp = list(params.tool.contact_solimp)
-        solimp[0] /= HFIELD_DMIN_DIVISOR
-        table.add_geom(
-            name=SURFACE_GEOM,
-            type=mujoco.mjtGeom.mjGEOM_HFIELD,
-            hfieldname=SURFACE_HFIELD,
-            pos=[0.0, 0.0, zmin],
-            material="table_top",
-            priority=2,
-            friction=[params.tool.friction, 0.005, 0.0001],
-            solref=list(params.tool.contact_solref),
-            solimp=solimp,
-            **common,
-        )
-        bottom = zmin - HFIELD_BASE_M
+        hx = TABLE_HALF_X_M
+        bottom = _add_hfield_top(spec, table, surface, params.tool)
     elif surface.kind == "cylinder":
-        # A cylinder primitive: sphere-cylinder contact is exact, with the pad's own contact
-        # parameters as on the box. Its axis (geom z) along world y, its top at the work point.
-        radius = surface.radius_m
-        table.add_geom(
-            name=SURFACE_GEOM,
-            type=mujoco.mjtGeom.mjGEOM_CYLINDER,
-            size=[radius, hy, 0.0],
-            pos=[0.0, 0.0, h - radius],
-            quat=[math.sqrt(0.5), math.sqrt(0.5), 0.0, 0.0],
-            material="table_top",
-            **common,
-        )
+        _add_cylinder_top(table, surface)
         return  # a drum standing on the floor: no apron, no legs
     else:
-        theta = math.radians(surface.tilt_deg) if surface.kind == "tilted" else 0.0
-        normal = np.array([math.sin(theta), 0.0, math.cos(theta)])
-        centre = np.array([0.0, 0.0, h]) - ht * normal
-        table.add_geom(
-            name=SURFACE_GEOM,
-            type=mujoco.mjtGeom.mjGEOM_BOX,
-            size=[hx, hy, ht],
-            pos=centre.tolist(),
-            quat=_quat_about_y(theta),
-            material="table_top",
-            **common,
-        )
-        bottom = h - hx * math.sin(theta) - 2.0 * ht * math.cos(theta)
+        hx = BOARD_HALF_X_M
+        bottom = _add_board_top(table, surface)
+    _add_table_frame(spec, table, hx, bottom)
+
+
+def _add_hfield_top(
+    spec: mujoco.MjSpec, table: mujoco.MjsBody, surface: SurfaceParams, tool: ToolParams
+) -> float:
+    """The height-field top (the sinusoid, the bowl): the ``surface_hfield`` asset sampled from
+    :func:`~wiping.scene.surface.surface_height` and its geom, which takes over the pad's contact
+    parameters with dmin divided by :data:`HFIELD_DMIN_DIVISOR`. Returns the height field's
+    bottom (world z), m."""
+    xw, yw, _ = surface.work_point
+    hx, hy = TABLE_HALF_X_M, TABLE_HALF_Y_M
+    delta = hfield_spacing(surface)
+    ncol = 2 * math.ceil(hx / delta) + 1
+    nrow = 2 * math.ceil(hy / delta) + 1
+    # Row r is y = (2 r/(nrow-1) - 1) hy, column c is x = (2 c/(ncol-1) - 1) hx (geom frame).
+    gx = xw + np.linspace(-hx, hx, ncol)
+    gy = yw + np.linspace(-hy, hy, nrow)
+    z = surface_height(surface, gx[None, :], gy[:, None])
+    zmin, zmax = float(z.min()), float(z.max())
+    span = max(zmax - zmin, 1e-6)
+    spec.add_hfield(
+        name=SURFACE_HFIELD,
+        size=[hx, hy, span, HFIELD_BASE_M],
+        nrow=nrow,
+        ncol=ncol,
+        userdata=((z - zmin) / span).ravel().tolist(),
+    )
+    solimp = list(tool.contact_solimp)
+    solimp[0] /= HFIELD_DMIN_DIVISOR
+    table.add_geom(
+        name=SURFACE_GEOM,
+        type=mujoco.mjtGeom.mjGEOM_HFIELD,
+        hfieldname=SURFACE_HFIELD,
+        pos=[0.0, 0.0, zmin],
+        material="table_top",
+        priority=2,
+        friction=[tool.friction, 0.005, 0.0001],
+        solref=list(tool.contact_solref),
+        solimp=solimp,
+        **_TOP_CONTACT,
+    )
+    return zmin - HFIELD_BASE_M
+
+
+def _add_cylinder_top(table: mujoco.MjsBody, surface: SurfaceParams) -> None:
+    """The cylinder top: a cylinder primitive (sphere-cylinder contact is exact, with the pad's
+    own contact parameters as on the box), its axis (geom z) along world y, its top at the work
+    point."""
+    h = surface.work_point[2]
+    radius = surface.radius_m
+    table.add_geom(
+        name=SURFACE_GEOM,
+        type=mujoco.mjtGeom.mjGEOM_CYLINDER,
+        size=[radius, TABLE_HALF_Y_M, 0.0],
+        pos=[0.0, 0.0, h - radius],
+        quat=[math.sqrt(0.5), math.sqrt(0.5), 0.0, 0.0],
+        material="table_top",
+        **_TOP_CONTACT,
+    )
+
+
+def _add_board_top(table: mujoco.MjsBody, surface: SurfaceParams) -> float:
+    """The box board (flat, or tilted about y through the work point, whose top it touches).
+    Returns its lowest point (world z), m."""
+    h = surface.work_point[2]
+    hx, hy, ht = BOARD_HALF_X_M, TABLE_HALF_Y_M, TABLE_HALF_THICKNESS_M
+    theta = math.radians(surface.tilt_deg) if surface.kind == "tilted" else 0.0
+    normal = np.array([math.sin(theta), 0.0, math.cos(theta)])
+    centre = np.array([0.0, 0.0, h]) - ht * normal
+    table.add_geom(
+        name=SURFACE_GEOM,
+        type=mujoco.mjtGeom.mjGEOM_BOX,
+        size=[hx, hy, ht],
+        pos=centre.tolist(),
+        quat=_quat_about_y(theta),
+        material="table_top",
+        **_TOP_CONTACT,
+    )
+    return h - hx * math.sin(theta) - 2.0 * ht * math.cos(theta)
+
+
+def _add_table_frame(spec: mujoco.MjSpec, table: mujoco.MjsBody, hx: float, bottom: float) -> None:
+    """What only shows below a top of half length ``hx`` whose lowest point is at ``bottom``:
+    an apron just under it and four legs down to the floor (none if the apron is that low)."""
+    hy = TABLE_HALF_Y_M
     floor_z = float(spec.geom("floor").pos[2])
     visual = {"contype": 0, "conaffinity": 0, "group": 2, "material": "table_frame"}
     apron_top = bottom - 0.005
