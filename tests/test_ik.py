@@ -1,5 +1,5 @@
-"""Task-space IK with mink (wiping.control.ik): stroke tracking in free space, limits, the
-bounded-QP backend against mink.solve_ik, the frozen sponge, parameters."""
+"""Task-space IK with mink (wiping.control.ik): stroke tracking in free space, limits, the frozen
+sponge, parameters (the bounded-QP backend against mink.solve_ik: test_ik_qp.py)."""
 
 from __future__ import annotations
 
@@ -59,19 +59,6 @@ def test_free_space_stroke_is_tracked_within_limits(robot: str) -> None:
         if t * FREQ_HZ > 1.0:  # after the first period
             err.append(float(np.linalg.norm(cell.tool_tip_pos() - target)))
     assert max(err) < 2e-3
-
-
-def test_bounds_backend_matches_mink_solve_ik() -> None:
-    fast = _ik()
-    ref = _ik(backend="solve_ik")
-    centre = np.array(fast.site_pose(fast.frame_site_id)[0]) + np.array([0.0, 0.0, 0.02])
-    dt = 0.004
-    for k in range(150):
-        target = _stroke(centre, k * dt) if k > 20 else centre
-        v_fast = fast.solve(target, None, dt).qd
-        v_ref = ref.solve(target, None, dt).qd
-        np.testing.assert_allclose(v_fast, v_ref, atol=1e-6)
-    np.testing.assert_allclose(fast.q, ref.q, atol=1e-8)
 
 
 def test_velocity_limit_spreads_a_jump_and_the_sponge_stays_frozen() -> None:

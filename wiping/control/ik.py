@@ -17,29 +17,10 @@ mink's configuration holds the whole model, including the sponge's slide joint. 
 frozen at 0 (zero compression), where ``tool_tip`` coincides with the rigid ``tcp`` site: targets
 are poses of the uncompressed pad bottom. Freezing a dof and deleting it are the same QP (mink's
 ``DofFreezingTask`` note), so the default backend ``"bounds"`` assembles the QP itself on the arm's
-dofs and hands the two box limits to daqp as simple bounds; ``"solve_ik"`` calls
-``mink.solve_ik`` with a ``DofFreezingTask`` equality constraint instead (the reference; the tests
-check the two agree).
-
-The ``"bounds"`` backend first builds the frame task in **world** axes from ``mj_jacSite`` on the
-IK's own MjData (``J_w``, world-aligned at the site) with the residual target
-``r_w = (ρ, θ) = (p* − p, log(R* Rᵀ))`` (world rotation vector, from quaternions)::
-
-    min_Δq  ½ ‖W_f (J_w Δq − α r_w)‖² + ½ ‖W_p (Δq + α_p (q − q*))‖² + ½ μ ‖Δq‖²
-
-mink's body-frame form is ``e_f = −log(T*⁻¹ T)``, ``J_f = −jlog(T*⁻¹ T) J_b`` with
-``J_b = diag(Rᵀ, Rᵀ) J_w``. For a small error ``jlog = I + O(e)`` and
-``e_f = −diag(Rᵀ, Rᵀ) r_w + O(e²)``: the two residuals differ by a rotation, which leaves each
-cost block's norm and so the QP unchanged, plus second-order terms, of which the largest couple
-the two halves, ``O(|θ| |ρ|)`` (the translation part of the SE(3) log and ``jlog``'s off-diagonal
-block). While no bound is active the frame task is met exactly (up to the posture regulariser,
-``c_p² = 10⁻⁶``), and the two forms give ``Δq`` that differ by about ``0.8 |θ| |ρ|`` (rad, for
-``ρ`` in m and ``θ`` in rad; measured against ``mink.solve_ik``). The backend keeps the world
-form when ``|θ| (|ρ| + |θ| · 1 m) ≤`` :data:`WORLD_RESIDUAL_TOL` (10⁻⁹ m rad, so ``Δq`` within
-about 10⁻⁹ rad: while wiping ``θ`` is about 10⁻⁶ rad and ``ρ`` below 1.5 mm) and no bound is
-active at its solution; otherwise (a bound binds and the residual's weighting matters at first
-order, or the tick's error is large) it solves again with mink's own ``FrameTask.compute_error``
-and ``compute_jacobian``, i.e. exactly mink's QP.
+dofs and hands the two box limits to daqp as simple bounds (:mod:`wiping.control.ik_qp`: its
+frame task in world axes while the tick's error is small, mink's own residuals otherwise);
+``"solve_ik"`` calls ``mink.solve_ik`` with a ``DofFreezingTask`` equality constraint instead (the
+reference; the tests check the two agree).
 
 ``solve_ik`` closes the whole task error in one ``dt``: targets must move smoothly (the cell feeds
 the target of the next task tick); a large jump is spread over several ticks by the velocity limit.
@@ -49,25 +30,18 @@ reference stays feasible and smooth while the arm is held back by contact.
 
 from __future__ import annotations
 
-import math
 from collections.abc import Sequence
-from ctypes import c_int
 from dataclasses import dataclass
 
-import daqp
 import mink
 import mujoco
 import numpy as np
 
-from wiping.control.orientation import ORIENT_L, orientation_error_map
-from wiping.errors import ConfigError, DivergenceError, ModelError
+from wiping.control.ik_qp import WORLD_RESIDUAL_TOL, BoundsQP
+from wiping.errors import ConfigError, ModelError
 from wiping.util.validation import check_choice, check_nonnegative, check_range
 
 BACKENDS: tuple[str, ...] = ("bounds", "solve_ik")
-WORLD_RESIDUAL_TOL = 1e-9
-"""Largest ``|θ| (|ρ| + |θ| · 1 m)`` (m rad) of a tick's task error for which the ``"bounds"``
-backend keeps its world-frame residuals: mink's body-frame residuals differ from them by terms of
-this order, which change ``Δq`` by about as much (measured: 0.8 rad per m rad)."""
 
 
 @dataclass(frozen=True)
@@ -153,27 +127,48 @@ class TaskIK:
                 f"qd_max and home must have one entry per joint ({len(names)}), "
                 f"got {len(qd_max)} and {len(home)}"
             )
-        jids = []
-        for name in names:
-            try:
-                jids.append(model.joint(name).id)
-            except KeyError as exc:
-                raise ModelError(f"model has no joint {name!r}") from exc
-        jids_arr = np.array(jids)
-        n = len(jids)
-        if not (
-            np.array_equal(model.jnt_dofadr[jids_arr], np.arange(n))
-            and np.array_equal(model.jnt_qposadr[jids_arr], np.arange(n))
-            and np.all(model.jnt_type[jids_arr] == mujoco.mjtJoint.mjJNT_HINGE)
-        ):
-            raise ModelError("the arm's joints must be hinges occupying qpos/dofs 0 .. n-1")
-        if model.nq != model.nv:
-            raise ModelError("the IK needs a model without free/ball joints (nq == nv)")
+        n = _arm_dofs(model, names)
         self.n = n
         self.frozen = list(range(n, model.nv))
         self.q_rest = np.zeros(model.nq)
         self.q_rest[:n] = home
         self.cfg = mink.Configuration(model, self.q_rest.copy())
+        self._init_tasks(names, qd_max)
+        try:
+            self.frame_site_id = model.site(params.frame_site).id
+        except KeyError as exc:
+            raise ModelError(f"model has no site {params.frame_site!r}") from exc
+        home_pose = self.cfg.get_transform_frame_to_world(params.frame_site, "site")
+        self.frame.set_target(home_pose)
+        # Home orientation of the frame site (tool pointing down).
+        self.home_quat = np.array(home_pose.wxyz_xyz[:4])
+        self._target = np.array(home_pose.wxyz_xyz)  # the next target (wxyz, xyz), our own buffer
+        self._mink_backend = params.backend == "solve_ik"
+        self._v = self.cfg.data.qvel  # q̇_ref lives in the IK's own (otherwise unused) qvel
+        self._v[:] = 0.0
+        self.qd_ref = self._v[:n]
+        self.q = self.cfg.data.qpos[:n]  # view: the reference configuration
+        # Configuration.update() without a q is mj_kinematics and mj_comPos (and the equality
+        # constraints, which this model has none of): called directly on the hot path
+        self._fk = (model, self.cfg.data) if model.neq == 0 else None
+        self._qp = BoundsQP(
+            self.cfg,
+            self.frame,
+            self.posture,
+            self.config_limit,
+            self.qd_max,
+            q_post=self.q_rest[:n],
+            frame_site_id=self.frame_site_id,
+            home_quat=self.home_quat,
+            damping=params.damping,
+        )
+        self.exact_solves = 0
+        """Ticks of the ``"bounds"`` backend that solved again with mink's residuals."""
+
+    def _init_tasks(self, names: tuple[str, ...], qd_max: Sequence[float]) -> None:
+        """mink's frame and posture tasks (the latter toward ``q_rest``), its configuration and
+        velocity limits (``velocity_scale`` of ``qd_max``) and the frozen dofs' constraint."""
+        model, params = self.model, self.params
         self.frame = mink.FrameTask(
             params.frame_site,
             "site",
@@ -189,116 +184,6 @@ class TaskIK:
             model, {name: float(v) for name, v in zip(names, self.qd_max, strict=True)}
         )
         self._freeze = mink.DofFreezingTask(model, self.frozen) if self.frozen else None
-        try:
-            self.frame_site_id = model.site(params.frame_site).id
-        except KeyError as exc:
-            raise ModelError(f"model has no site {params.frame_site!r}") from exc
-        home_pose = self.cfg.get_transform_frame_to_world(params.frame_site, "site")
-        self.frame.set_target(home_pose)
-        # Home orientation of the frame site (tool pointing down).
-        self.home_quat = np.array(home_pose.wxyz_xyz[:4])
-        self._target = np.array(home_pose.wxyz_xyz)  # the next target (wxyz, xyz), our own buffer
-        # Bounds.
-        self._lower = np.array(self.config_limit.lower[:n])
-        self._upper = np.array(self.config_limit.upper[:n])
-        self._gain = float(self.config_limit.gain)
-        self._glower = self._gain * self._lower
-        self._gupper = self._gain * self._upper
-        self._lim = np.zeros(n)
-        self._nlim = np.zeros(n)
-        self._lim_dt = -1.0
-        self._mink_backend = params.backend == "solve_ik"
-        self._init_qp(model)
-
-    def _init_qp(self, model: mujoco.MjModel) -> None:
-        """Weights and buffers of the ``"bounds"`` backend's QP (no allocation per tick)."""
-        n, params = self.n, self.params
-        # Task weights (mink's residual form, see _solve_qp).
-        fcost = np.asarray(self.frame.cost, dtype=float)
-        self._fcost_col = fcost[:, None].copy()  # W_f = diag(c_f) J
-        self._fcost_pos = self.frame.gain * fcost  # −r_f = α diag(c_f) (−r_w) or α diag(c_f) e_f
-        self._unit_costs = bool(np.all(self._fcost_pos == 1.0) and np.all(fcost == 1.0))
-        pcost = float(np.asarray(self.posture.cost)[0])
-        if not np.all(np.asarray(self.posture.cost)[:n] == pcost):
-            raise ModelError("the posture cost must be the same for every arm joint")
-        self._pcost_sq = pcost * pcost
-        self._pcost_neg = -self.posture.gain * pcost
-        self._q_post = np.array(self.q_rest[:n])
-        self._damping = float(params.damping)
-        self._lm_frame = float(self.frame.lm_damping)
-        self._lm_post = float(self.posture.lm_damping)
-        # z = [−r_f (6); q (n); 1]; S = [W_f; α_p c_p² I; −α_p c_p² q*ᵀ] ((7 + n) × nv), so that
-        # c = S[:, :n]ᵀ z and H = W_fᵀ W_f + (c_p² + μ) I; the bounds are LU = M_b z (_solve_qp).
-        k_post = self.posture.gain * self._pcost_sq
-        m = 6 + n + 1
-        self._z = np.zeros(m)
-        self._z[m - 1] = 1.0
-        self._z6, self._zq = self._z[:6], self._z[6 : 6 + n]
-        self._z_pos, self._z_rot4, self._z7 = self._z[:3], self._z[3:7], self._z[:7]
-        self._S = np.zeros((m, model.nv))
-        for j in range(n):  # scalar by scalar: a huge cost times a zero entry stays zero
-            self._S[6 + j, j] = k_post
-            if self._q_post[j] != 0.0:
-                self._S[6 + n, j] = -k_post * float(self._q_post[j])
-        self._Wf = self._S[:6]
-        self._jacp, self._jacr = self._S[:3], self._S[3:6]
-        self._Wfn, self._SnT = self._S[:6, :n], self._S[:, :n].T
-        self._Mb = np.zeros((2 * n, m))  # [γ q_max − γ q; γ q_min − γ q]
-        self._Mb[:n, 6 : 6 + n] = -self._gain * np.eye(n)
-        self._Mb[n:, 6 : 6 + n] = -self._gain * np.eye(n)
-        self._Mb[:n, m - 1] = self._gupper
-        self._Mb[n:, m - 1] = self._glower
-        self._LU = np.zeros(2 * n)
-        self._lim2 = np.zeros(2 * n)  # [q̇_max dt; −q̇_max dt]
-        self._margin = np.zeros(2 * n)
-        self._margin_scale = np.zeros(2 * n)  # [1/(γ q̇_max dt); −1/(γ q̇_max dt)]
-        self._free_ticks = 0
-        self._ub, self._lb = self._LU[:n], self._LU[n:]
-        self._rp = np.zeros(n)
-        self._sense = np.zeros(n, dtype=c_int)
-        self._A0 = np.zeros((0, n))
-        self._H = np.zeros((n, n))
-        self._Hdiag = self._H.reshape(-1)[:: n + 1]
-        self._c = np.zeros(n)
-        self._dq = np.zeros(n)
-        self._v = self.cfg.data.qvel  # q̇_ref lives in the IK's own (otherwise unused) qvel
-        self._v[:] = 0.0
-        self.qd_ref = self._v[:n]
-        self.q = self.cfg.data.qpos[:n]  # view: the reference configuration
-        # Configuration.update() without a q is mj_kinematics and mj_comPos (and the equality
-        # constraints, which this model has none of): called directly on the hot path
-        self._fk = (model, self.cfg.data) if model.neq == 0 else None
-        # World-frame frame task (see the module docstring): views into the IK's own MjData.
-        d = self.cfg.data
-        self._site_pos = d.site_xpos[self.frame_site_id]
-        self._site_mat = d.site_xmat[self.frame_site_id]
-        # [−θ; tr(R* Rᵀ)] = M_z vec(R), M_z = [−M(R*); vec(R*)ᵀ] (M: orientation_error_map)
-        self._Mz = np.zeros((4, 9))
-        self._Mz9 = self._Mz.reshape(36)
-        self._Mz_home = self._orientation_rows(self.home_quat)
-        self._R9 = np.zeros(9)
-        self.exact_solves = 0
-        """Ticks of the ``"bounds"`` backend that solved again with mink's residuals."""
-        self._lm = self._lm_frame > 0.0 or self._lm_post > 0.0
-        self._h_shift = self._pcost_sq + self._damping
-        # scalars of the per-tick ufuncs as 0-d arrays (a Python float is converted every call)
-        self._h_shift0 = np.array(self._h_shift)
-        self._dt0 = np.array(1.0)
-        self._res_hot = (
-            model, d, self._jacp, self._jacr, self.frame_site_id, self._site_pos, self._z_pos,
-            self._site_mat, self._z_rot4, self._z7,
-        )  # fmt: skip
-        self._qp_hot = (
-            self._H, self._Hdiag, self._Wfn.T, self._Wfn, self._zq, self.q, self._SnT, self._z,
-            self._c, self._Mb, self._LU, self._ub, self._lb, self._A0, self._sense, self.qd_ref,
-        )  # fmt: skip
-
-    @staticmethod
-    def _orientation_rows(quat: np.ndarray) -> np.ndarray:
-        """``M_z = [−M(R*); vec(R*)ᵀ]`` (4 × 9) of a target orientation ``q*`` (wxyz)."""
-        R = np.zeros(9)
-        mujoco.mju_quat2Mat(R, np.asarray(quat, dtype=float))
-        return np.vstack([-orientation_error_map(R.reshape(3, 3)), R])
 
     def reset(self, q_arm: np.ndarray) -> None:
         """Restart the reference at the arm configuration ``q_arm`` (sponge at rest)."""
@@ -306,7 +191,7 @@ class TaskIK:
         q[: self.n] = q_arm
         self.cfg.update(q)
         self._v[:] = 0.0
-        self._free_ticks = 0
+        self._qp.restart()
 
     def reference_sources(
         self, site_id: int
@@ -353,34 +238,24 @@ class TaskIK:
             self.cfg.integrate_inplace(self._solve_mink(dt), dt)
             return
         # The "bounds" backend: world residuals first; mink's own if a bound is active at that
-        # solution or the world form is not kept (module docstring, _world_residual).
-        if dt != self._lim_dt:
-            self._set_velocity_bounds(dt)
-        keep = self._world_residual(pos, quat)
-        if self._solve_qp(dt) or not keep:
+        # solution or the world form is not kept (wiping.control.ik_qp).
+        qp = self._qp
+        if dt != qp.dt:
+            qp.set_velocity_bounds(dt)
+        keep = qp.world_residual(pos, quat)
+        if qp.solve(dt) or not keep:
             self.exact_solves += 1
-            self._mink_residual(pos, self.home_quat if quat is None else quat)
-            self._solve_qp(dt)
+            self._set_mink_target(pos, self.home_quat if quat is None else quat)
+            qp.mink_residual()
+            qp.solve(dt)
         q = self.q
-        q += self._dq  # q_ref += Δq (hinges: integrate_inplace's q + q̇_ref dt)
+        q += qp.dq  # q_ref += Δq (hinges: integrate_inplace's q + q̇_ref dt)
         fk = self._fk
         if fk is None:
             self.cfg.update()
         else:
             mujoco.mj_kinematics(*fk)
             mujoco.mj_comPos(*fk)
-
-    def _set_velocity_bounds(self, dt: float) -> None:
-        """``±q̇_max dt`` and the scales of :meth:`_position_bounds`' margin."""
-        n = self.n
-        np.multiply(self.qd_max, dt, out=self._lim)
-        np.negative(self._lim, out=self._nlim)
-        self._lim2[:n], self._lim2[n:] = self._lim, self._nlim
-        inv = 1.0 / (self._gain * self._lim)
-        self._margin_scale[:n], self._margin_scale[n:] = inv, -inv
-        self._lim_dt = dt
-        self._dt0[...] = dt
-        self._free_ticks = 0
 
     def _set_mink_target(self, pos: np.ndarray, quat: np.ndarray) -> None:
         tgt = self._target
@@ -403,101 +278,27 @@ class TaskIK:
         self._v[self.n :] = 0.0
         return self._v
 
-    def _world_residual(self, pos: np.ndarray, quat: np.ndarray | None) -> bool:
-        """``W_f = diag(c_f) J_w`` and ``−r_f = α diag(c_f) (−r_w)`` of the world-frame frame
-        task (module docstring): ``−r_w = (p − p*, −θ)`` with ``θ = M(R*) vec(R) =
-        ½ vee(R* Rᵀ − R R*ᵀ)`` (``sin``, not the angle: equal to ``O(θ³)``, and only used for
-        ``θ`` of 10⁻⁵ rad or less). Returns whether the world form is kept: the rotation is
-        within 90° (``tr(R* Rᵀ) > 1``) and ``|θ| (|ρ| + |θ| · 1 m)`` within
-        :data:`WORLD_RESIDUAL_TOL` (the second-order terms in which the two forms differ)."""
-        m, d, jacp, jacr, sid, site_pos, z_pos, site_mat, z_rot4, z7 = self._res_hot
-        mujoco.mj_jacSite(m, d, jacp, jacr, sid)
-        np.subtract(site_pos, pos, out=z_pos)
-        if quat is None:
-            Mz = self._Mz_home
-        else:
-            Mz = self._Mz
-            mujoco.mju_quat2Mat(self._R9, quat)
-            _NEG_ORIENT_L.dot(self._R9, out=self._Mz9[:27])
-            Mz[3] = self._R9
-        Mz.dot(site_mat, out=z_rot4)  # [−θ; tr] (tr sits where q is copied later)
-        px, py, pz, rx, ry, rz, tr = z7.tolist()
-        rho = math.sqrt(px * px + py * py + pz * pz)
-        theta = math.sqrt(rx * rx + ry * ry + rz * rz)
-        if not self._unit_costs:
-            self._Wf *= self._fcost_col
-            self._z6 *= self._fcost_pos
-        return tr > 1.0 and theta * (rho + theta * 1.0) <= WORLD_RESIDUAL_TOL
 
-    def _mink_residual(self, pos: np.ndarray, quat: np.ndarray) -> None:
-        """``W_f`` and ``−r_f`` from mink's body-frame task: ``W_f = diag(c_f) J_f``,
-        ``−r_f = α diag(c_f) e_f``."""
-        cfg, frame = self.cfg, self.frame
-        self._set_mink_target(pos, quat)
-        err = frame.compute_error(cfg)
-        jac = frame.compute_jacobian(cfg)
-        np.multiply(jac, self._fcost_col, out=self._Wf)
-        np.multiply(err, self._fcost_pos, out=self._z6)
-
-    def _solve_qp(self, dt: float) -> bool:
-        """Solve the QP of the current ``W_f``, ``r_f`` with daqp; ``q̇_ref = Δq/dt``. Returns
-        whether a bound is active at the solution.
-
-        mink's weighted residuals: frame ``W_f``, ``r_f``, ``μ_f = λ_f ‖r_f‖²``; posture
-        ``W_p = c_p I``, ``r_p = −α_p c_p (q − q*)``, ``μ_p`` alike;
-        ``H = W_fᵀ W_f + (c_p² + μ) I`` with ``μ = damping + μ_f + μ_p``, and
-        ``c = −W_fᵀ r_f − c_p r_p = W_fᵀ (−r_f) + α_p c_p² (q − q*) = S[:, :n]ᵀ z``. Bounds:
-        ``max(γ (q_min − q), −q̇_max dt) ≤ Δq ≤ min(γ (q_max − q), q̇_max dt)``, the first
-        terms as one product ``M_b z``.
-        """
-        H, Hdiag, WfT, Wf, zq, q, SnT, z, c, Mb, LU, ub, lb, A0, sense, qd = self._qp_hot
-        WfT.dot(Wf, out=H)
-        Hdiag += (self._h_shift + self._lm_mu()) if self._lm else self._h_shift0  # + μ I
-        zq[...] = q
-        SnT.dot(z, out=c)
-        if self._free_ticks > 0:  # the bounds are ±q̇_max dt (set by _position_bounds)
-            self._free_ticks -= 1
-        else:
-            Mb.dot(z, out=LU)
-            self._position_bounds()
-        x, _, flag, info = daqp.solve(H, c, A0, ub, lb, sense)
-        if flag < 1:
-            raise DivergenceError(f"IK: daqp found no solution (exit flag {flag})")
-        # remove daqp's feasibility tolerance (~1e-9)
-        np.minimum(x, ub, out=x)
-        np.maximum(x, lb, out=x)
-        np.divide(x, self._dt0 if dt == self._lim_dt else dt, out=qd)
-        self._dq = x
-        return bool(np.count_nonzero(info["lam"]))
-
-    def _position_bounds(self) -> None:
-        """Clamp the raw bounds ``LU = [γ (q_max − q); γ (q_min − q)]`` by the velocity limit and
-        count the ticks for which the position limits cannot bind.
-
-        While ``γ (q_max − q) ≥ q̇_max dt`` (and likewise below) the bounds are exactly
-        ``±q̇_max dt``; as ``|Δq| ≤ q̇_max dt`` per tick, that lasts at least
-        ``t = min_j (γ (q_max − q)_j − q̇_max,j dt) / (γ q̇_max,j dt)`` more ticks (and likewise
-        below); the next ``⌊t⌋ − 1`` ticks then skip the computation."""
-        LU, ub, lb = self._LU, self._ub, self._lb
-        np.subtract(LU, self._lim2, out=self._margin)
-        self._margin *= self._margin_scale
-        ticks = math.floor(float(self._margin.min())) - 1
-        np.minimum(ub, self._lim, out=ub)
-        np.maximum(lb, self._nlim, out=lb)
-        self._free_ticks = ticks if ticks > 0 else 0
-
-    def _lm_mu(self) -> float:
-        """The Levenberg-Marquardt terms ``μ_f + μ_p`` (zero by default)."""
-        z6 = self._z6
-        mu = self._lm_frame * float(z6 @ z6)
-        if self._lm_post > 0.0:
-            rp = self._rp
-            np.subtract(self.q, self._q_post, out=rp)
-            rp *= self._pcost_neg
-            mu += self._lm_post * float(rp @ rp)
-        return mu
+def _arm_dofs(model: mujoco.MjModel, names: tuple[str, ...]) -> int:
+    """The number of the arm's joints ``names``, which must be hinges occupying qpos/dofs
+    ``0 .. n-1`` of a model without free/ball joints."""
+    jids = []
+    for name in names:
+        try:
+            jids.append(model.joint(name).id)
+        except KeyError as exc:
+            raise ModelError(f"model has no joint {name!r}") from exc
+    jids_arr = np.array(jids)
+    n = len(jids)
+    if not (
+        np.array_equal(model.jnt_dofadr[jids_arr], np.arange(n))
+        and np.array_equal(model.jnt_qposadr[jids_arr], np.arange(n))
+        and np.all(model.jnt_type[jids_arr] == mujoco.mjtJoint.mjJNT_HINGE)
+    ):
+        raise ModelError("the arm's joints must be hinges occupying qpos/dofs 0 .. n-1")
+    if model.nq != model.nv:
+        raise ModelError("the IK needs a model without free/ball joints (nq == nv)")
+    return n
 
 
-_NEG_ORIENT_L = -ORIENT_L
-
-__all__ = ["BACKENDS", "IKParams", "JointReference", "TaskIK"]
+__all__ = ["BACKENDS", "WORLD_RESIDUAL_TOL", "IKParams", "JointReference", "TaskIK"]
