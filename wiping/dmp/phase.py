@@ -93,11 +93,16 @@ class PhaseSource(ABC):
     @omega.setter
     def omega(self, value: float) -> None:
         v = check_positive("omega", value)
-        self._check_omega(v)
+        self.check_omega(v)
         self._omega = v
 
-    def _check_omega(self, omega: float) -> None:
-        """Hook for subclasses with bounds on Ω (raise ConfigError); no bounds here."""
+    def check_omega(self, omega: float) -> None:
+        """Raise ConfigError if this source cannot take ``omega`` as its Ω (checks nothing else).
+
+        The bounds a subclass puts on Ω (the oscillator's [omega_min, omega_max]); none here. The
+        :attr:`omega` setter applies it, and a caller can ask first, before it changes anything
+        else (:meth:`~wiping.dmp.primitive.PeriodicDMP.fit_batch`).
+        """
         _ = omega
 
     # ------------------------------------------------------------------ dynamics
@@ -227,7 +232,7 @@ class AdaptiveFrequencyOscillator(PhaseSource):
     def __init__(self, omega: float, params: AFOParams | None = None, phase: float = 0.0) -> None:
         self.params = AFOParams() if params is None else params
         super().__init__(omega, phase)
-        self._check_omega(self._omega)
+        self.check_omega(self._omega)
         m = self.params.n_harmonics + 1
         self._harm = np.arange(m, dtype=float)
         self.alpha = np.zeros(m)
@@ -238,7 +243,8 @@ class AdaptiveFrequencyOscillator(PhaseSource):
         self.last_error = 0.0
         self._primed = False  # the constant term is set from the first input sample
 
-    def _check_omega(self, omega: float) -> None:
+    def check_omega(self, omega: float) -> None:
+        """ConfigError unless omega_min <= ``omega`` <= omega_max."""
         p = self.params
         if not p.omega_min <= omega <= p.omega_max:
             raise ConfigError(
@@ -306,7 +312,7 @@ class AdaptiveFrequencyOscillator(PhaseSource):
         params = AFOParams(**state["params"])
         src = cls(params.omega_min, params)
         src._restore_common(state)
-        src._check_omega(src._omega)
+        src.check_omega(src._omega)
         m = params.n_harmonics + 1
         for name in ("alpha", "beta"):
             arr = np.asarray(state[name], dtype=float)

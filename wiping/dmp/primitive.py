@@ -351,14 +351,14 @@ class PeriodicDMP:
         if not 0.0 < dt < _INF:
             check_positive("dt", dt)
         src = self._phase_source
-        tau = src._omega * dt  # the source's fields, read directly on the hot path
+        tau = src.omega * dt
         if tau != self._tau:
             self._set_tau(tau)
         # (3)–(4): u' = [Σ Γ w per DOF, Σ Γ] in one product; f = r u'/Σ Γ. The step is
         # [y, z] ← S [y, z, f + αz βz g + d] = Ss [y, z, u'] + S[:, 2] ⊗ (αz βz g + d), with
         # Ss = S whose input column is scaled by r / Σ Γ (two scalar writes).
         u = self._u
-        self._wa.dot(self._bank.evaluate(src._phase), out=u)
+        self._wa.dot(self._bank.evaluate(src.phase), out=u)
         scale = self._r / u.item(self._n)
         ss, sm = self._Ss, self._S
         ss[0, 2] = sm.item(0, 2) * scale
@@ -414,7 +414,7 @@ class PeriodicDMP:
         if not sel.any:
             return
         t = self._t
-        phase = self._phase_source._phase
+        phase = self._phase_source.phase
         bank = self._bank
         bank.evaluate(phase)
         gm = sel.tiled(bank.gamma_row, phase)
@@ -441,9 +441,9 @@ class PeriodicDMP:
             np.copyto(r2_, yd_ref)
         else:
             r2_[:] = check_vector("yd_ref", yd_ref, self._n)
-        src = self._phase_source
-        if src._omega != self._coef_omega:
-            self._set_coef(src._omega)
+        omega = self._phase_source.omega
+        if omega != self._coef_omega:
+            self._set_coef(omega)
         t = self._t
         # (6) divided by r: (ÿ/Ω² + αβ y + α ẏ/Ω − αβ g) / r
         self._coef.dot(self._ref, out=t)
@@ -568,7 +568,7 @@ class PeriodicDMP:
         self._learning_target(y_ref, yd_ref, ydd_ref)
         ev = self._vector("e", e)
         t = self._t
-        phase = self._phase_source._phase
+        phase = self._phase_source.phase
         bank = self._bank
         bank.evaluate(phase)
         if self._global:
@@ -751,7 +751,7 @@ class PeriodicDMP:
         omega = 2.0 * math.pi / period
         src = self._phase_source
         if update_omega:
-            src._check_omega(omega)  # before anything changes (an oscillator's bounds)
+            src.check_omega(omega)  # before anything changes (an oscillator's bounds)
         fit = self._fit_numbers(ts, y, dt, omega, method, derivative, set_goal)
         if fit is None:
             raise ConfigError(
