@@ -9,7 +9,7 @@ import pytest
 from hypothesis import given, settings
 from hypothesis import strategies as st
 
-from wiping.dmp import activations, batch_ls, batch_lwr, batch_rls, forcing_target
+from wiping.dmp import activations, batch_lwr, batch_rls
 from wiping.dmp.rls import KernelRLS, steady_covariance
 
 
@@ -155,19 +155,6 @@ def test_adapt_uses_the_same_error_for_every_kernel() -> None:
     np.testing.assert_allclose(w[0], g * p_new * 2.0 * 0.3, rtol=1e-13)  # eq. (7)
     np.testing.assert_allclose(p[0], p_new, rtol=1e-13)
     assert np.all(w[1] == 0.0) and np.all(p[1] == 0.5)
-
-
-def test_batch_ls_reproduces_a_representable_forcing_term() -> None:
-    phases = np.linspace(0, 2 * math.pi, 500, endpoint=False)
-    g = activations(phases, 12, 30.0)
-    w_true = np.random.default_rng(1).normal(size=(2, 12))
-    f = 0.7 * (g @ w_true.T) / g.sum(axis=1, keepdims=True)
-    np.testing.assert_allclose(batch_ls(g, f, 0.7), w_true, rtol=1e-8, atol=1e-8)
-
-
-def test_forcing_target_eq6() -> None:
-    f = forcing_target(np.array(0.1), np.array(0.4), np.array(-2.0), np.array(0.05), 2.0, 8.0, 2.0)
-    assert f == pytest.approx(-2.0 / 4.0 - 8.0 * (2.0 * (0.05 - 0.1) - 0.4 / 2.0))
 
 
 def test_kernel_rls_reads_p_through_a_flat_view() -> None:

@@ -10,6 +10,7 @@ The equations as implemented are in ``docs/method.md``.
 - :class:`DMPState` and the file format (:data:`SCHEMA_VERSION`).
 """
 
+from wiping.dmp.batch import batch_ls, batch_lwr, batch_rls, forcing_target
 from wiping.dmp.derivatives import periodic_derivatives
 from wiping.dmp.kernels import KernelBank, activations, kernel_centres
 from wiping.dmp.params import DMPParams, euler_step_limit
@@ -21,7 +22,6 @@ from wiping.dmp.phase import (
     phase_source_from_state,
 )
 from wiping.dmp.primitive import BatchFit, PeriodicDMP
-from wiping.dmp.rls import batch_ls, batch_lwr, batch_rls, forcing_target
 from wiping.dmp.state import MODES, SCHEMA_VERSION, DMPState, read_state, write_state
 
 __all__ = [

@@ -41,7 +41,7 @@ from typing import Literal
 import numpy as np
 from numpy.typing import ArrayLike, NDArray
 
-from wiping.dmp import rls
+from wiping.dmp import batch, rls
 from wiping.dmp.derivatives import METHODS as DERIVATIVE_METHODS
 from wiping.dmp.derivatives import periodic_derivatives
 from wiping.dmp.integrators import step_matrix
@@ -797,8 +797,8 @@ class PeriodicDMP:
                         f"t must sample every kernel: kernel {i + 1} of {p.n_kernels} is never "
                         "active (use more samples or wider kernels)"
                     )
-                f = rls.forcing_target(y, yd, ydd, goal, omega, self._alpha, self._beta)
-                w = rls.batch_lwr(gam, f, r) if method == "lwr" else rls.batch_ls(gam, f, r)
+                f = batch.forcing_target(y, yd, ydd, goal, omega, self._alpha, self._beta)
+                w = batch.batch_lwr(gam, f, r) if method == "lwr" else batch.batch_ls(gam, f, r)
                 precision = 1.0 / p.p_init + r * r * seen
                 p_new = np.clip(1.0 / precision, self._p_min, self._p_max)
                 recon = r * (gam @ w.T) / gam.sum(axis=1, keepdims=True)
