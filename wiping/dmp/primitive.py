@@ -35,17 +35,15 @@ from __future__ import annotations
 import math
 import os
 from collections.abc import Iterable, Sequence
-from dataclasses import dataclass
 from typing import Literal
 
 import numpy as np
 from numpy.typing import ArrayLike, NDArray
 
 from wiping.dmp import batch, rls
-from wiping.dmp.derivatives import METHODS as DERIVATIVE_METHODS
-from wiping.dmp.derivatives import periodic_derivatives
+from wiping.dmp.batch import BatchFit, FitMethod
 from wiping.dmp.integrators import step_matrix
-from wiping.dmp.kernels import KernelBank, activations
+from wiping.dmp.kernels import KernelBank
 from wiping.dmp.params import DMPParams, euler_step_limit
 from wiping.dmp.phase import (
     AdaptiveFrequencyOscillator,
@@ -67,39 +65,6 @@ FloatArray = NDArray[np.float64]
 _F64 = np.dtype(np.float64)
 _INF = math.inf
 Mode = Literal["learn", "adapt", "repeat"]
-FitMethod = Literal["lwr", "ls"]
-# fit_batch's sane ranges: t in seconds, sampled at 1 GHz at most; positions (m, rad)
-_T_LIMIT = 1e12
-_DT_MIN = 1e-9
-_Y_LIMIT = 1e100
-
-
-@dataclass(frozen=True)
-class BatchFit:
-    """What :meth:`PeriodicDMP.fit_batch` found.
-
-    Attributes:
-        omega: Ω of the demonstration, 2π n_periods / (K dt) (rad/s).
-        period: its period T = 2π/Ω (s).
-        dt: the sample interval (s).
-        residual_rms: per DOF, RMS over the samples of f(φk) − f_targ,k (forcing units).
-    """
-
-    omega: float
-    period: float
-    dt: float
-    residual_rms: FloatArray
-
-
-def _real_array(name: str, value: ArrayLike) -> FloatArray:
-    """``value`` as a float64 array if it holds real numbers (no bools, strings, complex)."""
-    try:
-        arr = np.asarray(value)
-    except (TypeError, ValueError):  # ragged nesting
-        raise ConfigError(f"{name} must be an array of real numbers") from None
-    if arr.dtype.kind not in "iuf":
-        raise ConfigError(f"{name} must be an array of real numbers")
-    return np.asarray(arr, dtype=np.float64)
 
 
 def _readonly(a: FloatArray) -> FloatArray:
@@ -706,24 +671,15 @@ class PeriodicDMP:
     ) -> BatchFit:
         """Fit all DOFs to a demonstration sampled in time over whole periods.
 
-        The samples ``t`` (K,) must be uniform, covering ``n_periods`` periods without
-        repeating the first sample at the end, so the period is T = K dt / n_periods and
-        Ω = 2π/T. Velocities and accelerations are estimated as those of a periodic signal
-        (:func:`~wiping.dmp.derivatives.periodic_derivatives`: no artefacts at the wrap).
-        Sample k gets the phase φk = φ + Ω (tk − t0), φ the DMP's current phase; the target
-        f_targ,k follows from eq. (6) and the weights from
-
-        - ``method="lwr"``: locally weighted regression, wi = Σk Γik f_k / (r Σk Γik) — the
-          fixed point of the online RLS (6)–(9) with λ = 1;
-        - ``method="ls"``: global least squares of eq. (3) on the samples (no smoothing
-          bias; see :mod:`wiping.dmp.rls`).
-
-        P becomes 1 / (1/p_init + r² Σk Γik) (clipped), what RLS with λ = 1 would hold after
-        the demonstration, so online learning or adaptation can continue from the fit.
+        The weights follow from eq. (6) at every sample by locally weighted regression or global
+        least squares, P from what RLS with λ = 1 would hold after the demonstration, so online
+        learning or adaptation can continue from the fit (:func:`wiping.dmp.batch.fit_demonstration`
+        has the method).
 
         Args:
-            t: sample times (s), shape (K,), K >= 5, within ±1e12 s, spaced by at least
-                1e-9 s.
+            t: sample times (s), shape (K,), K >= 5, uniform, covering ``n_periods`` periods
+                without repeating the first sample at the end, within ±1e12 s, spaced by at
+                least 1e-9 s.
             y_demo: positions, shape (K, n_dofs) (or (K,) for one DOF), within ±1e100.
             n_periods: number of whole periods in the record, at most K/2 (at least two
                 samples per period).
@@ -734,7 +690,7 @@ class PeriodicDMP:
             update_omega: set the phase source's Ω to the demonstration's.
 
         Returns:
-            :class:`BatchFit` (Ω, period, dt, residual of the forcing fit).
+            :class:`~wiping.dmp.batch.BatchFit` (Ω, period, dt, residual of the forcing fit).
 
         Raises:
             ConfigError: one line naming the argument, for inputs out of these ranges, not
@@ -742,73 +698,17 @@ class PeriodicDMP:
                 that would not be finite (e.g. overflow with a tiny amplitude r). The DMP is
                 changed only when the fit succeeds.
         """
-        check_choice("method", method, ("lwr", "ls"))
-        check_choice("derivative", derivative, DERIVATIVE_METHODS)
-        ts, y, dt, periods = _demonstration(t, y_demo, self._n, n_periods)
-        k = ts.size
-        y_far = float(y.flat[np.argmax(np.abs(y))])
-        period = k * dt / periods
-        omega = 2.0 * math.pi / period
-        src = self._phase_source
-        if update_omega:
-            src.check_omega(omega)  # before anything changes (an oscillator's bounds)
-        fit = self._fit_numbers(ts, y, dt, omega, method, derivative, set_goal)
-        if fit is None:
-            raise ConfigError(
-                f"y_demo cannot be fitted: the fit overflows (max |y_demo| = {abs(y_far):g}, "
-                f"dt = {dt:g} s, amplitude r = {self._r:g})"
-            )
-        goal, w, p_new, residual, z0 = fit
-        if set_goal:
-            self.goal = goal
-        self._w[:] = w
-        self._P[:] = p_new
-        self._rls.reset_bounds()
-        if update_omega:
-            src.omega = omega
-        if reset_state:
-            self._y[:] = y[0]
-            self._z[:] = z0
-        return BatchFit(omega=omega, period=period, dt=dt, residual_rms=residual)
-
-    def _fit_numbers(
-        self,
-        ts: FloatArray,
-        y: FloatArray,
-        dt: float,
-        omega: float,
-        method: str,
-        derivative: str,
-        set_goal: bool,
-    ) -> tuple[FloatArray, FloatArray, FloatArray, FloatArray, FloatArray] | None:
-        """The numbers of :meth:`fit_batch`: (goal, w, P, residual, z0), or ``None`` when one of
-        them would not be finite. Nothing is changed here."""
-        p, r = self.params, self._r
-        with np.errstate(over="raise", invalid="raise", divide="raise", under="ignore"):
-            try:
-                yd, ydd = periodic_derivatives(y, dt, derivative)
-                goal = check_vector("goal", y.mean(axis=0), self._n) if set_goal else self._goal
-                phases = self._phase_source.phase + omega * (ts - ts[0])
-                gam = activations(phases, p.n_kernels, p.width)
-                seen = gam.sum(axis=0)
-                if not np.all(seen > 0.0):  # Σk Γik = 0: eq. (3) would divide 0 by 0
-                    i = int(np.argmin(seen > 0.0))
-                    raise ConfigError(
-                        f"t must sample every kernel: kernel {i + 1} of {p.n_kernels} is never "
-                        "active (use more samples or wider kernels)"
-                    )
-                f = batch.forcing_target(y, yd, ydd, goal, omega, self._alpha, self._beta)
-                w = batch.batch_lwr(gam, f, r) if method == "lwr" else batch.batch_ls(gam, f, r)
-                precision = 1.0 / p.p_init + r * r * seen
-                p_new = np.clip(1.0 / precision, self._p_min, self._p_max)
-                recon = r * (gam @ w.T) / gam.sum(axis=1, keepdims=True)
-                residual = np.sqrt(np.mean((recon - f) ** 2, axis=0))
-                z0 = yd[0] / omega
-            except FloatingPointError:
-                return None
-        if not all(np.all(np.isfinite(a)) for a in (w, p_new, residual, z0)):
-            return None
-        return goal, w, p_new, residual, z0
+        return batch.fit_demonstration(
+            self,
+            t,
+            y_demo,
+            n_periods=n_periods,
+            method=method,
+            derivative=derivative,
+            set_goal=set_goal,
+            reset_state=reset_state,
+            update_omega=update_omega,
+        )
 
     # ================================================================== state and files
     def state(self) -> DMPState:
@@ -896,39 +796,3 @@ class PeriodicDMP:
             f"PeriodicDMP(n_dofs={self._n}, n_kernels={p.n_kernels}, omega={self.omega:g}, "
             f"phase={self.phase:.4f}, period_index={self.period_index}, modes={self.modes})"
         )
-
-
-def _demonstration(
-    t: ArrayLike, y_demo: ArrayLike, n_dofs: int, n_periods: int
-) -> tuple[FloatArray, FloatArray, float, int]:
-    """The checks of :meth:`PeriodicDMP.fit_batch` on its samples: ``(t, y, dt, n_periods)``
-    with ``t`` (K,) uniform and ``y`` (K, n_dofs), or a one-line :class:`ConfigError`."""
-    ts = _real_array("t", t).reshape(-1)
-    k = ts.size
-    if k < 5:
-        raise ConfigError(f"t must have at least 5 samples, got {k}")
-    periods = check_int("n_periods", n_periods, 1, k // 2)  # >= 2 samples per period
-    if not np.all(np.isfinite(ts)):
-        raise ConfigError("t must be finite")
-    t_far = float(ts[np.argmax(np.abs(ts))])
-    if abs(t_far) > _T_LIMIT:
-        raise ConfigError(f"t must lie in [{-_T_LIMIT:g}, {_T_LIMIT:g}] s, got {t_far:g}")
-    diffs = np.diff(ts)
-    dt = float((ts[-1] - ts[0]) / (k - 1))
-    if dt <= 0.0 or np.any(diffs <= 0.0):
-        raise ConfigError("t must be strictly increasing")
-    if dt < _DT_MIN:
-        raise ConfigError(f"t must be spaced by at least {_DT_MIN:g} s, got dt = {dt:g}")
-    if float(np.max(np.abs(diffs - dt))) > 1e-6 * dt:
-        raise ConfigError("t must be uniformly spaced")
-    y = _real_array("y_demo", y_demo)
-    if y.ndim == 1 and n_dofs == 1:
-        y = y.reshape(-1, 1)
-    if y.shape != (k, n_dofs):
-        raise ConfigError(f"y_demo must have shape ({k}, {n_dofs}), got {y.shape}")
-    if not np.all(np.isfinite(y)):
-        raise ConfigError("y_demo must be finite")
-    y_far = float(y.flat[np.argmax(np.abs(y))])
-    if abs(y_far) > _Y_LIMIT:
-        raise ConfigError(f"y_demo must lie in [{-_Y_LIMIT:g}, {_Y_LIMIT:g}], got {y_far:g}")
-    return ts, y, dt, periods
