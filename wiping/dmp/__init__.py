@@ -10,9 +10,10 @@ The equations as implemented are in ``docs/method.md``.
 - :class:`DMPState` and the file format (:data:`SCHEMA_VERSION`).
 """
 
-from wiping.dmp.batch import batch_ls, batch_lwr, batch_rls, forcing_target
+from wiping.dmp.batch import BatchFit, batch_ls, batch_lwr, batch_rls, forcing_target
 from wiping.dmp.derivatives import periodic_derivatives
 from wiping.dmp.kernels import KernelBank, activations, kernel_centres
+from wiping.dmp.learning import MODES
 from wiping.dmp.params import DMPParams, euler_step_limit
 from wiping.dmp.phase import (
     AdaptiveFrequencyOscillator,
@@ -21,8 +22,8 @@ from wiping.dmp.phase import (
     PhaseSource,
     phase_source_from_state,
 )
-from wiping.dmp.primitive import BatchFit, PeriodicDMP
-from wiping.dmp.state import MODES, SCHEMA_VERSION, DMPState, read_state, write_state
+from wiping.dmp.primitive import PeriodicDMP
+from wiping.dmp.state import SCHEMA_VERSION, DMPState, read_state, write_state
 
 __all__ = [
     "MODES",

@@ -243,9 +243,29 @@ def fit_demonstration(
     P becomes 1 / (1/p_init + r² Σk Γik) (clipped), what RLS with λ = 1 would hold after
     the demonstration, so online learning or adaptation can continue from the fit.
 
-    The arguments, the result and the errors are those of
-    :meth:`PeriodicDMP.fit_batch <wiping.dmp.primitive.PeriodicDMP.fit_batch>`; the DMP is
-    changed (through its public interface) only when the fit succeeds.
+    Args:
+        dmp: the DMP (:meth:`PeriodicDMP.fit_batch
+            <wiping.dmp.primitive.PeriodicDMP.fit_batch>` passes itself), changed through its
+            public interface.
+        t: sample times (s), shape (K,), K >= 5, within ±1e12 s, spaced by at least
+            1e-9 s.
+        y_demo: positions, shape (K, n_dofs) (or (K,) for one DOF), within ±1e100.
+        n_periods: number of whole periods in the record, at most K/2 (at least two
+            samples per period).
+        method: "lwr" or "ls".
+        derivative: "fft" (spectral) or "central" (4th-order periodic differences).
+        set_goal: set g to the mean of the demonstration first.
+        reset_state: put y, z on the demonstration's first sample (at the current φ).
+        update_omega: set the phase source's Ω to the demonstration's.
+
+    Returns:
+        :class:`BatchFit` (Ω, period, dt, residual of the forcing fit).
+
+    Raises:
+        ConfigError: one line naming the argument, for inputs out of these ranges, not
+            real numbers, not uniformly spaced, a kernel that no sample reaches, or a fit
+            that would not be finite (e.g. overflow with a tiny amplitude r). The DMP is
+            changed only when the fit succeeds.
     """
     check_choice("method", method, ("lwr", "ls"))
     check_choice("derivative", derivative, DERIVATIVE_METHODS)

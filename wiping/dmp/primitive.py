@@ -8,7 +8,8 @@ For every DOF j (all DOFs share φ and Ω; g, y, z, f are per DOF)::
     (4)  Γi(φ)   = exp( hi (cos(φ − ci) − 1) )
     (5)  dφ/dt   = Ω                                             (or an adaptive oscillator)
 
-Learning, per DOF and kernel, recursive least squares with forgetting λ (:mod:`wiping.dmp.rls`)::
+Learning, per DOF and kernel, recursive least squares with forgetting λ
+(:mod:`wiping.dmp.learning`, :mod:`wiping.dmp.rls`)::
 
     (6)  f_targ = ÿ_ref/Ω² − αz ( βz (g − y_ref) − ẏ_ref/Ω )
     (8)  Pi ← ( Pi − Γi Pi² r² / (λ + Γi Pi r²) ) / λ,   then clipped to [p_min, p_max]
@@ -34,37 +35,28 @@ from __future__ import annotations
 
 import math
 import os
-from collections.abc import Iterable, Sequence
-from typing import Literal
+from collections.abc import Iterable
 
 import numpy as np
 from numpy.typing import ArrayLike, NDArray
 
-from wiping.dmp import batch, rls
-from wiping.dmp.batch import BatchFit, FitMethod
-from wiping.dmp.integrators import step_matrix
+from wiping.dmp import batch
 from wiping.dmp.kernels import KernelBank
-from wiping.dmp.params import DMPParams, euler_step_limit
+from wiping.dmp.learning import Mode, OnlineLearner
+from wiping.dmp.params import DMPParams
 from wiping.dmp.phase import (
     AdaptiveFrequencyOscillator,
     ConstantPhase,
     PhaseSource,
     phase_source_from_state,
 )
-from wiping.dmp.state import MODES, DMPState, read_state, write_state
+from wiping.dmp.state import DMPState, read_state, write_state
+from wiping.dmp.transformation import TransformationSystem
 from wiping.errors import ConfigError, StateFileError
-from wiping.util.validation import (
-    check_choice,
-    check_int,
-    check_positive,
-    check_range,
-    check_vector,
-)
+from wiping.util.validation import check_positive, check_vector
 
 FloatArray = NDArray[np.float64]
-_F64 = np.dtype(np.float64)
 _INF = math.inf
-Mode = Literal["learn", "adapt", "repeat"]
 
 
 def _readonly(a: FloatArray) -> FloatArray:
@@ -102,92 +94,39 @@ class PeriodicDMP:
         if not isinstance(params, DMPParams):
             raise ConfigError(f"params must be a DMPParams, got {type(params).__name__}")
         self.params = params
-        goal_arr = np.asarray(goal, dtype=float).reshape(-1) if np.ndim(goal) <= 1 else None
-        if goal_arr is None or goal_arr.size < 1:
-            raise ConfigError(f"goal must be a vector of at least one number, got {goal!r}")
-        n, nk = goal_arr.size, params.n_kernels
+        n = _n_dofs(goal)
         self._n = n
-        if phase_source is None:
-            if omega is None:
-                raise ConfigError("omega must be > 0, got None")
-            if params.phase_source == "afo":
-                phase_source = AdaptiveFrequencyOscillator(omega, params.afo, phase)
-            else:
-                phase_source = ConstantPhase(omega, phase)
-        elif not isinstance(phase_source, PhaseSource):
-            raise ConfigError(
-                f"phase_source must be a PhaseSource, got {type(phase_source).__name__}"
-            )
-        else:
-            phase_source.reset(phase, omega)
-        self._phase_source = phase_source
+        self._phase_source = _phase_source(params, omega, phase, phase_source)
+        self._r = params.r
+        self._init_weights(params, n)
+        self._bank = KernelBank(params.n_kernels, params.width)
+        self._system = TransformationSystem(params, self._wa, self._bank)
+        self._y = self._system.y
+        self._z = self._system.z
+        kg = self._system.goal_term
+        self._learner = OnlineLearner(params, self._wa, self._P, self._bank, kg, self._r)
+        self._rls = self._learner.rls
+        self._init_views(n)
+        self.goal = goal
+        self._y[:] = self._goal if y0 is None else check_vector("y0", y0, n)
 
-        # --- constants of the configuration
-        self._alpha = params.alpha_z
-        self._beta = params.beta
-        self._k = params.stiffness
-        self._lam = params.forgetting
-        self._p_min = params.p_min
-        self._p_max = params.p_ceiling
-        self._integrator = params.integrator
-        self._global = params.learning_error == "global"
-        self._tau_max = euler_step_limit(params) if params.integrator == "euler" else math.inf
-
-        # --- state
-        # rows y, z, u' of the step (see step()); column n is a spare that carries Σ Γ
-        self._xa = np.zeros((3, n + 1))
-        self._y = self._xa[0, :n]
-        self._z = self._xa[1, :n]
-        self._xs = self._xa[:2]
-        self._u = self._xa[2]
+    def _init_weights(self, params: DMPParams, n: int) -> None:
+        """w, P and g."""
+        nk = params.n_kernels
         self._wa = np.ones((n + 1, nk))  # rows 0..n-1: weights w; row n: ones (gives Σ Γ)
         self._w = self._wa[:n]
         self._w[:] = 0.0
         self._P = np.full((n, nk), params.p_init)
         self._goal = np.zeros(n)
-        self._r = params.r
-        self._modes: list[str] = ["learn"] * n
 
-        # --- buffers
-        self._bank = KernelBank(nk, params.width)
-        self._S = np.zeros((2, 3))  # S(τ) of the integrator
-        self._Ss = np.zeros((2, 3))  # S with its input column scaled by r / Σ Γ
-        self._tau = math.nan
-        self._xn = np.zeros((2, n + 1))
-        self._c = np.zeros((2, n + 1))  # S[:, 2] ⊗ αz βz g (the goal's share of the input)
-        self._cd = np.zeros((2, n + 1))  # the same plus the coupling term d
-        self._drow = np.zeros((1, n + 1))  # d, with a zero in the spare column
-        self._drow_head = self._drow[0, :n]
-        self._scol = np.zeros((2, 1))  # S[:, 2] as a contiguous column
-        self._fa = np.zeros(n + 1)  # Σ Γ w per DOF, then Σ Γ
-        self._fa_head = self._fa[:n]
-        self._inv_r0 = np.array(1.0 / self._r)  # 0-d
-        self._s0 = np.zeros(())  # 0-d scratch for dot products
-        self._sc0 = np.zeros(())  # 0-d scratch for a scale factor
-        self._kg = np.zeros(n)  # αz βz g
-        # eq. (6) / r as one product: coef @ [ÿ_ref; y_ref; ẏ_ref; αz βz g / r]
-        self._ref = np.zeros((4, n))
-        self._ref_rows = (self._ref[0], self._ref[1], self._ref[2])
-        self._coef = np.zeros(4)
-        self._coef_omega = math.nan
-        self._t = np.zeros(n)  # f_targ / r (or e / r) per DOF
-        self._tmp = np.zeros(n)
+    def _init_views(self, n: int) -> None:
+        """The read-only views the properties hand out."""
         self._yd = np.zeros(n)
-        self._rls = rls.KernelRLS(self._w, self._P, self._lam, self._p_min, self._p_max, self._r)
-        self._shape = (n,)
-        # error footprints (eq. 7b): DOF -> bank of the wider activation; one spare gain matrix
-        self._footprints: dict[int, KernelBank] = {}
-        self._gm_spread = np.zeros((n, nk))
-
         self._y_ro = _readonly(self._y)
         self._z_ro = _readonly(self._z)
         self._yd_ro = _readonly(self._yd)
         self._w_ro = _readonly(self._w)
         self._P_ro = _readonly(self._P)
-
-        self.goal = goal
-        self._y[:] = self._goal if y0 is None else check_vector("y0", y0, n)
-        self._update_masks()
 
     # ================================================================== properties
     @property
@@ -268,21 +207,16 @@ class PeriodicDMP:
     @amplitude.setter
     def amplitude(self, value: float) -> None:
         self._r = check_positive("amplitude", value)
-        self._rls.set_amplitude(self._r)
-        self._inv_r0[...] = 1.0 / self._r
-        self._update_masks()
-        self._refresh_goal_terms()
+        self._learner.set_amplitude(self._r)
 
     @property
     def modes(self) -> tuple[str, ...]:
         """The mode of every DOF: "learn", "adapt" or "repeat"."""
-        return tuple(self._modes)
+        return self._learner.modes
 
     def _refresh_goal_terms(self) -> None:
-        np.multiply(self._goal, self._k, out=self._kg)
-        np.multiply(self._kg, 1.0 / self._r, out=self._ref[3])
-        self._tau = math.nan  # the goal term of the step is refreshed with S
-        self._coef_omega = math.nan
+        self._system.set_goal(self._goal)
+        self._learner.goal_changed()
 
     # ================================================================== evaluation
     def activations(self) -> FloatArray:
@@ -316,48 +250,9 @@ class PeriodicDMP:
         if not 0.0 < dt < _INF:
             check_positive("dt", dt)
         src = self._phase_source
-        tau = src.omega * dt
-        if tau != self._tau:
-            self._set_tau(tau)
-        # (3)–(4): u' = [Σ Γ w per DOF, Σ Γ] in one product; f = r u'/Σ Γ. The step is
-        # [y, z] ← S [y, z, f + αz βz g + d] = Ss [y, z, u'] + S[:, 2] ⊗ (αz βz g + d), with
-        # Ss = S whose input column is scaled by r / Σ Γ (two scalar writes).
-        u = self._u
-        self._wa.dot(self._bank.evaluate(src.phase), out=u)
-        scale = self._r / u.item(self._n)
-        ss, sm = self._Ss, self._S
-        ss[0, 2] = sm.item(0, 2) * scale
-        ss[1, 2] = sm.item(1, 2) * scale
-        ss.dot(self._xa, out=self._xn)
-        if coupling is None:
-            c = self._c
-        else:
-            c = self._cd
-            self._drow_head[...] = self._vector("coupling", coupling)
-            self._scol.dot(self._drow, out=c)  # S[:, 2] ⊗ d
-            np.add(c, self._c, out=c)
-        np.add(self._xn, c, out=self._xs)  # (1)–(2)
+        self._system.advance(src.omega * dt, src.phase, self._r, coupling)  # (1)–(4)
         src.step(dt, signal)  # (5)
         return self._y_ro
-
-    def _set_tau(self, tau: float) -> None:
-        if tau >= self._tau_max:
-            raise ConfigError(
-                f"omega*dt must be < {self._tau_max:g} for the euler integrator, got {tau:g}"
-            )
-        sm = step_matrix(self._integrator, tau, self._alpha, self._k, out=self._S)
-        self._Ss[:, :2] = sm[:, :2]
-        self._scol[:] = sm[:, 2:]
-        np.multiply(self._scol, self._kg, out=self._c[:, : self._n])
-        self._tau = tau
-
-    def _vector(self, name: str, value: ArrayLike) -> FloatArray:
-        """``value`` as a finite vector of n_dofs (no copy for an ndarray of that shape)."""
-        if type(value) is np.ndarray and value.shape == self._shape and value.dtype is _F64:
-            value.dot(value, out=self._s0)  # finite unless NaN/inf (or overflow)
-            if math.isfinite(self._s0):
-                return value
-        return check_vector(name, value, self._n)
 
     # ================================================================== learning
     def learn_from_reference(self, y_ref: ArrayLike, yd_ref: ArrayLike, ydd_ref: ArrayLike) -> None:
@@ -374,71 +269,8 @@ class PeriodicDMP:
             ConfigError: a reference of the wrong length or not finite, or a forcing target
                 that overflows.
         """
-        self._learning_target(y_ref, yd_ref, ydd_ref)
-        sel = self._learn_sel
-        if not sel.any:
-            return
-        t = self._t
-        phase = self._phase_source.phase
-        bank = self._bank
-        bank.evaluate(phase)
-        gm = sel.tiled(bank.gamma_row, phase)
-        if self._global:
-            self._subtract_forcing(t)
-            self._rls.adapt(gm, sel.lam, t)
-        else:
-            self._rls.learn(gm, sel.lam, t)
-
-    def _learning_target(self, y_ref: ArrayLike, yd_ref: ArrayLike, ydd_ref: ArrayLike) -> None:
-        """Eq. (6) divided by r, per DOF, into ``self._t`` (checked finite)."""
-        # the stack [ÿ_ref; y_ref; ẏ_ref; αz βz g / r] of eq. (6)
-        shape = self._shape
-        r0, r1, r2_ = self._ref_rows
-        if type(ydd_ref) is np.ndarray and ydd_ref.shape == shape:
-            np.copyto(r0, ydd_ref)
-        else:
-            r0[:] = check_vector("ydd_ref", ydd_ref, self._n)
-        if type(y_ref) is np.ndarray and y_ref.shape == shape:
-            np.copyto(r1, y_ref)
-        else:
-            r1[:] = check_vector("y_ref", y_ref, self._n)
-        if type(yd_ref) is np.ndarray and yd_ref.shape == shape:
-            np.copyto(r2_, yd_ref)
-        else:
-            r2_[:] = check_vector("yd_ref", yd_ref, self._n)
-        omega = self._phase_source.omega
-        if omega != self._coef_omega:
-            self._set_coef(omega)
-        t = self._t
-        # (6) divided by r: (ÿ/Ω² + αβ y + α ẏ/Ω − αβ g) / r
-        self._coef.dot(self._ref, out=t)
-        t.dot(t, out=self._s0)
-        if not math.isfinite(self._s0):
-            self._check_references()
-
-    def _subtract_forcing(self, t: FloatArray) -> None:
-        """t ← t − f(φ) / r (eq. (9g)), with the kernels evaluated at the current phase."""
-        fa = self._fa
-        self._wa.dot(self._bank.gamma, out=fa)
-        self._sc0.fill(1.0 / fa.item(self._n))
-        np.multiply(self._fa_head, self._sc0, out=self._tmp)
-        np.subtract(t, self._tmp, out=t)
-
-    def _set_coef(self, omega: float) -> None:
-        inv_r = 1.0 / self._r
-        c = self._coef
-        c[0] = inv_r / (omega * omega)
-        c[1] = self._k * inv_r
-        c[2] = self._alpha * inv_r / omega
-        c[3] = -1.0
-        self._coef_omega = omega
-
-    def _check_references(self) -> None:
-        for row, name in ((1, "y_ref"), (2, "yd_ref"), (0, "ydd_ref")):
-            v = self._ref[row]
-            if not np.all(np.isfinite(v)):
-                raise ConfigError(f"{name} must be finite, got {v.tolist()}")
-        raise ConfigError("the forcing target of eq. (6) overflows (references too large)")
+        src = self._phase_source
+        self._learner.learn(src.phase, src.omega, y_ref, yd_ref, ydd_ref)
 
     def update_from_error(self, e: ArrayLike) -> None:
         """One RLS update, eqs. (7)–(8), with an external error e per DOF (same for all kernels).
@@ -452,60 +284,7 @@ class PeriodicDMP:
         Raises:
             ConfigError: ``e`` of the wrong length or not finite (NaN/inf).
         """
-        ev = self._vector("e", e)
-        sel = self._adapt_sel
-        if not sel.any:
-            return
-        phase = self._phase_source.phase
-        bank = self._bank
-        bank.evaluate(phase)
-        t = self._t
-        np.multiply(ev, self._inv_r0, out=t)
-        gm = sel.tiled(bank.gamma_row, phase)
-        if self._footprints:
-            gm = self._spread(gm, sel, phase)
-        self._rls.adapt(gm, sel.lam, t)
-
-    def _spread(self, gm: FloatArray, sel: rls.RowSelection, phase: float) -> FloatArray:
-        """The gains Γ r² of eq. (7) with the rows of DOFs that have an error footprint
-        replaced by the footprint's activations, scaled to the same sum (eq. 7b)."""
-        out = self._gm_spread
-        out[...] = gm
-        total = float(self._bank.gamma.sum())
-        for dof, fb in self._footprints.items():
-            g = fb.evaluate(phase)
-            np.multiply(g, sel.mask_r2.item(dof) * total / float(g.sum()), out=out[dof])
-        return out
-
-    def set_error_footprint(self, dofs: Iterable[int], spread_rad: float | None) -> None:
-        """Spread the external error of ``dofs`` over the kernels with a wider activation.
-
-        With a footprint of phase width σ (``spread_rad``) the update (7)–(8) of those DOFs uses,
-        in place of Γi(φ),
-
-            (7b)  Γ̃i(φ) = exp( h̃ (cos(φ − ci) − 1) ) · Σj Γj(φ) / Σj exp( h̃ (cos(φ − cj) − 1) ),
-                  h̃ = 1 / σ²
-
-        a von Mises window of standard deviation about σ around the current phase, scaled to the
-        same total gain, so an error moves the weights of a wider, smooth neighbourhood of
-        kernels instead of the one or two nearest. The forcing term (3) still uses the narrow
-        Γi. Used by force coaching (``gains.force_coaching.spread_rad``); ``docs/method.md``.
-
-        Args:
-            dofs: the DOFs.
-            spread_rad: σ in rad, in (0, π]; ``None`` removes the footprint (plain eq. (7)).
-
-        Raises:
-            ConfigError: a DOF out of range or σ outside (0, π].
-        """
-        rows = [check_int("dof", d, 0, self._n - 1) for d in dofs]
-        if spread_rad is None:
-            for d in rows:
-                self._footprints.pop(d, None)
-            return
-        sigma = check_range("spread_rad", spread_rad, 0.0, math.pi, lo_open=True)
-        for d in rows:
-            self._footprints[d] = KernelBank(self.params.n_kernels, 1.0 / (sigma * sigma))
+        self._learner.adapt(self._phase_source.phase, e)
 
     def update(self, y_ref: ArrayLike, yd_ref: ArrayLike, ydd_ref: ArrayLike, e: ArrayLike) -> None:
         """One RLS update of every DOF by its mode, at the current phase.
@@ -517,36 +296,25 @@ class PeriodicDMP:
         must be finite. With DOFs in both modes the two updates are done in one pass over the
         kernels (:meth:`~wiping.dmp.rls.KernelRLS.mixed`; the same numbers up to rounding).
         """
-        if self._learn_sel.any and self._adapt_sel.any:
-            self._update_mixed(y_ref, yd_ref, ydd_ref, e)
-            return
-        if self._learn_sel.any:
-            self.learn_from_reference(y_ref, yd_ref, ydd_ref)
-        if self._adapt_sel.any:
-            self.update_from_error(e)
+        src = self._phase_source
+        self._learner.update(src.phase, src.omega, y_ref, yd_ref, ydd_ref, e)
 
-    def _update_mixed(
-        self, y_ref: ArrayLike, yd_ref: ArrayLike, ydd_ref: ArrayLike, e: ArrayLike
-    ) -> None:
-        """:meth:`update` with DOFs in "learn" and in "adapt": one pass (eqs. (6)–(9) and
-        (7)–(8))."""
-        self._learning_target(y_ref, yd_ref, ydd_ref)
-        ev = self._vector("e", e)
-        t = self._t
-        phase = self._phase_source.phase
-        bank = self._bank
-        bank.evaluate(phase)
-        if self._global:
-            self._subtract_forcing(t)
-        # t ← f_targ / r on the learning DOFs, e / r on the adapted ones (float masks: a
-        # boolean ``where=`` would allocate)
-        learn_vec, adapt_vec, rows, others, learn_lam = self._mixed_masks
-        np.multiply(t, learn_vec, out=t)
-        np.multiply(ev, adapt_vec, out=self._tmp)
-        np.multiply(self._tmp, self._inv_r0, out=self._tmp)
-        np.add(t, self._tmp, out=t)
-        sel = self._update_sel
-        self._rls.mixed(sel.tiled(bank.gamma_row, phase), sel.lam, t, rows, others, learn_lam)
+    def set_error_footprint(self, dofs: Iterable[int], spread_rad: float | None) -> None:
+        """Spread the external error of ``dofs`` over the kernels with a wider activation.
+
+        The update (7)–(8) of those DOFs then uses a von Mises window of standard deviation about
+        σ around the current phase in place of Γi(φ), scaled to the same total gain: eq. (7b),
+        :meth:`OnlineLearner.set_error_footprint <wiping.dmp.learning.OnlineLearner.
+        set_error_footprint>`. Used by force coaching (``gains.force_coaching.spread_rad``).
+
+        Args:
+            dofs: the DOFs.
+            spread_rad: σ in rad, in (0, π]; ``None`` removes the footprint (plain eq. (7)).
+
+        Raises:
+            ConfigError: a DOF out of range or σ outside (0, π].
+        """
+        self._learner.set_error_footprint(dofs, spread_rad)
 
     # ================================================================== modes
     def restart_learning(
@@ -567,24 +335,12 @@ class PeriodicDMP:
             ConfigError: a DOF out of range, an unknown mode or ``p`` out of its bounds (then
                 nothing changes).
         """
-        rows = list(dofs)
-        for d in rows:
-            check_int("dof", d, 0, self._n - 1)
-        check_choice("mode", mode, MODES)
-        if p is None:
-            p = self.params.p_init
-        elif not self._p_min <= p <= self._p_max:
-            raise ConfigError(f"p must be in [{self._p_min:g}, {self._p_max:g}], got {p:g}")
-        self._P[rows] = p
-        self._rls.reset_bounds()
-        self.set_mode(rows, mode)
+        self._learner.restart(dofs, mode, p)
 
     def steady_covariance(self) -> float:
         """p̄ = min(max(p_min, (1 − λ)/(r² Γ̄)), p_max), the P an excited kernel of this DMP sits at
         (:func:`wiping.dmp.rls.steady_covariance`, with the current amplitude r)."""
-        return rls.steady_covariance(
-            self.params.width, self._lam, self._p_min, self._p_max, self._r
-        )
+        return self._learner.steady_covariance()
 
     def set_mode(self, dof_or_dofs: int | Iterable[int], mode: Mode | str) -> None:
         """Put one DOF or several in ``mode``.
@@ -596,28 +352,7 @@ class PeriodicDMP:
         Raises:
             ConfigError: an unknown mode or a DOF out of range (then nothing changes).
         """
-        check_choice("mode", mode, MODES)
-        if isinstance(dof_or_dofs, (int, np.integer)):
-            dofs: Sequence[int] = [int(dof_or_dofs)]
-        else:
-            dofs = list(dof_or_dofs)
-        for d in dofs:
-            check_int("dof", d, 0, self._n - 1)
-        for d in dofs:
-            self._modes[int(d)] = mode
-        self._update_masks()
-
-    def _update_masks(self) -> None:
-        modes = np.array(self._modes)
-        learn = modes == "learn"
-        self._learn_sel = self._rls.selection(learn)
-        self._adapt_sel = self._rls.selection(modes == "adapt")
-        self._update_sel = self._rls.selection(modes != "repeat")
-        # the rows of KernelRLS.mixed's learning form (none with the global error, eq. (9g))
-        adapt = (modes == "adapt").astype(float)
-        rows = np.repeat((learn & (not self._global)).astype(float)[:, None], self._w.shape[1], 1)
-        lam_rows = rows * self._update_sel.lam
-        self._mixed_masks = (1.0 - adapt, adapt, rows, 1.0 - rows, lam_rows)
+        self._learner.set_mode(dof_or_dofs, mode)
 
     # ================================================================== direct access
     def set_weights(self, weights: ArrayLike, P: ArrayLike | None = None) -> None:
@@ -630,21 +365,7 @@ class PeriodicDMP:
         Raises:
             ConfigError: a wrong shape, non-finite weights or P out of its bounds.
         """
-        shape = self._w.shape
-        w = np.asarray(weights, dtype=float)
-        if w.shape != shape:
-            raise ConfigError(f"weights must have shape {shape}, got {w.shape}")
-        if not np.all(np.isfinite(w)):
-            raise ConfigError("weights must be finite")
-        if P is not None:
-            p = np.asarray(P, dtype=float)
-            if p.shape != shape:
-                raise ConfigError(f"P must have shape {shape}, got {p.shape}")
-            if not (np.all(p >= self._p_min) and np.all(p <= self._p_max)):
-                raise ConfigError(f"P must be in [{self._p_min:g}, {self._p_max:g}]")
-            self._P[:] = p
-            self._rls.reset_bounds()
-        self._w[:] = w
+        self._learner.set_weights(weights, P)
 
     def reset_state(self, y: ArrayLike | None = None, z: ArrayLike | None = None) -> None:
         """Set y and z; weights and phase are kept.
@@ -657,58 +378,7 @@ class PeriodicDMP:
         self._z[:] = 0.0 if z is None else check_vector("z", z, self._n)
 
     # ================================================================== batch fit
-    def fit_batch(
-        self,
-        t: ArrayLike,
-        y_demo: ArrayLike,
-        *,
-        n_periods: int = 1,
-        method: FitMethod | str = "lwr",
-        derivative: str = "fft",
-        set_goal: bool = False,
-        reset_state: bool = True,
-        update_omega: bool = True,
-    ) -> BatchFit:
-        """Fit all DOFs to a demonstration sampled in time over whole periods.
-
-        The weights follow from eq. (6) at every sample by locally weighted regression or global
-        least squares, P from what RLS with λ = 1 would hold after the demonstration, so online
-        learning or adaptation can continue from the fit (:func:`wiping.dmp.batch.fit_demonstration`
-        has the method).
-
-        Args:
-            t: sample times (s), shape (K,), K >= 5, uniform, covering ``n_periods`` periods
-                without repeating the first sample at the end, within ±1e12 s, spaced by at
-                least 1e-9 s.
-            y_demo: positions, shape (K, n_dofs) (or (K,) for one DOF), within ±1e100.
-            n_periods: number of whole periods in the record, at most K/2 (at least two
-                samples per period).
-            method: "lwr" or "ls".
-            derivative: "fft" (spectral) or "central" (4th-order periodic differences).
-            set_goal: set g to the mean of the demonstration first.
-            reset_state: put y, z on the demonstration's first sample (at the current φ).
-            update_omega: set the phase source's Ω to the demonstration's.
-
-        Returns:
-            :class:`~wiping.dmp.batch.BatchFit` (Ω, period, dt, residual of the forcing fit).
-
-        Raises:
-            ConfigError: one line naming the argument, for inputs out of these ranges, not
-                real numbers, not uniformly spaced, a kernel that no sample reaches, or a fit
-                that would not be finite (e.g. overflow with a tiny amplitude r). The DMP is
-                changed only when the fit succeeds.
-        """
-        return batch.fit_demonstration(
-            self,
-            t,
-            y_demo,
-            n_periods=n_periods,
-            method=method,
-            derivative=derivative,
-            set_goal=set_goal,
-            reset_state=reset_state,
-            update_omega=update_omega,
-        )
+    fit_batch = batch.fit_demonstration  # a method: this DMP is its first argument
 
     # ================================================================== state and files
     def state(self) -> DMPState:
@@ -725,7 +395,7 @@ class PeriodicDMP:
             z=self._z.copy(),
             weights=self._w.copy(),
             P=self._P.copy(),
-            modes=tuple(self._modes),
+            modes=self._learner.modes,
             phase_source=self._phase_source.get_state(),
         )
 
@@ -751,16 +421,10 @@ class PeriodicDMP:
         dmp = cls(state.params, state.goal, None, y0=state.y, phase_source=src)
         # reset() inside __init__ restarted the period counter: restore the source exactly
         dmp._phase_source = phase_source_from_state(state.phase_source)
-        dmp._r = float(state.amplitude)
-        dmp._rls.set_amplitude(dmp._r)
-        dmp._inv_r0[...] = 1.0 / dmp._r
-        dmp._refresh_goal_terms()
-        dmp._z[:] = state.z
-        dmp._w[:] = state.weights
-        dmp._P[:] = state.P
-        dmp._rls.reset_bounds()
-        dmp._modes = list(state.modes)
-        dmp._update_masks()
+        dmp.amplitude = state.amplitude
+        dmp.reset_state(state.y, state.z)
+        dmp.set_weights(state.weights, state.P)
+        dmp._learner.set_modes(state.modes)
         return dmp
 
     def save(self, path: str | os.PathLike[str]) -> None:
@@ -796,3 +460,28 @@ class PeriodicDMP:
             f"PeriodicDMP(n_dofs={self._n}, n_kernels={p.n_kernels}, omega={self.omega:g}, "
             f"phase={self.phase:.4f}, period_index={self.period_index}, modes={self.modes})"
         )
+
+
+def _n_dofs(goal: ArrayLike) -> int:
+    """The number of DOFs: the length of the goal vector (ConfigError if it is none)."""
+    goal_arr = np.asarray(goal, dtype=float).reshape(-1) if np.ndim(goal) <= 1 else None
+    if goal_arr is None or goal_arr.size < 1:
+        raise ConfigError(f"goal must be a vector of at least one number, got {goal!r}")
+    return int(goal_arr.size)
+
+
+def _phase_source(
+    params: DMPParams, omega: float | None, phase: float, source: PhaseSource | None
+) -> PhaseSource:
+    """The phase source of a new DMP: ``source`` reset to ``phase`` (and ``omega``, if given),
+    or the one ``params.phase_source`` names at ``omega`` and ``phase``."""
+    if source is None:
+        if omega is None:
+            raise ConfigError("omega must be > 0, got None")
+        if params.phase_source == "afo":
+            return AdaptiveFrequencyOscillator(omega, params.afo, phase)
+        return ConstantPhase(omega, phase)
+    if not isinstance(source, PhaseSource):
+        raise ConfigError(f"phase_source must be a PhaseSource, got {type(source).__name__}")
+    source.reset(phase, omega)
+    return source

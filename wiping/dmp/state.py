@@ -40,6 +40,7 @@ from typing import Any, TypeGuard
 import numpy as np
 from numpy.typing import NDArray
 
+from wiping.dmp.learning import MODES
 from wiping.dmp.params import DMPParams
 from wiping.dmp.phase import AFOParams, phase_source_from_state
 from wiping.errors import ConfigError, StateFileError
@@ -50,7 +51,6 @@ FloatArray = NDArray[np.float64]
 SCHEMA_VERSION = 2
 READABLE_VERSIONS: tuple[int, ...] = (1, 2)
 """Version 1 differs only in carrying ``n_dofs`` among the params (now the goal's length)."""
-MODES: tuple[str, ...] = ("learn", "adapt", "repeat")
 MAX_STATE_BYTES = 64 * 2**20
 """Largest state file read or written, and largest total size of an ``.npz``'s entries."""
 
