@@ -11,7 +11,7 @@ import math
 
 import numpy as np
 
-from wiping.dmp import DMPParams
+from wiping.dmp import DMPParams, PeriodicDMP
 
 OMEGA = math.pi
 T = 2.0
@@ -67,3 +67,15 @@ def demo(t: np.ndarray, shape: str = "A") -> tuple[np.ndarray, np.ndarray, np.nd
 def amplitude(shape: str = "A") -> np.ndarray:
     y, _, _ = demo(np.arange(PER) * DT, shape)
     return np.abs(y - CENTRE).max(axis=0)
+
+
+def learn_and_record(
+    dmp: PeriodicDMP, t: np.ndarray, y: np.ndarray, yd: np.ndarray, ydd: np.ndarray
+) -> np.ndarray:
+    """Learn (y, ẏ, ÿ) sampled at ``t`` tick by tick (learn, then step); φ at every tick."""
+    phases = np.empty(t.size)
+    for k in range(t.size):
+        phases[k] = dmp.phase
+        dmp.learn_from_reference(y[k], yd[k], ydd[k])
+        dmp.step(DT)
+    return phases
