@@ -23,7 +23,9 @@ from wiping.dmp.phase import (
     phase_source_from_state,
 )
 from wiping.dmp.primitive import PeriodicDMP
-from wiping.dmp.state import SCHEMA_VERSION, DMPState, read_state, write_state
+from wiping.dmp.schema import SCHEMA_VERSION
+from wiping.dmp.state import DMPState
+from wiping.dmp.state_file import read_state, write_state
 
 __all__ = [
     "MODES",

@@ -50,7 +50,8 @@ from wiping.dmp.phase import (
     PhaseSource,
     phase_source_from_state,
 )
-from wiping.dmp.state import DMPState, read_state, write_state
+from wiping.dmp.state import DMPState
+from wiping.dmp.state_file import read_state, write_state
 from wiping.dmp.transformation import TransformationSystem
 from wiping.errors import ConfigError, StateFileError
 from wiping.util.validation import check_positive, check_vector
@@ -404,7 +405,7 @@ class PeriodicDMP:
         """A DMP that continues exactly from ``state``.
 
         Args:
-            state: a snapshot (:meth:`state` or :func:`~wiping.dmp.state.read_state`).
+            state: a snapshot (:meth:`state` or :func:`~wiping.dmp.state_file.read_state`).
             where: the prefix of error messages.
 
         Returns:
@@ -428,7 +429,7 @@ class PeriodicDMP:
         return dmp
 
     def save(self, path: str | os.PathLike[str]) -> None:
-        """Write :meth:`state` to ``path`` (:func:`~wiping.dmp.state.write_state`).
+        """Write :meth:`state` to ``path`` (:func:`~wiping.dmp.state_file.write_state`).
 
         Args:
             path: ``*.json`` for JSON, any other name for ``.npz``.
