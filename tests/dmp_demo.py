@@ -11,7 +11,7 @@ import math
 
 import numpy as np
 
-from wiping.dmp import DMPParams, PeriodicDMP
+from wiping.dmp import AdaptiveFrequencyOscillator, DMPParams, DMPState, PeriodicDMP
 
 OMEGA = math.pi
 T = 2.0
@@ -79,3 +79,20 @@ def learn_and_record(
         dmp.learn_from_reference(y[k], yd[k], ydd[k])
         dmp.step(DT)
     return phases
+
+
+def learned_state(n_dofs: int = 3, n_kernels: int = 25) -> DMPState:
+    """The state of a DMP that learned noise for 300 ticks with an oscillator (DOF 0 adapting)."""
+    params = DMPParams(n_kernels=n_kernels, integrator="exact")
+    dmp = PeriodicDMP(
+        params,
+        goal=np.arange(n_dofs) * 0.1,
+        omega=3.0,
+        phase_source=AdaptiveFrequencyOscillator(3.0),
+    )
+    rng = np.random.default_rng(0)
+    for k in range(300):
+        dmp.learn_from_reference(rng.normal(size=n_dofs), rng.normal(size=n_dofs), np.zeros(n_dofs))
+        dmp.step(0.002, signal=np.sin(3.1 * k * 0.002))
+    dmp.set_mode(0, "adapt")
+    return dmp.state()

@@ -16,11 +16,12 @@ from typing import Any
 
 import numpy as np
 import pytest
+from dmp_demo import learned_state as _state
 from hypothesis import HealthCheck, given, settings
 from hypothesis import strategies as st
 from hypothesis.extra import numpy as hnp
 
-import wiping.dmp.state as state_module
+import wiping.dmp.state_file as state_module
 import wiping.util.atomic
 from wiping import ConfigError, StateFileError
 from wiping.dmp import (
@@ -35,22 +36,6 @@ from wiping.dmp import (
 )
 
 ARRAYS = ("goal", "y", "z", "weights", "P")
-
-
-def _state(n_dofs: int = 3, n_kernels: int = 25) -> DMPState:
-    params = DMPParams(n_kernels=n_kernels, integrator="exact")
-    dmp = PeriodicDMP(
-        params,
-        goal=np.arange(n_dofs) * 0.1,
-        omega=3.0,
-        phase_source=AdaptiveFrequencyOscillator(3.0),
-    )
-    rng = np.random.default_rng(0)
-    for k in range(300):
-        dmp.learn_from_reference(rng.normal(size=n_dofs), rng.normal(size=n_dofs), np.zeros(n_dofs))
-        dmp.step(0.002, signal=np.sin(3.1 * k * 0.002))
-    dmp.set_mode(0, "adapt")
-    return dmp.state()
 
 
 def _assert_same(a: DMPState, b: DMPState) -> None:
@@ -859,16 +844,6 @@ def test_state_files_go_through_the_package_atomic_writer(
         assert synced[-1].parent == tmp_path and synced[-1].name.startswith(".s.")
         assert synced[-1].suffix == suffix and path.exists()
     assert not hasattr(state_module, "_atomic_write")
-
-
-def test_to_dict_shares_nothing_with_the_state() -> None:
-    """Found by the property test below: to_dict() handed out the state's own phase_source."""
-    state = _state()
-    d = state.to_dict()
-    d["phase_source"]["params"]["coupling"] = -1.0
-    d["phase_source"]["alpha"][0] = "x"
-    assert state.phase_source["params"]["coupling"] == 20.0
-    assert state.to_dict()["phase_source"]["alpha"][0] != "x"
 
 
 # ------------------------------------------------------------------ property: mutations
