@@ -6,8 +6,13 @@ The equations as implemented are in ``docs/method.md``.
 - :class:`PeriodicDMP` — n DOFs sharing one phase; :meth:`~PeriodicDMP.step`,
   :meth:`~PeriodicDMP.learn_from_reference` (eqs. 6–9), :meth:`~PeriodicDMP.update_from_error`
   (eqs. 7–8 with an external error: eqs. 14, 16, 17), per-DOF modes, batch fit, save/load.
+  Its parts: the transformation system (:mod:`~wiping.dmp.transformation`, eqs. 1–4, with the
+  step matrices of :mod:`~wiping.dmp.integrators` and the kernels of :mod:`~wiping.dmp.kernels`),
+  the online learning by mode (:mod:`~wiping.dmp.learning`, on the kernel RLS of
+  :mod:`~wiping.dmp.rls`), the batch fit (:mod:`~wiping.dmp.batch`).
 - Phase sources: :class:`ConstantPhase` (eq. 5) and :class:`AdaptiveFrequencyOscillator`.
-- :class:`DMPState` and the file format (:data:`SCHEMA_VERSION`).
+- :class:`DMPState` (:mod:`~wiping.dmp.state`), its entries (:mod:`~wiping.dmp.schema`,
+  :data:`SCHEMA_VERSION`) and its files (:mod:`~wiping.dmp.state_file`).
 """
 
 from wiping.dmp.batch import BatchFit, batch_ls, batch_lwr, batch_rls, forcing_target
