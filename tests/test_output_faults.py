@@ -23,7 +23,7 @@ from pathlib import Path
 
 import pytest
 
-from wiping.app.outputs import MANIFEST, verify
+from wiping.app.manifest import MANIFEST, verify
 
 ROOT = Path(__file__).resolve().parents[1]
 BASE = ["run", "tilted_compare", "--quiet", "--rerun", "save"]

@@ -27,7 +27,8 @@ from typing import TYPE_CHECKING, Any
 import numpy as np
 
 from wiping.analysis.metrics import run_metrics
-from wiping.app.outputs import OutputSet, check_new_file
+from wiping.app.folders import check_new_file
+from wiping.app.outputs import OutputSet
 from wiping.config.io import to_mapping
 from wiping.config.load import load_scenario
 from wiping.config.scenario import Scenario, scenario_runs
@@ -149,7 +150,7 @@ def video_paths(video: Path, methods: Sequence[str]) -> dict[str, Path]:
         several.
 
     Raises:
-        WipingError: not an ``.mp4``, or not writable (:func:`wiping.app.outputs.check_new_file`).
+        WipingError: not an ``.mp4``, or not writable (:func:`wiping.app.folders.check_new_file`).
     """
     if video.suffix.lower() != ".mp4":
         raise WipingError(f"--video must be a file name ending in .mp4, got {str(video)!r}")

@@ -4,20 +4,20 @@ complete old set of files or the complete new one, never a mix.
 How a set is written (:class:`OutputSet`):
 
 1. :meth:`OutputSet.open` checks the folder before anything runs (one-line
-   :class:`~wiping.errors.WipingError` otherwise): it is a folder or does not exist yet, it and its
-   parent are writable, and it holds nothing but wiping outputs (files of an earlier set, or files
-   named like outputs), so that replacing it cannot delete anything else. It takes the folder's
-   lock, ``<parent>/.<name>.lock`` (an exclusive ``flock``, released by the kernel when the process
-   dies): a second run into the same folder is refused at once. It removes what an earlier,
-   killed run left (staging folders ``<parent>/.<name>.wiping-<hex>``) and creates a new staging
-   folder.
+   :class:`~wiping.errors.WipingError` otherwise, :mod:`wiping.app.folders`): it is a folder or
+   does not exist yet, it and its parent are writable, and it holds nothing but wiping outputs
+   (files of an earlier set, or files named like outputs), so that replacing it cannot delete
+   anything else. It takes the folder's lock, ``<parent>/.<name>.lock`` (an exclusive ``flock``,
+   released by the kernel when the process dies, :mod:`wiping.app.locks`): a second run into the
+   same folder is refused at once. It removes what an earlier, killed run left (staging folders
+   ``<parent>/.<name>.wiping-<hex>``) and creates a new staging folder.
 2. The run writes every file of the set into the staging folder (:meth:`OutputSet.place` gives
    the path for a file of the set; a file outside the folder, such as a ``--video`` elsewhere, is
    staged next to it, in ``<parent>/.<name>.wiping-<hex>.external``).
 3. :meth:`OutputSet.commit` flushes every file to disk, writes the manifest :data:`MANIFEST` last
-   (each file's size and SHA-256, and a run id), and swaps the staging folder and the target in one
-   ``renameat2(RENAME_EXCHANGE)`` (Linux); the old set is then deleted. Files outside the folder
-   are moved into place right after, each atomically.
+   (each file's size and SHA-256, and a run id; :mod:`wiping.app.manifest`), and swaps the
+   staging folder and the target in one ``renameat2(RENAME_EXCHANGE)`` (Linux); the old set is
+   then deleted. Files outside the folder are moved into place right after, each atomically.
 
 A process killed (SIGKILL) before the swap leaves the old set in place and a staging folder that
 the next run into that folder removes; killed after it, the new set is in place. Ctrl-C removes the
@@ -31,8 +31,6 @@ from __future__ import annotations
 import contextlib
 import ctypes
 import errno
-import hashlib
-import json
 import os
 import re
 import secrets
@@ -42,34 +40,30 @@ from collections.abc import Iterator
 from pathlib import Path
 from typing import Any
 
+from wiping.app.folders import (
+    OUTPUT_SUFFIXES,
+    check_folder,
+    check_new_file,
+    check_replaceable,
+    os_reason,
+)
+from wiping.app.locks import lock_folder, unlock_folder
+from wiping.app.manifest import (
+    MANIFEST,
+    file_entry,
+    read_manifest,
+    set_files,
+    verify,
+    write_manifest,
+)
 from wiping.errors import WipingError
-from wiping.util.atomic import atomic_path, atomic_write_text
-
-try:
-    import fcntl
-except ImportError:  # pragma: no cover - not POSIX: no lock
-    fcntl = None  # type: ignore[assignment]
-
-MANIFEST = ".wiping-set.json"
-"""The manifest of a set, written last: ``{"format", "run_id", "files": {name: {"size",
-"sha256"}}, "external": [paths], ...}``."""
-
-OUTPUT_SUFFIXES = frozenset({".json", ".npz", ".png", ".rrd", ".mp4", ".part"})
-"""Files named like these count as outputs in a folder without a manifest (an older set)."""
+from wiping.util.atomic import atomic_path
 
 
 def _staging_re(name: str) -> re.Pattern[str]:
     """Names of what a run writes next to the folder ``name``: its staging folder, the folder of
     its files that go elsewhere (``.external``), and the old set renamed aside (``.old``)."""
     return re.compile(rf"\.{re.escape(name)}\.wiping-[0-9a-f]{{8}}(\.old|\.external)?")
-
-
-def _fail(label: str, target: Path, what: str) -> WipingError:
-    return WipingError(f"{label} {target}: {what}")
-
-
-def _reason(exc: OSError) -> str:
-    return exc.strerror or str(exc)
 
 
 # ------------------------------------------------------------------------------- swapping
@@ -97,163 +91,6 @@ def _fsync(path: Path) -> None:
             os.fsync(fd)
         finally:
             os.close(fd)
-
-
-def _files(root: Path) -> list[str]:
-    """Relative paths of the regular files under ``root``, sorted."""
-    out = []
-    for d, dirs, names in os.walk(root):
-        dirs.sort()
-        for n in names:
-            out.append(Path(d, n).relative_to(root).as_posix())
-    return sorted(out)
-
-
-def _sha256(path: Path) -> str:
-    h = hashlib.sha256()
-    with open(path, "rb") as f:
-        for chunk in iter(lambda: f.read(1 << 20), b""):
-            h.update(chunk)
-    return h.hexdigest()
-
-
-def read_manifest(folder: Path) -> dict[str, Any] | None:
-    """The manifest of the set in ``folder``, or ``None`` (no set, or an unreadable manifest)."""
-    try:
-        data = json.loads((folder / MANIFEST).read_text(encoding="utf-8"))
-    except (OSError, ValueError):
-        return None
-    return data if isinstance(data, dict) and isinstance(data.get("files"), dict) else None
-
-
-def verify(folder: Path) -> bool:
-    """Whether ``folder`` holds exactly the files its manifest lists, with their contents."""
-    manifest = read_manifest(folder)
-    if manifest is None:
-        return False
-    listed = manifest["files"]
-    if sorted([*listed, MANIFEST]) != _files(folder):
-        return False
-    return all(
-        (folder / name).stat().st_size == meta["size"] and _sha256(folder / name) == meta["sha256"]
-        for name, meta in listed.items()
-    )
-
-
-# ------------------------------------------------------------------------------ checks
-
-
-def _writable_dir(path: Path) -> bool:
-    return os.access(path, os.W_OK | os.X_OK)
-
-
-def _foreign_entry(target: Path) -> str | None:
-    """A file in ``target`` that is neither in its set's manifest nor named like an output."""
-    manifest = read_manifest(target)
-    listed = set(manifest["files"]) if manifest is not None else set()
-    for name in _files(target):
-        if name in listed or name == MANIFEST:
-            continue
-        leaf = name.rsplit("/", 1)[-1]
-        if manifest is None and "/" not in name and Path(leaf).suffix in OUTPUT_SUFFIXES:
-            continue
-        return name
-    for d, dirs, _ in os.walk(target):  # symbolic links and other non-files
-        for n in dirs:
-            if Path(d, n).is_symlink():
-                return Path(d, n).relative_to(target).as_posix()
-    return None
-
-
-def check_folder(target: str | os.PathLike[str], label: str = "--out") -> Path:
-    """Check, before anything runs, that ``target`` can be an output folder: its parent is (or
-    can be created as) a writable folder, and it is absent or a writable folder.
-
-    Args:
-        target: the folder (it and its parents may not exist yet; the parents are created).
-        label: how messages name it (the command's option).
-
-    Returns:
-        The resolved folder.
-
-    Raises:
-        WipingError: one line naming ``label`` and the folder.
-    """
-    given = Path(target)
-    if str(target) == "":
-        raise WipingError(f"{label} must name a folder, got ''")
-    t = given.resolve()
-    if t.name in ("", ".", ".."):
-        raise WipingError(f"{label} {given}: cannot be an output folder")
-    parent = t.parent
-    above = parent
-    while not (above.exists() or above.is_symlink()):
-        above = above.parent
-    if not above.is_dir():
-        raise _fail(label, given, f"{above} is not a folder")
-    try:
-        parent.mkdir(parents=True, exist_ok=True)
-    except OSError as exc:
-        raise _fail(
-            label, given, f"cannot create {exc.filename or parent}: {_reason(exc)}"
-        ) from None
-    if t.exists() or t.is_symlink():
-        if not t.is_dir():
-            raise _fail(label, given, "exists and is not a folder")
-        if not _writable_dir(t):
-            raise _fail(label, given, "not writable (permission denied)")
-    if not _writable_dir(parent):
-        raise _fail(label, given, f"permission denied in {parent}")
-    return t
-
-
-def check_new_file(path: Path, label: str = "--video") -> Path:
-    """Check, before a run, that a file can be written at ``path``.
-
-    The file's folder (or the nearest existing one above it) must be a writable folder, each name
-    on the way must fit the file system's limit, and ``path`` must not be a folder.
-
-    Args:
-        path: the file to be written (its folders may not exist yet).
-        label: how messages name it (the command's option).
-
-    Returns:
-        ``path`` as an absolute path.
-
-    Raises:
-        WipingError: one line naming ``label`` and ``path``.
-    """
-    p = Path(os.path.abspath(path))
-    above = p
-    while True:  # the nearest existing path at or above p
-        try:
-            os.stat(above)
-            break
-        except (FileNotFoundError, NotADirectoryError):
-            pass
-        except OSError as exc:
-            if exc.errno != errno.ENAMETOOLONG:
-                raise WipingError(f"{label} {path}: {_reason(exc)}") from None
-        above = above.parent
-    if above == p:
-        if p.is_dir():
-            raise WipingError(f"{label} {path}: is a folder, not a file")
-        above = p.parent
-    if not above.is_dir():
-        raise WipingError(f"{label} {path}: {above} is not a folder")
-    try:
-        limit = os.pathconf(above, "PC_NAME_MAX")
-    except (OSError, ValueError):
-        limit = 255
-    for part in p.relative_to(above).parts:
-        size = len(os.fsencode(part))
-        if size > limit:
-            raise WipingError(
-                f"{label} {path}: file name too long ({size} bytes; at most {limit} here)"
-            )
-    if not _writable_dir(above):
-        raise WipingError(f"{label} {path}: permission denied in {above}")
-    return p
 
 
 # ------------------------------------------------------------------------------ the set
@@ -309,66 +146,16 @@ class OutputSet:
         t = check_folder(target, label)
         parent = t.parent
         lock_path = parent / f".{t.name}.lock"
-        lock_fd = cls._lock(lock_path, label, given)
+        lock_fd = lock_folder(lock_path, label, given)
         try:
             cls._clean(t)
-            if t.is_dir():
-                foreign = _foreign_entry(t)
-                if foreign is not None:
-                    raise _fail(
-                        label,
-                        given,
-                        f"holds {foreign!r}, which is not a wiping output; choose a new or empty "
-                        "folder (the whole folder is replaced by the new outputs)",
-                    )
+            check_replaceable(t, label, given)
             staging = parent / f".{t.name}.wiping-{secrets.token_hex(4)}"
             staging.mkdir()
         except BaseException:
-            cls._unlock(lock_fd, lock_path)
+            unlock_folder(lock_fd, lock_path)
             raise
         return cls(t, staging, lock_fd, lock_path)
-
-    @staticmethod
-    def _lock(path: Path, label: str, given: Path) -> int | None:
-        """Take the folder's lock (``flock``), or refuse: another run is writing the folder."""
-        if fcntl is None:  # pragma: no cover
-            return None
-        for _ in range(10):
-            try:
-                fd = os.open(path, os.O_RDWR | os.O_CREAT, 0o666)
-            except OSError as exc:
-                raise _fail(label, given, f"cannot create {path}: {_reason(exc)}") from None
-            try:
-                fcntl.flock(fd, fcntl.LOCK_EX | fcntl.LOCK_NB)
-            except BlockingIOError:
-                pid = os.pread(fd, 32, 0).decode(errors="replace").strip() or "?"
-                os.close(fd)
-                raise _fail(
-                    label,
-                    given,
-                    f"in use by another wiping run (pid {pid}); wait for it to "
-                    "finish or choose another folder",
-                ) from None
-            try:  # the holder before us may have removed the file: lock the one on disk
-                same = os.fstat(fd).st_ino == os.stat(path).st_ino
-            except FileNotFoundError:
-                same = False
-            if same:
-                os.ftruncate(fd, 0)
-                os.pwrite(fd, f"{os.getpid()}\n".encode(), 0)
-                _HELD.add(fd)
-                return fd
-            os.close(fd)
-        raise _fail(label, given, f"cannot take the lock {path}")
-
-    @staticmethod
-    def _unlock(fd: int | None, path: Path) -> None:
-        if fd is None:
-            return
-        with contextlib.suppress(OSError):
-            path.unlink()  # while still holding it: the next run locks a new file
-        _HELD.discard(fd)
-        os.close(fd)
 
     @staticmethod
     def _clean(target: Path) -> None:
@@ -434,20 +221,13 @@ class OutputSet:
         done = [(s, f) for s, f in self._external if s.exists()]
         for staged, _ in done:
             _fsync(staged)
-        names = _files(self.staging)
+        names = set_files(self.staging)
         files = {}
         for name in names:
             p = self.staging / name
             _fsync(p)
-            files[name] = {"size": p.stat().st_size, "sha256": _sha256(p)}
-        manifest: dict[str, Any] = {
-            "format": 1,
-            "run_id": self.run_id,
-            **info,
-            "files": files,
-            "external": [str(f) for _, f in done],
-        }
-        atomic_write_text(self.staging / MANIFEST, json.dumps(manifest, indent=2) + "\n")
+            files[name] = file_entry(p)
+        write_manifest(self.staging, self.run_id, files, [f for _, f in done], info)
         _fsync(self.staging)
         self._swap()
         for staged, final in done:
@@ -497,23 +277,8 @@ class OutputSet:
 def _release(staging: Path, external: Path, lock_fd: int | None, lock_path: Path) -> None:
     shutil.rmtree(staging, ignore_errors=True)
     shutil.rmtree(external, ignore_errors=True)
-    OutputSet._unlock(lock_fd, lock_path)
+    unlock_folder(lock_fd, lock_path)
 
-
-_HELD: set[int] = set()
-"""The lock descriptors this process holds."""
-
-
-def _drop_locks_in_child() -> None:
-    """A forked child (a sweep worker) must not keep a folder locked after its parent is gone."""
-    for fd in _HELD:
-        with contextlib.suppress(OSError):
-            os.close(fd)
-    _HELD.clear()
-
-
-if hasattr(os, "register_at_fork"):
-    os.register_at_fork(after_in_child=_drop_locks_in_child)
 
 _OPEN: weakref.WeakSet[OutputSet] = weakref.WeakSet()
 """The sets of this process not yet closed (to name their files in error messages)."""
@@ -533,17 +298,19 @@ def describe_error(exc: OSError) -> str:
     by its final path)."""
     where = exc.filename
     if where is None:
-        return _reason(exc)
+        return os_reason(exc)
     for outputs in list(_OPEN):
         final = outputs.final(where)
         if final != Path(where):
-            return f"cannot write {final}: {_reason(exc)}"
-    return f"{_reason(exc)}: {where}"
+            return f"cannot write {final}: {os_reason(exc)}"
+    return f"{os_reason(exc)}: {where}"
 
 
 __all__ = [
     "MANIFEST",
+    "OUTPUT_SUFFIXES",
     "OutputSet",
+    "check_folder",
     "check_new_file",
     "describe_error",
     "output_set",

@@ -43,9 +43,9 @@ def envelope_jobs(env: Envelope) -> list[tuple[Condition, str, Job]]:
 
 
 def check_writable(out: Path) -> None:
-    """Check ``out`` as an output folder (:func:`wiping.app.outputs.check_folder`: one-line
+    """Check ``out`` as an output folder (:func:`wiping.app.folders.check_folder`: one-line
     :class:`~wiping.errors.WipingError`), create it and write (then remove) a probe file in it."""
-    from wiping.app.outputs import check_folder
+    from wiping.app.folders import check_folder
 
     check_folder(out)
     out.mkdir(parents=True, exist_ok=True)
