@@ -68,7 +68,7 @@ def run() -> dict[str, float]:
         env.reset(seed=0)
         resets.append(time.perf_counter() - t0)
     base = env.unwrapped
-    loop = base._loop
+    loop = base.loop
     action = np.zeros(1, dtype=np.float32)
 
     def runner_chunk() -> float:

@@ -5,8 +5,10 @@
 a :class:`WipingEnv` (``gymnasium.make("wiping.envs:wiping/Wiping-v0", ...)`` imports this module
 itself). Needs the optional extra ``rl`` (Gymnasium ≥ 1.0): ``pip install -e '.[rl]'``.
 
-Modules: :mod:`~wiping.envs.env` (the environment), :mod:`~wiping.envs.agent` (the agent's law on
-the normal DOF), :mod:`~wiping.envs.policies` (a law as a policy).
+Modules: :mod:`~wiping.envs.env` (the environment), :mod:`~wiping.envs.spaces` (its action and
+observation), :mod:`~wiping.envs.episode` (the making of an episode), :mod:`~wiping.envs.reward`
+(the reward's terms), :mod:`~wiping.envs.agent` (the agent's law on the normal DOF),
+:mod:`~wiping.envs.policies` (a law as a policy).
 """
 
 from __future__ import annotations
@@ -19,8 +21,10 @@ except ImportError as exc:  # pragma: no cover - the tests install the extra
     ) from exc
 
 from wiping.envs.agent import AgentLaw
-from wiping.envs.env import ACTION_MODES, NO_LAW, OBSERVATION, WipingEnv
+from wiping.envs.env import WipingEnv
+from wiping.envs.episode import NO_LAW
 from wiping.envs.policies import LawPolicy
+from wiping.envs.spaces import ACTION_MODES, OBSERVATION
 
 ENV_ID = "wiping/Wiping-v0"
 """The registered id; keyword arguments of ``gymnasium.make`` go to :class:`WipingEnv`."""

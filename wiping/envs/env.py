@@ -51,11 +51,14 @@ nominal episode, so that diverging never pays.
 the demonstration's variability): the same episode as ``run_method`` with ``--set seed=s``.
 ``reset()`` runs the scenario's own seed the first time, afterwards a seed drawn from
 :attr:`np_random` (seeded by the last given seed), so a sequence of resets is reproducible.
+
+The pieces: :mod:`~wiping.envs.spaces` (the action and the observation),
+:mod:`~wiping.envs.episode` (the making of an episode), :mod:`~wiping.envs.reward` (the reward's
+terms); this module steps them as the Gymnasium API asks.
 """
 
 from __future__ import annotations
 
-import contextvars
 import dataclasses
 import math
 from collections.abc import Sequence
@@ -64,122 +67,39 @@ from typing import Any, SupportsFloat
 
 import gymnasium as gym
 import numpy as np
-from gymnasium import spaces
 
 from wiping.analysis.metrics import run_metrics
-from wiping.config.io import apply_overrides, from_mapping, to_mapping
-from wiping.config.load import load_scenario
 from wiping.config.scenario import METHODS, Scenario
 from wiping.envs.agent import AgentLaw
-from wiping.errors import ActionError, ConfigError, DivergenceError, WipingError
-from wiping.runner import (
-    NUMERIC_ERRORS,
-    ClosedLoop,
-    Parts,
-    assemble,
-    coached,
-    numeric_errors_raised,
+from wiping.envs.episode import NO_LAW, build_episode, episode_scenario, numpy_raising_context
+from wiping.envs.reward import (
+    CONTACT_THRESHOLD_N,
+    DirtWiping,
+    dirt_wiping,
+    divergence_cost,
+    tick_reward,
 )
-from wiping.runner.dirt import dirt_map
-from wiping.runner.stages import (
-    adaptation_done,
-    demonstrate,
-    settle,
-    start_adaptation,
-    tick,
-    warm_up,
+from wiping.envs.spaces import (
+    ACTION_MODES,
+    ERROR_SCALE,
+    OBS_SIZE,
+    OBSERVATION,
+    OFFSET_SCALE_M,
+    POSITION_LIMIT_M,
+    VELOCITY_LIMIT_M_S,
+    action_space,
+    apply_action,
+    check_action,
+    default_scale,
+    observation_space,
+    observe,
 )
-from wiping.scene.dirt import DirtMap, contact_data
+from wiping.errors import ConfigError, DivergenceError, WipingError
+from wiping.runner import NUMERIC_ERRORS, ClosedLoop, Parts, coached, numeric_errors_raised
+from wiping.runner.stages import adaptation_done, tick
 from wiping.util.validation import check_choice, check_int, check_nonnegative, check_positive
 
-ACTION_MODES = ("offset", "coupling", "error")
-"""What the action is (module docstring)."""
-NO_LAW = "none"
-"""``method`` that switches the scenario's force law off (the agent replaces it)."""
-OFFSET_SCALE_M = 0.02
-"""Default scale of the ``"offset"`` action, m (and, times αz βz, of ``"coupling"``)."""
-ERROR_SCALE = 500.0
-"""Default scale of the ``"error"`` action, forcing units."""
-OBSERVATION = {
-    "phase": slice(0, 2),
-    "force": slice(2, 5),
-    "force_ref": slice(5, 6),
-    "tool_pos": slice(6, 9),
-    "tool_vel": slice(9, 12),
-    "target": slice(12, 15),
-}
-"""Where each quantity sits in the observation vector."""
-OBS_SIZE = 15
-"""Length of the observation vector."""
-POSITION_LIMIT_M = 3.0
-"""Bound of the positions in the observation (the arm reaches about 1.3 m from its base), m."""
-VELOCITY_LIMIT_M_S = 10.0
-"""Bound of the tool velocity in the observation, m/s."""
-CONTACT_THRESHOLD_N = 0.05
-"""A tick is in contact when the true normal force exceeds this (as in the run metrics), N."""
 _SEED_MAX = 2**32 - 1
-
-
-def observation_space(scenario: Scenario) -> spaces.Box:
-    """The observation's bounds: ±1 for the phase, ±2 × ``force.safety_limit_n`` for the force
-    (the run stops at the limit; the filtered estimate may lag beyond it), [0, ``force.target_n``
-    + ``force.amplitude_n``] for F0, ±:data:`POSITION_LIMIT_M` for positions and
-    ±:data:`VELOCITY_LIMIT_M_S` for the velocity."""
-    force = scenario.force
-    limit = force.safety_limit_n
-    low, high = np.empty(OBS_SIZE), np.empty(OBS_SIZE)
-    bounds = {
-        "phase": (-1.0, 1.0),
-        "force": (-2.0 * limit, 2.0 * limit),
-        "force_ref": (0.0, force.target_n + force.amplitude_n),
-        "tool_pos": (-POSITION_LIMIT_M, POSITION_LIMIT_M),
-        "tool_vel": (-VELOCITY_LIMIT_M_S, VELOCITY_LIMIT_M_S),
-        "target": (-POSITION_LIMIT_M, POSITION_LIMIT_M),
-    }
-    for key, (lo, hi) in bounds.items():
-        low[OBSERVATION[key]], high[OBSERVATION[key]] = lo, hi
-    return spaces.Box(low.astype(np.float32), high.astype(np.float32), dtype=np.float32)
-
-
-def default_scale(scenario: Scenario, action_mode: str) -> float:
-    """The default ``action_scale`` of ``action_mode`` (module docstring)."""
-    if action_mode == "offset":
-        return OFFSET_SCALE_M
-    if action_mode == "coupling":
-        return scenario.dmp.alpha_z * scenario.dmp.beta * OFFSET_SCALE_M
-    return ERROR_SCALE
-
-
-def episode_scenario(scenario: str | Path | Scenario, sets: Sequence[str] | str | None) -> Scenario:
-    """A scenario (bundled name, TOML path or :class:`Scenario`) with ``--set``-style overrides;
-    bad ones raise the command line's one-line :class:`~wiping.errors.ConfigError`."""
-    if isinstance(scenario, Scenario):
-        if not sets:
-            return scenario
-        return from_mapping(Scenario, apply_overrides(to_mapping(scenario), sets, Scenario))
-    if not isinstance(scenario, (str, Path)):
-        raise ConfigError(f"scenario must be a name, a TOML path or a Scenario, got {scenario!r}")
-    return load_scenario(scenario, sets)
-
-
-def numpy_raising_context() -> contextvars.Context | None:
-    """A context in which numpy raises its floating-point errors (overflow, division by zero,
-    invalid), for the steps' ticks: numpy ≥ 2 keeps its error state in a context variable, so the
-    caller's own state is untouched, and running a step in it costs nothing, where entering
-    :func:`~wiping.runner.numeric_errors_raised` costs about 15 µs a step (6 % of a tick).
-    ``None`` where numpy keeps the state per thread (numpy 1): the steps then enter that.
-
-    Unlike that context it does not turn other :class:`RuntimeWarning` s into errors (Python's
-    warning filters are process-wide); the loop's floating-point work is numpy's or Python's
-    ``float`` (which raises by itself). ``reset`` runs in the runner's context.
-    """
-    before = np.geterr()
-    ctx = contextvars.copy_context()
-    ctx.run(np.seterr, over="raise", divide="raise", invalid="raise")
-    if np.geterr() != before:  # the state is the thread's: undo
-        np.seterr(**before)
-        return None
-    return ctx
 
 
 class WipingEnv(gym.Env[np.ndarray, np.ndarray]):
@@ -258,7 +178,7 @@ class WipingEnv(gym.Env[np.ndarray, np.ndarray]):
         self.dt = self.decimation / control.task_hz
         """Simulated time per step, s."""
         self.metadata = {**self.metadata, "render_fps": 1.0 / self.dt}
-        self.action_space = spaces.Box(-1.0, 1.0, shape=(1,), dtype=np.float32)
+        self.action_space = action_space()
         self.observation_space = observation_space(self._base)
         self._obs_low = self.observation_space.low
         self._obs_high = self.observation_space.high
@@ -276,10 +196,8 @@ class WipingEnv(gym.Env[np.ndarray, np.ndarray]):
         """The ticks of the current step so far, their force terms' sum and their contact losses."""
         self._renderer: Any = None
         self._render_model: Any = None
-        self._dirt: DirtMap | None = None
+        self._dirt: DirtWiping | None = None
         """The episode's dirt layer (a scenario with a ``coverage`` section), else ``None``."""
-        self._dirt_tick = 0
-        """The first recorded tick the dirt layer has not yet been wiped with."""
         self._render_camera: Any = None
 
     # -- episode -------------------------------------------------------------------------------
@@ -320,40 +238,14 @@ class WipingEnv(gym.Env[np.ndarray, np.ndarray]):
         return self._last_obs.copy(), self._info()
 
     def _build(self) -> None:
-        """Assemble the parts with the agent on the normal DOF and run the stages before
-        adaptation (:mod:`wiping.runner.stages`)."""
+        """Assemble the episode's parts and run the stages before adaptation
+        (:func:`~wiping.envs.episode.build_episode`); a new dirt layer."""
         sc = self.scenario
-        stage = "set-up"
-        try:
-            with numeric_errors_raised():
-                law = METHODS[-1] if self.method == NO_LAW else self.method
-                parts = assemble(sc, law, visual=self.render_mode is not None)
-                force_law = parts.laws[0]
-                agent = AgentLaw(
-                    force_law.dof,
-                    inner=None if self.method == NO_LAW else force_law,
-                    learns=self.action_mode == "error",
-                )
-                parts.laws[0] = agent
-                parts.method = self.method
-                loop = ClosedLoop(parts)
-                stage = "settle"
-                settle(parts)
-                stage = "demonstration" if parts.demo_ticks else "warm-up"
-                if parts.demo_ticks:
-                    demonstrate(loop)
-                else:
-                    warm_up(parts)
-                start_adaptation(loop)
-        except DivergenceError as exc:
-            raise DivergenceError(f"the episode diverged during the {stage} stage: {exc}") from exc
-        except NUMERIC_ERRORS as exc:
-            raise DivergenceError(
-                f"the episode diverged during the {stage} stage: floating-point error ({exc})"
-            ) from exc
+        parts, loop, agent = build_episode(
+            sc, self.method, self.action_mode, visual=self.render_mode is not None
+        )
         self._parts, self._loop, self._agent = parts, loop, agent
-        self._dirt = None if sc.coverage is None else dirt_map(sc, parts.demo)
-        self._dirt_tick = 0
+        self._dirt = dirt_wiping(sc, parts)
         self.coverage_gain()  # the demonstration's ticks wipe too, before any reward
 
     def step(
@@ -370,7 +262,8 @@ class WipingEnv(gym.Env[np.ndarray, np.ndarray]):
             raise WipingError("call reset() before step()")
         if self._done:
             raise WipingError("the episode has ended: call reset() before step()")
-        self._apply(self._checked(action), loop, agent)
+        a = check_action(action, self.action_scale, self.action_mode)
+        apply_action(a, self.action_scale, self.action_mode, loop, agent)
         steps_left = self._steps_left
         self._steps_left -= 1
         n, force_sum, lost, reason = self._run_ticks(loop)
@@ -381,7 +274,9 @@ class WipingEnv(gym.Env[np.ndarray, np.ndarray]):
         }
         terminated = reason is not None
         if terminated:
-            reward = -self._divergence_cost(steps_left)
+            reward = -divergence_cost(
+                self.divergence_penalty, self.contact_loss_penalty, steps_left
+            )
             truncated = False
         else:
             reward = terms["force"] + terms["contact"] + terms["coverage"]
@@ -400,7 +295,7 @@ class WipingEnv(gym.Env[np.ndarray, np.ndarray]):
         """Up to ``decimation`` ticks, as :func:`~wiping.runner.stages.adapt` runs them; returns
         the ticks run, the sum of their force terms, their ticks without contact, and the reason
         of a divergence (``None`` without one). Numeric errors are raised as in a run
-        (:func:`numpy_raising_context`)."""
+        (:func:`~wiping.envs.episode.numpy_raising_context`)."""
         try:
             if self._numeric is None:
                 with numeric_errors_raised():
@@ -418,50 +313,10 @@ class WipingEnv(gym.Env[np.ndarray, np.ndarray]):
         # a step starts inside adaptation (the last one would have truncated otherwise)
         while n == 0 or (n < self.decimation and not adaptation_done(loop)):
             tick(loop)
-            f, lost_now = self._tick_reward(loop)
+            f, lost_now = tick_reward(loop)
             n, force_sum, lost = n + 1, force_sum + f, lost + lost_now
             self._ticked = (n, force_sum, lost)
         return n, force_sum, lost, None
-
-    def _checked(self, action: Any) -> float:
-        """The action as a float, or a one-line :class:`~wiping.errors.ActionError`."""
-        try:
-            a = np.asarray(action, dtype=np.float64)
-        except (TypeError, ValueError):
-            raise ActionError(f"action must be an array of shape (1,), got {action!r}") from None
-        if a.shape != (1,):
-            raise ActionError(f"action must have shape (1,), got shape {a.shape}")
-        v = float(a[0])
-        if not math.isfinite(v):
-            raise ActionError(f"action must be finite, got {v}")
-        if not -1.0 <= v <= 1.0:
-            raise ActionError(
-                f"action must be in [-1, 1] (scaled by action_scale = {self.action_scale:g} in "
-                f"action_mode {self.action_mode!r}), got {v:g}"
-            )
-        return v
-
-    def _apply(self, a: float, loop: ClosedLoop, agent: AgentLaw) -> None:
-        value = a * self.action_scale
-        if self.action_mode == "offset":
-            loop.target_offset = value
-        elif self.action_mode == "coupling":
-            agent.coupling = value
-        else:
-            agent.error = value
-
-    def _tick_reward(self, loop: ClosedLoop) -> tuple[float, float]:
-        """The force term −((F − F0)/F0)² of the tick just recorded, and 1 if it had no contact."""
-        data, i = loop.series.data, loop.series.n - 1
-        f = float(data["force_true"][i] @ loop.obs.direction)
-        f0 = float(data["force_ref"][i])
-        rel = (f - f0) / f0
-        return -rel * rel, float(f <= CONTACT_THRESHOLD_N)
-
-    def _divergence_cost(self, steps_left: int) -> float:
-        if self.divergence_penalty is not None:
-            return self.divergence_penalty
-        return (1.0 + self.contact_loss_penalty) * max(steps_left, 1)
 
     def coverage_gain(self) -> float:
         """The reward's coverage term for the step just taken.
@@ -475,47 +330,15 @@ class WipingEnv(gym.Env[np.ndarray, np.ndarray]):
         dirt, loop = self._dirt, self._loop
         if dirt is None or loop is None:
             return 0.0
-        before = dirt.coverage
-        data, n, i0 = loop.series.data, loop.series.n, self._dirt_tick
-        if n > i0:
-            contact, fn = contact_data(
-                self.scenario.surface, data["pad_center"][i0:n], data["force_true"][i0:n]
-            )
-            for c, f in zip(contact, fn, strict=True):
-                dirt.step(c, float(f))
-        self._dirt_tick = n
-        return self.coverage_weight * (dirt.coverage - before)
+        return self.coverage_weight * dirt.wipe(loop.series)
 
     # -- what the agent sees -------------------------------------------------------------------
 
     def _observe(self) -> np.ndarray:
-        """The observation of the current state (module docstring), a new array: read from the
-        series row the last tick recorded (the state after it), or from the cell before the
-        first recorded tick."""
+        """The observation of the current state (:func:`~wiping.envs.spaces.observe`)."""
         parts, loop = self._parts, self._loop
         assert parts is not None and loop is not None
-        dmp, series = parts.dmp, loop.series
-        phase = dmp.phase
-        o = np.empty(OBS_SIZE, dtype=np.float32)
-        o[0], o[1] = math.sin(phase), math.cos(phase)
-        o[5] = self.scenario.force.reference(phase)
-        if series.n:
-            r, i = series.data, series.n - 1
-            o[2:5], o[6:9] = r["force_meas"][i], r["tool_pos"][i]
-            o[9:12], o[12:15] = r["tool_vel"][i], r["target"][i]
-        else:
-            cell = parts.cell
-            o[2:5], o[6:9] = cell.measured_force_world(), cell.tool_tip_pos()
-            o[9:12] = cell.tool_tip_vel()
-            if parts.frame is None:
-                o[12:15] = dmp.y
-            else:  # the DMP's 5 DOFs mapped to the tool tip's target (eq. (25))
-                pos, vel = np.zeros(3), np.zeros(3)
-                parts.frame.target(dmp.y, dmp.yd, pos, vel)
-                o[12:15] = pos
-        np.minimum(o, self._obs_high, out=o)  # (np.clip's dispatch alone costs about 10 µs)
-        np.maximum(o, self._obs_low, out=o)
-        return o
+        return observe(self.scenario, parts, loop, self._obs_low, self._obs_high)
 
     def _info(self) -> dict[str, Any]:
         """The episode's clock, the DMP's period and Ω, and the force direction: what a law needs
@@ -528,6 +351,13 @@ class WipingEnv(gym.Env[np.ndarray, np.ndarray]):
             "omega": parts.dmp.omega,
             "direction": loop.obs.direction.copy(),
         }
+
+    @property
+    def loop(self) -> ClosedLoop | None:
+        """The current episode's closed loop (``None`` before :meth:`reset` and while it builds
+        the episode), for a caller that runs or times the runner's own ticks on the episode
+        (:mod:`wiping.benchmarks.env`). Read-only."""
+        return self._loop
 
     def episode_series(self) -> dict[str, np.ndarray]:
         """The episode's recorded series so far, as a run's (:mod:`wiping.runner.result`)."""
@@ -568,3 +398,21 @@ class WipingEnv(gym.Env[np.ndarray, np.ndarray]):
         if self._renderer is not None:
             self._renderer.close()
         self._renderer = self._render_model = None
+
+
+__all__ = [  # the names moved to spaces, episode and reward are still found here
+    "ACTION_MODES",
+    "CONTACT_THRESHOLD_N",
+    "ERROR_SCALE",
+    "NO_LAW",
+    "OBSERVATION",
+    "OBS_SIZE",
+    "OFFSET_SCALE_M",
+    "POSITION_LIMIT_M",
+    "VELOCITY_LIMIT_M_S",
+    "WipingEnv",
+    "default_scale",
+    "episode_scenario",
+    "numpy_raising_context",
+    "observation_space",
+]

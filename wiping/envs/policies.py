@@ -20,7 +20,9 @@ import gymnasium as gym
 import numpy as np
 
 from wiping.adaptation.base import AdaptationLaw, Observation
-from wiping.envs.env import NO_LAW, OBSERVATION, WipingEnv
+from wiping.envs.env import WipingEnv
+from wiping.envs.episode import NO_LAW
+from wiping.envs.spaces import OBSERVATION
 from wiping.errors import ConfigError
 
 _TWO_PI = 2.0 * math.pi
