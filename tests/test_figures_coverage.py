@@ -13,7 +13,7 @@ from wiping import cli
 from wiping.analysis.figures import make_figures
 from wiping.analysis.figures.coverage import fig_dirt_maps
 from wiping.app.experiment import ScenarioResult, load_scenario, run
-from wiping.viz import recorder as rl
+from wiping.viz import layout
 
 SETS = [
     "task.pattern=ellipse",
@@ -51,4 +51,5 @@ def test_rerun_save_records_the_dirt_on_the_table(tmp_path: Path) -> None:
     for chunk in RrdReader(tmp_path / "velocity_resolved.rrd").stream().to_chunks():
         if not chunk.is_static:
             rows[chunk.entity_path] = rows.get(chunk.entity_path, 0) + chunk.num_rows
-    assert rows[f"/{rl.DIRT}"] == rows[f"/{rl.CONTACT_FORCE}"]  # one image per display frame
+    # one image per display frame
+    assert rows[f"/{layout.DIRT}"] == rows[f"/{layout.CONTACT_FORCE}"]

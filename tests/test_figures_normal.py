@@ -13,7 +13,7 @@ from wiping import cli
 from wiping.analysis.figures import make_figures
 from wiping.analysis.figures.normal import fig_normal_following
 from wiping.app.experiment import ScenarioResult, load_scenario, run
-from wiping.viz import recorder as rl
+from wiping.viz import layout
 
 
 @pytest.fixture(scope="module")
@@ -45,7 +45,7 @@ def test_rerun_save_records_the_normals(tmp_path: Path) -> None:
     for chunk in RrdReader(tmp_path / "diff.rrd").stream().to_chunks():
         if not chunk.is_static:
             rows[chunk.entity_path] = rows.get(chunk.entity_path, 0) + chunk.num_rows
-    for path in (rl.NORMAL_TOOL_AXIS, rl.NORMAL_ESTIMATED, rl.NORMAL_TRUE):
-        assert rows[f"/{path}"] == rows[f"/{rl.CONTACT_FORCE}"]  # one per display frame
-    for path in (rl.NORMAL_FORCE, rl.TOOL_AXIS_ERROR, rl.NORMAL_ESTIMATE_ERROR):
+    for path in (layout.NORMAL_TOOL_AXIS, layout.NORMAL_ESTIMATED, layout.NORMAL_TRUE):
+        assert rows[f"/{path}"] == rows[f"/{layout.CONTACT_FORCE}"]  # one per display frame
+    for path in (layout.NORMAL_FORCE, layout.TOOL_AXIS_ERROR, layout.NORMAL_ESTIMATE_ERROR):
         assert rows[f"/{path}"] == 500  # the 250 Hz series of the period

@@ -1,9 +1,9 @@
-"""Tests of wiping.viz.recorder: the display-rate throttle, batching, and .rrd files read back."""
+"""Tests of wiping.viz.recorder: batching, and .rrd files read back (the throttle:
+test_viz_frames.py; the options and the sink: test_viz_sink.py)."""
 
 from __future__ import annotations
 
 import math
-import sys
 from collections import defaultdict
 from pathlib import Path
 
@@ -14,18 +14,19 @@ import rerun as rr
 from rerun.chunk import RrdReader
 from viz_model import MOVING, XML
 
-from wiping.errors import ConfigError, WipingError
-from wiping.viz import recorder as rl
+from wiping.errors import ConfigError
+from wiping.viz import layout
 from wiping.viz.geometry import BODIES, moving_bodies
-from wiping.viz.recorder import RerunParams, RerunRecorder
+from wiping.viz.recorder import RerunRecorder
+from wiping.viz.sink import RerunParams
 
 PLOT_PATHS = (
-    rl.FORCE_MEASURED,
-    rl.FORCE_REFERENCE,
-    rl.FORCE_TRUE,
-    rl.ERROR,
-    rl.TOOL_HEIGHT,
-    rl.TUTOR_FORCE,
+    layout.FORCE_MEASURED,
+    layout.FORCE_REFERENCE,
+    layout.FORCE_TRUE,
+    layout.ERROR,
+    layout.TOOL_HEIGHT,
+    layout.TUTOR_FORCE,
 )
 
 
@@ -98,7 +99,7 @@ def _column(path: Path, entity: str, component: str) -> tuple[list, list]:
         rb = chunk.to_record_batch()
         if component not in rb.schema.names:
             continue
-        times += [t.total_seconds() for t in rb.column(rl.TIMELINE).to_pylist()]
+        times += [t.total_seconds() for t in rb.column(layout.TIMELINE).to_pylist()]
         values += rb.column(component).to_pylist()
     order = np.argsort(times, kind="stable")
     return [times[i] for i in order], [values[i] for i in order]
@@ -144,10 +145,10 @@ def test_rrd_contains_geometry_bodies_arrow_path_and_every_plot(saved: dict) -> 
     assert len(saved["frame_t"]) == 30
     for name in MOVING:
         assert rows[f"/{BODIES}/{name}"] == 30
-    assert rows[f"/{rl.CONTACT_FORCE}"] == 30
+    assert rows[f"/{layout.CONTACT_FORCE}"] == 30
     for p in PLOT_PATHS:
         assert rows[f"/{p}"] == saved["steps"]
-    assert {f"/{rl.DMP_PATH}/period_{i}" for i in range(4)} <= rows.keys()
+    assert {f"/{layout.DMP_PATH}/period_{i}" for i in range(4)} <= rows.keys()
     # static bodies are not re-sent per frame
     assert "/world/bodies/table" not in rows
 
@@ -237,51 +238,6 @@ def test_record_series_copies_and_checks_names_and_lengths(
     assert _temporal_rows(path)["/plots/error"] == 8
 
 
-def test_frame_due_is_the_display_rate_throttle(model: mujoco.MjModel, tmp_path: Path) -> None:
-    rec = RerunRecorder(model, _save(tmp_path / "f.rrd", rate_hz=10.0))
-    taken = [k for k in range(25) if rec.frame_due(k * 0.01)]
-    assert taken == [0, 10, 20]
-    # a step larger than the display period takes a frame every call
-    assert rec.frame_due(0.35)
-    assert rec.frame_due(0.5)
-    assert not rec.frame_due(0.55)
-    rec.close()
-    rec.close()  # idempotent
-
-
-def test_spawn_without_display_is_a_clear_error(
-    model: mujoco.MjModel, monkeypatch: pytest.MonkeyPatch
-) -> None:
-    monkeypatch.delenv("DISPLAY", raising=False)
-    monkeypatch.delenv("WAYLAND_DISPLAY", raising=False)
-    if not sys.platform.startswith("linux"):
-        pytest.skip("display detection is Linux-only")
-    with pytest.raises(WipingError, match=r"rerun mode 'spawn' needs a display"):
-        RerunRecorder(model, RerunParams(mode="spawn"))
-
-
-@pytest.mark.parametrize(
-    ("kwargs", "message"),
-    [
-        ({"mode": "web"}, "mode must be one of 'save', 'spawn', 'serve', got 'web'"),
-        ({"mode": "save"}, "path must be a file name ending in .rrd, got None"),
-        ({"mode": "save", "path": "x.mp4"}, "path must be a file name ending in .rrd, got 'x.mp4'"),
-        (
-            {"mode": "serve"},
-            "url must be a running server's rerun+http://HOST:PORT/proxy address, got None",
-        ),
-        ({"mode": "spawn", "port": 0}, "port must be in [1, 65535], got 0"),
-        ({"mode": "spawn", "rate_hz": 0.0}, "rate_hz must be > 0, got 0"),
-        ({"mode": "spawn", "force_scale": -1.0}, "force_scale must be > 0, got -1"),
-        ({"mode": "spawn", "buffer_frames": 0}, "buffer_frames must be >= 1, got 0"),
-    ],
-)
-def test_bad_options_are_config_errors(kwargs: dict, message: str) -> None:
-    with pytest.raises(ConfigError) as err:
-        RerunParams(**kwargs)
-    assert str(err.value) == message
-
-
 def test_bad_path_points_are_config_errors(model: mujoco.MjModel, tmp_path: Path) -> None:
     rec = RerunRecorder(model, _save(tmp_path / "p.rrd"))
     with pytest.raises(ConfigError, match=r"^points must be a finite \(N, 3\) array"):
@@ -289,10 +245,6 @@ def test_bad_path_points_are_config_errors(model: mujoco.MjModel, tmp_path: Path
     with pytest.raises(ConfigError, match=r"^points must have at least 2 rows, got 1$"):
         rec.record_path("p", [[0.0, 1.0, 2.0]], t=0.0)
     rec.close()
-
-
-def test_blueprint_has_scene_and_plots() -> None:
-    assert isinstance(rl.blueprint(), rr.blueprint.Blueprint)
 
 
 def test_cost_benchmark_runs_and_reports_every_variant() -> None:
@@ -321,23 +273,15 @@ def test_normals_are_arrows_at_their_times_and_switch_the_blueprint(
     with pytest.raises(ConfigError, match=r"^true must have shape \(3, 3\), got \(2, 3\)$"):
         rec.record_normals(t, np.zeros((3, 3)), tool_axis=up, estimated=n, true=n[:2])
     rec.close()
-    times, vectors = _column(path, f"/{rl.NORMAL_ESTIMATED}", "Arrows3D:vectors")
+    times, vectors = _column(path, f"/{layout.NORMAL_ESTIMATED}", "Arrows3D:vectors")
     assert times == pytest.approx(list(t))
     np.testing.assert_allclose(vectors[0][0], [0.0, 0.06, 0.08], atol=1e-6)
     rows = _temporal_rows(path)
-    assert rows[f"/{rl.NORMAL_TOOL_AXIS}"] == rows[f"/{rl.NORMAL_TRUE}"] == 3
-    assert rows[f"/{rl.NORMAL_FORCE}"] == rows[f"/{rl.TOOL_AXIS_ERROR}"] == 3
+    assert rows[f"/{layout.NORMAL_TOOL_AXIS}"] == rows[f"/{layout.NORMAL_TRUE}"] == 3
+    assert rows[f"/{layout.NORMAL_FORCE}"] == rows[f"/{layout.TOOL_AXIS_ERROR}"] == 3
     # the second blueprint, with the normal plots, is the active one
     assert len(RrdReader(path).blueprints()) == 2
-    assert isinstance(rl.blueprint(normals=True), rr.blueprint.Blueprint)
-
-
-def test_frame_indices_follow_the_throttle(model: mujoco.MjModel, tmp_path: Path) -> None:
-    rec = RerunRecorder(model, _save(tmp_path / "f.rrd"))
-    t = np.arange(500) * 0.004
-    due = [i for i, ti in enumerate(t) if rec.frame_due(float(ti))]
-    np.testing.assert_array_equal(rl.frame_indices(t, 30.0), due)
-    rec.close()
+    assert isinstance(layout.blueprint(normals=True), rr.blueprint.Blueprint)
 
 
 def test_camera_frames_are_images_with_detection_boxes_and_3d_markers(

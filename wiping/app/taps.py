@@ -27,8 +27,9 @@ if TYPE_CHECKING:
     from wiping.cell import WipingCell
     from wiping.perception import CameraFrame
     from wiping.runner import RunResult
-    from wiping.viz.recorder import RerunParams, RerunRecorder
+    from wiping.viz.recorder import RerunRecorder
     from wiping.viz.server import RerunServer, ServeParams
+    from wiping.viz.sink import RerunParams
 
 
 class Tap:
@@ -131,7 +132,7 @@ class RerunTap(Tap):
         """The dirt layer on the table at the display rate (area wiping): the run's layer wiped
         again from its recorded contact (:func:`wiping.runner.dirt.replay_series`)."""
         from wiping.runner.dirt import replay_series
-        from wiping.viz.recorder import frame_indices
+        from wiping.viz.frames import frame_indices
 
         assert self.recorder is not None
         s = result.series
@@ -159,7 +160,7 @@ class RerunTap(Tap):
             tool_axis_error=angle_deg(-s["tool_axis"], n_true),
             normal_estimate_error=angle_deg(s["normal_est"], n_true),
         )
-        from wiping.viz.recorder import frame_indices
+        from wiping.viz.frames import frame_indices
 
         i = frame_indices(t, self.params.rate_hz)  # the display frames of the poses
         self.recorder.record_normals(
@@ -237,7 +238,7 @@ class RerunSession:
         spawn_port = parse_port("--rerun-port", port) if port is not None else 9876
         session = cls(mode, out, serve, spawn_port)
         t0 = time.perf_counter()
-        from wiping.viz.recorder import check_can_spawn  # importing the SDK: part of the cost
+        from wiping.viz.sink import check_can_spawn  # importing the SDK: part of the cost
 
         session.import_seconds = time.perf_counter() - t0
         if mode == "spawn":
@@ -258,7 +259,7 @@ class RerunSession:
 
     def tap(self, run_name: str) -> RerunTap:
         """The tap that records run ``run_name`` (recording id ``run_name``)."""
-        from wiping.viz.recorder import RerunParams
+        from wiping.viz.sink import RerunParams
 
         if self.mode == "save":
             params = RerunParams(mode="save", path=self.out / f"{run_name}.rrd")

@@ -30,7 +30,8 @@ import mujoco
 import numpy as np
 
 from wiping.errors import ConfigError
-from wiping.viz.recorder import RerunParams, RerunRecorder
+from wiping.viz.recorder import RerunRecorder
+from wiping.viz.sink import RerunParams
 
 
 def chain_model(n_bodies: int = 12, timestep: float = 1e-3) -> mujoco.MjModel:

@@ -1,49 +1,10 @@
 """Rerun recording of a MuJoCo run: geometry, body poses, contact force, DMP paths, plots.
 
 One :class:`RerunRecorder` writes one recording (its own :class:`rerun.RecordingStream`; the
-global stream is never used, so recorders in one process never mix). Entity paths::
-
-    world                         ViewCoordinates RIGHT_HAND_Z_UP (static)
-    world/bodies/<body>           Transform3D of the body in the world: static for bodies welded
-                                  to the world, one row per display frame for moving bodies
-    world/bodies/<body>/<geom>    static Transform3D of the geom in its body and its shape
-                                  (see :mod:`wiping.viz.geometry`)
-    world/contact_force           Arrows3D: the contact force at the tool tip, per display frame
-    world/dmp_path/<name>         LineStrips3D: a DMP target path (the tap logs one per period,
-                                  ``period_<k>``, at the period's last time)
-    plots/force/measured          Scalars (series ``force_measured``)
-    plots/force/reference         Scalars (``force_reference``)
-    plots/force/true              Scalars (``force_true``)
-    plots/error                   Scalars (``error``: the adaptation law's error signal)
-    plots/tool_height             Scalars (``tool_height``)
-    plots/tutor_force             Scalars (``tutor_force``)
-    camera/image                  Image: the cell camera's frame (gesture coaching with
-                                  ``coaching.perception = "camera"``), at the camera's rate
-    camera/image/detections       Boxes2D: the detected markers' pixel boxes, labelled, per frame
-    world/markers                 Points3D: the marker centres detected in the frame (coloured)
-                                  and the true ones (white, smaller), per camera frame
-    plots/omega/estimate          Scalars (``omega_estimate``: the DMP's Ω, the oscillator's Ω̂)
-    plots/omega/true              Scalars (``omega_true``: the person's frequency)
-
-and, for a run with an estimated surface normal (:meth:`RerunRecorder.record_normals`)::
-
-    world/normals/tool_axis       Arrows3D: the tool axis (reversed, so that it points out of the
-                                  table like the normals) at the tool tip, per display frame
-    world/normals/estimated       Arrows3D: the estimated normal n̂, per display frame
-    world/normals/true            Arrows3D: the table's true normal under the pad, per frame
-    plots/normal_force            Scalars (``normal_force``: the true force along the normal)
-    plots/normal_angle/tool_axis  Scalars (``tool_axis_error``: tool axis to normal, deg)
-    plots/normal_angle/estimate   Scalars (``normal_estimate_error``: n̂ to normal, deg)
-
-and, for a run with a dirt layer (area wiping, :meth:`RerunRecorder.record_dirt`)::
-
-    world/dirt                    Points3D: one point per dirt cell just above the table (static),
-                                  its colour per display frame (brown: untouched, light: clean),
-                                  all frames in one ``send_columns``
-
-Time is the duration timeline ``sim_time`` (simulated seconds); log time is not recorded, so the
-same run gives the same ``.rrd``. The blueprint puts the 3-D view of ``world`` beside a column of
-five plots (force, error, tool height, tutor force, Ω).
+global stream is never used, so recorders in one process never mix). Its entity paths, the static
+scene it logs on construction and its blueprint are :mod:`wiping.viz.layout`'s; the display
+frames it logs per tick, :mod:`wiping.viz.frames`'s. Time is the duration timeline ``sim_time``
+(simulated seconds); log time is not recorded, so the same run gives the same ``.rrd``.
 
 Cost model. ``rr.log`` costs about 90 µs a call, far too much for a loop at 250 Hz or 1 kHz, so:
 
@@ -53,7 +14,8 @@ Cost model. ``rr.log`` costs about 90 µs a call, far too much for a loop at 250
    Between frames the caller pays one comparison and skips gathering the frame's data.
 2. :meth:`RerunRecorder.record_frame` copies the moving bodies' poses and the force arrow into
    preallocated NumPy buffers; full buffers (``buffer_frames``) go out as columns with
-   ``send_columns``, one call per entity, not per frame.
+   ``send_columns``, one call per entity, not per frame (:class:`~wiping.viz.frames.DisplayFrames`
+   does both).
 3. Time series are sent whole, once, by :meth:`RerunRecorder.record_series` (one
    ``send_columns`` per series), and DMP paths with one ``rr.log`` each.
 
@@ -67,220 +29,48 @@ included.
 
 from __future__ import annotations
 
-import os
-import sys
-import uuid
 from collections.abc import Sequence
-from dataclasses import dataclass
-from pathlib import Path
 
 import mujoco
 import numpy as np
 import rerun as rr
-import rerun.blueprint as rrb
 
 from wiping.errors import ConfigError, WipingError
-from wiping.util.validation import check_choice, check_int, check_positive
-from wiping.viz.geometry import (
-    WORLD,
-    GeomEntity,
-    body_path,
-    entity_name,
-    model_geometry,
-    posed_bodies,
-    wxyz_to_xyzw,
+from wiping.viz.frames import DisplayFrames, frame_indices
+from wiping.viz.geometry import body_path, entity_name, model_geometry, posed_bodies
+from wiping.viz.layout import (
+    CAMERA_DETECTIONS,
+    CAMERA_IMAGE,
+    CONTACT_FORCE,
+    DIRT,
+    DIRT_CLEAN_RGB,
+    DIRT_DIRTY_RGB,
+    DMP_PATH,
+    ERROR,
+    FORCE_MEASURED,
+    FORCE_REFERENCE,
+    FORCE_TRUE,
+    MARKER_COLORS,
+    MARKERS,
+    NORMAL_ESTIMATE_ERROR,
+    NORMAL_ESTIMATED,
+    NORMAL_FORCE,
+    NORMAL_TOOL_AXIS,
+    NORMAL_TRUE,
+    OMEGA_ESTIMATE,
+    OMEGA_TRUE,
+    PLOT_FORCE,
+    PLOT_NORMAL_ANGLE,
+    PLOT_OMEGA,
+    SERIES,
+    TIMELINE,
+    TOOL_AXIS_ERROR,
+    TOOL_HEIGHT,
+    TUTOR_FORCE,
+    blueprint,
+    log_static_scene,
 )
-
-TIMELINE = "sim_time"
-CONTACT_FORCE = "world/contact_force"
-DMP_PATH = "world/dmp_path"
-PLOT_FORCE = "plots/force"
-FORCE_MEASURED = "plots/force/measured"
-FORCE_REFERENCE = "plots/force/reference"
-FORCE_TRUE = "plots/force/true"
-ERROR = "plots/error"
-TOOL_HEIGHT = "plots/tool_height"
-TUTOR_FORCE = "plots/tutor_force"
-CAMERA_IMAGE = "camera/image"
-CAMERA_DETECTIONS = "camera/image/detections"
-MARKERS = "world/markers"
-MARKER_COLORS = ((230, 40, 40), (40, 90, 230))
-"""Drawing colours of ``marker1`` and ``marker2``."""
-PLOT_OMEGA = "plots/omega"
-OMEGA_ESTIMATE = "plots/omega/estimate"
-OMEGA_TRUE = "plots/omega/true"
-NORMAL_TOOL_AXIS = "world/normals/tool_axis"
-NORMAL_ESTIMATED = "world/normals/estimated"
-NORMAL_TRUE = "world/normals/true"
-NORMAL_FORCE = "plots/normal_force"
-PLOT_NORMAL_ANGLE = "plots/normal_angle"
-TOOL_AXIS_ERROR = "plots/normal_angle/tool_axis"
-NORMAL_ESTIMATE_ERROR = "plots/normal_angle/estimate"
-DIRT = "world/dirt"
-"""The dirt layer on the table (area wiping, :mod:`wiping.scene.dirt`): one coloured point per
-cell, its colour per display frame."""
-DIRT_CLEAN_RGB = np.array([235.0, 235.0, 225.0])
-DIRT_DIRTY_RGB = np.array([120.0, 80.0, 40.0])
-"""The colours of a clean and of an untouched cell (linear in the dirt between them)."""
-
-#: Series name (keyword of :meth:`RerunRecorder.record_series`) -> entity path.
-SERIES: dict[str, str] = {
-    "force_measured": FORCE_MEASURED,
-    "force_reference": FORCE_REFERENCE,
-    "force_true": FORCE_TRUE,
-    "error": ERROR,
-    "tool_height": TOOL_HEIGHT,
-    "tutor_force": TUTOR_FORCE,
-    "omega_estimate": OMEGA_ESTIMATE,
-    "omega_true": OMEGA_TRUE,
-    "normal_force": NORMAL_FORCE,
-    "tool_axis_error": TOOL_AXIS_ERROR,
-    "normal_estimate_error": NORMAL_ESTIMATE_ERROR,
-}
-
-# Legend name and colour of each series.
-_SERIES_STYLE: dict[str, tuple[str, tuple[int, int, int]]] = {
-    FORCE_MEASURED: ("measured", (31, 119, 180)),
-    FORCE_REFERENCE: ("reference", (214, 39, 40)),
-    FORCE_TRUE: ("true", (44, 160, 44)),
-    ERROR: ("error signal", (148, 103, 189)),
-    TOOL_HEIGHT: ("tool height", (255, 127, 14)),
-    TUTOR_FORCE: ("tutor force", (140, 86, 75)),
-    OMEGA_ESTIMATE: ("DMP's Ω̂", (31, 119, 180)),
-    OMEGA_TRUE: ("person's Ω", (60, 60, 60)),
-    NORMAL_FORCE: ("normal force", (44, 160, 44)),
-    TOOL_AXIS_ERROR: ("tool axis", (255, 127, 14)),
-    NORMAL_ESTIMATE_ERROR: ("estimate", (31, 119, 180)),
-}
-
-#: Entity path -> colour of the normal arrows.
-_NORMAL_ARROWS: dict[str, tuple[int, int, int]] = {
-    NORMAL_TOOL_AXIS: (255, 127, 14),
-    NORMAL_ESTIMATED: (31, 119, 180),
-    NORMAL_TRUE: (40, 40, 40),
-}
-
-#: Where a recording goes: an ``.rrd`` file, a native viewer started for it, or a running server.
-MODES = ("save", "spawn", "serve")
-
-_URL_SCHEMES = ("rerun://", "rerun+http://", "rerun+https://")
-
-
-@dataclass(frozen=True)
-class RerunParams:
-    """Options of :class:`RerunRecorder`, validated on construction.
-
-    Attributes:
-        mode: ``save`` (write ``path``), ``spawn`` (start a native viewer on ``port``; needs a
-            display) or ``serve`` (stream to the running server at ``url``, e.g.
-            :attr:`wiping.viz.server.RerunServer.url`).
-        path: ``save``: the ``.rrd`` file to write (its folder is created).
-        url: ``serve``: the server's ``rerun+http://HOST:PORT/proxy`` address.
-        port: ``spawn``: the port the native viewer listens on.
-        rate_hz: Display rate of body poses and the force arrow [Hz] (an upper bound; see the
-            module's cost model).
-        force_scale: Length of the force arrow per newton [m/N].
-        normal_length: Length of the normal and tool-axis arrows [m].
-        groups: MuJoCo geom groups to draw (3, collision-only by convention, is left out).
-        buffer_frames: Display frames buffered before they are sent.
-
-    Raises:
-        ConfigError: A value is out of range, ``save`` has no ``.rrd`` path or ``serve`` no
-            server address.
-    """
-
-    mode: str = "save"
-    path: str | os.PathLike[str] | None = None
-    url: str | None = None
-    port: int = 9876
-    rate_hz: float = 30.0
-    force_scale: float = 0.01
-    normal_length: float = 0.08
-    groups: tuple[int, ...] = (0, 1, 2)
-    buffer_frames: int = 256
-
-    def __post_init__(self) -> None:
-        check_choice("mode", self.mode, MODES)
-        if self.mode == "save" and (self.path is None or not os.fspath(self.path).endswith(".rrd")):
-            raise ConfigError(f"path must be a file name ending in .rrd, got {self.path!r}")
-        if self.mode == "serve" and not (self.url or "").startswith(_URL_SCHEMES):
-            raise ConfigError(
-                f"url must be a running server's rerun+http://HOST:PORT/proxy address, "
-                f"got {self.url!r}"
-            )
-        check_int("port", self.port, 1, 65535)
-        check_positive("rate_hz", self.rate_hz)
-        check_positive("force_scale", self.force_scale)
-        check_positive("normal_length", self.normal_length)
-        check_int("buffer_frames", self.buffer_frames, 1)
-
-
-def frame_indices(t: np.ndarray, rate_hz: float) -> np.ndarray:
-    """The indices of the samples at times ``t`` that :meth:`RerunRecorder.frame_due` would take
-    as display frames (the first, then the first at least ``1/rate_hz`` after the previous).
-
-    Args:
-        t: Non-decreasing times [s].
-        rate_hz: The display rate [Hz].
-
-    Returns:
-        The indices, in order.
-    """
-    out, next_t, period = [], -np.inf, 1.0 / rate_hz
-    for i, ti in enumerate(np.asarray(t, dtype=float)):
-        if ti >= next_t:
-            out.append(i)
-            next_t = ti + period - 1e-9
-    return np.array(out, dtype=np.intp)
-
-
-def blueprint(normals: bool = False, camera: bool = False) -> rrb.Blueprint:
-    """The layout a recording opens with.
-
-    Args:
-        normals: add the plots of surface-normal following (normal force, angles).
-        camera: add the camera's image (with the detections) at the top of the plot column.
-
-    Returns:
-        The 3-D view of ``world`` (3/5 of the width) beside a column of plots: force (measured,
-        reference, true), error signal, tool height, tutor force, Ω (the DMP's and the
-        person's), and with ``normals`` the normal force and the tool-axis and estimate errors.
-    """
-    plots: list[rrb.View] = [
-        rrb.TimeSeriesView(origin=PLOT_FORCE, name="Force [N]"),
-        rrb.TimeSeriesView(origin=ERROR, name="Error signal"),
-        rrb.TimeSeriesView(origin=TOOL_HEIGHT, name="Tool height [m]"),
-        rrb.TimeSeriesView(origin=TUTOR_FORCE, name="Tutor force [N]"),
-        rrb.TimeSeriesView(origin=PLOT_OMEGA, name="Ω [rad/s]"),
-    ]
-    if normals:
-        plots += [
-            rrb.TimeSeriesView(origin=NORMAL_FORCE, name="Normal force [N]"),
-            rrb.TimeSeriesView(origin=PLOT_NORMAL_ANGLE, name="Angle to the normal [deg]"),
-        ]
-    if camera:
-        plots.insert(0, rrb.Spatial2DView(origin=CAMERA_IMAGE, name="Camera"))
-    return rrb.Blueprint(
-        rrb.Horizontal(
-            rrb.Spatial3DView(origin=WORLD, name="Scene"),
-            rrb.Vertical(*plots),
-            column_shares=[3, 2],
-        ),
-    )
-
-
-def check_can_spawn() -> None:
-    """Check that ``spawn`` can open a native viewer window.
-
-    Raises:
-        WipingError: On Linux without a display (neither DISPLAY nor WAYLAND_DISPLAY is set).
-    """
-    has_display = bool(os.environ.get("DISPLAY") or os.environ.get("WAYLAND_DISPLAY"))
-    if sys.platform.startswith("linux") and not has_display:
-        raise WipingError(
-            "rerun mode 'spawn' needs a display (no DISPLAY/WAYLAND_DISPLAY); "
-            "use mode 'save' or 'serve'"
-        )
+from wiping.viz.sink import MODES, RerunParams, check_can_spawn, open_recording
 
 
 class RerunRecorder:
@@ -324,67 +114,17 @@ class RerunRecorder:
         if p.mode == "spawn":
             check_can_spawn()
         geoms = model_geometry(model, p.groups)
-        self._bodies = posed_bodies(model, geoms)
-        self._body_paths = [body_path(model, int(b)) for b in self._bodies]
-        nb, nf = len(self._bodies), p.buffer_frames
-        self._period = 1.0 / p.rate_hz
-        self.next_frame_t = -np.inf
-        """Earliest time of the next display frame (read by :meth:`frame_due`)."""
-        self._t = np.zeros(nf)
-        self._pos = np.zeros((nf, nb, 3))
-        self._quat = np.zeros((nf, nb, 4))
-        self._arrow_o = np.zeros((nf, 3))
-        self._arrow_v = np.zeros((nf, 3))
-        self._n = 0
+        bodies = posed_bodies(model, geoms)
+        body_paths = [body_path(model, int(b)) for b in bodies]
         self._camera_layout = False
         self._normals_layout = False
-        self.rec = rr.RecordingStream(
-            application_id, recording_id=recording_id or str(uuid.uuid4())
+        self.rec = open_recording(p, application_id, recording_id)
+        self.frames = DisplayFrames(
+            self.rec, bodies, body_paths, p.rate_hz, p.buffer_frames, p.force_scale
         )
-        self.rec.set_log_time_enabled(False)
-        if p.mode == "save":
-            assert p.path is not None
-            path = Path(p.path)
-            path.parent.mkdir(parents=True, exist_ok=True)
-            self.rec.save(path)
-        elif p.mode == "spawn":
-            self.rec.spawn(port=p.port)
-        else:
-            assert p.url is not None
-            self.rec.connect_grpc(p.url)
-        if p.mode != "save" and recording_id is not None:
-            # a streamed recording has no file name: the viewer lists it by this name
-            self.rec.send_recording_name(recording_id)
-        self._log_static(geoms)
-
-    def _log_static(self, geoms: list[GeomEntity]) -> None:
-        rec, model = self.rec, self.model
-        rec.log(WORLD, rr.ViewCoordinates.RIGHT_HAND_Z_UP, static=True)
-        data = mujoco.MjData(model)
-        mujoco.mj_kinematics(model, data)
-        moving = set(self._bodies.tolist())
-        for b in sorted({ge.body for ge in geoms} - moving):
-            rec.log(
-                body_path(model, b),
-                rr.Transform3D(
-                    translation=np.array(data.xpos[b]),
-                    quaternion=rr.Quaternion(xyzw=wxyz_to_xyzw(data.xquat[b])),
-                ),
-                static=True,
-            )
-        for ge in geoms:
-            rec.log(ge.path, ge.transform, static=True)
-            rec.log(ge.path, ge.shape, static=True)
-        for path, (name, color) in _SERIES_STYLE.items():
-            rec.log(path, rr.SeriesLines(names=[name], colors=[color]), static=True)
-        rec.log(
-            CONTACT_FORCE,
-            rr.Arrows3D.from_fields(colors=[(230, 30, 30)], radii=[0.004]),
-            static=True,
-        )
-        for path, color in _NORMAL_ARROWS.items():
-            rec.log(path, rr.Arrows3D.from_fields(colors=[color], radii=[0.0025]), static=True)
-        rec.send_blueprint(blueprint())
+        """The display frames: the throttle of :meth:`frame_due` and the buffer of
+        :meth:`record_frame`."""
+        log_static_scene(self.rec, model, geoms, bodies.tolist())
 
     # -- per tick --------------------------------------------------------------------------------
 
@@ -399,10 +139,12 @@ class RerunRecorder:
             True for the first call and then for the first call at least ``1/rate_hz`` after the
             previous frame (minus 1 ns, against rounding).
         """
-        if t < self.next_frame_t:
-            return False
-        self.next_frame_t = t + self._period - 1e-9
-        return True
+        return self.frames.due(t)
+
+    @property
+    def next_frame_t(self) -> float:
+        """Earliest time of the next display frame (read by :meth:`frame_due`)."""
+        return self.frames.next_t
 
     def record_frame(
         self,
@@ -421,38 +163,7 @@ class RerunRecorder:
             force_origin: Where the arrow starts (the tool tip), world [m].
             force: The contact force, world [N]; drawn ``force_scale`` m per newton.
         """
-        i = self._n
-        self._t[i] = t
-        np.take(data.xpos, self._bodies, axis=0, out=self._pos[i])
-        np.take(data.xquat, self._bodies, axis=0, out=self._quat[i])
-        self._arrow_o[i] = force_origin
-        np.multiply(force, self.params.force_scale, out=self._arrow_v[i])
-        self._n = i + 1
-        if self._n == self.params.buffer_frames:
-            self._send_frames()
-
-    def _send_frames(self) -> None:
-        n = self._n
-        if n == 0:
-            return
-        times = [rr.TimeColumn(TIMELINE, duration=self._t[:n].copy())]
-        quat = self._quat[:n][..., [1, 2, 3, 0]]
-        for j, path in enumerate(self._body_paths):
-            self.rec.send_columns(
-                path,
-                indexes=times,
-                columns=rr.Transform3D.columns(
-                    translation=self._pos[:n, j].copy(), quaternion=quat[:, j].copy()
-                ),
-            )
-        self.rec.send_columns(
-            CONTACT_FORCE,
-            indexes=[rr.TimeColumn(TIMELINE, duration=self._t[:n].copy())],
-            columns=rr.Arrows3D.columns(
-                origins=self._arrow_o[:n].copy(), vectors=self._arrow_v[:n].copy()
-            ),
-        )
-        self._n = 0
+        self.frames.add(t, data, force_origin, force)
 
     # -- whole series and paths ------------------------------------------------------------------
 
@@ -647,10 +358,48 @@ class RerunRecorder:
         if self._closed:
             return
         self._closed = True
-        self._send_frames()
+        self.frames.send()
         try:
             self.rec.flush(timeout_sec=10.0)
         except RuntimeError as exc:
             where = self.params.url if self.params.mode == "serve" else self.params.mode
             raise WipingError(f"rerun: could not deliver the recording to {where} ({exc})") from exc
         self.rec.disconnect()
+
+
+__all__ = [  # with the names of wiping.viz.layout and wiping.viz.frames, as before they moved
+    "CAMERA_DETECTIONS",
+    "CAMERA_IMAGE",
+    "CONTACT_FORCE",
+    "DIRT",
+    "DIRT_CLEAN_RGB",
+    "DIRT_DIRTY_RGB",
+    "DMP_PATH",
+    "ERROR",
+    "FORCE_MEASURED",
+    "FORCE_REFERENCE",
+    "FORCE_TRUE",
+    "MARKERS",
+    "MARKER_COLORS",
+    "MODES",
+    "NORMAL_ESTIMATED",
+    "NORMAL_ESTIMATE_ERROR",
+    "NORMAL_FORCE",
+    "NORMAL_TOOL_AXIS",
+    "NORMAL_TRUE",
+    "OMEGA_ESTIMATE",
+    "OMEGA_TRUE",
+    "PLOT_FORCE",
+    "PLOT_NORMAL_ANGLE",
+    "PLOT_OMEGA",
+    "SERIES",
+    "TIMELINE",
+    "TOOL_AXIS_ERROR",
+    "TOOL_HEIGHT",
+    "TUTOR_FORCE",
+    "RerunParams",
+    "RerunRecorder",
+    "blueprint",
+    "check_can_spawn",
+    "frame_indices",
+]

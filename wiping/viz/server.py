@@ -5,7 +5,7 @@
 hosts the gRPC message proxy that recordings stream into and the web viewer's page, both on
 ``HOST`` (127.0.0.1 by default: only this machine can connect). The server is independent of
 any recording, so every run of a scenario streams its own recording into it
-(:class:`~wiping.viz.recorder.RerunParams` ``mode="serve"``, ``url=server.url``) and one web
+(:class:`~wiping.viz.sink.RerunParams` ``mode="serve"``, ``url=server.url``) and one web
 viewer shows them all; the server keeps them (up to 1 GiB) for viewers that connect late.
 
 The ports are checked before anything starts (:func:`check_port_free`): a busy port is a
