@@ -1,56 +1,30 @@
 """The surface normal from sensing only, and the tool tilt that points along it.
 
 The controller never reads the true surface: it estimates the unit normal n̂ from the F/T
-sensor's contact force and the tool's measured motion (``docs/method.md``, section 13).
+sensor's contact force and the tool's measured motion. The table's force on a spherical pad is
+its normal reaction plus Coulomb friction against the sliding velocity v_s; removing the force's
+component along the sliding direction leaves the normal::
 
-**The estimate.** The force the table exerts on a spherical pad is its normal reaction along the
-surface normal n plus Coulomb friction opposite to the pad's sliding velocity v_s at the contact
-point, which lies in the tangent plane::
-
-    F = N n − μ N v_s / |v_s|                                              (20)
-
-so removing F's component along the sliding direction u = v_s / |v_s| leaves N n, whatever μ
-and whatever the tool's orientation (the pad is a sphere). With the measured (filtered) force
-F and the measured sliding velocity, at every task tick::
-
+    F   = N n − μ N v_s / |v_s|                                            (20)
     u   = v_s / |v_s|,   only while sliding: |v_s − (v_s · n̂) n̂| ≥ v_min and |u · n̂| ≤ sin 30°
     F_n = F − (F · u) u                                                    (21)
     n̂  ← normalise( n̂ + w α (F_n / |F_n| − n̂) ),  α = 1 − exp(−2π f_n dt)  (22)
     w   = min( (F_n · n̂ − F_min) / F_min, 1 )                            (22a)
 
-The sliding direction is the measured velocity's own, not its projection onto the estimated
-tangent plane: the pad slides in the true tangent plane, so F_n is perpendicular to the motion
-and the estimate is driven to the plane normal to it — this is what the tool's motion tells. (The
-projection would be a fixed point: with n̂ = z on a slope it would remove the normal force's
-component along the horizontal stroke, and n̂ could never tilt.) A direction steeper than 30° to
-the estimated tangent plane (a motion mostly along the normal) is not a sliding direction.
+The estimate is held while the pad does not slide or does not press (F_n · n̂ < F_min). The
+force is the sensor's, compensated for the tool's inertia (eq. 26,
+:mod:`wiping.runner.surface_frame`).
 
-While the pad does not slide — near the turning points of the stroke, where friction passes
-through its stick phase and points wherever the arm's lateral force puts it — (21) has no
-friction direction to remove, and the estimate is held; it also holds while the pad does not
-press, F_n · n̂ < F_min = ``min_force_n`` (contact lost, or not yet found), and between F_min
-and 2 F_min the update is weighted down (22a): while the contact force fades the sensor's
-remaining errors (a tenth of a newton) decide its direction. Near a turning point the tool
-moves little, so the held normal is the one under it.
-
-The force F is the sensor's estimate compensated for the tool's own inertia (m a of the tool
-below the sensor, from the arm's kinematics; :mod:`wiping.runner.surface_frame`): the tool turns
-to follow the table, and those accelerations would otherwise enter the estimate.
-
-Assumptions: the pad touches the table at one point (a sphere, the curvature checks of the
-scenario), friction acts along the sliding velocity (Coulomb; MuJoCo's pyramidal cone is close to
-that, the residual is measured in ``docs/method.md``), the F/T estimate is weight-compensated, and
-the tool's acceleration normal to the stroke is small (it changes |F_n|, not its direction).
-
-**The tilt.** The orientation DOFs of the DMP are the rotation vector r = (r_x, r_y, 0) of the
-smallest rotation R(r) that takes world z to n (no twist about the normal)::
+The tilt DOFs of the DMP are the rotation vector of the smallest rotation R(r) taking world z
+to n (no twist about the normal)::
 
     θ = atan2(√(n_x² + n_y²), n_z),   (r_x, r_y) = θ / sin θ · (−n_y, n_x)            (23)
     n(r) = ( r_y sin θ / θ,  −r_x sin θ / θ,  cos θ ),   θ = |r|                    (23a)
 
-R(r) applied to the tool's nominal orientation (pointing straight down) points the tool axis
-along −n. Both components are smooth periodic functions of the phase when n is, and r = 0 on a
-level table.
+Why the measured sliding direction and not its projection, the assumptions (a one-point
+contact, Coulomb friction, a weight-compensated estimate) and the residuals measured:
+``docs/method.md``, section 13, "The normal from the force and the motion" and "The tilt as
+DOFs of the DMP".
 """
 
 from __future__ import annotations

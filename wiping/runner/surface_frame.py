@@ -1,63 +1,26 @@
 """Where the DMP's DOFs act when the surface normal is estimated (``orientation.normal``).
 
 With ``normal = "estimated"`` the DMP has five DOFs with one phase: the stroke x, y (world, as
-demonstrated), the normal DOF z and the tilt (r_x, r_y) of eq. (23). The tilt gives the *learned*
-normal n(φ) = n(r) of eq. (23a), a smooth periodic function of the phase, and the target of the
-tool tip is::
+demonstrated), the normal DOF z and the tilt (r_x, r_y) of eq. (23), whose learned normal n(r)
+(eq. 23a) places the tool tip::
 
     p = (x, y, h0) + (z − h0) n(r)                                               (25)
     ṗ = (ẋ, ẏ, 0) + ż n(r) + (z − h0) ṅ(r, ṙ)
 
-h0 is the table height at the work point (the one calibration the runner has: the start height is
-measured from it). So the stroke stays the demonstrated one in x, y and the normal DOF is an
-offset along the learned normal from the level through the work point: the force law's DOF moves
-along the direction it controls (the force law reads the force along the *estimated* normal n̂,
-the DMP moves along the learned one, which converges to it). With n = e_z (a level table, or
-before anything is learned) eq. (25) is the plain target (x, y, z). On a plane tilted by θ the
-contact point lies where the line through (x, y, h0) along n meets it, (z − h0) n_⊥ from the
-demonstrated x, y: the stroke as seen on the table is the demonstrated one scaled by cos² θ in
-world x (cos θ along the slope; 0.88 and 0.94 on 20°).
-
-(The alternative that keeps the demonstrated x, p = (x, y, h0 + (z − h0)/n_z), also has unit
-gain along n on a plane, but it puts the far end of the stroke 2.5 cm further out on the 20°
-tilt, where the iiwa's elbow is near its speed limit, and measured on ``steep_tilt`` (with the
-board's earlier half length of 0.30 m) it doubled the normal-force RMS20 with following: 0.19
-against 0.09 N on the iiwa, 0.37 against 0.19 N on the LWR 4+.)
-
+h0 being the table height at the work point. With n = e_z (25) is the plain target (x, y, z).
 With ``orientation.follow`` the orientation target is R(r) applied to the tool's nominal
-orientation (pointing down): the tool axis points along −n(r). The impedance's rotational
-stiffness keeps it there against the friction moment.
+orientation, so the tool axis points along −n(r).
 
 Each tick :meth:`SurfaceFrame.sense` updates the normal estimate (:class:`~wiping.adaptation.
-normal.NormalEstimator`) from the filtered F/T force and the contact point's velocity, and makes
-n̂ the observation's force direction. The contact point's velocity comes from the joint
-kinematics of the rigid ``tcp`` site (the pad centre is the pad radius r behind it along the
-tool axis a, the contact point r along −n̂ from the centre) and the sponge's compression rate,
-which the sensor shows as the rate of the force along the axis::
-
-    q̇ = (F_a(k) − F_a(k−1)) / (k_env dt),   F_a = −F_c · a,   v_pad = v_tcp − q̇ a      (27)
-
-(positive q̇: the sponge compresses and the pad moves toward the flange). While the pad presses
-on the table its contact point slides in the tangent plane; the tcp does not: when the arm lifts
-or presses, the sponge takes the difference, and without (27) that normal motion (a third of the
-speed while the pad is lifted off, measured) would pass for a sliding direction tilted toward
-the normal and bend the estimate by up to 10° before the contact is lost.
-
-**Inertia compensation.** The F/T estimate is the contact force minus m a of the tool below the
-sensor (``docs/simulation.md``, section 5). A tool that turns to follow the table accelerates its
-centre of mass c (on the tool axis, ``com_offset`` from the ``tcp``) by α × (c − tcp) as well:
-with the tilt following, these forces (a newton and more) would enter the normal estimate and,
-through it, the tool's orientation again. The estimate therefore uses the compensated force::
+normal.NormalEstimator`) from the inertia-compensated F/T force and the contact point's velocity::
 
     v_c = v_tcp + ω × (c − tcp),   a_c = (v_c(k) − v_c(k−1)) / dt,   F_c = F + m a_c,f        (26)
+    q̇ = (F_a(k) − F_a(k−1)) / (k_env dt),   F_a = −F_c · a,   v_pad = v_tcp − q̇ a      (27)
 
-a_c,f being a_c through the sensor's own first-order filter (the same cut-off, at the task
-rate), so that it lines up with the filtered force. m and c are the model's, as for the sensor's
-weight compensation. Measured on ``steep_tilt`` (periods 2–4, following): the sensor's lateral
-error against the true contact force falls from 0.36 / 0.18 N (x / y RMS) to 0.10 / 0.07 N.
-The force laws keep the sensor's force, as in every scenario: fed to Diff, the compensation (a
-differentiated, delayed velocity inside the force loop) drove it unstable at once (111 N at
-t = 0.14 s on ``steep_tilt``).
+The force laws keep the sensor's force (fed to Diff, the compensated force drove it unstable).
+Why (25) rather than keeping the demonstrated x, and what (26) and (27) buy (measured on
+``steep_tilt``): ``docs/method.md``, section 13, "Where the DOFs act" and "The sensing behind
+the estimate".
 """
 
 from __future__ import annotations

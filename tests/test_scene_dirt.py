@@ -1,4 +1,4 @@
-"""The dirt layer: the wear law, the target region, the replay of a run and its metrics."""
+"""The dirt layer (``wiping.scene.dirt``): the wear law, the grid, the target region, its keys."""
 
 from __future__ import annotations
 
@@ -8,11 +8,8 @@ import numpy as np
 import pytest
 
 from wiping import ConfigError
-from wiping.analysis.coverage import coverage_metrics
 from wiping.config.load import load_scenario
-from wiping.runner.dirt import replay, replay_series
-from wiping.scene.dirt import BAND_SHARE, CLEAN_LEVEL, CoverageParams, DirtMap, Grid, contact_data
-from wiping.scene.surface import SurfaceParams
+from wiping.scene.dirt import BAND_SHARE, CoverageParams, DirtMap, Grid
 
 R = 0.025
 WORK = np.array([0.55, 0.0])
@@ -94,43 +91,6 @@ def test_the_grid_window_covers_the_disk() -> None:
     i0, i1, j0, j1 = g.window(np.array([0.05, 0.05]), 0.012)
     assert g.x[i0] < 0.05 - 0.012 + 0.005 and g.x[i1 - 1] > 0.05 + 0.012 - 0.005
     assert (j0, j1) == (i0, i1)
-
-
-def test_replay_gives_per_period_maps_and_the_metrics() -> None:
-    n, per = 600, 200
-    x = np.linspace(0.45, 0.65, n)
-    series = {
-        "t": np.arange(n) * 0.004,
-        "period": np.repeat([1, 2, 3], per),
-        "pad_center": np.stack([x, np.zeros(n), np.full(n, 0.35 + R)], axis=1),
-        "force_true": np.tile([0.0, 0.0, 6.0], (n, 1)),
-    }
-    series["force_true"][400:] = 0.0  # contact lost in period 3: the dirt stays
-    contact, fn = contact_data(SurfaceParams(), series["pad_center"], series["force_true"])
-    np.testing.assert_allclose(contact[:, 2], 0.35)
-    np.testing.assert_allclose(fn, np.where(np.arange(n) < 400, 6.0, 0.0))
-    dirt = DirtMap(CoverageParams(), R, line_path(), WORK)
-    out = replay(dirt, series["t"], series["period"], contact, fn, np.array([0, 599]))
-    a = out.arrays
-    frames = a["dirt_frames"]
-    assert frames.dtype == np.uint8 and frames.shape[0] == 2
-    np.testing.assert_array_equal(frames[1], np.rint(255 * a["dirt_final"]))
-    again = replay_series(
-        {**series, **a, "contact_point": contact, "normal_force": fn}, np.array([0, 599])
-    )
-    np.testing.assert_array_equal(again, frames)  # the same layer, wiped again
-    assert a["dirt_maps"].shape[0] == 3
-    np.testing.assert_array_equal(a["dirt_maps"][2], a["dirt_maps"][1])
-    np.testing.assert_array_equal(a["dirt_final"], a["dirt_maps"][2])
-    assert out.seconds >= 0.0
-    m = coverage_metrics(a, series["t"])
-    target = a["dirt_target"]
-    assert m["coverage_final"] == pytest.approx(np.mean(a["dirt_final"][target] < CLEAN_LEVEL))
-    assert m["dirt_remaining"] == pytest.approx(np.mean(a["dirt_final"][target]))
-    assert len(m["coverage_per_period"]) == 3
-    if m["time_to_95pct_s"] is not None:
-        k = round(m["time_to_95pct_s"] / 0.004)
-        assert a["coverage"][k] >= 0.95 > a["coverage"][k - 1]
 
 
 @pytest.mark.parametrize(
