@@ -8,11 +8,14 @@ from wiping.errors import (
     StateFileError,
     WipingError,
 )
+from wiping.util import moved as _moved
 
 __version__ = "0.1.0"
 
+_moved.install()  # the old module names of 0.1, for one release (wiping.util.moved)
 
-_LAZY = ("run", "load_scenario", "write_outputs", "format_table")
+
+_LAZY = ("run", "run_method", "load_scenario", "write_outputs", "format_table")
 """Names from :mod:`wiping.app.experiment`, imported on first use (``import wiping`` stays
 light)."""
 

@@ -58,25 +58,30 @@ class MovedFinder(importlib.abc.MetaPathFinder, importlib.abc.Loader):
             return None
         return importlib.util.spec_from_loader(fullname, self)
 
-    def create_module(self, spec: importlib.machinery.ModuleSpec) -> types.ModuleType:
-        targets = MOVED[spec.name]
+    def create_module(self, spec: importlib.machinery.ModuleSpec) -> types.ModuleType | None:
+        """The default (empty) module: :meth:`exec_module` puts the real one in its place."""
+        return None
+
+    def exec_module(self, module: types.ModuleType) -> None:
+        """Answer the old name with the module it moved to (the same object, its own
+        ``__spec__`` untouched), or with a module of the public names of a split module's parts.
+
+        The import system returns whatever ``sys.modules`` holds under the name after this runs.
+        """
+        name = module.__name__
+        targets = MOVED[name]
         warnings.warn(
-            f"{spec.name} moved to {' and '.join(targets)}; the old name goes in {REMOVED_IN}",
+            f"{name} moved to {' and '.join(targets)}; the old name goes in {REMOVED_IN}",
             DeprecationWarning,
             stacklevel=2,
         )
-        modules = [importlib.import_module(name) for name in targets]
+        modules = [importlib.import_module(target) for target in targets]
         if len(modules) == 1:
-            return modules[0]
-        merged = types.ModuleType(spec.name, f"Moved: the names of {', '.join(targets)}.")
-        for module in reversed(modules):  # the first target's names win
-            merged.__dict__.update(
-                (k, v) for k, v in vars(module).items() if not k.startswith("__")
-            )
-        return merged
-
-    def exec_module(self, module: types.ModuleType) -> None:
-        """Nothing to run: the module is made whole by :meth:`create_module`."""
+            sys.modules[name] = modules[0]
+            return
+        module.__doc__ = f"Moved: the names of {', '.join(targets)}."
+        for part in reversed(modules):  # the first target's names win
+            module.__dict__.update((k, v) for k, v in vars(part).items() if not k.startswith("__"))
 
 
 def install() -> None:
