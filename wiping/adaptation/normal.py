@@ -175,7 +175,8 @@ def contact_velocity(
     """Velocity of the pad's contact point, m/s: a rigid point of the tool moving at
     ``point_vel`` with the tool's angular velocity ``omega``, plus ω × (lever − r n), with
     ``lever`` the pad centre relative to that point and the contact point r n below the centre."""
-    return point_vel + np.cross(omega, lever - radius * normal)
+    ret: np.ndarray = point_vel + np.cross(omega, lever - radius * normal)
+    return ret
 
 
 class NormalEstimator:

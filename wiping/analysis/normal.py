@@ -31,7 +31,8 @@ contact_fraction`)."""
 def angle_deg(a: np.ndarray, b: np.ndarray) -> np.ndarray:
     """Angle between the rows of two arrays of unit vectors, deg."""
     c = np.clip(np.sum(a * b, axis=-1), -1.0, 1.0)
-    return np.degrees(np.arccos(c))
+    ret: np.ndarray = np.degrees(np.arccos(c))
+    return ret
 
 
 def normal_metrics(series: dict[str, np.ndarray]) -> dict[str, Any]:

@@ -51,6 +51,7 @@ from __future__ import annotations
 
 import logging
 import math
+from typing import cast
 
 import mujoco
 import numpy as np
@@ -370,7 +371,8 @@ class WipingCell:
         """Position of the ``tool_tip`` site (pad bottom, moves with the sponge), world, m."""
         if not self._fresh:
             self._refresh()
-        return self._tip_pos.copy()
+        tip: np.ndarray = self._tip_pos.copy()
+        return tip
 
     def tool_tip_vel(self) -> np.ndarray:
         """Linear velocity of the ``tool_tip`` site, world, m/s."""
@@ -454,5 +456,7 @@ def _slerp(q0: np.ndarray, q1: np.ndarray, s: float) -> np.ndarray:
     c = min(float(q0 @ q1), 1.0)
     theta = math.acos(c)
     if theta < 1e-9:
-        return q0 + s * (q1 - q0)
-    return (math.sin((1.0 - s) * theta) * q0 + math.sin(s * theta) * q1) / math.sin(theta)
+        return cast(np.ndarray, q0 + s * (q1 - q0))
+    return cast(
+        np.ndarray, (math.sin((1.0 - s) * theta) * q0 + math.sin(s * theta) * q1) / math.sin(theta)
+    )

@@ -276,7 +276,8 @@ class TaskIK:
         )
         self._v[:] = v
         self._v[self.n :] = 0.0
-        return self._v
+        ret: np.ndarray = self._v
+        return ret
 
 
 def _arm_dofs(model: mujoco.MjModel, names: tuple[str, ...]) -> int:

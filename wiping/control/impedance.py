@@ -322,7 +322,8 @@ class CartesianImpedance:
         if self.reference.interpolating:  # the setpoint of the next step (state time + 1 step)
             x_ref += dx
             q_ref += dq
-        return ctrl
+        ret: np.ndarray = ctrl
+        return ret
 
     # -- the linearised law ------------------------------------------------------------------
 
@@ -474,7 +475,8 @@ class CartesianImpedance:
         if not self._mujoco_clamps:
             np.minimum(ctrl, self.hi, out=ctrl)
             np.maximum(ctrl, self.lo, out=ctrl)
-        return ctrl
+        ret: np.ndarray = ctrl
+        return ret
 
 
 __all__ = [

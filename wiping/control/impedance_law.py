@@ -33,6 +33,7 @@ functions here are the terms by their definitions, which it is tested against.
 from __future__ import annotations
 
 from dataclasses import dataclass
+from typing import cast
 
 import numpy as np
 
@@ -98,7 +99,7 @@ def damping_from_ratio(
     stiffness: np.ndarray, inertia_diag: np.ndarray, zeta: np.ndarray
 ) -> np.ndarray:
     """``D_i = 2 ζ_i √(K_i Λ_ii)`` (critically damped per axis for ζ = 1)."""
-    return 2.0 * zeta * np.sqrt(np.maximum(stiffness * inertia_diag, 0.0))
+    return cast(np.ndarray, 2.0 * zeta * np.sqrt(np.maximum(stiffness * inertia_diag, 0.0)))
 
 
 def task_inertia(J: np.ndarray, JMinv: np.ndarray, reg: float) -> np.ndarray:
@@ -114,7 +115,7 @@ def nullspace_projector_t(
     """``Nᵀ`` (nv × nv): ``I − Jᵀ Λ J M⁻¹`` (dynamic) or ``I − Jᵀ (J Jᵀ)⁻¹ J`` (pseudo-inverse)."""
     nv = J.shape[1]
     if kind == "dynamic":
-        return np.eye(nv) - J.T @ (Lambda @ JMinv)
+        return cast(np.ndarray, np.eye(nv) - J.T @ (Lambda @ JMinv))
     JJt = J @ J.T
     JJt.flat[:: JJt.shape[0] + 1] += reg
-    return np.eye(nv) - J.T @ np.linalg.solve(JJt, J)
+    return cast(np.ndarray, np.eye(nv) - J.T @ np.linalg.solve(JJt, J))

@@ -332,7 +332,8 @@ class FTSensor:
     @property
     def filter_states(self) -> int:
         """The low-pass filter's number of states (0: unfiltered)."""
-        return self._ns
+        ret: int = self._ns
+        return ret
 
     @property
     def noisy(self) -> bool:
@@ -412,7 +413,8 @@ class FTSensor:
 
     def force_world(self) -> np.ndarray:
         """Filtered contact force on the tool, world frame, N (``R f_c``; a new array)."""
-        return self._xmat33.dot(self._force_view)
+        ret: np.ndarray = self._xmat33.dot(self._force_view)
+        return ret
 
     def force_world_into(self, out: np.ndarray) -> None:
         """:meth:`force_world` written into ``out`` (a contiguous float array of shape (3,))."""

@@ -63,7 +63,8 @@ def run_mapping(scenario: Scenario, method: str) -> dict[str, Any]:
     for key in ("name", "description", "methods"):
         data.pop(key, None)
     data["gains"] = {k: v for k, v in data["gains"].items() if k == method or k not in METHODS}
-    return data
+    ret: dict[str, Any] = data
+    return ret
 
 
 def job_digest(scenario: Scenario, method: str) -> str:
@@ -147,7 +148,8 @@ class Cache:
             "result": result,
         }
         dump_json(self.path(job.digest), record)
-        return json.loads(dumps_json(to_json_value(result)))
+        ret: dict[str, Any] = json.loads(dumps_json(to_json_value(result)))
+        return ret
 
 
 def default_workers() -> int:

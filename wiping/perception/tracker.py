@@ -144,7 +144,8 @@ def colour_mask(rgb: np.ndarray, channel: int, params: TrackerParams) -> np.ndar
     for j in range(3):
         if j != channel:
             mask &= scaled >= c[j] * k
-    return mask
+    ret: np.ndarray = mask
+    return ret
 
 
 def back_project(
@@ -181,7 +182,8 @@ def fit_sphere_centre(
         c += step
         if float(np.abs(step).max()) < 1e-5:
             break
-    return c
+    ret: np.ndarray = c
+    return ret
 
 
 _RIDGE = 1e-9 * np.eye(3)

@@ -99,7 +99,8 @@ class MarkerHold:
     def hand_position(self, period: int, offset: tuple[float, float, float]) -> np.ndarray:
         """Where the hand holding the markers is: ``offset`` (m, world) from the upper marker."""
         mk = self.positions(period)
-        return mk[int(np.argmax(mk[:, 2]))] + np.asarray(offset, dtype=float)
+        ret: np.ndarray = mk[int(np.argmax(mk[:, 2]))] + np.asarray(offset, dtype=float)
+        return ret
 
 
 @dataclass(frozen=True)

@@ -317,7 +317,8 @@ def _add_board_top(table: mujoco.MjsBody, surface: SurfaceParams) -> float:
         material="table_top",
         **_TOP_CONTACT,
     )
-    return h - hx * math.sin(theta) - 2.0 * ht * math.cos(theta)
+    ret: float = h - hx * math.sin(theta) - 2.0 * ht * math.cos(theta)
+    return ret
 
 
 def _add_table_frame(spec: mujoco.MjSpec, table: mujoco.MjsBody, hx: float, bottom: float) -> None:
@@ -451,7 +452,8 @@ def tool_com_in_ft_frame(model: mujoco.MjModel) -> np.ndarray:
     mujoco.mj_comPos(model, data)
     site = data.site(FT_SITE)
     com_world = data.subtree_com[model.body(TOOL_BODY).id]
-    return site.xmat.reshape(3, 3).T @ (com_world - site.xpos)
+    ret: np.ndarray = site.xmat.reshape(3, 3).T @ (com_world - site.xpos)
+    return ret
 
 
 def home_qpos(model: mujoco.MjModel) -> np.ndarray:
@@ -473,7 +475,8 @@ def static_scene_xml(params: SceneParams) -> str:
         "file and models/tool.xml (flat table, default SceneParams). Do not edit: change the "
         "sources and regenerate. -->\n"
     )
-    return header + build_spec(params).to_xml()
+    ret: str = header + build_spec(params).to_xml()
+    return ret
 
 
 def main(argv: list[str] | None = None) -> None:

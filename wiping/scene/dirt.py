@@ -136,7 +136,8 @@ def target_mask(
         u0, u1, v0, v1 = params.rectangle_m
         u = grid.x - work[0]
         v = grid.y - work[1]
-        return ((u >= u0) & (u <= u1))[None, :] & ((v >= v0) & (v <= v1))[:, None]
+        ret: np.ndarray = ((u >= u0) & (u <= u1))[None, :] & ((v >= v0) & (v <= v1))[:, None]
+        return ret
     return grid.near(path, BAND_SHARE * pad_radius)
 
 

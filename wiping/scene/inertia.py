@@ -89,7 +89,8 @@ def geom_points(model: mujoco.MjModel, geom_id: int) -> np.ndarray:
         centre, half = model.geom_aabb[geom_id, :3], model.geom_aabb[geom_id, 3:]
         signs = np.array([[sx, sy, sz] for sx in (-1, 1) for sy in (-1, 1) for sz in (-1, 1)])
         local = centre + signs * half
-    return local @ rot.T + pos
+    ret: np.ndarray = local @ rot.T + pos
+    return ret
 
 
 def body_points(model: mujoco.MjModel, body_id: int) -> np.ndarray:
@@ -131,7 +132,8 @@ def mesh_geom_triangles(model: mujoco.MjModel, geom_id: int) -> np.ndarray:
     verts = np.asarray(model.mesh_vert[vadr : vadr + vnum], dtype=float)
     verts = verts @ _mat(model.geom_quat[geom_id]).T + model.geom_pos[geom_id]
     faces = np.asarray(model.mesh_face[fadr : fadr + fnum])
-    return verts[faces]
+    ret: np.ndarray = verts[faces]
+    return ret
 
 
 def _signed_volumes(tri: np.ndarray) -> np.ndarray:
@@ -139,7 +141,8 @@ def _signed_volumes(tri: np.ndarray) -> np.ndarray:
     volume = float(vol.sum())
     if not volume > 0.0:
         raise ModelError(f"mesh encloses no positive volume (signed volume {volume:g} m^3)")
-    return vol
+    ret: np.ndarray = vol
+    return ret
 
 
 def mesh_centroid(triangles: np.ndarray) -> np.ndarray:
@@ -148,7 +151,10 @@ def mesh_centroid(triangles: np.ndarray) -> np.ndarray:
     origin = tri.reshape(-1, 3).mean(axis=0)
     tri = tri - origin
     vol = _signed_volumes(tri)
-    return origin + (vol[:, None] * tri.sum(axis=1)).sum(axis=0) / (4.0 * float(vol.sum()))
+    ret: np.ndarray = origin + (vol[:, None] * tri.sum(axis=1)).sum(axis=0) / (
+        4.0 * float(vol.sum())
+    )
+    return ret
 
 
 def solid_mesh_inertia(
@@ -174,7 +180,8 @@ def solid_mesh_inertia(
         + np.einsum("i,ij,ik->jk", vol, s, s)
     ) / 20.0
     cov = second * (mass / volume)
-    return np.trace(cov) * np.eye(3) - cov
+    ret: np.ndarray = np.trace(cov) * np.eye(3) - cov
+    return ret
 
 
 def principal(tensor: np.ndarray) -> tuple[np.ndarray, np.ndarray]:

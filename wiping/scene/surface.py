@@ -33,6 +33,7 @@ from __future__ import annotations
 
 import math
 from dataclasses import dataclass
+from typing import cast
 
 import numpy as np
 from numpy.typing import ArrayLike
@@ -126,7 +127,7 @@ def _phase(params: SurfaceParams, x: np.ndarray, y: np.ndarray) -> np.ndarray:
     """``2π s / λ`` with ``s = (x − x_w) cos ψ + (y − y_w) sin ψ``."""
     psi = math.radians(params.direction_deg)
     s = (x - params.work_x_m) * math.cos(psi) + (y - params.work_y_m) * math.sin(psi)
-    return (2.0 * math.pi / params.wavelength_m) * s
+    return cast(np.ndarray, (2.0 * math.pi / params.wavelength_m) * s)
 
 
 def _cap(params: SurfaceParams) -> tuple[float, float]:
@@ -148,17 +149,17 @@ def surface_height(params: SurfaceParams, x: ArrayLike, y: ArrayLike) -> np.ndar
         return np.full(xa.shape, h)
     if kind == "tilted":
         slope = math.tan(math.radians(params.tilt_deg))
-        return h - slope * (xa - params.work_x_m)
+        return cast(np.ndarray, h - slope * (xa - params.work_x_m))
     if kind == "cylinder":
         r = params.radius_m
         u = xa - params.work_x_m
-        return h - r + np.sqrt(np.maximum(r * r - u * u, 0.0))
+        return cast(np.ndarray, h - r + np.sqrt(np.maximum(r * r - u * u, 0.0)))
     if kind == "bowl":
         r = params.radius_m
         rho_c, _ = _cap(params)
         rho2 = np.minimum((xa - params.work_x_m) ** 2 + (ya - params.work_y_m) ** 2, rho_c**2)
-        return h + r - np.sqrt(r * r - rho2)
-    return h + params.amplitude_m * np.sin(_phase(params, xa, ya))
+        return cast(np.ndarray, h + r - np.sqrt(r * r - rho2))
+    return cast(np.ndarray, h + params.amplitude_m * np.sin(_phase(params, xa, ya)))
 
 
 def surface_normal(params: SurfaceParams, x: ArrayLike, y: ArrayLike) -> np.ndarray:
@@ -216,7 +217,7 @@ def closest_point(params: SurfaceParams, p: ArrayLike, iterations: int = 8) -> n
     if kind == "tilted":
         n = surface_normal(params, xw, yw)
         dist = (pa - np.array([xw, yw, h])) @ n
-        return pa - dist[..., None] * n
+        return cast(np.ndarray, pa - dist[..., None] * n)
     r = params.radius_m
     if kind in ("cylinder", "bowl"):
         c = np.array([xw, yw, h - r if kind == "cylinder" else h + r])
@@ -227,14 +228,14 @@ def closest_point(params: SurfaceParams, p: ArrayLike, iterations: int = 8) -> n
         foot = c + r * d / np.maximum(norm, 1e-12)
         if kind == "cylinder":
             foot[..., 1] = pa[..., 1]
-            return foot
+            return cast(np.ndarray, foot)
         rho_c, rim = _cap(params)
         outside = np.hypot(pa[..., 0] - xw, pa[..., 1] - yw) >= rho_c
         on_cap = np.hypot(foot[..., 0] - xw, foot[..., 1] - yw) < rho_c
         flat = outside | ~on_cap
         foot[flat, 0], foot[flat, 1] = pa[flat, 0], pa[flat, 1]
         foot[flat, 2] = h + rim
-        return foot
+        return cast(np.ndarray, foot)
     psi = math.radians(params.direction_deg)
     e = np.array([math.cos(psi), math.sin(psi)])
     k = 2.0 * math.pi / params.wavelength_m

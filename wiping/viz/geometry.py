@@ -132,7 +132,8 @@ def _vertex_normals(verts: np.ndarray, faces: np.ndarray) -> np.ndarray:
     for k in range(3):
         np.add.at(vn, faces[:, k], fn)
     norm = np.linalg.norm(vn, axis=1, keepdims=True)
-    return np.divide(vn, norm, out=np.zeros_like(vn), where=norm > 0)
+    ret: np.ndarray = np.divide(vn, norm, out=np.zeros_like(vn), where=norm > 0)
+    return ret
 
 
 def hfield_mesh(model: mujoco.MjModel, hfield_id: int) -> tuple[np.ndarray, np.ndarray]:

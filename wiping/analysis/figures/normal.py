@@ -29,7 +29,8 @@ FOLLOW_COLOR = "tab:green"
 
 def _pitch_deg(n: np.ndarray) -> np.ndarray:
     """The angle of unit vectors from z in the x–z plane, deg (positive toward +x)."""
-    return np.degrees(np.arctan2(n[:, 0], n[:, 2]))
+    ret: np.ndarray = np.degrees(np.arctan2(n[:, 0], n[:, 2]))
+    return ret
 
 
 def _color(name: str) -> str:
