@@ -1,21 +1,21 @@
-"""A dependency-free text progress bar: ``label [#####-----] 42% 12.3 s``.
+"""The progress bar of runs and sweeps, drawn by tqdm: ``label [#####-----]  42% 00:12``.
 
-With ``eta=True`` it adds the estimated time left from the rate so far,
-``label [#####-----] 42% 12.3 s, ETA 17 s``, and any :attr:`Progress.note` follows
-(``| 6/20 conditions``): ``wiping envelope`` and ``wiping sweep`` show conditions done/total there.
+With ``eta=True`` it adds tqdm's estimate of the time left, ``ETA 00:17``, and any
+:attr:`Progress.note` follows (``, 6/20 conditions``): ``wiping envelope`` and ``wiping sweep``
+show conditions done/total there.
 
-Drawn in place with a carriage return, at most ``max_rate_hz`` (10) redraws a second, and finished
-with a newline on :meth:`Progress.close`. By default it is shown only when the stream is a
-terminal, so logs and pipes stay clean; ``quiet=True`` or ``enabled=False`` silences it.
+Redrawn in place at most ``max_rate_hz`` (10) times a second and finished with a newline on
+:meth:`Progress.close`. By default it is shown only when the stream is a terminal, so logs and
+pipes stay clean; ``quiet=True`` or ``enabled=False`` silences it (tqdm is then not drawn at all).
 """
 
 from __future__ import annotations
 
 import sys
-import time
-from collections.abc import Callable
 from types import TracebackType
 from typing import TextIO
+
+from tqdm import tqdm
 
 from wiping.util.validation import check_int, check_nonnegative, check_positive
 
@@ -25,16 +25,6 @@ def _isatty(stream: TextIO) -> bool:
         return bool(stream.isatty())
     except (AttributeError, ValueError):  # no isatty, or a closed stream
         return False
-
-
-def _duration(seconds: float) -> str:
-    """``42 s``, ``3 min 05 s`` or ``2 h 07 min``."""
-    s = round(seconds)
-    if s < 60:
-        return f"{s} s"
-    if s < 3600:
-        return f"{s // 60} min {s % 60:02d} s"
-    return f"{s // 3600} h {s % 3600 // 60:02d} min"
 
 
 class Progress:
@@ -47,9 +37,8 @@ class Progress:
         quiet: if true, never draw (overrides ``enabled``).
         stream: where to draw; ``None`` means ``sys.stderr`` at construction time.
         width: number of bar cells.
-        max_rate_hz: redraw at most this often; 100 % and :meth:`close` always draw.
-        clock: seconds source for the elapsed time and the throttle (injectable for tests).
-        eta: show the time left, elapsed · (1 − f) / f at fraction f (``ETA ?`` before any work).
+        max_rate_hz: redraw at most this often; :meth:`close` always draws.
+        eta: show tqdm's estimate of the time left.
     """
 
     def __init__(
@@ -62,25 +51,32 @@ class Progress:
         stream: TextIO | None = None,
         width: int = 30,
         max_rate_hz: float = 10.0,
-        clock: Callable[[], float] = time.monotonic,
         eta: bool = False,
     ) -> None:
         self.total = check_nonnegative("total", total)
         self.label = label
         self.width = check_int("width", width, 1)
-        self._min_interval = 1.0 / check_positive("max_rate_hz", max_rate_hz)
+        interval = 1.0 / check_positive("max_rate_hz", max_rate_hz)
         self.stream: TextIO = sys.stderr if stream is None else stream
         self.enabled = False if quiet else (_isatty(self.stream) if enabled is None else enabled)
-        self._clock = clock
-        self._start = clock()
-        self._last_draw = -float("inf")
-        self._last_len = 0
-        self._drew_full = False
+        self.eta = eta
         self.count = 0.0
         self.closed = False
-        self.eta = eta
-        self.note = ""
-        """Text shown after the bar (e.g. ``3/20 conditions``)."""
+        self._note = ""
+        timing = "{elapsed} ETA {remaining}" if eta else "{elapsed}"
+        self._bar = tqdm(
+            total=self.total if self.total > 0.0 else 1.0,
+            initial=0.0 if self.total > 0.0 else 1.0,
+            desc=label,
+            file=self.stream,
+            disable=not self.enabled,
+            mininterval=interval,
+            miniters=0,
+            ascii="-#",
+            bar_format=f"{{desc}} [{{bar:{self.width}}}] {{percentage:3.0f}}% {timing}{{postfix}}",
+            leave=True,
+            delay=0.0,
+        )
 
     @property
     def fraction(self) -> float:
@@ -89,47 +85,36 @@ class Progress:
             return 1.0
         return min(max(self.count / self.total, 0.0), 1.0)
 
+    @property
+    def note(self) -> str:
+        """Text shown after the bar (e.g. ``3/20 conditions``)."""
+        return self._note
+
+    @note.setter
+    def note(self, text: str) -> None:
+        self._note = text
+        self._bar.set_postfix_str(text, refresh=False)
+
     def render(self) -> str:
         """The bar line for the current state (without carriage return or newline)."""
-        frac = self.fraction
-        filled = int(frac * self.width + 1e-9)
-        bar = "#" * filled + "-" * (self.width - filled)
-        elapsed = self._clock() - self._start
-        line = f"{self.label} [{bar}] {int(frac * 100 + 1e-9):3d}% {elapsed:.1f} s"
-        if self.eta and frac < 1.0:
-            line += f", ETA {_duration(elapsed * (1.0 - frac) / frac) if frac > 0.0 else '?'}"
-        return f"{line} | {self.note}" if self.note else line
+        return str(self._bar)
 
     def update(self, n: float = 1) -> None:
-        """Add ``n`` units of work done; redraws if enough time has passed or at 100 %."""
+        """Add ``n`` units of work done; tqdm redraws when enough time has passed."""
         self.count += n
-        if not self.enabled or self.closed:
-            return
-        now = self._clock()
-        full = self.count >= self.total
-        if now - self._last_draw >= self._min_interval or (full and not self._drew_full):
-            self._drew_full = full
-            self._draw(now)
-
-    def _draw(self, now: float, end: str = "") -> None:
-        line = self.render()
-        pad = " " * max(self._last_len - len(line), 0)
-        self.stream.write("\r" + line + pad + end)
-        self.stream.flush()
-        self._last_len = len(line)
-        self._last_draw = now
+        if not self.closed and self.total > 0.0:
+            self._bar.update(n)
 
     def close(self) -> None:
         """Draw the final state and end the line (once; later calls do nothing)."""
         if self.closed:
             return
         self.closed = True
-        if self.enabled:
-            self._draw(self._clock(), end="\n")
+        self._bar.close()
 
     def __enter__(self) -> Progress:
         if self.enabled:
-            self._draw(self._clock())
+            self._bar.refresh()
         return self
 
     def __exit__(
