@@ -57,8 +57,11 @@ class PythonLoop:
     """The tick with the impedance's and the sensor's Python methods (module docstring).
 
     Args:
-        model, data: the cell's model and data.
-        impedance, sensor, setpoints: the cell's parts.
+        model: the cell's model.
+        data: the cell's data.
+        impedance: the cell's impedance controller.
+        sensor: the cell's F/T sensor.
+        setpoints: the cell's setpoint pair.
         steps: physics steps per tick.
         interpolate: ``control.setpoint_mode == "interpolate"``.
         linearized: ``control.torque_law == "linearized"`` (else the exact law at every step).

@@ -385,7 +385,8 @@ def steady_covariance(
     Args:
         width: h of eq. (4).
         forgetting: λ of eq. (8).
-        p_min, p_max: the bounds on P.
+        p_min: the lower bound on P.
+        p_max: the upper bound on P.
         r: the amplitude r of eq. (3).
     """
     gbar = mean_activation(width, CONTINUOUS_SAMPLES)
@@ -424,7 +425,8 @@ def pass_gain(
         width: h of eq. (4).
         ticks_per_period: n_T = T · task rate = 2π / (Ω dt) (rounded to whole ticks).
         forgetting: λ of eq. (8).
-        p_min, p_max: the bounds on P.
+        p_min: the lower bound on P.
+        p_max: the upper bound on P.
         r: the amplitude r of eq. (3).
 
     Raises:

@@ -107,7 +107,7 @@ class WipingEnv(gym.Env[np.ndarray, np.ndarray]):
 
     Args:
         scenario: a bundled scenario name, a TOML path or a
-        :class:`~wiping.config.scenario.Scenario`.
+            :class:`~wiping.config.scenario.Scenario`.
         sets: ``--set``-style ``KEY=VALUE`` overrides (a list or one text).
         method: ``"none"`` (or ``None``): the agent replaces the force law; a law's name keeps
             it and the agent adds to it.
