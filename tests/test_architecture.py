@@ -33,7 +33,16 @@ PACKAGE = ROOT / "wiping"
 MAX_FUNCTION_LINES = 60
 MAX_MODULE_LINES = 500
 TEXT_SUFFIXES = {".py", ".md", ".toml", ".xml", ".ipynb", ".txt", ".cfg", ".yml", ".yaml", ""}
-SKIP_DIRS = {".git", ".venv", "out", ".mypy_cache", ".ruff_cache", ".pytest_cache", "__pycache__"}
+SKIP_DIRS = {
+    ".git",
+    ".venv",
+    "out",
+    "site",
+    ".mypy_cache",
+    ".ruff_cache",
+    ".pytest_cache",
+    "__pycache__",
+}
 SKIP_SUFFIXES = (".egg-info",)
 
 LAYERS: tuple[tuple[str, ...], ...] = (
