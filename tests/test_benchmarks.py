@@ -1,5 +1,6 @@
 """The benchmark modules behind ``wiping bench`` run and report their figures (no timing is
-asserted: the figures depend on the machine's load; the README has the measured ones)."""
+asserted: the figures depend on the machine's load; ``docs/performance.md`` has the measured
+ones)."""
 
 from __future__ import annotations
 

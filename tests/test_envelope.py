@@ -436,9 +436,9 @@ def test_claims_json_counts_holds_out_of_evaluated(tmp_path: Path, engine: Engin
 
 # --- the default envelope's recorded results (docs/envelope/, from `wiping envelope`) ----------
 # The full default envelope is 63 runs of 60 periods (about 10 minutes on 2 free cores): it is run
-# for the README (`wiping envelope --out docs/envelope`), not in CI. These tests check the recorded
-# results: that they belong to the current envelope, defaults and package version (each run's
-# digest), and the acceptance figures.
+# for docs/envelope.md and docs/results.md (`wiping envelope --out docs/envelope`), not in CI.
+# These tests check the recorded results: that they belong to the current envelope, defaults and
+# package version (each run's digest), and the acceptance figures.
 
 RECORDED = ROOT / "docs" / "envelope" / "claims.json"
 

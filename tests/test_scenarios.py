@@ -272,8 +272,8 @@ def test_coaching_gesture_tracker_bridges_the_arm_and_drops_the_withdrawn_hand()
 
 def test_coaching_gesture_records_what_the_camera_cost() -> None:
     """The camera's share of the run's wall time is a benchmark figure (``wiping bench --only
-    perception``, README): it depends on the machine's load, so it is not asserted here; the run
-    reports it, and it is a part of the run."""
+    perception``, ``docs/performance.md``): it depends on the machine's load, so it is not
+    asserted here; the run reports it, and it is a part of the run."""
     r = result("coaching_gesture").runs["diff"]
     assert 0.0 < r.camera_seconds < r.wall_seconds
 
@@ -631,7 +631,7 @@ def test_wavy_surface_following_meets_the_criteria_at_a_period_the_wrist_allows(
     """Where the wave's criteria hold: at T = 6 s the normal turns at up to ≈ 103 °/s over the
     crests, within the iiwa's wrist (135 °/s); at 2 s it needs 310 °/s (the expected failures
     above). The elbow still peaks at 1.24 times its rated speed here (turning the tool moves the
-    wrist centre): a figure better than a real arm could give, as the README says."""
+    wrist centre): a figure better than a real arm could give, as ``docs/scenarios.md`` says."""
     res = result_with("wavy_surface", "task.period_s=6", "orientation.compare=false")
     f = normal_figures(res, "diff")
     assert f["force"] < 1.0

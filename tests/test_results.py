@@ -1,0 +1,74 @@
+"""The results page and the README's headline table are what ``tools/results.py`` renders from
+the committed metrics, byte for byte: a stale page fails (run ``make results-render``)."""
+
+from __future__ import annotations
+
+import importlib.util
+import json
+import sys
+from pathlib import Path
+from types import ModuleType
+
+import pytest
+
+ROOT = Path(__file__).resolve().parents[1]
+
+
+def _results() -> ModuleType:
+    spec = importlib.util.spec_from_file_location("wiping_tools_results", ROOT / "tools/results.py")
+    assert spec is not None and spec.loader is not None
+    module = importlib.util.module_from_spec(spec)
+    sys.modules[spec.name] = module  # dataclasses resolve their module by name
+    spec.loader.exec_module(module)
+    return module
+
+
+results = _results()
+
+
+def test_the_results_page_is_what_the_committed_metrics_render_to() -> None:
+    assert results.PAGE.read_text(encoding="utf-8") == results.page()
+
+
+def test_the_readme_table_is_what_the_committed_metrics_render_to() -> None:
+    text = results.README.read_text(encoding="utf-8")
+    assert results.BEGIN in text and results.END in text
+    assert results.rendered_readme(text) == text
+    block = text[text.index(results.BEGIN) : text.index(results.END)]
+    assert all(f"`{h.scenario}`" in block for h in results.HEADLINES)
+
+
+def test_check_reports_a_stale_page(tmp_path: Path, monkeypatch: pytest.MonkeyPatch) -> None:
+    stale = tmp_path / "results.md"
+    stale.write_text(results.page().replace("| ok |", "| diverged |", 1), encoding="utf-8")
+    monkeypatch.setattr(results, "PAGE", stale)
+    monkeypatch.setattr(results, "ROOT", tmp_path)
+    monkeypatch.setattr(results, "README", ROOT / "README.md")
+    assert results.stale() == ["results.md"]
+    assert results.main(["check"]) == 1
+
+
+@pytest.mark.parametrize("robot", results.ROBOTS)
+def test_every_bundled_scenario_has_committed_metrics(robot: str) -> None:
+    """A new scenario needs ``make results`` (or ``tools/results.py run --only NAME``) too."""
+    missing = [n for n in results.bundled() if results.load(n, robot) is None]
+    assert not missing, f"no docs/results/metrics/<scenario>/{robot}/metrics.json for {missing}"
+
+
+def test_the_committed_metrics_are_results_only() -> None:
+    """Only ``metrics.json`` files, each of its scenario and robot, without wall-clock entries."""
+    files = sorted(p for p in results.METRICS.rglob("*") if p.is_file())
+    assert files and all(p.name == "metrics.json" for p in files), files
+    for path in files:
+        data = json.loads(path.read_text())
+        name, robot = path.parent.parent.name, path.parent.name
+        assert data["scenario"] == name and data["config"]["robot"] == robot, path
+        assert results.strip_wall_clock(data) == data, path
+
+
+def test_wall_clock_entries_are_stripped_at_any_depth() -> None:
+    data = {"runs": {"diff": {"coverage_seconds": 1.5, "hysteresis": 0.1}}, "x": [{"a": 1}]}
+    assert results.strip_wall_clock(data) == {
+        "runs": {"diff": {"hysteresis": 0.1}},
+        "x": [{"a": 1}],
+    }
