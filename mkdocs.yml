@@ -34,7 +34,8 @@ nav:
       - wiping.cell: api/cell.md
       - wiping.envs: api/envs.md
 
-# The scenario keys page is generated at build time from wiping/config/scenario.py.
+# The scenario keys page is generated at build time from wiping/config/scenario.py, and the
+# docstrings' RST roles (:class:`~wiping.x.Y`) become cross-references (tools/docs_hooks.py).
 hooks:
   - tools/docs_hooks.py
 

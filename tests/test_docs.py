@@ -96,3 +96,36 @@ def test_the_readme_python_example_runs(capsys: pytest.CaptureFixture[str]) -> N
     exec(compile(code.replace('"task.periods=20"', '"task.periods=2"'), str(README), "exec"), {})
     status, last, hysteresis = capsys.readouterr().out.split()
     assert status == "ok" and float(last) > 0 and float(hysteresis) > 0
+
+
+def test_the_scenario_keys_page_has_every_key_and_every_bundled_scenario() -> None:
+    """The site's Scenario keys page (generated at build time by ``tools/docs_hooks.py``)."""
+    import dataclasses
+    import importlib.util
+    import sys
+    from typing import get_type_hints
+
+    from wiping.config.scenario import Scenario
+
+    spec = importlib.util.spec_from_file_location("wiping_docs_hooks", ROOT / "tools/docs_hooks.py")
+    assert spec is not None and spec.loader is not None
+    hooks = importlib.util.module_from_spec(spec)
+    sys.modules[spec.name] = hooks
+    spec.loader.exec_module(hooks)
+    page = hooks.page()
+
+    def keys(cls: type, prefix: str) -> list[str]:
+        out = []
+        hints = get_type_hints(cls)
+        for f in dataclasses.fields(cls):
+            out.append(prefix + f.name)
+            sub = hooks.dataclass_of(hints[f.name])
+            if sub is not None:
+                out += keys(sub, prefix + f.name + ".")
+        return out
+
+    every = keys(Scenario, "")
+    assert "dmp.afo.coupling" in every and "coaching.pushes.peak_n" in every
+    assert not [k for k in every if f"| `{k}` |" not in page]
+    assert all(f"| `{p.stem}` |" in page for p in (ROOT / "scenarios").glob("*.toml"))
+    assert "| `task.period_s` | float | `2.0` | `[0.2, 20]` |" in page

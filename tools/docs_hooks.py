@@ -7,6 +7,10 @@ from the ``Attributes:`` section of the class's docstring (the ranges the classe
 written there); then the bundled scenarios of ``scenarios/*.toml`` with their descriptions and the
 keys each sets. ``mkdocs.yml`` names this file under ``hooks``; ``python tools/docs_hooks.py``
 prints the page.
+
+The docstrings' RST roles (``:class:`~wiping.cell.loop.PythonLoop```), which mkdocstrings leaves
+as text, become cross-references here too: links where the object is in the API reference, plain
+code elsewhere (:func:`on_page_content`).
 """
 
 from __future__ import annotations
@@ -25,6 +29,8 @@ ROOT = Path(__file__).resolve().parents[1]
 PAGE = "scenario-keys.md"
 ROLE = re.compile(r":(?:class|mod|func|data|attr|meth|obj):`(~?)([^`]+)`")
 RANGE = re.compile(r"\bin ([\[(][^\])\[(]*[\])])")
+ROLE_HTML = re.compile(r":(?:class|mod|func|data|attr|meth|obj|exc):<code>(~?)([\w.]+)</code>")
+"""An RST role as mkdocstrings leaves it in the HTML of a docstring."""
 ATTR = re.compile(r"^ {4}([A-Za-z_][\w, ]*):\s*(.*)$")
 
 
@@ -68,12 +74,12 @@ def summary(cls: type) -> str:
     return _roles(doc.split("Attributes:")[0].strip())
 
 
-def _dataclass_of(tp: Any) -> type | None:
+def dataclass_of(tp: Any) -> type | None:
     """The dataclass in ``tp`` (``X``, ``X | None``, ``list[X]``), if any."""
     if isinstance(tp, type) and dataclasses.is_dataclass(tp):
         return tp
     for arg in get_args(tp):
-        found = _dataclass_of(arg)
+        found = dataclass_of(arg)
         if found is not None:
             return found
     return None
@@ -151,7 +157,7 @@ def section(path: str, cls: type, array: bool = False) -> list[str]:
     nested: list[tuple[str, type, bool]] = []
     for f in dataclasses.fields(cls):
         key = f"{path}.{f.name}" if path else f.name
-        sub = _dataclass_of(hints[f.name])
+        sub = dataclass_of(hints[f.name])
         if sub is not None:
             nested.append((key, sub, get_origin(hints[f.name]) is list))
         text = described.get(f.name, "")
@@ -227,6 +233,18 @@ def on_files(files: Any, config: Any) -> Any:
 
     files.append(File.generated(config, PAGE, content=page()))
     return files
+
+
+def on_page_content(html: str, **kwargs: Any) -> str:
+    """MkDocs event: the docstrings' RST roles (``:class:`~wiping.cell.loop.PythonLoop```) as
+    cross-references (``PythonLoop``, linked where the object is on the site, else plain code)."""
+
+    def ref(m: re.Match[str]) -> str:
+        target = m.group(2)
+        shown = target.rsplit(".", 1)[-1] if m.group(1) else target
+        return f'<autoref identifier="{target}" optional><code>{shown}</code></autoref>'
+
+    return ROLE_HTML.sub(ref, html)
 
 
 if __name__ == "__main__":
