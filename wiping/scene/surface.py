@@ -69,7 +69,7 @@ class SurfaceParams:
     it.
 
     Attributes:
-        kind: ``"flat"``, ``"tilted"`` or ``"sinusoidal"``.
+        kind: ``"flat"``, ``"tilted"``, ``"sinusoidal"``, ``"cylinder"`` or ``"bowl"``.
         height_m: table-top height at the work point, m, in [0.25, 0.45] (reachable with the tool
             pointing down over the stroke; the robots' ``home`` assumes the default 0.35).
         tilt_deg: tilt about the world y axis, deg, in [0, 25] (used by ``"tilted"``;
