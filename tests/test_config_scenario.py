@@ -181,7 +181,7 @@ def test_bundled_scenarios_are_files_only(monkeypatch: pytest.MonkeyPatch, tmp_p
 
     (tmp_path / "real.toml").write_text('name = "real"\n')
     (tmp_path / "folder.toml").mkdir()
-    monkeypatch.setattr(load, "SCENARIO_DIR", tmp_path)
+    monkeypatch.setenv("WIPING_SCENARIOS", str(tmp_path))
     assert list(load.bundled_scenarios()) == ["real"]
 
 

@@ -8,12 +8,11 @@ contact over the layer, :func:`wiping.runner.dirt.wipe`) over the whole run's wa
 
 from __future__ import annotations
 
-from pathlib import Path
-
 from wiping.app.experiment import run_method
 from wiping.config.load import load_scenario
+from wiping.util.resources import data_file
 
-SCENARIO = Path(__file__).resolve().parents[2] / "scenarios" / "area_lissajous.toml"
+SCENARIO = data_file("scenarios", "area_lissajous.toml")
 
 
 def run(periods: int = 3) -> dict[str, float]:

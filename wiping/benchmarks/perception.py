@@ -18,7 +18,6 @@ times each, and reports the fastest of each (the least disturbed on a shared mac
 from __future__ import annotations
 
 import time
-from pathlib import Path
 from typing import Any
 
 import mujoco
@@ -28,8 +27,9 @@ from wiping.app.experiment import run_method
 from wiping.config.load import load_scenario
 from wiping.perception.tracker import COLOUR_CHANNELS, detect, planes
 from wiping.runner import assemble
+from wiping.util.resources import data_file
 
-SCENARIO = Path(__file__).resolve().parents[2] / "scenarios" / "coaching_gesture.toml"
+SCENARIO = data_file("scenarios", "coaching_gesture.toml")
 
 
 def _run(perception: str, periods: int | None) -> tuple[float, Any]:

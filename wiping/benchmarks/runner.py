@@ -37,8 +37,9 @@ import numpy as np
 from wiping.app.experiment import run_method
 from wiping.config.load import load_scenario
 from wiping.util.atomic import atomic_save_npz
+from wiping.util.resources import data_file
 
-SCENARIO = Path(__file__).resolve().parents[2] / "scenarios" / "tilted_compare.toml"
+SCENARIO = data_file("scenarios", "tilted_compare.toml")
 MIB = 1024.0 * 1024.0
 
 

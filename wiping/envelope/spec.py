@@ -44,24 +44,19 @@ from pathlib import Path
 from typing import Any, Literal
 
 from wiping.config.io import apply_overrides, check_key, from_mapping, load_toml
-from wiping.config.load import resolve_scenario
+from wiping.config.load import read_scenario
 from wiping.config.scenario import METHODS, Scenario
 from wiping.errors import ConfigError
-
-ENVELOPE_DIR = Path(
-    os.environ.get("WIPING_ENVELOPES", Path(__file__).resolve().parents[2] / "envelopes")
-)
-"""Where bundled envelopes live: the repository's ``envelopes/`` (or ``$WIPING_ENVELOPES``)."""
+from wiping.util.resources import bundled
 
 DESIGNS = ("one_at_a_time", "full_factorial")
 NOMINAL = "nominal"
 
 
 def bundled_envelopes() -> dict[str, Path]:
-    """Name → path of every bundled envelope TOML."""
-    if not ENVELOPE_DIR.is_dir():
-        return {}
-    return {p.stem: p for p in sorted(ENVELOPE_DIR.glob("*.toml"))}
+    """Name → path of every bundled envelope TOML (``$WIPING_ENVELOPES`` replaces their folder;
+    :func:`wiping.util.resources.bundled`)."""
+    return bundled("envelopes")
 
 
 def resolve_envelope(name_or_path: str | os.PathLike[str]) -> Path:
@@ -212,7 +207,7 @@ class _Builder:
         if base.suffix == ".toml" and not base.is_absolute():
             base = path.parent / base
         try:
-            data = load_toml(resolve_scenario(base if base.suffix == ".toml" else spec.scenario))
+            data = read_scenario(base if base.suffix == ".toml" else spec.scenario)
             self.base = apply_overrides(data, spec.sets, Scenario)
         except ConfigError as exc:
             raise ConfigError(f"{path}: scenario: {exc}") from None

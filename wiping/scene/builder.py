@@ -39,6 +39,7 @@ from wiping.scene.camera import CameraParams, add_camera
 from wiping.scene.robots import MODELS_DIR, get_robot
 from wiping.scene.surface import HFIELD_KINDS, SurfaceParams, hfield_spacing, surface_height
 from wiping.scene.tool import ToolParams, configure_tool
+from wiping.util.resources import checkout_dir
 from wiping.util.validation import check_positive
 
 WORLD_XML: Path = MODELS_DIR / "world.xml"
@@ -477,10 +478,16 @@ def static_scene_xml(params: SceneParams) -> str:
 
 
 def main(argv: list[str] | None = None) -> None:
-    """Write the static scene files (``models/scene.xml``, ``models/scene_lwr4.xml``)."""
+    """Write the static scene files (``models/scene*.xml``) into ``--out-dir``: by default the
+    checkout's ``models/``; an installed package is never written to (runs build scenes in memory).
+    """
     parser = argparse.ArgumentParser(description=main.__doc__)
-    parser.add_argument("--out-dir", type=Path, default=MODELS_DIR)
+    parser.add_argument("--out-dir", type=Path, default=checkout_dir("models"))
     args = parser.parse_args(argv)
+    if args.out_dir is None:
+        parser.error(
+            "--out-dir is required outside the checkout (an installed package is not written to)"
+        )
     for filename, params in STATIC_SCENES.items():
         path = args.out_dir / filename
         path.write_text(static_scene_xml(params))

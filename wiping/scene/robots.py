@@ -45,10 +45,11 @@ import numpy as np
 
 from wiping.errors import ConfigError
 from wiping.scene import panda
+from wiping.util.resources import data_dir
 from wiping.util.validation import check_choice
 
-#: Directory holding the MJCF files (``<repo>/models``).
-MODELS_DIR: Path = Path(__file__).resolve().parents[2] / "models"
+#: Directory holding the MJCF files: the bundled ``models/`` (:mod:`wiping.util.resources`).
+MODELS_DIR: Path = data_dir("models")
 
 #: Flange to pad bottom along the tool axis (``models/tool.xml``), m.
 TOOL_LENGTH_M: float = 0.13
