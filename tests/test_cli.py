@@ -576,3 +576,29 @@ def test_steep_or_small_curved_tables_exit_2_naming_key_and_range(
 def test_too_steep_a_wave_exits_2_naming_key_and_range(sets: list[str], message: str) -> None:
     args = [a for s in sets for a in ("--set", s)]
     assert one_line_error(wiping("run", "wavy_surface", *args)) == message
+
+
+def test_version_prints_the_package_version(capsys: pytest.CaptureFixture[str]) -> None:
+    import wiping
+
+    with pytest.raises(SystemExit) as exc:
+        cli.main(["--version"])
+    assert exc.value.code == 0
+    assert capsys.readouterr().out == f"wiping {wiping.__version__}\n"
+    assert wiping.__version__ == "0.2.0"
+
+
+@pytest.mark.skipif(not Path("/proc/self").is_dir(), reason="needs Linux's /proc")
+def test_a_video_in_a_folder_that_takes_no_files_fails_before_anything_is_written(
+    monkeypatch: pytest.MonkeyPatch, capsys: pytest.CaptureFixture[str], tmp_path: Path
+) -> None:
+    """/proc passes a permission check (as root, too) but takes no new file: found by trying."""
+    nothing_runs(monkeypatch)
+    out = tmp_path / "out"
+    args = ["run", "tilted_compare", "--out", str(out), "--video", "/proc/x.mp4"]
+    assert main_error(args, capsys) == (
+        "wiping: error: --video /proc/x_velocity_resolved.mp4: cannot write in /proc: "
+        "No such file or directory"
+    )
+    assert list(tmp_path.iterdir()) == []
+    assert not list(Path("/proc").glob(".wiping-probe-*"))

@@ -113,3 +113,22 @@ def test_check_new_file(tmp_path: Path, monkeypatch: pytest.MonkeyPatch) -> None
         check_new_file(tmp_path / "v.mp4")
     assert str(info.value) == f"--video {tmp_path / 'v.mp4'}: permission denied in {tmp_path}"
     assert sorted(p.name for p in tmp_path.iterdir()) == ["d.mp4"]
+
+
+def test_check_new_file_tries_to_write(tmp_path: Path, monkeypatch: pytest.MonkeyPatch) -> None:
+    """Permissions alone can say yes where no file can be made (a read-only mount, /proc, root):
+    a file is created and removed in the folder, and its failure is the one line."""
+    import tempfile
+
+    def read_only(*args: object, **kwargs: object) -> tuple[int, str]:
+        raise OSError(30, "Read-only file system")
+
+    check_new_file(tmp_path / "ok.mp4")
+    assert list(tmp_path.iterdir()) == []  # the trial file is gone
+    monkeypatch.setattr(tempfile, "mkstemp", read_only)
+    with pytest.raises(WipingError) as info:
+        check_new_file(tmp_path / "new" / "v.mp4", "--video")
+    assert str(info.value) == (
+        f"--video {tmp_path / 'new' / 'v.mp4'}: cannot write in {tmp_path}: Read-only file system"
+    )
+    assert list(tmp_path.iterdir()) == []

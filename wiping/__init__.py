@@ -9,7 +9,8 @@ from wiping.errors import (
     WipingError,
 )
 
-__version__ = "0.1.0"
+__version__ = "0.2.0"
+"""The package's version: the one place to edit it (pyproject.toml reads it from here)."""
 
 
 _LAZY = ("run", "load_scenario", "write_outputs", "format_table")

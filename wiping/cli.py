@@ -1,4 +1,5 @@
-"""The ``wiping`` command: ``list``, ``run``, ``envelope``, ``sweep`` and ``bench``.
+"""The ``wiping`` command: ``list``, ``run``, ``envelope``, ``sweep`` and ``bench``
+(``wiping --version`` prints the package's version).
 
 Exit codes: 0 success, 1 a run diverged (the other runs still complete), 2 bad input
 (one line on stderr, no traceback: also for the command line itself, such as an unknown
@@ -40,7 +41,10 @@ def _folder(text: str) -> Path:
 
 
 def _parser() -> argparse.ArgumentParser:
+    from wiping import __version__
+
     ap = _Parser(prog="wiping", description=__doc__.splitlines()[0])
+    ap.add_argument("--version", action="version", version=f"%(prog)s {__version__}")
     sub = ap.add_subparsers(dest="command", required=True)
     sub.add_parser("list", help="list the bundled scenarios")
     run = sub.add_parser("run", help="run a scenario headless and write metrics, series, figures")
@@ -132,12 +136,11 @@ def cmd_envelope(args: argparse.Namespace) -> int:
 
 
 def cmd_list() -> int:
-    from wiping.config.io import load_toml
-    from wiping.config.load import bundled_scenarios
+    from wiping.config.load import bundled_scenarios, read_scenario
 
     for name, path in bundled_scenarios().items():
         try:
-            desc = str(load_toml(path).get("description", "")).strip().splitlines()[0]
+            desc = str(read_scenario(path).get("description", "")).strip().splitlines()[0]
         except (ConfigError, IndexError):
             desc = ""
         print(f"{name:26s} {desc}")

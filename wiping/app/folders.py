@@ -4,13 +4,15 @@ Each fails with one line naming the command's option and the path (a
 :class:`~wiping.errors.WipingError`): :func:`check_folder` (the folder can be created or written),
 :func:`check_replaceable` (it holds nothing but wiping outputs, so that replacing it as a whole,
 :class:`~wiping.app.outputs.OutputSet`, deletes nothing else) and :func:`check_new_file` (a file
-such as a ``--video`` can be written).
+such as a ``--video`` can be written: a file is created and removed in its folder).
 """
 
 from __future__ import annotations
 
+import contextlib
 import errno
 import os
+import tempfile
 from pathlib import Path
 
 from wiping.app.manifest import MANIFEST, read_manifest, set_files
@@ -159,7 +161,23 @@ def check_new_file(path: Path, label: str = "--video") -> Path:
             )
     if not _writable_dir(above):
         raise WipingError(f"{label} {path}: permission denied in {above}")
+    problem = _write_problem(above)
+    if problem is not None:
+        raise WipingError(f"{label} {path}: cannot write in {above}: {problem}")
     return p
+
+
+def _write_problem(folder: Path) -> str | None:
+    """Why a file cannot be created in ``folder`` (tried: permissions alone do not tell, e.g. in
+    ``/proc`` or on a read-only mount, or as root), else ``None``; the trial file is removed."""
+    try:
+        fd, name = tempfile.mkstemp(dir=folder, prefix=".wiping-probe-", suffix=".tmp")
+    except OSError as exc:
+        return os_reason(exc)
+    os.close(fd)
+    with contextlib.suppress(OSError):
+        os.unlink(name)
+    return None
 
 
 __all__ = [
