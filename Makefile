@@ -3,7 +3,9 @@
 # and lint tools), `robots` (example-robot-data, the Panda's URDF, about 440 MB) so that CI tests
 # the Panda too, and `rl` (Gymnasium, for the environment in wiping.envs). Both install with the
 # versions of constraints.txt (the ones the figures were measured with). Both reinstall (so rebuild
-# the C extension of wiping/cell/_physics_loop.c) when it or setup.py changes.
+# the C extension of wiping/cell/_physics_loop.c) when it or setup.py changes. `make test` also
+# runs `make wheel-check` (tools/wheel_check.sh): the sdist, the wheel built from it, installed in
+# a fresh venv outside the checkout, the command and a Panda-free subset of the tests against it.
 PYTHON ?= python3
 VENV   ?= .venv
 BIN    := $(VENV)/bin
@@ -12,7 +14,7 @@ TEST_STAMP := $(VENV)/.installed-test
 TEST_EXTRAS ?= dev,robots,rl
 export MUJOCO_GL ?= egl
 
-.PHONY: demo test lint typecheck bench clean
+.PHONY: demo test lint typecheck wheel-check bench clean
 
 $(BIN)/python:
 	$(PYTHON) -m venv $(VENV)
@@ -36,7 +38,10 @@ lint: $(TEST_STAMP)
 typecheck: $(TEST_STAMP)
 	$(BIN)/mypy
 
-test: lint typecheck
+wheel-check: $(TEST_STAMP)
+	bash tools/wheel_check.sh $(BIN)/python
+
+test: lint typecheck wheel-check
 	$(BIN)/python -m pytest -q tests
 
 bench: $(TEST_STAMP)
