@@ -13,10 +13,8 @@ Nothing here writes: the package's data is read-only (an installed one may sit i
 
 from __future__ import annotations
 
-import atexit
-import contextlib
 import os
-from importlib.resources import as_file, files
+from importlib.resources import files
 from pathlib import Path
 from typing import Literal, get_args
 
@@ -34,9 +32,6 @@ ENV_OVERRIDES: dict[Kind, str] = {
 SUFFIXES: dict[Kind, str] = {"models": ".xml", "scenarios": ".toml", "envelopes": ".toml"}
 """The suffix of a kind's files (the bundled names are the files' stems)."""
 
-_EXTRACTED = contextlib.ExitStack()
-atexit.register(_EXTRACTED.close)
-
 
 def _check_kind(kind: str) -> None:
     if kind not in KINDS:
@@ -49,12 +44,9 @@ def installed_dir(kind: Kind) -> Path | None:
     where the package has none (it runs from the checkout)."""
     _check_kind(kind)
     resource = files("wiping") / "_data" / kind
-    if not resource.is_dir():
-        return None
-    if isinstance(resource, Path):
-        return resource
-    # a package imported from a zip file: extract the folder once, for the process's lifetime
-    return Path(_EXTRACTED.enter_context(as_file(resource)))
+    # a package on the file system (it carries a compiled extension, so it is never imported
+    # from a zip file, where the folder would not be a path)
+    return resource if isinstance(resource, Path) and resource.is_dir() else None
 
 
 def checkout_dir(kind: Kind) -> Path | None:
