@@ -48,4 +48,4 @@ bench: $(TEST_STAMP)
 	$(BIN)/wiping bench
 
 clean:
-	rm -rf $(VENV) out .pytest_cache .mypy_cache .ruff_cache
+	rm -rf $(VENV) out build dist .pytest_cache .mypy_cache .ruff_cache
