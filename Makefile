@@ -8,6 +8,8 @@
 # fails it; `make docs` builds it alone into site/. `make results` runs every bundled scenario on
 # both KUKA arms into docs/results/metrics/ and renders docs/results.md and the README's headline
 # table from them; `make results-render` only renders (tests/test_results.py checks it is current).
+# It also runs `make wheel-check` (tools/wheel_check.sh): the sdist, the wheel built from it, installed
+# in a fresh venv outside the checkout, the command and a Panda-free subset of the tests against it.
 PYTHON ?= python3
 VENV   ?= .venv
 BIN    := $(VENV)/bin
@@ -18,7 +20,7 @@ DOCS_STAMP := $(VENV)/.installed-docs
 export MUJOCO_GL ?= egl
 export NO_MKDOCS_2_WARNING ?= 1
 
-.PHONY: demo test lint typecheck docs results results-render bench clean
+.PHONY: demo test lint typecheck wheel-check docs results results-render bench clean
 
 $(BIN)/python:
 	$(PYTHON) -m venv $(VENV)
@@ -56,7 +58,10 @@ results: $(STAMP)
 results-render: $(STAMP)
 	$(BIN)/python tools/results.py render
 
-test: lint typecheck
+wheel-check: $(TEST_STAMP)
+	bash tools/wheel_check.sh $(BIN)/python
+
+test: lint typecheck wheel-check
 	$(BIN)/mkdocs build --strict --site-dir site
 	$(BIN)/python -m pytest -q tests
 
@@ -64,4 +69,4 @@ bench: $(TEST_STAMP)
 	$(BIN)/wiping bench
 
 clean:
-	rm -rf $(VENV) out site .pytest_cache .mypy_cache .ruff_cache
+	rm -rf $(VENV) out site build dist .pytest_cache .mypy_cache .ruff_cache

@@ -17,6 +17,7 @@ theme:
 nav:
   - Home: index.md
   - Getting started: getting-started.md
+  - Installing: install.md
   - Command line and Python: usage.md
   - Scenarios:
       - What each scenario shows: scenarios.md

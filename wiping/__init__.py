@@ -10,7 +10,8 @@ from wiping.errors import (
 )
 from wiping.util import moved as _moved
 
-__version__ = "0.1.0"
+__version__ = "0.2.0"
+"""The package's version: the one place to edit it (pyproject.toml reads it from here)."""
 
 _moved.install()  # the old module names of 0.1, for one release (wiping.util.moved)
 
