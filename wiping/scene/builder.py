@@ -481,9 +481,8 @@ def static_scene_xml(params: SceneParams) -> str:
 
 
 def main(argv: list[str] | None = None) -> None:
-    """Write the static scene files (``models/scene*.xml``) into ``--out-dir``: by default the
-    checkout's ``models/``; an installed package is never written to (runs build scenes in memory).
-    """
+    """Write the static scene files (``models/scene*.xml``) into ``--out-dir``, by default the
+    checkout's ``models/``; an installed package is never written to (runs build in memory)."""
     parser = argparse.ArgumentParser(description=main.__doc__)
     parser.add_argument("--out-dir", type=Path, default=checkout_dir("models"))
     args = parser.parse_args(argv)

@@ -37,8 +37,8 @@ What :func:`build_spec` does to the URDF, in order:
      the wrist) the damping costs at most 1.5 N m of the 87 N m and 0.5 N m of the 12 N m drives,
      and the impedance's feed-forward ``B q̇_ref`` compensates it along the reference. (First
      tried: 0.1/0.05 kg m² and 0.3/0.1 N m s/rad for the 87/12 N m drives, which gave the same
-     Fig. 4 numbers within the noise but H(diff) 0.003 N above H(direct); see docs/scenarios.md. The loop
-     also runs without any armature: checked for 5 periods.)
+     Fig. 4 numbers within the noise but H(diff) 0.003 N above H(direct); see docs/scenarios.md.
+     The loop also runs without any armature: checked for 5 periods.)
 
 5. **Inertias** (:mod:`wiping.scene.inertia`): every link is checked against its collision mesh.
    Three links carry moments that no body of that mass inside that mesh can have (principal
