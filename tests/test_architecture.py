@@ -35,6 +35,9 @@ MAX_MODULE_LINES = 500
 TEXT_SUFFIXES = {".py", ".md", ".toml", ".xml", ".ipynb", ".txt", ".cfg", ".yml", ".yaml", ""}
 SKIP_DIRS = {".git", ".venv", "out", ".mypy_cache", ".ruff_cache", ".pytest_cache", "__pycache__"}
 SKIP_SUFFIXES = (".egg-info",)
+SKIP_PREFIXES = (".venv-",)
+"""Second virtualenvs beside ``.venv`` (``.venv-old`` to compare dependency versions; ignored by
+git as ``.venv-*/``)."""
 
 LAYERS: tuple[tuple[str, ...], ...] = (
     ("errors", "util"),
@@ -290,7 +293,10 @@ def _text_files() -> list[Path]:
     out = []
     for path in ROOT.rglob("*"):
         parts = path.relative_to(ROOT).parts
-        if any(part in SKIP_DIRS or part.endswith(SKIP_SUFFIXES) for part in parts):
+        if any(
+            part in SKIP_DIRS or part.endswith(SKIP_SUFFIXES) or part.startswith(SKIP_PREFIXES)
+            for part in parts
+        ):
             continue
         if path.is_file() and path.suffix in TEXT_SUFFIXES and path.name != Path(__file__).name:
             out.append(path)
