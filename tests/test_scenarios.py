@@ -559,22 +559,25 @@ def test_curved_tables_with_following_normal_force(name: str) -> None:
 WAVE_REASON = (
     "the 10 mm, 16 cm wave turns its normal by ±21° at up to 310°/s at the stroke's speed "
     "(0.36 m/s over the crests), more than the iiwa's wrist (135°/s) and its elbow (75°/s, "
-    "already at 99 % on the plain stroke) can follow while holding the tip (joint speed peak 3.54 "
+    "already at 99 % on the plain stroke) can follow while holding the tip (joint speed peak 3.61 "
     "times the rating; met at T = 6 s, tested below): with following "
 )
 
 
-@pytest.mark.xfail(strict=True, reason=WAVE_REASON + "normal-force RMS20 4.0 N (0.77 N without)")
+@pytest.mark.xfail(
+    strict=True,
+    reason=WAVE_REASON + "normal-force RMS20 7.3 N (0.83 N without; 3.3-8.4 N from period 3)",
+)
 def test_wavy_surface_following_normal_force() -> None:
     assert normal_figures(result_with("wavy_surface"), "diff")["force"] < 1.0
 
 
-@pytest.mark.xfail(strict=True, reason=WAVE_REASON + "tool-axis RMS20 10.2° (15.6° without)")
+@pytest.mark.xfail(strict=True, reason=WAVE_REASON + "tool-axis RMS20 8.8° (15.6° without)")
 def test_wavy_surface_following_tool_axis() -> None:
     assert normal_figures(result_with("wavy_surface"), "diff")["axis"] < 5.0
 
 
-@pytest.mark.xfail(strict=True, reason=WAVE_REASON + "contact 85 % from period 3 (100 % without)")
+@pytest.mark.xfail(strict=True, reason=WAVE_REASON + "contact 84 % from period 3 (100 % without)")
 def test_wavy_surface_following_contact() -> None:
     assert normal_figures(result_with("wavy_surface"), "diff")["contact"] >= 0.98
 
@@ -630,7 +633,7 @@ def test_bundled_strokes_stay_within_the_arms_rated_joint_speeds(name: str) -> N
 def test_wavy_surface_following_meets_the_criteria_at_a_period_the_wrist_allows() -> None:
     """Where the wave's criteria hold: at T = 6 s the normal turns at up to ≈ 103 °/s over the
     crests, within the iiwa's wrist (135 °/s); at 2 s it needs 310 °/s (the expected failures
-    above). The elbow still peaks at 1.24 times its rated speed here (turning the tool moves the
+    above). The elbow still peaks at 1.25 times its rated speed here (turning the tool moves the
     wrist centre): a figure better than a real arm could give, as the README says."""
     res = result_with("wavy_surface", "task.period_s=6", "orientation.compare=false")
     f = normal_figures(res, "diff")
