@@ -14,9 +14,13 @@ set -euo pipefail
 ROOT="$(cd "$(dirname "$0")/.." && pwd)"
 PY="${1:-$ROOT/.venv/bin/python}"
 # the tests that run against the installed package: the data lookup, scenario loading (extends
-# included), the scene builder and the robots (the Panda's tests skip without its extra)
+# included), the scene builder and the robots (the Panda's tests skip without its extra), and the
+# acceptance criteria of the default scenario, flat_acquire (Figs. 1-2: contact within two
+# periods, 6 N held from period 5)
 TESTS=(test_util_resources.py test_config_load.py test_config_scenario.py test_builder.py
-  test_robots.py test_folders.py)
+  test_robots.py test_folders.py
+  test_scenarios.py::test_flat_acquire_finds_contact_within_two_periods
+  test_scenarios.py::test_flat_acquire_holds_6n_from_period_5)
 
 WORK="$(mktemp -d "${TMPDIR:-/tmp}/wiping-wheel-check.XXXXXX")"
 trap 'rm -rf "$WORK"' EXIT
