@@ -6,12 +6,18 @@ read the rest straight from the MuJoCo model and data.
 
 from __future__ import annotations
 
+import math
+
 import mujoco
 import numpy as np
 import pytest
 
-from wiping.cell import WipingCell
+from wiping.cell import CellConfig, ControlParams, WipingCell
+from wiping.cell import loop as tick_loop
+from wiping.control.sensor import SensorParams
 from wiping.scene import builder, tool
+from wiping.scene.builder import SceneParams
+from wiping.scene.tool import ToolParams
 
 
 def in_contact(cell: WipingCell) -> bool:
@@ -76,3 +82,39 @@ needs_gl = pytest.mark.skipif(
     not _have_offscreen_gl(), reason="no offscreen OpenGL (MUJOCO_GL=egl with Mesa's EGL)"
 )
 """Skip a test that renders where no offscreen OpenGL backend works."""
+
+
+LOOP_TABLE_Z = 0.35
+"""The table height of the cells of :func:`loop_cell`."""
+
+
+def loop_cell(
+    monkeypatch: pytest.MonkeyPatch,
+    loop: str,
+    sensor: SensorParams | None = None,
+    **control: object,
+) -> WipingCell:
+    """A cell with μ = 0.3 whose tick loop (``"python"`` or ``"compiled"``) is chosen by the
+    environment variable, for the tests that compare the two loops."""
+    monkeypatch.setenv(tick_loop.ENV, loop)
+    config = CellConfig(
+        scene=SceneParams(tool=ToolParams(friction=0.3)),
+        sensor=sensor or SensorParams(),
+        control=ControlParams(**control),
+    )
+    return WipingCell(config)
+
+
+def loop_wipe(cell: WipingCell, ticks: int) -> np.ndarray:
+    """Into contact, then ±0.12 m at 0.5 Hz along x; per tick [qpos, qvel, ctrl, F/T wrench]."""
+    centre = np.array([0.55, 0.0, LOOP_TABLE_Z - 6.0 * (1.0 / 3000.0 + 1.0 / 2000.0)])
+    cell.move_to(centre + np.array([0.0, 0.0, 0.01]), 0.4)
+    cell.move_to(centre, 0.3)
+    d = cell.data
+    out = []
+    for k in range(ticks):
+        t = (k + 1) * cell.task_dt
+        cell.set_target(centre + np.array([0.12 * math.sin(math.pi * t), 0.0, 0.0]))
+        cell.step_task()
+        out.append(np.concatenate([d.qpos, d.qvel, d.ctrl, cell.sensor.wrench_site]))
+    return np.array(out)

@@ -4,8 +4,6 @@ the tick's memory fixed for its cell."""
 
 from __future__ import annotations
 
-import math
-
 import numpy as np
 import pytest
 
@@ -17,41 +15,8 @@ from wiping.cell.physics_loop import PhysicsLoop
 from wiping.config.load import load_scenario
 from wiping.control.sensor import SensorParams
 from wiping.errors import ConfigError, DivergenceError
-from wiping.scene.builder import SceneParams
-from wiping.scene.tool import ToolParams
 
-TABLE_Z = 0.35
-
-
-def _cell(
-    monkeypatch: pytest.MonkeyPatch,
-    loop: str,
-    sensor: SensorParams | None = None,
-    **control: object,
-) -> WipingCell:
-    """A cell with μ = 0.3 whose loop is chosen by the environment variable."""
-    monkeypatch.setenv(tick_loop.ENV, loop)
-    config = CellConfig(
-        scene=SceneParams(tool=ToolParams(friction=0.3)),
-        sensor=sensor or SensorParams(),
-        control=ControlParams(**control),
-    )
-    return WipingCell(config)
-
-
-def _wipe(cell: WipingCell, ticks: int) -> np.ndarray:
-    """Into contact, then ±0.12 m at 0.5 Hz along x; per tick [qpos, qvel, ctrl, F/T wrench]."""
-    centre = np.array([0.55, 0.0, TABLE_Z - 6.0 * (1.0 / 3000.0 + 1.0 / 2000.0)])
-    cell.move_to(centre + np.array([0.0, 0.0, 0.01]), 0.4)
-    cell.move_to(centre, 0.3)
-    d = cell.data
-    out = []
-    for k in range(ticks):
-        t = (k + 1) * cell.task_dt
-        cell.set_target(centre + np.array([0.12 * math.sin(math.pi * t), 0.0, 0.0]))
-        cell.step_task()
-        out.append(np.concatenate([d.qpos, d.qvel, d.ctrl, cell.sensor.wrench_site]))
-    return np.array(out)
+from helpers import LOOP_TABLE_Z, loop_cell, loop_wipe
 
 
 @pytest.mark.parametrize(
@@ -70,8 +35,8 @@ def test_compiled_and_python_loops_give_the_same_ticks(
     """1.7 s of ticks (the last second wiping in contact): the state, torques and F/T estimate
     of every tick agree between the two loops to rounding (the products' terms are summed in
     another order, Λ is inverted by another elimination)."""
-    a = _wipe(_cell(monkeypatch, "python", sensor, **control), 250)
-    b = _wipe(_cell(monkeypatch, "compiled", sensor, **control), 250)
+    a = loop_wipe(loop_cell(monkeypatch, "python", sensor, **control), 250)
+    b = loop_wipe(loop_cell(monkeypatch, "compiled", sensor, **control), 250)
     scale = np.maximum(np.abs(a).max(axis=0), 1e-3)
     assert (np.abs(b - a) / scale).max() < 1e-10
     assert np.abs(a[:, -6:-3]).max() > 3.0  # in contact: the wrench is not trivially equal
@@ -86,7 +51,7 @@ def test_the_stability_check_stops_both_loops_alike(
     tests/test_cell.py)."""
     monkeypatch.setenv(tick_loop.ENV, loop)
     cell = WipingCell(CellConfig(safety_limit_n=20.0))
-    target = np.array([0.55, 0.0, TABLE_Z - 0.035])  # far too deep
+    target = np.array([0.55, 0.0, LOOP_TABLE_Z - 0.035])  # far too deep
     with pytest.raises(DivergenceError) as exc:
         cell.move_to(target, 2.0)
     assert exc.value.reason == "measured contact force 20.1 N exceeds the safety limit of 20 N"
@@ -94,9 +59,9 @@ def test_the_stability_check_stops_both_loops_alike(
 
 
 def test_the_pseudoinverse_projector_runs_the_python_loop(monkeypatch: pytest.MonkeyPatch) -> None:
-    assert isinstance(_cell(monkeypatch, "auto", projector="pseudoinverse").loop, PythonLoop)
+    assert isinstance(loop_cell(monkeypatch, "auto", projector="pseudoinverse").loop, PythonLoop)
     with pytest.raises(ConfigError) as err:
-        _cell(monkeypatch, "compiled", projector="pseudoinverse")
+        loop_cell(monkeypatch, "compiled", projector="pseudoinverse")
     assert str(err.value) == (
         'the compiled physics loop cannot be used: the projector is "pseudoinverse" (the loop '
         'implements the "dynamic" one)'
@@ -107,8 +72,8 @@ def test_the_exact_law_and_the_python_choice_use_the_python_loop(
     monkeypatch: pytest.MonkeyPatch,
 ) -> None:
     """``torque_law = "exact"`` has no linearised rows to hand over; ``python`` is asked for."""
-    assert isinstance(_cell(monkeypatch, "python").loop, PythonLoop)
-    exact = _cell(monkeypatch, "auto", torque_law="exact")
+    assert isinstance(loop_cell(monkeypatch, "python").loop, PythonLoop)
+    exact = loop_cell(monkeypatch, "auto", torque_law="exact")
     exact.step_task()
     assert np.isfinite(exact.data.qpos).all()
 
@@ -117,7 +82,7 @@ def test_a_cells_tick_memory_is_fixed(monkeypatch: pytest.MonkeyPatch) -> None:
     """The impedance, the sensor and the loop of a cell share one workspace for ticks of its
     physics steps: a linearisation or a block of another size is refused (it would move memory
     the compiled tick holds), while a component on its own resizes its own."""
-    cell = _cell(monkeypatch, "compiled")
+    cell = loop_cell(monkeypatch, "compiled")
     assert cell.impedance.workspace is cell.sensor.workspace is cell.workspace
     with pytest.raises(ConfigError) as err:
         cell.impedance.linearize(2)

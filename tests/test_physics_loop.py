@@ -5,7 +5,6 @@ choice between them: tests/test_loop.py."""
 
 from __future__ import annotations
 
-import math
 import subprocess
 import sys
 from pathlib import Path
@@ -14,47 +13,14 @@ import mujoco
 import numpy as np
 import pytest
 
-from wiping.cell import CellConfig, ControlParams, WipingCell, physics_loop
+from wiping.cell import CellConfig, WipingCell, physics_loop
 from wiping.cell import loop as tick_loop
 from wiping.cell.loop import PythonLoop
 from wiping.control import layout
-from wiping.control.sensor import SensorParams
 from wiping.errors import ConfigError
 from wiping.scene.builder import SceneParams
-from wiping.scene.tool import ToolParams
 
-TABLE_Z = 0.35
-
-
-def _cell(
-    monkeypatch: pytest.MonkeyPatch,
-    loop: str,
-    sensor: SensorParams | None = None,
-    **control: object,
-) -> WipingCell:
-    """A cell with μ = 0.3 whose loop is chosen by the environment variable."""
-    monkeypatch.setenv(tick_loop.ENV, loop)
-    config = CellConfig(
-        scene=SceneParams(tool=ToolParams(friction=0.3)),
-        sensor=sensor or SensorParams(),
-        control=ControlParams(**control),
-    )
-    return WipingCell(config)
-
-
-def _wipe(cell: WipingCell, ticks: int) -> np.ndarray:
-    """Into contact, then ±0.12 m at 0.5 Hz along x; per tick [qpos, qvel, ctrl, F/T wrench]."""
-    centre = np.array([0.55, 0.0, TABLE_Z - 6.0 * (1.0 / 3000.0 + 1.0 / 2000.0)])
-    cell.move_to(centre + np.array([0.0, 0.0, 0.01]), 0.4)
-    cell.move_to(centre, 0.3)
-    d = cell.data
-    out = []
-    for k in range(ticks):
-        t = (k + 1) * cell.task_dt
-        cell.set_target(centre + np.array([0.12 * math.sin(math.pi * t), 0.0, 0.0]))
-        cell.step_task()
-        out.append(np.concatenate([d.qpos, d.qvel, d.ctrl, cell.sensor.wrench_site]))
-    return np.array(out)
+from helpers import loop_cell, loop_wipe
 
 
 def test_the_extension_is_built_and_used_by_default(monkeypatch: pytest.MonkeyPatch) -> None:
@@ -93,9 +59,9 @@ def test_a_build_of_another_c_file_or_a_buffer_it_cannot_take_is_not_used(
 
     with monkeypatch.context() as m:
         m.setattr(physics_loop, "_physics_loop", SimpleNamespace(LAYOUT="old", Loop=None))
-        assert isinstance(_cell(monkeypatch, "auto").loop, PythonLoop)
+        assert isinstance(loop_cell(monkeypatch, "auto").loop, PythonLoop)
         with pytest.raises(ConfigError) as err:
-            _cell(monkeypatch, "compiled")
+            loop_cell(monkeypatch, "compiled")
         assert str(err.value) == (
             "the compiled physics loop cannot be used: the built extension is of another "
             "_physics_loop.c (rebuild: pip install -e .)"
@@ -106,9 +72,9 @@ def test_a_build_of_another_c_file_or_a_buffer_it_cannot_take_is_not_used(
         raise ValueError("rows must be a C-contiguous float64 array of shape (4, 23)")
 
     monkeypatch.setattr(physics_loop, "check_buffers", refuse)
-    assert isinstance(_cell(monkeypatch, "auto").loop, PythonLoop)
+    assert isinstance(loop_cell(monkeypatch, "auto").loop, PythonLoop)
     with pytest.raises(ConfigError) as err:
-        _cell(monkeypatch, "compiled")
+        loop_cell(monkeypatch, "compiled")
     assert str(err.value) == (
         "the compiled physics loop cannot be used: rows must be a C-contiguous float64 array of "
         "shape (4, 23)"
@@ -121,7 +87,7 @@ def test_a_python_callbacks_exception_comes_through_as_itself(
 ) -> None:
     """An exception raised in a MuJoCo callback (here ``mjcb_passive``) during a physics step
     reaches the caller as that exception in both loops, as through the bindings."""
-    cell = _cell(monkeypatch, loop)
+    cell = loop_cell(monkeypatch, loop)
     cell.step_task()
 
     def passive(m: mujoco.MjModel, d: mujoco.MjData) -> None:
@@ -157,9 +123,9 @@ def test_a_mujoco_error_outside_the_loop_still_ends_the_process(tmp_path: Path) 
 def test_compiled_without_the_extension(monkeypatch: pytest.MonkeyPatch) -> None:
     """Without the extension ``auto`` runs the Python loop and ``compiled`` says why it cannot."""
     monkeypatch.setattr(physics_loop, "_physics_loop", None)
-    assert isinstance(_cell(monkeypatch, "auto").loop, PythonLoop)
+    assert isinstance(loop_cell(monkeypatch, "auto").loop, PythonLoop)
     with pytest.raises(ConfigError) as err:
-        _cell(monkeypatch, "compiled")
+        loop_cell(monkeypatch, "compiled")
     assert str(err.value) == (
         "the compiled physics loop cannot be used: the extension wiping.cell._physics_loop "
         "is not built (reinstall the package)"
@@ -185,9 +151,9 @@ def test_a_mujoco_error_in_a_step_is_raised_and_the_handler_restored(
     monkeypatch.setattr(cell_module, "build_model", small_arena)
     messages = []
     for loop in ("compiled", "python"):
-        cell = _cell(monkeypatch, loop)
+        cell = loop_cell(monkeypatch, loop)
         with pytest.raises(mujoco.FatalError) as err:
-            _wipe(cell, 10)
+            loop_wipe(cell, 10)
         messages.append(str(err.value))
         if loop == "compiled":  # raised inside the C loop, not by a step of the bindings
             assert traceback.extract_tb(err.tb)[-1].name == "run"
