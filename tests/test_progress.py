@@ -52,6 +52,13 @@ def test_render_format() -> None:
     bar.close()
 
 
+def test_a_silent_bar_renders_the_same_line() -> None:
+    bar = Progress(10, "run", quiet=True, width=10)
+    bar.note = "2/5 conditions"
+    bar.update(3)
+    assert re.fullmatch(r"run \[###-{7}\]  30% 00:00, 2/5 conditions", bar.render())
+
+
 def test_eta_and_note() -> None:
     bar = Progress(100, "envelope", enabled=True, stream=io.StringIO(), width=10, eta=True)
     bar.note = "1/4 conditions"

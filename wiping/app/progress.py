@@ -12,6 +12,7 @@ pipes stay clean; ``quiet=True`` or ``enabled=False`` silences it (tqdm is then 
 from __future__ import annotations
 
 import sys
+import time
 from types import TracebackType
 from typing import TextIO
 
@@ -64,6 +65,8 @@ class Progress:
         self.closed = False
         self._note = ""
         timing = "{elapsed} ETA {remaining}" if eta else "{elapsed}"
+        self._format = f"{{desc}} [{{bar:{self.width}}}] {{percentage:3.0f}}% {timing}{{postfix}}"
+        self._start = time.monotonic()
         self._bar = tqdm(
             total=self.total if self.total > 0.0 else 1.0,
             initial=0.0 if self.total > 0.0 else 1.0,
@@ -73,7 +76,7 @@ class Progress:
             mininterval=interval,
             miniters=0,
             ascii="-#",
-            bar_format=f"{{desc}} [{{bar:{self.width}}}] {{percentage:3.0f}}% {timing}{{postfix}}",
+            bar_format=self._format,
             leave=True,
             delay=0.0,
         )
@@ -96,8 +99,20 @@ class Progress:
         self._bar.set_postfix_str(text, refresh=False)
 
     def render(self) -> str:
-        """The bar line for the current state (without carriage return or newline)."""
-        return str(self._bar)
+        """The bar line for the current state (without carriage return or newline), drawn or
+        not."""
+        total = self.total if self.total > 0.0 else 1.0
+        done = min(max(self.count, 0.0), total) if self.total > 0.0 else 1.0
+        line: str = tqdm.format_meter(
+            done,
+            total,
+            time.monotonic() - self._start,
+            prefix=self.label,
+            ascii="-#",
+            bar_format=self._format,
+            postfix=self._note or None,
+        )
+        return line
 
     def update(self, n: float = 1) -> None:
         """Add ``n`` units of work done; tqdm redraws when enough time has passed."""
