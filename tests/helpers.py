@@ -7,16 +7,20 @@ read the rest straight from the MuJoCo model and data.
 from __future__ import annotations
 
 import math
+from pathlib import Path
 
 import mujoco
 import numpy as np
 import pytest
 
+from wiping.app.outputs import OutputSet
 from wiping.cell import CellConfig, ControlParams, WipingCell
 from wiping.cell import loop as tick_loop
+from wiping.control.ik import IKParams, TaskIK
 from wiping.control.sensor import SensorParams
 from wiping.scene import builder, tool
 from wiping.scene.builder import SceneParams
+from wiping.scene.robots import get_robot
 from wiping.scene.tool import ToolParams
 
 
@@ -118,3 +122,34 @@ def loop_wipe(cell: WipingCell, ticks: int) -> np.ndarray:
         cell.step_task()
         out.append(np.concatenate([d.qpos, d.qvel, d.ctrl, cell.sensor.wrench_site]))
     return np.array(out)
+
+
+def listing(folder: Path) -> list[str]:
+    """The names in ``folder``, sorted."""
+    return sorted(p.name for p in folder.iterdir())
+
+
+def write_set(target: Path, files: dict[str, str]) -> list[Path]:
+    """An output set of ``files`` (name → text) committed into ``target``."""
+    with OutputSet.open(target) as out:
+        for name, text in files.items():
+            out.place(name).write_text(text)
+        return out.commit(command="test")
+
+
+IK_STROKE_M = 0.12
+"""The half stroke of :func:`ik_stroke` (m)."""
+IK_FREQ_HZ = 0.5
+"""The stroke frequency of :func:`ik_stroke` (Hz)."""
+
+
+def task_ik(robot: str = "iiwa14", **kwargs: object) -> TaskIK:
+    """An IK on a fresh scene of ``robot``, with its spec's joints, limits and home."""
+    spec = get_robot(robot)
+    model = builder.build_model(SceneParams(robot=robot))
+    return TaskIK(model, spec.joint_names, spec.qd_max, spec.home, IKParams(**kwargs))  # type: ignore[arg-type]
+
+
+def ik_stroke(centre: np.ndarray, t: float) -> np.ndarray:
+    """The stroke along x about ``centre`` at time ``t``."""
+    return centre + np.array([IK_STROKE_M * math.sin(2 * math.pi * IK_FREQ_HZ * t), 0.0, 0.0])

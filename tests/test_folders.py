@@ -13,16 +13,7 @@ from wiping.app.manifest import MANIFEST
 from wiping.app.outputs import OutputSet
 from wiping.errors import WipingError
 
-
-def listing(d: Path) -> list[str]:
-    return sorted(p.name for p in d.iterdir())
-
-
-def write_set(target: Path, files: dict[str, str]) -> list[Path]:
-    with OutputSet.open(target) as out:
-        for name, text in files.items():
-            out.place(name).write_text(text)
-        return out.commit(command="test")
+from helpers import listing, write_set
 
 
 def test_a_folder_with_other_files_is_not_replaced(tmp_path: Path) -> None:

@@ -3,8 +3,6 @@ sponge, parameters (the bounded-QP backend against mink.solve_ik: test_ik_qp.py)
 
 from __future__ import annotations
 
-import math
-
 import numpy as np
 import pytest
 
@@ -14,21 +12,7 @@ from wiping.errors import ConfigError
 from wiping.scene.builder import SceneParams, build_model
 from wiping.scene.robots import get_robot
 
-from helpers import joint_state
-
-STROKE_M = 0.12
-FREQ_HZ = 0.5
-
-
-def _ik(robot: str = "iiwa14", **kwargs: object) -> TaskIK:
-    """An IK on a fresh scene of ``robot``, with its spec's joints, limits and home."""
-    spec = get_robot(robot)
-    model = build_model(SceneParams(robot=robot))
-    return TaskIK(model, spec.joint_names, spec.qd_max, spec.home, IKParams(**kwargs))  # type: ignore[arg-type]
-
-
-def _stroke(centre: np.ndarray, t: float) -> np.ndarray:
-    return centre + np.array([STROKE_M * math.sin(2 * math.pi * FREQ_HZ * t), 0.0, 0.0])
+from helpers import IK_FREQ_HZ, ik_stroke, joint_state, task_ik
 
 
 @pytest.mark.parametrize("robot", ["iiwa14", "lwr4"])
@@ -44,10 +28,10 @@ def test_free_space_stroke_is_tracked_within_limits(robot: str) -> None:
     # three periods from the stroke's centre, the amplitude ramped in over the first one
     T = cell.task_dt
     err = []
-    for k in range(round(3.0 / FREQ_HZ / T)):
+    for k in range(round(3.0 / IK_FREQ_HZ / T)):
         t = (k + 1) * T
-        ramp = min(1.0, t * FREQ_HZ)
-        target = centre + ramp * (_stroke(centre, t) - centre)
+        ramp = min(1.0, t * IK_FREQ_HZ)
+        target = centre + ramp * (ik_stroke(centre, t) - centre)
         cell.set_target(target)
         cell.step_task()
         q, qd = joint_state(cell)
@@ -56,14 +40,14 @@ def test_free_space_stroke_is_tracked_within_limits(robot: str) -> None:
         assert np.all(q_ref > q_min) and np.all(q_ref < q_max)
         assert np.all(np.abs(qd_ref) <= qd_max + 1e-9)
         assert np.all(np.abs(qd) <= qd_max)
-        if t * FREQ_HZ > 1.0:  # after the first period
+        if t * IK_FREQ_HZ > 1.0:  # after the first period
             err.append(float(np.linalg.norm(cell.tool_tip_pos() - target)))
     assert max(err) < 2e-3
 
 
 def test_velocity_limit_spreads_a_jump_and_the_sponge_stays_frozen() -> None:
     spec = get_robot("iiwa14")
-    ik = _ik(velocity_scale=0.5)
+    ik = task_ik(velocity_scale=0.5)
     model = ik.model
     start = np.array(ik.site_pose(ik.frame_site_id)[0])
     target = start + np.array([0.0, 0.15, 0.0])
@@ -80,17 +64,17 @@ def test_velocity_limit_spreads_a_jump_and_the_sponge_stays_frozen() -> None:
 
 
 def test_default_orientation_keeps_the_tool_pointing_down() -> None:
-    ik = _ik()
+    ik = task_ik()
     centre = np.array(ik.site_pose(ik.frame_site_id)[0])
     for k in range(300):
-        ik.solve(_stroke(centre, k * 0.004) if k else centre, None, 0.004)
+        ik.solve(ik_stroke(centre, k * 0.004) if k else centre, None, 0.004)
         z_axis = ik.site_pose(ik.frame_site_id)[1][:, 2]
         assert z_axis[2] < -0.9999
 
 
 def test_configuration_limit_holds_for_an_unreachable_target() -> None:
     spec = get_robot("iiwa14")
-    ik = _ik()
+    ik = task_ik()
     far = np.array([1.5, 0.8, 0.2])
     for _ in range(500):
         ik.solve(far, None, 0.004)
@@ -116,7 +100,7 @@ def test_bad_ik_params(kwargs: dict[str, object], message: str) -> None:
 
 def test_the_reference_is_a_value() -> None:
     """The IK returns copies: a later step does not change an earlier reference."""
-    ik = _ik()
+    ik = task_ik()
     centre = ik.site_pose(ik.frame_site_id)[0]
     first = ik.solve(centre + np.array([0.01, 0.0, 0.0]), None, 0.004)
     q_first = first.q.copy()

@@ -14,16 +14,7 @@ import wiping.app.outputs as outputs_mod
 from wiping.app.manifest import MANIFEST, verify
 from wiping.app.outputs import OutputSet, describe_error
 
-
-def listing(d: Path) -> list[str]:
-    return sorted(p.name for p in d.iterdir())
-
-
-def write_set(target: Path, files: dict[str, str]) -> list[Path]:
-    with OutputSet.open(target) as out:
-        for name, text in files.items():
-            out.place(name).write_text(text)
-        return out.commit(command="test")
+from helpers import listing, write_set
 
 
 def test_a_new_folder_gets_the_files_and_a_manifest(tmp_path: Path) -> None:
