@@ -129,16 +129,8 @@ class RerunRecorder:
     # -- per tick --------------------------------------------------------------------------------
 
     def frame_due(self, t: float) -> bool:
-        """Whether time ``t`` starts a new display frame; if so, the next one is due ``1/rate_hz``
-        later.
-
-        Args:
-            t: Simulated time [s], non-decreasing from call to call.
-
-        Returns:
-            True for the first call and then for the first call at least ``1/rate_hz`` after the
-            previous frame (minus 1 ns, against rounding).
-        """
+        """Whether simulated time ``t`` starts a new display frame
+        (:meth:`wiping.viz.frames.DisplayFrames.due`)."""
         return self.frames.due(t)
 
     @property
