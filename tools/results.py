@@ -136,6 +136,19 @@ def from_period(run: Metrics, key: str, first: int, pick: Callable[..., Any]) ->
     return pick(series) if series else None
 
 
+def speed_peak(run: Metrics) -> float | None:
+    """The peak over the run's periods of its fastest joint's speed against that joint's rating
+    (``joint_speed_peak_per_period``; above 1 the arm moved faster than the real one may)."""
+    peak: float | None = from_period(run, "joint_speed_peak_per_period", 1, max)
+    return peak
+
+
+def speed_cell(peak: float | None) -> str:
+    """A speed peak, in bold with "over" where it exceeds the rating (to three decimals there,
+    so that 1.003 does not read as 1.00)."""
+    return f"**{peak:.3f} over**" if peak is not None and peak > 1.0 else num(peak)
+
+
 def table(header: list[str], rows: Iterable[list[str]]) -> list[str]:
     """A Markdown table."""
     out = ["| " + " | ".join(header) + " |", "|" + "---|" * len(header)]
@@ -193,10 +206,11 @@ def section_all(names: list[str]) -> list[str]:
                     num(run.get("hysteresis")),
                     pct(run.get("contact_fraction")),
                     num(run.get("periods_to_1N")),
+                    speed_cell(speed_peak(run)),
                 ]
             )
     header = ["scenario", "run", "robot", "status", "periods", "RMS₁ (N)", "RMS, last (N)"]
-    return table([*header, "H (N)", "contact", "periods to 1 N"], rows)
+    return table([*header, "H (N)", "contact", "periods to 1 N", "joint speed peak"], rows)
 
 
 def section_fig4() -> list[str]:
@@ -422,15 +436,19 @@ HEADLINES = (
 
 
 def readme_block() -> str:
-    """The README's generated block, markers included."""
+    """The README's generated block, markers included: each headline figure, then the peak
+    joint speed against the rating over the scenario's runs, per arm."""
     rows = []
     for h in HEADLINES:
-        cells = []
+        cells, peaks = [], []
         for robot in ROBOTS:
             m = load(h.scenario, robot)
             cells.append("–" if m is None else h.figure(m))
-        rows.append([f"`{h.scenario}`", h.paper, h.what, *cells])
+            found = [] if m is None else [speed_peak(r) for r in _runs(m).values()]
+            peaks.append(speed_cell(max((x for x in found if x is not None), default=None)))
+        rows.append([f"`{h.scenario}`", h.paper, h.what, *cells, *peaks])
     header = ["scenario", "paper", "figure", *(ROBOT_NAMES[r] for r in ROBOTS)]
+    header += [f"joint speed peak, {ROBOT_NAMES[r]}" for r in ROBOTS]
     return "\n".join([BEGIN, *table(header, rows), END])
 
 
@@ -463,6 +481,12 @@ def page() -> str:
             *section_fig4(),
             "",
             "## Every scenario, every run",
+            "",
+            "The joint speed peak is the peak over the run's periods of the arm's fastest joint "
+            "against its rated speed (`joint_speed_peak_per_period`). Where it is above 1 "
+            "(**over**) the simulated arm moved faster than the real one may: MuJoCo's joints "
+            "have no speed limit and nothing stops such a run yet, so its figures are not ones a "
+            "real arm could reproduce.",
             "",
             *section_all(names),
             "",
