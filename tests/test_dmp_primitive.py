@@ -259,6 +259,65 @@ def test_learns_a_demonstration_of_unknown_period_with_the_oscillator() -> None:
     assert np.all(err < 0.01), err
 
 
+def learned_dmp() -> PeriodicDMP:
+    """A DMP that learned five periods of the demonstration."""
+    dmp = PeriodicDMP(learning_params(), CENTRE, OMEGA)
+    t = np.arange(5 * PER) * DT
+    y, yd, ydd = demo(t)
+    for k in range(t.size):
+        dmp.learn_from_reference(y[k], yd[k], ydd[k])
+        dmp.step(DT)
+    dmp.set_mode(range(3), "repeat")
+    return dmp
+
+
+def test_a_slower_rate_draws_the_same_path_in_phase() -> None:
+    """Temporal coupling: at rate s the phase and the state advance by s Ω dt a step, so 2k steps
+    at s = ½ reach the phase and (to the held forcing term's O(dt)) the state of k steps at 1;
+    Ω is not changed."""
+    fast, slow = learned_dmp(), learned_dmp()
+    for _ in range(PER // 2):
+        fast.step(DT)
+        slow.step(DT, rate=0.5)
+        slow.step(DT, rate=0.5)
+    assert slow.phase_unwrapped == pytest.approx(fast.phase_unwrapped, abs=1e-9)
+    assert slow.omega == fast.omega == OMEGA
+    np.testing.assert_allclose(slow.y, fast.y, atol=1e-4)  # m; the stroke is ±0.12 m
+    np.testing.assert_allclose(slow.z, fast.z, atol=2e-4)  # m/rad (z peaks at 0.06)
+
+
+def test_a_learned_reference_at_a_slower_rate_is_the_same_path_in_phase() -> None:
+    """``update(..., rate=s)`` converts a reference given in time at s Ω into phase (eq. (6) with
+    s Ω): learning the demonstration executed at half speed gives the weights of learning it at
+    full speed."""
+    params = learning_params()
+    full, half = PeriodicDMP(params, CENTRE, OMEGA), PeriodicDMP(params, CENTRE, OMEGA)
+    zero = np.zeros(3)
+    t = np.arange(3 * PER) * DT
+    y, yd, ydd = demo(t)
+    for k in range(t.size):
+        full.update(y[k], yd[k], ydd[k], zero)
+        full.step(DT)
+    t2 = np.arange(6 * PER) * DT / 2.0  # the same phases at half the rate, sampled twice as often
+    y2, yd2, ydd2 = demo(t2)
+    for k in range(t2.size):
+        half.update(y2[k], 0.5 * yd2[k], 0.25 * ydd2[k], zero, rate=0.5)
+        half.step(DT, rate=0.5)
+    scale = np.max(np.abs(full.weights))
+    np.testing.assert_allclose(half.weights, full.weights, atol=0.02 * scale)  # 0.28 at rate 1
+
+
+def test_a_rate_outside_0_1_or_with_a_signal_is_refused() -> None:
+    dmp = PeriodicDMP(learning_params(), CENTRE, OMEGA)
+    for bad in (0.0, 1.5, -0.2):
+        with pytest.raises(ConfigError) as exc:
+            dmp.step(DT, rate=bad)
+        assert str(exc.value) == f"rate must be in (0, 1], got {bad!r}"
+    with pytest.raises(ConfigError) as exc:
+        dmp.step(DT, signal=0.1, rate=0.5)
+    assert str(exc.value) == "rate must be 1 when the phase source follows a signal"
+
+
 def test_params_choose_the_oscillator_and_a_saved_dmp_keeps_it(tmp_path: Path) -> None:
     """``phase_source = "afo"`` builds the oscillator of ``params.afo`` at the given Ω; the state
     file stores the oscillator itself (not the params' choice), so a loaded DMP continues it."""

@@ -106,7 +106,10 @@ def _tick(batch: int, repeats: int, warmup: int) -> dict[str, float]:
             np.array([0.0, 0.0, 0.03, 0.0, 0.0][:n]),
         )
 
-        def tick(dmp: PeriodicDMP = dmp, refs: tuple[np.ndarray, ...] = refs) -> None:
+        def tick(
+            dmp: PeriodicDMP = dmp,
+            refs: tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray] = refs,
+        ) -> None:
             dmp.update(*refs)
             dmp.step(DT)
 

@@ -1,5 +1,5 @@
 """Per-DOF vectors handed to the DMP's hot path (an error e, a coupling d), checked without
-allocating."""
+allocating; the phase-rate scale of a step (:func:`check_rate`)."""
 
 from __future__ import annotations
 
@@ -8,6 +8,7 @@ import math
 import numpy as np
 from numpy.typing import ArrayLike, NDArray
 
+from wiping.errors import ConfigError
 from wiping.util.validation import check_vector
 
 FloatArray = NDArray[np.float64]
@@ -42,3 +43,21 @@ class DofVectors:
             if math.isfinite(self._s0):
                 return value
         return check_vector(name, value, self._n)
+
+
+def check_rate(rate: float, signal: float | None) -> float:
+    """The phase-rate scale s of :meth:`~wiping.dmp.primitive.PeriodicDMP.step` (and ``update``),
+    checked: in (0, 1], and 1 when the phase source follows a ``signal``."""
+    if not 0.0 < rate <= 1.0:
+        raise ConfigError(f"rate must be in (0, 1], got {rate!r}")
+    if signal is not None:
+        raise ConfigError("rate must be 1 when the phase source follows a signal")
+    return rate
+
+
+def n_dofs_of(goal: ArrayLike) -> int:
+    """The number of DOFs of a DMP: the length of its goal vector (ConfigError if it is none)."""
+    goal_arr = np.asarray(goal, dtype=float).reshape(-1) if np.ndim(goal) <= 1 else None
+    if goal_arr is None or goal_arr.size < 1:
+        raise ConfigError(f"goal must be a vector of at least one number, got {goal!r}")
+    return int(goal_arr.size)

@@ -331,6 +331,23 @@ _KINDS: dict[str, Any] = {
 }
 
 
+def make_phase_source(
+    kind: str, afo: AFOParams, omega: float | None, phase: float, source: PhaseSource | None
+) -> PhaseSource:
+    """The phase source of a new DMP: ``source`` reset to ``phase`` (and ``omega``, if given), or
+    the one ``kind`` names (``"afo"`` with ``afo``, else constant) at ``omega`` and ``phase``."""
+    if source is None:
+        if omega is None:
+            raise ConfigError("omega must be > 0, got None")
+        if kind == "afo":
+            return AdaptiveFrequencyOscillator(omega, afo, phase)
+        return ConstantPhase(omega, phase)
+    if not isinstance(source, PhaseSource):
+        raise ConfigError(f"phase_source must be a PhaseSource, got {type(source).__name__}")
+    source.reset(phase, omega)
+    return source
+
+
 def phase_source_from_state(state: dict[str, Any]) -> PhaseSource:
     """Rebuild a phase source from :meth:`PhaseSource.get_state` (ConfigError if invalid)."""
     kind = state.get("kind")

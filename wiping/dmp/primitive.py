@@ -41,15 +41,11 @@ import numpy as np
 from numpy.typing import ArrayLike, NDArray
 
 from wiping.dmp import batch
+from wiping.dmp.inputs import check_rate, n_dofs_of
 from wiping.dmp.kernels import KernelBank
 from wiping.dmp.learning import Mode, OnlineLearner
 from wiping.dmp.params import DMPParams
-from wiping.dmp.phase import (
-    AdaptiveFrequencyOscillator,
-    ConstantPhase,
-    PhaseSource,
-    phase_source_from_state,
-)
+from wiping.dmp.phase import PhaseSource, make_phase_source, phase_source_from_state
 from wiping.dmp.state import DMPState
 from wiping.dmp.state_file import read_state, write_state
 from wiping.dmp.transformation import TransformationSystem
@@ -78,7 +74,7 @@ class PeriodicDMP:
         y0: initial y (default: the goal); z starts at 0.
         phase: initial φ (rad; wrapped to [0, 2π), the period counter starts at 0).
         phase_source: default: the one ``params.phase_source`` names, a
-            :class:`ConstantPhase` or an
+            :class:`~wiping.dmp.phase.ConstantPhase` or an
             :class:`~wiping.dmp.phase.AdaptiveFrequencyOscillator` with ``params.afo`` (to learn
             a demonstration of unknown period: pass its input as ``step(dt, signal=u)``).
     """
@@ -95,9 +91,11 @@ class PeriodicDMP:
         if not isinstance(params, DMPParams):
             raise ConfigError(f"params must be a DMPParams, got {type(params).__name__}")
         self.params = params
-        n = _n_dofs(goal)
+        n = n_dofs_of(goal)
         self._n = n
-        self._phase_source = _phase_source(params, omega, phase, phase_source)
+        self._phase_source = make_phase_source(
+            params.phase_source, params.afo, omega, phase, phase_source
+        )
         self._r = params.r
         self._init_weights(params, n)
         self._bank = KernelBank(params.n_kernels, params.width)
@@ -231,7 +229,11 @@ class PeriodicDMP:
 
     # ================================================================== integration
     def step(
-        self, dt: float, coupling: ArrayLike | None = None, signal: float | None = None
+        self,
+        dt: float,
+        coupling: ArrayLike | None = None,
+        signal: float | None = None,
+        rate: float = 1.0,
     ) -> FloatArray:
         """Integrate eqs. (1), (2) and (5) over ``dt`` seconds.
 
@@ -243,13 +245,22 @@ class PeriodicDMP:
             dt: time step (s), > 0.
             coupling: optional d per DOF, added inside Ω(...) of eq. (1) (eq. (15)).
             signal: input u(t) for an adaptive phase source (ignored by ConstantPhase).
+            rate: s in (0, 1], the share of Ω the phase is executed at (temporal coupling,
+                :mod:`wiping.control.governor`): (1), (2), (5) advance by s Ω dt of phase, the
+                same path s times slower, Ω unchanged (the executed ẏ is s :attr:`yd`); 1 with
+                a ``signal``.
 
         Returns:
             y after the step: a read-only view of the live state (valid until the next
             step; copy it to keep it).
+
+        Raises:
+            ConfigError: ``dt`` not positive, ``rate`` outside (0, 1] or not 1 with a signal.
         """
         if not 0.0 < dt < _INF:
             check_positive("dt", dt)
+        if rate != 1.0:
+            dt = dt * check_rate(rate, signal)
         src = self._phase_source
         self._system.advance(src.omega * dt, src.phase, self._r, coupling)  # (1)–(4)
         src.step(dt, signal)  # (5)
@@ -287,7 +298,14 @@ class PeriodicDMP:
         """
         self._learner.adapt(self._phase_source.phase, e)
 
-    def update(self, y_ref: ArrayLike, yd_ref: ArrayLike, ydd_ref: ArrayLike, e: ArrayLike) -> None:
+    def update(
+        self,
+        y_ref: ArrayLike,
+        yd_ref: ArrayLike,
+        ydd_ref: ArrayLike,
+        e: ArrayLike,
+        rate: float = 1.0,
+    ) -> None:
         """One RLS update of every DOF by its mode, at the current phase.
 
         DOFs in "learn" learn the reference through eqs. (6)–(9)
@@ -296,9 +314,14 @@ class PeriodicDMP:
         argument has one entry per DOF; the entries a DOF's mode does not use are ignored but
         must be finite. With DOFs in both modes the two updates are done in one pass over the
         kernels (:meth:`~wiping.dmp.rls.KernelRLS.mixed`; the same numbers up to rounding).
+
+        ``rate`` is the phase-rate scale s the phase is executed at (:meth:`step`): a reference
+        given in time at that rate is converted to phase with s Ω in eq. (6) (ẏ/(s Ω),
+        ÿ/(s Ω)²), so that the DOF learns the same path in phase however fast it is executed.
         """
         src = self._phase_source
-        self._learner.update(src.phase, src.omega, y_ref, yd_ref, ydd_ref, e)
+        omega = src.omega if rate == 1.0 else src.omega * check_rate(rate, None)
+        self._learner.update(src.phase, omega, y_ref, yd_ref, ydd_ref, e)
 
     def set_error_footprint(self, dofs: Iterable[int], spread_rad: float | None) -> None:
         """Spread the external error of ``dofs`` over the kernels with a wider activation.
@@ -461,28 +484,3 @@ class PeriodicDMP:
             f"PeriodicDMP(n_dofs={self._n}, n_kernels={p.n_kernels}, omega={self.omega:g}, "
             f"phase={self.phase:.4f}, period_index={self.period_index}, modes={self.modes})"
         )
-
-
-def _n_dofs(goal: ArrayLike) -> int:
-    """The number of DOFs: the length of the goal vector (ConfigError if it is none)."""
-    goal_arr = np.asarray(goal, dtype=float).reshape(-1) if np.ndim(goal) <= 1 else None
-    if goal_arr is None or goal_arr.size < 1:
-        raise ConfigError(f"goal must be a vector of at least one number, got {goal!r}")
-    return int(goal_arr.size)
-
-
-def _phase_source(
-    params: DMPParams, omega: float | None, phase: float, source: PhaseSource | None
-) -> PhaseSource:
-    """The phase source of a new DMP: ``source`` reset to ``phase`` (and ``omega``, if given),
-    or the one ``params.phase_source`` names at ``omega`` and ``phase``."""
-    if source is None:
-        if omega is None:
-            raise ConfigError("omega must be > 0, got None")
-        if params.phase_source == "afo":
-            return AdaptiveFrequencyOscillator(omega, params.afo, phase)
-        return ConstantPhase(omega, phase)
-    if not isinstance(source, PhaseSource):
-        raise ConfigError(f"phase_source must be a PhaseSource, got {type(source).__name__}")
-    source.reset(phase, omega)
-    return source
