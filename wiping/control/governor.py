@@ -1,0 +1,147 @@
+"""The tempo governor: the DMP's phase runs slower where its path would ask the arm for more joint
+speed than the robot is rated for (temporal coupling of a periodic DMP).
+
+A periodic DMP (:mod:`wiping.dmp.primitive`) is a path in phase: with ξ(φ) = d(task)/dφ — the
+tool tip's position and orientation per radian of phase, ``[dp/dφ; dθ/dφ]`` — its task velocity
+at the phase rate φ̇ = s Ω is ``ξ s Ω``, and the joint velocity that realises it is, to first
+order and with the least joint motion::
+
+    q̇(φ) = J⁺(q) ξ(φ) s Ω,          J⁺ = Jᵀ (J Jᵀ + μ² I)⁻¹                          (G1)
+
+(J the 6 × n Jacobian of the IK's frame site, μ a small damping). The joint speed ratio the path
+asks for at the nominal rate is ρ(φ) = max_i |(J⁺ ξ)_i| Ω / q̇max,i, so a phase-rate scale
+
+    s(φ) ≤ s_req(φ) = min(1, m / ρ(φ))                                                   (G2)
+
+keeps every joint within the share m (``control.speed_margin``) of its rating. Two things make a
+smooth schedule of (G2), since the path ahead is the one the DMP drew a period ago:
+
+* a **phase table** of s_req over B bins, each bin overwritten when the phase passes it: what lies
+  ahead of φ is the last period's s_req there (the DMP's path changes little in a period);
+* an **erosion, then two means**, each over ±w rad of phase (``control.speed_window_rad``)::
+
+      e(φ) = min_{|φ' − φ| ≤ 2w} s_req(φ'),   s(φ) = (B_w ∗ B_w ∗ e)(φ)                 (G3)
+
+  with B_w the mean over ±w, evaluated at the bins' starts and linear in between (the erosion
+  reaches one bin further for that). s(φ) is a weighted mean of e over ±2w, and every e there is
+  at most s_req(φ): s ≤ s_req wherever the table is right. Two means of a step make a C¹ ramp,
+  so s(φ) has a continuous slope of at most 1 / (2w) per radian: the executed velocity s Ω z and
+  the acceleration ṡ Ω z + s² Ω² dz/dφ are continuous (the reference has a bounded jerk). s
+  starts to slow up to 4w ahead of a demanding stretch and returns to 1 where the path allows.
+  Where the current s_req is below the schedule (a path that changed since the last period) s
+  follows s_req at once: the ratings first.
+
+(G1) is a model: the IK's posture task moves the joints more than the least-norm J⁺ ξ, and the
+arm's tracking and an external push add their own motion. What the joints actually do corrects
+it: with the fastest joint measured at a share a of its rating while the phase runs at s,
+
+    s_req(φ) ≤ s · m / a                                                                (G4)
+
+the scale at which a joint speed proportional to the rate would have been m. It enters the same
+table, so it acts from the next period on at that phase (and at once through the current s_req).
+
+s is bounded below by :data:`MIN_SCALE`. The governor changes only the rate at which the phase is
+executed: the DMP's weights, its Ω and an oscillator's Ω̂ are untouched, and the laws see the
+executed phase and the executed rate s Ω (``docs/method.md``, section 15).
+"""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass
+
+import numpy as np
+from numpy.lib.stride_tricks import sliding_window_view
+from numpy.typing import NDArray
+
+from wiping.util.validation import check_int, check_range
+
+FloatArray = NDArray[np.float64]
+TWO_PI = 2.0 * math.pi
+MIN_SCALE = 0.1
+"""The slowest the governor runs the phase (a tenth of Ω): a path that needs less would be one
+the arm cannot wipe at any useful speed."""
+DAMPING = 1e-3
+"""μ of (G1): bounds |J⁺ ξ| near a singularity (m, rad)."""
+
+
+@dataclass(frozen=True)
+class GovernorParams:
+    """The governor's settings (the ``control`` section's ``speed_*`` keys).
+
+    Attributes:
+        margin: m of (G2), the share of every joint's rated speed the path may ask for, in
+            (0, 1].
+        window_rad: w of (G3), rad, in [0.01, 1].
+        bins: B, the phase table's bins, in [16, 4096].
+    """
+
+    margin: float = 0.95
+    window_rad: float = 0.3
+    bins: int = 256
+
+    def __post_init__(self) -> None:
+        check_range("speed_margin", self.margin, 0.0, 1.0, lo_open=True)
+        check_range("speed_window_rad", self.window_rad, 0.01, 1.0)
+        check_int("speed_bins", self.bins, 16, 4096)
+
+
+def required_ratio(jac: FloatArray, xi: FloatArray, omega: float, inv_qd_max: FloatArray) -> float:
+    """ρ = max_i |(J⁺ ξ)_i| Ω / q̇max,i of (G1): the fastest joint against its rating that the
+    task velocity ``ξ Ω`` asks for (``jac`` 6 × n, ``xi`` 6, ``inv_qd_max`` n: 1 / q̇max)."""
+    a = jac @ jac.T
+    a.flat[::7] += DAMPING * DAMPING
+    qd = jac.T @ np.linalg.solve(a, xi)
+    return float(np.max(np.abs(qd) * inv_qd_max)) * omega
+
+
+class TempoGovernor:
+    """(G2)–(G3) of one run (module docstring): feed it each tick's required scale at the phase
+    (:meth:`observe`), ask it for the scale to execute (:meth:`scale`)."""
+
+    def __init__(self, params: GovernorParams) -> None:
+        self.params = params
+        b = params.bins
+        self._table = np.ones(b)
+        self._bin_rad = TWO_PI / b
+        w = self._w = max(1, round(params.window_rad / self._bin_rad))
+        self._span = np.arange(-4 * w - 1, 4 * w + 3)  # bins b and b + 1, eroded over ±(2w + 1)
+        box = np.full(2 * w + 1, 1.0 / (2 * w + 1))
+        self._kernel = np.convolve(box, box)  # B_w ∗ B_w, 4w + 1 weights
+        self._required = 1.0
+
+    @property
+    def table(self) -> FloatArray:
+        """s_req per phase bin (a copy)."""
+        return self._table.copy()
+
+    def bin(self, phase: float) -> int:
+        """The table's bin of ``phase`` (rad, any real)."""
+        return int(phase % TWO_PI / self._bin_rad) % self.params.bins
+
+    def observe(self, phase: float, ratio: float, actual: float = 0.0, rate: float = 1.0) -> None:
+        """Store s_req of (G2) for the bin of ``phase``: min(1, m / ρ) with ρ = ``ratio``, and, when
+        the arm's fastest joint is measured at ``actual`` of its rating while the phase runs at
+        ``rate``, also at most ``rate · m / actual`` (G4): the scale that would have brought it to
+        m, were its speed proportional to the rate."""
+        m = self.params.margin
+        s = 1.0 if not ratio > m else m / ratio
+        if actual > m * rate:
+            s = min(s, rate * m / actual)
+        s = max(s, MIN_SCALE)
+        self._required = s
+        self._table[self.bin(phase)] = s
+
+    def scale(self, phase: float) -> float:
+        """s of (G3) at ``phase`` — linear between the values at the starts of its bin and the
+        next, so that it is continuous in phase — and never above the last observed s_req."""
+        x = phase % TWO_PI / self._bin_rad
+        b = int(x)
+        vals = self._table.take(self._span + b, mode="wrap")
+        if vals.min() >= 1.0:
+            return 1.0 if self._required >= 1.0 else self._required
+        eroded = sliding_window_view(vals, 4 * self._w + 3).min(axis=1)  # over ±(2w + 1) bins
+        k = self._kernel
+        s0, s1 = float(k @ eroded[:-1]), float(k @ eroded[1:])
+        smooth = s0 + (x - b) * (s1 - s0)
+        return max(min(smooth, self._required), MIN_SCALE)
