@@ -6,7 +6,7 @@ from __future__ import annotations
 import numpy as np
 import pytest
 
-from wiping.cell import CellConfig, WipingCell
+from wiping.cell import CellConfig, ControlParams, WipingCell
 from wiping.control.ik import IKParams, TaskIK
 from wiping.errors import ConfigError
 from wiping.scene.builder import SceneParams, build_model
@@ -18,8 +18,11 @@ from helpers import IK_FREQ_HZ, ik_stroke, joint_state, task_ik
 @pytest.mark.parametrize("robot", ["iiwa14", "lwr4"])
 def test_free_space_stroke_is_tracked_within_limits(robot: str) -> None:
     """Issue 2: in free space the tool tip follows a 0.5 Hz ±0.12 m stroke within 2 mm; joint
-    position and velocity limits are never exceeded."""
-    cell = WipingCell(CellConfig(scene=SceneParams(robot=robot)))
+    position and velocity limits are never exceeded. The stroke needs 97 % of the iiwa's elbow
+    rating, so the IK may use 98 % here (at the default 95 % its reference saturates at the
+    stroke's centre: 2.3 mm)."""
+    control = ControlParams(ik=IKParams(velocity_scale=0.98))
+    cell = WipingCell(CellConfig(scene=SceneParams(robot=robot), control=control))
     spec = get_robot(robot)
     q_min, q_max = np.array(spec.q_min), np.array(spec.q_max)
     qd_max = np.array(spec.qd_max)

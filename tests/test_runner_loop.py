@@ -18,10 +18,12 @@ TWO_PI = 2.0 * math.pi
 
 
 def test_with_a_constant_omega_a_period_is_500_ticks() -> None:
-    r = run_method(load_scenario("flat_acquire", ["task.periods=2"]), "velocity_resolved")
+    sc = load_scenario("flat_acquire", ["task.periods=2", "control.speed_governor=false"])
+    r = run_method(sc, "velocity_resolved")
     s = r.series
     periods, counts = np.unique(s["period"], return_counts=True)
     assert list(periods) == [-2, -1, 0, 1, 2] and set(counts) == {500}
+    assert np.all(s["phase_rate_scale"] == 1.0)
     assert list(s["weights_period"]) == [0, 1, 2]
     assert np.all(s["omega"] == math.pi) and np.all(s["omega_true"] == math.pi)
     # the DMP's own output at a tick is the target of the tick before, but in the demonstration
@@ -52,7 +54,11 @@ def test_with_the_oscillator_periods_are_the_turns_of_its_phase() -> None:
 
 
 def test_a_stalled_phase_is_a_divergence() -> None:
-    loop = ClosedLoop(assemble(load_scenario("tempo_follow"), "diff"))
+    governed = ClosedLoop(assemble(load_scenario("tempo_follow"), "diff"))
+    # the governor may run the phase at a tenth of the slowest Ω the oscillator allows
+    assert governed.max_period_ticks == 2 * math.ceil(TWO_PI / (0.15708 * 0.004))
+    sc = load_scenario("tempo_follow", ["control.speed_governor=false"])
+    loop = ClosedLoop(assemble(sc, "diff"))
     assert loop.max_period_ticks == 2 * math.ceil(TWO_PI / (1.5708 * 0.004))
     loop.period()
     loop.tick_index = loop.max_period_ticks + 1
@@ -77,7 +83,10 @@ def test_a_target_offset_moves_the_target_and_its_rate_the_velocity() -> None:
     for _ in range(2):
         stages.tick(loop)
     np.testing.assert_array_equal(loop.target, dmp.y + 0.01 * up)
-    np.testing.assert_array_equal(loop.target_vel, dmp.yd)  # a constant offset: the DMP's
+    # a constant offset: the DMP's executed velocity (the 1 cm step of the offset moved the
+    # joints fast enough for the tempo governor to slow the phase, eq. (G4))
+    assert loop.rate < 1.0
+    np.testing.assert_array_equal(loop.target_vel, dmp.yd * loop.rate)
     np.testing.assert_array_equal(s.data["target"][s.n - 1], loop.target)  # recorded as commanded
     assert not stages.adaptation_done(loop)
 

@@ -135,7 +135,8 @@ def run_metrics(
     runs the path-change figures of :func:`coaching_metrics`, where the person's tempo is
     part of the scenario (or an oscillator drives the phase) those of :func:`tempo_metrics`, and
     the per-period figures of surface-normal following
-    (:func:`wiping.analysis.normal.normal_metrics`).
+    (:func:`wiping.analysis.normal.normal_metrics`), and the periods and strokes as executed
+    under the tempo governor (:func:`wiping.analysis.ratings.ratings_metrics`).
     """
     with np.errstate(over="ignore", invalid="ignore", divide="ignore"):
         # a diverged run's last samples may be huge: its metrics are then inf or NaN (JSON null)
@@ -171,6 +172,10 @@ def _run_metrics(
         out["mean_force_last_period"] = float(np.mean(fz[last]))
         out["force_rms_last_period"] = rms[-1]
         out["contact_fraction_last_period"] = float(np.mean(fz[last] > 0.05))
+    if rms:  # what the tempo governor did (wiping.analysis.ratings)
+        from wiping.analysis.ratings import ratings_metrics
+
+        out.update(ratings_metrics(scenario, s))
     if scenario.coaching.mode != "none" and coached_periods and rms:
         out.update(coaching_metrics(series, coached_periods))
     if "camera_t" in series:

@@ -27,6 +27,7 @@ from typing import TYPE_CHECKING, Any
 import numpy as np
 
 from wiping.analysis.metrics import run_metrics
+from wiping.analysis.ratings import governor_note
 from wiping.app.folders import check_new_file
 from wiping.app.outputs import OutputSet
 from wiping.config.io import to_mapping
@@ -115,6 +116,9 @@ def format_table(result: ScenarioResult) -> str:
         )
         if r.reason:
             lines.append(f"  {name}: {r.reason}")
+        note = governor_note(m)
+        if note is not None:
+            lines.append(f"  {name}: {note}")
     return "\n".join(lines)
 
 

@@ -186,6 +186,7 @@ class WipingCell:
         self._force_limit_sq = self.config.safety_limit_n**2
         self._fresh = True
         self._vel6 = np.zeros(6)
+        self._jac = np.zeros((6, m.nv))
         self._true_force = PadContactForce(m, d, builder.PAD_CONTACT_SENSOR, self._pad_id)
         # state_into's tool_pos, tool_axis, pad_center in one gather (None: array by array)
         self._pose_gather = gather_index(d, (self._tip_pos, self._tcp_axis, self._pad_pos))
@@ -390,6 +391,14 @@ class WipingCell:
             self.model, self.data, mujoco.mjtObj.mjOBJ_SITE, self._tcp_id, self._vel6, 0
         )
         return self._vel6[:3].copy(), self._vel6[3:].copy()
+
+    def frame_jacobian(self) -> np.ndarray:
+        """[J_p; J_r], the 6 × n Jacobian of the IK's frame site over the arm's joints at the
+        current state (world frame; a new array)."""
+        self._refresh()
+        jac = self._jac
+        mujoco.mj_jacSite(self.model, self.data, jac[:3], jac[3:], self.ik.frame_site_id)
+        return jac[:, : self.robot.ndof].copy()
 
     def tool_axis(self) -> np.ndarray:
         """Unit tool axis, from the flange toward the pad (``tcp``'s z axis), world."""

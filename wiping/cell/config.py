@@ -7,6 +7,7 @@ from __future__ import annotations
 import math
 from dataclasses import dataclass, field
 
+from wiping.control.governor import GovernorParams
 from wiping.control.ik import IKParams
 from wiping.control.impedance import ImpedanceParams
 from wiping.control.sensor import SensorParams, check_filter_rate
@@ -51,6 +52,12 @@ class ControlParams(ImpedanceParams):
             full law at every physics step (module docstring).
         ik: the differential IK's weights and limits (:class:`~wiping.control.ik.IKParams`);
             its ``frame_site`` is the point the cell positions, one of :data:`FRAME_SITES`.
+        speed_governor: run the DMP's phase slower where its path would ask a joint for more than
+            ``speed_margin`` of its rated speed (:mod:`wiping.control.governor`; default on).
+        speed_margin: m of eq. (G2), the share of the rated joint speeds the governed path may
+            ask for, in (0, 1] (default 0.95).
+        speed_window_rad: w of eq. (G3), the governor's look-ahead and smoothing in phase, rad,
+            in [0.01, 1] (default 0.3).
     """
 
     physics_hz: float = 1000.0
@@ -59,6 +66,9 @@ class ControlParams(ImpedanceParams):
     dynamics_every: int = 4
     torque_law: str = "linearized"
     ik: IKParams = field(default_factory=IKParams)
+    speed_governor: bool = True
+    speed_margin: float = 0.95
+    speed_window_rad: float = 0.3
 
     def __post_init__(self) -> None:
         super().__post_init__()
@@ -75,6 +85,12 @@ class ControlParams(ImpedanceParams):
         if not isinstance(self.ik, IKParams):
             raise ConfigError(f"ik must be an IKParams, got {type(self.ik).__name__}")
         check_choice("ik.frame_site", self.ik.frame_site, FRAME_SITES)
+        _ = self.governor  # checks speed_margin and speed_window_rad
+
+    @property
+    def governor(self) -> GovernorParams:
+        """The tempo governor's settings (``speed_margin``, ``speed_window_rad``)."""
+        return GovernorParams(self.speed_margin, self.speed_window_rad)
 
     @property
     def substeps(self) -> int:

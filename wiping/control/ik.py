@@ -56,9 +56,11 @@ class IKParams:
         damping: global LM damping of the QP, >= 0.
         limit_gain: gain γ of ``mink.ConfigurationLimit``, in (0, 1].
         velocity_scale: fraction of the spec joint velocity limits the IK may use, in (0, 1]. The
-            default 0.98 leaves the impedance's small tracking error room below the spec: the
-            iiwa's elbow (75 °/s) needs about 99 % of its limit at the centre of a 0.5 Hz ±0.12 m
-            stroke, so the reference saturates briefly there (tip error ≈ 0.5 mm).
+            default 0.95, the tempo governor's margin (``control.speed_margin``), leaves the
+            impedance's tracking error room below the rating: the governor keeps a DMP's path
+            within it, and where the pace is not the DMP's (the demonstration, a person leading
+            the tool) the reference saturates there instead (the iiwa's elbow, 75 °/s, needs about
+            97 % of its rating at the centre of a 0.5 Hz ±0.12 m stroke).
         frame_site: site of the frame task.
         solver: QP solver (``"daqp"``).
         backend: ``"bounds"`` (QP from mink's tasks with box bounds, default) or ``"solve_ik"``.
@@ -70,7 +72,7 @@ class IKParams:
     frame_lm_damping: float = 0.0
     damping: float = 1e-12
     limit_gain: float = 0.95
-    velocity_scale: float = 0.98
+    velocity_scale: float = 0.95
     frame_site: str = "tool_tip"
     solver: str = "daqp"
     backend: str = "bounds"

@@ -93,7 +93,7 @@ def build_episode(
             if parts.demo_ticks:
                 demonstrate(loop)
             else:
-                warm_up(parts)
+                warm_up(parts, loop.govern)
             start_adaptation(loop)
     except DivergenceError as exc:
         raise DivergenceError(f"the episode diverged during the {stage} stage: {exc}") from exc

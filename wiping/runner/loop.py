@@ -36,6 +36,7 @@ import numpy as np
 
 from wiping.adaptation.base import LawStep, Observation
 from wiping.cell import WipingCell
+from wiping.control.governor import MIN_SCALE, TempoGovernor, required_ratio
 from wiping.dmp.phase import AdaptiveFrequencyOscillator
 from wiping.errors import DivergenceError
 from wiping.runner.assembly import Parts
@@ -78,7 +79,7 @@ class ClosedLoop:
             series.column(k)
             for k in (
                 "t", "phase", "force_ref", "signal", "error", "coach_error", "coach_error_y",
-                "omega", "omega_true", "joint_speed_ratio",
+                "omega", "omega_true", "joint_speed_ratio", "phase_rate_scale",
             )
         )  # fmt: skip
         self._markers_col = (series.column("markers_seen"), series.column("marker_dist"))
@@ -102,12 +103,28 @@ class ClosedLoop:
         self._period = -(2**62)
         self.period_start_tick = 0
         """The tick at which the current period began."""
-        src = self._src = parts.dmp.phase_source
+        self._src = parts.dmp.phase_source
+        self._init_pace(parts)
+
+    def _init_pace(self, parts: Parts) -> None:
+        """The tempo governor, its buffers and the stall limit."""
+        src = self._src
         slowest = src.omega
         if isinstance(src, AdaptiveFrequencyOscillator):
             slowest = src.params.omega_min
+        ctl = parts.cell.config.control
+        self.governor = TempoGovernor(ctl.governor) if ctl.speed_governor else None
+        """The tempo governor (``control.speed_governor``), or ``None``."""
+        if self.governor is not None:
+            slowest *= MIN_SCALE
         self.max_period_ticks = 2 * math.ceil(TWO_PI / (slowest * self.dt))
-        """A period that lasts longer (twice the slowest the phase source allows) has stalled."""
+        """A period that lasts longer (twice the slowest the phase source allows, at the
+        governor's slowest scale) has stalled."""
+        self.rate = 1.0
+        """s, the share of Ω the phase is executed at in the current tick (the governor's)."""
+        self._xi = np.zeros(6)
+        self._inv_qd_max = 1.0 / np.asarray(parts.cell.robot.qd_max, dtype=float)
+        self._yd = np.zeros(parts.dmp.n_dofs)
 
     @property
     def t(self) -> float:
@@ -150,6 +167,8 @@ class ClosedLoop:
         period, phase = self.period(), src.phase  # the DMP's φ and Ω are its phase source's
         self._omega = src.omega
         self.dmp_pos[...] = dmp.y[:3]
+        free = not in_demo and not self.parts.person.leads(period)
+        self.govern(phase, free)
         obs = self._sense(period, phase)
         if in_demo:
             hand: Motion | None = self._learn_demonstration()
@@ -175,7 +194,7 @@ class ClosedLoop:
         if tutor.pushes:  # otherwise leave xfrc_applied alone (a viewer may push)
             tutor.push_force(period, phase, self._omega, self.push)
             cell.apply_tool_force(self.push)
-        obs.t, obs.phase, obs.omega = self.t, phase, self._omega
+        obs.t, obs.phase, obs.omega = self.t, phase, self._omega * self.rate
         obs.force = cell.measured_force_world()
         obs.force_ref = p.scenario.force.reference(phase)
         obs.tool_pos = cell.tool_tip_pos()  # also brings the kinematics up to date
@@ -211,7 +230,28 @@ class ClosedLoop:
                 self._err_coach[law.dof] = st.error
         for law in self.parts.tilt_laws:
             self._put(law.dof, law.step(obs))
-        self.parts.dmp.update(self.y_ref, self.yd_ref, self.ydd_ref, self.error)
+        self.parts.dmp.update(self.y_ref, self.yd_ref, self.ydd_ref, self.error, self.rate)
+
+    def govern(self, phase: float, free: bool = True) -> float:
+        """The governor's scale s for this tick (1 without one, or while the demonstration or
+        the person sets the pace, ``free`` false): ξ = d(task)/dφ of the DMP's state (z = dy/dφ,
+        through eq. (25) with a surface frame) and the frame site's Jacobian give the required
+        ratio of eq. (G1) at the DMP's Ω, and the joints' speed now (eq. (G4)) the measured one,
+        stored at ``phase`` in either case; also kept as :attr:`rate`."""
+        g = self.governor
+        if g is None:
+            return 1.0
+        dmp, xi = self.parts.dmp, self._xi
+        frame = self.parts.frame
+        if frame is None:
+            xi[:3] = dmp.z[:3]
+        else:
+            frame.phase_velocity(dmp.y, dmp.z, xi)
+        cell = self.parts.cell
+        ratio = required_ratio(cell.frame_jacobian(), xi, self._src.omega, self._inv_qd_max)
+        g.observe(phase, ratio, cell.joint_speed_ratio(), self.rate)
+        self.rate = g.scale(phase) if free else 1.0
+        return self.rate
 
     def _lead(self, period: int) -> Motion | None:
         """The person's hand while they lead the tool in this period, else ``None``."""
@@ -238,13 +278,15 @@ class ClosedLoop:
         is the cell's target for the next tick."""
         dmp, cell = self.parts.dmp, self.parts.cell
         # without a coupling term the DMP steps without one (the same numbers, fewer operations)
-        dmp.step(self.dt, self.coupling if self._coupled else None, signal)
+        s = self.rate
+        dmp.step(self.dt, self.coupling if self._coupled else None, signal, s)
+        yd = dmp.yd if s == 1.0 else np.multiply(dmp.yd, s, out=self._yd)  # the executed ẏ
         quat = None
         if self.parts.frame is None:
             self.target[...] = dmp.y
-            self.target_vel[...] = dmp.yd
+            self.target_vel[...] = yd
         else:
-            quat = self.parts.frame.target(dmp.y, dmp.yd, self.target, self.target_vel)
+            quat = self.parts.frame.target(dmp.y, yd, self.target, self.target_vel)
         if hand is not None:
             self.target[:2], self.target_vel[:2] = hand[0][:2], hand[1][:2]
         offset, before = self.target_offset, self._offset_before
@@ -263,7 +305,7 @@ class ClosedLoop:
         row = s.row
         cell.state_into(s.state)
         t = self.t
-        c_t, c_phase, c_fref, c_sig, c_err, c_cx, c_cy, c_om, c_omt, c_js = self._scalars
+        c_t, c_phase, c_fref, c_sig, c_err, c_cx, c_cy, c_om, c_omt, c_js, c_s = self._scalars
         row[c_t] = t
         row[c_phase] = phase
         row[c_fref] = obs.force_ref
@@ -274,6 +316,7 @@ class ClosedLoop:
         row[c_om] = self._omega
         row[c_omt] = self.parts.person.omega_true(t)
         row[c_js] = cell.joint_speed_ratio()
+        row[c_s] = self.rate
         self._normal_est[...] = obs.direction
         frame = self.parts.frame
         self._normal_dmp[...] = obs.direction if frame is None else frame.learned_normal

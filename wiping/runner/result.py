@@ -18,7 +18,8 @@
   ``omega`` (the DMP's Ω at the tick, rad/s: constant, or the oscillator's estimate Ω̂),
   ``omega_true`` (the person's frequency, :meth:`wiping.person.tempo.PersonTempo.omega_true`; never
   shown to the robot), ``joint_speed_ratio`` (the arm's fastest joint against its rated speed,
-  :meth:`wiping.cell.WipingCell.joint_speed_ratio`);
+  :meth:`wiping.cell.WipingCell.joint_speed_ratio`), ``phase_rate_scale`` (s, the share of Ω the
+  phase was executed at, :mod:`wiping.control.governor`; 1 where not slowed);
 * ``period`` (int): the DMP period, from 1 in adaptation (demonstration periods are ≤ 0),
   counted by the wraps of the DMP's phase;
 
@@ -69,6 +70,7 @@ SERIES_1D = (
     "omega",
     "omega_true",
     "joint_speed_ratio",
+    "phase_rate_scale",
 )
 
 

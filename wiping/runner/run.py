@@ -106,7 +106,7 @@ def _run_stages(
                 demonstrate(loop, progress)
             else:
                 stage = "warm-up"
-                warm_up(parts)
+                warm_up(parts, loop.govern)
             stage = "adaptation"
             adapt(loop, progress)
     except DivergenceError as exc:

@@ -22,12 +22,14 @@ takes to turn.
 
 from __future__ import annotations
 
+import math
 from collections.abc import Callable
 
 from wiping.dmp.phase import AdaptiveFrequencyOscillator
 from wiping.runner.assembly import Parts
 from wiping.runner.loop import ClosedLoop
 
+TWO_PI = 2.0 * math.pi
 SETTLE_S = 1.5
 """Duration of the settle stage (s): ramp to the start pose, then hold."""
 SETTLE_RAMP_SHARE = 0.6
@@ -52,26 +54,32 @@ def settle(parts: Parts) -> None:
         cell.step_task()
 
 
-def warm_up(parts: Parts) -> None:
+def warm_up(parts: Parts, govern: Callable[[float], float] | None = None) -> None:
     """One period of phase along the fitted DMP with no law active (module docstring).
 
     The arm waits at rest on the DMP's first point, where the DMP's own velocity is the stroke's:
     so that the target does not jump to it in one tick, the phase speed ramps up linearly over the
     first quarter period (2R ticks, Ω_k = Ω (k + ½) / 2R, which advance the phase by Ω dt R) and
     the warm-up then runs at Ω until the phase has turned once, ending at phase 0 as before. In
-    phase time the DMP is autonomous, so it stays on its limit cycle while Ω ramps.
+    phase time the DMP is autonomous, so it stays on its limit cycle while Ω ramps. ``govern``
+    (:meth:`ClosedLoop.govern <wiping.runner.loop.ClosedLoop.govern>`) gives the tempo governor's
+    scale of the phase rate at a phase (none: 1): the warm-up also fills its table.
     """
     cell, dmp = parts.cell, parts.dmp
     omega, dt = dmp.omega, cell.task_dt
     ramp = 2 * (parts.ticks_per_period // 8)
-    for k in range(ramp + parts.ticks_per_period - ramp // 2):
+    k, end = 0, dmp.phase_unwrapped + TWO_PI - 0.5 * omega * dt  # one turn, to half a tick
+    while k < ramp or dmp.phase_unwrapped < end:
         dmp.omega = omega * min((k + 0.5) / ramp, 1.0) if k < ramp else omega
-        dmp.step(dt)
+        s = 1.0 if govern is None else govern(dmp.phase)
+        dmp.step(dt, rate=s)
+        yd = dmp.yd * s
         if parts.frame is None:
-            cell.set_target(dmp.y, dmp.yd)
+            cell.set_target(dmp.y, yd)
         else:
-            parts.frame.set_cell_target(cell, dmp.y, dmp.yd)
+            parts.frame.set_cell_target(cell, dmp.y, yd)
         cell.step_task()
+        k += 1
 
 
 def tick(loop: ClosedLoop, in_demo: bool = False) -> None:

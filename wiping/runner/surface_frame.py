@@ -145,6 +145,22 @@ class SurfaceFrame:
             return None
         return quat_mul(tilt_quat(rx, ry), self.home_quat)
 
+    def phase_velocity(self, y: np.ndarray, z: np.ndarray, out: np.ndarray) -> None:
+        """ξ = d(task)/dφ of the target at the DMP's state ``y``, ``z = dy/dφ`` (5 DOFs), into
+        ``out`` (6): the position part is eq. (25)'s ṗ with ẏ replaced by z, the orientation
+        part (ż_rx, ż_ry, 0) with ``follow`` (the tilt is a rotation vector: its rate is the
+        angular velocity to first order), else 0 (the tool is held pointing down)."""
+        rx, ry = float(y[3]), float(y[4])
+        n = normal_from_tilt(rx, ry)
+        nd = normal_rate(rx, ry, float(z[3]), float(z[4]))
+        d = float(y[2]) - self.anchor_z
+        out[0], out[1], out[2] = z[0], z[1], 0.0
+        out[:3] += float(z[2]) * n + d * nd
+        if self.params.follow:
+            out[3], out[4], out[5] = z[3], z[4], 0.0
+        else:
+            out[3:] = 0.0
+
     def set_cell_target(self, cell: WipingCell, y: np.ndarray, yd: np.ndarray) -> None:
         """:meth:`target` handed to the cell."""
         pos, vel = np.zeros(3), np.zeros(3)
