@@ -110,7 +110,8 @@ def loop_cell(
 
 
 def loop_wipe(cell: WipingCell, ticks: int) -> np.ndarray:
-    """Into contact, then ±0.12 m at 0.5 Hz along x; per tick [qpos, qvel, ctrl, F/T wrench]."""
+    """Into contact, then ±0.12 m at 0.5 Hz along x; per tick [qpos, qvel, ctrl, the tick's watch
+    (the joints' speeds and the torques per physics step, flattened), F/T wrench]."""
     centre = np.array([0.55, 0.0, LOOP_TABLE_Z - 6.0 * (1.0 / 3000.0 + 1.0 / 2000.0)])
     cell.move_to(centre + np.array([0.0, 0.0, 0.01]), 0.4)
     cell.move_to(centre, 0.3)
@@ -120,7 +121,8 @@ def loop_wipe(cell: WipingCell, ticks: int) -> np.ndarray:
         t = (k + 1) * cell.task_dt
         cell.set_target(centre + np.array([0.12 * math.sin(math.pi * t), 0.0, 0.0]))
         cell.step_task()
-        out.append(np.concatenate([d.qpos, d.qvel, d.ctrl, cell.sensor.wrench_site]))
+        watch = cell.workspace["watch"].ravel()
+        out.append(np.concatenate([d.qpos, d.qvel, d.ctrl, watch, cell.sensor.wrench_site]))
     return np.array(out)
 
 

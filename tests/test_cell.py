@@ -216,6 +216,12 @@ def test_unstable_gains_are_caught() -> None:
             {"torque_law": "full"},
             "torque_law must be one of 'linearized', 'exact', got 'full'",
         ),
+        ({"joint_speed_stop": 1}, "joint_speed_stop must be true or false, got 1"),
+        ({"joint_speed_stop": "no"}, "joint_speed_stop must be true or false, got 'no'"),
+        ({"joint_speed_grace_s": -0.001}, "joint_speed_grace_s must be in [0, 0.1], got -0.001"),
+        ({"joint_speed_grace_s": 0.2}, "joint_speed_grace_s must be in [0, 0.1], got 0.2"),
+        ({"joint_speed_grace_s": math.nan}, "joint_speed_grace_s must be finite, got nan"),
+        ({"joint_speed_grace_s": "5ms"}, "joint_speed_grace_s must be a number, got '5ms'"),
         ({"ik": {"posture_cost": 1.0}}, "ik must be an IKParams, got dict"),
     ],
 )

@@ -32,14 +32,21 @@ from helpers import LOOP_TABLE_Z, loop_cell, loop_wipe
 def test_compiled_and_python_loops_give_the_same_ticks(
     monkeypatch: pytest.MonkeyPatch, control: dict[str, object], sensor: SensorParams
 ) -> None:
-    """1.7 s of ticks (the last second wiping in contact): the state, torques and F/T estimate
-    of every tick agree between the two loops to rounding (the products' terms are summed in
-    another order, Λ is inverted by another elimination)."""
+    """1.7 s of ticks (the last second wiping in contact): the state, torques, the watch of every
+    physics step (the fastest joint against its rating, which one, a torque saturated) and the
+    F/T estimate of every tick agree between the two loops to rounding (the products' terms are
+    summed in another order, Λ is inverted by another elimination). The monitor does not stop
+    the stroke (without the feed-forward it takes the elbow past its rating)."""
+    control = {**control, "joint_speed_stop": False}
     a = loop_wipe(loop_cell(monkeypatch, "python", sensor, **control), 250)
     b = loop_wipe(loop_cell(monkeypatch, "compiled", sensor, **control), 250)
     scale = np.maximum(np.abs(a).max(axis=0), 1e-3)
     assert (np.abs(b - a) / scale).max() < 1e-10
     assert np.abs(a[:, -6:-3]).max() > 3.0  # in contact: the wrench is not trivially equal
+    steps = round(1000.0 / float(control.get("task_hz", 250.0)))  # type: ignore[arg-type]
+    watch_a, watch_b = (x[:, -6 - 3 * steps : -6].reshape(-1, steps, 3) for x in (a, b))
+    np.testing.assert_array_equal(watch_b[..., 1:], watch_a[..., 1:])  # the joint, saturated
+    assert 0.5 < watch_a[..., 0].max() < 1.2  # the ratio: not trivially equal
 
 
 @pytest.mark.parametrize("loop", ["python", "compiled"])

@@ -32,6 +32,11 @@ class DivergenceError(WipingError):
         self.reason = reason
 
 
+class JointSpeedLimitError(DivergenceError):
+    """An arm joint stayed above its rated speed for longer than the grace: the cell stops as the
+    robot's safety would (``control.joint_speed_stop``; a run ends ``joint_speed_limit``)."""
+
+
 class ActionError(WipingError, ValueError):
     """An action handed to the Gym environment is invalid (wrong shape, not finite, out of
     bounds); :mod:`wiping.envs`."""

@@ -10,6 +10,7 @@
  *   3. CartesianImpedance.linearize:  J, J̇ of the TCP site; the law τ_i = Pᵀ row_i of the tick
  *   4. for i in 0 .. steps-1:         mj_step1 (i > 0); row_i = (q, q̇, qfrc_bias); ctrl = Pᵀ row_i;
  *                                     mj_step2; F/T sample i   (compute_linearized, FTSensor.record)
+ *                                     and the step's watch     (wiping.cell.monitor.watch_steps)
  *   5. FTSensor.process:              the tick's wrench estimates, noise, the low-pass filter
  *   6. WipingCell._check, as a test:  returns 1 if the Python check could raise, else 0
  *   7. WipingCell._refresh:           kinematics and velocities of the state after the tick
@@ -98,13 +99,12 @@ static int read_tuple(PyObject *t, Py_ssize_t n, const char *what, int as_double
     }
     for (Py_ssize_t k = 0; k < n; k++) {
         PyObject *item = PyTuple_GET_ITEM(t, k);
-        if (as_double == 2) {
+        if (as_double == 2)
             ((double *)out)[k] = PyFloat_AsDouble(item);
-        } else if (as_double == 1) {
+        else if (as_double == 1)
             ((void **)out)[k] = (void *)(uintptr_t)PyLong_AsUnsignedLongLong(item);
-        } else {
+        else
             ((Py_ssize_t *)out)[k] = PyLong_AsSsize_t(item);
-        }
         if (PyErr_Occurred())
             return -1;
     }
@@ -125,12 +125,11 @@ static int Loop_init(Loop *self, PyObject *args, PyObject *kwds)
         read_tuple(sizes, N_SIZES, "sizes", 0, sz) < 0 ||
         read_tuple(scalars, N_SCALARS, "scalars", 2, x) < 0)
         return -1;
-    for (int k = 0; k < N_ADDRESSES; k++) {
+    for (int k = 0; k < N_ADDRESSES; k++)
         if (a[k] == NULL) {
             PyErr_Format(PyExc_ValueError, "address %d is NULL", k);
             return -1;
         }
-    }
     if (sz[S_N] <= 0 || sz[S_NV] < sz[S_N] || sz[S_NV] > 64 || sz[S_STEPS] <= 0) {
         PyErr_SetString(PyExc_ValueError, "inconsistent sizes");
         return -1;
@@ -138,10 +137,8 @@ static int Loop_init(Loop *self, PyObject *args, PyObject *kwds)
     memcpy(self->a, a, sizeof(a));
     memcpy(self->s, sz, sizeof(sz));
     memcpy(self->x, x, sizeof(x));
-    Py_INCREF(fatal);
-    Py_XSETREF(self->fatal, fatal);
-    Py_INCREF(keep);
-    Py_XSETREF(self->keep, keep);
+    Py_XSETREF(self->fatal, Py_NewRef(fatal));
+    Py_XSETREF(self->keep, Py_NewRef(keep));
     self->ready = 1;
     return 0;
 }
@@ -338,6 +335,22 @@ static void linearize(Loop *self)
     matmul(PT + 3 * n * n, Uext, BIG, 2, g0 + 12, n); /* [c0; c1] = Uext [Gᵀ; J̇; J] */
 }
 
+/* monitor.watch_steps of physics step i: max_k |q̇_k| / q̇max_k of the arm, its k (the first, or
+ * the first NaN, as numpy's max, argmax), 1 if a ctrl the law wrote is on or outside its range. */
+static void watch_step(Loop *self, Py_ssize_t i)
+{
+    const double *qv = D(A_QVEL), *inv = D(A_QD_MAX_INV), *u = D(A_CTRL), *lh = D(A_CTRL_RANGE);
+    double *out = D(A_WATCH) + 3 * i, peak = 0.0, joint = 0.0, saturated = 0.0;
+    for (Py_ssize_t k = 0; k < self->s[S_N]; k++) {
+        const double r = fabs(qv[k] * inv[k]);
+        if (r > peak || (isnan(r) && !isnan(peak)))
+            peak = r, joint = (double)k;
+        if (u[k] <= lh[2 * k] || u[k] >= lh[2 * k + 1])
+            saturated = 1.0;
+    }
+    out[0] = peak, out[1] = joint, out[2] = saturated;
+}
+
 /* FTSensor.process of the tick's samples (noise rows from noise_row on). */
 static void process(Loop *self, Py_ssize_t steps, Py_ssize_t noise_row)
 {
@@ -433,6 +446,7 @@ static PyObject *Loop_run(Loop *self, PyObject *const *args, Py_ssize_t nargs)
         step2(m, d);
         gather(D(A_REC) + i * 16, (const double *)self->a[A_SPAN_REC],
                (const Py_ssize_t *)self->a[A_INDEX_REC], self->s[S_N_REC]);
+        watch_step(self, i);
     }
     process(self, steps, noise_row);
     const int flag = suspect(self);
@@ -470,14 +484,10 @@ static struct PyModuleDef module = {
 
 PyMODINIT_FUNC PyInit__physics_loop(void)
 {
-    if (PyType_Ready(&LoopType) < 0)
-        return NULL;
     PyObject *mod = PyModule_Create(&module);
     if (mod == NULL)
         return NULL;
-    Py_INCREF(&LoopType);
-    if (PyModule_AddObject(mod, "Loop", (PyObject *)&LoopType) < 0) {
-        Py_DECREF(&LoopType);
+    if (PyModule_AddType(mod, &LoopType) < 0) { /* readies the type, adds it as "Loop" */
         Py_DECREF(mod);
         return NULL;
     }

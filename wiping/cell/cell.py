@@ -31,6 +31,9 @@ buffer full, ...), the velocity is not finite, or the sensor's unfiltered contac
 tick's last sample exceeds ``safety_limit_n``. MuJoCo's own printing of its warnings (to the
 console and a ``MUJOCO_LOG.TXT`` in the current folder) is replaced, once a cell is made, by a
 handler that logs them at ``INFO`` level (logger ``wiping.cell``): the divergence reports them.
+Then the joint-speed monitor (:mod:`wiping.cell.monitor`) raises its subclass
+:class:`~wiping.errors.JointSpeedLimitError` when a joint has stayed above its rated speed for
+longer than ``control.joint_speed_grace_s`` (unless ``control.joint_speed_stop`` is false).
 
 Forces: :meth:`WipingCell.measured_force_world` (F/T estimate, filtered) and
 :meth:`WipingCell.true_contact_force_world` (MuJoCo's contact sensor on the pad) are the force
@@ -58,6 +61,7 @@ import numpy as np
 
 from wiping.cell.config import CellConfig
 from wiping.cell.loop import TickLoop, make_loop
+from wiping.cell.monitor import SpeedMonitor, fill_limits
 from wiping.control.contact import PadContactForce
 from wiping.control.gather import gather_index
 from wiping.control.ik import TaskIK
@@ -147,6 +151,12 @@ class WipingCell:
         ctl = config.control
         self.workspace = Workspace(Dims(m.nu, m.nv, self.substeps, config.sensor.filter_order))
         """The memory of the cell's ticks (:mod:`wiping.control.layout`)."""
+        fill_limits(self.workspace, m, robot.qd_max)
+        self.speed_monitor = SpeedMonitor(
+            self.workspace["watch"], robot.qd_max, self.physics_dt, ctl.joint_speed_stop,
+            ctl.joint_speed_grace_s,
+        )  # fmt: skip
+        """The joint-speed monitor (:mod:`wiping.cell.monitor`; ``control.joint_speed_stop``)."""
         self.impedance = CartesianImpedance(
             m, d, ctl, site=builder.TCP_SITE, workspace=self.workspace
         )
@@ -179,7 +189,7 @@ class WipingCell:
         self._tip_pos = d.site_xpos[self._tip_id]
         self._qvel = d.qvel
         self._arm_qvel = self._qvel[: robot.ndof]  # the arm's dofs first (the impedance checks)
-        self._inv_qd_max = 1.0 / np.asarray(robot.qd_max, dtype=float)
+        self._inv_qd_max = self.workspace["qd_max_inv"]
         self._tcp_axis = d.site_xmat[self._tcp_id][2::3]  # live views for state_into
         self._pad_pos = d.geom_xpos[self._pad_id]
         self._dyn_every = self.config.control.dynamics_every
@@ -210,6 +220,7 @@ class WipingCell:
         self.impedance.reference.set_feedforward(np.zeros(n), np.zeros(n))
         self.impedance.update_dynamics()
         self.sensor.reset()
+        self.speed_monitor.reset()
         tip, _ = self.ik.site_pose(self.ik.frame_site_id)
         self._target_pos[:] = tip
         self._has_quat = False
@@ -291,7 +302,10 @@ class WipingCell:
     def step_task(self) -> None:
         """One task tick: IK and setpoint, then the tick loop (:mod:`wiping.cell.loop`):
         ``substeps`` physics steps with the impedance at the physics rate
-        (``control.torque_law``) and one F/T sample per step; then the stability check."""
+        (``control.torque_law``), one F/T sample and the watch of the joints' speeds and the
+        torques per step; then the stability check and the joint-speed monitor
+        (:class:`~wiping.cell.monitor.SpeedMonitor`: with ``control.joint_speed_stop`` it raises
+        :class:`~wiping.errors.JointSpeedLimitError`)."""
         due = self._tick % self._dyn_every == 0
         self._tick += 1
         self._setpoint()
@@ -299,6 +313,7 @@ class WipingCell:
         self._fresh = self.loop.refreshes_kinematics
         if suspect:
             self._check()
+        self.speed_monitor.after_tick()
 
     def _check(self) -> None:
         """Raise :class:`DivergenceError` on a MuJoCo warning (the counters are zeroed by
@@ -414,12 +429,25 @@ class WipingCell:
         return out
 
     def joint_speed_ratio(self) -> float:
-        """The arm's fastest joint against its rated speed now, ``max_i |q̇_i| / q̇_max,i`` (the
-        spec's limits, :attr:`~wiping.scene.robots.RobotSpec.qd_max`). Above 1 the simulated arm
-        moves faster than the real one may: MuJoCo's joints have no speed limit, only the IK's
-        reference is limited (to ``control.ik.velocity_scale`` of the spec)."""
+        """The arm's fastest joint against its rated speed now (in the current state),
+        ``max_i |q̇_i| / q̇_max,i`` (the spec's limits,
+        :attr:`~wiping.scene.robots.RobotSpec.qd_max`). Above 1 the simulated arm moves faster
+        than the real one may: MuJoCo's joints have no speed limit, only the IK's reference is
+        limited (to ``control.ik.velocity_scale`` of the spec); the joint-speed monitor
+        (``control.joint_speed_stop``) stops the cell when it lasts. :meth:`tick_speed_ratio` is
+        its largest value over the last tick's physics steps."""
         r = (self._arm_qvel * self._inv_qd_max).tolist()  # |q̇ᵢ| / q̇ᵢ,max = |q̇ᵢ / q̇ᵢ,max|
         return math.nan if any(map(math.isnan, r)) else max(map(abs, r))
+
+    def tick_speed_ratio(self) -> float:
+        """:meth:`joint_speed_ratio` after each physics step of the last task tick, the largest
+        (0 before the first tick)."""
+        return self.speed_monitor.tick_peak()
+
+    def tick_saturated_steps(self) -> int:
+        """The last task tick's physics steps in which any actuator's torque, as the law computed
+        it, was on or outside its ``ctrlrange`` (MuJoCo clamps it; :mod:`wiping.cell.monitor`)."""
+        return self.speed_monitor.tick_saturated_steps()
 
     def state_into(self, out: np.ndarray) -> None:
         """The recorded state into ``out``, a contiguous float array of shape (21,), with one

@@ -26,6 +26,8 @@ TORQUE_LAWS: tuple[str, ...] = ("linearized", "exact")
 FRAME_SITES: tuple[str, ...] = (tool.TOOL_TIP_SITE, builder.TCP_SITE)
 """Sites of the cell's tool the IK may position: the pad's lowest point, or the rigid tool tip."""
 MAX_PHYSICS_HZ = 20000.0
+MAX_JOINT_SPEED_GRACE_S = 0.1
+"""The longest ``control.joint_speed_grace_s``, s."""
 MIN_RATE_HZ = 0.5
 """Lowest physics and task rate, Hz: a period (at most 20 s) needs at least 10 task steps."""
 
@@ -49,6 +51,14 @@ class ControlParams(ImpedanceParams):
             (plus MuJoCo's exact ``qfrc_bias``) at every physics step of the tick
             (:meth:`~wiping.control.impedance.CartesianImpedance.linearize`); ``"exact"``: the
             full law at every physics step (module docstring).
+        joint_speed_stop: the joint-speed monitor (default true): the cell stops
+            (:class:`~wiping.errors.JointSpeedLimitError`; a run ends with the status
+            ``joint_speed_limit``) when an arm joint stays above its rated speed (the robot
+            spec's ``qd_max``) for longer than ``joint_speed_grace_s``, as the robot's safety
+            would; false lets it run on (the recorded ``joint_speed_ratio`` still shows it).
+        joint_speed_grace_s: how long a joint may stay above its rating before the monitor
+            stops the cell, s, in [0, 0.1] (default 0.005): counted in consecutive physics
+            steps, it stops after more than ``joint_speed_grace_s · physics_hz`` of them.
         ik: the differential IK's weights and limits (:class:`~wiping.control.ik.IKParams`);
             its ``frame_site`` is the point the cell positions, one of :data:`FRAME_SITES`.
     """
@@ -58,6 +68,8 @@ class ControlParams(ImpedanceParams):
     setpoint_mode: str = "interpolate"
     dynamics_every: int = 4
     torque_law: str = "linearized"
+    joint_speed_stop: bool = True
+    joint_speed_grace_s: float = 0.005
     ik: IKParams = field(default_factory=IKParams)
 
     def __post_init__(self) -> None:
@@ -72,6 +84,11 @@ class ControlParams(ImpedanceParams):
         check_choice("setpoint_mode", self.setpoint_mode, SETPOINT_MODES)
         check_int("dynamics_every", self.dynamics_every, 1, 1000)
         check_choice("torque_law", self.torque_law, TORQUE_LAWS)
+        if not isinstance(self.joint_speed_stop, bool):
+            raise ConfigError(
+                f"joint_speed_stop must be true or false, got {self.joint_speed_stop!r}"
+            )
+        check_range("joint_speed_grace_s", self.joint_speed_grace_s, 0.0, MAX_JOINT_SPEED_GRACE_S)
         if not isinstance(self.ik, IKParams):
             raise ConfigError(f"ik must be an IKParams, got {type(self.ik).__name__}")
         check_choice("ik.frame_site", self.ik.frame_site, FRAME_SITES)

@@ -6,8 +6,9 @@ physics steps with the torque law and an F/T sample each, the F/T processing. Tw
 side by side, on the same memory (the tick's :class:`~wiping.control.workspace.Workspace`):
 
 * :class:`PythonLoop`, the reference: the impedance's and the sensor's own methods, one call
-  each; the only one for the exact torque law (``control.torque_law = "exact"``) and the
-  pseudo-inverse projector;
+  each, and the watch of the joints' speeds and the torques (:mod:`wiping.cell.monitor`); the
+  only one for the exact torque law (``control.torque_law = "exact"``) and the pseudo-inverse
+  projector;
 * :class:`~wiping.cell.physics_loop.PhysicsLoop`, the same tick compiled (the same numbers to
   rounding, about 1.5 times faster per tick).
 
@@ -26,7 +27,9 @@ import os
 from typing import Protocol
 
 import mujoco
+import numpy as np
 
+from wiping.cell.monitor import watch_steps
 from wiping.cell.physics_loop import compiled_loop
 from wiping.control.impedance import CartesianImpedance
 from wiping.control.sensor import FTSensor
@@ -48,7 +51,8 @@ class TickLoop(Protocol):
     """Whether a tick ends with the kinematics of the new state computed."""
 
     def run(self, dynamics: bool) -> bool:
-        """One tick (refreshing ``Λ``, ``D`` and the nullspace terms first if ``dynamics``);
+        """One tick (refreshing ``Λ``, ``D`` and the nullspace terms first if ``dynamics``),
+        each physics step's row of the workspace's ``watch`` written (:mod:`wiping.cell.monitor`);
         whether the cell's stability check must run."""
         ...
 
@@ -84,6 +88,11 @@ class PythonLoop:
         self._model, self._data = model, data
         self._impedance, self._sensor, self._setpoints = impedance, sensor, setpoints
         self._interpolate, self._linearized = interpolate, linearized
+        ws, n = impedance.workspace, impedance.n
+        self._watched = (data.qvel[:n], data.ctrl)  # after each step: the arm's q̇, the torques
+        self._rows = (np.zeros((steps, n)), np.zeros((steps, n)))
+        self._limits = (ws["qd_max_inv"], ws["ctrl_range"])
+        self._watch = ws["watch"] if ws.dims.steps == steps else np.zeros((steps, 3))
 
     def run(self, dynamics: bool) -> bool:
         """The tick of :mod:`wiping.cell.physics_loop`'s docstring, step by step; always asks for
@@ -101,15 +110,22 @@ class PythonLoop:
             compute = imp.compute_linearized
         else:
             compute = imp.compute
+        qvel, ctrl = self._watched
+        qvel_rows, ctrl_rows = self._rows
         compute()
         step2(m, d)
         record(0)
+        qvel_rows[0] = qvel
+        ctrl_rows[0] = ctrl
         for i in range(1, steps):
             step1(m, d)
             compute()
             step2(m, d)
             record(i)
+            qvel_rows[i] = qvel
+            ctrl_rows[i] = ctrl
         self._sensor.process(steps)
+        watch_steps(qvel_rows, ctrl_rows, *self._limits, self._watch)
         return True
 
 

@@ -14,6 +14,7 @@ projector, a tick is::
         τ_i = Pᵀ [q; q̇; b; u_i]       CartesianImpedance.compute_linearized
         mj_step2
         F/T sample i                  FTSensor.record
+        the watch of step i           the joints' speeds, the torques (wiping.cell.monitor)
     the tick's F/T estimate           FTSensor.process: weight compensation, noise, low-pass
     the stability check               WipingCell._check (a pre-check)
     the kinematics of the new state   what the recording reads

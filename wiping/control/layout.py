@@ -17,7 +17,8 @@ declaration is refused. ``setup.py`` loads this file by its path (it imports not
 standard library) and generates the header at build time. Adding a buffer is one line here.
 
 Each buffer has a shape of size expressions (:data:`DIMENSIONS`), an owner (who writes it:
-``"impedance"``, ``"sensor"``, ``"loop"``) and a kind: ``"own"`` (allocated by the workspace),
+``"impedance"``, ``"sensor"``, ``"loop"``; the loop's constants, such as the joints' ratings,
+are filled once by the cell) and a kind: ``"own"`` (allocated by the workspace),
 ``"field"`` (a slice of the reference vector ``refv``, :data:`REFERENCE`) or ``"port"`` (memory
 of MuJoCo's ``mjData`` or of the setpoints, bound by the loop, not allocated).
 """
@@ -126,6 +127,10 @@ BUFFERS: tuple[Buffer, ...] = (
     _own("raw", ("6",), "sensor", "the last sample's estimate, unfiltered"),
     _own("xmat9", ("9",), "sensor", "the F/T site's orientation at the last sample"),
     _own("wrench", ("6",), "sensor", "the filtered estimate"),
+    # the loop: the joint-speed and torque watch of every physics step (wiping.cell.monitor)
+    _own("watch", ("steps", "3"), "loop", "per step [max_i |q̇_i| / q̇max_i; that i; saturated]"),
+    _own("qd_max_inv", ("n",), "loop", "1 / q̇max_i, the arm's rated speeds (the cell's)"),
+    _own("ctrl_range", ("n", "2"), "loop", "[lo, hi] of each ctrl (±inf: not ctrllimited)"),
     # ports: memory of mjData and of the setpoints, bound by the loop
     _port("xmat", ("9",), "mujoco", "the TCP site's orientation (data.site_xmat row)"),
     _port("xpos", ("3",), "mujoco", "the TCP site's position (data.site_xpos row)"),
