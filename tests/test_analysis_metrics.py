@@ -99,3 +99,24 @@ def test_tempo_metrics_of_a_run_that_stopped_in_the_demonstration() -> None:
     assert m["omega_lock_1pct_demo_periods"] is None and m["omega_lock_2pct_lead_periods"] is None
     assert m["omega_error_pct_per_period"] == m["shape_error_m_per_period"] == []
     assert len(m["shape_error_m_per_demo_period"]) == 1
+
+
+def test_torque_saturation_fraction_is_the_share_of_saturated_physics_steps() -> None:
+    """Every recorded tick counts (demonstration and adaptation), each with as many physics
+    steps: one tick with all 4 steps saturated and one with 1 of 4, in 10 ticks, is 1.25/10."""
+    from wiping import load_scenario
+    from wiping.runner.result import SERIES_1D, SERIES_3D
+
+    n = 10
+    series = {k: np.zeros((n, 3)) for k in SERIES_3D}
+    series.update({k: np.zeros(n) for k in SERIES_1D})
+    series["period"] = np.array([0, 0, 0, 0, 0, 1, 1, 1, 1, 1])
+    series["force_ref"][:] = 10.0
+    series["torque_saturated"][[2, 7]] = [1.0, 0.25]
+    m = metrics.run_metrics(load_scenario("flat_acquire"), series)
+    assert m["torque_saturation_fraction"] == pytest.approx(0.125)
+    series["torque_saturated"][:] = 0.0
+    assert (
+        metrics.run_metrics(load_scenario("flat_acquire"), series)["torque_saturation_fraction"]
+        == 0.0
+    )

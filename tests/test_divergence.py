@@ -3,9 +3,11 @@ inside a run are divergences too, and no warning reaches the console."""
 
 from __future__ import annotations
 
+import json
 import math
 import re
 import warnings
+from pathlib import Path
 
 import numpy as np
 import pytest
@@ -14,7 +16,7 @@ import wiping
 from wiping import cli
 from wiping.adaptation.base import LawStep, Observation
 from wiping.adaptation.direct import Direct
-from wiping.app.experiment import run_method
+from wiping.app.experiment import ScenarioResult, run_method
 
 AT = re.compile(r" at t = (\d+\.\d{3}) s$")
 
@@ -122,3 +124,57 @@ def test_mujoco_warnings_are_a_divergence_not_console_output(
     assert r.reason is not None and r.reason.startswith("MuJoCo warning mjWARN_BAD"), r.reason
     assert capfd.readouterr() == ("", "")
     assert list(tmp_path.iterdir()) == []  # type: ignore[attr-defined]
+
+
+FAST = ["task.periods=2", "methods=['diff']"]
+"""``cylinder_surface`` at its T = 2 s: following the curved table takes the iiwa 14's elbow past
+its rated 75 deg/s at the first period's start (2.1 times its rating over the run)."""
+
+
+def test_the_joint_speed_monitor_stops_a_run_and_keeps_its_series(tmp_path: Path) -> None:
+    sc = wiping.load_scenario("cylinder_surface", FAST)
+    r = run_method(sc, "diff")
+    assert r.status == "joint_speed_limit"
+    assert r.reason == (
+        "joint 4 at 76.2 deg/s exceeds its rated 75 deg/s for 6 ms (control.joint_speed_stop) "
+        "at t = 0.092 s"
+    )
+    assert r.series["t"].size == 23  # the ticks before the one that stopped, 0.004 s each
+    for key in ("tool_pos", "force_true", "joint_speed_ratio", "torque_saturated", "t"):
+        assert np.isfinite(r.series[key]).all(), key
+    assert r.series["joint_speed_ratio"][-1] > 1.0  # the last recorded tick was already over
+    written = wiping.write_outputs(ScenarioResult(sc, {"diff": r}), tmp_path, figures=False)
+    assert tmp_path / "diff.npz" in written
+    assert np.load(tmp_path / "diff.npz")["t"].size == 23
+    summary = json.loads((tmp_path / "metrics.json").read_text())["runs"]["diff"]
+    assert (summary["status"], summary["reason"]) == (r.status, r.reason)
+
+
+def test_the_command_exits_1_on_the_joint_speed_limit(
+    capfd: pytest.CaptureFixture[str], tmp_path: Path
+) -> None:
+    args = ["run", "cylinder_surface", *(x for s in FAST for x in ("--set", s))]
+    code = cli.main([*args, "--no-figures", "--out", str(tmp_path)])
+    assert code == 1
+    out, err = capfd.readouterr()
+    assert "diff                 joint_speed_limit " in out  # the summary table's status column
+    assert err == (
+        "wiping: run 'diff' was stopped at the joint-speed limit: joint 4 at 76.2 deg/s exceeds "
+        "its rated 75 deg/s for 6 ms (control.joint_speed_stop) at t = 0.092 s\n"
+    )
+    assert (tmp_path / "diff.npz").is_file()
+
+
+def test_with_the_monitor_off_the_same_run_completes_over_the_ratings() -> None:
+    sc = wiping.load_scenario("cylinder_surface", [*FAST, "control.joint_speed_stop=false"])
+    r = run_method(sc, "diff")
+    assert (r.status, r.reason) == ("ok", None)
+    assert max(r.metrics["joint_speed_peak_per_period"]) > 1.2  # 1.28 in its 2nd period
+
+
+def test_torque_saturation_is_none_on_a_quiet_run() -> None:
+    sc = wiping.load_scenario("tilted_compare", ["task.periods=1", "methods=['diff']"])
+    r = run_method(sc, "diff")
+    assert r.status == "ok"
+    assert r.metrics["torque_saturation_fraction"] == 0.0
+    assert r.series["torque_saturated"].shape == r.series["t"].shape

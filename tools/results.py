@@ -364,7 +364,8 @@ def section_envelope() -> list[str]:
         rows.append([f"`{claim}`", texts.get(claim, ""), f"{c['holds']} / {c['of']}", fails])
     head = [
         f"Envelope `{data['envelope']}`: {data['conditions']} conditions, {data['periods']} "
-        f"periods each, diverged runs: {len(data['diverged'])}.",
+        f"periods each, runs that diverged or were stopped at the joint-speed limit: "
+        f"{len(data['diverged'])}.",
         "",
         *table(["claim", "criterion", "holds in", "fails in"], rows),
         "",

@@ -129,8 +129,12 @@ def run_metrics(
     ``hysteresis`` (central 80 % of the stroke, the samples of the last
     :data:`HYSTERESIS_PERIODS` periods pooled), ``contact_fraction``,
     ``periods_to_1N``, ``joint_speed_peak_per_period`` (the peak of the arm's fastest joint
-    against its rated speed, :meth:`wiping.cell.WipingCell.joint_speed_ratio`: above 1 the run
-    asked more of the arm than the real one gives), the last period's mean force, RMS and
+    against its rated speed over the period's physics steps,
+    :meth:`wiping.cell.WipingCell.tick_speed_ratio`: above 1 the run asked more of the arm than
+    the real one gives), ``torque_saturation_fraction`` (the fraction of the physics steps of
+    every recorded tick, demonstration and adaptation, in which any actuator's torque saturated
+    its range, the mean of the ``torque_saturated`` series: every tick has as many steps; a
+    slowed arm can still be a saturated one), the last period's mean force, RMS and
     contact share, for coached
     runs the path-change figures of :func:`coaching_metrics`, where the person's tempo is
     part of the scenario (or an oscillator drives the phase) those of :func:`tempo_metrics`, and
@@ -156,6 +160,9 @@ def _run_metrics(
         "periods_to_1N": periods_to(rms, 1.0),
         "joint_speed_peak_per_period": max_per_period(
             period, s["joint_speed_ratio"], range(1, int(period.max(initial=0)) + 1)
+        ),
+        "torque_saturation_fraction": (
+            float(np.mean(s["torque_saturated"])) if period.size else 0.0
         ),
     }
     if rms:

@@ -33,13 +33,19 @@ from wiping.config.io import to_mapping
 from wiping.config.load import load_scenario
 from wiping.config.scenario import Scenario, scenario_runs
 from wiping.errors import WipingError
-from wiping.runner import RunResult, simulate
+from wiping.runner import JOINT_SPEED_LIMIT, RunResult, simulate
 from wiping.util.atomic import atomic_save_npz, dump_json
 
 if TYPE_CHECKING:
     from wiping.app.taps import Tap
     from wiping.cell import WipingCell
     from wiping.perception import CameraFrame
+
+ENDED: dict[str, str] = {
+    "diverged": "diverged",
+    JOINT_SPEED_LIMIT: "was stopped at the joint-speed limit",
+}
+"""How the command's message words a run that did not end ``ok``, by its status."""
 
 
 def run_method(scenario: Scenario, method: str, **kwargs: Any) -> RunResult:
@@ -95,7 +101,8 @@ def run(
 def format_table(result: ScenarioResult) -> str:
     """A plain-text table of the main metrics per run."""
     cols = ("RMS1", "RMS10", "RMS20", "RMSlast")
-    head = f"{'run':20s} {'status':9s} " + " ".join(f"{c:>7s}" for c in cols)
+    wide = max([9, *(len(r.status) for r in result.runs.values())])  # joint_speed_limit
+    head = f"{'run':20s} {'status':{wide}s} " + " ".join(f"{c:>7s}" for c in cols)
     head += f" {'H':>6s} {'contact':>7s} {'to1N':>5s}"
     lines = [head, "-" * len(head)]
 
@@ -108,7 +115,7 @@ def format_table(result: ScenarioResult) -> str:
         h = m["hysteresis"]
         p1 = m["periods_to_1N"]
         lines.append(
-            f"{name:20s} {r.status:9s} {at(rms, 1)} {at(rms, 10)} {at(rms, 20)} "
+            f"{name:20s} {r.status:{wide}s} {at(rms, 1)} {at(rms, 10)} {at(rms, 20)} "
             f"{(f'{rms[-1]:7.3f}' if rms else '      -')} "
             f"{(f'{h:6.2f}' if h is not None else '     -')} {m['contact_fraction']:7.3f} "
             f"{(p1 if p1 is not None else '-')!s:>5s}"
@@ -209,7 +216,8 @@ def run_cli(
     quiet: bool = False,
     figures: bool = True,
 ) -> int:
-    """``wiping run``: returns the exit code (0 ok, 1 a run diverged)."""
+    """``wiping run``: returns the exit code (0 ok, 1 a run diverged or was stopped at the
+    joint-speed limit)."""
     from wiping.app.taps import RerunSession, VideoTap, ViewerTap
 
     scenario = load_scenario(path, sets)
@@ -255,5 +263,7 @@ def run_cli(
         session.wait()  # serve: until Ctrl-C
     for name, r in result.runs.items():
         if r.status != "ok":
-            print(f"wiping: run {name!r} diverged: {r.reason}", file=sys.stderr)
+            print(
+                f"wiping: run {name!r} {ENDED.get(r.status, r.status)}: {r.reason}", file=sys.stderr
+            )
     return 0 if result.ok else 1

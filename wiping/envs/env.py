@@ -8,7 +8,9 @@ ticks of :class:`~wiping.runner.ClosedLoop` (:func:`~wiping.runner.stages.tick`)
 :func:`~wiping.runner.run_method` runs, recorded into the same series. The episode is
 ``truncated`` once the DMP's phase leaves the scenario's last period (``task.periods``; the last
 step may then run fewer ticks) and ``terminated`` when the run diverges (the runner's checks:
-the force limit, a NaN, a MuJoCo warning, a stalled phase, a floating-point error).
+the force limit, a NaN, a MuJoCo warning, a stalled phase, a floating-point error) or the
+joint-speed monitor stops it (``control.joint_speed_stop``; the step's ``info["reason"]`` says
+which).
 
 **Which law acts.** ``method="none"`` (the default) switches the scenario's force law off: the
 agent replaces it on the DOF along the surface normal. A law's name (``"diff"``, ...) keeps that

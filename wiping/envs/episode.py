@@ -14,7 +14,7 @@ from wiping.config.io import apply_overrides, from_mapping, to_mapping
 from wiping.config.load import load_scenario
 from wiping.config.scenario import METHODS, Scenario
 from wiping.envs.agent import AgentLaw
-from wiping.errors import ConfigError, DivergenceError
+from wiping.errors import ConfigError, DivergenceError, JointSpeedLimitError
 from wiping.runner import NUMERIC_ERRORS, ClosedLoop, Parts, assemble, numeric_errors_raised
 from wiping.runner.stages import demonstrate, settle, start_adaptation, warm_up
 
@@ -71,7 +71,9 @@ def build_episode(
         The parts, their closed loop, started into adaptation, and the agent's law.
 
     Raises:
-        DivergenceError: the run diverged before adaptation began (the stage named).
+        DivergenceError: the run diverged before adaptation began (the stage named); its
+            subclass :class:`~wiping.errors.JointSpeedLimitError` when the joint-speed monitor
+            stopped it.
     """
     stage = "set-up"
     try:
@@ -95,6 +97,10 @@ def build_episode(
             else:
                 warm_up(parts)
             start_adaptation(loop)
+    except JointSpeedLimitError as exc:
+        raise JointSpeedLimitError(
+            f"the episode was stopped at the joint-speed limit during the {stage} stage: {exc}"
+        ) from exc
     except DivergenceError as exc:
         raise DivergenceError(f"the episode diverged during the {stage} stage: {exc}") from exc
     except NUMERIC_ERRORS as exc:

@@ -25,7 +25,13 @@ from typing import Any
 from wiping.runner.assembly import Parts, assemble
 from wiping.runner.loop import ClosedLoop, OnTick
 from wiping.runner.result import SERIES_1D, SERIES_3D, RunResult, Series
-from wiping.runner.run import NUMERIC_ERRORS, coached, numeric_errors_raised, simulate
+from wiping.runner.run import (
+    JOINT_SPEED_LIMIT,
+    NUMERIC_ERRORS,
+    coached,
+    numeric_errors_raised,
+    simulate,
+)
 from wiping.runner.stages import Progress
 
 
@@ -48,6 +54,7 @@ def __getattr__(name: str) -> Any:
 
 
 __all__ = [
+    "JOINT_SPEED_LIMIT",
     "NUMERIC_ERRORS",
     "SERIES_1D",
     "SERIES_3D",

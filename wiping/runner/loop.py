@@ -78,11 +78,12 @@ class ClosedLoop:
             series.column(k)
             for k in (
                 "t", "phase", "force_ref", "signal", "error", "coach_error", "coach_error_y",
-                "omega", "omega_true", "joint_speed_ratio",
+                "omega", "omega_true", "joint_speed_ratio", "torque_saturated",
             )
         )  # fmt: skip
         self._markers_col = (series.column("markers_seen"), series.column("marker_dist"))
         self._tool_pos = series.field("tool_pos")  # this tick's tool tip (marker_dist)
+        self._per_step = 1.0 / parts.cell.substeps
         self._marker_row = False
         self._coupled = False
         """Whether a law gave a non-zero coupling term this tick."""
@@ -258,12 +259,15 @@ class ClosedLoop:
 
     def _record(self, period: int, phase: float) -> None:
         """The tick's row of the series: the cell's state, the loop's values (the push, target
-        and DMP output are written in place as the tick runs), one store."""
+        and DMP output are written in place as the tick runs), one store. ``joint_speed_ratio``
+        is the largest over the tick's physics steps (:meth:`WipingCell.tick_speed_ratio`): the
+        state at the tick's end alone would miss a peak between two ticks;
+        ``torque_saturated`` the fraction of its steps with a torque saturated."""
         s, cell, obs = self.series, self.parts.cell, self.obs
         row = s.row
         cell.state_into(s.state)
         t = self.t
-        c_t, c_phase, c_fref, c_sig, c_err, c_cx, c_cy, c_om, c_omt, c_js = self._scalars
+        c_t, c_phase, c_fref, c_sig, c_err, c_cx, c_cy, c_om, c_omt, c_js, c_sat = self._scalars
         row[c_t] = t
         row[c_phase] = phase
         row[c_fref] = obs.force_ref
@@ -273,7 +277,8 @@ class ClosedLoop:
         row[c_cy] = self._err_coach.item(1)
         row[c_om] = self._omega
         row[c_omt] = self.parts.person.omega_true(t)
-        row[c_js] = cell.joint_speed_ratio()
+        row[c_js] = cell.tick_speed_ratio()
+        row[c_sat] = cell.tick_saturated_steps() * self._per_step
         self._normal_est[...] = obs.direction
         frame = self.parts.frame
         self._normal_dmp[...] = obs.direction if frame is None else frame.learned_normal

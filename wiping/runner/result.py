@@ -18,7 +18,9 @@
   ``omega`` (the DMP's Ω at the tick, rad/s: constant, or the oscillator's estimate Ω̂),
   ``omega_true`` (the person's frequency, :meth:`wiping.person.tempo.PersonTempo.omega_true`; never
   shown to the robot), ``joint_speed_ratio`` (the arm's fastest joint against its rated speed,
-  :meth:`wiping.cell.WipingCell.joint_speed_ratio`);
+  the largest over the tick's physics steps, :meth:`wiping.cell.WipingCell.tick_speed_ratio`),
+  ``torque_saturated`` (the fraction of the tick's physics steps in which any actuator's torque
+  saturated, :meth:`wiping.cell.WipingCell.tick_saturated_steps`);
 * ``period`` (int): the DMP period, from 1 in adaptation (demonstration periods are ≤ 0),
   counted by the wraps of the DMP's phase;
 
@@ -69,6 +71,7 @@ SERIES_1D = (
     "omega",
     "omega_true",
     "joint_speed_ratio",
+    "torque_saturated",
 )
 
 
@@ -79,6 +82,8 @@ class RunResult:
     name: str
     method: str
     status: str = "ok"
+    """``"ok"``, ``"diverged"`` or ``"joint_speed_limit"`` (the joint-speed monitor stopped it;
+    :mod:`wiping.runner.run`); the two last keep the series recorded until then."""
     reason: str | None = None
     series: dict[str, np.ndarray] = field(default_factory=dict)
     metrics: dict[str, Any] = field(default_factory=dict)

@@ -5,7 +5,10 @@ clock, and keeps the data recorded until then. Unstable means: the cell's checks
 limit, a MuJoCo warning, no IK solution; :class:`~wiping.errors.DivergenceError`) or a
 floating-point overflow, division by zero or invalid operation anywhere in the loop (numpy's
 errors are raised, not warned, while a run steps, and a :class:`RuntimeWarning` or Python's
-:class:`OverflowError` counts the same), so that no warning reaches the console.
+:class:`OverflowError` counts the same), so that no warning reaches the console. A run that the
+joint-speed monitor stops (a joint above its rated speed for longer than
+``control.joint_speed_grace_s``: :class:`~wiping.errors.JointSpeedLimitError`) is marked
+``joint_speed_limit`` (:data:`JOINT_SPEED_LIMIT`) in the same way.
 """
 
 from __future__ import annotations
@@ -18,13 +21,16 @@ from collections.abc import Iterator
 import numpy as np
 
 from wiping.config.scenario import Scenario
-from wiping.errors import DivergenceError
+from wiping.errors import DivergenceError, JointSpeedLimitError
 from wiping.perception import FrameObserver
 from wiping.runner.assembly import Parts, assemble
 from wiping.runner.dirt import wipe
 from wiping.runner.loop import ClosedLoop, OnTick
 from wiping.runner.result import RunResult, Series
 from wiping.runner.stages import Progress, adapt, demonstrate, settle, warm_up
+
+JOINT_SPEED_LIMIT = "joint_speed_limit"
+"""The status of a run the joint-speed monitor stopped (``control.joint_speed_stop``)."""
 
 
 def simulate(
@@ -95,9 +101,11 @@ def simulate(
 def _run_stages(
     parts: Parts, loop: ClosedLoop, result: RunResult, progress: Progress | None
 ) -> None:
-    """Settle, warm-up or demonstration, adaptation; a divergence marks ``result``."""
+    """Settle, warm-up or demonstration, adaptation; a divergence (or the joint-speed monitor's
+    stop: status ``joint_speed_limit``) marks ``result``."""
     stage = "settle"
     reason: str | None = None
+    status = "diverged"
     try:
         with _numeric_errors_raised():
             settle(parts)
@@ -111,10 +119,12 @@ def _run_stages(
             adapt(loop, progress)
     except DivergenceError as exc:
         reason = exc.reason
+        if isinstance(exc, JointSpeedLimitError):
+            status = JOINT_SPEED_LIMIT
     except NUMERIC_ERRORS as exc:
         reason = f"floating-point error ({exc})"
     if reason is not None:
-        result.status = "diverged"
+        result.status = status
         where = f"at t = {loop.t:.3f} s" if stage in ("demonstration", "adaptation") else ""
         result.reason = f"{reason} {where or f'during the {stage} stage'}"
 
