@@ -157,8 +157,9 @@ def test_a_scenario_that_loads_runs_to_the_end_or_records_a_divergence(
 
 
 def check_run(sc: Scenario, method: str, capfd: pytest.CaptureFixture[str]) -> str:
-    """Run ``method`` of ``sc``: it ends, ok or with a recorded divergence on the run's clock,
-    without an exception, a warning, or anything printed (MuJoCo's own warnings included)."""
+    """Run ``method`` of ``sc``: it ends, ok or with a recorded divergence (or the joint-speed
+    monitor's stop) on the run's clock, without an exception, a warning, or anything printed
+    (MuJoCo's own warnings included)."""
     capfd.readouterr()
     with warnings.catch_warnings(record=True) as caught:
         warnings.simplefilter("always")
@@ -166,8 +167,8 @@ def check_run(sc: Scenario, method: str, capfd: pytest.CaptureFixture[str]) -> s
     out, err = capfd.readouterr()
     assert not caught, [str(w.message) for w in caught]
     assert err == "" and out == ""
-    assert result.status in ("ok", "diverged")
-    if result.status == "diverged":
+    assert result.status in ("ok", "diverged", "joint_speed_limit")
+    if result.status != "ok":  # diverged, or stopped by the joint-speed monitor: on its clock
         m = _REASON.search(result.reason or "")
         assert m is not None, result.reason
         t = result.series["t"]
