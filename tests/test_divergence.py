@@ -23,8 +23,10 @@ AT = re.compile(r" at t = (\d+\.\d{3}) s$")
 
 def test_divergence_reason_gives_the_time_within_the_recorded_series() -> None:
     # Diff at the top of its gain range hits the 100 N limit in period 1 (Direct at kl = 1 no
-    # longer does since the laws start at P = p̄)
-    sc = wiping.load_scenario("tilted_compare", ["task.periods=2", "gains.diff.kl=1.0"])
+    # longer does since the laws start at P = p̄); the joint-speed stop, on by default, would
+    # stop its violent first motion even earlier (test_monitor.py)
+    sets = ["task.periods=2", "gains.diff.kl=1.0", "control.joint_speed_stop=false"]
+    sc = wiping.load_scenario("tilted_compare", sets)
     r = run_method(sc, "diff")
     assert r.status == "diverged"
     assert r.reason is not None and r.reason.startswith("measured contact force ")
@@ -126,9 +128,10 @@ def test_mujoco_warnings_are_a_divergence_not_console_output(
     assert list(tmp_path.iterdir()) == []  # type: ignore[attr-defined]
 
 
-FAST = ["task.periods=2", "methods=['diff']"]
-"""``cylinder_surface`` at its T = 2 s: following the curved table takes the iiwa 14's elbow past
-its rated 75 deg/s at the first period's start (2.1 times its rating over the run)."""
+FAST = ["task.periods=2", "methods=['diff']", "control.speed_governor=false"]
+"""``cylinder_surface`` at its T = 2 s without the tempo governor: following the curved table takes
+the iiwa 14's elbow past its rated 75 deg/s at the first period's start (2.1 times its rating over
+the run; with the governor it stays within, test_governor.py)."""
 
 
 def test_the_joint_speed_monitor_stops_a_run_and_keeps_its_series(tmp_path: Path) -> None:
@@ -136,16 +139,16 @@ def test_the_joint_speed_monitor_stops_a_run_and_keeps_its_series(tmp_path: Path
     r = run_method(sc, "diff")
     assert r.status == "joint_speed_limit"
     assert r.reason == (
-        "joint 4 at 76.2 deg/s exceeds its rated 75 deg/s for 6 ms (control.joint_speed_stop) "
-        "at t = 0.092 s"
+        "joint 4 at 76.3 deg/s exceeds its rated 75 deg/s for 6 ms (control.joint_speed_stop) "
+        "at t = 0.096 s"
     )
-    assert r.series["t"].size == 23  # the ticks before the one that stopped, 0.004 s each
+    assert r.series["t"].size == 24  # the ticks before the one that stopped, 0.004 s each
     for key in ("tool_pos", "force_true", "joint_speed_ratio", "torque_saturated", "t"):
         assert np.isfinite(r.series[key]).all(), key
     assert r.series["joint_speed_ratio"][-1] > 1.0  # the last recorded tick was already over
     written = wiping.write_outputs(ScenarioResult(sc, {"diff": r}), tmp_path, figures=False)
     assert tmp_path / "diff.npz" in written
-    assert np.load(tmp_path / "diff.npz")["t"].size == 23
+    assert np.load(tmp_path / "diff.npz")["t"].size == 24
     summary = json.loads((tmp_path / "metrics.json").read_text())["runs"]["diff"]
     assert (summary["status"], summary["reason"]) == (r.status, r.reason)
 
@@ -159,8 +162,8 @@ def test_the_command_exits_1_on_the_joint_speed_limit(
     out, err = capfd.readouterr()
     assert "diff                 joint_speed_limit " in out  # the summary table's status column
     assert err == (
-        "wiping: run 'diff' was stopped at the joint-speed limit: joint 4 at 76.2 deg/s exceeds "
-        "its rated 75 deg/s for 6 ms (control.joint_speed_stop) at t = 0.092 s\n"
+        "wiping: run 'diff' was stopped at the joint-speed limit: joint 4 at 76.3 deg/s exceeds "
+        "its rated 75 deg/s for 6 ms (control.joint_speed_stop) at t = 0.096 s\n"
     )
     assert (tmp_path / "diff.npz").is_file()
 
@@ -169,7 +172,7 @@ def test_with_the_monitor_off_the_same_run_completes_over_the_ratings() -> None:
     sc = wiping.load_scenario("cylinder_surface", [*FAST, "control.joint_speed_stop=false"])
     r = run_method(sc, "diff")
     assert (r.status, r.reason) == ("ok", None)
-    assert max(r.metrics["joint_speed_peak_per_period"]) > 1.2  # 1.28 in its 2nd period
+    assert max(r.metrics["joint_speed_peak_per_period"]) > 1.2  # 1.27 in its 2nd period
 
 
 def test_torque_saturation_is_none_on_a_quiet_run() -> None:

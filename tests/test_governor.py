@@ -8,6 +8,8 @@ import math
 import numpy as np
 import pytest
 
+import wiping
+from wiping.app.experiment import run_method
 from wiping.control.governor import (
     MIN_SCALE,
     GovernorParams,
@@ -104,3 +106,34 @@ def test_bad_settings_are_one_line_errors(kwargs: dict[str, float], message: str
     with pytest.raises(ConfigError) as exc:
         GovernorParams(**kwargs)  # type: ignore[arg-type]
     assert str(exc.value) == message
+
+
+# --- in a run --------------------------------------------------------------------------------
+
+
+def test_the_governor_keeps_the_stroke_the_monitor_stops_within_the_ratings() -> None:
+    """``cylinder_surface`` at T = 2 s, the run the joint-speed monitor stops without the governor
+    (test_divergence.py): with it (the default) it completes, no physics step over a rating, the
+    phase slowed where the elbow needs it and the stroke as long as commanded."""
+    sc = wiping.load_scenario("cylinder_surface", ["task.periods=2", "methods=['diff']"])
+    r = run_method(sc, "diff")
+    assert (r.status, r.reason) == ("ok", None)
+    m = r.metrics
+    assert max(m["joint_speed_peak_per_period"]) <= 1.0
+    s = r.series["phase_rate_scale"]
+    assert 0.4 < s.min() < 0.8 and s.max() == 1.0
+    assert all(e > 2.0 for e in m["effective_period_s_per_period"])
+    assert m["nominal_period_s_per_period"] == pytest.approx([2.0, 2.0])
+    for tool, commanded in zip(
+        m["stroke_extent_m_per_period"], m["commanded_extent_m_per_period"], strict=True
+    ):
+        assert tool == pytest.approx(commanded, rel=0.03)
+
+
+def test_the_nominal_flat_cell_keeps_its_period() -> None:
+    """The paper's cell is the paper's: on ``flat_acquire`` (the iiwa 14's elbow at 0.97 of its
+    rating) the governor stretches no period by more than 2 %."""
+    r = run_method(wiping.load_scenario("flat_acquire", ["task.periods=3"]), "velocity_resolved")
+    assert r.status == "ok", r.reason
+    for period in r.metrics["effective_period_s_per_period"]:
+        assert period == pytest.approx(2.0, rel=0.02)

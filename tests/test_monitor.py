@@ -110,7 +110,7 @@ def test_an_actuator_that_is_not_ctrllimited_never_saturates() -> None:
 
 def _fast_stroke(cell: WipingCell, ticks: int = 500) -> tuple[float, int]:
     """±0.12 m at 1 Hz along x in the air, twice the paper's stroke speed: the IK keeps its
-    reference within 0.98 of the ratings, the arm's elbow overshoots them (about 1.08 rated).
+    reference within 0.95 of the ratings, the arm's elbow overshoots them (about 1.05 rated).
     Returns the largest :meth:`WipingCell.tick_speed_ratio` and the most consecutive physics
     steps over a rating."""
     centre = np.array([0.55, 0.0, 0.45])
@@ -135,9 +135,9 @@ def test_a_fast_stroke_stops_the_cell_in_both_loops_alike(
     with pytest.raises(JointSpeedLimitError) as exc:
         _fast_stroke(cell)
     assert exc.value.reason == (
-        "joint 4 at 75.6 deg/s exceeds its rated 75 deg/s for 6 ms (control.joint_speed_stop)"
+        "joint 4 at 75.4 deg/s exceeds its rated 75 deg/s for 6 ms (control.joint_speed_stop)"
     )
-    assert cell.data.time == pytest.approx(0.532, abs=1e-9)  # the same tick in both
+    assert cell.data.time == pytest.approx(0.556, abs=1e-9)  # the same tick in both
     assert cell.speed_monitor.over_steps == 6
 
 
@@ -149,7 +149,7 @@ def test_a_longer_grace_or_the_monitor_off_let_the_stroke_run() -> None:
         _fast_stroke(long_grace)
     off = WipingCell(CellConfig(control=ControlParams(joint_speed_stop=False)))
     peak, longest = _fast_stroke(off)
-    assert 1.05 < peak < 1.15
+    assert 1.03 < peak < 1.15
     assert longest > 200
     off.reset()
     assert (off.tick_speed_ratio(), off.speed_monitor.over_steps) == (0.0, 0)

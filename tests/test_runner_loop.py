@@ -68,7 +68,10 @@ def test_a_stalled_phase_is_a_divergence() -> None:
 
 
 def test_a_target_offset_moves_the_target_and_its_rate_the_velocity() -> None:
-    parts = assemble(load_scenario("tilted_compare", ["task.periods=1"]), "diff")
+    # the offset's 1 cm step in one tick moves the elbow past its rating: the monitor would stop
+    # the cell and the governor slow the phase, neither of which this arithmetic is about
+    off = ["control.joint_speed_stop=false", "control.speed_governor=false"]
+    parts = assemble(load_scenario("tilted_compare", ["task.periods=1", *off]), "diff")
     loop = ClosedLoop(parts)
     stages.settle(parts)
     stages.warm_up(parts)
@@ -83,10 +86,7 @@ def test_a_target_offset_moves_the_target_and_its_rate_the_velocity() -> None:
     for _ in range(2):
         stages.tick(loop)
     np.testing.assert_array_equal(loop.target, dmp.y + 0.01 * up)
-    # a constant offset: the DMP's executed velocity (the 1 cm step of the offset moved the
-    # joints fast enough for the tempo governor to slow the phase, eq. (G4))
-    assert loop.rate < 1.0
-    np.testing.assert_array_equal(loop.target_vel, dmp.yd * loop.rate)
+    np.testing.assert_array_equal(loop.target_vel, dmp.yd)  # a constant offset: the DMP's
     np.testing.assert_array_equal(s.data["target"][s.n - 1], loop.target)  # recorded as commanded
     assert not stages.adaptation_done(loop)
 

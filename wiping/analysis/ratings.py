@@ -8,7 +8,11 @@ both halves of that claim:
   ticks times dt), against ``nominal_period_s_per_period``, 2π over the period's mean Ω;
 * ``stroke_extent_m_per_period``: the peak-to-peak travel of the tool tip along the stroke
   direction in each period, against ``stroke_extent_m_demonstrated``, the same for the
-  demonstration — a governor that shortened the stroke instead of slowing it would show here;
+  demonstration, and ``commanded_extent_m_per_period``, the same of the target the cell was given
+  — a governor that shortened the stroke instead of slowing it would show here. (The tool's
+  stroke is shorter than the demonstration's for reasons that are not the governor's: the DMP's
+  limit cycle is about 3 % smaller than the stroke it learned, and on a curved table eq. (25)
+  places the tip along the learned normal, inward at the stroke's ends);
 * ``phase_rate_scale_min`` and ``governor_slowdown`` (the mean effective period over the mean
   nominal one, minus 1; 0 for a run the governor did not touch).
 
@@ -60,7 +64,8 @@ def ratings_metrics(scenario: Scenario, series: dict[str, np.ndarray]) -> dict[s
     dt = float(t[1] - t[0]) if t.size > 1 else 1.0 / scenario.control.task_hz
     axis, demo_extent = demonstrated_stroke(scenario)
     along = series["tool_pos"][:, :2] @ axis
-    effective, nominal, extent = [], [], []
+    commanded = series["target"][:, :2] @ axis
+    effective, nominal, extent, target = [], [], [], []
     for k in range(1, int(period.max(initial=0)) + 1):
         sel = period == k
         if not np.any(sel):
@@ -68,6 +73,7 @@ def ratings_metrics(scenario: Scenario, series: dict[str, np.ndarray]) -> dict[s
         effective.append(float(np.count_nonzero(sel)) * dt)
         nominal.append(TWO_PI / float(np.mean(series["omega"][sel])))
         extent.append(float(np.ptp(along[sel])))
+        target.append(float(np.ptp(commanded[sel])))
     scale = series["phase_rate_scale"][period >= 1]
     slowdown = sum(effective) / sum(nominal) - 1.0 if effective else 0.0
     return {
@@ -75,6 +81,7 @@ def ratings_metrics(scenario: Scenario, series: dict[str, np.ndarray]) -> dict[s
         "nominal_period_s_per_period": nominal,
         "stroke_extent_m_per_period": extent,
         "stroke_extent_m_demonstrated": demo_extent,
+        "commanded_extent_m_per_period": target,
         "phase_rate_scale_min": float(scale.min()) if scale.size else 1.0,
         "governor_slowdown": slowdown,
     }
