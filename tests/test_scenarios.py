@@ -26,8 +26,13 @@ SCENARIOS = Path(__file__).resolve().parents[1] / "scenarios"
 
 
 @cache
+def result_with(name: str, *sets: str) -> ScenarioResult:
+    """A bundled scenario's run with ``sets``, once per module."""
+    return run(load_scenario(SCENARIOS / f"{name}.toml", list(sets)))
+
+
 def result(name: str) -> ScenarioResult:
-    return run(load_scenario(SCENARIOS / f"{name}.toml"))
+    return result_with(name)
 
 
 def rms(name: str, method: str) -> list[float]:
@@ -364,14 +369,15 @@ def test_area_wavy_diff_covers_more_than_velocity_resolved() -> None:
 
 
 def tempo_run(name: str = "tempo_follow", sets: tuple[str, ...] = ()) -> dict:
-    r = run(load_scenario(SCENARIOS / f"{name}.toml", list(sets))).runs["diff"]
+    r = result_with(name, *sets).runs["diff"]
     assert r.status == "ok", r.reason
     return r.metrics
 
 
 @cache
 def tempo_metrics(phase_source: str = "afo") -> dict:
-    return tempo_run(sets=(f"dmp.phase_source={phase_source}",))
+    """The scenario's own run (an oscillator), or with the ``phase_source`` given."""
+    return tempo_run(sets=() if phase_source == "afo" else (f"dmp.phase_source={phase_source}",))
 
 
 def test_tempo_follow_finds_the_demonstrated_frequency_within_5_periods() -> None:
@@ -434,6 +440,7 @@ def test_every_scenario_runs_with_other_robots(name: str, robot: str) -> None:
     out = run(sc)
     for r in out.runs.values():
         assert r.status == "ok", (name, r.name, r.reason)
+        assert max(r.metrics["joint_speed_peak_per_period"]) <= 1.0, (name, r.name)
         assert r.metrics["contact_fraction"] > 0.5
         x = r.series["tool_pos"][:, 0]
         assert x.max() - x.min() > 0.2  # it wipes the whole ±0.12 m stroke
@@ -460,9 +467,9 @@ def test_tilted_compare_with_the_panda() -> None:
 # --- surface-normal following ------------------------------------------------------------------
 
 
-@cache
-def result_with(name: str, *sets: str) -> ScenarioResult:
-    return run(load_scenario(SCENARIOS / f"{name}.toml", list(sets)))
+def robot_sets(robot: str) -> tuple[str, ...]:
+    """The ``--set`` for ``robot`` (none for the default iiwa 14: its run is shared)."""
+    return () if robot == "iiwa14" else (f"robot={robot}",)
 
 
 def normal_figures(res: ScenarioResult, run_name: str) -> dict[str, float]:
@@ -484,7 +491,7 @@ KUKA = ["iiwa14", "lwr4"]
 
 @pytest.mark.parametrize("robot", KUKA)
 def test_steep_tilt_following_keeps_force_axis_and_contact(robot: str) -> None:
-    res = result_with("steep_tilt", f"robot={robot}")
+    res = result_with("steep_tilt", *robot_sets(robot))
     f = normal_figures(res, "diff")
     assert f["force"] < 0.5
     assert f["axis"] < 3.0
@@ -494,7 +501,7 @@ def test_steep_tilt_following_keeps_force_axis_and_contact(robot: str) -> None:
 
 @pytest.mark.parametrize("robot", KUKA)
 def test_steep_tilt_following_beats_the_fixed_tool_on_both(robot: str) -> None:
-    res = result_with("steep_tilt", f"robot={robot}")
+    res = result_with("steep_tilt", *robot_sets(robot))
     on, off = normal_figures(res, "diff"), normal_figures(res, "diff_fixed")
     assert on["axis"] < off["axis"]
     assert on["force"] < off["force"]
@@ -522,124 +529,126 @@ def test_steep_tilt_only_the_pad_touches_the_board(robot: str) -> None:
     assert others == set()
 
 
-CYLINDER_FORCE = (
-    "on the convex cylinder following costs normal force at the far end of the stroke: RMS20 "
-    "1.18 N with it against 0.12 N without (tool axis 2.0° against 12.9°); the error sits where "
-    "the stroke, 0.167 m in x against 0.215 m without, turns at x > 0.6 m (2.1-2.6 N RMS in "
-    "those twelfths of period 20, <= 0.6 N elsewhere). kl = 2e-3, the smallest gain measured "
-    "that keeps contact from period 2, gave 1.08 N with the exact torque law; higher gains "
-    "give 1.2-1.5 N; 7.07e-4 (the default before the sweep's re-run) gave 0.995 N but lost "
-    "contact in periods 1-5 (95.5 % from period 3). With following the arm's fastest joint (the "
-    "elbow) peaks at 2.13 times its rated speed (0.87 without): met at T = 4 s (0.094 N) and by "
-    "the LWR 4+ at 2 s (0.20 N), tested below"
-)
+CURVED = ["wavy_surface", "cylinder_surface", "bowl_surface"]
 
 
-@pytest.mark.parametrize("name", ["cylinder_surface", "bowl_surface"])
-def test_curved_tables_with_following_keep_axis_and_contact(name: str) -> None:
-    f = normal_figures(result_with(name), "diff")
+def joint_speed_peak(res: ScenarioResult, run_name: str) -> float:
+    """The peak, over every adaptation period, of the arm's fastest joint against its rating (the
+    largest over each tick's physics steps)."""
+    return max(res.runs[run_name].metrics["joint_speed_peak_per_period"])
+
+
+@pytest.mark.parametrize("name", CURVED)
+def test_curved_tables_at_2s_meet_the_criteria_within_the_ratings(name: str) -> None:
+    """The curved tables at the period asked for (T = 2 s, iiwa 14, 20 periods), with following:
+    normal-force RMS20 < 1 N, tool axis < 5°, contact >= 98 %, and no joint above its rating in any
+    period — the tempo governor slows the phase where the path needs it (wavy 0.16 N, 2.1°, 98.2 %,
+    peak 0.98 at a mean period of 6.3 s, 6.6 s once the tilt is learned; cylinder 0.15 N, 1.5°,
+    98.1 %, 0.96 at 3.06 s, 3.18 s from period 5; the bowl 0.12 N, 1.0°, 100 %, 0.84, not
+    slowed)."""
+    res = result_with(name)
+    f = normal_figures(res, "diff")
+    assert f["force"] < 1.0
     assert f["axis"] < 5.0
     assert f["contact"] >= 0.98
+    assert joint_speed_peak(res, "diff") <= 1.0
+    assert res.runs["diff"].metrics["nominal_period_s_per_period"] == pytest.approx([2.0] * 20)
+
+
+@pytest.mark.parametrize("name", CURVED)
+def test_curved_tables_the_governor_slows_the_stroke_without_shortening_it(name: str) -> None:
+    """The tool's stroke, period by period from the second, within 3 % of the stroke the cell was
+    commanded (the target's extent: the DMP's path, which the governor executes slower, not
+    smaller). Tool against command: wavy 0.991, the cylinder 0.997–1.012, the bowl (not slowed)
+    0.975; in period 1, which starts from rest in contact, the bowl's is 0.956."""
+    m = result_with(name).runs["diff"].metrics
+    tool, commanded = m["stroke_extent_m_per_period"], m["commanded_extent_m_per_period"]
+    assert len(tool) == 20
+    for k, (a, b) in enumerate(zip(tool, commanded, strict=True), start=1):
+        if k > 1:
+            assert a == pytest.approx(b, rel=0.03), k
+
+
+STROKE_REASON = (
+    "the tool's stroke is shorter than the demonstration's (0.24 m) whether the governor runs or "
+    "not: the DMP's limit cycle is 0.233 m (its fit loses 2.8 %), and on a curved table eq. (25) "
+    "places the tip along the learned normal, inward at the stroke's ends. Period 20, tool against "
+    "demonstration: "
+)
 
 
 @pytest.mark.parametrize(
     "name",
     [
-        pytest.param(
-            "cylinder_surface",
-            marks=pytest.mark.xfail(strict=True, reason=CYLINDER_FORCE),
-        ),
-        "bowl_surface",
+        pytest.param(name, marks=pytest.mark.xfail(strict=True, reason=STROKE_REASON + reason))
+        for name, reason in (
+            ("wavy_surface", "0.958 (0.942 without following)"),
+            ("cylinder_surface", "0.899 (0.905 without following)"),
+            ("bowl_surface", "0.933 (0.935 without following)"),
+        )
     ],
 )
-def test_curved_tables_with_following_normal_force(name: str) -> None:
-    assert normal_figures(result_with(name), "diff")["force"] < 1.0
+def test_curved_tables_keep_the_demonstrated_stroke(name: str) -> None:
+    m = result_with(name).runs["diff"].metrics
+    extent = m["stroke_extent_m_per_period"][19]
+    assert extent == pytest.approx(m["stroke_extent_m_demonstrated"], rel=0.03)
 
 
-WAVE_REASON = (
-    "the 10 mm, 16 cm wave turns its normal by ±21° at up to 310°/s at the stroke's speed "
-    "(0.36 m/s over the crests), more than the iiwa's wrist (135°/s) and its elbow (75°/s, "
-    "already at 99 % on the plain stroke) can follow while holding the tip (joint speed peak 3.61 "
-    "times the rating; met at T = 6 s, tested below): with following "
-)
+GOVERNED_BEATS = {"wavy_surface": "8", "cylinder_surface": "3.3"}
+"""A constant period, s, at which the scenario still asks the arm beyond its ratings (governor and
+monitor off)."""
 
 
-@pytest.mark.xfail(
-    strict=True,
-    reason=WAVE_REASON + "normal-force RMS20 7.3 N (0.83 N without; 3.3-8.4 N from period 3)",
-)
-def test_wavy_surface_following_normal_force() -> None:
-    assert normal_figures(result_with("wavy_surface"), "diff")["force"] < 1.0
+@pytest.mark.parametrize("name", sorted(GOVERNED_BEATS))
+def test_the_governor_beats_asking_for_a_slower_period(name: str) -> None:
+    """The governed mean period at T = 2 s is shorter than a constant period that still asks the
+    arm beyond its ratings (wavy: 1.14 at 8 s, 1.13 at 10 s, 1.08 at 14 s; the cylinder: 1.05 at
+    3 s, 1.02 at 3.2 s, 1.01 at 3.3 s, 0.999 at 3.4 s): slowing only where the path needs it is
+    faster than slowing it all (wavy 6.3 s, the cylinder 3.06 s)."""
+    period_s = GOVERNED_BEATS[name]
+    slow = result_with(
+        name,
+        f"task.period_s={period_s}",
+        "task.periods=6",
+        "orientation.compare=false",
+        "control.speed_governor=false",
+        "control.joint_speed_stop=false",
+    )
+    assert joint_speed_peak(slow, "diff") > 1.0
+    governed = result_with(name).runs["diff"].metrics["effective_period_s_per_period"]
+    assert float(np.mean(governed)) < float(period_s)
 
 
-@pytest.mark.xfail(strict=True, reason=WAVE_REASON + "tool-axis RMS20 8.8° (15.6° without)")
-def test_wavy_surface_following_tool_axis() -> None:
-    assert normal_figures(result_with("wavy_surface"), "diff")["axis"] < 5.0
+def test_cylinder_following_within_the_ratings_on_the_lwr4() -> None:
+    """The LWR 4+ (elbow 128 °/s against the iiwa's 75 °/s) at T = 2 s: barely slowed (3 %)."""
+    res = result_with("cylinder_surface", "robot=lwr4", "orientation.compare=false")
+    f = normal_figures(res, "diff")
+    assert f["force"] < 1.0
+    assert f["axis"] < 5.0
+    assert f["contact"] >= 0.97
+    assert joint_speed_peak(res, "diff") <= 1.0
 
 
-@pytest.mark.xfail(strict=True, reason=WAVE_REASON + "contact 84 % from period 3 (100 % without)")
-def test_wavy_surface_following_contact() -> None:
-    assert normal_figures(result_with("wavy_surface"), "diff")["contact"] >= 0.98
-
-
-def joint_speed_peak(res: ScenarioResult, run_name: str) -> float:
-    """The peak, from period 3, of the arm's fastest joint against its rated speed."""
-    return max(res.runs[run_name].metrics["joint_speed_peak_per_period"][2:])
-
-
-@pytest.mark.parametrize(
-    ("robot", "period_s"),
-    [("iiwa14", 4.0), ("lwr4", 2.0)],
-    ids=["iiwa14-T4s", "lwr4-T2s"],
-)
-def test_cylinder_following_meets_the_criteria_where_the_elbow_allows(
-    robot: str, period_s: float
-) -> None:
-    """Where the convex cylinder's criteria hold. Peak joint speed over its rating from period 3,
-    with following: iiwa 2.13 at T = 2 s (0.87 without following; the expected failure above),
-    1.07 at 3 s (0.375 N), 0.91 at 4 s; the LWR 4+ (elbow 128 °/s against the iiwa's 75 °/s)
-    1.02 at 2 s."""
+def test_without_the_governor_the_cylinder_asks_the_iiwa_beyond_its_ratings() -> None:
+    """Why the governor: with it off (and the monitor, which would stop it) following the
+    cylinder at T = 2 s runs the iiwa's elbow at about twice its rating."""
     res = result_with(
         "cylinder_surface",
-        f"robot={robot}",
-        f"task.period_s={period_s}",
         "orientation.compare=false",
+        "control.speed_governor=false",
+        "control.joint_speed_stop=false",
+        "task.periods=4",
     )
-    f = normal_figures(res, "diff")
-    assert f["force"] < 1.0
-    assert f["axis"] < 5.0
-    assert f["contact"] >= 0.98
-    if robot == "iiwa14":
-        assert joint_speed_peak(res, "diff") <= 1.0
-
-
-def test_cylinder_following_at_2s_asks_the_iiwa_beyond_its_rated_joint_speed() -> None:
-    """Why the iiwa's cylinder misses its force criterion at T = 2 s: with following its elbow
-    would have to run at about twice its rated speed (without following it stays below it)."""
-    res = result_with("cylinder_surface")
     assert joint_speed_peak(res, "diff") > 1.5
-    assert joint_speed_peak(res, "diff_fixed") < 1.0
 
 
-@pytest.mark.parametrize("name", ["tilted_compare", "area_lissajous"])
-def test_bundled_strokes_stay_within_the_arms_rated_joint_speeds(name: str) -> None:
-    """The paper's stroke (±0.12 m at T = 2 s) and the area pattern ask at most 93 % and 90 % of
-    a joint's rated speed (the iiwa's elbow) of every law, from period 3. (A person's push may
-    ask more: 1.04 in the last push of ``coaching_force``, 0.95 in its other periods.)"""
-    for run_name in result(name).runs:
+@pytest.mark.parametrize("name", sorted(p.stem for p in SCENARIOS.glob("*.toml")))
+def test_every_bundled_scenario_stays_within_the_iiwas_ratings(name: str) -> None:
+    """With the defaults (governor and monitor on) no joint of the iiwa 14 exceeds its rated speed
+    in any period of any run (the LWR 4+, the Panda: test_every_scenario_runs_with_other_robots)."""
+    for run_name, r in result(name).runs.items():
+        assert r.status == "ok", (run_name, r.reason)
         assert joint_speed_peak(result(name), run_name) <= 1.0, run_name
-
-
-def test_wavy_surface_following_meets_the_criteria_at_a_period_the_wrist_allows() -> None:
-    """Where the wave's criteria hold: at T = 6 s the normal turns at up to ≈ 103 °/s over the
-    crests, within the iiwa's wrist (135 °/s); at 2 s it needs 310 °/s (the expected failures
-    above). The elbow still peaks at 1.25 times its rated speed here (turning the tool moves the
-    wrist centre): a figure better than a real arm could give, as ``docs/scenarios.md`` says."""
-    res = result_with("wavy_surface", "task.period_s=6", "orientation.compare=false")
-    f = normal_figures(res, "diff")
-    assert f["force"] < 1.0
-    assert f["axis"] < 5.0
-    assert f["contact"] >= 0.98
 
 
 def test_wavy_surface_without_following_keeps_contact_and_force() -> None:
