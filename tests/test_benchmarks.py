@@ -122,3 +122,14 @@ def test_cell_benchmark_reports_both_physics_loops() -> None:
         assert math.isfinite(out[key]) and out[key] > 0.0, key
     assert math.isfinite(out["compiled_loop_speedup"]) and out["compiled_loop_speedup"] > 0.0
     assert out["bare_in_contact_fraction"] == 1.0
+
+
+def test_bench_set_changes_the_runner_scenario_and_needs_only_runner(
+    capfd: pytest.CaptureFixture[str],
+) -> None:
+    """``--set`` reaches the timed runs (a bad key is the scenario's own one-line error) and is
+    refused without ``--only runner``."""
+    assert cli.main(["bench", "--set", "control.speed_governor=false"]) == 2
+    assert capfd.readouterr().err == ("wiping: error: --set needs --only runner, got --only None\n")
+    assert cli.main(["bench", "--only", "runner", "--set", "control.nope=1"]) == 2
+    assert "control.nope" in capfd.readouterr().err

@@ -100,6 +100,13 @@ def _parser() -> argparse.ArgumentParser:
         help="add the run-length figures (10 and 60 periods of tilted_compare: peak memory, "
         "series size, cost per period); about a minute more",
     )
+    bench.add_argument(
+        "--set",
+        action="append",
+        default=[],
+        metavar="KEY=VALUE",
+        help="change a scenario key of the timed runs (with --only runner)",
+    )
     return ap
 
 
@@ -147,10 +154,10 @@ def cmd_list() -> int:
     return 0
 
 
-def cmd_bench(only: str | None, long: bool = False) -> int:
+def cmd_bench(only: str | None, long: bool = False, sets: tuple[str, ...] = ()) -> int:
     from wiping.benchmarks import run_all
 
-    print(json.dumps(run_all(only, long), indent=2, sort_keys=True))
+    print(json.dumps(run_all(only, long, sets), indent=2, sort_keys=True))
     return 0
 
 
@@ -204,7 +211,7 @@ def main(argv: Sequence[str] | None = None) -> int:
         if args.command == "list":
             return cmd_list()
         if args.command == "bench":
-            return cmd_bench(args.only, args.long)
+            return cmd_bench(args.only, args.long, tuple(args.set))
         if args.command == "sweep":
             return cmd_sweep(args)
         if args.command == "envelope":

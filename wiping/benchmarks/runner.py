@@ -43,17 +43,19 @@ SCENARIO = data_file("scenarios", "tilted_compare.toml")
 MIB = 1024.0 * 1024.0
 
 
-def _wall(periods: int) -> float:
-    sc = load_scenario(SCENARIO, [f"task.periods={periods}"])
+def _wall(periods: int, sets: tuple[str, ...] = ()) -> float:
+    sc = load_scenario(SCENARIO, [f"task.periods={periods}", *sets])
     t0 = time.perf_counter()
     run_method(sc, "diff")
     return time.perf_counter() - t0
 
 
-def run(long: bool = False) -> dict[str, float]:
-    """Figures of the module docstring (best of two); ``long`` adds the run-length figures."""
-    short = min(_wall(1) for _ in range(2))
-    long_wall = min(_wall(6) for _ in range(2))
+def run(long: bool = False, sets: tuple[str, ...] = ()) -> dict[str, float]:
+    """Figures of the module docstring (best of two); ``long`` adds the run-length figures;
+    ``sets`` (``KEY=VALUE``, as ``wiping run --set``) change the scenario of the timed runs
+    (``wiping bench --only runner --set control.speed_governor=false``)."""
+    short = min(_wall(1, sets) for _ in range(2))
+    long_wall = min(_wall(6, sets) for _ in range(2))
     sim_s = 5 * 2.0
     per_step = (long_wall - short) / (sim_s * 1000.0)
     out = {
