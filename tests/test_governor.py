@@ -86,6 +86,22 @@ def test_the_measured_joint_speed_corrects_the_model() -> None:
     assert g.table[g.bin(2.0)] == 1.0
 
 
+def test_the_model_is_asked_once_per_bin_the_measurement_every_tick() -> None:
+    """Entering a bin overwrites it with the model's s_req; within it the measured correction
+    only lowers it."""
+    g = TempoGovernor(GovernorParams(bins=16))  # bins of 0.39 rad
+    assert g.due(0.1)
+    g.observe(0.1, 0.5)
+    assert not g.due(0.2)
+    g.observe(0.2, None, actual=1.9, rate=1.0)  # 0.95 / 1.9
+    g.observe(0.3, None, actual=0.2, rate=1.0)  # slower now: the bin keeps the lower value
+    assert g.table[0] == pytest.approx(0.5)
+    assert g.scale(0.3) == pytest.approx(0.5)
+    assert g.due(0.4)
+    g.observe(0.4, 0.5)
+    assert g.table[1] == 1.0
+
+
 def test_bins_wrap_with_the_phase() -> None:
     g = TempoGovernor(GovernorParams(bins=16))
     assert g.bin(0.0) == g.bin(TWO_PI) == 0

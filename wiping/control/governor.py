@@ -50,6 +50,7 @@ from __future__ import annotations
 import math
 from dataclasses import dataclass
 
+import mujoco
 import numpy as np
 from numpy.lib.stride_tricks import sliding_window_view
 from numpy.typing import NDArray
@@ -91,13 +92,21 @@ def required_ratio(jac: FloatArray, xi: FloatArray, omega: float, inv_qd_max: Fl
     task velocity ``ξ Ω`` asks for (``jac`` 6 × n, ``xi`` 6, ``inv_qd_max`` n: 1 / q̇max)."""
     a = jac @ jac.T
     a.flat[::7] += DAMPING * DAMPING
-    qd = jac.T @ np.linalg.solve(a, xi)
-    return float(np.max(np.abs(qd) * inv_qd_max)) * omega
+    mujoco.mju_cholFactor(a, 0.0)  # J Jᵀ + μ² I is positive definite: MuJoCo's 6 × 6 Cholesky
+    x = np.empty(6)
+    mujoco.mju_cholSolve(x, a, np.ascontiguousarray(xi, dtype=float))
+    qd = jac.T @ x
+    np.abs(qd, out=qd)
+    np.multiply(qd, inv_qd_max, out=qd)
+    return float(qd.max()) * omega
 
 
 class TempoGovernor:
-    """(G2)–(G3) of one run (module docstring): feed it each tick's required scale at the phase
-    (:meth:`observe`), ask it for the scale to execute (:meth:`scale`)."""
+    """(G2)–(G4) of one run (module docstring). Each tick: when the phase has entered a new bin
+    (:meth:`due`) the caller computes the model's ratio of (G1) and hands it to :meth:`observe`,
+    with the measured speed every tick; then :meth:`scale` gives the scale to execute. The model
+    and the schedule are evaluated once per bin (0.4 times a tick at the nominal rate of a 2 s
+    stroke, more often when slowed), the measured correction every tick."""
 
     def __init__(self, params: GovernorParams) -> None:
         self.params = params
@@ -109,6 +118,8 @@ class TempoGovernor:
         box = np.full(2 * w + 1, 1.0 / (2 * w + 1))
         self._kernel = np.convolve(box, box)  # B_w ∗ B_w, 4w + 1 weights
         self._required = 1.0
+        self._bin = -1  # the bin of the last observation
+        self._schedule = (-1, 1.0, 1.0)  # (bin, s at its start, s at the next bin's start)
 
     @property
     def table(self) -> FloatArray:
@@ -119,29 +130,50 @@ class TempoGovernor:
         """The table's bin of ``phase`` (rad, any real)."""
         return int(phase % TWO_PI / self._bin_rad) % self.params.bins
 
-    def observe(self, phase: float, ratio: float, actual: float = 0.0, rate: float = 1.0) -> None:
-        """Store s_req of (G2) for the bin of ``phase``: min(1, m / ρ) with ρ = ``ratio``, and, when
-        the arm's fastest joint is measured at ``actual`` of its rating while the phase runs at
-        ``rate``, also at most ``rate · m / actual`` (G4): the scale that would have brought it to
-        m, were its speed proportional to the rate."""
+    def due(self, phase: float) -> bool:
+        """Whether ``phase`` is in another bin than the last observation's (the model's ratio is
+        then wanted)."""
+        return self.bin(phase) != self._bin
+
+    def observe(
+        self, phase: float, ratio: float | None, actual: float = 0.0, rate: float = 1.0
+    ) -> None:
+        """s_req of (G2) for the bin of ``phase``: with a ``ratio`` ρ (the model's, on entering
+        the bin) it overwrites the bin with min(1, m / ρ); and, the arm's fastest joint measured
+        at ``actual`` of its rating while the phase runs at ``rate``, the bin keeps at most
+        ``rate · m / actual`` (G4): the scale that would have brought it to m, were its speed
+        proportional to the rate."""
         m = self.params.margin
-        s = 1.0 if not ratio > m else m / ratio
+        b = self.bin(phase)
+        if ratio is None:
+            s = float(self._table[b])
+        else:
+            s = 1.0 if not ratio > m else m / ratio
+            self._bin = b
         if actual > m * rate:
             s = min(s, rate * m / actual)
         s = max(s, MIN_SCALE)
         self._required = s
-        self._table[self.bin(phase)] = s
+        self._table[b] = s
 
     def scale(self, phase: float) -> float:
         """s of (G3) at ``phase`` — linear between the values at the starts of its bin and the
-        next, so that it is continuous in phase — and never above the last observed s_req."""
+        next (evaluated on entering the bin), so that it is continuous in phase — and never
+        above the current s_req."""
         x = phase % TWO_PI / self._bin_rad
         b = int(x)
+        cached, s0, s1 = self._schedule
+        if b != cached:
+            s0, s1 = self._at_bin(b)
+            self._schedule = (b, s0, s1)
+        smooth = s0 + (x - b) * (s1 - s0) if s0 < 1.0 or s1 < 1.0 else 1.0
+        return max(min(smooth, self._required), MIN_SCALE)
+
+    def _at_bin(self, b: int) -> tuple[float, float]:
+        """(G3) at the starts of bins b and b + 1."""
         vals = self._table.take(self._span + b, mode="wrap")
         if vals.min() >= 1.0:
-            return 1.0 if self._required >= 1.0 else self._required
+            return 1.0, 1.0
         eroded = sliding_window_view(vals, 4 * self._w + 3).min(axis=1)  # over ±(2w + 1) bins
         k = self._kernel
-        s0, s1 = float(k @ eroded[:-1]), float(k @ eroded[1:])
-        smooth = s0 + (x - b) * (s1 - s0)
-        return max(min(smooth, self._required), MIN_SCALE)
+        return float(k @ eroded[:-1]), float(k @ eroded[1:])

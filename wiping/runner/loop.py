@@ -238,19 +238,21 @@ class ClosedLoop:
         """The governor's scale s for this tick (1 without one, or while the demonstration or
         the person sets the pace, ``free`` false): ξ = d(task)/dφ of the DMP's state (z = dy/dφ,
         through eq. (25) with a surface frame) and the frame site's Jacobian give the required
-        ratio of eq. (G1) at the DMP's Ω, and the joints' speed now (eq. (G4)) the measured one,
-        stored at ``phase`` in either case; also kept as :attr:`rate`."""
+        ratio of eq. (G1) at the DMP's Ω when the phase enters a new bin of the governor's table,
+        and the last tick's fastest physics step (eq. (G4)) the measured one, stored at ``phase``
+        in either case; also kept as :attr:`rate`."""
         g = self.governor
         if g is None:
             return 1.0
-        dmp, xi = self.parts.dmp, self._xi
-        frame = self.parts.frame
-        if frame is None:
-            xi[:3] = dmp.z[:3]
-        else:
-            frame.phase_velocity(dmp.y, dmp.z, xi)
-        cell = self.parts.cell
-        ratio = required_ratio(cell.frame_jacobian(), xi, self._src.omega, self._inv_qd_max)
+        cell, ratio = self.parts.cell, None
+        if g.due(phase):
+            dmp, xi = self.parts.dmp, self._xi
+            frame = self.parts.frame
+            if frame is None:
+                xi[:3] = dmp.z[:3]
+            else:
+                frame.phase_velocity(dmp.y, dmp.z, xi)
+            ratio = required_ratio(cell.frame_jacobian(), xi, self._src.omega, self._inv_qd_max)
         g.observe(phase, ratio, cell.tick_speed_ratio(), self.rate)
         self.rate = g.scale(phase) if free else 1.0
         return self.rate
