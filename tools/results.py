@@ -9,6 +9,7 @@ the files are deterministic), and from the recorded envelope, ``docs/envelope/cl
     python tools/results.py run       # run every bundled scenario on both arms, keep its metrics
     python tools/results.py render    # rewrite docs/results.md and the README's block from them
     python tools/results.py check     # exit 1 if either differs from what render would write
+    python tools/results.py compare v0.2.0   # the headline figures then and now, a table
 
 ``make results`` is ``run`` then ``render``; ``--only NAME,...`` and ``--robots`` narrow ``run``,
 ``--jobs`` (default 2) sets how many scenarios run at once. ``tests/test_results.py`` checks,
@@ -143,6 +144,25 @@ def speed_peak(run: Metrics) -> float | None:
     return peak
 
 
+def executed_period(run: Metrics) -> tuple[float, float] | None:
+    """The run's mean period as executed and as asked (``effective_period_s_per_period``,
+    ``nominal_period_s_per_period``; the tempo governor makes the first longer), s."""
+    eff, nom = run.get("effective_period_s_per_period"), run.get("nominal_period_s_per_period")
+    if not eff or not nom:
+        return None
+    return sum(eff) / len(eff), sum(nom) / len(nom)
+
+
+def period_cell(periods: Iterable[tuple[float, float] | None]) -> str:
+    """The longest executed mean period of some runs, in bold with the asked one where the
+    governor stretched it by more than 1 %."""
+    found = [p for p in periods if p is not None]
+    if not found:
+        return "–"
+    eff, nom = max(found)
+    return f"**{eff:.2f}** ({nom:.2f} asked)" if eff > 1.01 * nom else f"{eff:.2f}"
+
+
 def speed_cell(peak: float | None) -> str:
     """A speed peak, in bold with "over" where it exceeds the rating (to three decimals there,
     so that 1.003 does not read as 1.00)."""
@@ -207,10 +227,12 @@ def section_all(names: list[str]) -> list[str]:
                     pct(run.get("contact_fraction")),
                     num(run.get("periods_to_1N")),
                     speed_cell(speed_peak(run)),
+                    period_cell([executed_period(run)]),
                 ]
             )
     header = ["scenario", "run", "robot", "status", "periods", "RMS₁ (N)", "RMS, last (N)"]
-    return table([*header, "H (N)", "contact", "periods to 1 N", "joint speed peak"], rows)
+    extra = ["H (N)", "contact", "periods to 1 N", "joint speed peak", "period executed (s)"]
+    return table([*header, *extra], rows)
 
 
 def section_fig4() -> list[str]:
@@ -441,16 +463,44 @@ def readme_block() -> str:
     joint speed against the rating over the scenario's runs, per arm."""
     rows = []
     for h in HEADLINES:
-        cells, peaks = [], []
+        cells, peaks, periods = [], [], []
         for robot in ROBOTS:
             m = load(h.scenario, robot)
             cells.append("–" if m is None else h.figure(m))
-            found = [] if m is None else [speed_peak(r) for r in _runs(m).values()]
+            runs = [] if m is None else list(_runs(m).values())
+            found = [speed_peak(r) for r in runs]
             peaks.append(speed_cell(max((x for x in found if x is not None), default=None)))
-        rows.append([f"`{h.scenario}`", h.paper, h.what, *cells, *peaks])
+            periods.append(period_cell(executed_period(r) for r in runs))
+        rows.append([f"`{h.scenario}`", h.paper, h.what, *cells, *peaks, *periods])
     header = ["scenario", "paper", "figure", *(ROBOT_NAMES[r] for r in ROBOTS)]
     header += [f"joint speed peak, {ROBOT_NAMES[r]}" for r in ROBOTS]
+    header += [f"period executed (s), {ROBOT_NAMES[r]}" for r in ROBOTS]
     return "\n".join([BEGIN, *table(header, rows), END])
+
+
+def compare(rev: str) -> str:
+    """A Markdown table of every headline figure and joint speed peak, as committed at git
+    revision ``rev`` against now (``python tools/results.py compare v0.2.0``)."""
+    rows = []
+    for h in HEADLINES:
+        for robot in ROBOTS:
+            rel = (METRICS / h.scenario / robot / "metrics.json").relative_to(ROOT)
+            shown = subprocess.run(
+                ["git", "show", f"{rev}:{rel.as_posix()}"], cwd=ROOT, capture_output=True
+            )
+            old = json.loads(shown.stdout) if shown.returncode == 0 else None
+            new = load(h.scenario, robot)
+            if old is None or new is None:
+                continue
+            was = max(x for r in _runs(old).values() if (x := speed_peak(r)) is not None)
+            now = max(x for r in _runs(new).values() if (x := speed_peak(r)) is not None)
+            period = period_cell(executed_period(r) for r in _runs(new).values())
+            rows.append(
+                [f"`{h.scenario}`", ROBOT_NAMES[robot], h.what, h.figure(old), h.figure(new),
+                 speed_cell(was), speed_cell(now), period]
+            )  # fmt: skip
+    header = ["scenario", "robot", "figure", rev, "now", f"joint speed peak, {rev}", "now"]
+    return "\n".join(table([*header, "period executed (s), now"], rows))
 
 
 def page() -> str:
@@ -484,10 +534,12 @@ def page() -> str:
             "## Every scenario, every run",
             "",
             "The joint speed peak is the peak over the run's periods of the arm's fastest joint "
-            "against its rated speed (`joint_speed_peak_per_period`). Where it is above 1 "
-            "(**over**) the simulated arm moved faster than the real one may: MuJoCo's joints "
-            "have no speed limit and nothing stops such a run yet, so its figures are not ones a "
-            "real arm could reproduce.",
+            "against its rated speed (`joint_speed_peak_per_period`, the largest over each "
+            "tick's physics steps). Above 1 (**over**) the simulated arm would move faster than "
+            "the real one may; with the defaults the joint-speed monitor stops such a run "
+            "(status `joint_speed_limit`) and the tempo governor slows the DMP's phase so that "
+            "none is. The period executed is the mean over the run's periods as executed, in "
+            "bold with the period asked where the governor stretched it by more than 1 %.",
             "",
             *section_all(names),
             "",
@@ -543,7 +595,8 @@ def stale() -> list[str]:
 def main(argv: list[str] | None = None) -> int:
     """The command line (module docstring)."""
     p = argparse.ArgumentParser(description=(__doc__ or "").split("\n\n")[0])
-    p.add_argument("action", choices=("run", "render", "check"))
+    p.add_argument("action", choices=("run", "render", "check", "compare"))
+    p.add_argument("rev", nargs="?", default="v0.2.0", help="compare: the git revision")
     p.add_argument("--robots", default=",".join(ROBOTS))
     p.add_argument("--only", default="", help="comma-separated scenario names (default: all)")
     p.add_argument("--jobs", type=int, default=2)
@@ -552,6 +605,9 @@ def main(argv: list[str] | None = None) -> int:
     if args.action == "run":
         names = args.only.split(",") if args.only else list(bundled())
         return 1 if run_all(names, args.robots.split(","), args.jobs, args.wiping) else 0
+    if args.action == "compare":
+        print(compare(args.rev))
+        return 0
     if args.action == "check":
         bad = stale()
         for path in bad:
