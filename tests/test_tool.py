@@ -25,6 +25,13 @@ from wiping.scene.tool import GRAVITY_M_S2, ToolParams, sponge_preload_m
             "contact_solimp[1] must be in (0, 1), got 1",
         ),
         ({"contact_solimp": (0.1, 0.9)}, "contact_solimp must have 5 elements, got 2"),
+        ({"pad": "cube"}, "pad must be one of 'sphere', 'flat', got 'cube'"),
+        ({"pad": "Flat"}, "pad must be one of 'sphere', 'flat', got 'Flat'"),
+        (
+            {"face_tilt_stiffness_nm_per_rad": 0.0},
+            "face_tilt_stiffness_nm_per_rad must be in [0.05, 100], got 0",
+        ),
+        ({"face_tilt_range_deg": 45.0}, "face_tilt_range_deg must be in [0, 30], got 45"),
     ],
 )
 def test_bad_input(kwargs: dict[str, object], message: str) -> None:
@@ -36,3 +43,18 @@ def test_bad_input(kwargs: dict[str, object], message: str) -> None:
 def test_preload_carries_the_sponge_weight() -> None:
     # k q_ref = m g: the spring holds the sponge's weight at q = 0
     assert sponge_preload_m(0.05, 3000.0) * 3000.0 == pytest.approx(0.05 * GRAVITY_M_S2)
+
+
+@pytest.mark.parametrize(
+    ("value", "message"),
+    [
+        ("cube", "tool.pad must be one of 'sphere', 'flat', got 'cube'"),
+        ("3", "tool.pad must be a string, got 3"),
+    ],
+)
+def test_a_bad_pad_in_a_scenario_is_one_line(value: str, message: str) -> None:
+    from wiping import load_scenario
+
+    with pytest.raises(ConfigError) as exc:
+        load_scenario("steep_tilt", [f"tool.pad={value}"])
+    assert str(exc.value) == message

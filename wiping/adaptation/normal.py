@@ -70,6 +70,10 @@ class OrientationParams:
             (0, 60].
         max_tilt_rate_deg_s: rate limit ρ of the tilt reference the DMP learns, deg/s, in
             (0, 2000] (:mod:`wiping.adaptation.tilt`).
+        cop_weight: with the flat pad (``tool.pad = "flat"``), the weight β of the normal the
+            sensed centre of pressure gives (eqs. (29)–(30), ``docs/method.md`` section 16)
+            against the force's direction, in [0, 1]; 0: the force's direction only (the
+            sphere never uses it).
         lag_compensation: predict the tilt reference ahead by the estimate's delay behind the
             surface (the sensor's and the two filters' group delays; :func:`estimate_delay`)
             before the DMP learns it, so that the learned profile is in phase with the table
@@ -86,6 +90,7 @@ class OrientationParams:
     max_tilt_deg: float = 35.0
     max_tilt_rate_deg_s: float = 120.0
     lag_compensation: bool = True
+    cop_weight: float = 0.5
 
     def __post_init__(self) -> None:
         check_choice("normal", self.normal, NORMAL_SOURCES)
@@ -108,6 +113,7 @@ class OrientationParams:
         check_range("min_speed_m_s", self.min_speed_m_s, 0.0, 1.0, lo_open=True)
         check_range("max_tilt_deg", self.max_tilt_deg, 0.0, 60.0, lo_open=True)
         check_range("max_tilt_rate_deg_s", self.max_tilt_rate_deg_s, 0.0, 2000.0, lo_open=True)
+        check_range("cop_weight", self.cop_weight, 0.0, 1.0)
 
     @property
     def estimated(self) -> bool:
@@ -205,15 +211,23 @@ class NormalEstimator:
         self.normal[:] = n / np.linalg.norm(n)
         self.in_contact = False
 
-    def update(self, force: np.ndarray, slide_vel: np.ndarray) -> np.ndarray:
+    def update(
+        self, force: np.ndarray, slide_vel: np.ndarray, cop_normal: np.ndarray | None = None
+    ) -> np.ndarray:
         """One tick: the measured contact force (world, N) and the measured velocity of the
-        pad's contact point (world, m/s); returns n̂ (the live array)."""
+        pad's contact point (world, m/s), with the flat pad the normal its sensed centre of
+        pressure gives (``cop_normal``, eq. (29), unit, world); returns n̂ (the live array)."""
         n, p = self.normal, self.params
         vn = float(slide_vel @ n)
         speed2 = float(slide_vel @ slide_vel)
         tangential2 = speed2 - vn * vn
         fn = self._fn
-        self.in_contact = float(force @ n) >= p.min_force_n
+        pressing = float(force @ n)
+        self.in_contact = pressing >= p.min_force_n
+        if cop_normal is not None and self.in_contact and p.cop_weight > 0.0:  # (30)
+            weight = min((pressing - p.min_force_n) / p.min_force_n, 1.0)
+            n += (p.cop_weight * weight * self._alpha) * (cop_normal - n)
+            self._limit(n)
         sliding = tangential2 >= p.min_speed_m_s**2 and vn * vn <= _SIN2_STEEPEST * speed2
         if not (self.in_contact and sliding):
             return n
@@ -225,7 +239,13 @@ class NormalEstimator:
             return n
         m = fn / math.sqrt(float(fn @ fn))
         weight = min((pressing - p.min_force_n) / p.min_force_n, 1.0)  # (22a)
-        n += (weight * self._alpha) * (m - n)  # (22)
+        beta = p.cop_weight if cop_normal is not None else 0.0
+        n += ((1.0 - beta) * weight * self._alpha) * (m - n)  # (22)
+        self._limit(n)
+        return n
+
+    def _limit(self, n: np.ndarray) -> None:
+        """Normalise ``n`` and limit its tilt to ``max_tilt_deg``, in place."""
         n /= math.sqrt(float(n @ n))
         if n[2] < self._cos_max:  # limit the tilt
             s = math.hypot(n[0], n[1])
@@ -233,7 +253,6 @@ class NormalEstimator:
             n[0] *= k
             n[1] *= k
             n[2] = self._cos_max
-        return n
 
 
 __all__ = [

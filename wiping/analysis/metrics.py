@@ -197,6 +197,11 @@ def _run_metrics(
         from wiping.analysis.normal import normal_metrics
 
         out.update(normal_metrics(s))
+    area = s.get("contact_area_fraction")
+    if area is not None and area.any():  # the flat pad's patch (wiping.analysis.patch)
+        from wiping.analysis.patch import patch_metrics
+
+        out.update(patch_metrics(s))
     return out
 
 

@@ -197,7 +197,8 @@ class WipingCell:
         self._fresh = True
         self._vel6 = np.zeros(6)
         self._jac = np.zeros((6, m.nv))
-        self._true_force = PadContactForce(m, d, builder.PAD_CONTACT_SENSOR, self._pad_id)
+        face = mujoco.mj_name2id(m, mujoco.mjtObj.mjOBJ_BODY, "face")  # the flat pad's, or -1
+        self._true_force = PadContactForce(m, d, builder.PAD_CONTACT_SENSOR, self._pad_id, face)
         # state_into's tool_pos, tool_axis, pad_center in one gather (None: array by array)
         self._pose_gather = gather_index(d, (self._tip_pos, self._tcp_axis, self._pad_pos))
 

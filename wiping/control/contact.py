@@ -63,6 +63,8 @@ class PadContactForce:
         data: the MjData it reads.
         sensor: the contact sensor's name.
         geom_id: the pad geom, the sensor's ``geom1``.
+        body_id: with the flat pad (:mod:`wiping.scene.face`), its ``face`` body, the sensor's
+            ``body1`` instead (the net force of all the face's elements' contacts); −1: none.
 
     Raises:
         ModelError: no such sensor, or not a force-only netforce contact sensor on ``geom_id``
@@ -71,9 +73,15 @@ class PadContactForce:
     """
 
     def __init__(
-        self, model: mujoco.MjModel, data: mujoco.MjData, sensor: str, geom_id: int
+        self,
+        model: mujoco.MjModel,
+        data: mujoco.MjData,
+        sensor: str,
+        geom_id: int,
+        body_id: int = -1,
     ) -> None:
-        spec = f'<contact name="{sensor}" geom1="pad" data="force" reduce="netforce"/>'
+        on = 'geom1="pad"' if body_id < 0 else 'body1="face"'
+        spec = f'<contact name="{sensor}" {on} data="force" reduce="netforce"/>'
         sid = mujoco.mj_name2id(model, mujoco.mjtObj.mjOBJ_SENSOR, sensor)
         if sid < 0:
             raise ModelError(
@@ -88,12 +96,13 @@ class PadContactForce:
         )
         wanted = (
             int(mujoco.mjtSensor.mjSENS_CONTACT),
-            int(mujoco.mjtObj.mjOBJ_GEOM),
-            geom_id,
+            int(mujoco.mjtObj.mjOBJ_GEOM if body_id < 0 else mujoco.mjtObj.mjOBJ_BODY),
+            geom_id if body_id < 0 else body_id,
             (1 << int(mujoco.mjtConDataField.mjCONDATA_FORCE), _REDUCE_NETFORCE),
         )
         if found != wanted:
-            raise ModelError(f"sensor {sensor!r} must be {spec} on the pad geom {geom_id}")
+            where = f"the pad geom {geom_id}" if body_id < 0 else f"the face body {body_id}"
+            raise ModelError(f"sensor {sensor!r} must be {spec} on {where}")
         adr = int(model.sensor_adr[sid])
         self._reading = data.sensordata[adr : adr + 3]  # a view: the current value
 

@@ -26,6 +26,7 @@ from wiping.adaptation.normal import estimate_delay
 from wiping.adaptation.tilt import TiltLearning
 from wiping.adaptation.velocity_resolved import VelocityResolved
 from wiping.cell import CellConfig, WipingCell
+from wiping.cell.patch import ContactPatch
 from wiping.coaching.force import ForceCoaching
 from wiping.coaching.gesture import GestureCoaching
 from wiping.config.scenario import Scenario
@@ -37,6 +38,7 @@ from wiping.person.tempo import PersonTempo
 from wiping.person.tutor import MarkerHold, Tutor
 from wiping.runner.surface_frame import TILT_DOFS, SurfaceFrame
 from wiping.scene.builder import TCP_SITE, SceneParams, tool_com_in_ft_frame, tool_mass
+from wiping.scene.face import ELEMENT_RADIUS_M
 from wiping.scene.surface import surface_height
 
 CONTACT_PENETRATION_M = 0.00057
@@ -231,6 +233,8 @@ class Parts:
         tilt_laws: the laws of the tilt DOFs (an estimated normal), else empty.
         frame: the surface frame (eq. (25), the normal estimate) when the normal is estimated,
             else ``None`` (the DMP's x, y, z are the target).
+        patch: the flat pad's contact patch, read every recorded tick (``tool.pad = "flat"``),
+            else ``None``.
     """
 
     scenario: Scenario
@@ -248,12 +252,23 @@ class Parts:
     perception: Perception | None = field(default=None)
     tilt_laws: list[AdaptationLaw] = field(default_factory=list)
     frame: SurfaceFrame | None = None
+    patch: ContactPatch | None = None
 
     @property
     def n_ticks(self) -> int:
         """Nominal task ticks of the recorded stages, demonstration and adaptation (exact with a
         constant Ω)."""
         return self.demo_ticks + self.scenario.task.periods * self.ticks_per_period
+
+
+def face_of(scenario: Scenario, cell: WipingCell) -> tuple[float, float] | None:
+    """The flat pad's ``(L, k_t)`` for :class:`SurfaceFrame` (the face centre's distance from the
+    sensor at zero compression, m; the face's tilt stiffness, N m/rad), ``None`` for the
+    sphere."""
+    tool = scenario.tool
+    if tool.pad != "flat":
+        return None
+    return float(cell.model.site(TCP_SITE).pos[2]), tool.face_tilt_stiffness_nm_per_rad
 
 
 def make_perception(
@@ -292,7 +307,9 @@ def assemble(
         com = float(tool_com_in_ft_frame(cell.model)[2] - cell.model.site(TCP_SITE).pos[2])
         f_s = scenario.sensor.equivalent_cutoff_hz()
         m, k = tool_mass(cell.model), scenario.tool.k_env_n_per_m
-        frame = SurfaceFrame(o, h0, cell.ik.home_quat, r, dt, m, com, f_s, k)
+        face = face_of(scenario, cell)
+        r = r if face is None else ELEMENT_RADIUS_M
+        frame = SurfaceFrame(o, h0, cell.ik.home_quat, r, dt, m, com, f_s, k, face)
     dmp = make_dmp(scenario, demo, goal, dt)
     laws = [make_force_law(scenario, method), *make_coaching_laws(scenario)]
     ticks_per_period = round(task.period_s / dt)
@@ -312,4 +329,5 @@ def assemble(
         perception=make_perception(scenario, cell, on_frame),
         tilt_laws=make_tilt_laws(scenario),
         frame=frame,
+        patch=ContactPatch(cell.model, cell.data) if scenario.tool.pad == "flat" else None,
     )

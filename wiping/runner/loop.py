@@ -40,7 +40,7 @@ from wiping.control.governor import MIN_SCALE, TempoGovernor, required_ratio
 from wiping.dmp.phase import AdaptiveFrequencyOscillator
 from wiping.errors import DivergenceError
 from wiping.runner.assembly import Parts
-from wiping.runner.result import Series
+from wiping.runner.result import PATCH_SERIES, Series
 from wiping.scene.builder import HAND_OFFSET_M
 
 TWO_PI = 2.0 * math.pi
@@ -84,6 +84,7 @@ class ClosedLoop:
             )
         )  # fmt: skip
         self._markers_col = (series.column("markers_seen"), series.column("marker_dist"))
+        self._patch_cols = tuple(series.column(k) for k in PATCH_SERIES)
         self._tool_pos = series.field("tool_pos")  # this tick's tool tip (marker_dist)
         self._per_step = 1.0 / parts.cell.substeps
         self._marker_row = False
@@ -332,6 +333,8 @@ class ClosedLoop:
         self._normal_dmp[...] = obs.direction if frame is None else frame.learned_normal
         if obs.markers is not None or self.true_markers is not None or self._marker_row:
             self._record_markers(row)
+        if self.parts.patch is not None:
+            self._record_patch(row)
         s.commit(period)
         self.tick_index += 1
         if period >= 1 and self.period() > period:  # the phase wrapped: period ended
@@ -339,6 +342,17 @@ class ClosedLoop:
             s.snapshot(period, dmp.weights, dmp.P)
         if self.on_tick is not None:
             self.on_tick(cell, self.t - self.dt)
+
+    def _record_patch(self, row: np.ndarray) -> None:
+        """The flat pad's contact after the tick's last physics step (:data:`PATCH_SERIES`)."""
+        patch, frame = self.parts.patch, self.parts.frame
+        assert patch is not None
+        patch.update()
+        c_area, c_x, c_y, c_mask, c_sx, c_sy = self._patch_cols
+        row[c_area], row[c_mask] = patch.fraction, patch.mask
+        row[c_x], row[c_y] = patch.cop.item(0), patch.cop.item(1)
+        if frame is not None:
+            row[c_sx], row[c_sy] = frame.cop_sensed.item(0), frame.cop_sensed.item(1)
 
     def _record_markers(self, row: np.ndarray) -> None:
         """``markers_seen`` and ``marker_dist`` of the row (0 at a tick without markers)."""

@@ -74,7 +74,18 @@ SERIES_1D = (
     "joint_speed_ratio",
     "torque_saturated",
     "phase_rate_scale",
+    "contact_area_fraction",
+    "cop_face_x",
+    "cop_face_y",
+    "contact_patch",
+    "cop_sensed_x",
+    "cop_sensed_y",
 )
+PATCH_SERIES = SERIES_1D[-6:]
+"""The flat pad's contact per tick (:mod:`wiping.cell.patch`), 0 with the sphere: the share of
+the face in contact, the centre of pressure from the contacts (face frame, m), the patch as a bit
+mask of the face's elements, and the centre of pressure the sensor gives (eq. (28), with an
+estimated normal)."""
 
 
 @dataclass

@@ -39,6 +39,7 @@ from wiping.adaptation.normal import (
     tilt_quat,
 )
 from wiping.cell import WipingCell
+from wiping.cell.patch import cop_from_wrench, tilt_from_cop
 
 TILT_DOFS = (3, 4)
 """The DMP DOFs of the tilt (r_x, r_y) when the normal is estimated."""
@@ -72,6 +73,9 @@ class SurfaceFrame:
         sensor_filter_hz: the F/T filter's cut-off (``None``: no filter).
         k_env: the sponge's stiffness, N/m, for its compression rate in eq. (27) (``inf``:
             a rigid pad).
+        face: with the flat pad, ``(L, k_t)``: the face centre's distance from the sensor along
+            the axis at zero compression, m, and the face's tilt stiffness, N m/rad (eqs.
+            (28)–(30)); ``None``: the sphere.
     """
 
     def __init__(
@@ -85,6 +89,7 @@ class SurfaceFrame:
         com_offset: float = 0.0,
         sensor_filter_hz: float | None = None,
         k_env: float = math.inf,
+        face: tuple[float, float] | None = None,
     ) -> None:
         self.params = params
         self.anchor_z = anchor_z
@@ -104,6 +109,9 @@ class SurfaceFrame:
         """F_c of eq. (26) at the last :meth:`sense` (the estimate's input), N."""
         self.learned_normal = np.array([0.0, 0.0, 1.0])
         """n(r) of the DMP's tilt at the last :meth:`target`."""
+        self.face = face
+        self.cop_sensed = np.zeros(2)
+        """With the flat pad, the centre of pressure the sensor gives (eq. (28)), face frame, m."""
 
     def sense(self, cell: WipingCell, obs: Observation) -> None:
         """Update n̂ from the inertia-compensated force (26) and the measured sliding velocity;
@@ -123,9 +131,32 @@ class SurfaceFrame:
         self._f_axis = f_axis
         est = self.estimator
         v_pad = v_tcp - qd * axis
-        v = contact_velocity(v_pad, omega, -self.pad_radius * axis, est.normal, self.pad_radius)
-        obs.direction = est.update(force, v).copy()
+        if self.face is None:
+            v = contact_velocity(v_pad, omega, -self.pad_radius * axis, est.normal, self.pad_radius)
+            obs.direction = est.update(force, v).copy()
+        else:
+            v, m_cop = self._face_contact(cell, v_pad, omega, f_axis)
+            obs.direction = est.update(force, v, m_cop).copy()
         obs.in_contact = est.in_contact
+
+    def _face_contact(
+        self, cell: WipingCell, v_pad: np.ndarray, omega: np.ndarray, f_axis: float
+    ) -> tuple[np.ndarray, np.ndarray]:
+        """The flat pad: the velocity of the sensed centre of pressure (eq. (28)), the face
+        centre moving at ``v_pad``, and the normal the CoP gives (eq. (29))."""
+        assert self.face is not None
+        lever, k_tilt = self.face
+        sensor = cell.sensor
+        compression = max(f_axis, 0.0) / self.k_env
+        cx, cy, fn = cop_from_wrench(sensor.force_site, sensor.torque_site, lever - compression)
+        self.cop_sensed[0], self.cop_sensed[1] = cx, cy
+        rot = sensor.xmat
+        x_f, y_f, z_f = rot[:, 0], -rot[:, 1], -rot[:, 2]
+        v = v_pad + np.cross(omega, cx * x_f + cy * y_f)
+        dx, dy = tilt_from_cop(cx, cy, fn, k_tilt)
+        m_cop = z_f - dx * x_f - dy * y_f  # (29)
+        m_cop /= math.sqrt(float(m_cop @ m_cop))
+        return v, m_cop
 
     def target(
         self, y: np.ndarray, yd: np.ndarray, pos: np.ndarray, vel: np.ndarray

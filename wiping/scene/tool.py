@@ -16,13 +16,16 @@ from dataclasses import dataclass
 
 import mujoco
 
-from wiping.util.validation import check_positive, check_range, check_vector
+from wiping.scene.face import add_flat_pad
+from wiping.util.validation import check_choice, check_positive, check_range, check_vector
 
 SPONGE_BODY = "sponge"
 SPONGE_JOINT = "sponge_joint"
 PAD_GEOM = "pad"
 PAD_VISUAL_GEOM = "pad_visual"
 TOOL_TIP_SITE = "tool_tip"
+PAD_KINDS = ("sphere", "flat")
+"""``tool.pad``: the 25 mm sphere, or the 12 × 5 cm flat face (:mod:`wiping.scene.face`)."""
 GRAVITY_M_S2 = 9.81
 """Gravity used for the sponge's spring pre-load (the model's own gravity is 9.81 m/s²)."""
 
@@ -44,6 +47,12 @@ class ToolParams:
             μ = 0.2, where dmin = 0.1 still lost a few samples every period
             (``docs/simulation.md``, section 3).
         contact_solref: the pad contact's ``solref`` (time constant s, damping ratio).
+        pad: ``"sphere"`` (the rounded pad of radius ``pad_radius_m``) or ``"flat"`` (a
+            12 × 5 cm face of 21 small spheres on a tilt-compliant mount,
+            :mod:`wiping.scene.face`; ``pad_radius_m`` is then unused).
+        face_tilt_stiffness_nm_per_rad: the flat face's tilt stiffness about its centre, per
+            axis, N m/rad, in [0.05, 100].
+        face_tilt_range_deg: how far the flat face tilts on its mount, deg, in [0, 30].
     """
 
     k_env_n_per_m: float = 3000.0
@@ -52,8 +61,16 @@ class ToolParams:
     pad_radius_m: float = 0.025
     contact_solimp: tuple[float, float, float, float, float] = (0.05, 0.95, 0.002, 0.5, 2.0)
     contact_solref: tuple[float, float] = (0.004, 1.0)
+    pad: str = "sphere"
+    face_tilt_stiffness_nm_per_rad: float = 2.0
+    face_tilt_range_deg: float = 5.0
 
     def __post_init__(self) -> None:
+        check_choice("pad", self.pad, PAD_KINDS)
+        check_range(
+            "face_tilt_stiffness_nm_per_rad", self.face_tilt_stiffness_nm_per_rad, 0.05, 100.0
+        )
+        check_range("face_tilt_range_deg", self.face_tilt_range_deg, 0.0, 30.0)
         check_range("k_env_n_per_m", self.k_env_n_per_m, 100.0, 1e5)
         check_range("damping_n_s_per_m", self.damping_n_s_per_m, 0.0, 1e4)
         check_range("friction", self.friction, 0.0, 2.0)
@@ -95,6 +112,10 @@ def configure_tool(spec: mujoco.MjSpec, tool: ToolParams) -> None:
     pad.friction = [tool.friction, 0.005, 0.0001]
     pad.solimp = list(tool.contact_solimp)
     pad.solref = list(tool.contact_solref)
+    if tool.pad == "flat":
+        add_flat_pad(
+            spec, pad, tip_z, tool.face_tilt_stiffness_nm_per_rad, tool.face_tilt_range_deg
+        )
 
 
-__all__ = ["ToolParams", "configure_tool", "sponge_preload_m"]
+__all__ = ["PAD_KINDS", "ToolParams", "configure_tool", "sponge_preload_m"]

@@ -1,0 +1,79 @@
+"""The flat sponge's model (wiping.scene.face): its elements, mount, contact filtering and
+sensor; the sphere's scene unchanged."""
+
+from __future__ import annotations
+
+import mujoco
+import numpy as np
+import pytest
+
+from wiping.scene.builder import SceneParams, build_model, static_scene_xml
+from wiping.scene.face import (
+    FACE_BODY,
+    FACE_GRID,
+    FACE_HALF_X_M,
+    FACE_HALF_Y_M,
+    FACE_JOINTS,
+    element_names,
+    element_xy,
+    face_area_m2,
+)
+from wiping.scene.surface import SurfaceParams
+from wiping.scene.tool import ToolParams
+
+FLAT = ToolParams(pad="flat")
+
+
+def test_the_elements_cover_the_face_and_the_middle_one_is_the_pad() -> None:
+    xy = element_xy()
+    assert xy.shape == (FACE_GRID[0] * FACE_GRID[1], 2)
+    assert np.allclose(xy[0], 0.0)
+    assert xy[:, 0].min() == pytest.approx(-FACE_HALF_X_M)
+    assert xy[:, 1].max() == pytest.approx(FACE_HALF_Y_M)
+    assert element_names()[0] == "pad"
+    assert len(set(element_names())) == len(element_names())
+    assert face_area_m2() == pytest.approx(0.12 * 0.05)
+
+
+@pytest.mark.parametrize("kind", ["flat", "tilted", "cylinder", "sinusoidal", "bowl"])
+def test_the_flat_pad_builds_on_every_table(kind: str) -> None:
+    model = build_model(SceneParams(surface=SurfaceParams(kind=kind), tool=FLAT))
+    assert model.nq == 7 + 1 + 2
+    assert len(model.key("home").qpos) == model.nq
+    face = model.body(FACE_BODY).id
+    assert model.body_parentid[face] == model.body("sponge").id
+    for name in FACE_JOINTS:
+        assert model.joint(name).stiffness[0] == pytest.approx(FLAT.face_tilt_stiffness_nm_per_rad)
+    sid = model.sensor("pad_contact").id
+    assert model.sensor_objtype[sid] == mujoco.mjtObj.mjOBJ_BODY
+    assert model.sensor_objid[sid] == face
+    # every element touches only the table (contype 1, conaffinity 0: not the arm, not the tool)
+    for name in element_names():
+        g = model.geom(name)
+        assert (int(g.contype[0]), int(g.conaffinity[0])) == (1, 0)
+        assert model.geom_bodyid[g.id] == face
+    tip = model.site("tool_tip")
+    assert model.site_bodyid[tip.id] == face
+
+
+def test_the_elements_lowest_points_lie_at_the_tool_tip() -> None:
+    model = build_model(SceneParams(tool=FLAT))
+    data = mujoco.MjData(model)
+    mujoco.mj_resetDataKeyframe(model, data, model.key("home").id)
+    mujoco.mj_forward(model, data)
+    tip = data.site("tool_tip").xpos
+    axis = data.site("tcp").xmat.reshape(3, 3)[:, 2]
+    for name in element_names():
+        g = data.geom(name)
+        lowest = g.xpos + model.geom(name).size[0] * axis
+        assert float((lowest - tip) @ axis) == pytest.approx(0.0, abs=1e-9)
+    assert np.allclose(data.site("tcp").xpos, tip, atol=1e-9)
+
+
+def test_the_sphere_scene_is_what_it_was() -> None:
+    # the committed static scene (generated before the flat pad existed) is still the sphere's
+    from wiping.util.resources import checkout_dir
+
+    models = checkout_dir("models")
+    assert models is not None
+    assert static_scene_xml(SceneParams()) == (models / "scene.xml").read_text()

@@ -1,0 +1,101 @@
+"""The flat pad's contact (wiping.cell.patch): the patch and centre of pressure from MuJoCo's
+contacts, and the centre of pressure from the F/T sensor's wrench (eq. (28))."""
+
+from __future__ import annotations
+
+import math
+from functools import cache
+
+import mujoco
+import numpy as np
+import pytest
+
+from wiping.adaptation.normal import tilt_quat
+from wiping.cell import CellConfig, WipingCell
+from wiping.cell.patch import (
+    MIN_FORCE_N,
+    ContactPatch,
+    cop_from_wrench,
+    mask_elements,
+    tilt_from_cop,
+)
+from wiping.runner.surface_frame import quat_mul
+from wiping.scene.builder import SceneParams
+from wiping.scene.face import FACE_HALF_X_M
+from wiping.scene.surface import SurfaceParams
+from wiping.scene.tool import ToolParams
+
+
+def test_cop_from_a_wrench_about_the_sensor() -> None:
+    # a normal force F_n at face point (px, py), the face L below the sensor (site z down the
+    # axis; face y is site -y): the wrench on the tool about the site origin
+    fn, px, py, lever = 6.0, 0.03, -0.01, 0.128
+    point = np.array([px, -py, lever])  # site frame
+    force = np.array([0.8, -0.5, -fn])  # with friction in the face plane
+    torque = np.cross(point, force)
+    cx, cy, got_fn = cop_from_wrench(force, torque, lever)
+    assert (cx, cy, got_fn) == pytest.approx((px, py, fn), abs=1e-12)
+    assert cop_from_wrench(force * 0.01, torque * 0.01, lever) == (0.0, 0.0, pytest.approx(0.06))
+    assert MIN_FORCE_N > 0.06
+
+
+def test_tilt_from_cop_is_bounded_by_the_edge() -> None:
+    assert tilt_from_cop(0.01, -0.02, 6.0, 2.0) == pytest.approx((0.03, -0.06))
+    edge = FACE_HALF_X_M * 6.0 / 2.0
+    assert tilt_from_cop(1.0, 0.0, 6.0, 2.0) == pytest.approx((edge, 0.0))
+
+
+def test_mask_elements() -> None:
+    assert mask_elements(0b101, 4).tolist() == [True, False, True, False]
+
+
+@cache
+def pressed(tilt_deg: float, tool_deg: float) -> tuple[float, np.ndarray, np.ndarray, float]:
+    """Press the flat pad on a table tilted by ``tilt_deg`` with the tool turned by ``tool_deg``
+    about y (both ramped over 1 s), hold 1 s: (area fraction, CoP from the contacts, from the
+    sensor, F_n)."""
+    kind = "tilted" if tilt_deg else "flat"
+    surface = SurfaceParams(kind=kind, tilt_deg=tilt_deg if tilt_deg else 5.0)
+    cell = WipingCell(CellConfig(scene=SceneParams(surface=surface, tool=ToolParams(pad="flat"))))
+    patch = ContactPatch(cell.model, cell.data)
+    th = math.radians(tilt_deg)
+    n = np.array([math.sin(th), 0.0, math.cos(th)])
+    _, rot = cell.ik.site_pose(cell.ik.frame_site_id)
+    home = np.zeros(4)
+    mujoco.mju_mat2Quat(home, rot.reshape(9))
+    wp = surface.work_point
+    ticks = round(1.0 / cell.task_dt)
+    for k in range(2 * ticks):
+        s = min(k / ticks, 1.0)
+        quat = quat_mul(tilt_quat(0.0, math.radians(tool_deg) * s), home)
+        cell.set_target(wp - n * 0.004 * s, np.zeros(3), quat)
+        cell.step_task()
+    patch.update()
+    sensor = cell.sensor
+    lever = 0.13 - float(cell.data.qpos[7])
+    cx, cy, fn = cop_from_wrench(sensor.force_site, sensor.torque_site, lever)
+    return patch.fraction, patch.cop.copy(), np.array([cx, cy]), fn
+
+
+def test_an_aligned_face_bears_on_its_whole_area() -> None:
+    area, cop, cop_sensor, fn = pressed(0.0, 0.0)
+    assert area == 1.0
+    assert fn > 3.0
+    assert np.hypot(*cop) < 0.002
+    assert np.hypot(*(cop_sensor - cop)) < 0.004
+
+
+def test_a_tilted_face_bears_on_its_edge() -> None:
+    # the tool pointing down on the 10° table: 10° against the face, 5° of it on the mount
+    area, cop, cop_sensor, _fn = pressed(10.0, 0.0)
+    assert area < 0.5
+    assert cop[0] > 0.8 * FACE_HALF_X_M  # on the +x edge, the one the slope raises
+    assert abs(cop[1]) < 0.005
+    assert np.hypot(*(cop_sensor - cop)) < 0.006  # the face turned 5° on its mount
+
+
+def test_a_slightly_turned_face_still_bears_fully_and_the_sensor_sees_where() -> None:
+    area, cop, cop_sensor, _fn = pressed(0.0, 2.0)
+    assert area == 1.0
+    assert abs(cop[0]) > 0.003  # the mount's spring shifts the pressure toward one end
+    assert np.hypot(*(cop_sensor - cop)) < 0.004

@@ -1,0 +1,164 @@
+"""The flat sponge (``tool.pad = "flat"``): a 12 × 5 cm face on a tilt-compliant mount.
+
+The sphere's geoms are removed from the ``sponge`` body and replaced by a ``face`` body below
+it, on two sprung hinges through the face's centre (``face_tilt_x``, ``face_tilt_y``: stiffness
+``tool.face_tilt_stiffness_nm_per_rad``, range ± ``tool.face_tilt_range_deg``), that carries a
+grid of :data:`FACE_GRID` small spheres (radius :data:`ELEMENT_RADIUS_M`) whose lowest points
+lie in the face plane at the ``tool_tip`` site. Each element touches the table at one point, so
+a face aligned with the table bears on every element and a tilted one (beyond the hinges'
+range) on its edge; the sprung slide ``sponge_joint`` (k_env) stays the face's compliance along
+the normal as a whole. The middle element is the geom ``pad`` (the cell's contract), the others
+``pad_1`` ... (:func:`element_names`); the contact sensor ``pad_contact`` sums the contacts of
+the whole ``face`` body. Why this model and what was measured against the other options:
+``docs/simulation.md``, section 3, "The flat sponge".
+
+Face frame (:mod:`wiping.cell.patch`): origin at the face centre, x along the tool's x, y
+along the tool's −y, z out of the face (−tool axis): with the face on a table, z is the table's
+normal and the table pushes the face along +z.
+"""
+
+from __future__ import annotations
+
+import math
+
+import mujoco
+import numpy as np
+
+FACE_BODY = "face"
+FACE_JOINTS = ("face_tilt_x", "face_tilt_y")
+FACE_HALF_X_M = 0.06
+"""Half length of the face along the tool's x (the stroke's direction), m."""
+FACE_HALF_Y_M = 0.025
+"""Half width of the face, m."""
+FACE_GRID = (7, 3)
+"""Elements along x and y (21: one per 2 × 2.5 cm of the face)."""
+ELEMENT_RADIUS_M = 0.005
+FACE_MASS_KG = 0.02
+DMIN_DIVISOR = float(FACE_GRID[0] * FACE_GRID[1])
+"""Each element's contact takes the pad's ``solimp`` with dmin divided by the number of elements:
+n parallel soft contacts of impedance d act like one of n d / (1 + (n − 1) d) (as the height
+field's coincident contacts do, :data:`wiping.scene.builder.HFIELD_DMIN_DIVISOR`), which with
+the pad's dmin 0.05 on 21 elements is 0.51 and made the face pop off the table while sliding
+(normal-force RMS 1-2 N on ``steep_tilt``)."""
+LIMIT_SOLREF = (0.002, 1.0)
+"""The hinges' limits (time constant, damping ratio): MuJoCo's default 0.02 s let the light face
+pass its 5° limit by 10° under 9 N on its edge (a limit's stiffness scales with the inertia)."""
+ARMATURE = 1e-4
+"""The hinges' armature, kg m²: with it the limit holds the edge's moment within about 1°."""
+FACE_TILT_DAMPING = 0.05
+"""Damping of the face's hinges, N m s/rad (damping ratio ≈ 0.5 at the default stiffness)."""
+
+
+def element_xy() -> np.ndarray:
+    """The elements' centres in the face plane (face frame x, y), shape (n, 2), m; row 0 is the
+    middle element (geom ``pad``)."""
+    nx, ny = FACE_GRID
+    xs = np.linspace(-FACE_HALF_X_M, FACE_HALF_X_M, nx)
+    ys = np.linspace(-FACE_HALF_Y_M, FACE_HALF_Y_M, ny)
+    pts = [(x, y) for y in ys for x in xs]
+    mid = len(pts) // 2
+    order = [mid, *(i for i in range(len(pts)) if i != mid)]
+    return np.array([pts[i] for i in order])
+
+
+def element_names() -> list[str]:
+    """The elements' geom names, in :func:`element_xy`'s order."""
+    n = FACE_GRID[0] * FACE_GRID[1]
+    return ["pad", *(f"pad_{i}" for i in range(1, n))]
+
+
+def face_area_m2() -> float:
+    """The face's area, m²."""
+    return 4.0 * FACE_HALF_X_M * FACE_HALF_Y_M
+
+
+def _face_body(
+    spec: mujoco.MjSpec, tip_z: float, stiffness: float, range_rad: float
+) -> mujoco.MjsBody:
+    sponge = spec.body("sponge")
+    face = sponge.add_body(name=FACE_BODY, pos=[0.0, 0.0, tip_z])
+    face.mass = FACE_MASS_KG
+    face.ipos = [0.0, 0.0, -ELEMENT_RADIUS_M]
+    ixx = FACE_MASS_KG * (2.0 * FACE_HALF_Y_M) ** 2 / 12.0
+    iyy = FACE_MASS_KG * (2.0 * FACE_HALF_X_M) ** 2 / 12.0
+    face.inertia = [ixx, iyy, ixx + iyy]
+    face.explicitinertial = True
+    for name, axis in zip(FACE_JOINTS, ([1.0, 0.0, 0.0], [0.0, 1.0, 0.0]), strict=True):
+        face.add_joint(
+            name=name,
+            type=mujoco.mjtJoint.mjJNT_HINGE,
+            axis=axis,
+            stiffness=[stiffness, 0.0, 0.0],
+            damping=[FACE_TILT_DAMPING, 0.0, 0.0],
+            range=[-range_rad, range_rad],
+            limited=mujoco.mjtLimited.mjLIMITED_TRUE,
+            armature=ARMATURE,
+            solref_limit=list(LIMIT_SOLREF),
+        )
+    return face
+
+
+def add_flat_pad(
+    spec: mujoco.MjSpec,
+    pad: mujoco.MjsGeom,
+    tip_z: float,
+    stiffness: float,
+    range_deg: float,
+) -> None:
+    """Replace the spherical ``pad`` (its collision geom ``pad``, with the contact parameters
+    already written) by the face (module docstring); ``tip_z`` is the ``tool_tip`` site's height
+    in the sponge body, which moves to the face's centre."""
+    face = _face_body(spec, tip_z, stiffness, math.radians(range_deg))
+    attrs = {
+        "contype": pad.contype,
+        "conaffinity": pad.conaffinity,
+        "condim": pad.condim,
+        "priority": pad.priority,
+        "friction": list(pad.friction),
+        "solimp": [pad.solimp[0] / DMIN_DIVISOR, *list(pad.solimp)[1:]],
+        "solref": list(pad.solref),
+        "group": pad.group,
+        "rgba": list(pad.rgba),
+    }
+    for name in ("pad", "pad_visual"):
+        spec.delete(spec.geom(name))
+    spec.delete(spec.site("tool_tip"))
+    r = ELEMENT_RADIUS_M
+    for name, (x, y) in zip(element_names(), element_xy(), strict=True):
+        face.add_geom(
+            name=name,
+            type=mujoco.mjtGeom.mjGEOM_SPHERE,
+            size=[r, 0.0, 0.0],
+            pos=[x, -y, -r],
+            density=0.0,
+            **attrs,
+        )
+    face.add_geom(
+        name="pad_visual",
+        type=mujoco.mjtGeom.mjGEOM_BOX,
+        size=[FACE_HALF_X_M + r, FACE_HALF_Y_M + r, 0.006],
+        pos=[0.0, 0.0, -0.008],
+        contype=0,
+        conaffinity=0,
+        group=2,
+        density=0.0,
+        material="tool_sponge_pad",
+    )
+    face.add_site(name="tool_tip", pos=[0.0, 0.0, 0.0], size=[0.005, 0, 0], group=4)
+    sensor = spec.sensor("pad_contact")
+    sensor.objtype = mujoco.mjtObj.mjOBJ_BODY
+    sensor.objname = FACE_BODY
+
+
+__all__ = [
+    "ELEMENT_RADIUS_M",
+    "FACE_BODY",
+    "FACE_GRID",
+    "FACE_HALF_X_M",
+    "FACE_HALF_Y_M",
+    "FACE_JOINTS",
+    "add_flat_pad",
+    "element_names",
+    "element_xy",
+    "face_area_m2",
+]
