@@ -1,0 +1,128 @@
+"""Acceptance with the flat sponge (``tool.pad = "flat"``, issue 25), while the default is still
+the sphere: the bundled scenarios with ``--set tool.pad=flat``, in the style and with the criteria
+of ``tests/test_scenarios.py``. Where a figure is not reached the test is a strict expected
+failure with the measured numbers (iiwa 14, seed 0)."""
+
+from __future__ import annotations
+
+from functools import cache
+from pathlib import Path
+
+import numpy as np
+import pytest
+
+from wiping.app.experiment import ScenarioResult, load_scenario, run
+
+SCENARIOS = Path(__file__).resolve().parents[1] / "scenarios"
+FLAT = "tool.pad=flat"
+
+
+@cache
+def flat(name: str, *sets: str) -> ScenarioResult:
+    """A bundled scenario with the flat pad, once per module."""
+    return run(load_scenario(SCENARIOS / f"{name}.toml", [FLAT, *sets]))
+
+
+def figures(res: ScenarioResult, run_name: str) -> dict[str, float]:
+    """Period 20's normal-force RMS, tool-axis RMS and mean contact-area fraction, the contact
+    share from period 3, the joint-speed peak over every period."""
+    r = res.runs[run_name]
+    assert r.status == "ok", r.reason
+    m = r.metrics
+    assert len(m["normal_force_rms_per_period"]) == 20
+    return {
+        "force": m["normal_force_rms_per_period"][19],
+        "axis": m["tool_axis_error_deg_per_period"][19],
+        "contact": float(np.mean(m["contact_fraction_per_period"][2:])),
+        "area": m["contact_area_fraction_per_period"][19],
+        "cop_mm": m["cop_offset_mm_per_period"][19],
+        "speed": max(m["joint_speed_peak_per_period"]),
+    }
+
+
+def test_steep_tilt_without_following_the_face_bears_on_its_edge() -> None:
+    """Measured: area 0.143, CoP 61 mm from the centre (the +x edge: 60 mm), normal force 0.16 N."""
+    f = figures(flat("steep_tilt"), "diff_fixed")
+    assert f["area"] < 0.5
+    assert f["cop_mm"] > 50.0
+    assert f["speed"] <= 1.0
+
+
+def test_steep_tilt_with_following_the_whole_face_bears() -> None:
+    """Measured: area 1.000, normal force RMS20 0.086 N, axis 0.56°, CoP 2.8 mm, peak 0.958."""
+    f = figures(flat("steep_tilt"), "diff")
+    assert f["area"] >= 0.9
+    assert f["force"] < 0.5
+    assert f["axis"] < 3.0
+    assert f["contact"] >= 0.99
+    assert f["speed"] <= 1.0
+
+
+def test_steep_tilt_the_sensor_finds_the_centre_of_pressure() -> None:
+    m = flat("steep_tilt").runs["diff"].metrics
+    assert m["cop_sensor_error_mm_per_period"][19] < 5.0
+
+
+def test_cylinder_with_the_flat_pad_meets_the_curved_criteria() -> None:
+    """Measured: 0.236 N, 2.33°, contact 100 %, peak 0.957; the flat face on the R = 0.3 m drum
+    bears along a line across it (area 0.23)."""
+    f = figures(flat("cylinder_surface"), "diff")
+    assert f["force"] < 1.0
+    assert f["axis"] < 5.0
+    assert f["contact"] >= 0.98
+    assert f["speed"] <= 1.0
+
+
+@pytest.mark.xfail(
+    strict=True,
+    reason="measured: tool axis RMS20 11.5° (normal force 0.91 N, contact 100 %, peak 0.977): "
+    "the 12 cm face spans most of the 16 cm wave and bears on its crests, so the force and the "
+    "CoP give the crests' mean normal, not the normal under the face's centre the metric takes",
+)
+def test_wavy_with_the_flat_pad_meets_the_curved_criteria() -> None:
+    f = figures(flat("wavy_surface"), "diff")
+    assert f["force"] < 1.0
+    assert f["axis"] < 5.0
+    assert f["contact"] >= 0.98
+    assert f["speed"] <= 1.0
+
+
+@pytest.mark.xfail(
+    strict=True,
+    reason="measured: the joint-speed monitor stops the run with following in period 1 "
+    "(t = 0.53 s, joint 4 at 75.4 °/s against 75 °/s for 6 ms); without following 0.48 N",
+)
+def test_bowl_with_the_flat_pad_meets_the_curved_criteria() -> None:
+    f = figures(flat("bowl_surface"), "diff")
+    assert f["force"] < 1.0
+    assert f["axis"] < 5.0
+    assert f["contact"] >= 0.98
+    assert f["speed"] <= 1.0
+
+
+def flat_rms(method: str) -> list[float]:
+    r = flat("tilted_compare").runs[method]
+    assert r.status == "ok", r.reason
+    return list(r.metrics["force_rms_per_period"])
+
+
+def test_tilted_compare_claims_hold_with_the_flat_pad() -> None:
+    """The Fig. 4 claims of ``tests/test_scenarios.py`` (60 periods). Measured RMS per period
+    1 / 10 / 20 / 60: Diff 3.99 / 0.085 / 0.080 / 0.077 N, Direct 6.27 / 1.99 / 0.460 / 0.091 N,
+    velocity-resolved 2.12 / 1.99 / 1.99 / 2.00 N; joint-speed peaks 0.94 / 0.95 / 0.93."""
+    vr, di, df = (flat_rms(m) for m in ("velocity_resolved", "direct", "diff"))
+    assert len(di) == 60
+    assert df[19] < di[19] and df[19] < vr[19] and df[19] < 0.5
+    assert di[59] < vr[59]
+    assert di[19] < 0.5 * di[0]
+    assert df[9] < 0.5 * di[9]
+    for r in (vr, di, df):
+        assert r[59] <= r[19] + 0.2
+
+
+def test_area_lissajous_with_the_flat_pad_covers_the_rectangle() -> None:
+    """Measured: coverage 100 %, force RMS20 0.032 N (the dirt map still wipes the sphere's
+    disc, not the face's patch: issue 25 item 2, not done)."""
+    m = flat("area_lissajous").runs["diff"].metrics
+    assert m["coverage_final"] >= 0.98
+    assert m["force_rms_per_period"][19] < 0.5
