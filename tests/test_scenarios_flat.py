@@ -8,7 +8,6 @@ from __future__ import annotations
 from functools import cache
 from pathlib import Path
 
-import numpy as np
 import pytest
 
 from wiping.app.experiment import ScenarioResult, load_scenario, run
@@ -26,18 +25,23 @@ def flat(name: str, *sets: str) -> ScenarioResult:
 def figures(res: ScenarioResult, run_name: str) -> dict[str, float]:
     """Period 20's normal-force RMS, tool-axis RMS and mean contact-area fraction, the contact
     share from period 3, the joint-speed peak over every period."""
-    r = res.runs[run_name]
-    assert r.status == "ok", r.reason
-    m = r.metrics
-    assert len(m["normal_force_rms_per_period"]) == 20
+    from test_scenarios import normal_figures
+
+    m = res.runs[run_name].metrics
     return {
-        "force": m["normal_force_rms_per_period"][19],
-        "axis": m["tool_axis_error_deg_per_period"][19],
-        "contact": float(np.mean(m["contact_fraction_per_period"][2:])),
+        **normal_figures(res, run_name),
         "area": m["contact_area_fraction_per_period"][19],
         "cop_mm": m["cop_offset_mm_per_period"][19],
         "speed": max(m["joint_speed_peak_per_period"]),
     }
+
+
+def assert_curved_criteria(f: dict[str, float]) -> None:
+    """``tests/test_scenarios.py``'s curved-table criteria at T = 2 s."""
+    assert f["force"] < 1.0
+    assert f["axis"] < 5.0
+    assert f["contact"] >= 0.98
+    assert f["speed"] <= 1.0
 
 
 def test_steep_tilt_without_following_the_face_bears_on_its_edge() -> None:
@@ -66,11 +70,7 @@ def test_steep_tilt_the_sensor_finds_the_centre_of_pressure() -> None:
 def test_cylinder_with_the_flat_pad_meets_the_curved_criteria() -> None:
     """Measured: 0.236 N, 2.33°, contact 100 %, peak 0.957; the flat face on the R = 0.3 m drum
     bears along a line across it (area 0.23)."""
-    f = figures(flat("cylinder_surface"), "diff")
-    assert f["force"] < 1.0
-    assert f["axis"] < 5.0
-    assert f["contact"] >= 0.98
-    assert f["speed"] <= 1.0
+    assert_curved_criteria(figures(flat("cylinder_surface"), "diff"))
 
 
 @pytest.mark.xfail(
@@ -80,11 +80,7 @@ def test_cylinder_with_the_flat_pad_meets_the_curved_criteria() -> None:
     "CoP give the crests' mean normal, not the normal under the face's centre the metric takes",
 )
 def test_wavy_with_the_flat_pad_meets_the_curved_criteria() -> None:
-    f = figures(flat("wavy_surface"), "diff")
-    assert f["force"] < 1.0
-    assert f["axis"] < 5.0
-    assert f["contact"] >= 0.98
-    assert f["speed"] <= 1.0
+    assert_curved_criteria(figures(flat("wavy_surface"), "diff"))
 
 
 @pytest.mark.xfail(
@@ -93,11 +89,7 @@ def test_wavy_with_the_flat_pad_meets_the_curved_criteria() -> None:
     "(t = 0.53 s, joint 4 at 75.4 °/s against 75 °/s for 6 ms); without following 0.48 N",
 )
 def test_bowl_with_the_flat_pad_meets_the_curved_criteria() -> None:
-    f = figures(flat("bowl_surface"), "diff")
-    assert f["force"] < 1.0
-    assert f["axis"] < 5.0
-    assert f["contact"] >= 0.98
-    assert f["speed"] <= 1.0
+    assert_curved_criteria(figures(flat("bowl_surface"), "diff"))
 
 
 def flat_rms(method: str) -> list[float]:
