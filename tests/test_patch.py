@@ -99,3 +99,24 @@ def test_a_slightly_turned_face_still_bears_fully_and_the_sensor_sees_where() ->
     assert area == 1.0
     assert abs(cop[0]) > 0.003  # the mount's spring shifts the pressure toward one end
     assert np.hypot(*(cop_sensor - cop)) < 0.004
+
+
+def test_the_fast_read_agrees_with_the_general_one() -> None:
+    cell = WipingCell(CellConfig(scene=SceneParams(tool=ToolParams(pad="flat"))))
+    patch = ContactPatch(cell.model, cell.data)
+    assert patch._fast  # every contact of the elements is a condim-3 pyramid
+    wp = SurfaceParams().work_point
+    _, rot = cell.ik.site_pose(cell.ik.frame_site_id)
+    quat = np.zeros(4)
+    mujoco.mju_mat2Quat(quat, rot.reshape(9))
+    for _ in range(round(0.5 / cell.task_dt)):
+        cell.set_target(wp - np.array([0.0, 0.0, 0.004]), np.zeros(3), quat)
+        cell.step_task()
+    fn_fast, _ = patch._read_fast()
+    fast = patch.forces.copy()
+    fn_any, _ = patch._read_any()
+    np.testing.assert_allclose(patch.forces, fast, rtol=1e-12, atol=1e-12)
+    np.testing.assert_allclose(fn_any, fn_fast, rtol=1e-12, atol=1e-12)
+    assert np.all(fast > 0.0) and cell.data.ncon >= patch.n
+    patch.update()
+    assert patch.mask == (1 << patch.n) - 1 and patch.fraction == 1.0

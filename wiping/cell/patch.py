@@ -31,6 +31,8 @@ from wiping.scene.face import FACE_BODY, FACE_HALF_X_M, element_names
 
 CONTACT_SHARE = 0.01
 """An element is in the patch when it carries more than this share of the face's force."""
+_EDGES = np.arange(4)
+"""The efc rows of a condim-3 contact's pyramid, from its ``efc_address``."""
 MIN_FORCE_N = 0.2
 """Below this total normal force the face is not in contact (no patch, CoP 0)."""
 
@@ -62,6 +64,18 @@ def tilt_from_cop(cop_x: float, cop_y: float, fn: float, stiffness: float) -> tu
     return dx, dy
 
 
+def _all_condim3(model: mujoco.MjModel, ids: np.ndarray) -> bool:
+    """Whether every contact the geoms ``ids`` can make is condim 3: MuJoCo takes the condim of
+    the geom of higher priority, or the larger of the two at equal priority."""
+    pr, cd = model.geom_priority, model.geom_condim
+    ty, af = model.geom_contype, model.geom_conaffinity
+    mine, theirs = pr[ids][:, None], pr[None, :]
+    dim = np.where(mine > theirs, cd[ids][:, None], np.where(mine < theirs, cd[None, :], 0))
+    dim = np.where(mine == theirs, np.maximum(cd[ids][:, None], cd[None, :]), dim)
+    can = ((ty[ids][:, None] & af[None, :]) | (ty[None, :] & af[ids][:, None])) != 0
+    return bool(np.all(dim[can] == 3))
+
+
 class ContactPatch:
     """The flat face's contacts of the current state (module docstring).
 
@@ -75,10 +89,19 @@ class ContactPatch:
         names = element_names()
         self.n = len(names)
         ids = [model.geom(n).id for n in names]
-        self._index = np.full(model.ngeom, -1, dtype=np.int64)
-        self._index[ids] = np.arange(self.n)
+        self.geom_ids = np.array(ids, dtype=np.intp)
+        """The elements' geom ids, in :func:`element_names`'s order."""
+        ng = model.ngeom
+        pair = np.full((ng, ng), self.n, dtype=np.intp)  # a contact's element, n: none
+        for e, g in enumerate(ids):
+            pair[g, :] = e
+            pair[:, g] = e
+        self._pair, self._key = pair.ravel(), np.array([ng, 1], dtype=np.intp)
         self._face = model.body(FACE_BODY).id
+        self._xpos, self._xmat = data.xpos[self._face], data.xmat[self._face].reshape(3, 3)
         self._elliptic = int(model.opt.cone) == int(mujoco.mjtCone.mjCONE_ELLIPTIC)
+        self._fast = not self._elliptic and _all_condim3(model, self.geom_ids)
+        self._bits = np.left_shift(1, np.arange(self.n, dtype=np.int64))
         self.forces = np.zeros(self.n)
         """Each element's normal force, N (the pressure distribution)."""
         self.fraction = 0.0
@@ -89,39 +112,58 @@ class ContactPatch:
         """The patch as a bit mask (bit i: element i of :func:`element_names`)."""
 
     def update(self) -> None:
-        """Read the contacts of the current state (after a physics step or ``mj_forward``)."""
+        """Read the contacts of the current state (after a physics step or ``mj_forward``).
+
+        Each element's force is its contacts' normal forces from ``efc_force`` at their
+        ``efc_address`` (a pyramid's normal force is the sum of its 2 (dim − 1) edges), summed per
+        element with one ``bincount`` over all contacts (the others go to a spare bin): a few
+        NumPy calls a tick, whatever the number of contacts (:meth:`_read_fast`); the general
+        path (:meth:`_read_any`) where the model's contacts may not all be condim-3 pyramids."""
         d, f = self.data, self.forces
-        f[:] = 0.0
         self.fraction, self.mask = 0.0, 0
         self.cop[:] = 0.0
-        ncon = d.ncon
-        if ncon == 0:
+        if d.ncon == 0:
+            f[:] = 0.0
             return
-        con = d.contact
-        g1, g2 = con.geom1[:ncon], con.geom2[:ncon]
-        elem = np.maximum(self._index[g1], self._index[g2])
-        sel = np.flatnonzero(elem >= 0)
-        if sel.size == 0:
-            return
-        adr = con.efc_address[sel]
-        efc = d.efc_force
-        if self._elliptic:
-            fn = efc[adr]
-        else:  # a pyramid's normal force is the sum of its edges' (condim 3: 4 edges)
-            edges = 2 * (con.dim[sel] - 1)
-            fn = np.array([efc[a : a + e].sum() for a, e in zip(adr, edges, strict=True)])
-        np.add.at(f, elem[sel], fn)
+        read = self._read_fast if self._fast else self._read_any
+        fn, pos = read()
         total = float(f.sum())
         if total < MIN_FORCE_N:
             return
-        xb = d.xpos[self._face]
-        rot = d.xmat[self._face].reshape(3, 3)
-        local = (con.pos[sel] - xb) @ rot  # body frame; face frame y is -body y
-        self.cop[0] = float(fn @ local[:, 0]) / total
-        self.cop[1] = -float(fn @ local[:, 1]) / total
+        # sum_i f_i (p_i - x_b) R, with f_i = 0 for the contacts of other geoms
+        c = (fn @ pos - total * self._xpos) @ self._xmat
+        self.cop[0], self.cop[1] = c.item(0) / total, -c.item(1) / total  # face y: -body y
         on = f > CONTACT_SHARE * total
-        self.fraction = float(on.sum()) / self.n
-        self.mask = sum(1 << int(i) for i in np.flatnonzero(on))
+        self.fraction = float(np.count_nonzero(on)) / self.n
+        self.mask = int(on @ self._bits)
+
+    def _read_fast(self) -> tuple[np.ndarray, np.ndarray]:
+        """:attr:`forces` of all-pyramid condim-3 contacts; returns each contact's normal force
+        on an element (0 for the others) and the contacts' positions."""
+        con = self.data.contact
+        elem = self._pair[con.geom @ self._key]  # the element of each contact, or n
+        rows = con.efc_address[:, None] + _EDGES  # clipped: another pair's may be fewer
+        fn = self.data.efc_force.take(rows, mode="clip").sum(axis=1)
+        fn[elem == self.n] = 0.0  # another pair's rows (an excluded contact's are not read)
+        self.forces[:] = np.bincount(elem, weights=fn, minlength=self.n + 1)[: self.n]
+        return fn, con.pos
+
+    def _read_any(self) -> tuple[np.ndarray, np.ndarray]:
+        """:meth:`_read_fast` for any cone and condim."""
+        d, f = self.data, self.forces
+        con = d.contact
+        elem = self._pair[con.geom @ self._key]
+        adr = con.efc_address
+        fn = np.zeros(elem.size)
+        for i in np.flatnonzero((elem < self.n) & (adr >= 0)):
+            a = int(adr[i])
+            fn[i] = (
+                d.efc_force[a]
+                if self._elliptic
+                else d.efc_force[a : a + 2 * (con.dim[i] - 1)].sum()
+            )
+        f[:] = np.bincount(elem, weights=fn, minlength=self.n + 1)[: self.n]
+        return fn, con.pos
 
     def offset_mm(self) -> float:
         """|c| in mm."""
