@@ -165,6 +165,11 @@ class ContactPatch:
         f[:] = np.bincount(elem, weights=fn, minlength=self.n + 1)[: self.n]
         return fn, con.pos
 
+    def yaw(self) -> float:
+        """The face's heading: its x axis from the world's x about the world's z, rad."""
+        rot = self.data.xmat[self._face]
+        return math.atan2(float(rot[3]), float(rot[0]))
+
     def offset_mm(self) -> float:
         """|c| in mm."""
         return 1000.0 * math.hypot(float(self.cop[0]), float(self.cop[1]))

@@ -10,13 +10,15 @@ it never feeds the controller; :mod:`wiping.analysis.coverage` turns the maps in
 from __future__ import annotations
 
 import time
+from collections.abc import Callable
 from dataclasses import dataclass
 from typing import TYPE_CHECKING
 
 import numpy as np
 
 from wiping.person.patterns import pattern_path
-from wiping.scene.dirt import DirtMap, contact_data
+from wiping.scene.dirt import DirtMap, FaceFootprint, contact_data
+from wiping.scene.face import element_xy
 from wiping.scene.surface import surface_height
 
 if TYPE_CHECKING:
@@ -40,6 +42,7 @@ def replay(
     contact: np.ndarray,
     normal_force: np.ndarray,
     frame_ticks: np.ndarray | None = None,
+    face: tuple[FaceFootprint, np.ndarray, np.ndarray] | None = None,
 ) -> Replay:
     """Wipe ``dirt`` with a run's ticks: run time ``t``, ``period``, the contact points
     (n, 3) and normal forces (n,) of :func:`contact_data`; returns the maps.
@@ -49,7 +52,9 @@ def replay(
     centres, m); ``dirt_params`` (cell_m, min_force_n, wear_m_per_n, pad radius: what
     :meth:`DirtMap.from_arrays` needs); ``coverage`` (n,), the clean share after every tick.
     ``frame_ticks`` (tick indices) add ``dirt_frames`` (len, ny, nx), the map after each of
-    those ticks as uint8 (255 = untouched).
+    those ticks as uint8 (255 = untouched). ``face``: the flat pad's footprint with its heading
+    ``face_yaw`` (n,) and patch ``contact_patch`` (n,) per tick (:meth:`DirtMap.step_face`;
+    ``None``: the sphere's disk, :meth:`DirtMap.step`).
     """
     t0 = time.perf_counter()
     n = t.size
@@ -64,7 +69,7 @@ def replay(
     ends[:-1] = period[1:] > period[:-1]
     ends[-1:] = True
     ends &= period >= 1
-    step = dirt.step
+    step = dirt.step if face is None else _face_step(dirt, face)
     for i, (c, f, end, frame) in enumerate(
         zip(contact, normal_force.tolist(), ends.tolist(), want.tolist(), strict=True)
     ):
@@ -91,6 +96,29 @@ def replay(
     return Replay(arrays, time.perf_counter() - t0)
 
 
+def _face_step(
+    dirt: DirtMap, face: tuple[FaceFootprint, np.ndarray, np.ndarray]
+) -> Callable[[np.ndarray, float], None]:
+    """:meth:`DirtMap.step_face` as a ``step(contact, force)`` that walks the ticks' headings
+    and patches."""
+    footprint, yaw, mask = face
+    ticks = iter(zip(yaw.tolist(), np.asarray(mask).astype(np.int64).tolist(), strict=True))
+
+    def step(contact: np.ndarray, force: float) -> None:
+        heading, patch = next(ticks)
+        dirt.step_face(footprint, contact, force, heading, patch)
+
+    return step
+
+
+def _face(series: dict[str, np.ndarray]) -> tuple[FaceFootprint, np.ndarray, np.ndarray] | None:
+    """The flat pad's ``face`` argument of :func:`replay` from a series with ``dirt_face``."""
+    if "dirt_face" not in series:
+        return None
+    footprint = FaceFootprint.from_params(series["dirt_face"])
+    return footprint, series["face_yaw"], series["contact_patch"]
+
+
 def replay_series(series: dict[str, np.ndarray], frame_ticks: np.ndarray) -> np.ndarray:
     """The dirt after each of ``frame_ticks`` (uint8 maps, :func:`replay`) of a run whose series
     holds the dirt layer (:func:`wipe`): a fresh layer of the same grid, target and law, wiped
@@ -102,6 +130,7 @@ def replay_series(series: dict[str, np.ndarray], frame_ticks: np.ndarray) -> np.
         series["contact_point"],
         series["normal_force"],
         frame_ticks,
+        _face(series),
     )
     return out.arrays["dirt_frames"]
 
@@ -118,10 +147,16 @@ def wipe(scenario: Scenario, demo: Demonstration, series: dict[str, np.ndarray])
     """Replay a finished run's ``series`` over a fresh dirt layer and add :func:`replay`'s arrays
     to it (the coverage metrics read them, :mod:`wiping.analysis.coverage`) with its inputs,
     ``contact_point`` (n, 3) and ``normal_force`` (n,), and the table's height at the cells,
-    ``dirt_z`` (ny, nx); returns the replay's wall time, s."""
+    ``dirt_z`` (ny, nx), with the flat pad ``dirt_face`` (:meth:`FaceFootprint.params`); returns the
+    replay's wall time, s."""
     with np.errstate(all="ignore"):  # a diverged run's last samples may be huge or NaN
         contact, fn = contact_data(scenario.surface, series["pad_center"], series["force_true"])
-    out = replay(dirt_map(scenario, demo), series["t"], series["period"], contact, fn)
+    face = None
+    if scenario.tool.pad == "flat":  # the face's patch, not the sphere's disk
+        footprint = FaceFootprint(element_xy())
+        series["dirt_face"] = footprint.params()
+        face = _face(series)
+    out = replay(dirt_map(scenario, demo), series["t"], series["period"], contact, fn, None, face)
     series.update(out.arrays)
     series["contact_point"], series["normal_force"] = contact, fn
     x, y = np.meshgrid(series["dirt_x"], series["dirt_y"])

@@ -348,8 +348,8 @@ class ClosedLoop:
         patch, frame = self.parts.patch, self.parts.frame
         assert patch is not None
         patch.update()
-        c_area, c_x, c_y, c_mask, c_sx, c_sy = self._patch_cols
-        row[c_area], row[c_mask] = patch.fraction, patch.mask
+        c_area, c_x, c_y, c_mask, c_sx, c_sy, c_yaw = self._patch_cols
+        row[c_area], row[c_mask], row[c_yaw] = patch.fraction, patch.mask, patch.yaw()
         row[c_x], row[c_y] = patch.cop.item(0), patch.cop.item(1)
         if frame is not None:
             row[c_sx], row[c_sy] = frame.cop_sensed.item(0), frame.cop_sensed.item(1)

@@ -80,12 +80,14 @@ SERIES_1D = (
     "contact_patch",
     "cop_sensed_x",
     "cop_sensed_y",
+    "face_yaw",
 )
-PATCH_SERIES = SERIES_1D[-6:]
+PATCH_SERIES = SERIES_1D[-7:]
 """The flat pad's contact per tick (:mod:`wiping.cell.patch`), 0 with the sphere: the share of
 the face in contact, the centre of pressure from the contacts (face frame, m), the patch as a bit
-mask of the face's elements, and the centre of pressure the sensor gives (eq. (28), with an
-estimated normal)."""
+mask of the face's elements, the centre of pressure the sensor gives (eq. (28), with an
+estimated normal), and the face's heading (its x axis from the world's x about z, rad: the dirt
+map turns the face by it, :mod:`wiping.scene.dirt`)."""
 
 
 @dataclass

@@ -28,6 +28,11 @@ A cell is *clean* when its dirt is below :data:`CLEAN_LEVEL` (0.1). The target r
 pattern's swept band (cells within :data:`BAND_SHARE` · r of the nominal path) or, with
 ``region = "rectangle"``, the rectangle ``rectangle_m`` around the work point.
 
+**The flat pad** (``tool.pad = "flat"``, :class:`FaceFootprint`): the wiped region is the
+face's contact patch, not a disk: the parts of the 12 × 5 cm face nearest to the elements in the
+recorded patch (``contact_patch``), turned by the face's recorded heading (``face_yaw``), pressed
+uniformly at p = F_n / (their area) (:meth:`DirtMap.step_face`).
+
 Each tick touches only the window of cells under the pad ((2r / cell_m + 1)² cells; vectorised
 numpy), and the clean count is kept incrementally, so the cost is independent of the grid's size.
 """
@@ -229,10 +234,97 @@ class DirtMap:
         if crossed.any():
             self.n_clean += int(np.count_nonzero(crossed & self.target[j0:j1, i0:i1][under]))
 
+    def step_face(
+        self, face: FaceFootprint, contact: np.ndarray, force: float, yaw: float, mask: int
+    ) -> None:
+        """:meth:`step` for the flat pad: the parts of the face (``face``) whose elements are in
+        the patch ``mask``, the face's x axis at ``yaw`` (rad, world, from the world's x) and its
+        centre's foot point at the segment's midpoint, lose 1 − exp(−k p Δs) with
+        p = F_n / (the patch's area)."""
+        c0, c1, c2 = contact.tolist()
+        prev, self._prev = self._prev, (c0, c1, c2)
+        if prev is None or not force >= max(self.params.min_force_n, 0.0) or mask <= 0:
+            return
+        p0, p1, p2 = prev
+        ds = math.hypot(c0 - p0, c1 - p1, c2 - p2)
+        if not 0.0 < ds < 1.0:
+            return
+        bits = (int(mask) >> np.arange(face.lookup.size)) & 1 == 1
+        area = float(face.areas[bits].sum())
+        if area <= 0.0:
+            return
+        mx, my = 0.5 * (c0 + p0), 0.5 * (c1 + p1)
+        g = self.grid
+        i0, i1, j0, j1 = g.window((mx, my), face.reach)
+        dx, dy = g.x[i0:i1] - mx, g.y[j0:j1] - my
+        c, s = math.cos(yaw), math.sin(yaw)
+        u = c * dx[None, :] + s * dy[:, None]  # along the face's x
+        v = s * dx[None, :] - c * dy[:, None]  # along the face's y (the tool's -y)
+        elem = face.elements(u, v)
+        under = (elem >= 0) & bits[np.maximum(elem, 0)]
+        block = self.dirt[j0:j1, i0:i1]
+        sub = block[under]
+        new = sub * math.exp(-self.params.wear_m_per_n * force * ds / area)
+        block[under] = new
+        crossed = (new < CLEAN_LEVEL) & (sub >= CLEAN_LEVEL)
+        if crossed.any():
+            self.n_clean += int(np.count_nonzero(crossed & self.target[j0:j1, i0:i1][under]))
+
     def target_coverage(self) -> float:
         """The clean share of the target, counted afresh (equals :attr:`coverage`)."""
         clean = (self.dirt < CLEAN_LEVEL) & self.target
         return float(clean.sum()) / self.n_target if self.n_target else 0.0
+
+
+class FaceFootprint:
+    """The flat pad's face on the dirt map (``tool.pad = "flat"``, :mod:`wiping.scene.face`): the
+    ``2 hx × 2 hy`` rectangle around the face centre's foot point, split into the parts nearest
+    to each element (edge and corner parts are half and quarter the inner ones); a tick wipes the
+    parts of the elements in the recorded patch (``contact_patch``, bit i: element i) at the
+    uniform pressure F_n / (their area).
+
+    Args:
+        element_xy: the elements' centres in the face plane (n, 2), face frame, m, on a regular
+            grid whose outer centres lie on the face's edges.
+    """
+
+    def __init__(self, element_xy: np.ndarray) -> None:
+        xs, ys = np.unique(element_xy[:, 0]), np.unique(element_xy[:, 1])
+        self.hx, self.hy = float(xs[-1]), float(ys[-1])
+        self.nx, self.ny = xs.size, ys.size
+        self.dx = 2.0 * self.hx / max(self.nx - 1, 1)
+        self.dy = 2.0 * self.hy / max(self.ny - 1, 1)
+        self.reach = math.hypot(self.hx, self.hy)
+        ix = np.rint((element_xy[:, 0] + self.hx) / self.dx).astype(np.intp)
+        iy = np.rint((element_xy[:, 1] + self.hy) / self.dy).astype(np.intp)
+        self.lookup = np.zeros(self.ny * self.nx, dtype=np.intp)
+        self.lookup[iy * self.nx + ix] = np.arange(len(element_xy))
+        wx = np.where((ix == 0) | (ix == self.nx - 1), 0.5, 1.0) * self.dx
+        wy = np.where((iy == 0) | (iy == self.ny - 1), 0.5, 1.0) * self.dy
+        self.areas = wx * wy
+        """Each element's part of the face, m²."""
+
+    def params(self) -> np.ndarray:
+        """``(hx, hy, nx, ny)``: what :meth:`from_params` needs (the runner stores it)."""
+        return np.array([self.hx, self.hy, self.nx, self.ny], dtype=float)
+
+    @classmethod
+    def from_params(cls, params: np.ndarray) -> FaceFootprint:
+        """The footprint of :meth:`params`, elements in :func:`wiping.scene.face.element_xy`'s
+        order (the middle one first, then row by row)."""
+        hx, hy, nx, ny = (float(v) for v in params)
+        xs, ys = np.linspace(-hx, hx, int(nx)), np.linspace(-hy, hy, int(ny))
+        pts = [(x, y) for y in ys for x in xs]
+        mid = len(pts) // 2
+        return cls(np.array([pts[mid], *(p for i, p in enumerate(pts) if i != mid)]))
+
+    def elements(self, u: np.ndarray, v: np.ndarray) -> np.ndarray:
+        """The element whose part holds each face-frame point (u, v), −1 off the face."""
+        ix = np.rint((u + self.hx) / self.dx).astype(np.intp)
+        iy = np.rint((v + self.hy) / self.dy).astype(np.intp)
+        on = (np.abs(u) <= self.hx) & (np.abs(v) <= self.hy)
+        k = np.clip(iy, 0, self.ny - 1) * self.nx + np.clip(ix, 0, self.nx - 1)
+        return np.where(on, self.lookup[k], -1)
 
 
 def contact_data(
