@@ -25,6 +25,7 @@ from wiping.errors import ConfigError, WipingError
 
 if TYPE_CHECKING:
     from wiping.cell import WipingCell
+    from wiping.cell.patch import ContactPatch
     from wiping.perception import CameraFrame
     from wiping.runner import RunResult
     from wiping.viz.recorder import RerunRecorder
@@ -55,7 +56,8 @@ class RerunTap(Tap):
     time series and the DMP path of every period — for a run with an estimated surface normal
     also the tool axis and the estimated and true normals as arrows at the display rate, and
     their three series; for a run with a dirt layer (``coverage``) the dirt on the table at the
-    display rate — and closes the recording.
+    display rate; with the flat pad its elements in contact, coloured by their force, at each
+    display frame — and closes the recording.
 
     Args:
         params: Sink and rates (``RerunParams``).
@@ -69,6 +71,8 @@ class RerunTap(Tap):
         """Wall time spent in this tap (s), to report what recording costs."""
         self._early: list[tuple[float, np.ndarray, np.ndarray, np.ndarray, np.ndarray, np.ndarray]]
         self._early = []
+        self._patch: ContactPatch | None = None
+        self._patch_frames: list[tuple[float, np.ndarray, np.ndarray]] = []
 
     def tick(self, cell: WipingCell, t: float) -> None:
         if self.recorder is not None and not self.recorder.frame_due(t):
@@ -82,9 +86,15 @@ class RerunTap(Tap):
             for early in self._early:  # camera frames exposed before the first tick
                 self.recorder.record_camera(*early)
             self._early.clear()
+            self._patch = _face_patch(cell)
         self.recorder.record_frame(
             t, cell.data, cell.tool_tip_pos(), cell.true_contact_force_world()
         )
+        if self._patch is not None:  # the flat pad: its elements' forces at this frame
+            patch = self._patch
+            patch.update()
+            centres = cell.data.geom_xpos[patch.geom_ids]
+            self._patch_frames.append((t, centres.copy(), patch.forces.copy()))
         self.seconds += time.perf_counter() - t0
 
     def frame(self, frame: CameraFrame) -> None:
@@ -125,6 +135,11 @@ class RerunTap(Tap):
             self._record_normals(result)
         if "dirt_final" in s and s["t"].size:
             self._record_dirt(result)
+        if self._patch_frames:
+            from wiping.scene.face import ELEMENT_RADIUS_M
+
+            t, centres, forces = zip(*self._patch_frames, strict=True)
+            self.recorder.record_patch(t, np.stack(centres), np.stack(forces), ELEMENT_RADIUS_M)
         self.recorder.close()
         self.seconds += time.perf_counter() - t0
 
@@ -170,6 +185,18 @@ class RerunTap(Tap):
             estimated=s["normal_est"][i],
             true=n_true[i],
         )
+
+
+def _face_patch(cell: WipingCell) -> ContactPatch | None:
+    """The flat pad's contact reader for ``cell`` (``None``: the sphere)."""
+    import mujoco
+
+    from wiping.cell.patch import ContactPatch
+    from wiping.scene.face import FACE_BODY
+
+    if mujoco.mj_name2id(cell.model, mujoco.mjtObj.mjOBJ_BODY, FACE_BODY) < 0:
+        return None
+    return ContactPatch(cell.model, cell.data)
 
 
 class RerunSession:

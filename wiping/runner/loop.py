@@ -85,6 +85,8 @@ class ClosedLoop:
         )  # fmt: skip
         self._markers_col = (series.column("markers_seen"), series.column("marker_dist"))
         self._patch_cols = tuple(series.column(k) for k in PATCH_SERIES)
+        self.patch_forces: list[np.ndarray] = []
+        """With the flat pad, each recorded tick's element forces (``patch_forces``)."""
         self._tool_pos = series.field("tool_pos")  # this tick's tool tip (marker_dist)
         self._per_step = 1.0 / parts.cell.substeps
         self._marker_row = False
@@ -348,6 +350,7 @@ class ClosedLoop:
         patch, frame = self.parts.patch, self.parts.frame
         assert patch is not None
         patch.update()
+        self.patch_forces.append(patch.forces.copy())
         c_area, c_x, c_y, c_mask, c_sx, c_sy, c_yaw = self._patch_cols
         row[c_area], row[c_mask], row[c_yaw] = patch.fraction, patch.mask, patch.yaw()
         row[c_x], row[c_y] = patch.cop.item(0), patch.cop.item(1)

@@ -28,7 +28,8 @@
 with the camera (``coaching.perception = "camera"``), one row per camera frame
 (:data:`wiping.perception.LOG_KEYS`): ``camera_t``, ``camera_truth``, ``camera_detected``,
 ``camera_visible``, ``camera_pixel``, ``camera_box``, ``camera_pixels``;
-
+with the flat pad (``tool.pad = "flat"``), ``patch_forces`` (n, elements): each element's normal
+force per row (:class:`wiping.cell.patch.ContactPatch`; the figure and the Rerun patch);
 and, once per period, snapshots at the end of each adaptation period: ``weights`` and ``P``
 (shape (K, n_dofs, N)) and ``weights_period`` (K,), the first (period 0) being the state
 adaptation starts from.

@@ -89,6 +89,8 @@ def simulate(
     if progress is not None:
         progress(1.0)
     result.series = loop.series.finish(scenario.surface)
+    if parts.patch is not None:  # the flat pad's pressure distribution, (n, elements), N
+        result.series["patch_forces"] = np.array(loop.patch_forces).reshape(-1, parts.patch.n)
     if parts.perception is not None:
         result.series.update(parts.perception.log())
         result.camera_seconds = parts.perception.seconds

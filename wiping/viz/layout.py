@@ -41,6 +41,13 @@ and, for a run with a dirt layer (area wiping,
                                   its colour per display frame (brown: untouched, light: clean),
                                   all frames in one ``send_columns``
 
+and, for a run with the flat pad (``tool.pad = "flat"``,
+:meth:`~wiping.viz.recorder.RerunRecorder.record_patch`)::
+
+    world/patch                   Points3D: the face's elements in contact, coloured by their
+                                  normal force (yellow: little, red: the run's most), per display
+                                  frame, all frames in one ``send_columns``
+
 Time is the duration timeline ``sim_time`` (simulated seconds); log time is not recorded, so the
 same run gives the same ``.rrd``. The blueprint puts the 3-D view of ``world`` beside a column of
 five plots (force, error, tool height, tutor force, Ω).
@@ -89,6 +96,12 @@ NORMAL_ESTIMATE_ERROR = "plots/normal_angle/estimate"
 DIRT = "world/dirt"
 """The dirt layer on the table (area wiping, :mod:`wiping.scene.dirt`): one coloured point per
 cell, its colour per display frame."""
+PATCH = "world/patch"
+"""The flat pad's elements in contact (``tool.pad = "flat"``): one point per element bearing,
+coloured by its normal force, per display frame."""
+PATCH_LOW_RGB = np.array([255.0, 230.0, 80.0])
+PATCH_HIGH_RGB = np.array([200.0, 20.0, 20.0])
+"""The colours of an element bearing almost nothing and of the run's most loaded one."""
 DIRT_CLEAN_RGB = np.array([235.0, 235.0, 225.0])
 DIRT_DIRTY_RGB = np.array([120.0, 80.0, 40.0])
 """The colours of a clean and of an untouched cell (linear in the dirt between them)."""

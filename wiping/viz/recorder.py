@@ -59,6 +59,9 @@ from wiping.viz.layout import (
     NORMAL_TRUE,
     OMEGA_ESTIMATE,
     OMEGA_TRUE,
+    PATCH,
+    PATCH_HIGH_RGB,
+    PATCH_LOW_RGB,
     PLOT_FORCE,
     PLOT_NORMAL_ANGLE,
     PLOT_OMEGA,
@@ -260,6 +263,41 @@ class RerunRecorder:
             columns=rr.Points3D.columns(colors=packed).partition([pts.shape[0]] * tt.size),
         )
 
+    def record_patch(
+        self, t: Sequence[float] | np.ndarray, points: np.ndarray, forces: np.ndarray, radius: float
+    ) -> None:
+        """Send the flat pad's elements in contact per display frame, coloured by their normal
+        force (:data:`~wiping.viz.layout.PATCH`), one ``send_columns``.
+
+        Args:
+            t: Times [s], shape (n,).
+            points: The elements' centres, (n, e, 3) world [m].
+            forces: Their normal forces, (n, e) [N]; those above zero are drawn.
+            radius: The elements' radius [m].
+
+        Raises:
+            ConfigError: ``points`` is not (n, e, 3) or ``forces`` not (n, e).
+        """
+        tt = np.array(t, dtype=float).reshape(-1)
+        pts, f = np.asarray(points, dtype=float), np.asarray(forces, dtype=float)
+        if pts.ndim != 3 or pts.shape[::2] != (tt.size, 3) or f.shape != pts.shape[:2]:
+            raise ConfigError(
+                f"points must be ({tt.size}, e, 3) and forces ({tt.size}, e), "
+                f"got {pts.shape} and {f.shape}"
+            )
+        if tt.size == 0:
+            return
+        on = f > 0.0
+        share = (f[on] / max(float(f.max()), 1e-9))[:, None]
+        rgb = np.rint(PATCH_LOW_RGB + share * (PATCH_HIGH_RGB - PATCH_LOW_RGB)).astype(np.uint8)
+        self.rec.send_columns(
+            PATCH,
+            indexes=[rr.TimeColumn(TIMELINE, duration=tt)],
+            columns=rr.Points3D.columns(
+                positions=pts[on], colors=rgb, radii=np.full(rgb.shape[0], radius)
+            ).partition(on.sum(axis=1).tolist()),
+        )
+
     def record_path(
         self,
         name: str,
@@ -381,6 +419,7 @@ __all__ = [  # with the names of wiping.viz.layout and wiping.viz.frames, as bef
     "NORMAL_TRUE",
     "OMEGA_ESTIMATE",
     "OMEGA_TRUE",
+    "PATCH",
     "PLOT_FORCE",
     "PLOT_NORMAL_ANGLE",
     "PLOT_OMEGA",

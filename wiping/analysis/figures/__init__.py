@@ -3,7 +3,8 @@
 :func:`make_figures` picks those that fit a scenario and saves them: the paper's
 (:mod:`~wiping.analysis.figures.paper`), with an estimated surface normal
 :func:`~wiping.analysis.figures.normal.fig_normal_following`, with a dirt layer (``coverage``)
-the dirt maps, :func:`~wiping.analysis.figures.coverage.fig_dirt_maps`.
+the dirt maps, :func:`~wiping.analysis.figures.coverage.fig_dirt_maps`, with the flat pad
+(``tool.pad = "flat"``) its contact, :func:`~wiping.analysis.figures.patch.fig_contact_patch`.
 """
 
 from __future__ import annotations
@@ -31,6 +32,7 @@ from wiping.analysis.figures.paper import (
     fig_marker_tracking,
     fig_tempo,
 )
+from wiping.analysis.figures.patch import fig_contact_patch
 from wiping.util.atomic import atomic_path
 
 if TYPE_CHECKING:
@@ -78,6 +80,9 @@ def make_figures(scenario: Scenario, runs: Mapping[str, RunResult], out_dir: Pat
     if ok and scenario.orientation.estimated:
         path = out_dir / "normal_following.png"
         paths.append(save(fig_normal_following(ok), path))
+    flat = {k: r for k, r in ok.items() if "patch_forces" in r.series}
+    if flat:  # the flat pad (wiping.analysis.figures.patch)
+        paths.append(save(fig_contact_patch(flat), out_dir / "contact_patch.png"))
     return paths
 
 
@@ -86,6 +91,7 @@ __all__ = [
     "fig_coaching_path",
     "fig_coaching_time",
     "fig_compare",
+    "fig_contact_patch",
     "fig_dirt_maps",
     "fig_force_reference",
     "fig_force_vs_x",
