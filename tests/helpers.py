@@ -155,3 +155,14 @@ def task_ik(robot: str = "iiwa14", **kwargs: object) -> TaskIK:
 def ik_stroke(centre: np.ndarray, t: float) -> np.ndarray:
     """The stroke along x about ``centre`` at time ``t``."""
     return centre + np.array([IK_STROKE_M * math.sin(2 * math.pi * IK_FREQ_HZ * t), 0.0, 0.0])
+
+
+def rrd_rows(path: Path) -> dict[str, int]:
+    """The rows per entity path of a ``.rrd`` file's non-static chunks."""
+    from rerun.chunk import RrdReader
+
+    rows: dict[str, int] = {}
+    for chunk in RrdReader(path).stream().to_chunks():
+        if not chunk.is_static:
+            rows[chunk.entity_path] = rows.get(chunk.entity_path, 0) + chunk.num_rows
+    return rows

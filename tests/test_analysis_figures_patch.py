@@ -7,7 +7,6 @@ from pathlib import Path
 
 import numpy as np
 import pytest
-from rerun.chunk import RrdReader
 
 from wiping import cli
 from wiping.analysis.figures import make_figures
@@ -21,6 +20,8 @@ from wiping.app.experiment import ScenarioResult, load_scenario, run
 from wiping.scene.dirt import FaceFootprint
 from wiping.scene.face import FACE_GRID, element_xy
 from wiping.viz import layout
+
+from helpers import rrd_rows
 
 FLAT = ["task.periods=1", "tool.pad=flat"]
 
@@ -51,26 +52,19 @@ def test_pressure_grid_puts_each_element_on_the_face() -> None:
     assert ticks.size == len(PHASES) and np.all(ticks >= 3)
 
 
-def test_figure_has_the_panels_and_a_map_row_per_run(result: ScenarioResult) -> None:
-    fig = fig_contact_patch(result.runs)
-    axes = fig.get_axes()
-    images = [ax for ax in axes if ax.get_images()]
-    assert len(images) == len(PHASES) * len(result.runs)
-    labels = [t.get_text() for t in axes[0].get_legend().get_texts()]
-    assert labels == ["diff", "diff_fixed"]
-
-
-def test_make_figures_writes_it_for_the_flat_pad_only(
+def test_figure_has_a_map_row_per_run_and_make_figures_writes_it_for_the_flat_pad_only(
     result: ScenarioResult, tmp_path: Path
 ) -> None:
-    paths = make_figures(result.scenario, result.runs, tmp_path)
-    assert tmp_path / "contact_patch.png" in paths
+    axes = fig_contact_patch(result.runs).get_axes()
+    assert sum(1 for ax in axes if ax.get_images()) == len(PHASES) * len(result.runs)
+    assert [t.get_text() for t in axes[0].get_legend().get_texts()] == list(result.runs)
+    written = make_figures(result.scenario, result.runs, tmp_path)
     assert (tmp_path / "contact_patch.png").stat().st_size > 10_000
+    assert tmp_path / "contact_patch.png" in written
     for r in result.runs.values():
         r.series.pop("patch_forces")  # as the sphere's runs have it
-    assert tmp_path / "contact_patch.png" not in make_figures(
-        result.scenario, result.runs, tmp_path / "sphere"
-    )
+    sphere = make_figures(result.scenario, result.runs, tmp_path / "sphere")
+    assert not any(p.name == "contact_patch.png" for p in sphere)
 
 
 def test_rerun_save_records_the_patch(tmp_path: Path) -> None:
@@ -78,8 +72,5 @@ def test_rerun_save_records_the_patch(tmp_path: Path) -> None:
     args += [arg for s in FLAT for arg in ("--set", s)]
     code = cli.main([*args, "--rerun", "save", "--out", str(tmp_path), "--quiet", "--no-figures"])
     assert code == 0
-    rows: dict[str, int] = {}
-    for chunk in RrdReader(tmp_path / "diff.rrd").stream().to_chunks():
-        if not chunk.is_static:
-            rows[chunk.entity_path] = rows.get(chunk.entity_path, 0) + chunk.num_rows
+    rows = rrd_rows(tmp_path / "diff.rrd")
     assert rows[f"/{layout.PATCH}"] == rows[f"/{layout.CONTACT_FORCE}"]  # one per display frame
