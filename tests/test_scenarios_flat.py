@@ -113,8 +113,8 @@ def test_tilted_compare_claims_hold_with_the_flat_pad() -> None:
 
 
 def test_area_lissajous_with_the_flat_pad_covers_the_rectangle() -> None:
-    """Measured: coverage 100 %, force RMS20 0.032 N (the dirt map still wipes the sphere's
-    disc, not the face's patch: issue 25 item 2, not done)."""
+    """Measured, the dirt map wiping the face's patch (``DirtMap.step_face``): coverage 0.997
+    after period 1, 100 % from period 2 (the sphere's disk: 0.971, then 100 %)."""
     m = flat("area_lissajous").runs["diff"].metrics
     assert m["coverage_final"] >= 0.98
     assert m["force_rms_per_period"][19] < 0.5
