@@ -77,3 +77,31 @@ def test_the_sphere_scene_is_what_it_was() -> None:
     models = checkout_dir("models")
     assert models is not None
     assert static_scene_xml(SceneParams()) == (models / "scene.xml").read_text()
+
+
+def test_compliant_elements_each_slide_on_their_own_spring_and_the_sensor_sums_them() -> None:
+    from wiping.cell import CellConfig, WipingCell
+    from wiping.cell.patch import ContactPatch
+
+    tool = ToolParams(pad="flat", face_element_stiffness_n_per_m=150.0)
+    model = build_model(SceneParams(surface=SurfaceParams(kind="bowl"), tool=tool))
+    n = len(element_names())
+    assert model.nq == len(model.key("home").qpos) == 7 + 1 + 2 + n
+    assert model.sensor_objtype[model.sensor("pad_contact").id] == mujoco.mjtObj.mjOBJ_XBODY
+    for i, name in enumerate(element_names()):
+        body = model.geom_bodyid[model.geom(name).id]
+        assert model.body_parentid[body] == model.body(FACE_BODY).id
+        assert model.joint(f"face_element_slide_{i}").stiffness[0] == pytest.approx(150.0)
+    # pressed on the table, the sensor's net force is the elements' contacts' (the subtree's)
+    cell = WipingCell(CellConfig(scene=SceneParams(tool=tool)))
+    patch = ContactPatch(cell.model, cell.data)
+    _, rot = cell.ik.site_pose(cell.ik.frame_site_id)
+    quat = np.zeros(4)
+    mujoco.mju_mat2Quat(quat, rot.reshape(9))
+    for _ in range(round(0.5 / cell.task_dt)):
+        cell.set_target(SurfaceParams().work_point - [0.0, 0.0, 0.004], np.zeros(3), quat)
+        cell.step_task()
+    patch.update()
+    assert patch.fraction == 1.0
+    fz = float(cell.true_contact_force_world()[2])
+    assert fz == pytest.approx(float(patch.forces.sum()), rel=0.02)

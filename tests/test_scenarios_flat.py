@@ -92,6 +92,12 @@ def test_bowl_with_the_flat_pad_meets_the_curved_criteria() -> None:
     assert_curved_criteria(figures(flat("bowl_surface"), "diff"))
 
 
+def test_bowl_with_compliant_elements_meets_the_curved_criteria() -> None:
+    """Measured (150 N/m per element): 0.188 N, 0.98°, contact 100 %, area 0.85, peak 0.832."""
+    res = flat("bowl_surface", "tool.face_element_stiffness_n_per_m=150")
+    assert_curved_criteria(figures(res, "diff"))
+
+
 def flat_rms(method: str) -> list[float]:
     r = flat("tilted_compare").runs[method]
     assert r.status == "ok", r.reason

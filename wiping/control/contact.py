@@ -94,9 +94,12 @@ class PadContactForce:
             int(model.sensor_objid[sid]),
             tuple(int(v) for v in model.sensor_intprm[sid][:2]),
         )
+        body_obj = mujoco.mjtObj.mjOBJ_BODY
+        if int(model.sensor_objtype[sid]) == int(mujoco.mjtObj.mjOBJ_XBODY):
+            body_obj = mujoco.mjtObj.mjOBJ_XBODY  # the face's subtree (compliant elements)
         wanted = (
             int(mujoco.mjtSensor.mjSENS_CONTACT),
-            int(mujoco.mjtObj.mjOBJ_GEOM if body_id < 0 else mujoco.mjtObj.mjOBJ_BODY),
+            int(mujoco.mjtObj.mjOBJ_GEOM if body_id < 0 else body_obj),
             geom_id if body_id < 0 else body_id,
             (1 << int(mujoco.mjtConDataField.mjCONDATA_FORCE), _REDUCE_NETFORCE),
         )

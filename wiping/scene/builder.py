@@ -395,7 +395,7 @@ def build_spec(params: SceneParams, timestep_s: float = DEFAULT_TIMESTEP_S) -> m
     if params.camera is not None:
         add_camera(spec, params.camera)
     key = spec.key(HOME_KEY)
-    key.qpos = [*robot.home, 0.0, *([0.0, 0.0] if params.tool.pad == "flat" else [])]
+    key.qpos = [*robot.home, *[0.0] * (len(spec.joints) - len(robot.home))]  # the tool's at 0
     key.ctrl = [0.0] * robot.ndof
     return spec
 

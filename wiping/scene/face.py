@@ -9,8 +9,10 @@ a face aligned with the table bears on every element and a tilted one (beyond th
 range) on its edge; the sprung slide ``sponge_joint`` (k_env) stays the face's compliance along
 the normal as a whole. The middle element is the geom ``pad`` (the cell's contract), the others
 ``pad_1`` ... (:func:`element_names`); the contact sensor ``pad_contact`` sums the contacts of
-the whole ``face`` body. Why this model and what was measured against the other options:
-``docs/simulation.md``, section 3, "The flat sponge".
+the whole ``face`` body. With ``tool.face_element_stiffness_n_per_m`` > 0 each element sits on
+its own sprung slide along the face's normal (:func:`_element_body`) and the sensor sums the
+face's subtree, so that the face conforms to a curved table. Why this model and what was
+measured against the other options: ``docs/simulation.md``, section 3, "The flat sponge".
 
 Face frame (:mod:`wiping.cell.patch`): origin at the face centre, x along the tool's x, y
 along the tool's −y, z out of the face (−tool axis): with the face on a table, z is the table's
@@ -47,6 +49,16 @@ ARMATURE = 1e-4
 """The hinges' armature, kg m²: with it the limit holds the edge's moment within about 1°."""
 FACE_TILT_DAMPING = 0.05
 """Damping of the face's hinges, N m s/rad (damping ratio ≈ 0.5 at the default stiffness)."""
+ELEMENT_MASS_KG = 0.001
+"""With compliant elements (``tool.face_element_stiffness_n_per_m`` > 0), each one's mass."""
+ELEMENT_DAMPING_RATIO = 0.7
+ELEMENT_TRAVEL_M = (-0.002, 0.015)
+"""The range of an element's slide (+: pushed into the face), m."""
+
+
+def element_slides(element_stiffness: float) -> int:
+    """The number of element slides a flat pad with this element stiffness adds (0: rigid)."""
+    return FACE_GRID[0] * FACE_GRID[1] if element_stiffness > 0.0 else 0
 
 
 def element_xy() -> np.ndarray:
@@ -98,16 +110,41 @@ def _face_body(
     return face
 
 
+def _element_body(
+    face: mujoco.MjsBody, i: int, pos: list[float], stiffness: float
+) -> mujoco.MjsBody:
+    """Element ``i``'s own body on a sprung slide along the face's normal (compliant elements)."""
+    body = face.add_body(name=f"face_element_{i}", pos=pos)
+    body.mass = ELEMENT_MASS_KG
+    body.inertia = [1e-8, 1e-8, 1e-8]
+    body.explicitinertial = True
+    damping = 2.0 * ELEMENT_DAMPING_RATIO * math.sqrt(stiffness * ELEMENT_MASS_KG)
+    body.add_joint(
+        name=f"face_element_slide_{i}",
+        type=mujoco.mjtJoint.mjJNT_SLIDE,
+        axis=[0.0, 0.0, 1.0],
+        stiffness=[stiffness, 0.0, 0.0],
+        damping=[damping, 0.0, 0.0],
+        range=list(ELEMENT_TRAVEL_M),
+        limited=mujoco.mjtLimited.mjLIMITED_TRUE,
+        armature=ARMATURE,
+    )
+    return body
+
+
 def add_flat_pad(
     spec: mujoco.MjSpec,
     pad: mujoco.MjsGeom,
     tip_z: float,
     stiffness: float,
     range_deg: float,
+    element_stiffness: float = 0.0,
 ) -> None:
     """Replace the spherical ``pad`` (its collision geom ``pad``, with the contact parameters
     already written) by the face (module docstring); ``tip_z`` is the ``tool_tip`` site's height
-    in the sponge body, which moves to the face's centre."""
+    in the sponge body, which moves to the face's centre. ``element_stiffness`` > 0 (N/m) puts
+    each element on its own sprung slide along the face's normal (:func:`_element_body`), so that
+    the face conforms to a curved table; the contact sensor then sums the face's subtree."""
     face = _face_body(spec, tip_z, stiffness, math.radians(range_deg))
     attrs = {
         "contype": pad.contype,
@@ -124,12 +161,15 @@ def add_flat_pad(
         spec.delete(spec.geom(name))
     spec.delete(spec.site("tool_tip"))
     r = ELEMENT_RADIUS_M
-    for name, (x, y) in zip(element_names(), element_xy(), strict=True):
-        face.add_geom(
+    for i, (name, (x, y)) in enumerate(zip(element_names(), element_xy(), strict=True)):
+        holder, at = face, [x, -y, -r]
+        if element_stiffness > 0.0:
+            holder, at = _element_body(face, i, [x, -y, 0.0], element_stiffness), [0.0, 0.0, -r]
+        holder.add_geom(
             name=name,
             type=mujoco.mjtGeom.mjGEOM_SPHERE,
             size=[r, 0.0, 0.0],
-            pos=[x, -y, -r],
+            pos=at,
             density=0.0,
             **attrs,
         )
@@ -146,7 +186,9 @@ def add_flat_pad(
     )
     face.add_site(name="tool_tip", pos=[0.0, 0.0, 0.0], size=[0.005, 0, 0], group=4)
     sensor = spec.sensor("pad_contact")
-    sensor.objtype = mujoco.mjtObj.mjOBJ_BODY
+    sensor.objtype = (
+        mujoco.mjtObj.mjOBJ_XBODY if element_stiffness > 0.0 else mujoco.mjtObj.mjOBJ_BODY
+    )
     sensor.objname = FACE_BODY
 
 
@@ -159,6 +201,7 @@ __all__ = [
     "FACE_JOINTS",
     "add_flat_pad",
     "element_names",
+    "element_slides",
     "element_xy",
     "face_area_m2",
 ]

@@ -53,6 +53,9 @@ class ToolParams:
         face_tilt_stiffness_nm_per_rad: the flat face's tilt stiffness about its centre, per
             axis, N m/rad, in [0.05, 100].
         face_tilt_range_deg: how far the flat face tilts on its mount, deg, in [0, 30].
+        face_element_stiffness_n_per_m: with the flat pad, each element's own spring along the
+            face's normal, N/m, in [0, 1e4]; 0 (the default): the elements are rigid on the face
+            (``docs/simulation.md``, "The flat sponge").
     """
 
     k_env_n_per_m: float = 3000.0
@@ -64,6 +67,7 @@ class ToolParams:
     pad: str = "sphere"
     face_tilt_stiffness_nm_per_rad: float = 2.0
     face_tilt_range_deg: float = 5.0
+    face_element_stiffness_n_per_m: float = 0.0
 
     def __post_init__(self) -> None:
         check_choice("pad", self.pad, PAD_KINDS)
@@ -71,6 +75,7 @@ class ToolParams:
             "face_tilt_stiffness_nm_per_rad", self.face_tilt_stiffness_nm_per_rad, 0.05, 100.0
         )
         check_range("face_tilt_range_deg", self.face_tilt_range_deg, 0.0, 30.0)
+        check_range("face_element_stiffness_n_per_m", self.face_element_stiffness_n_per_m, 0.0, 1e4)
         check_range("k_env_n_per_m", self.k_env_n_per_m, 100.0, 1e5)
         check_range("damping_n_s_per_m", self.damping_n_s_per_m, 0.0, 1e4)
         check_range("friction", self.friction, 0.0, 2.0)
@@ -114,7 +119,12 @@ def configure_tool(spec: mujoco.MjSpec, tool: ToolParams) -> None:
     pad.solref = list(tool.contact_solref)
     if tool.pad == "flat":
         add_flat_pad(
-            spec, pad, tip_z, tool.face_tilt_stiffness_nm_per_rad, tool.face_tilt_range_deg
+            spec,
+            pad,
+            tip_z,
+            tool.face_tilt_stiffness_nm_per_rad,
+            tool.face_tilt_range_deg,
+            tool.face_element_stiffness_n_per_m,
         )
 
 
