@@ -102,6 +102,23 @@ def test_the_model_is_asked_once_per_bin_the_measurement_every_tick() -> None:
     assert g.table[1] == 1.0
 
 
+def test_a_joint_speeding_up_toward_its_rating_is_braked_before_it_gets_there() -> None:
+    """(G5): measured at 0.7, 0.8 then 0.9 (two rises of 0.1 a tick), the next three ticks would
+    take it to 1.2: this tick runs at 0.95 / 1.2 of the rate; the table keeps the model's value;
+    a steady 0.9 and a one-tick spike do not brake."""
+    g = TempoGovernor(GovernorParams(bins=16))
+    for actual in (0.7, 0.8):
+        g.observe(0.1, 0.5 if actual == 0.7 else None, actual=actual)
+        assert g.scale(0.1) == 1.0
+    g.observe(0.11, None, actual=0.9)
+    assert g.scale(0.11) == pytest.approx(0.95 / 1.2)
+    assert g.table[0] == 1.0
+    g.observe(0.12, None, actual=0.9)
+    assert g.scale(0.12) == 1.0
+    g.observe(0.13, None, actual=0.94)  # a spike after a steady tick
+    assert g.scale(0.13) == 1.0
+
+
 def test_bins_wrap_with_the_phase() -> None:
     g = TempoGovernor(GovernorParams(bins=16))
     assert g.bin(0.0) == g.bin(TWO_PI) == 0

@@ -40,6 +40,16 @@ it: with the fastest joint measured at a share a of its rating while the phase r
 the scale at which a joint speed proportional to the rate would have been m. It enters the same
 table, so it acts from the next period on at that phase (and at once through the current s_req).
 
+A demand the table cannot foresee (the path of the first periods, while the tilt DOFs are
+still learning the table's shape) is caught by a brake: with the measured ratio a rising by Δa a
+tick for two ticks in a row (Δa the smaller rise: a one-tick spike of a contact does not count),
+the current scale is at most
+
+    s ≤ s · m / (a + L Δa)     where a + L Δa > 1 (L = 3 ticks)                      (G5)
+
+for this tick only, so that a joint speeding up toward its rating is slowed before it gets there;
+in a steady, governed period a stays near m and the brake is idle.
+
 s is bounded below by :data:`MIN_SCALE`. The governor changes only the rate at which the phase is
 executed: the DMP's weights, its Ω and an oscillator's Ω̂ are untouched, and the laws see the
 executed phase and the executed rate s Ω (``docs/method.md``, section 15).
@@ -62,6 +72,9 @@ TWO_PI = 2.0 * math.pi
 MIN_SCALE = 0.1
 """The slowest the governor runs the phase (a tenth of Ω): a path that needs less would be one
 the arm cannot wipe at any useful speed."""
+BRAKE_TICKS = 3
+"""The look-ahead of (G5), task ticks: the measured speed ratio extrapolated this far at its
+last rise."""
 DAMPING = 1e-3
 """μ of (G1): bounds |J⁺ ξ| near a singularity (m, rad)."""
 
@@ -118,6 +131,8 @@ class TempoGovernor:
         box = np.full(2 * w + 1, 1.0 / (2 * w + 1))
         self._kernel = np.convolve(box, box)  # B_w ∗ B_w, 4w + 1 weights
         self._required = 1.0
+        self._actual = math.inf  # the last measured speed ratio (none yet: no rise)
+        self._rise = 0.0  # its last rise
         self._bin = -1  # the bin of the last observation
         self._schedule = (-1, 1.0, 1.0)  # (bin, s at its start, s at the next bin's start)
 
@@ -153,8 +168,13 @@ class TempoGovernor:
         if actual > m * rate:
             s = min(s, rate * m / actual)
         s = max(s, MIN_SCALE)
-        self._required = s
         self._table[b] = s
+        # (G5): a joint speeding up toward its rating where the table foresaw nothing (a path the
+        # last period did not have) is braked before it gets there, this tick only
+        rise = actual - self._actual
+        ahead = actual + BRAKE_TICKS * max(min(rise, self._rise), 0.0)  # two rises in a row
+        self._actual, self._rise = actual, rise
+        self._required = min(s, rate * m / ahead) if ahead > 1.0 else s
 
     def scale(self, phase: float) -> float:
         """s of (G3) at ``phase`` — linear between the values at the starts of its bin and the
