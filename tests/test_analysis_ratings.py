@@ -16,33 +16,7 @@ from wiping.analysis.ratings import (
     ratings_metrics,
 )
 
-DT = 0.004
-
-
-def governed_series(scales: list[float], extent: float = 0.2) -> dict[str, np.ndarray]:
-    """Periods of a stroke of peak-to-peak ``extent`` along x at Ω = π, period k executed at the
-    constant scale ``scales[k - 1]`` (so it lasts 2 s / s)."""
-    t, phase, period, scale = [], [], [], []
-    clock = 0.0
-    for k, s in enumerate(scales, start=1):
-        n = round(2.0 / s / DT)
-        for i in range(n):
-            t.append(clock)
-            phase.append(2.0 * math.pi * i / n)
-            period.append(k)
-            scale.append(s)
-            clock += DT
-    phi = np.array(phase)
-    x = 0.55 + 0.5 * extent * np.sin(phi)
-    pos = np.stack([x, np.zeros_like(x), np.full_like(x, 0.03)], axis=1)
-    return {
-        "t": np.array(t),
-        "period": np.array(period),
-        "omega": np.full(len(t), math.pi),
-        "phase_rate_scale": np.array(scale),
-        "tool_pos": pos,
-        "target": pos.copy(),
-    }
+from helpers import governed_series
 
 
 def test_periods_as_executed_and_the_stroke_as_wiped() -> None:

@@ -3,7 +3,8 @@
 :func:`make_figures` picks those that fit a scenario and saves them: the paper's
 (:mod:`~wiping.analysis.figures.paper`), with an estimated surface normal
 :func:`~wiping.analysis.figures.normal.fig_normal_following`, with a dirt layer (``coverage``)
-the dirt maps, :func:`~wiping.analysis.figures.coverage.fig_dirt_maps`.
+the dirt maps, :func:`~wiping.analysis.figures.coverage.fig_dirt_maps`, and where the tempo
+governor slowed a run :func:`~wiping.analysis.figures.ratings.fig_ratings` (``ratings.png``).
 """
 
 from __future__ import annotations
@@ -31,6 +32,7 @@ from wiping.analysis.figures.paper import (
     fig_marker_tracking,
     fig_tempo,
 )
+from wiping.analysis.figures.ratings import fig_ratings, governed
 from wiping.util.atomic import atomic_path
 
 if TYPE_CHECKING:
@@ -78,6 +80,10 @@ def make_figures(scenario: Scenario, runs: Mapping[str, RunResult], out_dir: Pat
     if ok and scenario.orientation.estimated:
         path = out_dir / "normal_following.png"
         paths.append(save(fig_normal_following(ok), path))
+    slowed = governed(ok)
+    if slowed:  # the tempo governor stretched a run (wiping.analysis.figures.ratings)
+        margin = scenario.control.speed_margin
+        paths.append(save(fig_ratings(slowed, margin), out_dir / "ratings.png"))
     return paths
 
 
@@ -92,6 +98,7 @@ __all__ = [
     "fig_height_force",
     "fig_marker_tracking",
     "fig_normal_following",
+    "fig_ratings",
     "fig_tempo",
     "make_figures",
     "save",
