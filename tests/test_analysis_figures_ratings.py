@@ -11,6 +11,7 @@ from wiping import load_scenario
 from wiping.analysis.figures import make_figures
 from wiping.analysis.figures.ratings import fig_ratings, governed
 from wiping.analysis.ratings import ratings_metrics
+from wiping.app.experiment import run_method
 from wiping.runner import RunResult
 
 from helpers import governed_series
@@ -38,8 +39,13 @@ def test_the_figure_has_the_periods_and_the_last_period_against_phase() -> None:
 
 
 def test_make_figures_writes_it_only_for_a_slowed_run(tmp_path: Path) -> None:
-    sc = load_scenario("flat_acquire")
-    make_figures(sc, {"diff": run_with([1.0, 1.0])}, tmp_path / "nominal")
-    assert not (tmp_path / "nominal" / "ratings.png").exists()
-    make_figures(sc, {"diff": run_with([1.0, 0.5])}, tmp_path / "slowed")
-    assert (tmp_path / "slowed" / "ratings.png").is_file()
+    """One period of the cylinder at T = 2 s (the governor slows the iiwa's elbow there) and one
+    of the flat cell (it does not)."""
+    sets = ["task.periods=1", "orientation.compare=false"]
+    cylinder = load_scenario("cylinder_surface", sets)
+    make_figures(cylinder, {"diff": run_method(cylinder, "diff")}, tmp_path / "cylinder")
+    assert (tmp_path / "cylinder" / "ratings.png").is_file()
+    flat = load_scenario("tilted_compare", ["task.periods=1"])
+    make_figures(flat, {"diff": run_method(flat, "diff")}, tmp_path / "flat")
+    assert (tmp_path / "flat" / "normal_following.png").exists() is False
+    assert not (tmp_path / "flat" / "ratings.png").exists()

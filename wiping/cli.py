@@ -92,7 +92,12 @@ def _parser() -> argparse.ArgumentParser:
     )
     _add_engine_options(sw)
     sw.add_argument("--quiet", action="store_true")
-    bench = sub.add_parser("bench", help="print benchmark figures as JSON")
+    _add_bench(sub.add_parser("bench", help="print benchmark figures as JSON"))
+    return ap
+
+
+def _add_bench(bench: argparse.ArgumentParser) -> None:
+    """The options of ``wiping bench``."""
     bench.add_argument("--only", choices=AREAS, default=None)
     bench.add_argument(
         "--long",
@@ -107,7 +112,6 @@ def _parser() -> argparse.ArgumentParser:
         metavar="KEY=VALUE",
         help="change a scenario key of the timed runs (with --only runner)",
     )
-    return ap
 
 
 def _add_engine_options(p: argparse.ArgumentParser) -> None:
