@@ -38,7 +38,8 @@ def fig_ratings(runs: Mapping[str, RunResult], margin: float = 0.95) -> Figure:
         (line,) = ax1.plot(k, eff, "o-", ms=3, label=f"{name}: executed")
         ax1.plot(k, m.get("nominal_period_s_per_period", []), "--", color=line.get_color(),
                  label=f"{name}: asked")  # fmt: skip
-        last = s["period"] == s["period"].max()
+        last = np.flatnonzero(s["period"] == s["period"].max())
+        last = last[np.argsort(s["phase"][last], kind="stable")]  # a wrap's tick in its place
         phase = s["phase"][last]
         ax2.plot(phase, s["phase_rate_scale"][last], color=line.get_color(), label=f"{name}: s")
         ax2.plot(phase, s["joint_speed_ratio"][last], ":", color=line.get_color(),
