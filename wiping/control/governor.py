@@ -25,8 +25,9 @@ smooth schedule of (G2), since the path ahead is the one the DMP drew a period a
   with B_w the mean over ±w, evaluated at the bins' starts and linear in between (the erosion
   reaches one bin further for that). s(φ) is a weighted mean of e over ±2w, and every e there is
   at most s_req(φ): s ≤ s_req wherever the table is right. Two means of a step make a C¹ ramp,
-  so s(φ) has a continuous slope of at most 1 / (2w) per radian: the executed velocity s Ω z and
-  the acceleration ṡ Ω z + s² Ω² dz/dφ are continuous (the reference has a bounded jerk). s
+  so s(φ) has a continuous slope of at most 1 / (2w) per radian (to the bins' resolution: linear
+  between them, its slope steps by a small amount at each): the executed velocity s Ω z is
+  continuous and the acceleration ṡ Ω z + s² Ω² dz/dφ nearly so (a bounded jerk). s
   starts to slow up to 4w ahead of a demanding stretch and returns to 1 where the path allows.
   Where the current s_req is below the schedule (a path that changed since the last period) s
   follows s_req at once: the ratings first.
