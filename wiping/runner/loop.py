@@ -22,6 +22,12 @@ that they follow a varying Ω; with a constant Ω a period is exactly ``ticks_pe
 :class:`ClosedLoop` holds the buffers of one run and records every tick into a
 :class:`~wiping.runner.result.Series`.
 
+With the tempo governor (``control.speed_governor``, :mod:`wiping.control.governor`) each tick
+first asks it for the scale s of the phase rate — from the DMP's path per radian of phase, the
+frame site's Jacobian and the joints' measured speed — then executes the tick at s Ω: the laws see
+the rate s Ω (``Observation.omega``), the DMP learns and steps with ``rate=s``, and the target's
+velocity is the executed one. s = 1 while the demonstration or the person sets the pace.
+
 With an estimated normal (``orientation.normal = "estimated"``) the sensors also update the normal
 estimate, which becomes the force laws' direction; the tilt laws add the tilt DOFs' references
 to the same DMP update, and the target is eq. (25) of :mod:`wiping.runner.surface_frame`.
