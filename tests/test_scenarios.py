@@ -98,6 +98,16 @@ def test_tilted_compare_no_law_grows(method: str) -> None:
     assert r[59] <= r[19] + 0.2
 
 
+@pytest.mark.parametrize("name", ["tilted_compare", "flat_acquire"])
+def test_the_papers_cells_keep_their_period(name: str) -> None:
+    """The tempo governor barely touches the paper's cells: every period of every law as executed
+    within 2 % of T = 2 s (``flat_acquire``, whose iiwa elbow is at 0.97 of its rating
+    ungoverned, 0.4 % longer on average; ``tilted_compare`` not at all)."""
+    for run_name, r in result(name).runs.items():
+        for k, period in enumerate(r.metrics["effective_period_s_per_period"], start=1):
+            assert period == pytest.approx(2.0, rel=0.02), (run_name, k)
+
+
 def test_tilted_hysteresis_ordering() -> None:
     runs = result("tilted_compare").runs
     h = {m: runs[m].metrics["hysteresis"] for m in runs}
