@@ -71,7 +71,8 @@ def ratings_metrics(scenario: Scenario, series: dict[str, np.ndarray]) -> dict[s
         if not np.any(sel):
             break
         effective.append(float(np.count_nonzero(sel)) * dt)
-        nominal.append(TWO_PI / float(np.mean(series["omega"][sel])))
+        omega = float(np.mean(series["omega"][sel]))
+        nominal.append(TWO_PI / omega if omega > 0.0 else math.nan)  # no Ω recorded: unknown
         extent.append(float(np.ptp(along[sel])))
         target.append(float(np.ptp(commanded[sel])))
     scale = series["phase_rate_scale"][period >= 1]
