@@ -112,7 +112,8 @@ def test_same_scenario_and_seed_give_identical_metrics(tmp_path: Path) -> None:
 def test_a_diverging_run_is_recorded_and_the_others_complete(tmp_path: Path) -> None:
     """Diff at the top of its gain range hits the 100 N limit in period 1 (measured: 101.8 N at
     t = 0.34 s). (Direct at kl = 1 no longer does since the laws start at P = p̄.) The joint-speed
-    stop is off: it would stop the run earlier, with its own status (test_monitor.py)."""
+    stop is off: it would stop the run earlier, with its own status (test_monitor.py); so is the
+    tempo governor, which slows the phase enough that the run completes."""
     out = wiping(
         "run",
         "tilted_compare",
@@ -120,6 +121,8 @@ def test_a_diverging_run_is_recorded_and_the_others_complete(tmp_path: Path) -> 
         "gains.diff.kl=1.0",
         "--set",
         "control.joint_speed_stop=false",
+        "--set",
+        "control.speed_governor=false",
         *SHORT,
         "--out",
         str(tmp_path),

@@ -24,8 +24,10 @@ AT = re.compile(r" at t = (\d+\.\d{3}) s$")
 def test_divergence_reason_gives_the_time_within_the_recorded_series() -> None:
     # Diff at the top of its gain range hits the 100 N limit in period 1 (Direct at kl = 1 no
     # longer does since the laws start at P = p̄); the joint-speed stop, on by default, would
-    # stop its violent first motion even earlier (test_monitor.py)
+    # stop its violent first motion even earlier (test_monitor.py), and the tempo governor slows
+    # the phase enough that it completes (joint speed peak 1.31)
     sets = ["task.periods=2", "gains.diff.kl=1.0", "control.joint_speed_stop=false"]
+    sets.append("control.speed_governor=false")
     sc = wiping.load_scenario("tilted_compare", sets)
     r = run_method(sc, "diff")
     assert r.status == "diverged"
