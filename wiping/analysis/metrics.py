@@ -69,12 +69,25 @@ def hysteresis(
 
 
 def path_by_phase(phase: np.ndarray, values: np.ndarray, bins: int = 72) -> np.ndarray:
-    """Mean of ``values`` in ``bins`` equal phase bins over [0, 2π) (NaN for empty bins)."""
-    idx = np.minimum((np.mod(phase, TWO_PI) / TWO_PI * bins).astype(int), bins - 1)
-    sums = np.bincount(idx, weights=values, minlength=bins)
-    counts = np.bincount(idx, minlength=bins)
-    with np.errstate(invalid="ignore", divide="ignore"):
-        return sums / counts
+    """``values`` at the centres of ``bins`` equal phase bins over [0, 2π), interpolated linearly
+    in phase between the samples (periodically; NaN for a bin without samples).
+
+    The value at a fixed phase, not a bin's mean: two periods sampled on different phase grids
+    (the tempo governor or an oscillator shifts the ticks' phases from period to period) compare
+    equal where their paths are equal. (A bin's mean moves with the samples that fall into it:
+    on the stroke's steep parts, by up to half a tick's travel, 0.75 mm at 0.5 Hz.)
+    """
+    wrapped = np.mod(phase, TWO_PI)
+    idx = np.minimum((wrapped / TWO_PI * bins).astype(int), bins - 1)
+    out = np.full(bins, np.nan)
+    if wrapped.size < 2:
+        return out
+    order = np.argsort(wrapped, kind="stable")
+    centers = (np.arange(bins) + 0.5) * TWO_PI / bins
+    path = np.interp(centers, wrapped[order], values[order], period=TWO_PI)
+    filled = np.bincount(idx, minlength=bins) > 0
+    out[filled] = path[filled]
+    return out
 
 
 @dataclass(frozen=True)
