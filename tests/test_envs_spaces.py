@@ -37,9 +37,12 @@ def test_the_offset_moves_the_target_along_the_normal(env: WipingEnv) -> None:
 
 
 def test_a_constant_coupling_moves_the_dofs_rest_by_d_over_alpha_beta() -> None:
+    """The lift along z only; the tempo governor is off, since the lifted run's joints move
+    otherwise, which would shift the two runs' phases (and so x, y) against each other."""
     targets = {}
+    sets = [*SHORT, "control.speed_governor=false"]
     for a in (0.0, 1.0):
-        e = WipingEnv("tilted_compare", sets=SHORT, action_mode="coupling")
+        e = WipingEnv("tilted_compare", sets=sets, action_mode="coupling")
         e.reset(seed=0)
         steps = rollout(e, np.array([a], dtype=np.float32), steps=300)
         targets[a] = steps[-1][0][OBSERVATION["target"]]

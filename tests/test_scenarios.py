@@ -384,10 +384,9 @@ def tempo_run(name: str = "tempo_follow", sets: tuple[str, ...] = ()) -> dict:
     return r.metrics
 
 
-@cache
-def tempo_metrics(phase_source: str = "afo") -> dict:
-    """The scenario's own run (an oscillator), or with the ``phase_source`` given."""
-    return tempo_run(sets=() if phase_source == "afo" else (f"dmp.phase_source={phase_source}",))
+def tempo_metrics() -> dict:
+    """The scenario's own run (an oscillator)."""
+    return tempo_run()
 
 
 def test_tempo_follow_finds_the_demonstrated_frequency_within_5_periods() -> None:
@@ -426,14 +425,20 @@ def test_tempo_follow_keeps_the_shape_and_the_force() -> None:
 
 def test_tempo_follow_with_a_constant_phase_at_the_told_period_fails() -> None:
     """The same scenario with Ω fixed at the told 2π / 2 s: the DMP learns a smeared stroke, its
-    Ω is 20 % off (10 % after the change), and the force goes off when the person lets go."""
-    first = load_scenario(SCENARIOS / "tempo_follow.toml").tempo.lead_first_period
-    m = tempo_metrics("constant")
+    Ω is 20 % off (10 % after the change), the force goes off while the person leads, and when
+    they let go the smeared stroke at the DMP's own pace takes joint 3 past its rating (1.15):
+    the joint-speed monitor stops the run in the first period after the lead (t = 48.1 s)."""
+    tempo = load_scenario(SCENARIOS / "tempo_follow.toml").tempo
+    r = result_with("tempo_follow", "dmp.phase_source=constant").runs["diff"]
+    assert r.status == "joint_speed_limit"
+    assert r.reason is not None and r.reason.startswith("joint 3 at ")
+    m = r.metrics
+    assert len(m["force_rms_per_period"]) == tempo.last_lead_period + 1
     assert m["omega_lock_1pct_demo_periods"] is None
     assert min(m["omega_error_pct_per_demo_period"]) == pytest.approx(20.0)
-    assert min(m["omega_error_pct_per_period"][first:]) == pytest.approx(10.0)
-    assert min(m["shape_error_m_per_period"]) > 0.02
-    assert max(m["force_rms_per_period"][first + 3 :]) > 0.5
+    assert min(m["omega_error_pct_per_period"][tempo.lead_first_period :]) == pytest.approx(10.0)
+    assert min(m["shape_error_m_per_period"][:-1]) > 0.02  # the stopped period is partial
+    assert max(m["force_rms_per_period"][tempo.lead_first_period + 3 :]) > 0.5
 
 
 # --- every scenario also runs with the LWR 4+ and the Panda ------------------------------------
