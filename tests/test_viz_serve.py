@@ -29,7 +29,10 @@ from wiping.viz.server import ServeParams, check_port_free, rerun_executable
 
 ROOT = Path(__file__).resolve().parents[1]
 CHROMIUM = "/usr/bin/chromium"
-SHORT = ["--set", "task.periods=1", "--set", "task.demo_periods=1"]
+SHORT = ["--set", "task.periods=1", "--set", "task.demo_periods=2"]
+"""One adaptation period after two demonstrated ones (after a single one the DMP's first target is
+far enough from the demonstration's that the switch takes the iiwa's elbow to 1.05 of its rating:
+the joint-speed monitor stops that run, which then exits 1)."""
 
 
 def _free_port() -> int:
