@@ -166,3 +166,34 @@ def rrd_rows(path: Path) -> dict[str, int]:
         if not chunk.is_static:
             rows[chunk.entity_path] = rows.get(chunk.entity_path, 0) + chunk.num_rows
     return rows
+
+
+GOVERNED_DT = 0.004
+
+
+def governed_series(scales: list[float], extent: float = 0.2) -> dict[str, np.ndarray]:
+    """Periods of a stroke of peak-to-peak ``extent`` along x at Ω = π, period k executed at the
+    constant scale ``scales[k - 1]`` (so it lasts 2 s / s)."""
+    t, phase, period, scale = [], [], [], []
+    clock = 0.0
+    for k, s in enumerate(scales, start=1):
+        n = round(2.0 / s / GOVERNED_DT)
+        for i in range(n):
+            t.append(clock)
+            phase.append(2.0 * math.pi * i / n)
+            period.append(k)
+            scale.append(s)
+            clock += GOVERNED_DT
+    phi = np.array(phase)
+    x = 0.55 + 0.5 * extent * np.sin(phi)
+    pos = np.stack([x, np.zeros_like(x), np.full_like(x, 0.03)], axis=1)
+    return {
+        "t": np.array(t),
+        "period": np.array(period),
+        "omega": np.full(len(t), math.pi),
+        "phase_rate_scale": np.array(scale),
+        "tool_pos": pos,
+        "target": pos.copy(),
+        "joint_speed_ratio": 0.9 * np.abs(np.cos(phi)),
+        "phase": phi,
+    }

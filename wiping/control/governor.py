@@ -25,8 +25,9 @@ smooth schedule of (G2), since the path ahead is the one the DMP drew a period a
   with B_w the mean over ±w, evaluated at the bins' starts and linear in between (the erosion
   reaches one bin further for that). s(φ) is a weighted mean of e over ±2w, and every e there is
   at most s_req(φ): s ≤ s_req wherever the table is right. Two means of a step make a C¹ ramp,
-  so s(φ) has a continuous slope of at most 1 / (2w) per radian: the executed velocity s Ω z and
-  the acceleration ṡ Ω z + s² Ω² dz/dφ are continuous (the reference has a bounded jerk). s
+  so s(φ) has a continuous slope of at most 1 / (2w) per radian (to the bins' resolution: linear
+  between them, its slope steps by a small amount at each): the executed velocity s Ω z is
+  continuous and the acceleration ṡ Ω z + s² Ω² dz/dφ nearly so (a bounded jerk). s
   starts to slow up to 4w ahead of a demanding stretch and returns to 1 where the path allows.
   Where the current s_req is below the schedule (a path that changed since the last period) s
   follows s_req at once: the ratings first.
@@ -39,6 +40,16 @@ it: with the fastest joint measured at a share a of its rating while the phase r
 
 the scale at which a joint speed proportional to the rate would have been m. It enters the same
 table, so it acts from the next period on at that phase (and at once through the current s_req).
+
+A demand the table cannot foresee (the path of the first periods, while the tilt DOFs are
+still learning the table's shape) is caught by a brake: with the measured ratio a rising by Δa a
+tick for two ticks in a row (Δa the smaller rise: a one-tick spike of a contact does not count),
+the current scale is at most
+
+    s ≤ s · m / (a + L Δa)     where a + L Δa > 1 (L = 3 ticks)                      (G5)
+
+for this tick only, so that a joint speeding up toward its rating is slowed before it gets there;
+in a steady, governed period a stays near m and the brake is idle.
 
 s is bounded below by :data:`MIN_SCALE`. The governor changes only the rate at which the phase is
 executed: the DMP's weights, its Ω and an oscillator's Ω̂ are untouched, and the laws see the
@@ -62,6 +73,9 @@ TWO_PI = 2.0 * math.pi
 MIN_SCALE = 0.1
 """The slowest the governor runs the phase (a tenth of Ω): a path that needs less would be one
 the arm cannot wipe at any useful speed."""
+BRAKE_TICKS = 3
+"""The look-ahead of (G5), task ticks: the measured speed ratio extrapolated this far at its
+last rise."""
 DAMPING = 1e-3
 """μ of (G1): bounds |J⁺ ξ| near a singularity (m, rad)."""
 
@@ -118,6 +132,8 @@ class TempoGovernor:
         box = np.full(2 * w + 1, 1.0 / (2 * w + 1))
         self._kernel = np.convolve(box, box)  # B_w ∗ B_w, 4w + 1 weights
         self._required = 1.0
+        self._actual = math.inf  # the last measured speed ratio (none yet: no rise)
+        self._rise = 0.0  # its last rise
         self._bin = -1  # the bin of the last observation
         self._schedule = (-1, 1.0, 1.0)  # (bin, s at its start, s at the next bin's start)
 
@@ -153,8 +169,13 @@ class TempoGovernor:
         if actual > m * rate:
             s = min(s, rate * m / actual)
         s = max(s, MIN_SCALE)
-        self._required = s
         self._table[b] = s
+        # (G5): a joint speeding up toward its rating where the table foresaw nothing (a path the
+        # last period did not have) is braked before it gets there, this tick only
+        rise = actual - self._actual
+        ahead = actual + BRAKE_TICKS * max(min(rise, self._rise), 0.0)  # two rises in a row
+        self._actual, self._rise = actual, rise
+        self._required = min(s, rate * m / ahead) if ahead > 1.0 else s
 
     def scale(self, phase: float) -> float:
         """s of (G3) at ``phase`` — linear between the values at the starts of its bin and the

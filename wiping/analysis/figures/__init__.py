@@ -4,7 +4,9 @@
 (:mod:`~wiping.analysis.figures.paper`), with an estimated surface normal
 :func:`~wiping.analysis.figures.normal.fig_normal_following`, with a dirt layer (``coverage``)
 the dirt maps, :func:`~wiping.analysis.figures.coverage.fig_dirt_maps`, with the flat pad
-(``tool.pad = "flat"``) its contact, :func:`~wiping.analysis.figures.patch.fig_contact_patch`.
+(``tool.pad = "flat"``) its contact, :func:`~wiping.analysis.figures.patch.fig_contact_patch`,
+and where the tempo governor slowed a run :func:`~wiping.analysis.figures.ratings.fig_ratings`
+(``ratings.png``).
 """
 
 from __future__ import annotations
@@ -33,6 +35,7 @@ from wiping.analysis.figures.paper import (
     fig_tempo,
 )
 from wiping.analysis.figures.patch import fig_contact_patch
+from wiping.analysis.figures.ratings import fig_ratings, governed
 from wiping.util.atomic import atomic_path
 
 if TYPE_CHECKING:
@@ -83,6 +86,10 @@ def make_figures(scenario: Scenario, runs: Mapping[str, RunResult], out_dir: Pat
     flat = {k: r for k, r in ok.items() if "patch_forces" in r.series}
     if flat:  # the flat pad (wiping.analysis.figures.patch)
         paths.append(save(fig_contact_patch(flat), out_dir / "contact_patch.png"))
+    slowed = governed(ok)
+    if slowed:  # the tempo governor stretched a run (wiping.analysis.figures.ratings)
+        margin = scenario.control.speed_margin
+        paths.append(save(fig_ratings(slowed, margin), out_dir / "ratings.png"))
     return paths
 
 
@@ -98,6 +105,7 @@ __all__ = [
     "fig_height_force",
     "fig_marker_tracking",
     "fig_normal_following",
+    "fig_ratings",
     "fig_tempo",
     "make_figures",
     "save",
