@@ -117,8 +117,7 @@ class AdaptationLaw(ABC):
     def __init__(self, dof: int) -> None:
         self.dof = check_int("dof", dof, 0)
         self._dmp_config: tuple[DMPParams, float] = (DMPParams(), 1.0)
-        self._gain_key = (math.nan, math.nan)
-        self._gain = math.nan
+        self._gains: dict[int, float] = {}
 
     def start(self, dmp: PeriodicDMP) -> None:
         """Take the DMP over on :attr:`dof`: put it in :attr:`mode`, then :meth:`reset` from the
@@ -140,23 +139,25 @@ class AdaptationLaw(ABC):
         dmp.restart_learning([self.dof], self.mode, p0)
         p = dmp.params
         self._dmp_config = (p, dmp.amplitude)
-        self._gain_key = (math.nan, math.nan)
+        self._gains = {}
         self.reset(float(dmp.y[self.dof]), dmp.omega, p.alpha_z, p.beta)
 
     def pass_gain(self, obs: Observation) -> float:
         """G = r² p̄ n_T Γ̄ of the DMP this law drives, with n_T = 2π / (Ω dt) from ``obs``.
 
         The share of a constant error e that a weight (and the forcing term) takes up in one
-        period (:func:`wiping.dmp.rls.pass_gain`); cached while Ω and dt stay the same. Before
+        period (:func:`wiping.dmp.rls.pass_gain`), which depends on n_T only through its whole
+        ticks: cached per whole n_T until the next :meth:`start` (the tempo governor changes Ω
+        of the observation every tick it slows, over a few hundred whole n_T). Before
         :meth:`start` the DMP is taken to have the default :class:`~wiping.dmp.params.DMPParams`.
         """
-        key = (obs.omega, obs.dt)
-        if key != self._gain_key:
+        n_t = max(round(2.0 * math.pi / (obs.omega * obs.dt)), 1)
+        gain = self._gains.get(n_t)
+        if gain is None:
             p, r = self._dmp_config
-            n_t = 2.0 * math.pi / (obs.omega * obs.dt)
-            self._gain = pass_gain(p.width, n_t, p.forgetting, p.p_min, p.p_ceiling, r)
-            self._gain_key = key
-        return self._gain
+            gain = pass_gain(p.width, n_t, p.forgetting, p.p_min, p.p_ceiling, r)
+            self._gains[n_t] = gain
+        return gain
 
     def reset(self, y0: float, omega: float, alpha_z: float, beta_z: float) -> None:  # noqa: B027
         """Initialise internal state; ``y0`` is the DMP output on :attr:`dof` (no state here)."""
