@@ -166,12 +166,9 @@ class SurfaceFrame:
         with ``follow``, else ``None`` (tool pointing down)."""
         rx, ry = float(y[3]), float(y[4])
         n = normal_from_tilt(rx, ry, out=self.learned_normal)
-        nd = normal_rate(rx, ry, float(yd[3]), float(yd[4]))
-        d = float(y[2]) - self.anchor_z
         pos[0], pos[1], pos[2] = y[0], y[1], self.anchor_z
-        pos += d * n
-        vel[0], vel[1], vel[2] = yd[0], yd[1], 0.0
-        vel += float(yd[2]) * n + d * nd
+        pos += (float(y[2]) - self.anchor_z) * n
+        self._velocity(y, yd, n, vel)
         if not self.params.follow:
             return None
         return quat_mul(tilt_quat(rx, ry), self.home_quat)
@@ -181,16 +178,20 @@ class SurfaceFrame:
         ``out`` (6): the position part is eq. (25)'s ṗ with ẏ replaced by z, the orientation
         part (ż_rx, ż_ry, 0) with ``follow`` (the tilt is a rotation vector: its rate is the
         angular velocity to first order), else 0 (the tool is held pointing down)."""
-        rx, ry = float(y[3]), float(y[4])
-        n = normal_from_tilt(rx, ry)
-        nd = normal_rate(rx, ry, float(z[3]), float(z[4]))
-        d = float(y[2]) - self.anchor_z
-        out[0], out[1], out[2] = z[0], z[1], 0.0
-        out[:3] += float(z[2]) * n + d * nd
+        self._velocity(y, z, normal_from_tilt(float(y[3]), float(y[4])), out[:3])
         if self.params.follow:
             out[3], out[4], out[5] = z[3], z[4], 0.0
         else:
             out[3:] = 0.0
+
+    def _velocity(self, y: np.ndarray, v: np.ndarray, n: np.ndarray, out: np.ndarray) -> None:
+        """ṗ of eq. (25) for the DMP's rate ``v`` (ẏ per second, or z per radian of phase) at its
+        state ``y``, with ``n`` = n(r) there, into ``out`` (3)."""
+        rx, ry = float(y[3]), float(y[4])
+        nd = normal_rate(rx, ry, float(v[3]), float(v[4]))
+        d = float(y[2]) - self.anchor_z
+        out[0], out[1], out[2] = v[0], v[1], 0.0
+        out += float(v[2]) * n + d * nd
 
     def set_cell_target(self, cell: WipingCell, y: np.ndarray, yd: np.ndarray) -> None:
         """:meth:`target` handed to the cell."""
