@@ -32,6 +32,8 @@ if TYPE_CHECKING:
     from wiping.config.scenario import Scenario
 
 TWO_PI = 2.0 * math.pi
+SLOWED = 0.005
+"""The ``governor_slowdown`` above which a run counts as slowed (its summary line, its figure)."""
 SAMPLES_PER_PERIOD = 400
 """Samples of one demonstrated period for its extent."""
 
@@ -94,7 +96,7 @@ def governor_note(metrics: dict[str, Any]) -> str | None:
     nominal = metrics.get("nominal_period_s_per_period") or []
     effective = metrics.get("effective_period_s_per_period") or []
     slowdown = metrics.get("governor_slowdown", 0.0)
-    if not nominal or not slowdown > 0.005:
+    if not nominal or not slowdown > SLOWED:
         return None
     mean_eff, mean_nom = float(np.mean(effective)), float(np.mean(nominal))
     return (

@@ -19,13 +19,15 @@ import numpy as np
 from matplotlib.figure import Figure
 from matplotlib.ticker import MaxNLocator
 
+from wiping.analysis.ratings import SLOWED
+
 if TYPE_CHECKING:
     from wiping.runner import RunResult
 
 
 def governed(runs: Mapping[str, RunResult]) -> dict[str, RunResult]:
     """The runs the governor slowed (by more than 0.5 % over the run)."""
-    return {n: r for n, r in runs.items() if r.metrics.get("governor_slowdown", 0.0) > 0.005}
+    return {n: r for n, r in runs.items() if r.metrics.get("governor_slowdown", 0.0) > SLOWED}
 
 
 def fig_ratings(runs: Mapping[str, RunResult], margin: float = 0.95) -> Figure:
