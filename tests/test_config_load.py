@@ -73,6 +73,13 @@ def test_a_name_that_is_also_a_file_is_the_bundled_scenario(tmp_path: Path) -> N
     assert load_scenario(tmp_path / "mine.toml").seed == load_scenario("flat_acquire").seed
 
 
+def load_error(path: Path) -> str:
+    """The one-line ConfigError that loading the scenario file ``path`` raises."""
+    with pytest.raises(ConfigError) as info:
+        load_scenario(path)
+    return str(info.value)
+
+
 @pytest.mark.parametrize(
     ("text", "message"),
     [
@@ -89,17 +96,13 @@ def test_an_unknown_extends_is_one_line_with_what_is_valid(
 ) -> None:
     mine = tmp_path / "mine.toml"
     mine.write_text(text)
-    with pytest.raises(ConfigError) as info:
-        load_scenario(mine)
-    assert str(info.value) == message.format(f=mine) + _valid()
+    assert load_error(mine) == message.format(f=mine) + _valid()
 
 
 def test_a_missing_extends_file_names_the_file(tmp_path: Path) -> None:
     mine = tmp_path / "mine.toml"
     mine.write_text('extends = "base.toml"\n')
-    with pytest.raises(ConfigError) as info:
-        load_scenario(mine)
-    assert str(info.value) == (
+    assert load_error(mine) == (
         f"{mine}: extends = 'base.toml': scenario file not found: {tmp_path / 'base.toml'}"
     )
 
@@ -109,15 +112,11 @@ def test_a_cycle_is_one_line_naming_the_files(tmp_path: Path) -> None:
     a.write_text('extends = "b.toml"\n')
     b.write_text('extends = "c.toml"\n')
     c.write_text('extends = "b.toml"\n')
-    with pytest.raises(ConfigError) as info:
-        load_scenario(a)
-    assert str(info.value) == (
+    assert load_error(a) == (
         f"{c}: extends makes a cycle ({b} -> {c} -> {b}); a scenario cannot build on itself"
     )
     a.write_text('extends = "a.toml"\n')
-    with pytest.raises(ConfigError) as info:
-        load_scenario(a)
-    assert str(info.value) == (
+    assert load_error(a) == (
         f"{a}: extends makes a cycle ({a} -> {a}); a scenario cannot build on itself"
     )
 
@@ -129,9 +128,7 @@ def test_errors_of_the_merged_scenario_name_the_key(tmp_path: Path) -> None:
     with pytest.raises(ConfigError, match=r"bad_base\.toml:1:.*invalid TOML"):
         load_scenario(mine)
     mine.write_text('extends = "tilted_compare"\n[surface]\ntilt_dg = 3.0\n')
-    with pytest.raises(ConfigError) as info:
-        load_scenario(mine)
-    assert str(info.value) == "unknown key 'surface.tilt_dg'; did you mean 'surface.tilt_deg'?"
+    assert load_error(mine) == "unknown key 'surface.tilt_dg'; did you mean 'surface.tilt_deg'?"
 
 
 def test_a_scenario_file_by_path_still_works(tmp_path: Path) -> None:
