@@ -134,7 +134,7 @@ class ClosedLoop:
         self.rate = 1.0
         """s, the share of Ω the phase is executed at in the current tick (the governor's)."""
         self._xi = np.zeros(6)
-        self._inv_qd_max = 1.0 / np.asarray(parts.cell.robot.qd_max, dtype=float)
+        self._inv_qd_max = parts.cell.workspace["qd_max_inv"]  # 1 / q̇max, the monitor's
         self._yd = np.zeros(parts.dmp.n_dofs)
 
     @property
