@@ -47,7 +47,8 @@ def test_pressure_grid_puts_each_element_on_the_face() -> None:
     grid = pressure_grid(forces, face)
     assert grid.shape == (FACE_GRID[1], FACE_GRID[0])
     tile = face.areas.sum() / len(forces)
-    assert grid[1, 3] == pytest.approx(1e-3 / tile) and grid.sum() == grid[1, 3]
+    mid = (FACE_GRID[1] // 2, FACE_GRID[0] // 2)
+    assert grid[mid] == pytest.approx(1e-3 / tile) and grid.sum() == grid[mid]
     ticks = last_period_ticks(np.array([0, 1, 1, 2, 2, 2, 2]))
     assert ticks.size == len(PHASES) and np.all(ticks >= 3)
 

@@ -50,10 +50,9 @@ def test_mask_elements() -> None:
 
 
 @cache
-def pressed(tilt_deg: float, tool_deg: float) -> tuple[float, np.ndarray, np.ndarray, float]:
+def press(tilt_deg: float, tool_deg: float) -> tuple[WipingCell, ContactPatch]:
     """Press the flat pad on a table tilted by ``tilt_deg`` with the tool turned by ``tool_deg``
-    about y (both ramped over 1 s), hold 1 s: (area fraction, CoP from the contacts, from the
-    sensor, F_n)."""
+    about y (both ramped over 1 s), hold 1 s: the cell and its patch, read."""
     kind = "tilted" if tilt_deg else "flat"
     surface = SurfaceParams(kind=kind, tilt_deg=tilt_deg if tilt_deg else 5.0)
     cell = WipingCell(CellConfig(scene=SceneParams(surface=surface, tool=ToolParams(pad="flat"))))
@@ -71,6 +70,12 @@ def pressed(tilt_deg: float, tool_deg: float) -> tuple[float, np.ndarray, np.nda
         cell.set_target(wp - n * 0.004 * s, np.zeros(3), quat)
         cell.step_task()
     patch.update()
+    return cell, patch
+
+
+def pressed(tilt_deg: float, tool_deg: float) -> tuple[float, np.ndarray, np.ndarray, float]:
+    """:func:`press`: (area fraction, CoP from the contacts, from the sensor, F_n)."""
+    cell, patch = press(tilt_deg, tool_deg)
     sensor = cell.sensor
     lever = 0.13 - float(cell.data.qpos[7])
     cx, cy, fn = cop_from_wrench(sensor.force_site, sensor.torque_site, lever)
@@ -101,7 +106,7 @@ def test_a_slightly_turned_face_still_bears_fully_and_the_sensor_sees_where() ->
     assert np.hypot(*(cop_sensor - cop)) < 0.004
 
 
-def test_the_fast_read_agrees_with_the_general_one() -> None:
+def test_the_fast_reads_agree_with_the_general_one() -> None:
     cell = WipingCell(CellConfig(scene=SceneParams(tool=ToolParams(pad="flat"))))
     patch = ContactPatch(cell.model, cell.data)
     assert patch._fast  # every contact of the elements is a condim-3 pyramid
@@ -112,11 +117,31 @@ def test_the_fast_read_agrees_with_the_general_one() -> None:
     for _ in range(round(0.5 / cell.task_dt)):
         cell.set_target(wp - np.array([0.0, 0.0, 0.004]), np.zeros(3), quat)
         cell.step_task()
-    fn_fast, _ = patch._read_fast()
-    fast = patch.forces.copy()
-    fn_any, _ = patch._read_any()
-    np.testing.assert_allclose(patch.forces, fast, rtol=1e-12, atol=1e-12)
-    np.testing.assert_allclose(fn_any, fn_fast, rtol=1e-12, atol=1e-12)
-    assert np.all(fast > 0.0) and cell.data.ncon >= patch.n
+    con, d = cell.data.contact, cell.data
+    elem = patch._pair[con.geom @ patch._key]
+    assert int(elem.max()) < patch.n  # only the elements touch: the rows' read applies
+    fn_rows = patch._read_rows(int(con.efc_address[0]), d.ncon)
+    assert fn_rows is not None
+    fn_fast = patch._read_fast(con, elem)
+    fn_any = patch._read_any(con, elem)
+    np.testing.assert_allclose(fn_rows, fn_any, rtol=1e-12, atol=1e-12)
+    np.testing.assert_allclose(fn_fast, fn_any, rtol=1e-12, atol=1e-12)
+    assert patch._read_rows(int(con.efc_address[0]) + 1, d.ncon) is None
     patch.update()
+    assert np.all(patch.forces > 0.0) and d.ncon >= patch.n
     assert patch.mask == (1 << patch.n) - 1 and patch.fraction == 1.0
+
+
+@pytest.mark.parametrize("tilt_deg", [0.0, 10.0])
+def test_the_compiled_patch_is_the_numpy_one(tilt_deg: float) -> None:
+    """``ContactPatch.update`` (the extension's ``contact_patch``) against its NumPy twin on the
+    same contacts: an aligned face, and one on its edge."""
+    _cell, patch = press(tilt_deg, 0.0)
+    assert patch.compiled
+    patch.update()
+    compiled = (patch.forces.copy(), patch.cop.copy(), patch.fraction, patch.mask)
+    patch.update_python()
+    np.testing.assert_allclose(compiled[0], patch.forces, rtol=1e-12, atol=1e-12)
+    np.testing.assert_allclose(compiled[1], patch.cop, rtol=1e-9, atol=1e-12)
+    assert (compiled[2], compiled[3]) == (patch.fraction, patch.mask)
+    assert 0.0 < patch.fraction <= 1.0 and (patch.fraction == 1.0) == (tilt_deg == 0.0)

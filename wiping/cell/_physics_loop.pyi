@@ -15,3 +15,20 @@ class Loop:
         /,
     ) -> None: ...
     def run(self, noise_row: int, dynamics: bool, /) -> int: ...
+
+def contact_patch(
+    efc_force: object,
+    geom: object,
+    efc_address: object,
+    dim: object,
+    pos: object,
+    pair: object,
+    elliptic: bool,
+    xpos: object,
+    xmat: object,
+    forces: object,
+    cop: object,
+    share: float,
+    min_force: float,
+    /,
+) -> tuple[float, int]: ...

@@ -8,7 +8,9 @@ the tool's −y, z out of the face (−tool axis), so that the table pushes the 
 From the contacts (:class:`ContactPatch`, read once per task tick, after its last physics step):
 each element's normal force f_i (its contacts' normal components), the patch (the elements with
 f_i > :data:`CONTACT_SHARE` Σ f), its area fraction (elements in the patch over all), and the
-centre of pressure c = Σ f_i p_i / Σ f_i of the contact points p_i in the face plane.
+centre of pressure c = Σ f_i p_i / Σ f_i of the contact points p_i in the face plane. The read
+runs compiled (the extension's ``contact_patch``, on the bindings' views of the contacts) when the
+extension is built, with :meth:`ContactPatch.update_python` as its NumPy reference.
 
 From the sensor (:func:`cop_from_wrench`): the contact wrench (f, τ) on the tool about the
 sensor's origin, in its frame, shifted to the face centre r = (0, 0, L) (site frame, L the
@@ -28,6 +30,11 @@ import mujoco
 import numpy as np
 
 from wiping.scene.face import FACE_BODY, FACE_HALF_X_M, element_names
+
+try:
+    from wiping.cell._physics_loop import contact_patch as _compiled
+except ImportError:  # the extension is optional (setup.py): the NumPy twin reads the patch
+    _compiled = None  # type: ignore[assignment]
 
 CONTACT_SHARE = 0.01
 """An element is in the patch when it carries more than this share of the face's force."""
@@ -92,13 +99,16 @@ class ContactPatch:
         self.geom_ids = np.array(ids, dtype=np.intp)
         """The elements' geom ids, in :func:`element_names`'s order."""
         ng = model.ngeom
-        pair = np.full((ng, ng), self.n, dtype=np.intp)  # a contact's element, n: none
+        if self.n > 62:
+            raise ValueError(f"a face of {self.n} elements does not fit the patch's bit mask")
+        pair = np.full((ng, ng), self.n, dtype=np.int32)  # a contact's element, n: none
         for e, g in enumerate(ids):
             pair[g, :] = e
             pair[:, g] = e
         self._pair, self._key = pair.ravel(), np.array([ng, 1], dtype=np.intp)
         self._face = model.body(FACE_BODY).id
-        self._xpos, self._xmat = data.xpos[self._face], data.xmat[self._face].reshape(3, 3)
+        self._xpos, self._xmat9 = data.xpos[self._face], data.xmat[self._face]
+        self._xmat = self._xmat9.reshape(3, 3)
         self._elliptic = int(model.opt.cone) == int(mujoco.mjtCone.mjCONE_ELLIPTIC)
         self._fast = not self._elliptic and _all_condim3(model, self.geom_ids)
         self._bits = np.left_shift(1, np.arange(self.n, dtype=np.int64))
@@ -110,60 +120,108 @@ class ContactPatch:
         """The centre of pressure, face frame, m."""
         self.mask = 0
         """The patch as a bit mask (bit i: element i of :func:`element_names`)."""
+        self.compiled = _compiled is not None
+        """Whether :meth:`update` runs compiled (the extension's ``contact_patch``, the same sums
+        in the same order as :meth:`update_python`) or in NumPy."""
 
     def update(self) -> None:
-        """Read the contacts of the current state (after a physics step or ``mj_forward``).
+        """Read the contacts of the current state (after a physics step or ``mj_forward``):
+        :meth:`update_python`, compiled when the extension is built (a tenth of the time;
+        ``tests/test_patch.py`` checks that both agree)."""
+        d = self.data
+        if _compiled is None or not self.compiled:
+            self.update_python()
+            return
+        if d.ncon == 0:
+            self.forces[:] = 0.0
+            self.cop[:] = 0.0
+            self.fraction, self.mask = 0.0, 0
+            return
+        con = d.contact
+        self.fraction, self.mask = _compiled(
+            d.efc_force,
+            con.geom,
+            con.efc_address,
+            con.dim,
+            con.pos,
+            self._pair,
+            self._elliptic,
+            self._xpos,
+            self._xmat9,
+            self.forces,
+            self.cop,
+            CONTACT_SHARE,
+            MIN_FORCE_N,
+        )
 
-        Each element's force is its contacts' normal forces from ``efc_force`` at their
-        ``efc_address`` (a pyramid's normal force is the sum of its 2 (dim − 1) edges), summed per
-        element with one ``bincount`` over all contacts (the others go to a spare bin): a few
-        NumPy calls a tick, whatever the number of contacts (:meth:`_read_fast`); the general
-        path (:meth:`_read_any`) where the model's contacts may not all be condim-3 pyramids."""
+    def update_python(self) -> None:
+        """Read the contacts of the current state, in NumPy (the reference of :meth:`update`).
+
+        Each element's force is its contacts' normal forces from ``efc_force`` (a pyramid's
+        normal force is the sum of its 2 (dim − 1) edges), summed per element with one
+        ``bincount`` over all contacts (the others go to a spare bin). When every contact is an
+        element's (condim-3 pyramids, the contacts last in ``efc_force`` and 4 rows each) the
+        normal forces are one reshape of the rows (:meth:`_read_rows`); else they are read at
+        each contact's ``efc_address`` (:meth:`_read_fast`), or one by one where the model's
+        contacts may not all be condim-3 pyramids (:meth:`_read_any`)."""
         d, f = self.data, self.forces
         self.fraction, self.mask = 0.0, 0
         self.cop[:] = 0.0
-        if d.ncon == 0:
+        ncon = d.ncon
+        if ncon == 0:
             f[:] = 0.0
             return
-        read = self._read_fast if self._fast else self._read_any
-        fn, pos = read()
+        con = d.contact
+        elem = self._pair[con.geom @ self._key]  # the element of each contact, or n
+        n = self.n
+        if self._fast and int(elem.max()) < n:
+            fn = self._read_rows(int(con.efc_address[0]), ncon)
+            if fn is None:
+                fn = self._read_fast(con, elem)
+        elif self._fast:
+            fn = self._read_fast(con, elem)
+        else:
+            fn = self._read_any(con, elem)
+        f[:] = np.bincount(elem, weights=fn, minlength=n + 1)[:n]
         total = float(f.sum())
         if total < MIN_FORCE_N:
             return
         # sum_i f_i (p_i - x_b) R, with f_i = 0 for the contacts of other geoms
-        c = (fn @ pos - total * self._xpos) @ self._xmat
+        c = (fn @ con.pos - total * self._xpos) @ self._xmat
         self.cop[0], self.cop[1] = c.item(0) / total, -c.item(1) / total  # face y: -body y
         on = f > CONTACT_SHARE * total
-        self.fraction = float(np.count_nonzero(on)) / self.n
+        self.fraction = float(np.count_nonzero(on)) / n
         self.mask = int(on @ self._bits)
 
-    def _read_fast(self) -> tuple[np.ndarray, np.ndarray]:
-        """:attr:`forces` of all-pyramid condim-3 contacts; returns each contact's normal force
-        on an element (0 for the others) and the contacts' positions."""
-        con = self.data.contact
-        elem = self._pair[con.geom @ self._key]  # the element of each contact, or n
-        rows = con.efc_address[:, None] + _EDGES  # clipped: another pair's may be fewer
-        fn = self.data.efc_force.take(rows, mode="clip").sum(axis=1)
-        fn[elem == self.n] = 0.0  # another pair's rows (an excluded contact's are not read)
-        self.forces[:] = np.bincount(elem, weights=fn, minlength=self.n + 1)[: self.n]
-        return fn, con.pos
+    def _read_rows(self, first: int, ncon: int) -> np.ndarray | None:
+        """Each contact's normal force when the ``ncon`` contacts (all an element's: condim-3
+        pyramids of 4 rows) fill ``efc_force`` from row ``first`` to its end, as MuJoCo orders
+        them (contacts after the other constraints, each contact's rows together); ``None``
+        when they do not (a contact without rows)."""
+        rows = self.data.efc_force
+        if rows.size - first != 4 * ncon:
+            return None
+        out: np.ndarray = rows[first:].reshape(ncon, 4).sum(axis=1)
+        return out
 
-    def _read_any(self) -> tuple[np.ndarray, np.ndarray]:
+    def _read_fast(self, con: object, elem: np.ndarray) -> np.ndarray:
+        """Each contact's normal force on an element (0 for the others) when the elements'
+        contacts are condim-3 pyramids, read at each contact's ``efc_address``."""
+        adr = con.efc_address  # type: ignore[attr-defined]
+        rows = adr[:, None] + _EDGES  # clipped: another pair's may be fewer
+        fn: np.ndarray = self.data.efc_force.take(rows, mode="clip").sum(axis=1)
+        fn[elem == self.n] = 0.0  # another pair's rows (an excluded contact's are not read)
+        return fn
+
+    def _read_any(self, con: object, elem: np.ndarray) -> np.ndarray:
         """:meth:`_read_fast` for any cone and condim."""
-        d, f = self.data, self.forces
-        con = d.contact
-        elem = self._pair[con.geom @ self._key]
-        adr = con.efc_address
+        efc = self.data.efc_force
+        adr, dim = con.efc_address, con.dim  # type: ignore[attr-defined]
         fn = np.zeros(elem.size)
         for i in np.flatnonzero((elem < self.n) & (adr >= 0)):
             a = int(adr[i])
-            fn[i] = (
-                d.efc_force[a]
-                if self._elliptic
-                else d.efc_force[a : a + 2 * (con.dim[i] - 1)].sum()
-            )
-        f[:] = np.bincount(elem, weights=fn, minlength=self.n + 1)[: self.n]
-        return fn, con.pos
+            fn[i] = efc[a] if self._elliptic else efc[a : a + 2 * (dim[i] - 1)].sum()
+        return fn
 
     def yaw(self) -> float:
         """The face's heading: its x axis from the world's x about the world's z, rad."""
