@@ -3,6 +3,8 @@ sensor; the sphere's scene unchanged."""
 
 from __future__ import annotations
 
+import math
+
 import mujoco
 import numpy as np
 import pytest
@@ -17,8 +19,9 @@ from wiping.scene.face import (
     element_names,
     element_xy,
     face_area_m2,
+    face_plane_normal,
 )
-from wiping.scene.surface import SurfaceParams
+from wiping.scene.surface import SurfaceParams, surface_normal
 from wiping.scene.tool import ToolParams
 
 FLAT = ToolParams(pad="flat")
@@ -105,3 +108,32 @@ def test_compliant_elements_each_slide_on_their_own_spring_and_the_sensor_sums_t
     assert patch.fraction == 1.0
     fz = float(cell.true_contact_force_world()[2])
     assert fz == pytest.approx(float(patch.forces.sum()), rel=0.02)
+
+
+def test_face_plane_normal_is_the_table_normal_where_the_table_is_a_plane() -> None:
+    tilted = SurfaceParams(kind="tilted", tilt_deg=20.0)
+    wp = np.array(tilted.work_point[:2])
+    centres = wp + np.array([[0.0, 0.0], [0.03, -0.02]])
+    yaw = np.array([0.0, 0.7])
+    n = face_plane_normal(tilted, centres, yaw)
+    expected = surface_normal(tilted, centres[:, 0], centres[:, 1]).reshape(-1, 3)
+    np.testing.assert_allclose(n, expected, atol=1e-12)
+
+
+def test_face_plane_normal_on_the_wave_is_the_mean_slope_under_the_face() -> None:
+    wave = SurfaceParams(kind="sinusoidal", amplitude_m=0.01, wavelength_m=0.16)
+    x0 = wave.work_point[0]
+    # on a crest or in a trough the face's plane is level; at the steepest point its slope is
+    # the wave's averaged over the face's 12 cm: the fit through the elements' columns u_j gives
+    # sum u_j sin(k u_j) / (k sum u_j^2) of the peak slope (0.44 with 7 columns; sinc(0.75 pi)
+    # = 0.30 for a continuous face)
+    xs = x0 + np.linspace(-0.08, 0.08, 33)
+    centres = np.column_stack([xs, np.full(xs.size, wave.work_point[1])])
+    n = face_plane_normal(wave, centres, np.zeros(xs.size))
+    local = surface_normal(wave, centres[:, 0], centres[:, 1]).reshape(-1, 3)
+    tilt, local_tilt = np.arctan2(-n[:, 0], n[:, 2]), np.arctan2(-local[:, 0], local[:, 2])
+    steepest = int(np.argmax(np.abs(local_tilt)))
+    ratio = math.tan(tilt[steepest]) / math.tan(local_tilt[steepest])
+    assert abs(tilt).max() < abs(local_tilt).max()
+    u, k = np.unique(element_xy()[:, 0]), 2.0 * math.pi / 0.16
+    assert ratio == pytest.approx(np.sum(u * np.sin(k * u)) / (k * np.sum(u * u)), rel=0.02)

@@ -84,10 +84,23 @@ def test_cylinder_with_the_flat_pad_meets_the_curved_criteria() -> None:
     strict=True,
     reason="measured: tool axis RMS20 11.5° (normal force 0.91 N, contact 100 %, peak 0.977): "
     "the 12 cm face spans most of the 16 cm wave and bears on its crests, so the force and the "
-    "CoP give the crests' mean normal, not the normal under the face's centre the metric takes",
+    "CoP give the crests' mean normal, not the normal under the face's centre the metric takes "
+    "(against the plane under the face: test_wavy_the_face_aligns_with_the_table_under_it)",
 )
 def test_wavy_with_the_flat_pad_meets_the_curved_criteria() -> None:
     assert_curved_criteria(figures(flat("wavy_surface"), "diff"))
+
+
+def test_wavy_the_face_aligns_with_the_table_under_it() -> None:
+    """What a rigid 12 cm face can align with on the 16 cm wave: the least-squares plane of the
+    table under it (``normal_face``). Measured, period 20: tool axis 4.81° from that plane's
+    normal with following, 6.71° without (the plane's normal is itself 9.1° RMS from the normal
+    under the face's centre, the one the criteria above take)."""
+    res = flat("wavy_surface")
+    follow = res.runs["diff"].metrics["tool_axis_error_face_deg_per_period"][19]
+    fixed = res.runs["diff_fixed"].metrics["tool_axis_error_face_deg_per_period"][19]
+    assert follow < 5.0
+    assert follow < fixed - 1.0
 
 
 def test_bowl_with_the_flat_pad_meets_the_curved_criteria() -> None:

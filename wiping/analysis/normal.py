@@ -9,7 +9,14 @@ surface's formulas at the foot point of the pad's centre; the controller never s
 * ``normal_estimate_error_deg_per_period``: RMS of the angle between the estimate n̂ (the force
   laws' direction) and n, deg;
 * ``learned_normal_error_deg_per_period``: the same for the DMP's learned normal n(r) (eq. (25));
-* ``contact_fraction_per_period``: share of samples with F · n > 0.05 N.
+* ``contact_fraction_per_period``: share of samples with F · n > 0.05 N;
+
+and with the flat pad (the series ``normal_face``, the normal of the least-squares plane of the
+table under the face, :func:`wiping.scene.face.face_plane_normal`):
+
+* ``tool_axis_error_face_deg_per_period``: RMS of the angle between the tool axis and that
+  normal, deg: what a rigid face can align with where the table curves over its length (the
+  normal under the face's centre is then out of its reach).
 
 Periods are the DMP's adaptation periods 1..K (the last one may be partial for a run that
 stopped early), as in :mod:`wiping.analysis.metrics`.
@@ -51,6 +58,10 @@ def normal_metrics(series: dict[str, np.ndarray]) -> dict[str, Any]:
         ),
         "contact_fraction_per_period": per_period(period, (fn > CONTACT_N).astype(float), "mean"),
     }
+    if "normal_face" in s:
+        out["tool_axis_error_face_deg_per_period"] = per_period(
+            period, angle_deg(-s["tool_axis"], s["normal_face"])
+        )
     for key in list(out):
         values = out[key]
         out[key.replace("_per_period", "_last_period")] = values[-1] if values else None

@@ -29,7 +29,9 @@ with the camera (``coaching.perception = "camera"``), one row per camera frame
 (:data:`wiping.perception.LOG_KEYS`): ``camera_t``, ``camera_truth``, ``camera_detected``,
 ``camera_visible``, ``camera_pixel``, ``camera_box``, ``camera_pixels``;
 with the flat pad (``tool.pad = "flat"``), ``patch_forces`` (n, elements): each element's normal
-force per row (:class:`wiping.cell.patch.ContactPatch`; the figure and the Rerun patch);
+force per row (:class:`wiping.cell.patch.ContactPatch`; the figure and the Rerun patch), and
+``normal_face`` (unit 3-vectors): the table's normal as the face sees it, the least-squares plane
+under it (:func:`wiping.scene.face.face_plane_normal`; metrics only);
 and, once per period, snapshots at the end of each adaptation period: ``weights`` and ``P``
 (shape (K, n_dofs, N)) and ``weights_period`` (K,), the first (period 0) being the state
 adaptation starts from.
@@ -42,6 +44,7 @@ from typing import Any
 
 import numpy as np
 
+from wiping.scene.face import face_plane_normal
 from wiping.scene.surface import SurfaceParams, closest_point, surface_height, surface_normal
 
 SERIES_3D = (
@@ -217,13 +220,18 @@ class Series:
         """Keep a copy of the DMP's weights and covariances at the end of ``period``."""
         self._snapshots.append((period, np.array(weights), np.array(P)))
 
-    def finish(self, surface: SurfaceParams) -> dict[str, np.ndarray]:
-        """The recorded rows (copies), the surface height under the tool and the snapshots."""
+    def finish(self, surface: SurfaceParams, face: bool = False) -> dict[str, np.ndarray]:
+        """The recorded rows (copies), the surface height under the tool and the snapshots;
+        ``face`` (the flat pad) adds ``normal_face``, the table's normal as the face sees it
+        (:func:`~wiping.scene.face.face_plane_normal`: its elements projected along z from the
+        face centre, the tool tip, at the face's heading)."""
         out = {k: v[: self.n].copy() for k, v in self.data.items()}
         tool = out["tool_pos"]
         out["surface_z"] = np.asarray(surface_height(surface, tool[:, 0], tool[:, 1]))
         foot = closest_point(surface, out["pad_center"])
         out["normal_true"] = surface_normal(surface, foot[:, 0], foot[:, 1]).reshape(-1, 3)
+        if face:
+            out["normal_face"] = face_plane_normal(surface, tool[:, :2], out["face_yaw"])
         if self._snapshots:
             out["weights_period"] = np.array([k for k, _, _ in self._snapshots], dtype=np.int64)
             out["weights"] = np.stack([w for _, w, _ in self._snapshots])

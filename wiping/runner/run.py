@@ -88,7 +88,7 @@ def simulate(
             parts.perception.close()
     if progress is not None:
         progress(1.0)
-    result.series = loop.series.finish(scenario.surface)
+    result.series = loop.series.finish(scenario.surface, face=parts.patch is not None)
     if parts.patch is not None:  # the flat pad's pressure distribution, (n, elements), N
         result.series["patch_forces"] = np.array(loop.patch_forces).reshape(-1, parts.patch.n)
     if parts.perception is not None:

@@ -26,6 +26,8 @@ import math
 import mujoco
 import numpy as np
 
+from wiping.scene.surface import SurfaceParams, surface_height
+
 FACE_BODY = "face"
 FACE_JOINTS = ("face_tilt_x", "face_tilt_y")
 FACE_HALF_X_M = 0.06
@@ -77,6 +79,28 @@ def element_names() -> list[str]:
     """The elements' geom names, in :func:`element_xy`'s order."""
     n = FACE_GRID[0] * FACE_GRID[1]
     return ["pad", *(f"pad_{i}" for i in range(1, n))]
+
+
+def face_plane_normal(surface: SurfaceParams, centre_xy: np.ndarray, yaw: np.ndarray) -> np.ndarray:
+    """The table's normal as a flat face sees it: the normal of the least-squares plane
+    z = a + b u + c v through the table's heights under the face's elements (:func:`element_xy`,
+    (u, v) in the face frame), the face centred at ``centre_xy`` (shape (T, 2), world x, y) and
+    turned by ``yaw`` (shape (T,), rad, about the world's z). With (b, c) turned into the world,
+    g = R(yaw) (b, c), the normal is (−g_x, −g_y, 1) / ‖·‖. Where the table is flat over the face
+    this is the normal under its centre; on a table curved over the face's length it is the mean
+    slope under it, which a rigid face can align with and a point's normal can differ from
+    (``docs/simulation.md``, "The flat sponge"). Shape (T, 3)."""
+    uv = element_xy()
+    fit = np.linalg.pinv(np.column_stack([np.ones(len(uv)), uv]))  # (3, n): (a, b, c) = fit z
+    cy, sy = np.cos(yaw)[:, None], np.sin(yaw)[:, None]
+    x = centre_xy[:, 0, None] + cy * uv[None, :, 0] - sy * uv[None, :, 1]
+    y = centre_xy[:, 1, None] + sy * uv[None, :, 0] + cy * uv[None, :, 1]
+    coef = np.asarray(surface_height(surface, x, y)) @ fit.T
+    b, c = coef[:, 1], coef[:, 2]
+    cy, sy = cy[:, 0], sy[:, 0]
+    n = np.column_stack([-(cy * b - sy * c), -(sy * b + cy * c), np.ones_like(b)])
+    out: np.ndarray = n / np.linalg.norm(n, axis=1)[:, None]
+    return out
 
 
 def face_area_m2() -> float:
@@ -204,4 +228,5 @@ __all__ = [
     "element_slides",
     "element_xy",
     "face_area_m2",
+    "face_plane_normal",
 ]
