@@ -17,7 +17,9 @@ distance along the axis) by τ_c = τ − r × f and turned into the face frame;
     c = (−τ_y, τ_x) / F_n                                                             (28)
 
 A tangential (friction) force in the face plane has no moment about x or y of the face centre,
-so (28) holds while the face slides (``docs/method.md``, section 16).
+so (28) holds while the face slides (``docs/method.md``, section 16). While the tool moves, the
+wrench is the sensor's compensated for the tool's inertia first
+(:meth:`wiping.runner.surface_frame.SurfaceFrame._face_contact`).
 """
 
 from __future__ import annotations

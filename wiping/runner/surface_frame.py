@@ -103,6 +103,9 @@ class SurfaceFrame:
         self._alpha = 1.0 if f_s is None else 1.0 - math.exp(-2.0 * math.pi * f_s * dt)
         self._v_com: np.ndarray | None = None
         self._acc = np.zeros(3)
+        self._v_tcp = np.zeros(3)
+        self._acc_tcp = np.zeros(3)
+        """With the flat pad, a of (28): the tcp's acceleration, filtered as (26)'s, m/s²."""
         self.k_env = k_env
         self._f_axis: float | None = None
         self.compensated = np.zeros(3)
@@ -110,6 +113,8 @@ class SurfaceFrame:
         self.learned_normal = np.array([0.0, 0.0, 1.0])
         """n(r) of the DMP's tilt at the last :meth:`target`."""
         self.face = face
+        self._com_site = np.array([0.0, 0.0, 0.0 if face is None else face[0] + com_offset])
+        """With the flat pad, c_m of (28): the tool's centre of mass in the site frame, m."""
         self.cop_sensed = np.zeros(2)
         """With the flat pad, the centre of pressure the sensor gives (eq. (28)), face frame, m."""
 
@@ -123,7 +128,10 @@ class SurfaceFrame:
             if self._v_com is not None:
                 acc = (v_com - self._v_com) / self.dt
                 self._acc += self._alpha * (acc - self._acc)
-            self._v_com = v_com
+                if self.face is not None:  # the tcp's, for (28)
+                    acc = (v_tcp - self._v_tcp) / self.dt
+                    self._acc_tcp += self._alpha * (acc - self._acc_tcp)
+            self._v_com, self._v_tcp = v_com, v_tcp
         force = self.compensated
         np.add(obs.force, self.tool_mass * self._acc, out=force)
         f_axis = -float(force @ axis)  # the force compressing the sponge (27)
@@ -143,14 +151,30 @@ class SurfaceFrame:
         self, cell: WipingCell, v_pad: np.ndarray, omega: np.ndarray, f_axis: float
     ) -> tuple[np.ndarray, np.ndarray]:
         """The flat pad: the velocity of the sensed centre of pressure (eq. (28)), the face
-        centre moving at ``v_pad``, and the normal the CoP gives (eq. (29))."""
+        centre moving at ``v_pad``, and the normal the CoP gives (eq. (29)).
+
+        The wrench of (28) is the sensor's compensated for the inertia of the tool translating
+        with the tcp: with a the tcp's acceleration from the arm's kinematics (filtered as
+        (26)'s), R the site's orientation, m the tool's mass and c_m = (0, 0, L + ``com_offset``)
+        its centre of mass in the site frame::
+
+            f = f_s + m Rᵀ a,    τ = τ_s + c_m × m Rᵀ a                                   (28)
+
+        Uncompensated, the stroke's acceleration (0.8 m/s² RMS on ``steep_tilt``) moved the
+        sensed CoP by m a (L − c_m,z) / F_n, 5.7 mm RMS. The tool's rotation is left out of a
+        (it is in (26)'s acceleration of the centre of mass): its inertial moment is real, but
+        compensated the orientation loop's wobble at ``bowl_surface``'s start reached the
+        joint-speed limit (``docs/method.md``, section 16)."""
         assert self.face is not None
         lever, k_tilt = self.face
         sensor = cell.sensor
-        compression = max(f_axis, 0.0) / self.k_env
-        cx, cy, fn = cop_from_wrench(sensor.force_site, sensor.torque_site, lever - compression)
-        self.cop_sensed[0], self.cop_sensed[1] = cx, cy
         rot = sensor.xmat
+        inertial = self.tool_mass * (rot.T @ self._acc_tcp)  # m R^T a
+        force = sensor.force_site + inertial
+        torque = sensor.torque_site + np.cross(self._com_site, inertial)
+        compression = max(f_axis, 0.0) / self.k_env
+        cx, cy, fn = cop_from_wrench(force, torque, lever - compression)
+        self.cop_sensed[0], self.cop_sensed[1] = cx, cy
         x_f, y_f, z_f = rot[:, 0], -rot[:, 1], -rot[:, 2]
         v = v_pad + np.cross(omega, cx * x_f + cy * y_f)
         dx, dy = tilt_from_cop(cx, cy, fn, k_tilt)
