@@ -53,7 +53,7 @@ def test_steep_tilt_without_following_the_face_bears_on_its_edge() -> None:
 
 
 def test_steep_tilt_with_following_the_whole_face_bears() -> None:
-    """Measured: area 1.000, normal force RMS20 0.086 N, axis 0.56°, CoP 2.8 mm, peak 0.958."""
+    """Measured: area 1.000, normal force RMS20 0.090 N, axis 0.35°, CoP 1.7 mm, peak 0.954."""
     f = figures(flat("steep_tilt"), "diff")
     assert f["area"] >= 0.9
     assert f["force"] < 0.5
@@ -62,27 +62,26 @@ def test_steep_tilt_with_following_the_whole_face_bears() -> None:
     assert f["speed"] <= 1.0
 
 
-@pytest.mark.xfail(
-    strict=True,
-    reason="measured: the sensor's CoP is 6.49 mm from the contacts' in period 20 (mean over the "
-    "period, while sliding; within 4-6 mm in the static presses of test_patch.py); the cause is "
-    "not found yet (the sensor's filter lag, the face's inertia and friction torques all enter "
-    "the wrench)",
-)
 def test_steep_tilt_the_sensor_finds_the_centre_of_pressure() -> None:
+    """Measured: the sensor's CoP (eq. (28)) 1.95 mm RMS from the contacts' in period 20, while
+    the face slides (3.23 mm without following). Before (28) compensated the tool's inertia it
+    was 6.49 mm: the stroke's acceleration times the tool's mass below the sensor (0.47 kg), its
+    centre of mass 88 mm above the face, moved it by 5.7 mm RMS; what is left is the force noise
+    (0.2 N) on the 0.13 m lever (1.5 mm; 0.39 mm without noise) and the tool's rotation, which
+    (28) leaves out."""
     m = flat("steep_tilt").runs["diff"].metrics
     assert m["cop_sensor_error_mm_per_period"][19] < 5.0
 
 
 def test_cylinder_with_the_flat_pad_meets_the_curved_criteria() -> None:
-    """Measured: 0.236 N, 2.33°, contact 100 %, peak 0.957; the flat face on the R = 0.3 m drum
-    bears along a line across it (area 0.23)."""
+    """Measured: 0.163 N, 1.67°, contact 100 %, peak 0.955; the flat face on the R = 0.3 m drum
+    bears along a line across it (area 0.22)."""
     assert_curved_criteria(figures(flat("cylinder_surface"), "diff"))
 
 
 @pytest.mark.xfail(
     strict=True,
-    reason="measured: tool axis RMS20 11.5° (normal force 0.91 N, contact 100 %, peak 0.977): "
+    reason="measured: tool axis RMS20 11.6° (normal force 0.94 N, contact 100 %, peak 0.975): "
     "the 12 cm face spans most of the 16 cm wave and bears on its crests, so the force and the "
     "CoP give the crests' mean normal, not the normal under the face's centre the metric takes",
 )
@@ -91,14 +90,15 @@ def test_wavy_with_the_flat_pad_meets_the_curved_criteria() -> None:
 
 
 def test_bowl_with_the_flat_pad_meets_the_curved_criteria() -> None:
-    """Measured: 0.271 N, 0.70°, contact 100 %, peak 0.992 (slowed 1.1 %); the rigid face bears
+    """Measured: 0.271 N, 0.70°, contact 100 %, peak 0.972 (slowed 0.2 %); the rigid face bears
     on its ends in the R = 0.5 m bowl (area 0.19). (Before the governor's brake (G5) the monitor
-    stopped it in period 1.)"""
+    stopped it in period 1; so it did with the tool's rotation in eq. (28)'s inertia
+    compensation, at 75.4 deg/s on joint 4, 3 seeds of 4.)"""
     assert_curved_criteria(figures(flat("bowl_surface"), "diff"))
 
 
 def test_bowl_with_compliant_elements_meets_the_curved_criteria() -> None:
-    """Measured (150 N/m per element): 0.188 N, 0.98°, contact 100 %, area 0.85, peak 0.832."""
+    """Measured (150 N/m per element): 0.189 N, 1.03°, contact 100 %, area 0.85, peak 0.831."""
     res = flat("bowl_surface", "tool.face_element_stiffness_n_per_m=150")
     assert_curved_criteria(figures(res, "diff"))
 
