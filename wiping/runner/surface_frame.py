@@ -113,8 +113,9 @@ class SurfaceFrame:
         self.learned_normal = np.array([0.0, 0.0, 1.0])
         """n(r) of the DMP's tilt at the last :meth:`target`."""
         self.face = face
-        self._com_site = np.array([0.0, 0.0, 0.0 if face is None else face[0] + com_offset])
-        """With the flat pad, c_m of (28): the tool's centre of mass in the site frame, m."""
+        self._com_z = 0.0 if face is None else face[0] + com_offset
+        """With the flat pad, c_m = (0, 0, c_z) of (28): the tool's centre of mass in the site
+        frame, m."""
         self.cop_sensed = np.zeros(2)
         """With the flat pad, the centre of pressure the sensor gives (eq. (28)), face frame, m."""
 
@@ -171,7 +172,8 @@ class SurfaceFrame:
         rot = sensor.xmat
         inertial = self.tool_mass * (rot.T @ self._acc_tcp)  # m R^T a
         force = sensor.force_site + inertial
-        torque = sensor.torque_site + np.cross(self._com_site, inertial)
+        cz, ix, iy = self._com_z, inertial.item(0), inertial.item(1)
+        torque = sensor.torque_site + np.array([-cz * iy, cz * ix, 0.0])  # c_m x m R^T a
         compression = max(f_axis, 0.0) / self.k_env
         cx, cy, fn = cop_from_wrench(force, torque, lever - compression)
         self.cop_sensed[0], self.cop_sensed[1] = cx, cy
