@@ -55,15 +55,35 @@ def test_every_bundled_scenario_has_committed_metrics(robot: str) -> None:
     assert not missing, f"no docs/results/metrics/<scenario>/{robot}/metrics.json for {missing}"
 
 
-def test_the_committed_metrics_are_results_only() -> None:
-    """Only ``metrics.json`` files, each of its scenario and robot, without wall-clock entries."""
-    files = sorted(p for p in results.METRICS.rglob("*") if p.is_file())
+@pytest.mark.parametrize("pad", ["sphere", "flat"])
+def test_the_committed_metrics_are_results_only(pad: str) -> None:
+    """Only ``metrics.json`` files, each of its scenario, robot and pad, without wall-clock
+    entries."""
+    root = results.METRICS if pad == "sphere" else results.METRICS_FLAT
+    files = sorted(p for p in root.rglob("*") if p.is_file())
     assert files and all(p.name == "metrics.json" for p in files), files
     for path in files:
         data = json.loads(path.read_text())
         name, robot = path.parent.parent.name, path.parent.name
         assert data["scenario"] == name and data["config"]["robot"] == robot, path
+        assert data["config"]["tool"].get("pad", "sphere") == pad, path  # recorded before the key
         assert results.strip_wall_clock(data) == data, path
+
+
+@pytest.mark.parametrize("robot", results.FLAT_ROBOTS)
+def test_every_bundled_scenario_has_committed_flat_pad_metrics(robot: str) -> None:
+    """Both pads in every scenario: each bundled one ran to its end with ``tool.pad = "flat"``
+    (``tools/results.py run --pad flat --only NAME``)."""
+    for name in results.bundled():
+        m = results.load(name, robot, "flat")
+        assert m is not None, f"no docs/results/metrics_flat/{name}/{robot}/metrics.json"
+        assert all(r["status"] == "ok" for r in m["runs"].values()), name
+
+
+def test_the_readme_flat_pad_table_is_rendered() -> None:
+    text = results.README.read_text(encoding="utf-8")
+    block = text[text.index(results.FLAT_BEGIN) : text.index(results.FLAT_END)]
+    assert all(f"`{name}`" in block for name in results.FLAT_README)
 
 
 def test_wall_clock_entries_are_stripped_at_any_depth() -> None:

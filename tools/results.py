@@ -12,7 +12,10 @@ the files are deterministic), and from the recorded envelope, ``docs/envelope/cl
     python tools/results.py compare v0.2.0   # the headline figures then and now, a table
 
 ``make results`` is ``run`` then ``render``; ``--only NAME,...`` and ``--robots`` narrow ``run``,
-``--jobs`` (default 2) sets how many scenarios run at once. ``tests/test_results.py`` checks,
+``--jobs`` (default 2) sets how many scenarios run at once. ``run --pad flat`` runs them with the
+flat sponge instead (``--set tool.pad=flat``; ``make results`` does so on the iiwa 14) into
+``docs/results/metrics_flat/``, from which the README's second block and the Results page's
+"The flat sponge" section are rendered. ``tests/test_results.py`` checks,
 byte for byte, that the committed page and README block are what ``render`` makes of the
 committed metrics, so a stale page fails CI.
 """
@@ -35,6 +38,9 @@ from typing import Any
 
 ROOT = Path(__file__).resolve().parents[1]
 METRICS = ROOT / "docs" / "results" / "metrics"
+METRICS_FLAT = ROOT / "docs" / "results" / "metrics_flat"
+"""The same runs with ``tool.pad = "flat"`` (``run --pad flat``), on :data:`FLAT_ROBOTS`."""
+FLAT_ROBOTS = ("iiwa14",)
 PAGE = ROOT / "docs" / "results.md"
 README = ROOT / "README.md"
 CLAIMS = ROOT / "docs" / "envelope" / "claims.json"
@@ -46,6 +52,19 @@ WALL_CLOCK_KEYS = frozenset({"coverage_seconds"})
 """Entries of a run's metrics that are wall-clock times, not results: never committed."""
 BEGIN = "<!-- results:begin (made by `make results` from docs/results/metrics; do not edit) -->"
 END = "<!-- results:end -->"
+FLAT_BEGIN = (
+    "<!-- flat:begin (made by `make results` from docs/results/metrics_flat; do not edit) -->"
+)
+FLAT_END = "<!-- flat:end -->"
+FLAT_README = (
+    "tilted_compare",
+    "steep_tilt",
+    "cylinder_surface",
+    "bowl_surface",
+    "wavy_surface",
+    "area_lissajous",
+)
+"""The scenarios of the README's flat-pad block (every one is on the Results page)."""
 Metrics = dict[str, Any]
 
 
@@ -68,30 +87,35 @@ def bundled() -> dict[str, str]:
     return out
 
 
-def run_one(wiping: str, name: str, robot: str, tmp: Path) -> str:
-    """Run one scenario on one robot and keep its stripped ``metrics.json``; a status line."""
+def run_one(wiping: str, name: str, robot: str, tmp: Path, pad: str = "sphere") -> str:
+    """Run one scenario on one robot (with the ``pad``) and keep its stripped ``metrics.json``;
+    a status line."""
     out = tmp / f"{name}@{robot}"
     cmd = [wiping, "run", name, "--set", f"robot={robot}", "--out", str(out), "--quiet"]
+    if pad != "sphere":
+        cmd += ["--set", f"tool.pad={pad}"]
     proc = subprocess.run([*cmd, "--no-figures"], capture_output=True, text=True)
     src = out / "metrics.json"
     if not src.exists():
         tail = (proc.stderr or proc.stdout).strip().splitlines()[-1:] or ["no output"]
         return f"{name} on {robot}: FAILED (exit {proc.returncode}: {tail[0]})"
     metrics = strip_wall_clock(json.loads(src.read_text()))
-    dest = METRICS / name / robot / "metrics.json"
+    dest = (METRICS if pad == "sphere" else METRICS_FLAT) / name / robot / "metrics.json"
     dest.parent.mkdir(parents=True, exist_ok=True)
     dest.write_text(json.dumps(metrics, indent=1, sort_keys=True, allow_nan=True) + "\n")
     return f"{name} on {robot}: exit {proc.returncode}"
 
 
-def run_all(names: Iterable[str], robots: Iterable[str], jobs: int, wiping: str) -> int:
+def run_all(
+    names: Iterable[str], robots: Iterable[str], jobs: int, wiping: str, pad: str = "sphere"
+) -> int:
     """Run ``names`` × ``robots`` with ``jobs`` at a time; the number that wrote no metrics."""
     pairs = [(n, r) for n in names for r in robots]
     with (
         tempfile.TemporaryDirectory(prefix="wiping-results-") as tmp,
         ThreadPoolExecutor(max_workers=jobs) as pool,
     ):
-        futures = [pool.submit(run_one, wiping, n, r, Path(tmp)) for n, r in pairs]
+        futures = [pool.submit(run_one, wiping, n, r, Path(tmp), pad) for n, r in pairs]
         failed = 0
         for fut in futures:
             line = fut.result()
@@ -101,9 +125,10 @@ def run_all(names: Iterable[str], robots: Iterable[str], jobs: int, wiping: str)
 
 
 # ------------------------------------------------------------------------------- reading
-def load(name: str, robot: str) -> Metrics | None:
-    """The committed ``metrics.json`` of ``name`` on ``robot``, or None if there is none."""
-    path = METRICS / name / robot / "metrics.json"
+def load(name: str, robot: str, pad: str = "sphere") -> Metrics | None:
+    """The committed ``metrics.json`` of ``name`` on ``robot`` with the ``pad``, or None if there
+    is none."""
+    path = (METRICS if pad == "sphere" else METRICS_FLAT) / name / robot / "metrics.json"
     return json.loads(path.read_text()) if path.exists() else None
 
 
@@ -478,6 +503,56 @@ def readme_block() -> str:
     return "\n".join([BEGIN, *table(header, rows), END])
 
 
+def _last(run: Metrics, key: str) -> Any:
+    """The last period's value of the per-period series ``key``, or None."""
+    series = run.get(key) or []
+    return series[-1] if series else None
+
+
+def flat_rows(names: Iterable[str]) -> list[list[str]]:
+    """One row per scenario with flat-pad metrics: its headline figure with the sphere and with
+    the flat pad (iiwa 14), the flat pad's contact area and tool axis in the last period, its
+    joint speed peak and period executed."""
+    figures = {h.scenario: h for h in HEADLINES}
+    rows = []
+    for name in names:
+        flat = load(name, FLAT_ROBOTS[0], "flat")
+        if flat is None or name not in figures:
+            continue
+        h, sphere = figures[name], load(name, FLAT_ROBOTS[0])
+        runs = _runs(flat)
+        areas = (_last(r, "contact_area_fraction_per_period") for r in runs.values())
+        area = " / ".join(num(a, 2) for a in areas)
+        follow = runs.get("diff", {}) if "diff_fixed" in runs else {}  # scenarios that follow
+        axis = num(_last(follow, "tool_axis_error_deg_per_period"))
+        face = _last(follow, "tool_axis_error_face_deg_per_period")
+        if face is not None:
+            axis += f" ({num(face)})"
+        peak = max((x for r in runs.values() if (x := speed_peak(r)) is not None), default=None)
+        rows.append(
+            [f"`{name}`", h.what, "–" if sphere is None else h.figure(sphere), h.figure(flat),
+             area, axis, speed_cell(peak), period_cell(executed_period(r) for r in runs.values())]
+        )  # fmt: skip
+    return rows
+
+
+FLAT_HEADER = [
+    "scenario",
+    "figure",
+    "sphere",
+    "flat pad",
+    "face in contact, last period (per run)",
+    "tool axis, last (°), following (to the plane under the face)",
+    "joint speed peak",
+    "period executed (s)",
+]
+
+
+def flat_block() -> str:
+    """The README's flat-pad block, markers included (:data:`FLAT_README`)."""
+    return "\n".join([FLAT_BEGIN, *table(FLAT_HEADER, flat_rows(FLAT_README)), FLAT_END])
+
+
 def compare(rev: str) -> str:
     """A Markdown table of every headline figure and joint speed peak, as committed at git
     revision ``rev`` against now (``python tools/results.py compare v0.2.0``)."""
@@ -564,6 +639,17 @@ def page() -> str:
             "",
             *section_area(names),
             "",
+            "## The flat sponge",
+            "",
+            "Every bundled scenario with `--set tool.pad=flat` on the iiwa 14 "
+            "(`docs/results/metrics_flat/`, `tools/results.py run --pad flat`), its headline "
+            "figure against the sphere's: the share of the face in contact in the last period "
+            "(each run of the scenario, in the order of its figure), the tool axis's error to "
+            "the normal under the face's centre and, in parentheses, to the normal of the "
+            "least-squares plane of the table under the face (`normal_face`).",
+            "",
+            *table(FLAT_HEADER, flat_rows(names)),
+            "",
             "## Where the Fig. 4 claims hold: the recorded envelope",
             "",
             "From `docs/envelope/claims.json` (`wiping envelope --out docs/envelope`; see "
@@ -576,9 +662,12 @@ def page() -> str:
 
 
 def rendered_readme(text: str) -> str:
-    """``text`` (the README) with its generated block replaced by :func:`readme_block`."""
+    """``text`` (the README) with its generated blocks replaced by :func:`readme_block` and
+    :func:`flat_block`."""
     start, end = text.index(BEGIN), text.index(END) + len(END)
-    return text[:start] + readme_block() + text[end:]
+    text = text[:start] + readme_block() + text[end:]
+    start, end = text.index(FLAT_BEGIN), text.index(FLAT_END) + len(FLAT_END)
+    return text[:start] + flat_block() + text[end:]
 
 
 def stale() -> list[str]:
@@ -600,11 +689,13 @@ def main(argv: list[str] | None = None) -> int:
     p.add_argument("--robots", default=",".join(ROBOTS))
     p.add_argument("--only", default="", help="comma-separated scenario names (default: all)")
     p.add_argument("--jobs", type=int, default=2)
+    p.add_argument("--pad", choices=("sphere", "flat"), default="sphere", help="run: the pad")
     p.add_argument("--wiping", default=str(Path(sys.executable).with_name("wiping")))
     args = p.parse_args(argv)
     if args.action == "run":
         names = args.only.split(",") if args.only else list(bundled())
-        return 1 if run_all(names, args.robots.split(","), args.jobs, args.wiping) else 0
+        robots = args.robots.split(",")
+        return 1 if run_all(names, robots, args.jobs, args.wiping, args.pad) else 0
     if args.action == "compare":
         print(compare(args.rev))
         return 0
