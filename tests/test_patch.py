@@ -141,7 +141,29 @@ def test_the_compiled_patch_is_the_numpy_one(tilt_deg: float) -> None:
     patch.update()
     compiled = (patch.forces.copy(), patch.cop.copy(), patch.fraction, patch.mask)
     patch.update_python()
-    np.testing.assert_allclose(compiled[0], patch.forces, rtol=1e-12, atol=1e-12)
+    np.testing.assert_array_equal(compiled[0], patch.forces)  # the same sums, in the same order
     np.testing.assert_allclose(compiled[1], patch.cop, rtol=1e-9, atol=1e-12)
     assert (compiled[2], compiled[3]) == (patch.fraction, patch.mask)
     assert 0.0 < patch.fraction <= 1.0 and (patch.fraction == 1.0) == (tilt_deg == 0.0)
+
+
+def test_the_compiled_patch_reads_elliptic_cones_as_the_numpy_one() -> None:
+    """With elliptic cones each contact's normal force is its first row (``_read_any``)."""
+    cell = WipingCell(CellConfig(scene=SceneParams(tool=ToolParams(pad="flat"))))
+    cell.model.opt.cone = mujoco.mjtCone.mjCONE_ELLIPTIC
+    patch = ContactPatch(cell.model, cell.data)
+    assert patch._elliptic and not patch._fast
+    wp = SurfaceParams().work_point
+    _, rot = cell.ik.site_pose(cell.ik.frame_site_id)
+    quat = np.zeros(4)
+    mujoco.mju_mat2Quat(quat, rot.reshape(9))
+    for _ in range(round(0.5 / cell.task_dt)):
+        cell.set_target(wp - np.array([0.0, 0.0, 0.004]), np.zeros(3), quat)
+        cell.step_task()
+    patch.update()
+    compiled = (patch.forces.copy(), patch.cop.copy(), patch.fraction, patch.mask)
+    patch.update_python()
+    assert np.all(patch.forces > 0.0)
+    np.testing.assert_array_equal(compiled[0], patch.forces)
+    np.testing.assert_allclose(compiled[1], patch.cop, rtol=1e-9, atol=1e-12)
+    assert (compiled[2], compiled[3]) == (patch.fraction, patch.mask)

@@ -467,7 +467,7 @@ static PyMethodDef Loop_methods[] = {
     {NULL, NULL, 0, NULL},
 };
 
-/* wiping.cell.patch.ContactPatch.update_python, compiled (the same sums in the same order):
+/* wiping.cell.patch.ContactPatch.update_python, compiled (the same forces, in the same order):
  *
  * contact_patch(efc_force, geom, efc_address, dim, pos, pair, elliptic, xpos, xmat, forces, cop,
  *               share, min_force) -> (fraction, mask)
@@ -534,7 +534,8 @@ static PyObject *contact_patch(PyObject *mod, PyObject *const *args, Py_ssize_t 
         AT(v[9], double, e) = 0.0;
     for (Py_ssize_t i = 0; i < ncon; i++) {
         int g0 = AT2(v[1], int, i, 0), g1 = AT2(v[1], int, i, 1);
-        Py_ssize_t a = AT(v[2], int, i), rows = elliptic ? 1 : 2 * (AT(v[3], int, i) - 1);
+        int dim = AT(v[3], int, i); /* the normal row (elliptic, frictionless), or the edges */
+        Py_ssize_t a = AT(v[2], int, i), rows = (elliptic || dim == 1) ? 1 : 2 * (dim - 1);
         if (g0 < 0 || g1 < 0 || g0 >= ng || g1 >= ng || a < 0 || a + rows > nefc)
             continue;
         Py_ssize_t e = AT(v[5], int, g0 * ng + g1);

@@ -31,6 +31,7 @@ import math
 import mujoco
 import numpy as np
 
+from wiping.errors import ModelError
 from wiping.scene.face import FACE_BODY, FACE_HALF_X_M, element_names
 
 try:
@@ -102,7 +103,7 @@ class ContactPatch:
         """The elements' geom ids, in :func:`element_names`'s order."""
         ng = model.ngeom
         if self.n > 62:
-            raise ValueError(f"a face of {self.n} elements does not fit the patch's bit mask")
+            raise ModelError(f"a face of {self.n} elements does not fit the patch's 62-bit mask")
         pair = np.full((ng, ng), self.n, dtype=np.int32)  # a contact's element, n: none
         for e, g in enumerate(ids):
             pair[g, :] = e
@@ -123,8 +124,9 @@ class ContactPatch:
         self.mask = 0
         """The patch as a bit mask (bit i: element i of :func:`element_names`)."""
         self.compiled = _compiled is not None
-        """Whether :meth:`update` runs compiled (the extension's ``contact_patch``, the same sums
-        in the same order as :meth:`update_python`) or in NumPy."""
+        """Whether :meth:`update` runs compiled (the extension's ``contact_patch``: the forces,
+        patch and area as :meth:`update_python` gives them, to the bit; the CoP to rounding, as
+        NumPy's product adds in its own order) or in NumPy."""
 
     def update(self) -> None:
         """Read the contacts of the current state (after a physics step or ``mj_forward``):
@@ -221,8 +223,9 @@ class ContactPatch:
         adr, dim = con.efc_address, con.dim  # type: ignore[attr-defined]
         fn = np.zeros(elem.size)
         for i in np.flatnonzero((elem < self.n) & (adr >= 0)):
-            a = int(adr[i])
-            fn[i] = efc[a] if self._elliptic else efc[a : a + 2 * (dim[i] - 1)].sum()
+            a, k = int(adr[i]), int(dim[i])
+            # the normal row (elliptic, or frictionless), or a pyramid's 2 (dim - 1) edges
+            fn[i] = efc[a] if self._elliptic or k == 1 else efc[a : a + 2 * (k - 1)].sum()
         return fn
 
     def yaw(self) -> float:
