@@ -71,7 +71,7 @@ setup(
     ext_modules=[
         Extension(
             "wiping.cell._physics_loop",
-            sources=["wiping/cell/_physics_loop.c"],
+            sources=[f"wiping/cell/{n}.c" for n in ("_physics_loop", "_linalg", "_contact_patch")],
             extra_compile_args=["-O2"] if not sys.platform.startswith("win") else [],
             optional=True,
         )

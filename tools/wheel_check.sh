@@ -60,7 +60,8 @@ with tarfile.open(sdist) as t:
 with zipfile.ZipFile(wheel) as z:
     in_wheel = set(z.namelist())
 need_sdist = {"setup.py", "pyproject.toml", "MANIFEST.in", "LICENSE", "README.md",
-              "wiping/cell/_physics_loop.c", "wiping/control/layout.py"}
+              "wiping/cell/_physics_loop.c", "wiping/cell/_linalg.c", "wiping/cell/_contact_patch.c",
+              "wiping/control/layout.py"}
 need_sdist |= {f"{k}/{n}" for k, names in data.items() for n in names}
 need_wheel = {f"wiping/_data/{k}/{n}" for k, names in data.items() for n in names}
 need_wheel |= {"wiping/py.typed", "wiping/cell/_physics_loop.pyi"}
