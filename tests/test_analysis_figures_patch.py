@@ -13,6 +13,7 @@ from wiping.analysis.figures import make_figures
 from wiping.analysis.figures.patch import (
     PHASES,
     fig_contact_patch,
+    footprint_of,
     last_period_ticks,
     pressure_grid,
 )
@@ -26,15 +27,17 @@ from helpers import rrd_rows
 FLAT = ["task.periods=1", "tool.pad=flat"]
 
 
-@pytest.fixture(scope="module")
-def result() -> ScenarioResult:
-    return run(load_scenario("steep_tilt", FLAT))
+@pytest.fixture(scope="module", params=["rectangle", "disc"])
+def result(request: pytest.FixtureRequest) -> ScenarioResult:
+    return run(load_scenario("steep_tilt", [*FLAT, f"tool.face_shape={request.param}"]))
 
 
 def test_the_run_records_each_elements_force(result: ScenarioResult) -> None:
+    shape = result.scenario.tool.face_shape
     for r in result.runs.values():
         s = r.series
-        assert s["patch_forces"].shape == (s["t"].size, len(element_xy()))
+        assert s["patch_forces"].shape == (s["t"].size, len(element_xy(shape)))
+        assert footprint_of(r).shape == shape
         on = s["contact_area_fraction"] > 0.0
         total = s["patch_forces"].sum(axis=1)
         assert np.all(total[on] > 0.0)
@@ -57,7 +60,9 @@ def test_figure_has_a_map_row_per_run_and_make_figures_writes_it_for_the_flat_pa
     result: ScenarioResult, tmp_path: Path
 ) -> None:
     axes = fig_contact_patch(result.runs).get_axes()
-    assert sum(1 for ax in axes if ax.get_images()) == len(PHASES) * len(result.runs)
+    maps = [ax for ax in axes if ax.get_xlabel() == "face x (mm)"]
+    assert all(ax.get_images() or ax.collections for ax in maps)  # tiles, or the disc's dots
+    assert len(maps) == len(PHASES) * len(result.runs)
     assert [t.get_text() for t in axes[0].get_legend().get_texts()] == list(result.runs)
     written = make_figures(result.scenario, result.runs, tmp_path)
     assert (tmp_path / "contact_patch.png").stat().st_size > 10_000

@@ -10,7 +10,7 @@ import pytest
 
 from wiping.runner.dirt import replay, replay_series
 from wiping.scene.dirt import CoverageParams, DirtMap, FaceFootprint, contact_data
-from wiping.scene.face import FACE_HALF_X_M, FACE_HALF_Y_M, element_xy
+from wiping.scene.face import DISC_RADIUS_M, FACE_HALF_X_M, FACE_HALF_Y_M, element_xy
 from wiping.scene.surface import SurfaceParams
 
 WORK = np.array([0.55, 0.0])
@@ -39,6 +39,19 @@ def test_the_footprint_splits_the_face_among_its_elements() -> None:
     again = FaceFootprint.from_params(face.params())
     np.testing.assert_array_equal(again.lookup, face.lookup)
     np.testing.assert_allclose(again.areas, face.areas)
+
+
+def test_the_disc_footprint_splits_the_disc_among_its_elements() -> None:
+    xy = element_xy("disc")
+    face = FaceFootprint(xy, "disc")
+    assert face.areas.sum() == pytest.approx(math.pi * DISC_RADIUS_M**2)
+    assert np.all(face.areas > 0.0)
+    np.testing.assert_array_equal(face.elements(xy[:, 0], xy[:, 1]), np.arange(len(xy)))
+    off = DISC_RADIUS_M / math.sqrt(2.0) + 1e-4
+    assert face.elements(np.array([off]), np.array([off]))[0] == -1  # the square's corner
+    again = FaceFootprint.from_params(face.params())
+    assert again.shape == "disc"
+    np.testing.assert_array_equal(again.areas, face.areas)
 
 
 def test_a_full_patch_wipes_the_face_width_at_the_preston_share() -> None:

@@ -9,22 +9,27 @@ import mujoco
 import numpy as np
 import pytest
 
+from wiping.errors import ConfigError
 from wiping.scene.builder import SceneParams, build_model, static_scene_xml
 from wiping.scene.face import (
+    DISC_RADIUS_M,
+    DISC_RINGS,
     FACE_BODY,
     FACE_GRID,
     FACE_HALF_X_M,
     FACE_HALF_Y_M,
     FACE_JOINTS,
+    element_count,
     element_names,
     element_xy,
     face_area_m2,
+    face_layout,
     face_plane_normal,
 )
 from wiping.scene.surface import SurfaceParams, surface_normal
 from wiping.scene.tool import ToolParams
 
-FLAT = ToolParams(pad="flat")
+FLAT = ToolParams(pad="flat", face_shape="rectangle")
 
 
 def test_the_elements_cover_the_face_and_the_middle_one_is_the_pad() -> None:
@@ -38,9 +43,26 @@ def test_the_elements_cover_the_face_and_the_middle_one_is_the_pad() -> None:
     assert face_area_m2() == pytest.approx(0.12 * 0.05)
 
 
+def test_the_disc_is_a_centre_and_two_rings_of_elements() -> None:
+    layout = face_layout("disc")
+    assert layout.n == 1 + sum(DISC_RINGS) == len(element_names("disc"))
+    radii = np.hypot(layout.xy[:, 0], layout.xy[:, 1])
+    assert radii[0] == 0.0
+    rings = sorted(set(np.round(radii, 12)))
+    np.testing.assert_allclose(rings, [0.0, DISC_RADIUS_M / 2, DISC_RADIUS_M])
+    assert face_area_m2("disc") == pytest.approx(math.pi * DISC_RADIUS_M**2)
+    assert layout.edge_m == DISC_RADIUS_M
+    assert ToolParams().face_shape == "disc"
+    with pytest.raises(ConfigError, match="face_shape"):
+        ToolParams(face_shape="oval")
+
+
+@pytest.mark.parametrize("shape", ["rectangle", "disc"])
 @pytest.mark.parametrize("kind", ["flat", "tilted", "cylinder", "sinusoidal", "bowl"])
-def test_the_flat_pad_builds_on_every_table(kind: str) -> None:
-    model = build_model(SceneParams(surface=SurfaceParams(kind=kind), tool=FLAT))
+def test_the_flat_pad_builds_on_every_table(kind: str, shape: str) -> None:
+    tool = ToolParams(pad="flat", face_shape=shape)
+    model = build_model(SceneParams(surface=SurfaceParams(kind=kind), tool=tool))
+    assert element_count(model) == face_layout(shape).n
     assert model.nq == 7 + 1 + 2
     assert len(model.key("home").qpos) == model.nq
     face = model.body(FACE_BODY).id
@@ -51,8 +73,9 @@ def test_the_flat_pad_builds_on_every_table(kind: str) -> None:
     assert model.sensor_objtype[sid] == mujoco.mjtObj.mjOBJ_BODY
     assert model.sensor_objid[sid] == face
     # every element touches only the table (contype 1, conaffinity 0: not the arm, not the tool)
-    for name in element_names():
+    for name in element_names(shape):
         g = model.geom(name)
+        assert g.solimp[0] == pytest.approx(tool.contact_solimp[0] / face_layout(shape).n)
         assert (int(g.contype[0]), int(g.conaffinity[0])) == (1, 0)
         assert model.geom_bodyid[g.id] == face
     tip = model.site("tool_tip")
@@ -86,7 +109,7 @@ def test_compliant_elements_each_slide_on_their_own_spring_and_the_sensor_sums_t
     from wiping.cell import CellConfig, WipingCell
     from wiping.cell.patch import ContactPatch
 
-    tool = ToolParams(pad="flat", face_element_stiffness_n_per_m=150.0)
+    tool = ToolParams(pad="flat", face_shape="rectangle", face_element_stiffness_n_per_m=150.0)
     model = build_model(SceneParams(surface=SurfaceParams(kind="bowl"), tool=tool))
     n = len(element_names())
     assert model.nq == len(model.key("home").qpos) == 7 + 1 + 2 + n

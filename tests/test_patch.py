@@ -21,7 +21,7 @@ from wiping.cell.patch import (
 )
 from wiping.runner.surface_frame import quat_mul
 from wiping.scene.builder import SceneParams
-from wiping.scene.face import FACE_HALF_X_M
+from wiping.scene.face import DISC_RADIUS_M, FACE_HALF_X_M
 from wiping.scene.surface import SurfaceParams
 from wiping.scene.tool import ToolParams
 
@@ -50,12 +50,15 @@ def test_mask_elements() -> None:
 
 
 @cache
-def press(tilt_deg: float, tool_deg: float) -> tuple[WipingCell, ContactPatch]:
+def press(
+    tilt_deg: float, tool_deg: float, shape: str = "rectangle"
+) -> tuple[WipingCell, ContactPatch]:
     """Press the flat pad on a table tilted by ``tilt_deg`` with the tool turned by ``tool_deg``
     about y (both ramped over 1 s), hold 1 s: the cell and its patch, read."""
     kind = "tilted" if tilt_deg else "flat"
     surface = SurfaceParams(kind=kind, tilt_deg=tilt_deg if tilt_deg else 5.0)
-    cell = WipingCell(CellConfig(scene=SceneParams(surface=surface, tool=ToolParams(pad="flat"))))
+    tool = ToolParams(pad="flat", face_shape=shape)
+    cell = WipingCell(CellConfig(scene=SceneParams(surface=surface, tool=tool)))
     patch = ContactPatch(cell.model, cell.data)
     th = math.radians(tilt_deg)
     n = np.array([math.sin(th), 0.0, math.cos(th)])
@@ -73,9 +76,11 @@ def press(tilt_deg: float, tool_deg: float) -> tuple[WipingCell, ContactPatch]:
     return cell, patch
 
 
-def pressed(tilt_deg: float, tool_deg: float) -> tuple[float, np.ndarray, np.ndarray, float]:
+def pressed(
+    tilt_deg: float, tool_deg: float, shape: str = "rectangle"
+) -> tuple[float, np.ndarray, np.ndarray, float]:
     """:func:`press`: (area fraction, CoP from the contacts, from the sensor, F_n)."""
-    cell, patch = press(tilt_deg, tool_deg)
+    cell, patch = press(tilt_deg, tool_deg, shape)
     sensor = cell.sensor
     lever = 0.13 - float(cell.data.qpos[7])
     cx, cy, fn = cop_from_wrench(sensor.force_site, sensor.torque_site, lever)
@@ -106,6 +111,18 @@ def test_a_slightly_turned_face_still_bears_fully_and_the_sensor_sees_where() ->
     assert np.hypot(*(cop_sensor - cop)) < 0.004
 
 
+def test_a_disc_bears_on_its_whole_area_aligned_and_on_its_rim_tilted() -> None:
+    area, cop, cop_sensor, fn = pressed(0.0, 0.0, "disc")
+    assert area == 1.0 and fn > 3.0
+    assert np.hypot(*cop) < 0.002
+    assert np.hypot(*(cop_sensor - cop)) < 0.004
+    area, cop, cop_sensor, _fn = pressed(10.0, 0.0, "disc")
+    assert area < 0.5
+    assert cop[0] > 0.8 * DISC_RADIUS_M  # on the rim's +x side, the one the slope raises
+    assert abs(cop[1]) < 0.005
+    assert np.hypot(*(cop_sensor - cop)) < 0.006
+
+
 def test_the_fast_reads_agree_with_the_general_one() -> None:
     cell = WipingCell(CellConfig(scene=SceneParams(tool=ToolParams(pad="flat"))))
     patch = ContactPatch(cell.model, cell.data)
@@ -132,11 +149,12 @@ def test_the_fast_reads_agree_with_the_general_one() -> None:
     assert patch.mask == (1 << patch.n) - 1 and patch.fraction == 1.0
 
 
+@pytest.mark.parametrize("shape", ["rectangle", "disc"])
 @pytest.mark.parametrize("tilt_deg", [0.0, 10.0])
-def test_the_compiled_patch_is_the_numpy_one(tilt_deg: float) -> None:
+def test_the_compiled_patch_is_the_numpy_one(tilt_deg: float, shape: str) -> None:
     """``ContactPatch.update`` (the extension's ``contact_patch``) against its NumPy twin on the
     same contacts: an aligned face, and one on its edge."""
-    _cell, patch = press(tilt_deg, 0.0)
+    _cell, patch = press(tilt_deg, 0.0, shape)
     assert patch.compiled
     patch.update()
     compiled = (patch.forces.copy(), patch.cop.copy(), patch.fraction, patch.mask)

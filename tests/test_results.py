@@ -55,28 +55,32 @@ def test_every_bundled_scenario_has_committed_metrics(robot: str) -> None:
     assert not missing, f"no docs/results/metrics/<scenario>/{robot}/metrics.json for {missing}"
 
 
-@pytest.mark.parametrize("pad", ["sphere", "flat"])
+@pytest.mark.parametrize("pad", list(results.PADS))
 def test_the_committed_metrics_are_results_only(pad: str) -> None:
     """Only ``metrics.json`` files, each of its scenario, robot and pad, without wall-clock
     entries."""
-    root = results.METRICS if pad == "sphere" else results.METRICS_FLAT
+    root, keys = results.PADS[pad]
     files = sorted(p for p in root.rglob("*") if p.is_file())
     assert files and all(p.name == "metrics.json" for p in files), files
     for path in files:
         data = json.loads(path.read_text())
         name, robot = path.parent.parent.name, path.parent.name
         assert data["scenario"] == name and data["config"]["robot"] == robot, path
-        assert data["config"]["tool"].get("pad", "sphere") == pad, path  # recorded before the key
+        tool = data["config"]["tool"]
+        assert tool.get("pad", "sphere") == ("sphere" if not keys else "flat"), path
+        if keys:
+            assert tool["face_shape"] == ("rectangle" if pad == "rectangle" else "disc"), path
         assert results.strip_wall_clock(data) == data, path
 
 
+@pytest.mark.parametrize("pad", ["flat", "rectangle"])
 @pytest.mark.parametrize("robot", results.FLAT_ROBOTS)
-def test_every_bundled_scenario_has_committed_flat_pad_metrics(robot: str) -> None:
-    """Both pads in every scenario: each bundled one ran to its end with ``tool.pad = "flat"``
-    (``tools/results.py run --pad flat --only NAME``)."""
+def test_every_bundled_scenario_has_committed_flat_pad_metrics(robot: str, pad: str) -> None:
+    """Both pads in every scenario: each bundled one ran to its end with ``tool.pad = "flat"``,
+    with either face (``tools/results.py run --pad flat|rectangle --only NAME``)."""
     for name in results.bundled():
-        m = results.load(name, robot, "flat")
-        assert m is not None, f"no docs/results/metrics_flat/{name}/{robot}/metrics.json"
+        m = results.load(name, robot, pad)
+        assert m is not None, f"no {pad} metrics.json of {name} on {robot}"
         assert all(r["status"] == "ok" for r in m["runs"].values()), name
 
 

@@ -13,9 +13,10 @@ the files are deterministic), and from the recorded envelope, ``docs/envelope/cl
 
 ``make results`` is ``run`` then ``render``; ``--only NAME,...`` and ``--robots`` narrow ``run``,
 ``--jobs`` (default 2) sets how many scenarios run at once. ``run --pad flat`` runs them with the
-flat sponge instead (``--set tool.pad=flat``; ``make results`` does so on the iiwa 14) into
-``docs/results/metrics_flat/``, from which the README's second block and the Results page's
-"The flat sponge" section are rendered. ``tests/test_results.py`` checks,
+flat sponge instead (``--set tool.pad=flat``: its 6 cm disc; ``make results`` does so on the
+iiwa 14) into ``docs/results/metrics_flat/``, ``run --pad rectangle`` with its 12 × 5 cm face
+into ``docs/results/metrics_flat_rectangle/``; the README's second block and the Results page's
+"The flat sponge" section are rendered from both. ``tests/test_results.py`` checks,
 byte for byte, that the committed page and README block are what ``render`` makes of the
 committed metrics, so a stale page fails CI.
 """
@@ -39,7 +40,16 @@ from typing import Any
 ROOT = Path(__file__).resolve().parents[1]
 METRICS = ROOT / "docs" / "results" / "metrics"
 METRICS_FLAT = ROOT / "docs" / "results" / "metrics_flat"
-"""The same runs with ``tool.pad = "flat"`` (``run --pad flat``), on :data:`FLAT_ROBOTS`."""
+"""The same runs with ``tool.pad = "flat"`` (``run --pad flat``: its default face, the 6 cm
+disc), on :data:`FLAT_ROBOTS`."""
+METRICS_RECTANGLE = ROOT / "docs" / "results" / "metrics_flat_rectangle"
+"""The same with the 12 × 5 cm face (``run --pad rectangle``)."""
+PADS: dict[str, tuple[Path, tuple[str, ...]]] = {
+    "sphere": (METRICS, ()),
+    "flat": (METRICS_FLAT, ("tool.pad=flat",)),
+    "rectangle": (METRICS_RECTANGLE, ("tool.pad=flat", "tool.face_shape=rectangle")),
+}
+"""``--pad``: where each pad's metrics go, and the ``--set`` keys of its runs."""
 FLAT_ROBOTS = ("iiwa14",)
 PAGE = ROOT / "docs" / "results.md"
 README = ROOT / "README.md"
@@ -92,15 +102,16 @@ def run_one(wiping: str, name: str, robot: str, tmp: Path, pad: str = "sphere") 
     a status line."""
     out = tmp / f"{name}@{robot}"
     cmd = [wiping, "run", name, "--set", f"robot={robot}", "--out", str(out), "--quiet"]
-    if pad != "sphere":
-        cmd += ["--set", f"tool.pad={pad}"]
+    folder, keys = PADS[pad]
+    for key in keys:
+        cmd += ["--set", key]
     proc = subprocess.run([*cmd, "--no-figures"], capture_output=True, text=True)
     src = out / "metrics.json"
     if not src.exists():
         tail = (proc.stderr or proc.stdout).strip().splitlines()[-1:] or ["no output"]
         return f"{name} on {robot}: FAILED (exit {proc.returncode}: {tail[0]})"
     metrics = strip_wall_clock(json.loads(src.read_text()))
-    dest = (METRICS if pad == "sphere" else METRICS_FLAT) / name / robot / "metrics.json"
+    dest = folder / name / robot / "metrics.json"
     dest.parent.mkdir(parents=True, exist_ok=True)
     dest.write_text(json.dumps(metrics, indent=1, sort_keys=True, allow_nan=True) + "\n")
     return f"{name} on {robot}: exit {proc.returncode}"
@@ -128,7 +139,7 @@ def run_all(
 def load(name: str, robot: str, pad: str = "sphere") -> Metrics | None:
     """The committed ``metrics.json`` of ``name`` on ``robot`` with the ``pad``, or None if there
     is none."""
-    path = (METRICS if pad == "sphere" else METRICS_FLAT) / name / robot / "metrics.json"
+    path = PADS[pad][0] / name / robot / "metrics.json"
     return json.loads(path.read_text()) if path.exists() else None
 
 
@@ -509,30 +520,38 @@ def _last(run: Metrics, key: str) -> Any:
     return series[-1] if series else None
 
 
+def _axis(runs: dict[str, Metrics]) -> str:
+    """The following run's tool-axis error in the last period, and to the plane under the face
+    in parentheses; ``–`` for a scenario that does not follow the normal."""
+    follow = runs.get("diff", {}) if "diff_fixed" in runs else {}
+    axis = num(_last(follow, "tool_axis_error_deg_per_period"))
+    face = _last(follow, "tool_axis_error_face_deg_per_period")
+    return axis if face is None else f"{axis} ({num(face)})"
+
+
 def flat_rows(names: Iterable[str]) -> list[list[str]]:
-    """One row per scenario with flat-pad metrics: its headline figure with the sphere and with
-    the flat pad (iiwa 14), the flat pad's contact area and tool axis in the last period, its
-    joint speed peak and period executed."""
+    """One row per scenario with flat-pad metrics (iiwa 14): its headline figure with the sphere,
+    the disc and the rectangle; the disc's and the rectangle's contact area and tool axis in the
+    last period; the disc's joint speed peak and period executed."""
     figures = {h.scenario: h for h in HEADLINES}
     rows = []
     for name in names:
-        flat = load(name, FLAT_ROBOTS[0], "flat")
-        if flat is None or name not in figures:
+        disc, rect = load(name, FLAT_ROBOTS[0], "flat"), load(name, FLAT_ROBOTS[0], "rectangle")
+        if disc is None or name not in figures:
             continue
         h, sphere = figures[name], load(name, FLAT_ROBOTS[0])
-        runs = _runs(flat)
-        areas = (_last(r, "contact_area_fraction_per_period") for r in runs.values())
-        area = " / ".join(num(a, 2) for a in areas)
-        follow = runs.get("diff", {}) if "diff_fixed" in runs else {}  # scenarios that follow
-        axis = num(_last(follow, "tool_axis_error_deg_per_period"))
-        face = _last(follow, "tool_axis_error_face_deg_per_period")
-        if face is not None:
-            axis += f" ({num(face)})"
+        cells = []
+        for m in (sphere, disc, rect):
+            cells.append("–" if m is None else h.figure(m))
+        for m in (disc, rect):
+            runs = {} if m is None else _runs(m)
+            areas = (_last(r, "contact_area_fraction_per_period") for r in runs.values())
+            cells.append(" / ".join(num(a, 2) for a in areas) or "–")
+        cells += [_axis(_runs(disc)), "–" if rect is None else _axis(_runs(rect))]
+        runs = _runs(disc)
         peak = max((x for r in runs.values() if (x := speed_peak(r)) is not None), default=None)
-        rows.append(
-            [f"`{name}`", h.what, "–" if sphere is None else h.figure(sphere), h.figure(flat),
-             area, axis, speed_cell(peak), period_cell(executed_period(r) for r in runs.values())]
-        )  # fmt: skip
+        periods = period_cell(executed_period(r) for r in runs.values())
+        rows.append([f"`{name}`", h.what, *cells, speed_cell(peak), periods])
     return rows
 
 
@@ -540,11 +559,14 @@ FLAT_HEADER = [
     "scenario",
     "figure",
     "sphere",
-    "flat pad",
-    "face in contact, last period (per run)",
-    "tool axis, last (°), following (to the plane under the face)",
-    "joint speed peak",
-    "period executed (s)",
+    "disc, 6 cm",
+    "rectangle, 12 × 5 cm",
+    "in contact, last period: disc (per run)",
+    "rectangle",
+    "tool axis (°), last, following: disc",
+    "rectangle",
+    "joint speed peak, disc",
+    "period executed (s), disc",
 ]
 
 
@@ -641,12 +663,15 @@ def page() -> str:
             "",
             "## The flat sponge",
             "",
-            "Every bundled scenario with `--set tool.pad=flat` on the iiwa 14 "
-            "(`docs/results/metrics_flat/`, `tools/results.py run --pad flat`), its headline "
-            "figure against the sphere's: the share of the face in contact in the last period "
-            "(each run of the scenario, in the order of its figure), the tool axis's error to "
-            "the normal under the face's centre and, in parentheses, to the normal of the "
-            "least-squares plane of the table under the face (`normal_face`).",
+            "Every bundled scenario with `--set tool.pad=flat` on the iiwa 14, with the flat "
+            "pad's 6 cm disc (its default face; `docs/results/metrics_flat/`, "
+            "`tools/results.py run --pad flat`) and its 12 × 5 cm rectangle "
+            "(`--set tool.face_shape=rectangle`; `docs/results/metrics_flat_rectangle/`, "
+            "`--pad rectangle`): the headline figure against the sphere's, the share of the face "
+            "in contact in the last period (each run of the scenario, in the order of its "
+            "figure), the tool axis's error to the normal under the face's centre and, in "
+            "parentheses, to the normal of the least-squares plane of the table under the face "
+            "(`normal_face`).",
             "",
             *table(FLAT_HEADER, flat_rows(names)),
             "",
@@ -689,7 +714,7 @@ def main(argv: list[str] | None = None) -> int:
     p.add_argument("--robots", default=",".join(ROBOTS))
     p.add_argument("--only", default="", help="comma-separated scenario names (default: all)")
     p.add_argument("--jobs", type=int, default=2)
-    p.add_argument("--pad", choices=("sphere", "flat"), default="sphere", help="run: the pad")
+    p.add_argument("--pad", choices=tuple(PADS), default="sphere", help="run: the pad (PADS)")
     p.add_argument("--wiping", default=str(Path(sys.executable).with_name("wiping")))
     args = p.parse_args(argv)
     if args.action == "run":

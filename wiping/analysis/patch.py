@@ -5,9 +5,9 @@ series, :data:`wiping.runner.result.PATCH_SERIES`).
   patch, over the period's ticks (ticks off the table count 0);
 * ``cop_offset_mm_per_period``: the mean distance of the centre of pressure (from the contacts)
   from the face's centre, over the period's ticks in contact, mm;
-* ``cop_sensor_error_mm_per_period``: with an estimated normal, the RMS distance between the
-  centre of pressure the F/T sensor gives (eq. (28)) and the contacts', over the ticks in
-  contact, mm.
+* ``cop_sensor_error_mm_per_period``: with an estimated normal (the only runs that compute the
+  sensor's centre of pressure, eq. (28): ``cop_sensed_x/_y`` are 0 without), the RMS distance
+  between it and the contacts', over the ticks in contact, mm.
 """
 
 from __future__ import annotations
@@ -40,10 +40,11 @@ def patch_metrics(series: dict[str, np.ndarray]) -> dict[str, Any]:
     out: dict[str, Any] = {
         "contact_area_fraction_per_period": per_period(period, area, "mean"),
         "cop_offset_mm_per_period": _in_contact_mean(period, offset, on),
-        "cop_sensor_error_mm_per_period": [
-            float(np.sqrt(v)) for v in _in_contact_mean(period, sensed**2, on)
-        ],
     }
+    if np.any(s["cop_sensed_x"]) or np.any(s["cop_sensed_y"]):  # an estimated normal senses it
+        out["cop_sensor_error_mm_per_period"] = [
+            float(np.sqrt(v)) for v in _in_contact_mean(period, sensed**2, on)
+        ]
     for key in list(out):
         values = out[key]
         out[key.replace("_per_period", "_last_period")] = values[-1] if values else None

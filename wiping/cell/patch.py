@@ -32,7 +32,7 @@ import mujoco
 import numpy as np
 
 from wiping.errors import ModelError
-from wiping.scene.face import FACE_BODY, FACE_HALF_X_M, element_names
+from wiping.scene.face import FACE_BODY, FACE_HALF_X_M, element_count, element_names
 
 try:
     from wiping.cell._physics_loop import contact_patch as _compiled
@@ -64,11 +64,13 @@ def cop_from_wrench(
     return tcy / fn, tcx / fn, fn
 
 
-def tilt_from_cop(cop_x: float, cop_y: float, fn: float, stiffness: float) -> tuple[float, float]:
+def tilt_from_cop(
+    cop_x: float, cop_y: float, fn: float, stiffness: float, edge_m: float = FACE_HALF_X_M
+) -> tuple[float, float]:
     """The face's tilt against the table that the sensed moment means on a mount of tilt
     stiffness ``stiffness`` (N m/rad): δ = c F_n / k, rad, about (−y_f, x_f); bounded to the
-    largest moment an edge can carry."""
-    limit = FACE_HALF_X_M * max(fn, 0.0) / stiffness
+    largest moment an edge ``edge_m`` from the centre can carry."""
+    limit = edge_m * max(fn, 0.0) / stiffness
     dx = max(-limit, min(limit, cop_x * fn / stiffness))
     dy = max(-limit, min(limit, cop_y * fn / stiffness))
     return dx, dy
@@ -96,7 +98,7 @@ class ContactPatch:
 
     def __init__(self, model: mujoco.MjModel, data: mujoco.MjData) -> None:
         self.model, self.data = model, data
-        names = element_names()
+        names = element_names(element_count(model))
         self.n = len(names)
         ids = [model.geom(n).id for n in names]
         self.geom_ids = np.array(ids, dtype=np.intp)

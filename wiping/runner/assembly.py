@@ -38,7 +38,7 @@ from wiping.person.tempo import PersonTempo
 from wiping.person.tutor import MarkerHold, Tutor
 from wiping.runner.surface_frame import TILT_DOFS, SurfaceFrame
 from wiping.scene.builder import TCP_SITE, SceneParams, tool_com_in_ft_frame, tool_mass
-from wiping.scene.face import ELEMENT_RADIUS_M
+from wiping.scene.face import ELEMENT_RADIUS_M, face_layout
 from wiping.scene.surface import surface_height
 
 CONTACT_PENETRATION_M = 0.00057
@@ -261,14 +261,15 @@ class Parts:
         return self.demo_ticks + self.scenario.task.periods * self.ticks_per_period
 
 
-def face_of(scenario: Scenario, cell: WipingCell) -> tuple[float, float] | None:
-    """The flat pad's ``(L, k_t)`` for :class:`SurfaceFrame` (the face centre's distance from the
-    sensor at zero compression, m; the face's tilt stiffness, N m/rad), ``None`` for the
-    sphere."""
+def face_of(scenario: Scenario, cell: WipingCell) -> tuple[float, float, float] | None:
+    """The flat pad's ``(L, k_t, e)`` for :class:`SurfaceFrame` (the face centre's distance from
+    the sensor at zero compression, m; the face's tilt stiffness, N m/rad; its edge's distance
+    from its centre, m), ``None`` for the sphere."""
     tool = scenario.tool
     if tool.pad != "flat":
         return None
-    return float(cell.model.site(TCP_SITE).pos[2]), tool.face_tilt_stiffness_nm_per_rad
+    lever = float(cell.model.site(TCP_SITE).pos[2])
+    return lever, tool.face_tilt_stiffness_nm_per_rad, face_layout(tool.face_shape).edge_m
 
 
 def make_perception(

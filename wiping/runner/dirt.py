@@ -153,7 +153,8 @@ def wipe(scenario: Scenario, demo: Demonstration, series: dict[str, np.ndarray])
         contact, fn = contact_data(scenario.surface, series["pad_center"], series["force_true"])
     face = None
     if scenario.tool.pad == "flat":  # the face's patch, not the sphere's disk
-        footprint = FaceFootprint(element_xy())
+        shape = scenario.tool.face_shape
+        footprint = FaceFootprint(element_xy(shape), shape)
         series["dirt_face"] = footprint.params()
         face = _face(series)
     out = replay(dirt_map(scenario, demo), series["t"], series["period"], contact, fn, None, face)

@@ -29,7 +29,8 @@ with the camera (``coaching.perception = "camera"``), one row per camera frame
 (:data:`wiping.perception.LOG_KEYS`): ``camera_t``, ``camera_truth``, ``camera_detected``,
 ``camera_visible``, ``camera_pixel``, ``camera_box``, ``camera_pixels``;
 with the flat pad (``tool.pad = "flat"``), ``patch_forces`` (n, elements): each element's normal
-force per row (:class:`wiping.cell.patch.ContactPatch`; the figure and the Rerun patch), and
+force per row (:class:`wiping.cell.patch.ContactPatch`; the figure and the Rerun patch),
+``face_params`` (4,): the face's outline (:meth:`wiping.scene.dirt.FaceFootprint.params`), and
 ``normal_face`` (unit 3-vectors): the table's normal as the face sees it, the least-squares plane
 under it (:func:`wiping.scene.face.face_plane_normal`; metrics only);
 and, once per period, snapshots at the end of each adaptation period: ``weights`` and ``P``
@@ -220,9 +221,9 @@ class Series:
         """Keep a copy of the DMP's weights and covariances at the end of ``period``."""
         self._snapshots.append((period, np.array(weights), np.array(P)))
 
-    def finish(self, surface: SurfaceParams, face: bool = False) -> dict[str, np.ndarray]:
+    def finish(self, surface: SurfaceParams, face: str | None = None) -> dict[str, np.ndarray]:
         """The recorded rows (copies), the surface height under the tool and the snapshots;
-        ``face`` (the flat pad) adds ``normal_face``, the table's normal as the face sees it
+        ``face`` (the flat pad's face shape) adds ``normal_face``, the table's normal as it sees it
         (:func:`~wiping.scene.face.face_plane_normal`: its elements projected along z from the
         face centre, the tool tip, at the face's heading)."""
         out = {k: v[: self.n].copy() for k, v in self.data.items()}
@@ -230,8 +231,8 @@ class Series:
         out["surface_z"] = np.asarray(surface_height(surface, tool[:, 0], tool[:, 1]))
         foot = closest_point(surface, out["pad_center"])
         out["normal_true"] = surface_normal(surface, foot[:, 0], foot[:, 1]).reshape(-1, 3)
-        if face:
-            out["normal_face"] = face_plane_normal(surface, tool[:, :2], out["face_yaw"])
+        if face is not None:
+            out["normal_face"] = face_plane_normal(surface, tool[:, :2], out["face_yaw"], face)
         if self._snapshots:
             out["weights_period"] = np.array([k for k, _, _ in self._snapshots], dtype=np.int64)
             out["weights"] = np.stack([w for _, w, _ in self._snapshots])

@@ -28,6 +28,8 @@ from wiping.runner.dirt import wipe
 from wiping.runner.loop import ClosedLoop, OnTick
 from wiping.runner.result import RunResult, Series
 from wiping.runner.stages import Progress, adapt, demonstrate, settle, warm_up
+from wiping.scene.dirt import FaceFootprint
+from wiping.scene.face import element_xy
 
 JOINT_SPEED_LIMIT = "joint_speed_limit"
 """The status of a run the joint-speed monitor stopped (``control.joint_speed_stop``)."""
@@ -88,9 +90,12 @@ def simulate(
             parts.perception.close()
     if progress is not None:
         progress(1.0)
-    result.series = loop.series.finish(scenario.surface, face=parts.patch is not None)
+    face = scenario.tool.face_shape if parts.patch is not None else None
+    result.series = loop.series.finish(scenario.surface, face)
     if parts.patch is not None:  # the flat pad's pressure distribution, (n, elements), N
         result.series["patch_forces"] = np.array(loop.patch_forces).reshape(-1, parts.patch.n)
+        shape = scenario.tool.face_shape  # and its face, for the figure
+        result.series["face_params"] = FaceFootprint(element_xy(shape), shape).params()
     if parts.perception is not None:
         result.series.update(parts.perception.log())
         result.camera_seconds = parts.perception.seconds

@@ -73,9 +73,10 @@ class SurfaceFrame:
         sensor_filter_hz: the F/T filter's cut-off (``None``: no filter).
         k_env: the sponge's stiffness, N/m, for its compression rate in eq. (27) (``inf``:
             a rigid pad).
-        face: with the flat pad, ``(L, k_t)``: the face centre's distance from the sensor along
-            the axis at zero compression, m, and the face's tilt stiffness, N m/rad (eqs.
-            (28)–(30)); ``None``: the sphere.
+        face: with the flat pad, ``(L, k_t, e)``: the face centre's distance from the sensor
+            along the axis at zero compression, m, the face's tilt stiffness, N m/rad, and the
+            distance of the edge it tilts over from its centre, m (eqs. (28)–(30)); ``None``:
+            the sphere.
     """
 
     def __init__(
@@ -89,7 +90,7 @@ class SurfaceFrame:
         com_offset: float = 0.0,
         sensor_filter_hz: float | None = None,
         k_env: float = math.inf,
-        face: tuple[float, float] | None = None,
+        face: tuple[float, float, float] | None = None,
     ) -> None:
         self.params = params
         self.anchor_z = anchor_z
@@ -167,7 +168,7 @@ class SurfaceFrame:
         compensated the orientation loop's wobble at ``bowl_surface``'s start reached the
         joint-speed limit (``docs/method.md``, section 16)."""
         assert self.face is not None
-        lever, k_tilt = self.face
+        lever, k_tilt, edge = self.face
         sensor = cell.sensor
         rot = sensor.xmat
         inertial = self.tool_mass * (rot.T @ self._acc_tcp)  # m R^T a
@@ -179,7 +180,7 @@ class SurfaceFrame:
         self.cop_sensed[0], self.cop_sensed[1] = cx, cy
         x_f, y_f, z_f = rot[:, 0], -rot[:, 1], -rot[:, 2]
         v = v_pad + np.cross(omega, cx * x_f + cy * y_f)
-        dx, dy = tilt_from_cop(cx, cy, fn, k_tilt)
+        dx, dy = tilt_from_cop(cx, cy, fn, k_tilt, edge)
         m_cop = z_f - dx * x_f - dy * y_f  # (29)
         m_cop /= math.sqrt(float(m_cop @ m_cop))
         return v, m_cop

@@ -47,6 +47,7 @@ from typing import Literal
 import numpy as np
 
 from wiping.errors import ConfigError
+from wiping.scene.face import element_xy
 from wiping.scene.surface import SurfaceParams, closest_point, surface_normal
 from wiping.util.validation import check_choice, check_range, check_vector
 
@@ -249,7 +250,7 @@ class DirtMap:
         ds = math.hypot(c0 - p0, c1 - p1, c2 - p2)
         if not 0.0 < ds < 1.0:
             return
-        bits = (int(mask) >> np.arange(face.lookup.size)) & 1 == 1
+        bits = (int(mask) >> np.arange(face.n)) & 1 == 1
         area = float(face.areas[bits].sum())
         if area <= 0.0:
             return
@@ -277,42 +278,69 @@ class DirtMap:
 
 
 class FaceFootprint:
-    """The flat pad's face on the dirt map (``tool.pad = "flat"``, :mod:`wiping.scene.face`): the
-    ``2 hx × 2 hy`` rectangle around the face centre's foot point, split into the parts nearest
-    to each element (edge and corner parts are half and quarter the inner ones); a tick wipes the
-    parts of the elements in the recorded patch (``contact_patch``, bit i: element i) at the
-    uniform pressure F_n / (their area).
+    """The flat pad's face on the dirt map (``tool.pad = "flat"``, :mod:`wiping.scene.face`),
+    split into the parts nearest to each element; a tick wipes the parts of the elements in the
+    recorded patch (``contact_patch``, bit i: element i) at the uniform pressure
+    F_n / (their area).
+
+    The rectangle (``shape="rectangle"``): the ``2 hx × 2 hy`` rectangle around the face
+    centre's foot point, its elements on a regular grid whose outer centres lie on its edges (edge
+    and corner parts are half and quarter the inner ones, exactly). The disc (``shape="disc"``):
+    the disc of radius ``hx`` = ``hy`` (the outermost elements' radius), each point to its nearest
+    element, the parts' areas counted on a 401 × 401 raster of the disc's square.
 
     Args:
-        element_xy: the elements' centres in the face plane (n, 2), face frame, m, on a regular
-            grid whose outer centres lie on the face's edges.
+        element_xy: the elements' centres in the face plane (n, 2), face frame, m.
+        shape: ``"rectangle"`` or ``"disc"`` (:data:`wiping.scene.face.FACE_SHAPES`).
     """
 
-    def __init__(self, element_xy: np.ndarray) -> None:
-        xs, ys = np.unique(element_xy[:, 0]), np.unique(element_xy[:, 1])
+    RASTER = 401
+
+    def __init__(self, element_xy: np.ndarray, shape: str = "rectangle") -> None:
+        self.xy = np.asarray(element_xy, dtype=float)
+        self.shape = shape
+        self.n = len(self.xy)
+        if shape == "disc":
+            self._disc()
+            return
+        xs, ys = np.unique(self.xy[:, 0]), np.unique(self.xy[:, 1])
         self.hx, self.hy = float(xs[-1]), float(ys[-1])
         self.nx, self.ny = xs.size, ys.size
         self.dx = 2.0 * self.hx / max(self.nx - 1, 1)
         self.dy = 2.0 * self.hy / max(self.ny - 1, 1)
         self.reach = math.hypot(self.hx, self.hy)
-        ix = np.rint((element_xy[:, 0] + self.hx) / self.dx).astype(np.intp)
-        iy = np.rint((element_xy[:, 1] + self.hy) / self.dy).astype(np.intp)
+        ix = np.rint((self.xy[:, 0] + self.hx) / self.dx).astype(np.intp)
+        iy = np.rint((self.xy[:, 1] + self.hy) / self.dy).astype(np.intp)
         self.lookup = np.zeros(self.ny * self.nx, dtype=np.intp)
-        self.lookup[iy * self.nx + ix] = np.arange(len(element_xy))
+        self.lookup[iy * self.nx + ix] = np.arange(self.n)
         wx = np.where((ix == 0) | (ix == self.nx - 1), 0.5, 1.0) * self.dx
         wy = np.where((iy == 0) | (iy == self.ny - 1), 0.5, 1.0) * self.dy
         self.areas = wx * wy
         """Each element's part of the face, m²."""
 
+    def _disc(self) -> None:
+        """The disc's radius and the parts' areas (class docstring)."""
+        r = float(np.max(np.hypot(self.xy[:, 0], self.xy[:, 1])))
+        self.hx = self.hy = self.reach = r
+        self.nx, self.ny = -1, self.n  # params(): a disc
+        side = np.linspace(-r, r, self.RASTER)
+        u, v = np.meshgrid(side, side)
+        elem = self.elements(u, v)
+        counts = np.bincount(elem[elem >= 0], minlength=self.n).astype(float)
+        self.areas = counts * (math.pi * r * r / counts.sum())  # the raster's shares of πr²
+
     def params(self) -> np.ndarray:
-        """``(hx, hy, nx, ny)``: what :meth:`from_params` needs (the runner stores it)."""
+        """``(hx, hy, nx, ny)`` (the rectangle) or ``(r, r, −1, n)`` (the disc): what
+        :meth:`from_params` needs (the runner stores it)."""
         return np.array([self.hx, self.hy, self.nx, self.ny], dtype=float)
 
     @classmethod
     def from_params(cls, params: np.ndarray) -> FaceFootprint:
         """The footprint of :meth:`params`, elements in :func:`wiping.scene.face.element_xy`'s
-        order (the middle one first, then row by row)."""
+        order (the middle one first, then row by row, or ring by ring)."""
         hx, hy, nx, ny = (float(v) for v in params)
+        if nx < 0:
+            return cls(element_xy("disc"), "disc")
         xs, ys = np.linspace(-hx, hx, int(nx)), np.linspace(-hy, hy, int(ny))
         pts = [(x, y) for y in ys for x in xs]
         mid = len(pts) // 2
@@ -320,6 +348,10 @@ class FaceFootprint:
 
     def elements(self, u: np.ndarray, v: np.ndarray) -> np.ndarray:
         """The element whose part holds each face-frame point (u, v), −1 off the face."""
+        if self.shape == "disc":
+            d2 = (u[..., None] - self.xy[:, 0]) ** 2 + (v[..., None] - self.xy[:, 1]) ** 2
+            on = u * u + v * v <= self.hx * self.hx * (1.0 + 1e-12)
+            return np.where(on, np.argmin(d2, axis=-1), -1)
         ix = np.rint((u + self.hx) / self.dx).astype(np.intp)
         iy = np.rint((v + self.hy) / self.dy).astype(np.intp)
         on = (np.abs(u) <= self.hx) & (np.abs(v) <= self.hy)

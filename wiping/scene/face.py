@@ -22,11 +22,14 @@ normal and the table pushes the face along +z.
 from __future__ import annotations
 
 import math
+from dataclasses import dataclass
+from functools import cache
 
 import mujoco
 import numpy as np
 
 from wiping.scene.surface import SurfaceParams, surface_height
+from wiping.util.validation import check_choice
 
 FACE_BODY = "face"
 FACE_JOINTS = ("face_tilt_x", "face_tilt_y")
@@ -38,12 +41,6 @@ FACE_GRID = (7, 3)
 """Elements along x and y (21: one per 2 × 2.5 cm of the face)."""
 ELEMENT_RADIUS_M = 0.005
 FACE_MASS_KG = 0.02
-DMIN_DIVISOR = float(FACE_GRID[0] * FACE_GRID[1])
-"""Each element's contact takes the pad's ``solimp`` with dmin divided by the number of elements:
-n parallel soft contacts of impedance d act like one of n d / (1 + (n − 1) d) (as the height
-field's coincident contacts do, :data:`wiping.scene.builder.HFIELD_DMIN_DIVISOR`), which with
-the pad's dmin 0.05 on 21 elements is 0.51 and made the face pop off the table while sliding
-(normal-force RMS 1-2 N on ``steep_tilt``)."""
 LIMIT_SOLREF = (0.002, 1.0)
 """The hinges' limits (time constant, damping ratio): MuJoCo's default 0.02 s let the light face
 pass its 5° limit by 10° under 9 N on its edge (a limit's stiffness scales with the inertia)."""
@@ -58,30 +55,97 @@ ELEMENT_TRAVEL_M = (-0.002, 0.015)
 """The range of an element's slide (+: pushed into the face), m."""
 
 
-def element_slides(element_stiffness: float) -> int:
-    """The number of element slides a flat pad with this element stiffness adds (0: rigid)."""
-    return FACE_GRID[0] * FACE_GRID[1] if element_stiffness > 0.0 else 0
+FACE_SHAPES = ("rectangle", "disc")
+"""``tool.face_shape``: the 12 × 5 cm rectangle (:data:`FACE_GRID`) or the round face of
+:data:`DISC_RADIUS_M` (a centre element and rings of :data:`DISC_RINGS`)."""
+DISC_RADIUS_M = 0.03
+"""The round face's radius, m: 6 cm across, the smallest of the round faces (6-8 cm) a wiping
+sponge is made in; on the 16 cm wave a 7 cm one leaves the tool axis 5.7° from the normal under
+its centre, a 6 cm one 4.85° (``docs/simulation.md``, "The flat sponge")."""
+DISC_RINGS = (6, 12)
+"""Elements on the rings at half the radius and at the radius (19 with the centre: about one per
+1.5 cm², as the rectangle's one per 2 × 2.5 cm)."""
 
 
-def element_xy() -> np.ndarray:
-    """The elements' centres in the face plane (face frame x, y), shape (n, 2), m; row 0 is the
-    middle element (geom ``pad``)."""
+@dataclass(frozen=True)
+class FaceLayout:
+    """Where a face's elements sit (face frame x, y; row 0 the middle element, geom ``pad``)
+    and the outline they stand for: the rectangle of half sides (``half_x``, ``half_y``) or the
+    disc of radius ``half_x`` (= ``half_y``)."""
+
+    shape: str
+    xy: np.ndarray
+    half_x: float
+    half_y: float
+
+    @property
+    def n(self) -> int:
+        """The number of elements."""
+        return len(self.xy)
+
+    @property
+    def area_m2(self) -> float:
+        """The outline's area, m²."""
+        if self.shape == "disc":
+            return math.pi * self.half_x * self.half_x
+        return 4.0 * self.half_x * self.half_y
+
+    @property
+    def edge_m(self) -> float:
+        """The distance from the centre to the edge the face tilts over along the stroke, m."""
+        return self.half_x
+
+
+@cache
+def face_layout(shape: str = "rectangle") -> FaceLayout:
+    """The layout of ``shape`` (:data:`FACE_SHAPES`); ConfigError for another."""
+    check_choice("face_shape", shape, FACE_SHAPES)
+    if shape == "disc":
+        r = DISC_RADIUS_M
+        pts = [(0.0, 0.0)]
+        for radius, count in zip((0.5 * r, r), DISC_RINGS, strict=True):
+            pts += [
+                (radius * math.cos(a), radius * math.sin(a))
+                for a in 2.0 * math.pi * np.arange(count) / count
+            ]
+        return FaceLayout(shape, np.array(pts), r, r)
     nx, ny = FACE_GRID
     xs = np.linspace(-FACE_HALF_X_M, FACE_HALF_X_M, nx)
     ys = np.linspace(-FACE_HALF_Y_M, FACE_HALF_Y_M, ny)
-    pts = [(x, y) for y in ys for x in xs]
-    mid = len(pts) // 2
-    order = [mid, *(i for i in range(len(pts)) if i != mid)]
-    return np.array([pts[i] for i in order])
+    grid = [(x, y) for y in ys for x in xs]
+    mid = len(grid) // 2
+    order = [mid, *(i for i in range(len(grid)) if i != mid)]
+    return FaceLayout(shape, np.array([grid[i] for i in order]), FACE_HALF_X_M, FACE_HALF_Y_M)
 
 
-def element_names() -> list[str]:
-    """The elements' geom names, in :func:`element_xy`'s order."""
-    n = FACE_GRID[0] * FACE_GRID[1]
-    return ["pad", *(f"pad_{i}" for i in range(1, n))]
+def element_slides(element_stiffness: float, shape: str = "rectangle") -> int:
+    """The number of element slides a flat pad with this element stiffness adds (0: rigid)."""
+    return face_layout(shape).n if element_stiffness > 0.0 else 0
 
 
-def face_plane_normal(surface: SurfaceParams, centre_xy: np.ndarray, yaw: np.ndarray) -> np.ndarray:
+def element_xy(shape: str = "rectangle") -> np.ndarray:
+    """The elements' centres in the face plane (face frame x, y), shape (n, 2), m; row 0 is the
+    middle element (geom ``pad``); a copy."""
+    return face_layout(shape).xy.copy()
+
+
+def element_names(n: int | str = "rectangle") -> list[str]:
+    """The geom names of ``n`` elements (or of a shape's), in :func:`element_xy`'s order."""
+    count = face_layout(n).n if isinstance(n, str) else n
+    return ["pad", *(f"pad_{i}" for i in range(1, count))]
+
+
+def element_count(model: mujoco.MjModel) -> int:
+    """The number of elements of the flat face in ``model`` (``pad``, ``pad_1``, ...)."""
+    n = 1
+    while mujoco.mj_name2id(model, mujoco.mjtObj.mjOBJ_GEOM, f"pad_{n}") >= 0:
+        n += 1
+    return n
+
+
+def face_plane_normal(
+    surface: SurfaceParams, centre_xy: np.ndarray, yaw: np.ndarray, shape: str = "rectangle"
+) -> np.ndarray:
     """The table's normal as a flat face sees it: the normal of the least-squares plane
     z = a + b u + c v through the table's heights under the face's elements (:func:`element_xy`,
     (u, v) in the face frame), the face centred at ``centre_xy`` (shape (T, 2), world x, y) and
@@ -90,7 +154,7 @@ def face_plane_normal(surface: SurfaceParams, centre_xy: np.ndarray, yaw: np.nda
     this is the normal under its centre; on a table curved over the face's length it is the mean
     slope under it, which a rigid face can align with and a point's normal can differ from
     (``docs/simulation.md``, "The flat sponge"). Shape (T, 3)."""
-    uv = element_xy()
+    uv = element_xy(shape)
     fit = np.linalg.pinv(np.column_stack([np.ones(len(uv)), uv]))  # (3, n): (a, b, c) = fit z
     cy, sy = np.cos(yaw)[:, None], np.sin(yaw)[:, None]
     x = centre_xy[:, 0, None] + cy * uv[None, :, 0] - sy * uv[None, :, 1]
@@ -103,20 +167,20 @@ def face_plane_normal(surface: SurfaceParams, centre_xy: np.ndarray, yaw: np.nda
     return out
 
 
-def face_area_m2() -> float:
+def face_area_m2(shape: str = "rectangle") -> float:
     """The face's area, m²."""
-    return 4.0 * FACE_HALF_X_M * FACE_HALF_Y_M
+    return face_layout(shape).area_m2
 
 
 def _face_body(
-    spec: mujoco.MjSpec, tip_z: float, stiffness: float, range_rad: float
+    spec: mujoco.MjSpec, tip_z: float, stiffness: float, range_rad: float, layout: FaceLayout
 ) -> mujoco.MjsBody:
     sponge = spec.body("sponge")
     face = sponge.add_body(name=FACE_BODY, pos=[0.0, 0.0, tip_z])
     face.mass = FACE_MASS_KG
     face.ipos = [0.0, 0.0, -ELEMENT_RADIUS_M]
-    ixx = FACE_MASS_KG * (2.0 * FACE_HALF_Y_M) ** 2 / 12.0
-    iyy = FACE_MASS_KG * (2.0 * FACE_HALF_X_M) ** 2 / 12.0
+    ixx = FACE_MASS_KG * (2.0 * layout.half_y) ** 2 / 12.0
+    iyy = FACE_MASS_KG * (2.0 * layout.half_x) ** 2 / 12.0
     face.inertia = [ixx, iyy, ixx + iyy]
     face.explicitinertial = True
     for name, axis in zip(FACE_JOINTS, ([1.0, 0.0, 0.0], [0.0, 1.0, 0.0]), strict=True):
@@ -163,20 +227,29 @@ def add_flat_pad(
     stiffness: float,
     range_deg: float,
     element_stiffness: float = 0.0,
+    shape: str = "rectangle",
 ) -> None:
     """Replace the spherical ``pad`` (its collision geom ``pad``, with the contact parameters
     already written) by the face (module docstring); ``tip_z`` is the ``tool_tip`` site's height
     in the sponge body, which moves to the face's centre. ``element_stiffness`` > 0 (N/m) puts
     each element on its own sprung slide along the face's normal (:func:`_element_body`), so that
-    the face conforms to a curved table; the contact sensor then sums the face's subtree."""
-    face = _face_body(spec, tip_z, stiffness, math.radians(range_deg))
+    the face conforms to a curved table; the contact sensor then sums the face's subtree.
+    ``shape``: the face's outline and elements (:func:`face_layout`).
+
+    Each element's contact takes the pad's ``solimp`` with dmin divided by the number of
+    elements: n parallel soft contacts of impedance d act like one of n d / (1 + (n − 1) d) (as
+    the height field's coincident contacts do, :data:`wiping.scene.builder.HFIELD_DMIN_DIVISOR`),
+    which with the pad's dmin 0.05 on 21 elements is 0.51 and made the face pop off the table
+    while sliding (normal-force RMS 1-2 N on ``steep_tilt``)."""
+    layout = face_layout(shape)
+    face = _face_body(spec, tip_z, stiffness, math.radians(range_deg), layout)
     attrs = {
         "contype": pad.contype,
         "conaffinity": pad.conaffinity,
         "condim": pad.condim,
         "priority": pad.priority,
         "friction": list(pad.friction),
-        "solimp": [pad.solimp[0] / DMIN_DIVISOR, *list(pad.solimp)[1:]],
+        "solimp": [pad.solimp[0] / layout.n, *list(pad.solimp)[1:]],
         "solref": list(pad.solref),
         "group": pad.group,
         "rgba": list(pad.rgba),
@@ -185,7 +258,7 @@ def add_flat_pad(
         spec.delete(spec.geom(name))
     spec.delete(spec.site("tool_tip"))
     r = ELEMENT_RADIUS_M
-    for i, (name, (x, y)) in enumerate(zip(element_names(), element_xy(), strict=True)):
+    for i, (name, (x, y)) in enumerate(zip(element_names(layout.n), layout.xy, strict=True)):
         holder, at = face, [x, -y, -r]
         if element_stiffness > 0.0:
             holder, at = _element_body(face, i, [x, -y, 0.0], element_stiffness), [0.0, 0.0, -r]
@@ -197,10 +270,12 @@ def add_flat_pad(
             density=0.0,
             **attrs,
         )
+    disc = layout.shape == "disc"
+    hx, hy = layout.half_x + r, layout.half_y + r
     face.add_geom(
         name="pad_visual",
-        type=mujoco.mjtGeom.mjGEOM_BOX,
-        size=[FACE_HALF_X_M + r, FACE_HALF_Y_M + r, 0.006],
+        type=mujoco.mjtGeom.mjGEOM_CYLINDER if disc else mujoco.mjtGeom.mjGEOM_BOX,
+        size=[hx, 0.006, 0.0] if disc else [hx, hy, 0.006],
         pos=[0.0, 0.0, -0.008],
         contype=0,
         conaffinity=0,
@@ -217,16 +292,22 @@ def add_flat_pad(
 
 
 __all__ = [
+    "DISC_RADIUS_M",
+    "DISC_RINGS",
     "ELEMENT_RADIUS_M",
     "FACE_BODY",
     "FACE_GRID",
     "FACE_HALF_X_M",
     "FACE_HALF_Y_M",
     "FACE_JOINTS",
+    "FACE_SHAPES",
+    "FaceLayout",
     "add_flat_pad",
+    "element_count",
     "element_names",
     "element_slides",
     "element_xy",
     "face_area_m2",
+    "face_layout",
     "face_plane_normal",
 ]

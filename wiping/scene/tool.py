@@ -16,7 +16,7 @@ from dataclasses import dataclass
 
 import mujoco
 
-from wiping.scene.face import add_flat_pad
+from wiping.scene.face import FACE_SHAPES, add_flat_pad
 from wiping.util.validation import check_choice, check_positive, check_range, check_vector
 
 SPONGE_BODY = "sponge"
@@ -47,15 +47,19 @@ class ToolParams:
             μ = 0.2, where dmin = 0.1 still lost a few samples every period
             (``docs/simulation.md``, section 3).
         contact_solref: the pad contact's ``solref`` (time constant s, damping ratio).
-        pad: ``"sphere"`` (the rounded pad of radius ``pad_radius_m``) or ``"flat"`` (a
-            12 × 5 cm face of 21 small spheres on a tilt-compliant mount,
-            :mod:`wiping.scene.face`; ``pad_radius_m`` is then unused).
+        pad: ``"sphere"`` (the rounded pad of radius ``pad_radius_m``) or ``"flat"`` (a face of
+            small spheres on a tilt-compliant mount, ``face_shape``, :mod:`wiping.scene.face`;
+            ``pad_radius_m`` is then unused).
         face_tilt_stiffness_nm_per_rad: the flat face's tilt stiffness about its centre, per
             axis, N m/rad, in [0.05, 100].
         face_tilt_range_deg: how far the flat face tilts on its mount, deg, in [0, 30].
         face_element_stiffness_n_per_m: with the flat pad, each element's own spring along the
             face's normal, N/m, in [0, 1e4]; 0 (the default): the elements are rigid on the face
             (``docs/simulation.md``, "The flat sponge").
+        face_shape: the flat pad's face, ``"disc"`` (the default: 6 cm across, 19 elements, which
+            follows a table curved over a short length, :data:`wiping.scene.face.DISC_RADIUS_M`)
+            or ``"rectangle"`` (12 × 5 cm, 21 elements, its long side along the stroke: the
+            seed's sponge; its 12 cm span most of the wave's 16 cm wavelength).
     """
 
     k_env_n_per_m: float = 3000.0
@@ -68,9 +72,11 @@ class ToolParams:
     face_tilt_stiffness_nm_per_rad: float = 2.0
     face_tilt_range_deg: float = 5.0
     face_element_stiffness_n_per_m: float = 0.0
+    face_shape: str = "disc"
 
     def __post_init__(self) -> None:
         check_choice("pad", self.pad, PAD_KINDS)
+        check_choice("face_shape", self.face_shape, FACE_SHAPES)
         check_range(
             "face_tilt_stiffness_nm_per_rad", self.face_tilt_stiffness_nm_per_rad, 0.05, 100.0
         )
@@ -125,6 +131,7 @@ def configure_tool(spec: mujoco.MjSpec, tool: ToolParams) -> None:
             tool.face_tilt_stiffness_nm_per_rad,
             tool.face_tilt_range_deg,
             tool.face_element_stiffness_n_per_m,
+            tool.face_shape,
         )
 
 

@@ -5,14 +5,15 @@ of the face in contact (``contact_area_fraction_per_period``) and the mean dista
 of pressure from the face's centre (``cop_offset_mm_per_period``, and the sensor's CoP against it,
 ``cop_sensor_error_mm_per_period``), and, per run, the pressure over the face at four phases of
 the last period (each element's normal force over an equal tile of the face,
-:func:`pressure_grid`; the series ``patch_forces``), with the centre of pressure from the
-contacts (×) and from the sensor (+).
+:func:`element_pressure`: tiles for the rectangle, :func:`pressure_grid`, the elements' dots for
+the disc; the series ``patch_forces``), with the centre of pressure from the contacts (×) and
+from the sensor (+).
 """
 
 from __future__ import annotations
 
 from collections.abc import Mapping
-from typing import TYPE_CHECKING
+from typing import TYPE_CHECKING, Any
 
 import matplotlib
 
@@ -21,6 +22,7 @@ import matplotlib.pyplot as plt
 import numpy as np
 from matplotlib.axes import Axes
 from matplotlib.figure import Figure
+from matplotlib.patches import Circle
 from matplotlib.ticker import MaxNLocator
 
 from wiping.analysis.figures.normal import _color
@@ -34,15 +36,38 @@ PHASES = (0.125, 0.375, 0.625, 0.875)
 """Where in the last period the pressure maps are taken (shares of its ticks)."""
 
 
-def pressure_grid(forces: np.ndarray, face: FaceFootprint) -> np.ndarray:
+def element_pressure(forces: np.ndarray, face: FaceFootprint) -> np.ndarray:
     """The pressure over the face (kPa) as equal tiles, one per element: its normal force over
-    the face's area / the number of elements; shape (ny, nx), row 0 at the face's −y
-    (``imshow`` with ``origin="lower"``). (Equal tiles, not the elements' parts of the face:
+    the face's area / the number of elements. (Equal tiles, not the elements' parts of the face:
     the elements are equal springs, so a face bearing uniformly shows one colour.)"""
     f = np.asarray(forces, dtype=float)
-    p = 1e-3 * f * f.size / (4.0 * face.hx * face.hy)
-    grid: np.ndarray = p[face.lookup].reshape(face.ny, face.nx)
+    out: np.ndarray = 1e-3 * f * f.size / float(face.areas.sum())
+    return out
+
+
+def pressure_grid(forces: np.ndarray, face: FaceFootprint) -> np.ndarray:
+    """:func:`element_pressure` of the rectangular face on its grid: shape (ny, nx), row 0 at
+    the face's −y (``imshow`` with ``origin="lower"``)."""
+    grid: np.ndarray = element_pressure(forces, face)[face.lookup].reshape(face.ny, face.nx)
     return grid
+
+
+def footprint_of(run: RunResult) -> FaceFootprint:
+    """The face of a flat-pad run (its series ``face_params``; the rectangle without)."""
+    params = run.series.get("face_params")
+    return FaceFootprint(element_xy()) if params is None else FaceFootprint.from_params(params)
+
+
+def _draw_pressure(ax: Axes, forces: np.ndarray, face: FaceFootprint, vmax: float) -> Any:
+    """The pressure map of one tick: tiles for the rectangle, the elements' dots for the disc."""
+    ext = (-1e3 * face.hx, 1e3 * face.hx, -1e3 * face.hy, 1e3 * face.hy)
+    if face.shape != "disc":
+        grid = pressure_grid(forces, face)
+        return ax.imshow(grid, origin="lower", extent=ext, vmin=0.0, vmax=vmax, cmap="magma")
+    ax.add_patch(Circle((0.0, 0.0), 1e3 * face.hx, fill=False, color="0.5", lw=0.8))
+    xy = 1e3 * face.xy
+    p = element_pressure(forces, face)
+    return ax.scatter(xy[:, 0], xy[:, 1], c=p, s=60, vmin=0.0, vmax=vmax, cmap="magma")
 
 
 def last_period_ticks(period: np.ndarray, shares: tuple[float, ...] = PHASES) -> np.ndarray:
@@ -77,12 +102,11 @@ def _per_period(ax1: Axes, ax2: Axes, runs: Mapping[str, RunResult]) -> None:
 
 
 def _pressure_maps(fig: Figure, axes: list[Axes], name: str, run: RunResult, vmax: float) -> None:
-    s, face = run.series, FaceFootprint(element_xy())
+    s, face = run.series, footprint_of(run)
     extent = (-1e3 * face.hx, 1e3 * face.hx, -1e3 * face.hy, 1e3 * face.hy)
     image = None
     for ax, i in zip(axes, last_period_ticks(s["period"]), strict=False):
-        grid = pressure_grid(s["patch_forces"][i], face)
-        image = ax.imshow(grid, origin="lower", extent=extent, vmin=0.0, vmax=vmax, cmap="magma")
+        image = _draw_pressure(ax, s["patch_forces"][i], face, vmax)
         ax.plot(1e3 * s["cop_face_x"][i], 1e3 * s["cop_face_y"][i], "x", color="tab:cyan")
         ax.plot(1e3 * s["cop_sensed_x"][i], 1e3 * s["cop_sensed_y"][i], "+", color="tab:green")
         share = s["contact_area_fraction"][i]
@@ -102,15 +126,22 @@ def fig_contact_patch(runs: Mapping[str, RunResult]) -> Figure:
     fig = plt.figure(figsize=(15, 3.6 + 2.2 * len(shown)), constrained_layout=True)
     grid = fig.add_gridspec(1 + len(shown), len(PHASES), height_ratios=[1.6] + [1.0] * len(shown))
     _per_period(fig.add_subplot(grid[0, :2]), fig.add_subplot(grid[0, 2:]), runs)
-    face = FaceFootprint(element_xy())
     vmax = 1e-3  # one colour scale: the highest pressure of the maps shown
     for run in shown.values():
+        face = footprint_of(run)
         for i in last_period_ticks(run.series["period"]):
-            vmax = max(vmax, float(pressure_grid(run.series["patch_forces"][i], face).max()))
+            vmax = max(vmax, float(element_pressure(run.series["patch_forces"][i], face).max()))
     for row, (name, run) in enumerate(shown.items(), start=1):
         axes = [fig.add_subplot(grid[row, j]) for j in range(len(PHASES))]
         _pressure_maps(fig, axes, name, run, vmax)
     return fig
 
 
-__all__ = ["PHASES", "fig_contact_patch", "last_period_ticks", "pressure_grid"]
+__all__ = [
+    "PHASES",
+    "element_pressure",
+    "fig_contact_patch",
+    "footprint_of",
+    "last_period_ticks",
+    "pressure_grid",
+]
