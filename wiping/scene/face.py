@@ -1,18 +1,21 @@
-"""The flat sponge (``tool.pad = "flat"``): a 12 × 5 cm face on a tilt-compliant mount.
+"""The flat sponge (``tool.pad = "flat"``): a 6 cm disc or a 12 × 5 cm face on a tilt-compliant
+mount.
 
 The sphere's geoms are removed from the ``sponge`` body and replaced by a ``face`` body below
 it, on two sprung hinges through the face's centre (``face_tilt_x``, ``face_tilt_y``: stiffness
-``tool.face_tilt_stiffness_nm_per_rad``, range ± ``tool.face_tilt_range_deg``), that carries a
-grid of :data:`FACE_GRID` small spheres (radius :data:`ELEMENT_RADIUS_M`) whose lowest points
-lie in the face plane at the ``tool_tip`` site. Each element touches the table at one point, so
-a face aligned with the table bears on every element and a tilted one (beyond the hinges'
-range) on its edge; the sprung slide ``sponge_joint`` (k_env) stays the face's compliance along
-the normal as a whole. The middle element is the geom ``pad`` (the cell's contract), the others
-``pad_1`` ... (:func:`element_names`); the contact sensor ``pad_contact`` sums the contacts of
-the whole ``face`` body. With ``tool.face_element_stiffness_n_per_m`` > 0 each element sits on
-its own sprung slide along the face's normal (:func:`_element_body`) and the sensor sums the
-face's subtree, so that the face conforms to a curved table. Why this model and what was
-measured against the other options: ``docs/simulation.md``, section 3, "The flat sponge".
+``tool.face_tilt_stiffness_nm_per_rad``, range ± ``tool.face_tilt_range_deg``), that carries
+small spheres (radius :data:`ELEMENT_RADIUS_M`) whose lowest points lie in the face plane at the
+``tool_tip`` site: by ``tool.face_shape`` (:func:`face_layout`) a disc of :data:`DISC_RADIUS_M`
+(a centre and two rings) or a 12 × 5 cm grid of :data:`FACE_GRID`. Each element touches the
+table at one point, so a face aligned with the table bears on every element and a tilted one
+(beyond the hinges' range) on its edge; the sprung slide ``sponge_joint`` (k_env) stays the
+face's compliance along the normal as a whole. The middle element is the geom ``pad`` (the
+cell's contract), the others ``pad_1`` ... (:func:`element_names`); the contact sensor
+``pad_contact`` sums the contacts of the whole ``face`` body. With
+``tool.face_element_stiffness_n_per_m`` > 0 each element sits on its own sprung slide along the
+face's normal (:func:`_element_body`) and the sensor sums the face's subtree, so that the face
+conforms to a curved table. Why this model and what was measured against the other options:
+``docs/simulation.md``, section 3, "The flat sponge".
 
 Face frame (:mod:`wiping.cell.patch`): origin at the face centre, x along the tool's x, y
 along the tool's −y, z out of the face (−tool axis): with the face on a table, z is the table's
@@ -98,7 +101,9 @@ class FaceLayout:
 
 @cache
 def face_layout(shape: str = "rectangle") -> FaceLayout:
-    """The layout of ``shape`` (:data:`FACE_SHAPES`); ConfigError for another."""
+    """The layout of ``shape`` (:data:`FACE_SHAPES`); ConfigError for another. The default, here
+    and in the functions below, is the rectangle (the face of the runs recorded before
+    ``tool.face_shape`` existed); :class:`~wiping.scene.tool.ToolParams` defaults to the disc."""
     check_choice("face_shape", shape, FACE_SHAPES)
     if shape == "disc":
         r = DISC_RADIUS_M
