@@ -17,8 +17,7 @@ from typing import TYPE_CHECKING
 import numpy as np
 
 from wiping.person.patterns import pattern_path
-from wiping.scene.dirt import DirtMap, FaceFootprint, contact_data
-from wiping.scene.face import element_xy
+from wiping.scene.dirt import DirtMap, FaceFootprint, contact_data, face_footprint
 from wiping.scene.surface import surface_height
 
 if TYPE_CHECKING:
@@ -153,8 +152,7 @@ def wipe(scenario: Scenario, demo: Demonstration, series: dict[str, np.ndarray])
         contact, fn = contact_data(scenario.surface, series["pad_center"], series["force_true"])
     face = None
     if scenario.tool.pad == "flat":  # the face's patch, not the sphere's disk
-        shape = scenario.tool.face_shape
-        footprint = FaceFootprint(element_xy(shape), shape)
+        footprint = face_footprint(scenario.tool.face_shape)
         series["dirt_face"] = footprint.params()
         face = _face(series)
     out = replay(dirt_map(scenario, demo), series["t"], series["period"], contact, fn, None, face)

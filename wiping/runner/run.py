@@ -28,8 +28,7 @@ from wiping.runner.dirt import wipe
 from wiping.runner.loop import ClosedLoop, OnTick
 from wiping.runner.result import RunResult, Series
 from wiping.runner.stages import Progress, adapt, demonstrate, settle, warm_up
-from wiping.scene.dirt import FaceFootprint
-from wiping.scene.face import element_xy
+from wiping.scene.dirt import face_footprint
 
 JOINT_SPEED_LIMIT = "joint_speed_limit"
 """The status of a run the joint-speed monitor stopped (``control.joint_speed_stop``)."""
@@ -95,7 +94,7 @@ def simulate(
     if parts.patch is not None:  # the flat pad's pressure distribution, (n, elements), N
         result.series["patch_forces"] = np.array(loop.patch_forces).reshape(-1, parts.patch.n)
         shape = scenario.tool.face_shape  # and its face, for the figure
-        result.series["face_params"] = FaceFootprint(element_xy(shape), shape).params()
+        result.series["face_params"] = face_footprint(shape).params()
     if parts.perception is not None:
         result.series.update(parts.perception.log())
         result.camera_seconds = parts.perception.seconds

@@ -42,6 +42,7 @@ from __future__ import annotations
 import math
 from collections.abc import Sequence
 from dataclasses import dataclass
+from functools import cache
 from typing import Literal
 
 import numpy as np
@@ -340,7 +341,7 @@ class FaceFootprint:
         order (the middle one first, then row by row, or ring by ring)."""
         hx, hy, nx, ny = (float(v) for v in params)
         if nx < 0:
-            return cls(element_xy("disc"), "disc")
+            return face_footprint("disc")
         xs, ys = np.linspace(-hx, hx, int(nx)), np.linspace(-hy, hy, int(ny))
         pts = [(x, y) for y in ys for x in xs]
         mid = len(pts) // 2
@@ -357,6 +358,13 @@ class FaceFootprint:
         on = (np.abs(u) <= self.hx) & (np.abs(v) <= self.hy)
         k = np.clip(iy, 0, self.ny - 1) * self.nx + np.clip(ix, 0, self.nx - 1)
         return np.where(on, self.lookup[k], -1)
+
+
+@cache
+def face_footprint(shape: str) -> FaceFootprint:
+    """The footprint of the face ``shape`` (:func:`wiping.scene.face.element_xy`), once per
+    process (the disc's raster takes 0.1 s; treat it as read-only)."""
+    return FaceFootprint(element_xy(shape), shape)
 
 
 def contact_data(
