@@ -88,14 +88,16 @@ def test_async_vector_env_runs_a_few_steps() -> None:
 # -- the runner's ticks -----------------------------------------------------------------------
 
 
-def test_zero_actions_with_a_kept_law_are_the_runners_run_bit_for_bit() -> None:
-    e = WipingEnv("tilted_compare", sets=SHORT, method="diff", decimation=7)
+@pytest.mark.parametrize("pad", ["sphere", "flat"])
+def test_zero_actions_with_a_kept_law_are_the_runners_run_bit_for_bit(pad: str) -> None:
+    sets = [*SHORT, f"tool.pad={pad}"]  # the flat pad's series too (patch_forces, normal_face)
+    e = WipingEnv("tilted_compare", sets=sets, method="diff", decimation=7)
     e.reset(seed=0)
     steps = rollout(e, ZERO)
     assert steps[-1][3] and not steps[-1][2]  # truncated after the period, not terminated
     assert len(steps) == math.ceil(500 / 7)
     ours = e.episode_series()
-    theirs = run_method(load_scenario("tilted_compare", SHORT), "diff").series
+    theirs = run_method(load_scenario("tilted_compare", sets), "diff").series
     assert ours.keys() == theirs.keys()
     for key in ours:
         np.testing.assert_array_equal(ours[key], theirs[key], err_msg=key)

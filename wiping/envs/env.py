@@ -98,6 +98,7 @@ from wiping.envs.spaces import (
 )
 from wiping.errors import ConfigError, DivergenceError, WipingError
 from wiping.runner import NUMERIC_ERRORS, ClosedLoop, Parts, coached, numeric_errors_raised
+from wiping.runner.run import loop_series
 from wiping.runner.stages import adaptation_done, tick
 from wiping.util.validation import check_choice, check_int, check_nonnegative, check_positive
 
@@ -365,7 +366,7 @@ class WipingEnv(gym.Env[np.ndarray, np.ndarray]):
         """The episode's recorded series so far, as a run's (:mod:`wiping.runner.result`)."""
         if self._loop is None:
             raise WipingError("call reset() before episode_series()")
-        return self._loop.series.finish(self.scenario.surface)
+        return loop_series(self._loop.parts, self._loop)
 
     def episode_metrics(self) -> dict[str, Any]:
         """The run metrics of the episode so far (:func:`wiping.analysis.metrics.run_metrics`), the

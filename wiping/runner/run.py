@@ -34,6 +34,19 @@ JOINT_SPEED_LIMIT = "joint_speed_limit"
 """The status of a run the joint-speed monitor stopped (``control.joint_speed_stop``)."""
 
 
+def loop_series(parts: Parts, loop: ClosedLoop) -> dict[str, np.ndarray]:
+    """The series a closed loop recorded (:meth:`Series.finish`) and, with the flat pad, its
+    pressure distribution ``patch_forces`` (n, elements), N, and its face ``face_params`` (for
+    the figure): a run's series, and a Gymnasium episode's."""
+    scenario, patch = parts.scenario, parts.patch
+    shape = scenario.tool.face_shape
+    series = loop.series.finish(scenario.surface, None if patch is None else shape)
+    if patch is not None:
+        series["patch_forces"] = np.array(loop.patch_forces).reshape(-1, patch.n)
+        series["face_params"] = face_footprint(shape).params()
+    return series
+
+
 def simulate(
     scenario: Scenario,
     method: str,
@@ -89,12 +102,7 @@ def simulate(
             parts.perception.close()
     if progress is not None:
         progress(1.0)
-    face = scenario.tool.face_shape if parts.patch is not None else None
-    result.series = loop.series.finish(scenario.surface, face)
-    if parts.patch is not None:  # the flat pad's pressure distribution, (n, elements), N
-        result.series["patch_forces"] = np.array(loop.patch_forces).reshape(-1, parts.patch.n)
-        shape = scenario.tool.face_shape  # and its face, for the figure
-        result.series["face_params"] = face_footprint(shape).params()
+    result.series = loop_series(parts, loop)
     if parts.perception is not None:
         result.series.update(parts.perception.log())
         result.camera_seconds = parts.perception.seconds

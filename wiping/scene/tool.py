@@ -52,7 +52,8 @@ class ToolParams:
             ``pad_radius_m`` is then unused).
         face_tilt_stiffness_nm_per_rad: the flat face's tilt stiffness about its centre, per
             axis, N m/rad, in [0.05, 100].
-        face_tilt_range_deg: how far the flat face tilts on its mount, deg, in [0, 30].
+        face_tilt_range_deg: how far the flat face tilts on its mount, deg, in [0.1, 30] (MuJoCo
+            takes no joint of empty range; 0.1° is a stiff mount).
         face_element_stiffness_n_per_m: with the flat pad, each element's own spring along the
             face's normal, N/m, in [0, 1e4]; 0 (the default): the elements are rigid on the face
             (``docs/simulation.md``, "The flat sponge").
@@ -80,7 +81,7 @@ class ToolParams:
         check_range(
             "face_tilt_stiffness_nm_per_rad", self.face_tilt_stiffness_nm_per_rad, 0.05, 100.0
         )
-        check_range("face_tilt_range_deg", self.face_tilt_range_deg, 0.0, 30.0)
+        check_range("face_tilt_range_deg", self.face_tilt_range_deg, 0.1, 30.0)
         check_range("face_element_stiffness_n_per_m", self.face_element_stiffness_n_per_m, 0.0, 1e4)
         check_range("k_env_n_per_m", self.k_env_n_per_m, 100.0, 1e5)
         check_range("damping_n_s_per_m", self.damping_n_s_per_m, 0.0, 1e4)
