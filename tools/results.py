@@ -13,8 +13,8 @@ the files are deterministic), and from the recorded envelope, ``docs/envelope/cl
 
 ``make results`` is ``run`` then ``render``; ``--only NAME,...`` and ``--robots`` narrow ``run``,
 ``--jobs`` (default 2) sets how many scenarios run at once. ``run --pad flat`` runs them with the
-flat sponge instead (``--set tool.pad=flat``: its 6 cm disc; ``make results`` does so on the
-iiwa 14) into ``docs/results/metrics_flat/``, ``run --pad rectangle`` with its 12 × 5 cm face
+flat sponge instead (``--set tool.pad=flat``: its 6 cm disc; ``make results`` does so on both
+arms) into ``docs/results/metrics_flat/``, ``run --pad rectangle`` with its 12 × 5 cm face
 into ``docs/results/metrics_flat_rectangle/``; the README's second block and the Results page's
 "The flat sponge" section are rendered from both. ``tests/test_results.py`` checks,
 byte for byte, that the committed page and README block are what ``render`` makes of the
@@ -50,7 +50,7 @@ PADS: dict[str, tuple[Path, tuple[str, ...]]] = {
     "rectangle": (METRICS_RECTANGLE, ("tool.pad=flat", "tool.face_shape=rectangle")),
 }
 """``--pad``: where each pad's metrics go, and the ``--set`` keys of its runs."""
-FLAT_ROBOTS = ("iiwa14",)
+FLAT_ROBOTS = ("iiwa14", "lwr4")
 PAGE = ROOT / "docs" / "results.md"
 README = ROOT / "README.md"
 CLAIMS = ROOT / "docs" / "envelope" / "claims.json"
@@ -73,6 +73,7 @@ FLAT_README = (
     "bowl_surface",
     "wavy_surface",
     "area_lissajous",
+    "area_wavy",
 )
 """The scenarios of the README's flat-pad block (every one is on the Results page)."""
 Metrics = dict[str, Any]
@@ -529,17 +530,17 @@ def _axis(runs: dict[str, Metrics]) -> str:
     return axis if face is None else f"{axis} ({num(face)})"
 
 
-def flat_rows(names: Iterable[str]) -> list[list[str]]:
-    """One row per scenario with flat-pad metrics (iiwa 14): its headline figure with the sphere,
-    the disc and the rectangle; the disc's and the rectangle's contact area and tool axis in the
-    last period; the disc's joint speed peak and period executed."""
+def flat_rows(names: Iterable[str], robot: str = FLAT_ROBOTS[0]) -> list[list[str]]:
+    """One row per scenario with flat-pad metrics on ``robot``: its headline figure with the
+    sphere, the disc and the rectangle; the disc's and the rectangle's contact area and tool axis
+    in the last period; the disc's joint speed peak and period executed."""
     figures = {h.scenario: h for h in HEADLINES}
     rows = []
     for name in names:
-        disc, rect = load(name, FLAT_ROBOTS[0], "flat"), load(name, FLAT_ROBOTS[0], "rectangle")
+        disc, rect = load(name, robot, "flat"), load(name, robot, "rectangle")
         if disc is None or name not in figures:
             continue
-        h, sphere = figures[name], load(name, FLAT_ROBOTS[0])
+        h, sphere = figures[name], load(name, robot)
         cells = []
         for m in (sphere, disc, rect):
             cells.append("–" if m is None else h.figure(m))
@@ -663,7 +664,7 @@ def page() -> str:
             "",
             "## The flat sponge",
             "",
-            "Every bundled scenario with `--set tool.pad=flat` on the iiwa 14, with the flat "
+            "Every bundled scenario with `--set tool.pad=flat` on both KUKA arms, with the flat "
             "pad's 6 cm disc (its default face; `docs/results/metrics_flat/`, "
             "`tools/results.py run --pad flat`) and its 12 × 5 cm rectangle "
             "(`--set tool.face_shape=rectangle`; `docs/results/metrics_flat_rectangle/`, "
@@ -673,7 +674,13 @@ def page() -> str:
             "parentheses, to the normal of the least-squares plane of the table under the face "
             "(`normal_face`).",
             "",
-            *table(FLAT_HEADER, flat_rows(names)),
+            "### iiwa 14",
+            "",
+            *table(FLAT_HEADER, flat_rows(names, "iiwa14")),
+            "",
+            "### LWR 4+",
+            "",
+            *table(FLAT_HEADER, flat_rows(names, "lwr4")),
             "",
             "## Where the Fig. 4 claims hold: the recorded envelope",
             "",
