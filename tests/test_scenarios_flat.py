@@ -162,3 +162,32 @@ def test_area_lissajous_with_the_flat_pad_covers_the_rectangle(shape: str) -> No
     m = flat("area_lissajous", shape).runs["diff"].metrics
     assert m["coverage_final"] >= 0.98
     assert m["force_rms_per_period"][19] < 0.5
+
+
+@pytest.mark.xfail(
+    strict=True,
+    reason="measured: the joint-speed peak is 1.042 of a rating in period 1 and the tool axis "
+    "5.80° from the normal under the centre (normal force 0.417 N): on the LWR 4+ the governor "
+    "does not keep the disc's first period on the wave within the ratings (for less than the "
+    "monitor's 5 ms)",
+)
+def test_the_disc_meets_the_curved_criteria_on_the_lwr4_wave() -> None:
+    assert_curved_criteria(figures(flat("wavy_surface", "disc", "robot=lwr4"), "diff"))
+
+
+@pytest.mark.xfail(
+    strict=True,
+    reason="measured: coverage 53.6 % (the sphere's drawn disk 99.9 %): a rigid face bears only "
+    "on the crests of the 10 mm wave (contact area 0.13) and never reaches the troughs",
+)
+def test_area_wavy_with_the_rigid_disc_covers_the_rectangle() -> None:
+    assert flat("area_wavy").runs["diff"].metrics["coverage_final"] >= 0.98
+
+
+def test_area_wavy_with_a_compliant_disc_cleans_most_of_it() -> None:
+    """Measured (150 N/m per element): coverage 94.5 % (velocity-resolved 81.7 %), contact area
+    0.59, normal-force RMS of the last period 0.31 N, peak 0.682."""
+    res = flat("area_wavy", "disc", "tool.face_element_stiffness_n_per_m=150")
+    m = res.runs["diff"].metrics
+    assert m["coverage_final"] >= 0.9
+    assert max(m["joint_speed_peak_per_period"]) <= 1.0
