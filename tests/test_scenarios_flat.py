@@ -166,9 +166,9 @@ def test_area_lissajous_with_the_flat_pad_covers_the_rectangle(shape: str) -> No
 
 @pytest.mark.xfail(
     strict=True,
-    reason="measured: the joint-speed peak is 1.042 of a rating in period 1 and the tool axis "
+    reason="measured: the joint-speed peak is 1.042 of a rating in period 3 and the tool axis "
     "5.80° from the normal under the centre (normal force 0.417 N): on the LWR 4+ the governor "
-    "does not keep the disc's first period on the wave within the ratings (for less than the "
+    "does not keep the disc's third period on the wave within the ratings (for less than the "
     "monitor's 5 ms)",
 )
 def test_the_disc_meets_the_curved_criteria_on_the_lwr4_wave() -> None:
