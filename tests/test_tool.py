@@ -31,7 +31,7 @@ from wiping.scene.tool import GRAVITY_M_S2, ToolParams, sponge_preload_m
             {"face_tilt_stiffness_nm_per_rad": 0.0},
             "face_tilt_stiffness_nm_per_rad must be in [0.05, 100], got 0",
         ),
-        ({"face_tilt_range_deg": 45.0}, "face_tilt_range_deg must be in [0, 30], got 45"),
+        ({"face_tilt_range_deg": 45.0}, "face_tilt_range_deg must be in [0.1, 30], got 45"),
     ],
 )
 def test_bad_input(kwargs: dict[str, object], message: str) -> None:
