@@ -123,10 +123,8 @@ def test_a_disc_bears_on_its_whole_area_aligned_and_on_its_rim_tilted() -> None:
     assert np.hypot(*(cop_sensor - cop)) < 0.006
 
 
-def test_the_fast_reads_agree_with_the_general_one() -> None:
-    cell = WipingCell(CellConfig(scene=SceneParams(tool=ToolParams(pad="flat"))))
-    patch = ContactPatch(cell.model, cell.data)
-    assert patch._fast  # every contact of the elements is a condim-3 pyramid
+def press_down(cell: WipingCell) -> None:
+    """Press the face 4 mm below the flat table's work point for 0.5 s, the tool pointing down."""
     wp = SurfaceParams().work_point
     _, rot = cell.ik.site_pose(cell.ik.frame_site_id)
     quat = np.zeros(4)
@@ -134,6 +132,13 @@ def test_the_fast_reads_agree_with_the_general_one() -> None:
     for _ in range(round(0.5 / cell.task_dt)):
         cell.set_target(wp - np.array([0.0, 0.0, 0.004]), np.zeros(3), quat)
         cell.step_task()
+
+
+def test_the_fast_reads_agree_with_the_general_one() -> None:
+    cell = WipingCell(CellConfig(scene=SceneParams(tool=ToolParams(pad="flat"))))
+    patch = ContactPatch(cell.model, cell.data)
+    assert patch._fast  # every contact of the elements is a condim-3 pyramid
+    press_down(cell)
     con, d = cell.data.contact, cell.data
     elem = patch._pair[con.geom @ patch._key]
     assert int(elem.max()) < patch.n  # only the elements touch: the rows' read applies
@@ -171,13 +176,7 @@ def test_the_compiled_patch_reads_elliptic_cones_as_the_numpy_one() -> None:
     cell.model.opt.cone = mujoco.mjtCone.mjCONE_ELLIPTIC
     patch = ContactPatch(cell.model, cell.data)
     assert patch._elliptic and not patch._fast
-    wp = SurfaceParams().work_point
-    _, rot = cell.ik.site_pose(cell.ik.frame_site_id)
-    quat = np.zeros(4)
-    mujoco.mju_mat2Quat(quat, rot.reshape(9))
-    for _ in range(round(0.5 / cell.task_dt)):
-        cell.set_target(wp - np.array([0.0, 0.0, 0.004]), np.zeros(3), quat)
-        cell.step_task()
+    press_down(cell)
     patch.update()
     compiled = (patch.forces.copy(), patch.cop.copy(), patch.fraction, patch.mask)
     patch.update_python()
