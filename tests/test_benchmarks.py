@@ -133,3 +133,17 @@ def test_bench_set_changes_the_runner_scenario_and_needs_only_runner(
     assert capfd.readouterr().err == ("wiping: error: --set needs --only runner, got --only None\n")
     assert cli.main(["bench", "--only", "runner", "--set", "control.nope=1"]) == 2
     assert "control.nope" in capfd.readouterr().err
+
+
+def test_runner_length_figures_take_the_sets() -> None:
+    """``wiping bench --only runner --long --set tool.pad=flat``: the child runs take the keys
+    (the flat pad's runs record its element forces: more series bytes than the sphere's)."""
+    from wiping.benchmarks import runner
+
+    sphere = runner.measure_length(1, ("diff",))
+    flat = runner.measure_length(1, ("diff",), ("tool.pad=flat",))
+    assert flat["series_mb"] > sphere["series_mb"]
+    out = runner.length_figures(short=1, long=2, methods=("diff",), sets=("tool.pad=flat",))
+    # two flat periods hold about twice one flat period's bytes; two sphere periods (what a child
+    # that dropped the keys would run) about twice the sphere's, which is a fifth less or more
+    assert out["runner_series_mb_2"] > 1.8 * flat["series_mb"] > 2.0 * sphere["series_mb"] * 1.1

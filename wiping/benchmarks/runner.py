@@ -63,16 +63,20 @@ def run(long: bool = False, sets: tuple[str, ...] = ()) -> dict[str, float]:
         "runner_realtime_factor": 1e-3 / per_step,
     }
     if long:
-        out.update(length_figures())
+        out.update(length_figures(sets=sets))
     return out
 
 
 def length_figures(
-    short: int = 10, long: int = 60, methods: tuple[str, ...] | None = None
+    short: int = 10,
+    long: int = 60,
+    methods: tuple[str, ...] | None = None,
+    sets: tuple[str, ...] = (),
 ) -> dict[str, float]:
     """The run-length figures of the module docstring for runs of ``short`` and ``long``
-    periods (``methods``: default the scenario's three), each in its own process."""
-    a, b = _child(short, methods), _child(long, methods)
+    periods (``methods``: default the scenario's three; ``sets``: as :func:`run`'s), each in
+    its own process."""
+    a, b = _child(short, methods, sets), _child(long, methods, sets)
     return {
         f"runner_period_s_{short}": a["period_s"],
         f"runner_period_s_{long}": b["period_s"],
@@ -83,21 +87,27 @@ def length_figures(
     }
 
 
-def _child(periods: int, methods: tuple[str, ...] | None) -> dict[str, float]:
+def _child(
+    periods: int, methods: tuple[str, ...] | None, sets: tuple[str, ...] = ()
+) -> dict[str, float]:
     cmd = [sys.executable, "-m", "wiping.benchmarks.runner", "--periods", str(periods)]
     if methods:
         cmd += ["--methods", ",".join(methods)]
+    for key in sets:
+        cmd += ["--set", key]
     done = subprocess.run(cmd, capture_output=True, text=True, check=True)
     figures: dict[str, float] = json.loads(done.stdout.strip().splitlines()[-1])
     return figures
 
 
-def measure_length(periods: int, methods: tuple[str, ...] | None = None) -> dict[str, float]:
-    """In this process: ``tilted_compare`` with ``periods`` periods, every law of ``methods``
-    (default the scenario's), their results kept as ``wiping run`` keeps them; the figures of
-    :func:`length_figures` for this one length (``period_s``, ``peak_rss_mb``, ``series_mb``,
-    ``npz_mb``)."""
-    sc = load_scenario(SCENARIO, [f"task.periods={periods}"])
+def measure_length(
+    periods: int, methods: tuple[str, ...] | None = None, sets: tuple[str, ...] = ()
+) -> dict[str, float]:
+    """In this process: ``tilted_compare`` with ``periods`` periods (and the keys ``sets``),
+    every law of ``methods`` (default the scenario's), their results kept as ``wiping run`` keeps
+    them; the figures of :func:`length_figures` for this one length (``period_s``,
+    ``peak_rss_mb``, ``series_mb``, ``npz_mb``)."""
+    sc = load_scenario(SCENARIO, [f"task.periods={periods}", *sets])
     stamps: list[float] = []
 
     def on_tick(cell: Any, t: float) -> None:
@@ -130,14 +140,15 @@ def measure_length(periods: int, methods: tuple[str, ...] | None = None) -> dict
 
 
 def main(argv: list[str] | None = None) -> None:
-    """``python -m wiping.benchmarks.runner --periods N [--methods a,b]``: one JSON line of
-    :func:`measure_length` (the child process of :func:`length_figures`)."""
+    """``python -m wiping.benchmarks.runner --periods N [--methods a,b] [--set KEY=VALUE ...]``:
+    one JSON line of :func:`measure_length` (the child process of :func:`length_figures`)."""
     ap = argparse.ArgumentParser(prog="python -m wiping.benchmarks.runner")
     ap.add_argument("--periods", type=int, required=True)
     ap.add_argument("--methods", default=None)
+    ap.add_argument("--set", action="append", default=[], dest="sets")
     args = ap.parse_args(argv)
     methods = tuple(args.methods.split(",")) if args.methods else None
-    print(json.dumps(measure_length(args.periods, methods)))
+    print(json.dumps(measure_length(args.periods, methods, tuple(args.sets))))
 
 
 if __name__ == "__main__":
