@@ -37,7 +37,7 @@ static int get_view(PyObject *obj, Py_buffer *view, int writable, const char *fo
 #define AT2(view, type, i, j) \
     (*(type *)((char *)(view).buf + (i) * (view).strides[0] + (j) * (view).strides[1]))
 
-PyObject *contact_patch(PyObject *mod, PyObject *const *args, Py_ssize_t nargs)
+static PyObject *contact_patch(PyObject *mod, PyObject *const *args, Py_ssize_t nargs)
 {
     static const char *formats[11] = {"d", "i", "i", "i", "d", "i", NULL, "d", "d", "d", "d"};
     static const int ndims[11] = {1, 2, 1, 1, 2, 1, 0, 1, 1, 1, 1};
