@@ -48,7 +48,7 @@ from typing import Literal
 import numpy as np
 
 from wiping.errors import ConfigError
-from wiping.scene.face import element_xy
+from wiping.scene.face import element_xy, grid_xy
 from wiping.scene.surface import SurfaceParams, closest_point, surface_normal
 from wiping.util.validation import check_choice, check_range, check_vector
 
@@ -342,10 +342,7 @@ class FaceFootprint:
         hx, hy, nx, ny = (float(v) for v in params)
         if nx < 0:
             return face_footprint("disc")
-        xs, ys = np.linspace(-hx, hx, int(nx)), np.linspace(-hy, hy, int(ny))
-        pts = [(x, y) for y in ys for x in xs]
-        mid = len(pts) // 2
-        return cls(np.array([pts[mid], *(p for i, p in enumerate(pts) if i != mid)]))
+        return cls(grid_xy(hx, hy, int(nx), int(ny)))
 
     def elements(self, u: np.ndarray, v: np.ndarray) -> np.ndarray:
         """The element whose part holds each face-frame point (u, v), −1 off the face."""

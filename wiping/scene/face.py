@@ -114,18 +114,19 @@ def face_layout(shape: str = "rectangle") -> FaceLayout:
                 for a in 2.0 * math.pi * np.arange(count) / count
             ]
         return FaceLayout(shape, np.array(pts), r, r)
-    nx, ny = FACE_GRID
-    xs = np.linspace(-FACE_HALF_X_M, FACE_HALF_X_M, nx)
-    ys = np.linspace(-FACE_HALF_Y_M, FACE_HALF_Y_M, ny)
+    xy = grid_xy(FACE_HALF_X_M, FACE_HALF_Y_M, *FACE_GRID)
+    return FaceLayout(shape, xy, FACE_HALF_X_M, FACE_HALF_Y_M)
+
+
+def grid_xy(half_x: float, half_y: float, nx: int, ny: int) -> np.ndarray:
+    """The centres of an ``nx`` × ``ny`` grid of elements whose outer ones lie on the edges of
+    the ``2 half_x`` × ``2 half_y`` rectangle, the middle one first, then row by row (along x,
+    rows from −y): the rectangle's element order, shape (nx ny, 2), m."""
+    xs = np.linspace(-half_x, half_x, nx)
+    ys = np.linspace(-half_y, half_y, ny)
     grid = [(x, y) for y in ys for x in xs]
     mid = len(grid) // 2
-    order = [mid, *(i for i in range(len(grid)) if i != mid)]
-    return FaceLayout(shape, np.array([grid[i] for i in order]), FACE_HALF_X_M, FACE_HALF_Y_M)
-
-
-def element_slides(element_stiffness: float, shape: str = "rectangle") -> int:
-    """The number of element slides a flat pad with this element stiffness adds (0: rigid)."""
-    return face_layout(shape).n if element_stiffness > 0.0 else 0
+    return np.array([grid[mid], *(p for i, p in enumerate(grid) if i != mid)])
 
 
 def element_xy(shape: str = "rectangle") -> np.ndarray:
@@ -310,9 +311,9 @@ __all__ = [
     "add_flat_pad",
     "element_count",
     "element_names",
-    "element_slides",
     "element_xy",
     "face_area_m2",
     "face_layout",
     "face_plane_normal",
+    "grid_xy",
 ]
