@@ -6,6 +6,7 @@ from __future__ import annotations
 
 from pathlib import Path
 
+import numpy as np
 import pytest
 from rerun.chunk import RrdReader
 
@@ -47,5 +48,7 @@ def test_rerun_save_records_the_normals(tmp_path: Path) -> None:
             rows[chunk.entity_path] = rows.get(chunk.entity_path, 0) + chunk.num_rows
     for path in (layout.NORMAL_TOOL_AXIS, layout.NORMAL_ESTIMATED, layout.NORMAL_TRUE):
         assert rows[f"/{path}"] == rows[f"/{layout.CONTACT_FORCE}"]  # one per display frame
+    ticks = len(np.load(tmp_path / "diff.npz")["t"])  # the period's 250 Hz ticks
+    assert ticks >= 500  # 2 s asked, 2.16 s executed (the governor, while the tool turns)
     for path in (layout.NORMAL_FORCE, layout.TOOL_AXIS_ERROR, layout.NORMAL_ESTIMATE_ERROR):
-        assert rows[f"/{path}"] == 500  # the 250 Hz series of the period
+        assert rows[f"/{path}"] == ticks

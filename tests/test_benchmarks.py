@@ -136,14 +136,15 @@ def test_bench_set_changes_the_runner_scenario_and_needs_only_runner(
 
 
 def test_runner_length_figures_take_the_sets() -> None:
-    """``wiping bench --only runner --long --set tool.pad=flat``: the child runs take the keys
-    (the flat pad's runs record its element forces: more series bytes than the sphere's)."""
+    """``wiping bench --only runner --long --set tool.pad=sphere``: the child runs take the keys
+    (the flat pad's runs, the default, record its element forces: more series bytes than the
+    sphere's)."""
     from wiping.benchmarks import runner
 
-    sphere = runner.measure_length(1, ("diff",))
-    flat = runner.measure_length(1, ("diff",), ("tool.pad=flat",))
-    assert flat["series_mb"] > sphere["series_mb"]
-    out = runner.length_figures(short=1, long=2, methods=("diff",), sets=("tool.pad=flat",))
-    # two flat periods hold about twice one flat period's bytes; two sphere periods (what a child
-    # that dropped the keys would run) about twice the sphere's, which is a fifth less or more
-    assert out["runner_series_mb_2"] > 1.8 * flat["series_mb"] > 2.0 * sphere["series_mb"] * 1.1
+    sphere = runner.measure_length(1, ("diff",), ("tool.pad=sphere",))
+    flat = runner.measure_length(1, ("diff",))
+    assert flat["series_mb"] > 1.1 * sphere["series_mb"]
+    out = runner.length_figures(short=1, long=2, methods=("diff",), sets=("tool.pad=sphere",))
+    # two sphere periods hold about twice one sphere period's bytes; two flat periods (what a
+    # child that dropped the keys would run) about twice the flat pad's, a tenth more or more
+    assert 1.8 * sphere["series_mb"] < out["runner_series_mb_2"] < 1.8 * flat["series_mb"]

@@ -1,4 +1,8 @@
-"""The scene builder: names, parameters, keyframe, contacts, static scene files, static pressing."""
+"""The scene builder: names, parameters, keyframe, contacts, static scene files, static pressing.
+
+The scenes here carry the 25 mm sphere (:data:`SPHERE`), whose one contact point the cell's
+contract and these presses were written on; the flat pad's scenes (the default) are tested in
+``tests/test_face.py`` and ``tests/test_patch.py``."""
 
 from __future__ import annotations
 
@@ -48,6 +52,13 @@ needs_panda = pytest.mark.skipif(
     not panda.available(), reason="example-robot-data (extra 'robots') is not installed"
 )
 ROBOTS = ["iiwa14", "lwr4", pytest.param("panda", marks=needs_panda)]
+SPHERE = ToolParams(pad="sphere")
+
+
+def _scene(**kwargs: object) -> SceneParams:
+    """``SceneParams(**kwargs)`` with the sphere pad unless ``tool`` is given."""
+    kwargs.setdefault("tool", SPHERE)
+    return SceneParams(**kwargs)  # type: ignore[arg-type]
 
 
 def _home_data(model: mujoco.MjModel) -> mujoco.MjData:
@@ -107,7 +118,7 @@ def test_names_and_structure(robot: str) -> None:
     motor on dof i, the sponge's slide joint after them, the tool on the flange body."""
     spec = get_robot(robot)
     n = spec.ndof
-    model = build_model(SceneParams(robot=robot))
+    model = build_model(_scene(robot=robot))
     for body in (TOOL_BODY, SPONGE_BODY, TABLE_BODY):
         model.body(body)
     flange = model.site(spec.attachment_site).bodyid[0]
@@ -139,7 +150,7 @@ def test_names_and_structure(robot: str) -> None:
 
 @pytest.mark.parametrize("robot", ROBOTS)
 def test_home_keyframe(robot: str) -> None:
-    model = build_model(SceneParams(robot=robot))
+    model = build_model(_scene(robot=robot))
     assert np.allclose(home_qpos(model), [*get_robot(robot).home, 0.0])
     data = _home_data(model)
     tip = data.site(TOOL_TIP_SITE)
@@ -158,7 +169,7 @@ def test_home_keyframe(robot: str) -> None:
 def test_holds_home_under_gravity_compensation(robot: str) -> None:
     """ctrl = qfrc_bias (gravity; Coriolis is zero at rest) for 2 s: the arm stays at home
     (joints within 1e-6 rad, tip within 1 µm) and the gravity torques are within the limits."""
-    model = build_model(SceneParams(robot=robot))
+    model = build_model(_scene(robot=robot))
     data = _home_data(model)
     n = model.nu
     tip0 = data.site(TOOL_TIP_SITE).xpos.copy()
@@ -173,8 +184,9 @@ def test_holds_home_under_gravity_compensation(robot: str) -> None:
 
 
 def test_parameters_are_applied() -> None:
-    params = SceneParams(
+    params = _scene(
         tool=ToolParams(
+            pad="sphere",
             k_env_n_per_m=2000.0,
             damping_n_s_per_m=12.0,
             friction=0.5,
@@ -200,11 +212,14 @@ def test_parameters_are_applied() -> None:
 
 
 def test_two_models_are_independent() -> None:
-    soft = build_model(SceneParams(tool=ToolParams(k_env_n_per_m=1000.0)))
+    soft = build_model(_scene(tool=ToolParams(pad="sphere", k_env_n_per_m=1000.0)))
     stiff = build_model(
-        SceneParams(tool=ToolParams(k_env_n_per_m=5000.0), surface=SurfaceParams(kind="sinusoidal"))
+        SceneParams(
+            tool=ToolParams(pad="sphere", k_env_n_per_m=5000.0),
+            surface=SurfaceParams(kind="sinusoidal"),
+        )
     )
-    again = build_model(SceneParams(tool=ToolParams(k_env_n_per_m=1000.0)))
+    again = build_model(_scene(tool=ToolParams(pad="sphere", k_env_n_per_m=1000.0)))
     j = soft.joint(SPONGE_JOINT).id
     assert soft.jnt_stiffness[j] == 1000.0
     assert stiff.jnt_stiffness[j] == 5000.0
@@ -213,8 +228,8 @@ def test_two_models_are_independent() -> None:
 
 
 def test_markers() -> None:
-    assert all(mujoco.mj_name2id(build_model(SceneParams()), 1, b) == -1 for b in MARKER_BODIES)
-    model = build_model(SceneParams(markers=True))
+    assert all(mujoco.mj_name2id(build_model(_scene()), 1, b) == -1 for b in MARKER_BODIES)
+    model = build_model(_scene(markers=True))
     for name in (*MARKER_BODIES, HAND_BODY):
         body = model.body(name)
         assert model.body_mocapid[body.id] >= 0
@@ -227,9 +242,9 @@ def test_markers() -> None:
 def test_camera_is_added_with_its_pose_and_intrinsics() -> None:
     from wiping.scene.camera import CAMERA_NAME, CameraParams
 
-    assert build_model(SceneParams()).ncam == 0
+    assert build_model(_scene()).ncam == 0
     params = CameraParams(position_m=(0.2, -0.4, 1.0), look_at_m=(0.6, 0.0, 0.35), fovy_deg=30.0)
-    model = build_model(SceneParams(camera=params))
+    model = build_model(_scene(camera=params))
     cam = model.camera(CAMERA_NAME)
     data = mujoco.MjData(model)
     mujoco.mj_forward(model, data)  # cameras are placed by mj_camlight
@@ -261,7 +276,7 @@ def test_without_the_visual_geoms_the_physics_is_the_same(robot: str, kind: str)
     collides with something, and 1.5 s of the arm falling onto the table from ``home`` (no
     torque, through contacts) gives the same state to the bit. (The masses of static bodies,
     the table's and the markers', do change: they move nothing.)"""
-    params = SceneParams(robot=robot, surface=SurfaceParams(kind=kind), markers=True)
+    params = _scene(robot=robot, surface=SurfaceParams(kind=kind), markers=True)
     full, lean = build_model(params), build_model(params, visual=False)
     for name in _SAME:
         assert getattr(lean, name) == getattr(full, name), name
@@ -308,7 +323,7 @@ def test_discarding_keeps_the_masses_and_the_geoms_a_sensor_names() -> None:
 @pytest.mark.parametrize("robot", ROBOTS)
 def test_contact_filtering(robot: str) -> None:
     """Visual geoms never collide; the pad touches only the table; arm and tool never touch."""
-    model = build_model(SceneParams(robot=robot, markers=True))
+    model = build_model(_scene(robot=robot, markers=True))
 
     def can_touch(a: int, b: int) -> bool:
         ct, ca = model.geom_contype, model.geom_conaffinity
@@ -349,7 +364,7 @@ def test_bad_input(kwargs: dict[str, object], message: str) -> None:
 @pytest.mark.parametrize("timestep", [0.0, -0.001])
 def test_bad_timestep(timestep: float) -> None:
     with pytest.raises(ConfigError) as exc:
-        build_model(SceneParams(), timestep_s=timestep)
+        build_model(_scene(), timestep_s=timestep)
     assert str(exc.value) == f"timestep_s must be > 0, got {timestep:g}"
 
 
@@ -360,7 +375,7 @@ def test_panda_without_the_extra(monkeypatch: pytest.MonkeyPatch) -> None:
         raise importlib.metadata.PackageNotFoundError(name)
 
     monkeypatch.setattr(importlib.metadata, "distribution", missing)
-    params = SceneParams(robot="panda")  # the name is valid; the model is what is missing
+    params = _scene(robot="panda")  # the name is valid; the model is what is missing
     with pytest.raises(ModelError) as exc:
         build_model(params)
     assert str(exc.value) == (
@@ -380,7 +395,7 @@ def test_a_scene_mujoco_cannot_parse_is_one_line(
     builder._composed_xml.cache_clear()  # it caches the files it read
     try:
         with pytest.raises(ModelError) as exc:
-            build_model(SceneParams())
+            build_model(_scene())
     finally:
         builder._composed_xml.cache_clear()
     message = str(exc.value)
@@ -429,7 +444,7 @@ def test_static_press_on_flat_table(robot: str) -> None:
     """Tool tip commanded 1 cm into the table: one pad contact, normal force = k_env x compression
     (the spring is pre-loaded by the sponge's weight), the F/T sensor reads it minus the tool
     weight."""
-    params = SceneParams(robot=robot)
+    params = _scene(robot=robot)
     model = build_model(params)
     target = params.work_point - np.array([0.0, 0.0, 0.01])
     data = _press(model, target)
@@ -449,7 +464,7 @@ def test_pad_contact_on_height_field() -> None:
     """The pad presses on the sinusoidal height field: contacts exist, the summed normal force
     balances the sponge, and the contact normal follows surface_normal."""
     surface = SurfaceParams(kind="sinusoidal", amplitude_m=0.005, wavelength_m=0.16)
-    params = SceneParams(surface=surface)
+    params = _scene(surface=surface)
     model = build_model(params)
     x = 0.55 + 0.02  # on the rising flank of the sinusoid
     target = np.array([x, 0.0, float(surface_height(surface, x, 0.0)) - 0.008])
@@ -472,7 +487,9 @@ def test_pad_contact_on_height_field() -> None:
 
 
 def test_height_field_takes_over_contact_parameters() -> None:
-    params = SceneParams(surface=SurfaceParams(kind="sinusoidal"), tool=ToolParams(friction=0.4))
+    params = _scene(
+        surface=SurfaceParams(kind="sinusoidal"), tool=ToolParams(pad="sphere", friction=0.4)
+    )
     model = build_model(params)
     surface = model.geom(SURFACE_GEOM)
     pad = model.geom(PAD_GEOM)
@@ -488,7 +505,7 @@ def test_sliding_keeps_contact(kind: str) -> None:
     """Joint-PD tracking of a 0.5 Hz, ±0.12 m stroke 8 mm below the surface (mu = 0.3): the pad
     stays in contact in every step after the first half period (no popping), no force spikes."""
     surface = SurfaceParams(kind=kind)
-    model = build_model(SceneParams(surface=surface))
+    model = build_model(_scene(surface=surface))
     amp, omega, depth = 0.12, math.pi, 0.008
     xs = np.linspace(0.55 - amp - 0.01, 0.55 + amp + 0.01, 121)
     qs = np.array(
@@ -525,21 +542,23 @@ def test_sliding_keeps_contact(kind: str) -> None:
 
 def test_tool_com_in_ft_frame() -> None:
     """(0.4 kg at 3 cm + 0.05 kg at 8 + 2 cm) / 0.45 kg on the tool axis."""
-    com = tool_com_in_ft_frame(build_model(SceneParams()))
+    com = tool_com_in_ft_frame(build_model(_scene()))
     assert np.allclose(com, [0.0, 0.0, (0.4 * 0.03 + 0.05 * 0.10) / 0.45], atol=1e-9)
 
 
 def test_main_writes_loadable_scenes(tmp_path: Path) -> None:
     main(["--out-dir", str(tmp_path)])
-    for filename in STATIC_SCENES:
+    for filename, params in STATIC_SCENES.items():
         model = mujoco.MjModel.from_xml_path(str(tmp_path / filename))
-        assert model.nkey == 1 and model.nq == 8
+        assert model.nkey == 1 and model.nq == build_model(params).nq
+    sphere = mujoco.MjModel.from_xml_path(str(tmp_path / "scene_sphere.xml"))
+    assert sphere.nq == 8  # the arm and the sponge's slide
 
 
 @pytest.mark.parametrize("k_env", [1000.0, 3000.0, 5000.0])
 def test_sponge_hangs_at_zero_in_free_air(k_env: float) -> None:
     """Tool pointing down, no contact: the pre-loaded sponge rests at q = 0 and F/T z = -m g."""
-    model = build_model(SceneParams(tool=ToolParams(k_env_n_per_m=k_env)))
+    model = build_model(_scene(tool=ToolParams(pad="sphere", k_env_n_per_m=k_env)))
     j = model.joint(SPONGE_JOINT).id
     assert model.qpos_spring[model.jnt_qposadr[j]] == pytest.approx(0.05 * G / k_env)
     data = _press(model, np.array([0.55, 0.0, 0.40]), steps=1500)
@@ -560,7 +579,7 @@ def test_pad_contact_on_curved_tops(surface: SurfaceParams, tolerance_deg: float
     """The pad pressed off-centre on the cylinder (a MuJoCo cylinder primitive) and the bowl (a
     height field with the softened contact): the contact force balances the sponge and points
     along the normal at the foot point of the pad's centre (surface.closest_point)."""
-    params = SceneParams(surface=surface)
+    params = _scene(surface=surface)
     model = build_model(params)
     geom = model.geom(SURFACE_GEOM)
     kind = (

@@ -12,6 +12,7 @@ from wiping.cell import CellConfig, ControlParams, WipingCell
 from wiping.control.sensor import SensorParams
 from wiping.errors import ConfigError, DivergenceError
 from wiping.scene.builder import SceneParams
+from wiping.scene.face import ELEMENT_RADIUS_M
 from wiping.scene.tool import ToolParams
 
 from helpers import in_contact, sponge_compression, tcp_pos
@@ -258,15 +259,18 @@ def test_unknown_robot_is_rejected() -> None:
     assert str(exc.value) == "robot must be one of 'iiwa14', 'lwr4', 'panda', got 'ur5'"
 
 
-def test_tcp_twist_tool_axis_and_pad_centre_at_home() -> None:
-    """At rest at home: no twist, the tool points straight down, and the pad's centre is a pad
-    radius above the tool tip along the axis."""
-    cell = WipingCell(CellConfig())
+@pytest.mark.parametrize("pad", ["sphere", "flat"])
+def test_tcp_twist_tool_axis_and_pad_centre_at_home(pad: str) -> None:
+    """At rest at home: no twist, the tool points straight down, and the pad's centre (the
+    sphere's; the flat face's middle element's) is its radius above the tool tip along the
+    axis."""
+    tool = ToolParams(pad=pad)
+    cell = WipingCell(CellConfig(scene=SceneParams(tool=tool)))
     omega, v = cell.tcp_twist()
     np.testing.assert_allclose(omega, 0.0, atol=1e-12)
     np.testing.assert_allclose(v, 0.0, atol=1e-12)
     np.testing.assert_allclose(cell.tool_axis(), [0.0, 0.0, -1.0], atol=1e-5)
-    r = ToolParams().pad_radius_m
+    r = tool.pad_radius_m if pad == "sphere" else ELEMENT_RADIUS_M
     np.testing.assert_allclose(
         cell.pad_center(), cell.tool_tip_pos() - r * cell.tool_axis(), atol=1e-9
     )

@@ -14,7 +14,9 @@ from wiping.control.contact import PadContactForce, pad_contact_force_world
 from wiping.control.sensor import SensorParams
 from wiping.errors import ModelError
 from wiping.scene.builder import SceneParams
+from wiping.scene.face import element_count, element_names
 from wiping.scene.surface import SurfaceParams
+from wiping.scene.tool import ToolParams
 
 from helpers import in_contact, press
 
@@ -29,13 +31,17 @@ def test_ground_truth_is_zero_without_contact() -> None:
     np.testing.assert_array_equal(f, 0.0)
 
 
-def test_the_contact_sensor_sums_what_mj_contact_force_sums() -> None:
+@pytest.mark.parametrize("pad", ["sphere", "flat"])
+def test_the_contact_sensor_sums_what_mj_contact_force_sums(pad: str) -> None:
     """The recorded ground truth (MuJoCo's contact sensor, netforce) against the Python sum of
-    ``mj_contactForce`` over the pad's contacts, pressing and sliding on a tilted table."""
-    tilted = SceneParams(surface=SurfaceParams(kind="tilted", tilt_deg=10.0))
+    ``mj_contactForce`` over the pad's contacts (the flat face's: over its elements'), pressing
+    and sliding on a tilted table."""
+    tilted = SceneParams(
+        surface=SurfaceParams(kind="tilted", tilt_deg=10.0), tool=ToolParams(pad=pad)
+    )
     cell = WipingCell(CellConfig(scene=tilted, sensor=NOISELESS))
     press(cell, 6.0)
-    pad = cell.model.geom("pad").id
+    geoms = [cell.model.geom(name).id for name in element_names(element_count(cell.model))]
     start = cell.tool_tip_pos()
     out = np.full(3, np.nan)
     seen = 0
@@ -43,7 +49,7 @@ def test_the_contact_sensor_sums_what_mj_contact_force_sums() -> None:
         dx = 0.05 * math.sin(2.0 * math.pi * k / 500)  # 0.05 m strokes along the slope
         cell.set_target(start + np.array([dx, 0.0, -0.002 - math.tan(math.radians(10.0)) * dx]))
         cell.step_task()
-        reference = pad_contact_force_world(cell.model, cell.data, pad)
+        reference = sum(pad_contact_force_world(cell.model, cell.data, g) for g in geoms)
         out[...] = cell.true_contact_force_world()
         np.testing.assert_allclose(out, reference, rtol=0.0, atol=1e-12)
         seen += bool(np.any(reference))

@@ -45,13 +45,19 @@ def test_the_diff_law_as_a_policy_reproduces_the_runners_rms20() -> None:
     assert ours[PERIODS - 1] == pytest.approx(theirs[PERIODS - 1], rel=1e-5)
 
 
-def test_the_direct_law_as_a_policy_is_the_runners_direct_without_feedback() -> None:
-    sets = ["task.periods=2"]
+@pytest.mark.parametrize(("pad", "rtol"), [("sphere", 1e-6), ("flat", 1e-4)])
+def test_the_direct_law_as_a_policy_is_the_runners_direct_without_feedback(
+    pad: str, rtol: float
+) -> None:
+    """The same RMS per period but for the float32 of the observations and actions: measured
+    5e-8 relative with the sphere, 2.0e-5 with the flat face, whose seven contacts carry the
+    rounding further (the default pad)."""
+    sets = ["task.periods=2", f"tool.pad={pad}"]
     env = WipingEnv("tilted_compare", sets=sets, action_mode="error")
     info = _episode(env, LawPolicy(Direct(env.scenario.gains.direct), env))
     theirs = run_method(load_scenario("tilted_compare", sets), "direct").metrics
     np.testing.assert_allclose(
-        info["metrics"]["force_rms_per_period"], theirs["force_rms_per_period"], rtol=1e-5
+        info["metrics"]["force_rms_per_period"], theirs["force_rms_per_period"], rtol=rtol
     )
 
 

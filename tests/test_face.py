@@ -14,6 +14,7 @@ from wiping.scene.builder import SceneParams, build_model, static_scene_xml
 from wiping.scene.face import (
     DISC_RADIUS_M,
     DISC_RINGS,
+    ELEMENT_TRAVEL_M,
     FACE_BODY,
     FACE_GRID,
     FACE_HALF_X_M,
@@ -43,13 +44,15 @@ def test_the_elements_cover_the_face_and_the_middle_one_is_the_pad() -> None:
     assert face_area_m2() == pytest.approx(0.12 * 0.05)
 
 
-def test_the_disc_is_a_centre_and_two_rings_of_elements() -> None:
+def test_the_disc_is_a_centre_and_six_elements_on_its_rim() -> None:
     layout = face_layout("disc")
-    assert layout.n == 1 + sum(DISC_RINGS) == len(element_names("disc"))
+    assert layout.n == 7 == 1 + sum(count for _, count in DISC_RINGS) == len(element_names("disc"))
     radii = np.hypot(layout.xy[:, 0], layout.xy[:, 1])
     assert radii[0] == 0.0
     rings = sorted(set(np.round(radii, 12)))
-    np.testing.assert_allclose(rings, [0.0, DISC_RADIUS_M / 2, DISC_RADIUS_M])
+    np.testing.assert_allclose(rings, [0.0, DISC_RADIUS_M])
+    # one element on the stroke's axis (+x), where a face tilted along the stroke bears
+    np.testing.assert_allclose(layout.xy[1], [DISC_RADIUS_M, 0.0], atol=1e-15)
     assert face_area_m2("disc") == pytest.approx(math.pi * DISC_RADIUS_M**2)
     assert layout.edge_m == DISC_RADIUS_M
     assert ToolParams().face_shape == "disc"
@@ -57,27 +60,31 @@ def test_the_disc_is_a_centre_and_two_rings_of_elements() -> None:
         ToolParams(face_shape="oval")
 
 
+@pytest.mark.parametrize("stiffness", [0.0, 400.0], ids=["rigid", "sprung"])
 @pytest.mark.parametrize("shape", ["rectangle", "disc"])
 @pytest.mark.parametrize("kind", ["flat", "tilted", "cylinder", "sinusoidal", "bowl"])
-def test_the_flat_pad_builds_on_every_table(kind: str, shape: str) -> None:
-    tool = ToolParams(pad="flat", face_shape=shape)
+def test_the_flat_pad_builds_on_every_table(kind: str, shape: str, stiffness: float) -> None:
+    tool = ToolParams(face_shape=shape, face_element_stiffness_n_per_m=stiffness)
     model = build_model(SceneParams(surface=SurfaceParams(kind=kind), tool=tool))
-    assert element_count(model) == face_layout(shape).n
-    assert model.nq == 7 + 1 + 2
+    n = face_layout(shape).n
+    assert element_count(model) == n
+    assert model.nq == 7 + 1 + 2 + (n if stiffness else 0)
     assert len(model.key("home").qpos) == model.nq
     face = model.body(FACE_BODY).id
     assert model.body_parentid[face] == model.body("sponge").id
     for name in FACE_JOINTS:
         assert model.joint(name).stiffness[0] == pytest.approx(FLAT.face_tilt_stiffness_nm_per_rad)
     sid = model.sensor("pad_contact").id
-    assert model.sensor_objtype[sid] == mujoco.mjtObj.mjOBJ_BODY
+    sprung = mujoco.mjtObj.mjOBJ_XBODY  # the subtree: the elements' bodies
+    assert model.sensor_objtype[sid] == (sprung if stiffness else mujoco.mjtObj.mjOBJ_BODY)
     assert model.sensor_objid[sid] == face
     # every element touches only the table (contype 1, conaffinity 0: not the arm, not the tool)
     for name in element_names(shape):
         g = model.geom(name)
-        assert g.solimp[0] == pytest.approx(tool.contact_solimp[0] / face_layout(shape).n)
+        assert g.solimp[0] == pytest.approx(tool.contact_solimp[0] / n)
         assert (int(g.contype[0]), int(g.conaffinity[0])) == (1, 0)
-        assert model.geom_bodyid[g.id] == face
+        body = int(model.geom_bodyid[g.id])
+        assert (int(model.body_parentid[body]) if stiffness else body) == face
     tip = model.site("tool_tip")
     assert model.site_bodyid[tip.id] == face
 
@@ -97,12 +104,15 @@ def test_the_elements_lowest_points_lie_at_the_tool_tip() -> None:
 
 
 def test_the_sphere_scene_is_what_it_was() -> None:
-    # the committed static scene (generated before the flat pad existed) is still the sphere's
+    # models/scene_sphere.xml is the scene.xml of 0.2 (the sphere was the default then) but for
+    # the header's line, and the sphere's scene is still built so
     from wiping.util.resources import checkout_dir
 
     models = checkout_dir("models")
     assert models is not None
-    assert static_scene_xml(SceneParams()) == (models / "scene.xml").read_text()
+    sphere = SceneParams(tool=ToolParams(pad="sphere"))
+    assert static_scene_xml(sphere) == (models / "scene_sphere.xml").read_text()
+    assert "the sphere pad" in static_scene_xml(sphere).splitlines()[0]
 
 
 def test_compliant_elements_each_slide_on_their_own_spring_and_the_sensor_sums_them() -> None:
@@ -131,6 +141,27 @@ def test_compliant_elements_each_slide_on_their_own_spring_and_the_sensor_sums_t
     assert patch.fraction == 1.0
     fz = float(cell.true_contact_force_world()[2])
     assert fz == pytest.approx(float(patch.forces.sum()), rel=0.02)
+    # each element pushed into the face (+), as far as its spring takes its share of the force
+    slides = [cell.model.joint(f"face_element_slide_{i}") for i in range(n)]
+    q = np.array([cell.data.qpos[int(j.qposadr[0])] for j in slides])
+    assert np.all(q > 0.0) and np.all(q < ELEMENT_TRAVEL_M[1])
+    assert float(q.sum()) * 150.0 == pytest.approx(fz, rel=0.05)
+
+
+def test_in_free_air_the_sprung_face_hangs_at_rest() -> None:
+    """The sponge's pre-load carries the face's and its elements' weight, each element's spring
+    its own: with the tool pointing down nothing moves and the F/T sensor reads only the tool's
+    weight (no start-up kick: before, the first tick read ±2.6 N)."""
+    from wiping.cell import CellConfig, WipingCell
+    from wiping.control.sensor import SensorParams
+
+    cell = WipingCell(CellConfig(sensor=SensorParams(noise_std_n=0.0, filter_order=0)))
+    tip = cell.tool_tip_pos()
+    for _ in range(20):
+        cell.set_target(tip)
+        cell.step_task()
+        assert np.all(np.abs(cell.sensor.raw_force_site) < 1e-3)
+    np.testing.assert_allclose(cell.data.qpos[7:], 0.0, atol=1e-7)
 
 
 def test_face_plane_normal_is_the_table_normal_where_the_table_is_a_plane() -> None:

@@ -62,7 +62,7 @@ def test_the_stability_check_stops_both_loops_alike(
     with pytest.raises(DivergenceError) as exc:
         cell.move_to(target, 2.0)
     assert exc.value.reason == "measured contact force 20.1 N exceeds the safety limit of 20 N"
-    assert cell.data.time == pytest.approx(1.236, abs=1e-9)  # the same tick in both
+    assert cell.data.time == pytest.approx(1.44, abs=1e-9)  # the same tick in both
 
 
 def test_the_pseudoinverse_projector_runs_the_python_loop(monkeypatch: pytest.MonkeyPatch) -> None:

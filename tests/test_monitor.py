@@ -170,4 +170,4 @@ def test_a_hard_push_saturates_the_torques(monkeypatch: pytest.MonkeyPatch, loop
             cell.step_task()
             saturated += cell.tick_saturated_steps()
         counts.append(saturated)
-    assert counts == [0, 293]
+    assert counts == [0, 294]

@@ -49,15 +49,22 @@ def test_mask_elements() -> None:
     assert mask_elements(0b101, 4).tolist() == [True, False, True, False]
 
 
+RIGID = 0.0
+"""``tool.face_element_stiffness_n_per_m`` of a face whose elements are rigid on it."""
+SPRUNG = ToolParams().face_element_stiffness_n_per_m
+"""The default: each element on its own spring."""
+
+
 @cache
 def press(
-    tilt_deg: float, tool_deg: float, shape: str = "rectangle"
+    tilt_deg: float, tool_deg: float, shape: str = "rectangle", stiffness: float = RIGID
 ) -> tuple[WipingCell, ContactPatch]:
-    """Press the flat pad on a table tilted by ``tilt_deg`` with the tool turned by ``tool_deg``
-    about y (both ramped over 1 s), hold 1 s: the cell and its patch, read."""
+    """Press the flat pad (its elements ``stiffness``, N/m) on a table tilted by ``tilt_deg``
+    with the tool turned by ``tool_deg`` about y (both ramped over 1 s), hold 1 s: the cell and
+    its patch, read."""
     kind = "tilted" if tilt_deg else "flat"
     surface = SurfaceParams(kind=kind, tilt_deg=tilt_deg if tilt_deg else 5.0)
-    tool = ToolParams(pad="flat", face_shape=shape)
+    tool = ToolParams(face_shape=shape, face_element_stiffness_n_per_m=stiffness)
     cell = WipingCell(CellConfig(scene=SceneParams(surface=surface, tool=tool)))
     patch = ContactPatch(cell.model, cell.data)
     th = math.radians(tilt_deg)
@@ -77,10 +84,10 @@ def press(
 
 
 def pressed(
-    tilt_deg: float, tool_deg: float, shape: str = "rectangle"
+    tilt_deg: float, tool_deg: float, shape: str = "rectangle", stiffness: float = RIGID
 ) -> tuple[float, np.ndarray, np.ndarray, float]:
     """:func:`press`: (area fraction, CoP from the contacts, from the sensor, F_n)."""
-    cell, patch = press(tilt_deg, tool_deg, shape)
+    cell, patch = press(tilt_deg, tool_deg, shape, stiffness)
     sensor = cell.sensor
     lever = 0.13 - float(cell.data.qpos[7])
     cx, cy, fn = cop_from_wrench(sensor.force_site, sensor.torque_site, lever)
@@ -119,6 +126,22 @@ def test_a_disc_bears_on_its_whole_area_aligned_and_on_its_rim_tilted() -> None:
     area, cop, cop_sensor, _fn = pressed(10.0, 0.0, "disc")
     assert area < 0.5
     assert cop[0] > 0.8 * DISC_RADIUS_M  # on the rim's +x side, the one the slope raises
+    assert abs(cop[1]) < 0.005
+    assert np.hypot(*(cop_sensor - cop)) < 0.006
+
+
+def test_the_sprung_disc_conforms_to_a_small_tilt_and_bears_on_its_rim_at_steep_tilts() -> None:
+    """The default face: each element on its own spring. Aligned it bears everywhere; 20° off
+    (``steep_tilt``'s table, 15° beyond the mount) on its rim; 10° off it gives (5° beyond the
+    mount is 5 mm over the disc: the springs take it, 0.57 of the face bears)."""
+    area, cop, cop_sensor, fn = pressed(0.0, 0.0, "disc", SPRUNG)
+    assert area == 1.0 and fn > 2.0
+    assert np.hypot(*cop) < 0.002
+    assert np.hypot(*(cop_sensor - cop)) < 0.004
+    assert 0.5 < pressed(10.0, 0.0, "disc", SPRUNG)[0] < 1.0
+    area, cop, cop_sensor, _fn = pressed(20.0, 0.0, "disc", SPRUNG)
+    assert area < 0.5
+    assert cop[0] > 0.8 * DISC_RADIUS_M
     assert abs(cop[1]) < 0.005
     assert np.hypot(*(cop_sensor - cop)) < 0.006
 

@@ -135,7 +135,8 @@ def test_compiled_without_the_extension(monkeypatch: pytest.MonkeyPatch) -> None
 def test_a_mujoco_error_in_a_step_is_raised_and_the_handler_restored(
     monkeypatch: pytest.MonkeyPatch,
 ) -> None:
-    """A cell whose model has a 2 kB arena: the first contact overflows MuJoCo's stack in a
+    """A cell whose model has a 4 kB arena (the flat face's geoms need over 3 kB to forward without
+    contact; 2 kB did for the sphere's): the first contact overflows MuJoCo's stack in a
     physics step inside the compiled loop, which raises MuJoCo's message as mujoco.FatalError
     (as the bindings do, and the Python loop does); the bindings raise their own as before."""
     import traceback
@@ -145,7 +146,7 @@ def test_a_mujoco_error_in_a_step_is_raised_and_the_handler_restored(
 
     def small_arena(params: SceneParams, timestep_s: float, *, visual: bool) -> mujoco.MjModel:
         spec = builder.build_spec(params, timestep_s)
-        spec.memory = 2048
+        spec.memory = 4096
         return spec.compile()
 
     monkeypatch.setattr(cell_module, "build_model", small_arena)

@@ -21,6 +21,7 @@ from wiping.cell import WipingCell
 from wiping.config.scenario import CoachingSection
 from wiping.envelope.claims import CLAIMS, Outcome
 from wiping.scene import panda
+from wiping.scene.face import element_count, element_names
 
 SCENARIOS = Path(__file__).resolve().parents[1] / "scenarios"
 
@@ -368,11 +369,14 @@ def test_area_lissajous_dirt_maps_are_per_period() -> None:
 
 
 def test_area_wavy_diff_covers_more_than_velocity_resolved() -> None:
-    """Where velocity-resolved loses contact on the 10 mm waves the dirt stays."""
+    """Where velocity-resolved bears on less of the face on the 10 mm waves the dirt stays
+    (measured: coverage 100 % against 92.0 %, the face's contact area 0.64 against 0.61 in the
+    last period; the sphere, one point, kept contact 100 % against 84.5 %)."""
     diff, vr = coverage("area_wavy", "diff"), coverage("area_wavy", "velocity_resolved")
     assert diff["coverage_final"] > vr["coverage_final"]
     assert diff["dirt_remaining"] < vr["dirt_remaining"]
-    assert diff["contact_fraction_last_period"] > vr["contact_fraction_last_period"]
+    area = "contact_area_fraction_last_period"
+    assert diff[area] > vr[area]
 
 
 # --- tempo_follow: the person's tempo (docs/method.md, section 11) ------------------------------
@@ -450,11 +454,11 @@ needs_panda = pytest.mark.skipif(
 
 PANDA_WAVE = (
     "the Panda on the wave: while the tilt DOFs learn the wave's profile in period 2 one "
-    "joint's speed rises from 0.26 to 1.07 of its rating within 12 ticks, at a phase "
-    "the table (the last period's path) did not foresee and faster than the brake (G5) acts; it "
-    "stays over for less than the monitor's 5 ms grace (peak 1.073 in period 2 of 3; 0.97 and "
-    "0.96 in periods 1 and 3). A brake on the mean of two rises catches it but slows the paper's "
-    "flat cell by 2.8 % in its first period"
+    "joint's speed rises to 1.079 of its rating (the flat sponge; 1.073 with the sphere pad) at a "
+    "phase the table (the last period's path) did not foresee and faster than the brake (G5) "
+    "acts; it stays over for less than the monitor's 5 ms grace (0.966 and 0.964 in periods 1 "
+    "and 3). A brake on the mean of two rises catches it but slows the paper's flat cell by 2.8 % "
+    "in its first period"
 )
 
 
@@ -544,19 +548,20 @@ def test_steep_tilt_following_beats_the_fixed_tool_on_both(robot: str) -> None:
 
 @pytest.mark.parametrize("robot", KUKA)
 def test_steep_tilt_only_the_pad_touches_the_board(robot: str) -> None:
-    """With following, nothing but the pad touches the 20° board: its edge toward the robot rises
-    by the board's half length times sin 20° (with 0.30 m the LWR 4+'s forearm struck it at the
-    far end of the stroke, 141 N m on joint 2)."""
+    """With following, nothing but the pad (the flat face's elements) touches the 20° board: its
+    edge toward the robot rises by the board's half length times sin 20° (with 0.30 m the LWR 4+'s
+    forearm struck it at the far end of the stroke, 141 N m on joint 2)."""
     sc = load_scenario(
         SCENARIOS / "steep_tilt.toml", [f"robot={robot}", "orientation.compare=false"]
     )
     others: set[tuple[int, int]] = set()
 
     def tap(cell: WipingCell, t: float) -> None:
-        pad = cell.model.geom("pad").id
+        names = element_names(element_count(cell.model))
+        pad = {cell.model.geom(name).id for name in names}
         con = cell.data.contact
         for g1, g2 in zip(con.geom1.tolist(), con.geom2.tolist(), strict=True):
-            if pad not in (g1, g2):
+            if not pad & {g1, g2}:
                 others.add((g1, g2))
 
     res = run_method(sc, "diff", on_tick=tap)
@@ -594,8 +599,8 @@ def test_curved_tables_at_2s_meet_the_criteria_within_the_ratings(name: str) -> 
 def test_curved_tables_the_governor_slows_the_stroke_without_shortening_it(name: str) -> None:
     """The tool's stroke, period by period from the second, within 3 % of the stroke the cell was
     commanded (the target's extent: the DMP's path, which the governor executes slower, not
-    smaller). Tool against command: wavy 0.991, the cylinder 0.997–1.012, the bowl (not slowed)
-    0.975; in period 1, which starts from rest in contact, the bowl's is 0.956."""
+    smaller). Tool against command: wavy 0.992–0.995, the cylinder 1.001–1.014, the bowl (not
+    slowed) 0.974–0.977; in period 1, which starts from rest in contact, the bowl's is 0.966."""
     m = result_with(name).runs["diff"].metrics
     tool, commanded = m["stroke_extent_m_per_period"], m["commanded_extent_m_per_period"]
     assert len(tool) == 20
@@ -617,9 +622,9 @@ STROKE_REASON = (
     [
         pytest.param(name, marks=pytest.mark.xfail(strict=True, reason=STROKE_REASON + reason))
         for name, reason in (
-            ("wavy_surface", "0.958 (0.942 without following)"),
-            ("cylinder_surface", "0.899 (0.905 without following)"),
-            ("bowl_surface", "0.933 (0.935 without following)"),
+            ("wavy_surface", "0.968 (0.962 without following)"),
+            ("cylinder_surface", "0.886 (0.928 without following)"),
+            ("bowl_surface", "0.938 (0.944 without following)"),
         )
     ],
 )
@@ -629,7 +634,7 @@ def test_curved_tables_keep_the_demonstrated_stroke(name: str) -> None:
     assert extent == pytest.approx(m["stroke_extent_m_demonstrated"], rel=0.03)
 
 
-GOVERNED_BEATS = {"wavy_surface": "8", "cylinder_surface": "3.3"}
+GOVERNED_BEATS = {"wavy_surface": "7", "cylinder_surface": "3.2"}
 """A constant period, s, at which the scenario still asks the arm beyond its ratings (governor and
 monitor off)."""
 
@@ -637,9 +642,11 @@ monitor off)."""
 @pytest.mark.parametrize("name", sorted(GOVERNED_BEATS))
 def test_the_governor_beats_asking_for_a_slower_period(name: str) -> None:
     """The governed mean period at T = 2 s is shorter than a constant period that still asks the
-    arm beyond its ratings (wavy: 1.14 at 8 s, 1.13 at 10 s, 1.08 at 14 s; the cylinder: 1.05 at
-    3 s, 1.02 at 3.2 s, 1.01 at 3.3 s, 0.999 at 3.4 s): slowing only where the path needs it is
-    faster than slowing it all (wavy 6.3 s, the cylinder 3.06 s)."""
+    arm beyond its ratings, 6 periods (the wave: 1.24 at 5.5 s, 1.14 at 6 s, 1.03 at 7 s, 0.90 at
+    8 s; the cylinder: 1.008 at 3.04 s, 1.015 at 3.1 s, 1.007 at 3.2 s, 0.99 at 3.3 s): slowing
+    only where the path needs it is faster than slowing it all (the wave 5.28 s, the cylinder
+    3.01 s). With the sphere: the wave 1.14 at 8 s, 1.08 at 14 s, governed 6.6 s; the cylinder
+    1.01 at 3.3 s, governed 3.06 s."""
     period_s = GOVERNED_BEATS[name]
     slow = result_with(
         name,

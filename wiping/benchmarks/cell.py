@@ -60,7 +60,7 @@ def _wiping_cell(
     params = cell.config.scene
     k_z = cell.config.control.stiffness_n_per_m[2]
     centre = np.array(params.work_point, dtype=float)
-    centre[2] -= FORCE_N * (1.0 / params.tool.k_env_n_per_m + 1.0 / k_z)
+    centre[2] -= FORCE_N * (1.0 / params.tool.normal_stiffness_n_per_m + 1.0 / k_z)
     return cell, centre
 
 

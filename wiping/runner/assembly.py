@@ -77,14 +77,15 @@ def cell_config(scenario: Scenario) -> CellConfig:
 def start_height(scenario: Scenario, surface_z: float) -> float:
     """Tool-tip target height at the start: above the surface, or pressing with about F0.
 
-    In contact the target lies below the surface by F0 (1/k_env + 1/K_z) (the sponge and
-    the impedance's z spring in series) plus the pad's steady contact penetration.
+    In contact the target lies below the surface by F0 (1/k + 1/K_z) (the pad, k its
+    :attr:`~wiping.scene.tool.ToolParams.normal_stiffness_n_per_m`, and the impedance's z spring
+    in series) plus the pad's steady contact penetration.
     """
     task = scenario.task
     if task.start == "above":
         return surface_z + task.start_height_m
-    kz = scenario.control.stiffness_n_per_m[2]
-    depth = scenario.force.reference(0.0) * (1.0 / scenario.tool.k_env_n_per_m + 1.0 / kz)
+    k, kz = scenario.tool.normal_stiffness_n_per_m, scenario.control.stiffness_n_per_m[2]
+    depth = scenario.force.reference(0.0) * (1.0 / k + 1.0 / kz)
     return surface_z - depth - CONTACT_PENETRATION_M
 
 
@@ -307,7 +308,7 @@ def assemble(
         o, r = scenario.orientation, scenario.tool.pad_radius_m
         com = float(tool_com_in_ft_frame(cell.model)[2] - cell.model.site(TCP_SITE).pos[2])
         f_s = scenario.sensor.equivalent_cutoff_hz()
-        m, k = tool_mass(cell.model), scenario.tool.k_env_n_per_m
+        m, k = tool_mass(cell.model), scenario.tool.normal_stiffness_n_per_m
         face = face_of(scenario, cell)
         r = r if face is None else ELEMENT_RADIUS_M
         frame = SurfaceFrame(o, h0, cell.ik.home_quat, r, dt, m, com, f_s, k, face)

@@ -1,21 +1,21 @@
-"""The flat sponge (``tool.pad = "flat"``): a 6 cm disc or a 12 × 5 cm face on a tilt-compliant
-mount.
+"""The flat sponge (``tool.pad = "flat"``, the default): a 6 cm disc or a 12 × 5 cm face on a
+tilt-compliant mount.
 
 The sphere's geoms are removed from the ``sponge`` body and replaced by a ``face`` body below
 it, on two sprung hinges through the face's centre (``face_tilt_x``, ``face_tilt_y``: stiffness
 ``tool.face_tilt_stiffness_nm_per_rad``, range ± ``tool.face_tilt_range_deg``), that carries
 small spheres (radius :data:`ELEMENT_RADIUS_M`) whose lowest points lie in the face plane at the
 ``tool_tip`` site: by ``tool.face_shape`` (:func:`face_layout`) a disc of :data:`DISC_RADIUS_M`
-(a centre and two rings) or a 12 × 5 cm grid of :data:`FACE_GRID`. Each element touches the
-table at one point, so a face aligned with the table bears on every element and a tilted one
-(beyond the hinges' range) on its edge; the sprung slide ``sponge_joint`` (k_env) stays the
-face's compliance along the normal as a whole. The middle element is the geom ``pad`` (the
+(a centre and six elements on its rim) or a 12 × 5 cm grid of :data:`FACE_GRID`. Each element
+touches the table at one point, so a face aligned with the table bears on every element and a
+tilted one (beyond the hinges' range) on its edge; the sprung slide ``sponge_joint`` (k_env)
+stays the face's compliance along the normal as a whole. The middle element is the geom ``pad`` (the
 cell's contract), the others ``pad_1`` ... (:func:`element_names`); the contact sensor
 ``pad_contact`` sums the contacts of the whole ``face`` body. With
-``tool.face_element_stiffness_n_per_m`` > 0 each element sits on its own sprung slide along the
-face's normal (:func:`_element_body`) and the sensor sums the face's subtree, so that the face
-conforms to a curved table. Why this model and what was measured against the other options:
-``docs/simulation.md``, section 3, "The flat sponge".
+``tool.face_element_stiffness_n_per_m`` > 0 (the default, 400 N/m) each element sits on its own
+sprung slide along the face's normal (:func:`_element_body`) and the sensor sums the face's
+subtree, so that the face conforms to a curved table. Why this model and what was measured
+against the other options: ``docs/simulation.md``, section 3, "The flat sponge".
 
 Face frame (:mod:`wiping.cell.patch`): origin at the face centre, x along the tool's x, y
 along the tool's −y, z out of the face (−tool axis): with the face on a table, z is the table's
@@ -60,14 +60,19 @@ ELEMENT_TRAVEL_M = (-0.002, 0.015)
 
 FACE_SHAPES = ("rectangle", "disc")
 """``tool.face_shape``: the 12 × 5 cm rectangle (:data:`FACE_GRID`) or the round face of
-:data:`DISC_RADIUS_M` (a centre element and rings of :data:`DISC_RINGS`)."""
+:data:`DISC_RADIUS_M` (a centre element and the rings of :data:`DISC_RINGS`)."""
 DISC_RADIUS_M = 0.03
 """The round face's radius, m: 6 cm across, the smallest of the round faces (6-8 cm) a wiping
 sponge is made in; on the 16 cm wave a 7 cm one leaves the tool axis 5.7° from the normal under
 its centre, a 6 cm one 4.85° (``docs/simulation.md``, "The flat sponge")."""
-DISC_RINGS = (6, 12)
-"""Elements on the rings at half the radius and at the radius (19 with the centre: about one per
-1.5 cm², as the rectangle's one per 2 × 2.5 cm)."""
+DISC_RINGS = ((1.0, 6),)
+"""The disc's rings of elements around its centre: (radius as a fraction of
+:data:`DISC_RADIUS_M`, elements on it). One ring of six on the rim, seven elements with the
+centre: a tilted disc bears on its rim, and the rim's elements are what it bears on; each element
+carries a seventh of the face's load on its own spring. A centre and rings of 6 at 1.5 cm and
+12 at 3 cm (19 elements) gave the same figures within 0.1 N on the curved tables at 1.8 to 1.9
+times the sphere's cost, against 1.2 to 1.5 times for the seven (``docs/simulation.md``, "The
+flat sponge")."""
 
 
 @dataclass(frozen=True)
@@ -108,9 +113,9 @@ def face_layout(shape: str = "rectangle") -> FaceLayout:
     if shape == "disc":
         r = DISC_RADIUS_M
         pts = [(0.0, 0.0)]
-        for radius, count in zip((0.5 * r, r), DISC_RINGS, strict=True):
+        for fraction, count in DISC_RINGS:
             pts += [
-                (radius * math.cos(a), radius * math.sin(a))
+                (fraction * r * math.cos(a), fraction * r * math.sin(a))
                 for a in 2.0 * math.pi * np.arange(count) / count
             ]
         return FaceLayout(shape, np.array(pts), r, r)
@@ -205,19 +210,23 @@ def _face_body(
 
 
 def _element_body(
-    face: mujoco.MjsBody, i: int, pos: list[float], stiffness: float
+    face: mujoco.MjsBody, i: int, pos: list[float], stiffness: float, gravity: float
 ) -> mujoco.MjsBody:
-    """Element ``i``'s own body on a sprung slide along the face's normal (compliant elements)."""
+    """Element ``i``'s own body on a sprung slide along the face's normal (compliant elements),
+    its spring pre-loaded by the element's weight (``springref = m g / k``: with the tool
+    pointing down it hangs at 0, as the sponge does)."""
     body = face.add_body(name=f"face_element_{i}", pos=pos)
     body.mass = ELEMENT_MASS_KG
+    body.ipos = [0.0, 0.0, -ELEMENT_RADIUS_M]  # the sphere's centre
     body.inertia = [1e-8, 1e-8, 1e-8]
     body.explicitinertial = True
     damping = 2.0 * ELEMENT_DAMPING_RATIO * math.sqrt(stiffness * ELEMENT_MASS_KG)
     body.add_joint(
         name=f"face_element_slide_{i}",
         type=mujoco.mjtJoint.mjJNT_SLIDE,
-        axis=[0.0, 0.0, 1.0],
+        axis=[0.0, 0.0, -1.0],  # toward the flange: + is pushed into the face
         stiffness=[stiffness, 0.0, 0.0],
+        springref=ELEMENT_MASS_KG * gravity / stiffness,
         damping=[damping, 0.0, 0.0],
         range=list(ELEMENT_TRAVEL_M),
         limited=mujoco.mjtLimited.mjLIMITED_TRUE,
@@ -234,13 +243,16 @@ def add_flat_pad(
     range_deg: float,
     element_stiffness: float = 0.0,
     shape: str = "rectangle",
-) -> None:
+    gravity: float = 9.81,
+) -> float:
     """Replace the spherical ``pad`` (its collision geom ``pad``, with the contact parameters
     already written) by the face (module docstring); ``tip_z`` is the ``tool_tip`` site's height
     in the sponge body, which moves to the face's centre. ``element_stiffness`` > 0 (N/m) puts
     each element on its own sprung slide along the face's normal (:func:`_element_body`), so that
     the face conforms to a curved table; the contact sensor then sums the face's subtree.
-    ``shape``: the face's outline and elements (:func:`face_layout`).
+    ``shape``: the face's outline and elements (:func:`face_layout`). Returns the mass the face
+    hangs below the sponge (its own and its elements' bodies), kg, for the sponge's pre-load;
+    ``gravity`` (m/s²) pre-loads the elements' springs.
 
     Each element's contact takes the pad's ``solimp`` with dmin divided by the number of
     elements: n parallel soft contacts of impedance d act like one of n d / (1 + (n − 1) d) (as
@@ -267,7 +279,8 @@ def add_flat_pad(
     for i, (name, (x, y)) in enumerate(zip(element_names(layout.n), layout.xy, strict=True)):
         holder, at = face, [x, -y, -r]
         if element_stiffness > 0.0:
-            holder, at = _element_body(face, i, [x, -y, 0.0], element_stiffness), [0.0, 0.0, -r]
+            holder = _element_body(face, i, [x, -y, 0.0], element_stiffness, gravity)
+            at = [0.0, 0.0, -r]
         holder.add_geom(
             name=name,
             type=mujoco.mjtGeom.mjGEOM_SPHERE,
@@ -295,6 +308,7 @@ def add_flat_pad(
         mujoco.mjtObj.mjOBJ_XBODY if element_stiffness > 0.0 else mujoco.mjtObj.mjOBJ_BODY
     )
     sensor.objname = FACE_BODY
+    return FACE_MASS_KG + (layout.n * ELEMENT_MASS_KG if element_stiffness > 0.0 else 0.0)
 
 
 __all__ = [

@@ -16,7 +16,7 @@ from dataclasses import dataclass
 
 import mujoco
 
-from wiping.scene.face import FACE_SHAPES, add_flat_pad
+from wiping.scene.face import FACE_SHAPES, add_flat_pad, face_layout
 from wiping.util.validation import check_choice, check_positive, check_range, check_vector
 
 SPONGE_BODY = "sponge"
@@ -25,7 +25,7 @@ PAD_GEOM = "pad"
 PAD_VISUAL_GEOM = "pad_visual"
 TOOL_TIP_SITE = "tool_tip"
 PAD_KINDS = ("sphere", "flat")
-"""``tool.pad``: the 25 mm sphere, or the 12 × 5 cm flat face (:mod:`wiping.scene.face`)."""
+"""``tool.pad``: the 25 mm sphere, or the flat sponge (the default: :mod:`wiping.scene.face`)."""
 GRAVITY_M_S2 = 9.81
 """Gravity used for the sponge's spring pre-load (the model's own gravity is 9.81 m/s²)."""
 
@@ -47,17 +47,20 @@ class ToolParams:
             μ = 0.2, where dmin = 0.1 still lost a few samples every period
             (``docs/simulation.md``, section 3).
         contact_solref: the pad contact's ``solref`` (time constant s, damping ratio).
-        pad: ``"sphere"`` (the rounded pad of radius ``pad_radius_m``) or ``"flat"`` (a face of
-            small spheres on a tilt-compliant mount, ``face_shape``, :mod:`wiping.scene.face`;
-            ``pad_radius_m`` is then unused).
+        pad: ``"flat"`` (the default: a face of small sprung spheres on a tilt-compliant mount,
+            ``face_shape``, :mod:`wiping.scene.face`; ``pad_radius_m`` is then unused) or
+            ``"sphere"`` (the rounded pad of radius ``pad_radius_m``, the default before 0.3:
+            one contact point whatever the tool's tilt, and cheaper, ``docs/simulation.md``).
         face_tilt_stiffness_nm_per_rad: the flat face's tilt stiffness about its centre, per
             axis, N m/rad, in [0.05, 100].
         face_tilt_range_deg: how far the flat face tilts on its mount, deg, in [0.1, 30] (MuJoCo
             takes no joint of empty range; 0.1° is a stiff mount).
         face_element_stiffness_n_per_m: with the flat pad, each element's own spring along the
-            face's normal, N/m, in [0, 1e4]; 0 (the default): the elements are rigid on the face
+            face's normal, N/m, in [0, 1e4]: the sponge's local give, with which the face
+            conforms to a curved table. The default 400 N/m on the disc's seven elements is
+            2800 N/m over the face, about ``k_env``; 0 makes the elements rigid on the face
             (``docs/simulation.md``, "The flat sponge").
-        face_shape: the flat pad's face, ``"disc"`` (the default: 6 cm across, 19 elements, which
+        face_shape: the flat pad's face, ``"disc"`` (the default: 6 cm across, 7 elements, which
             follows a table curved over a short length, :data:`wiping.scene.face.DISC_RADIUS_M`)
             or ``"rectangle"`` (12 × 5 cm, 21 elements, its long side along the stroke: the
             seed's sponge; its 12 cm span most of the wave's 16 cm wavelength).
@@ -69,10 +72,10 @@ class ToolParams:
     pad_radius_m: float = 0.025
     contact_solimp: tuple[float, float, float, float, float] = (0.05, 0.95, 0.002, 0.5, 2.0)
     contact_solref: tuple[float, float] = (0.004, 1.0)
-    pad: str = "sphere"
+    pad: str = "flat"
     face_tilt_stiffness_nm_per_rad: float = 2.0
     face_tilt_range_deg: float = 5.0
-    face_element_stiffness_n_per_m: float = 0.0
+    face_element_stiffness_n_per_m: float = 400.0
     face_shape: str = "disc"
 
     def __post_init__(self) -> None:
@@ -97,6 +100,19 @@ class ToolParams:
         check_range("contact_solref[0]", ref[0], 0.0, 1.0, lo_open=True)
         check_positive("contact_solref[1]", ref[1])
 
+    @property
+    def normal_stiffness_n_per_m(self) -> float:
+        """The pad's stiffness along the tool axis with its whole face bearing, N/m: ``k_env``
+        for the sphere and a rigid face; for sprung elements ``k_env`` in series with the n
+        elements' springs side by side, 1 / (1/k_env + 1/(n k_e)) (the disc's default,
+        7 × 400 N/m: 1448 N/m). The runner's model of the pad (the start's depth, the compression
+        rate of eq. (27)) takes this one."""
+        k_e = self.face_element_stiffness_n_per_m
+        if self.pad != "flat" or k_e == 0.0:
+            return self.k_env_n_per_m
+        n = face_layout(self.face_shape).n
+        return 1.0 / (1.0 / self.k_env_n_per_m + 1.0 / (n * k_e))
+
 
 def sponge_preload_m(sponge_mass_kg: float, k_env_n_per_m: float) -> float:
     """Spring reference of ``sponge_joint``: ``q_ref = m g / k_env`` (m).
@@ -108,12 +124,13 @@ def sponge_preload_m(sponge_mass_kg: float, k_env_n_per_m: float) -> float:
 
 
 def configure_tool(spec: mujoco.MjSpec, tool: ToolParams) -> None:
-    """Write ``tool`` into ``spec``: sponge stiffness, damping and pre-load, pad size, friction and
-    contact parameters (the pad's lowest point stays at the ``tool_tip`` site)."""
+    """Write ``tool`` into ``spec``: sponge stiffness, damping and pre-load (for the weight of
+    everything the sponge's spring carries: the sponge body, and the flat pad's face), pad size,
+    friction and contact parameters (the pad's lowest point stays at the ``tool_tip`` site)."""
     joint = spec.joint(SPONGE_JOINT)
     joint.stiffness = [tool.k_env_n_per_m, 0.0, 0.0]  # linear term only (mujoco 4: polynomial)
     joint.damping = [tool.damping_n_s_per_m, 0.0, 0.0]
-    joint.springref = sponge_preload_m(float(spec.body(SPONGE_BODY).mass), tool.k_env_n_per_m)
+    carried = float(spec.body(SPONGE_BODY).mass)
     tip_z = float(spec.site(TOOL_TIP_SITE).pos[2])
     r = tool.pad_radius_m
     for name in (PAD_GEOM, PAD_VISUAL_GEOM):
@@ -125,7 +142,7 @@ def configure_tool(spec: mujoco.MjSpec, tool: ToolParams) -> None:
     pad.solimp = list(tool.contact_solimp)
     pad.solref = list(tool.contact_solref)
     if tool.pad == "flat":
-        add_flat_pad(
+        carried += add_flat_pad(
             spec,
             pad,
             tip_z,
@@ -133,7 +150,9 @@ def configure_tool(spec: mujoco.MjSpec, tool: ToolParams) -> None:
             tool.face_tilt_range_deg,
             tool.face_element_stiffness_n_per_m,
             tool.face_shape,
+            GRAVITY_M_S2,
         )
+    joint.springref = sponge_preload_m(carried, tool.k_env_n_per_m)
 
 
 __all__ = ["PAD_KINDS", "ToolParams", "configure_tool", "sponge_preload_m"]
