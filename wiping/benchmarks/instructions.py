@@ -8,7 +8,9 @@ same for the same code, inputs and libraries whatever else runs (valgrind is a D
 the instructions' own costs differ), but for a change of Python code on the same libraries the
 two move together, and a ratio of counts compares two versions without noise.
 
-``runner_instructions_per_tick`` is the count of ``tilted_compare`` with the Diff law run for
+``runner_instructions_per_tick`` is the count of ``tilted_compare`` with the Diff law and the
+sphere pad (``tool.pad = "sphere"``: valgrind 3.19, Debian 12's, stops with SIGILL at an AVX
+instruction that MuJoCo 4.2's ``mj_collision`` executes for the flat face's contacts) run for
 ``long`` adaptation periods minus the same run for ``short`` periods, over the ticks between them
 (set-up, settle, warm-up and imports cancel, as in :mod:`~wiping.benchmarks.runner`);
 ``runner_physics_instructions_per_tick`` is the part of it inside MuJoCo's ``mj_step1`` and
@@ -36,7 +38,8 @@ _RUN = (
     "import sys\n"
     "from wiping.config.load import load_scenario\n"
     "from wiping.app.experiment import run_method\n"
-    "run_method(load_scenario(sys.argv[1], [f'task.periods={sys.argv[2]}']), 'diff')\n"
+    "keys = [f'task.periods={sys.argv[2]}', 'tool.pad=sphere']\n"
+    "run_method(load_scenario(sys.argv[1], keys), 'diff')\n"
 )
 _TOTAL = re.compile(r"Collected\s*:\s*(\d+)")
 _PHYSICS = re.compile(r"^\s*([\d,]+)\s.*:(mj_step1|mj_step2)\s\[", re.MULTILINE)
