@@ -6,9 +6,10 @@
 # the C extension of wiping/cell/_physics_loop.c) when it or setup.py changes. `make test` also
 # builds the documentation site (the extra `docs`) with --strict, so a broken link or reference
 # fails it; `make docs` builds it alone into site/. `make results` runs every bundled scenario on
-# both KUKA arms into docs/results/metrics/ (and with the flat pad's two faces into
-# docs/results/metrics_flat*/) and renders docs/results.md and the README's headline
-# table from them; `make results-render` only renders (tests/test_results.py checks it is current).
+# both KUKA arms with the defaults into docs/results/metrics/ (and with the sphere and the flat
+# pad's rectangle into docs/results/metrics_sphere/ and metrics_flat_rectangle/) and renders
+# docs/results.md and the README's tables from them; `make results-render` only renders
+# (tests/test_results.py checks it is current).
 # It also runs `make wheel-check` (tools/wheel_check.sh): the sdist, the wheel built from it, installed
 # in a fresh venv outside the checkout, the command and a Panda-free subset of the tests against it.
 PYTHON ?= python3
@@ -54,7 +55,7 @@ docs: $(DOCS_STAMP)
 
 results: $(STAMP)
 	$(BIN)/python tools/results.py run
-	$(BIN)/python tools/results.py run --pad flat
+	$(BIN)/python tools/results.py run --pad sphere
 	$(BIN)/python tools/results.py run --pad rectangle
 	$(BIN)/python tools/results.py render
 

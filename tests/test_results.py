@@ -59,7 +59,7 @@ def test_every_bundled_scenario_has_committed_metrics(robot: str) -> None:
 def test_the_committed_metrics_are_results_only(pad: str) -> None:
     """Only ``metrics.json`` files, each of its scenario, robot and pad, without wall-clock
     entries."""
-    root, keys = results.PADS[pad]
+    root = results.PADS[pad][0]
     files = sorted(p for p in root.rglob("*") if p.is_file())
     assert files and all(p.name == "metrics.json" for p in files), files
     for path in files:
@@ -67,24 +67,25 @@ def test_the_committed_metrics_are_results_only(pad: str) -> None:
         name, robot = path.parent.parent.name, path.parent.name
         assert data["scenario"] == name and data["config"]["robot"] == robot, path
         tool = data["config"]["tool"]
-        assert tool.get("pad", "sphere") == ("sphere" if not keys else "flat"), path
-        if keys:
+        # the sphere's files were recorded before the key existed, when the sphere was the default
+        assert tool.get("pad", "sphere") == ("sphere" if pad == "sphere" else "flat"), path
+        if pad != "sphere":
             assert tool["face_shape"] == ("rectangle" if pad == "rectangle" else "disc"), path
         assert results.strip_wall_clock(data) == data, path
 
 
-@pytest.mark.parametrize("pad", ["flat", "rectangle"])
+@pytest.mark.parametrize("pad", list(results.PADS))
 @pytest.mark.parametrize("robot", results.FLAT_ROBOTS)
-def test_every_bundled_scenario_has_committed_flat_pad_metrics(robot: str, pad: str) -> None:
-    """Both pads in every scenario: each bundled one ran to its end with ``tool.pad = "flat"``,
-    with either face (``tools/results.py run --pad flat|rectangle --only NAME``)."""
+def test_every_bundled_scenario_has_committed_metrics_of_each_pad(robot: str, pad: str) -> None:
+    """Both pads in every scenario: each bundled one ran to its end with the sphere and with the
+    flat pad's either face (``tools/results.py run --pad sphere|flat|rectangle --only NAME``)."""
     for name in results.bundled():
         m = results.load(name, robot, pad)
         assert m is not None, f"no {pad} metrics.json of {name} on {robot}"
         assert all(r["status"] == "ok" for r in m["runs"].values()), name
 
 
-def test_the_readme_flat_pad_table_is_rendered() -> None:
+def test_the_readme_table_of_the_pads_is_rendered() -> None:
     text = results.README.read_text(encoding="utf-8")
     block = text[text.index(results.FLAT_BEGIN) : text.index(results.FLAT_END)]
     assert all(f"`{name}`" in block for name in results.FLAT_README)

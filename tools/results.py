@@ -12,11 +12,12 @@ the files are deterministic), and from the recorded envelope, ``docs/envelope/cl
     python tools/results.py compare v0.2.0   # the headline figures then and now, a table
 
 ``make results`` is ``run`` then ``render``; ``--only NAME,...`` and ``--robots`` narrow ``run``,
-``--jobs`` (default 2) sets how many scenarios run at once. ``run --pad flat`` runs them with the
-flat sponge instead (``--set tool.pad=flat``: its 6 cm disc; ``make results`` does so on both
-arms) into ``docs/results/metrics_flat/``, ``run --pad rectangle`` with its 12 × 5 cm face
-into ``docs/results/metrics_flat_rectangle/``; the README's second block and the Results page's
-"The flat sponge" section are rendered from both. ``tests/test_results.py`` checks,
+``--jobs`` (default 2) sets how many scenarios run at once. ``run`` (``--pad flat``) runs them with
+the defaults, whose pad is the flat sponge's 6 cm disc; ``run --pad sphere`` with the 25 mm sphere
+(``--set tool.pad=sphere``) into ``docs/results/metrics_sphere/``, ``run --pad rectangle`` with
+the flat pad's 12 × 5 cm face into ``docs/results/metrics_flat_rectangle/`` (``make results``
+runs all three on both arms); the README's second block and the Results page's "The three
+pads" section compare them. ``tests/test_results.py`` checks,
 byte for byte, that the committed page and README block are what ``render`` makes of the
 committed metrics, so a stale page fails CI.
 """
@@ -39,15 +40,16 @@ from typing import Any
 
 ROOT = Path(__file__).resolve().parents[1]
 METRICS = ROOT / "docs" / "results" / "metrics"
-METRICS_FLAT = ROOT / "docs" / "results" / "metrics_flat"
-"""The same runs with ``tool.pad = "flat"`` (``run --pad flat``: its default face, the 6 cm
-disc), on :data:`FLAT_ROBOTS`."""
+"""The runs with the defaults: the flat sponge's 6 cm disc (``run``, ``--pad flat``)."""
+METRICS_SPHERE = ROOT / "docs" / "results" / "metrics_sphere"
+"""The same runs with the 25 mm sphere (``run --pad sphere``: ``tool.pad = "sphere"``), on
+:data:`FLAT_ROBOTS`."""
 METRICS_RECTANGLE = ROOT / "docs" / "results" / "metrics_flat_rectangle"
-"""The same with the 12 × 5 cm face (``run --pad rectangle``)."""
+"""The same with the flat pad's 12 × 5 cm face (``run --pad rectangle``)."""
 PADS: dict[str, tuple[Path, tuple[str, ...]]] = {
-    "sphere": (METRICS, ()),
-    "flat": (METRICS_FLAT, ("tool.pad=flat",)),
-    "rectangle": (METRICS_RECTANGLE, ("tool.pad=flat", "tool.face_shape=rectangle")),
+    "flat": (METRICS, ()),
+    "sphere": (METRICS_SPHERE, ("tool.pad=sphere",)),
+    "rectangle": (METRICS_RECTANGLE, ("tool.face_shape=rectangle",)),
 }
 """``--pad``: where each pad's metrics go, and the ``--set`` keys of its runs."""
 FLAT_ROBOTS = ("iiwa14", "lwr4")
@@ -62,10 +64,8 @@ WALL_CLOCK_KEYS = frozenset({"coverage_seconds"})
 """Entries of a run's metrics that are wall-clock times, not results: never committed."""
 BEGIN = "<!-- results:begin (made by `make results` from docs/results/metrics; do not edit) -->"
 END = "<!-- results:end -->"
-FLAT_BEGIN = (
-    "<!-- flat:begin (made by `make results` from docs/results/metrics_flat; do not edit) -->"
-)
-FLAT_END = "<!-- flat:end -->"
+FLAT_BEGIN = "<!-- pads:begin (made by `make results` from docs/results/metrics*; do not edit) -->"
+FLAT_END = "<!-- pads:end -->"
 FLAT_README = (
     "tilted_compare",
     "steep_tilt",
@@ -75,7 +75,7 @@ FLAT_README = (
     "area_lissajous",
     "area_wavy",
 )
-"""The scenarios of the README's flat-pad block (every one is on the Results page)."""
+"""The scenarios of the README's block of the three pads (every one is on the Results page)."""
 Metrics = dict[str, Any]
 
 
@@ -98,7 +98,7 @@ def bundled() -> dict[str, str]:
     return out
 
 
-def run_one(wiping: str, name: str, robot: str, tmp: Path, pad: str = "sphere") -> str:
+def run_one(wiping: str, name: str, robot: str, tmp: Path, pad: str = "flat") -> str:
     """Run one scenario on one robot (with the ``pad``) and keep its stripped ``metrics.json``;
     a status line."""
     out = tmp / f"{name}@{robot}"
@@ -119,7 +119,7 @@ def run_one(wiping: str, name: str, robot: str, tmp: Path, pad: str = "sphere") 
 
 
 def run_all(
-    names: Iterable[str], robots: Iterable[str], jobs: int, wiping: str, pad: str = "sphere"
+    names: Iterable[str], robots: Iterable[str], jobs: int, wiping: str, pad: str = "flat"
 ) -> int:
     """Run ``names`` × ``robots`` with ``jobs`` at a time; the number that wrote no metrics."""
     pairs = [(n, r) for n in names for r in robots]
@@ -137,7 +137,7 @@ def run_all(
 
 
 # ------------------------------------------------------------------------------- reading
-def load(name: str, robot: str, pad: str = "sphere") -> Metrics | None:
+def load(name: str, robot: str, pad: str = "flat") -> Metrics | None:
     """The committed ``metrics.json`` of ``name`` on ``robot`` with the ``pad``, or None if there
     is none."""
     path = PADS[pad][0] / name / robot / "metrics.json"
@@ -531,16 +531,16 @@ def _axis(runs: dict[str, Metrics]) -> str:
 
 
 def flat_rows(names: Iterable[str], robot: str = FLAT_ROBOTS[0]) -> list[list[str]]:
-    """One row per scenario with flat-pad metrics on ``robot``: its headline figure with the
-    sphere, the disc and the rectangle; the disc's and the rectangle's contact area and tool axis
+    """One row per scenario with metrics on ``robot``: its headline figure with the sphere, the
+    disc (the defaults) and the rectangle; the disc's and the rectangle's contact area and tool axis
     in the last period; the disc's joint speed peak and period executed."""
     figures = {h.scenario: h for h in HEADLINES}
     rows = []
     for name in names:
-        disc, rect = load(name, robot, "flat"), load(name, robot, "rectangle")
+        disc, rect = load(name, robot), load(name, robot, "rectangle")
         if disc is None or name not in figures:
             continue
-        h, sphere = figures[name], load(name, robot)
+        h, sphere = figures[name], load(name, robot, "sphere")
         cells = []
         for m in (sphere, disc, rect):
             cells.append("–" if m is None else h.figure(m))
@@ -560,7 +560,7 @@ FLAT_HEADER = [
     "scenario",
     "figure",
     "sphere",
-    "disc, 6 cm",
+    "disc, 6 cm (default)",
     "rectangle, 12 × 5 cm",
     "in contact, last period: disc (per run)",
     "rectangle",
@@ -572,7 +572,7 @@ FLAT_HEADER = [
 
 
 def flat_block() -> str:
-    """The README's flat-pad block, markers included (:data:`FLAT_README`)."""
+    """The README's block of the three pads, markers included (:data:`FLAT_README`)."""
     return "\n".join([FLAT_BEGIN, *table(FLAT_HEADER, flat_rows(FLAT_README)), FLAT_END])
 
 
@@ -662,17 +662,17 @@ def page() -> str:
             "",
             *section_area(names),
             "",
-            "## The flat sponge",
+            "## The three pads",
             "",
-            "Every bundled scenario with `--set tool.pad=flat` on both KUKA arms, with the flat "
-            "pad's 6 cm disc (its default face; `docs/results/metrics_flat/`, "
-            "`tools/results.py run --pad flat`) and its 12 × 5 cm rectangle "
-            "(`--set tool.face_shape=rectangle`; `docs/results/metrics_flat_rectangle/`, "
-            "`--pad rectangle`): the headline figure against the sphere's, the share of the face "
-            "in contact in the last period (each run of the scenario, in the order of its "
-            "figure), the tool axis's error to the normal under the face's centre and, in "
-            "parentheses, to the normal of the least-squares plane of the table under the face "
-            "(`normal_face`).",
+            "Every bundled scenario on both KUKA arms with the three pads: the 25 mm sphere "
+            "(`--set tool.pad=sphere`, the default before 0.3; `docs/results/metrics_sphere/`, "
+            "`tools/results.py run --pad sphere`), the flat sponge's 6 cm disc (the defaults, "
+            "the runs above) and its 12 × 5 cm rectangle (`--set tool.face_shape=rectangle`; "
+            "`docs/results/metrics_flat_rectangle/`, `--pad rectangle`): the headline figure, "
+            "the share of the face in contact in the last period (each run of the scenario, in "
+            "the order of its figure), the tool axis's error to the normal under the face's "
+            "centre and, in parentheses, to the normal of the least-squares plane of the table "
+            "under the face (`normal_face`).",
             "",
             "### iiwa 14",
             "",
@@ -721,7 +721,7 @@ def main(argv: list[str] | None = None) -> int:
     p.add_argument("--robots", default=",".join(ROBOTS))
     p.add_argument("--only", default="", help="comma-separated scenario names (default: all)")
     p.add_argument("--jobs", type=int, default=2)
-    p.add_argument("--pad", choices=tuple(PADS), default="sphere", help="run: the pad (PADS)")
+    p.add_argument("--pad", choices=tuple(PADS), default="flat", help="run: the pad (PADS)")
     p.add_argument("--wiping", default=str(Path(sys.executable).with_name("wiping")))
     args = p.parse_args(argv)
     if args.action == "run":
