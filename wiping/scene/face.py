@@ -70,9 +70,9 @@ DISC_RINGS = ((1.0, 6),)
 :data:`DISC_RADIUS_M`, elements on it). One ring of six on the rim, seven elements with the
 centre: a tilted disc bears on its rim, and the rim's elements are what it bears on; each element
 carries a seventh of the face's load on its own spring. A centre and rings of 6 at 1.5 cm and
-12 at 3 cm (19 elements) gave the same figures within 0.1 N on the curved tables at 1.8 to 1.9
-times the sphere's cost, against 1.2 to 1.5 times for the seven (``docs/simulation.md``, "The
-flat sponge")."""
+12 at 3 cm (19 elements) gave the curved tables' figures within 0.025 N at 1.82 to 1.88 times
+the sphere's cost, against 1.30 to 1.48 times for the seven (``docs/simulation.md``, "The flat
+sponge")."""
 
 
 @dataclass(frozen=True)
