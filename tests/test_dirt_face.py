@@ -8,6 +8,7 @@ import math
 import numpy as np
 import pytest
 
+from wiping.errors import ConfigError
 from wiping.runner.dirt import replay, replay_series
 from wiping.scene.dirt import CoverageParams, DirtMap, FaceFootprint, contact_data
 from wiping.scene.face import DISC_RADIUS_M, FACE_HALF_X_M, FACE_HALF_Y_M, element_xy
@@ -52,6 +53,13 @@ def test_the_disc_footprint_splits_the_disc_among_its_elements() -> None:
     again = FaceFootprint.from_params(face.params())
     assert again.shape == "disc"
     np.testing.assert_array_equal(again.areas, face.areas)
+    old = np.array([DISC_RADIUS_M, DISC_RADIUS_M, -1.0, 19.0])  # the 19-element disc's runs
+    with pytest.raises(ConfigError) as err:
+        FaceFootprint.from_params(old)
+    assert str(err.value) == (
+        "face_params describe a disc of 19 elements, radius 0.03 m; this version's disc has 7, "
+        "radius 0.03 m (run it again)"
+    )
 
 
 def test_a_full_patch_wipes_the_face_width_at_the_preston_share() -> None:

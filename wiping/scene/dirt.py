@@ -340,9 +340,15 @@ class FaceFootprint:
         """The footprint of :meth:`params`, elements in :func:`wiping.scene.face.element_xy`'s
         order (the middle one first, then row by row, or ring by ring)."""
         hx, hy, nx, ny = (float(v) for v in params)
-        if nx < 0:
-            return face_footprint("disc")
-        return cls(grid_xy(hx, hy, int(nx), int(ny)))
+        if nx >= 0:
+            return cls(grid_xy(hx, hy, int(nx), int(ny)))
+        disc = face_footprint("disc")
+        if int(ny) != disc.n or not math.isclose(hx, disc.hx):
+            raise ConfigError(
+                f"face_params describe a disc of {int(ny)} elements, radius {hx:g} m; this "
+                f"version's disc has {disc.n}, radius {disc.hx:g} m (run it again)"
+            )
+        return disc
 
     def elements(self, u: np.ndarray, v: np.ndarray) -> np.ndarray:
         """The element whose part holds each face-frame point (u, v), −1 off the face."""

@@ -58,11 +58,16 @@ def footprint_of(run: RunResult) -> FaceFootprint:
     return FaceFootprint(element_xy()) if params is None else FaceFootprint.from_params(params)
 
 
+def _extent_mm(face: FaceFootprint) -> tuple[float, float, float, float]:
+    """The face's outline, (x0, x1, y0, y1), mm."""
+    return (-1e3 * face.hx, 1e3 * face.hx, -1e3 * face.hy, 1e3 * face.hy)
+
+
 def _draw_pressure(ax: Axes, forces: np.ndarray, face: FaceFootprint, vmax: float) -> Any:
     """The pressure map of one tick: tiles for the rectangle, the elements' dots for the disc."""
-    ext = (-1e3 * face.hx, 1e3 * face.hx, -1e3 * face.hy, 1e3 * face.hy)
     if face.shape != "disc":
         grid = pressure_grid(forces, face)
+        ext = _extent_mm(face)
         return ax.imshow(grid, origin="lower", extent=ext, vmin=0.0, vmax=vmax, cmap="magma")
     ax.add_patch(Circle((0.0, 0.0), 1e3 * face.hx, fill=False, color="0.5", lw=0.8))
     xy = 1e3 * face.xy
@@ -103,7 +108,7 @@ def _per_period(ax1: Axes, ax2: Axes, runs: Mapping[str, RunResult]) -> None:
 
 def _pressure_maps(fig: Figure, axes: list[Axes], name: str, run: RunResult, vmax: float) -> None:
     s, face = run.series, footprint_of(run)
-    extent = (-1e3 * face.hx, 1e3 * face.hx, -1e3 * face.hy, 1e3 * face.hy)
+    extent = _extent_mm(face)
     image = None
     for ax, i in zip(axes, last_period_ticks(s["period"]), strict=False):
         image = _draw_pressure(ax, s["patch_forces"][i], face, vmax)
