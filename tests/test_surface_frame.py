@@ -6,12 +6,14 @@ from __future__ import annotations
 import math
 
 import numpy as np
+import pytest
 
 from wiping.adaptation.base import Observation
 from wiping.adaptation.normal import OrientationParams, normal_from_tilt
 from wiping.analysis.normal import angle_deg
 from wiping.cell import CellConfig, WipingCell
 from wiping.config.load import load_scenario
+from wiping.errors import ConfigError
 from wiping.runner.assembly import assemble
 from wiping.runner.loop import ClosedLoop
 from wiping.runner.stages import settle, warm_up
@@ -22,8 +24,8 @@ H0 = 0.35
 HOME = np.array([0.0, 0.0, 1.0, 0.0])  # 180° about y: the tool pointing down
 
 
-def frame(follow: bool = True) -> SurfaceFrame:
-    o = OrientationParams(normal="estimated", follow=follow)
+def frame(follow: bool = True, placement: str = "column") -> SurfaceFrame:
+    o = OrientationParams(normal="estimated", follow=follow, placement=placement)  # type: ignore[arg-type]
     return SurfaceFrame(o, H0, HOME, 0.025, 0.004)
 
 
@@ -47,14 +49,23 @@ def test_without_tilt_the_target_is_x_y_z() -> None:
     np.testing.assert_allclose(vel, yd[:3], atol=1e-15)
 
 
-def test_eq_25_offsets_along_the_learned_normal_with_its_velocity() -> None:
-    f = frame()
+@pytest.mark.parametrize("placement", ["normal", "column"])
+def test_eq_25_places_the_offset_with_its_velocity(placement: str) -> None:
+    """(25): along the learned normal from (x, y, h0); (25c): on the vertical through (x, y), by
+    (z − h0) / n_z. Either velocity is the target's derivative along the DMP's motion."""
+    f = frame(placement=placement)
     y = np.array([0.6, 0.01, 0.33, 0.05, 0.3])
     yd = np.array([0.3, 0.02, -0.01, 0.4, -0.8])
     pos, vel = np.zeros(3), np.zeros(3)
     quat = f.target(y, yd, pos, vel)
     n = normal_from_tilt(0.05, 0.3)
-    np.testing.assert_allclose(pos, [0.6, 0.01, H0] + (0.33 - H0) * n, atol=1e-15)
+    if placement == "normal":
+        expected = [0.6, 0.01, H0] + (0.33 - H0) * n
+    else:
+        expected = np.array([0.6, 0.01, H0 + (0.33 - H0) / n[2]])
+        # the same unit gain along n as (25): the offset's component along n is z − h0
+        assert float((expected - [0.6, 0.01, H0]) @ n) == pytest.approx(0.33 - H0, abs=1e-15)
+    np.testing.assert_allclose(pos, expected, atol=1e-15)
     h = 1e-6
     p1, p0 = np.zeros(3), np.zeros(3)
     f.target(y + h * yd, yd, p1, np.zeros(3))
@@ -64,6 +75,11 @@ def test_eq_25_offsets_along_the_learned_normal_with_its_velocity() -> None:
     assert quat is not None
     np.testing.assert_allclose(rotation(HOME)[:, 2], [0.0, 0.0, -1.0], atol=1e-12)
     np.testing.assert_allclose(rotation(quat)[:, 2], -n, atol=1e-12)
+
+
+def test_placement_is_checked() -> None:
+    with pytest.raises(ConfigError, match=r"^placement must be one of"):
+        OrientationParams(normal="estimated", placement="vertical")  # type: ignore[arg-type]
 
 
 def test_quaternion_product() -> None:

@@ -40,6 +40,7 @@ from wiping.errors import ConfigError
 from wiping.util.validation import check_choice, check_range
 
 NORMAL_SOURCES: tuple[str, ...] = ("z", "estimated")
+PLACEMENTS: tuple[str, ...] = ("normal", "column")
 _SIN2_STEEPEST = math.sin(math.radians(30.0)) ** 2
 """sin² of the steepest angle between a sliding direction and the estimated tangent plane."""
 
@@ -78,6 +79,12 @@ class OrientationParams:
             surface (the sensor's and the two filters' group delays; :func:`estimate_delay`)
             before the DMP learns it, so that the learned profile is in phase with the table
             (:mod:`wiping.adaptation.tilt`).
+        placement: where the normal DOF's offset puts the tool tip
+            (:mod:`wiping.runner.surface_frame`): ``"normal"`` (eq. (25), the default: along the
+            learned normal from (x, y, h0), which draws the stroke's ends inward on a curved or
+            tilted table) or ``"column"`` (eq. (25c): on the vertical through the demonstrated
+            (x, y), so the stroke on the table keeps the demonstrated extent; the curved tables'
+            scenarios use it).
     """
 
     normal: Literal["z", "estimated"] = "z"
@@ -91,9 +98,11 @@ class OrientationParams:
     max_tilt_rate_deg_s: float = 120.0
     lag_compensation: bool = True
     cop_weight: float = 0.5
+    placement: Literal["normal", "column"] = "normal"
 
     def __post_init__(self) -> None:
         check_choice("normal", self.normal, NORMAL_SOURCES)
+        check_choice("placement", self.placement, PLACEMENTS)
         for name in ("follow", "compare", "lag_compensation"):
             if not isinstance(getattr(self, name), bool):
                 raise ConfigError(f"{name} must be true or false, got {getattr(self, name)!r}")

@@ -10,9 +10,11 @@ both halves of that claim:
   direction in each period, against ``stroke_extent_m_demonstrated``, the same for the
   demonstration, and ``commanded_extent_m_per_period``, the same of the target the cell was given
   — a governor that shortened the stroke instead of slowing it would show here. (The tool's
-  stroke is shorter than the demonstration's for reasons that are not the governor's: the DMP's
-  limit cycle is about 3 % smaller than the stroke it learned, and on a curved table eq. (25)
-  places the tip along the learned normal, inward at the stroke's ends);
+  stroke can be shorter than the demonstration's for reasons that are not the governor's: with
+  ``task.demo_fit = "lwr"`` the DMP's limit cycle is 2.8 % smaller than the stroke it learned,
+  with ``orientation.placement = "normal"`` eq. (25) places the tip along the learned normal,
+  inward at the stroke's ends of a curved table, and a joint at its position limit stops the
+  tip short);
 * ``phase_rate_scale_min`` and ``governor_slowdown`` (the mean effective period over the mean
   nominal one, minus 1; 0 for a run the governor did not touch).
 

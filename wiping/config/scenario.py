@@ -71,6 +71,11 @@ class TaskSection:
         demo_periods: demonstration periods, in [0, 100] (at least 1 for ``demo = "online"``).
         demo: ``"batch"`` (the DMP is fitted to the demonstration before the run) or
             ``"online"`` (the robot follows the demonstration while the DMP learns it).
+        demo_fit: the batch fit's regression (``demo = "batch"``): ``"lwr"`` (locally weighted
+            regression, the default: the fixed point of the paper's RLS, eqs. (6)–(9), whose
+            smoothing bias shrinks the stroke's limit cycle by 2.8 %, 0.233 of 0.24 m) or
+            ``"ls"`` (global least squares of eq. (3): the DMP plays the stroke it was shown; the
+            curved tables' scenarios, held to the demonstrated stroke, use it).
         start: ``"contact"`` (start pressing with about F0) or ``"above"`` (start
             ``start_height_m`` above the surface).
         start_height_m: m, in [0, 0.2].
@@ -89,6 +94,7 @@ class TaskSection:
     periods: int = 20
     demo_periods: int = 3
     demo: Literal["online", "batch"] = "batch"
+    demo_fit: Literal["lwr", "ls"] = "lwr"
     start: Literal["contact", "above"] = "contact"
     start_height_m: float = 0.03
     variability: float = 0.0
@@ -102,6 +108,7 @@ class TaskSection:
         check_int("periods", self.periods, 1, 10000)
         check_int("demo_periods", self.demo_periods, 0, 100)
         check_choice("demo", self.demo, ("online", "batch"))
+        check_choice("demo_fit", self.demo_fit, ("lwr", "ls"))
         check_choice("start", self.start, ("contact", "above"))
         check_range("start_height_m", self.start_height_m, 0.0, 0.2)
         check_range("variability", self.variability, 0.0, 0.2)

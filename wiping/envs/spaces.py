@@ -133,7 +133,7 @@ def observe(
         o[9:12] = cell.tool_tip_vel()
         if parts.frame is None:
             o[12:15] = dmp.y
-        else:  # the DMP's 5 DOFs mapped to the tool tip's target (eq. (25))
+        else:  # the DMP's 5 DOFs mapped to the tool tip's target (eq. (25c) or (25))
             pos, vel = np.zeros(3), np.zeros(3)
             parts.frame.target(dmp.y, dmp.yd, pos, vel)
             o[12:15] = pos

@@ -120,10 +120,10 @@ def make_dmp(scenario: Scenario, demo: Demonstration, goal: np.ndarray, dt: floa
     tilt DOFs of an estimated normal) — ready for the demonstration stage.
 
     With ``task.demo = "batch"`` x and y are fitted to ``task.demo_periods`` periods of the
-    demonstration (sampled at ``dt``), z and the tilt to constants at their goals, and every DOF
-    repeats; with ``"online"`` x and y are in learning mode (the runner feeds the
-    demonstration). The phase source is ``dmp.phase_source``'s, at the nominal
-    Ω = 2π / ``task.period_s``.
+    demonstration (sampled at ``dt``, by ``task.demo_fit``'s regression), z and the tilt to
+    constants at their goals, and every DOF repeats; with ``"online"`` x and y are in learning
+    mode (the runner feeds the demonstration). The phase source is ``dmp.phase_source``'s, at
+    the nominal Ω = 2π / ``task.period_s``.
     """
     task = scenario.task
     n = goal.size
@@ -136,7 +136,7 @@ def make_dmp(scenario: Scenario, demo: Demonstration, goal: np.ndarray, dt: floa
         pos[:, Z_DOF] = goal[Z_DOF]
         if n > 3:
             pos = np.hstack([pos, np.tile(goal[3:], (pos.shape[0], 1))])
-        dmp.fit_batch(t_fit, pos, n_periods=periods)
+        dmp.fit_batch(t_fit, pos, n_periods=periods, method=task.demo_fit)
         dmp.set_mode(range(n), "repeat")
     else:
         dmp.set_mode([0, 1], "learn")
@@ -232,8 +232,8 @@ class Parts:
         perception: the camera and tracker that gesture coaching sees the markers through
             (``coaching.perception = "camera"``), or ``None`` (the tutor's positions).
         tilt_laws: the laws of the tilt DOFs (an estimated normal), else empty.
-        frame: the surface frame (eq. (25), the normal estimate) when the normal is estimated,
-            else ``None`` (the DMP's x, y, z are the target).
+        frame: the surface frame (eq. (25c) or (25), the normal estimate) when the normal is
+            estimated, else ``None`` (the DMP's x, y, z are the target).
         patch: the flat pad's contact patch, read every recorded tick (``tool.pad = "flat"``),
             else ``None``.
     """

@@ -30,7 +30,7 @@ velocity is the executed one. s = 1 while the demonstration or the person sets t
 
 With an estimated normal (``orientation.normal = "estimated"``) the sensors also update the normal
 estimate, which becomes the force laws' direction; the tilt laws add the tilt DOFs' references
-to the same DMP update, and the target is eq. (25) of :mod:`wiping.runner.surface_frame`.
+to the same DMP update, and the target is eq. (25c) (or (25)) of :mod:`wiping.runner.surface_frame`.
 """
 
 from __future__ import annotations
@@ -246,10 +246,10 @@ class ClosedLoop:
     def govern(self, phase: float, free: bool = True) -> float:
         """The governor's scale s for this tick (1 without one, or while the demonstration or
         the person sets the pace, ``free`` false): ξ = d(task)/dφ of the DMP's state (z = dy/dφ,
-        through eq. (25) with a surface frame) and the frame site's Jacobian give the required
-        ratio of eq. (G1) at the DMP's Ω when the phase enters a new bin of the governor's table,
-        and the last tick's fastest physics step (eq. (G4)) the measured one, stored at ``phase``
-        in either case; also kept as :attr:`rate`."""
+        through eq. (25c) or (25) with a surface frame) and the frame site's Jacobian give the
+        required ratio of eq. (G1) at the DMP's Ω when the phase enters a new bin of the
+        governor's table, and the last tick's fastest physics step (eq. (G4)) the measured one,
+        stored at ``phase`` in either case; also kept as :attr:`rate`."""
         g = self.governor
         if g is None:
             return 1.0

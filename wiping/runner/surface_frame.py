@@ -2,12 +2,17 @@
 
 With ``normal = "estimated"`` the DMP has five DOFs with one phase: the stroke x, y (world, as
 demonstrated), the normal DOF z and the tilt (r_x, r_y) of eq. (23), whose learned normal n(r)
-(eq. 23a) places the tool tip::
+(eq. 23a) places the tool tip, by ``orientation.placement``, along n(r) (``"normal"``, the
+default) or on the vertical through the demonstrated (x, y) (``"column"``, the curved tables')::
 
+    p = (x, y, h0 + (z − h0) / n_z)                                              (25c)
+    ṗ = (ẋ, ẏ, ż / n_z − (z − h0) ṅ_z / n_z²)
     p = (x, y, h0) + (z − h0) n(r)                                               (25)
     ṗ = (ẋ, ẏ, 0) + ż n(r) + (z − h0) ṅ(r, ṙ)
 
-h0 being the table height at the work point. With n = e_z (25) is the plain target (x, y, z).
+h0 being the table height at the work point. Both move the tip along n(r) with unit gain per
+unit of z; (25c) keeps the demonstrated stroke's extent on a curved or tilted table, (25) draws
+its ends inward. With n = e_z both are the plain target (x, y, z).
 With ``orientation.follow`` the orientation target is R(r) applied to the tool's nominal
 orientation, so the tool axis points along −n(r).
 
@@ -18,9 +23,9 @@ normal.NormalEstimator`) from the inertia-compensated F/T force and the contact 
     q̇ = (F_a(k) − F_a(k−1)) / (k_env dt),   F_a = −F_c · a,   v_pad = v_tcp − q̇ a      (27)
 
 The force laws keep the sensor's force (fed to Diff, the compensated force drove it unstable).
-Why (25) rather than keeping the demonstrated x, and what (26) and (27) buy (measured on
-``steep_tilt``): ``docs/method.md``, section 13, "Where the DOFs act" and "The sensing behind
-the estimate".
+Why (25) on the tilt and (25c) on the curved tables, what each buys, and what (26) and (27) buy
+(measured on ``steep_tilt``): ``docs/method.md``, section 13, "Where the DOFs act" and "The
+sensing behind the estimate".
 """
 
 from __future__ import annotations
@@ -60,7 +65,7 @@ def quat_mul(a: np.ndarray, b: np.ndarray) -> np.ndarray:
 
 
 class SurfaceFrame:
-    """Eq. (25) and the normal estimate of one run (module docstring).
+    """Eqs. (25c), (25) and the normal estimate of one run (module docstring).
 
     Args:
         params: the ``orientation`` section.
@@ -188,13 +193,17 @@ class SurfaceFrame:
     def target(
         self, y: np.ndarray, yd: np.ndarray, pos: np.ndarray, vel: np.ndarray
     ) -> np.ndarray | None:
-        """Eq. (25): the DMP's output ``y``, ``yd`` (5 DOFs) to the tool tip's target position
-        and velocity (written into ``pos``, ``vel``); returns the orientation target (w, x, y, z)
-        with ``follow``, else ``None`` (tool pointing down)."""
+        """Eq. (25c) or (25): the DMP's output ``y``, ``yd`` (5 DOFs) to the tool tip's target
+        position and velocity (written into ``pos``, ``vel``); returns the orientation target
+        (w, x, y, z) with ``follow``, else ``None`` (tool pointing down)."""
         rx, ry = float(y[3]), float(y[4])
         n = normal_from_tilt(rx, ry, out=self.learned_normal)
+        d = float(y[2]) - self.anchor_z
         pos[0], pos[1], pos[2] = y[0], y[1], self.anchor_z
-        pos += (float(y[2]) - self.anchor_z) * n
+        if self.params.placement == "column":  # (25c)
+            pos[2] += d / float(n[2])
+        else:  # (25)
+            pos += d * n
         self._velocity(y, yd, n, vel)
         if not self.params.follow:
             return None
@@ -212,13 +221,17 @@ class SurfaceFrame:
             out[3:] = 0.0
 
     def _velocity(self, y: np.ndarray, v: np.ndarray, n: np.ndarray, out: np.ndarray) -> None:
-        """ṗ of eq. (25) for the DMP's rate ``v`` (ẏ per second, or z per radian of phase) at its
-        state ``y``, with ``n`` = n(r) there, into ``out`` (3)."""
+        """ṗ of eq. (25) or (25c) for the DMP's rate ``v`` (ẏ per second, or z per radian of
+        phase) at its state ``y``, with ``n`` = n(r) there, into ``out`` (3)."""
         rx, ry = float(y[3]), float(y[4])
         nd = normal_rate(rx, ry, float(v[3]), float(v[4]))
         d = float(y[2]) - self.anchor_z
         out[0], out[1], out[2] = v[0], v[1], 0.0
-        out += float(v[2]) * n + d * nd
+        if self.params.placement == "column":  # (25c)
+            nz = float(n[2])
+            out[2] = float(v[2]) / nz - d * float(nd[2]) / (nz * nz)
+        else:  # (25)
+            out += float(v[2]) * n + d * nd
 
     def set_cell_target(self, cell: WipingCell, y: np.ndarray, yd: np.ndarray) -> None:
         """:meth:`target` handed to the cell."""
