@@ -452,24 +452,11 @@ needs_panda = pytest.mark.skipif(
 )
 
 
-PANDA_WAVE = (
-    "the Panda on the wave: while the tilt DOFs learn the wave's profile in period 2 one "
-    "joint's speed rises to 1.079 of its rating (the flat sponge; 1.073 with the sphere pad) at a "
-    "phase the table (the last period's path) did not foresee and faster than the brake (G5) "
-    "acts; it stays over for less than the monitor's 5 ms grace (0.966 and 0.964 in periods 1 "
-    "and 3). A brake on the mean of two rises catches it but slows the paper's flat cell by 2.8 % "
-    "in its first period"
-)
-
-
 def _robot_cases() -> list[object]:
     cases: list[object] = []
     for name in sorted(p.stem for p in SCENARIOS.glob("*.toml")):
         cases.append(pytest.param(name, "lwr4", id=f"{name}-lwr4"))
-        marks = [needs_panda]
-        if name == "wavy_surface":
-            marks.append(pytest.mark.xfail(strict=True, reason=PANDA_WAVE))
-        cases.append(pytest.param(name, "panda", marks=marks, id=f"{name}-panda"))
+        cases.append(pytest.param(name, "panda", marks=needs_panda, id=f"{name}-panda"))
     return cases
 
 
@@ -599,8 +586,8 @@ def test_curved_tables_at_2s_meet_the_criteria_within_the_ratings(name: str) -> 
 def test_curved_tables_the_governor_slows_the_stroke_without_shortening_it(name: str) -> None:
     """The tool's stroke, period by period from the second, within 3 % of the stroke the cell was
     commanded (the target's extent: the DMP's path, which the governor executes slower, not
-    smaller). Tool against command: wavy 0.992–0.995, the cylinder 1.001–1.014, the bowl (not
-    slowed) 0.974–0.977; in period 1, which starts from rest in contact, the bowl's is 0.966."""
+    smaller). Tool against command: wavy 0.991–0.996, the cylinder 0.982–1.007, the bowl (not
+    slowed) 0.974–0.978; in period 1, which starts from rest in contact, the bowl's is 0.965."""
     m = result_with(name).runs["diff"].metrics
     tool, commanded = m["stroke_extent_m_per_period"], m["commanded_extent_m_per_period"]
     assert len(tool) == 20
@@ -609,32 +596,21 @@ def test_curved_tables_the_governor_slows_the_stroke_without_shortening_it(name:
             assert a == pytest.approx(b, rel=0.03), k
 
 
-STROKE_REASON = (
-    "the tool's stroke is shorter than the demonstration's (0.24 m) whether the governor runs or "
-    "not: the DMP's limit cycle is 0.233 m (its fit loses 2.8 %), and on a curved table eq. (25) "
-    "places the tip along the learned normal, inward at the stroke's ends. Period 20, tool against "
-    "demonstration: "
-)
-
-
-@pytest.mark.parametrize(
-    "name",
-    [
-        pytest.param(name, marks=pytest.mark.xfail(strict=True, reason=STROKE_REASON + reason))
-        for name, reason in (
-            ("wavy_surface", "0.968 (0.962 without following)"),
-            ("cylinder_surface", "0.886 (0.928 without following)"),
-            ("bowl_surface", "0.938 (0.944 without following)"),
-        )
-    ],
-)
+@pytest.mark.parametrize("name", CURVED)
 def test_curved_tables_keep_the_demonstrated_stroke(name: str) -> None:
-    m = result_with(name).runs["diff"].metrics
-    extent = m["stroke_extent_m_per_period"][19]
-    assert extent == pytest.approx(m["stroke_extent_m_demonstrated"], rel=0.03)
+    """The tool's stroke in period 20 within 3 % of the demonstration's (0.24 m), with following
+    and without: the curved tables fit the demonstration by least squares (``task.demo_fit``),
+    the tip stays on the vertical through the demonstrated x (eq. (25c)), and the cylinder weighs
+    the IK's orientation at 0.3 where the elbow reaches its position limit. Measured: wave 0.994,
+    cylinder 0.981, bowl 0.975 with following; with (25) and the LWR fit they were 0.968, 0.886
+    and 0.938."""
+    for run_name in ("diff", "diff_fixed"):
+        m = result_with(name).runs[run_name].metrics
+        extent = m["stroke_extent_m_per_period"][19]
+        assert extent == pytest.approx(m["stroke_extent_m_demonstrated"], rel=0.03), run_name
 
 
-GOVERNED_BEATS = {"wavy_surface": "7", "cylinder_surface": "3.2"}
+GOVERNED_BEATS = {"wavy_surface": "7", "cylinder_surface": "3.8"}
 """A constant period, s, at which the scenario still asks the arm beyond its ratings (governor and
 monitor off)."""
 
@@ -642,11 +618,11 @@ monitor off)."""
 @pytest.mark.parametrize("name", sorted(GOVERNED_BEATS))
 def test_the_governor_beats_asking_for_a_slower_period(name: str) -> None:
     """The governed mean period at T = 2 s is shorter than a constant period that still asks the
-    arm beyond its ratings, 6 periods (the wave: 1.24 at 5.5 s, 1.14 at 6 s, 1.03 at 7 s, 0.90 at
-    8 s; the cylinder: 1.008 at 3.04 s, 1.015 at 3.1 s, 1.007 at 3.2 s, 0.99 at 3.3 s): slowing
-    only where the path needs it is faster than slowing it all (the wave 5.28 s, the cylinder
-    3.01 s). With the sphere: the wave 1.14 at 8 s, 1.08 at 14 s, governed 6.6 s; the cylinder
-    1.01 at 3.3 s, governed 3.06 s."""
+    arm beyond its ratings, 6 periods (the wave: 1.03 at 7 s; the cylinder: 1.023 at 3.6 s, 1.004
+    at 3.8 s, 0.995 at 4 s): slowing only where the path needs it is faster than slowing it all
+    (governed: the wave 5.45 s, the cylinder 3.54 s). Before the curved tables kept the
+    demonstrated stroke (eq. (25), the LWR fit): the wave 1.24 at 5.5 s, 1.14 at 6 s, 1.03 at 7 s,
+    0.90 at 8 s, governed 5.28 s; the cylinder 1.007 at 3.2 s, 0.99 at 3.3 s, governed 3.01 s."""
     period_s = GOVERNED_BEATS[name]
     slow = result_with(
         name,
@@ -673,7 +649,9 @@ def test_cylinder_following_within_the_ratings_on_the_lwr4() -> None:
 
 def test_without_the_governor_the_cylinder_asks_the_iiwa_beyond_its_ratings() -> None:
     """Why the governor: with it off (and the monitor, which would stop it) following the
-    cylinder at T = 2 s runs the iiwa's elbow at about twice its rating."""
+    cylinder at T = 2 s runs the iiwa's elbow at 1.31 times its rating in 4 periods (2.13 before
+    the scenario weighed the IK's orientation at 0.3: the IK now gives up more of the tilt where
+    its velocity bounds bind)."""
     res = result_with(
         "cylinder_surface",
         "orientation.compare=false",
@@ -681,7 +659,7 @@ def test_without_the_governor_the_cylinder_asks_the_iiwa_beyond_its_ratings() ->
         "control.joint_speed_stop=false",
         "task.periods=4",
     )
-    assert joint_speed_peak(res, "diff") > 1.5
+    assert joint_speed_peak(res, "diff") > 1.25
 
 
 @pytest.mark.parametrize("name", sorted(p.stem for p in SCENARIOS.glob("*.toml")))
