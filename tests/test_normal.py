@@ -67,6 +67,10 @@ def contact_force(v_dir: np.ndarray, normal_n: float = 6.0, mu: float = 0.3) -> 
             "true",
         ),
         ({"normal": "surface"}, "normal must be one of 'z', 'estimated', got 'surface'"),
+        (
+            {"normal": "estimated", "placement": "vertical"},
+            "placement must be one of 'normal', 'column', got 'vertical'",
+        ),
         ({"filter_hz": 0.0}, "filter_hz must be in [0.1, 100], got 0"),
         ({"min_force_n": 30.0}, "min_force_n must be in (0, 20], got 30"),
         ({"max_tilt_deg": 90.0}, "max_tilt_deg must be in (0, 60], got 90"),

@@ -13,7 +13,6 @@ from wiping.adaptation.normal import OrientationParams, normal_from_tilt
 from wiping.analysis.normal import angle_deg
 from wiping.cell import CellConfig, WipingCell
 from wiping.config.load import load_scenario
-from wiping.errors import ConfigError
 from wiping.runner.assembly import assemble
 from wiping.runner.loop import ClosedLoop
 from wiping.runner.stages import settle, warm_up
@@ -75,11 +74,6 @@ def test_eq_25_places_the_offset_with_its_velocity(placement: str) -> None:
     assert quat is not None
     np.testing.assert_allclose(rotation(HOME)[:, 2], [0.0, 0.0, -1.0], atol=1e-12)
     np.testing.assert_allclose(rotation(quat)[:, 2], -n, atol=1e-12)
-
-
-def test_placement_is_checked() -> None:
-    with pytest.raises(ConfigError, match=r"^placement must be one of"):
-        OrientationParams(normal="estimated", placement="vertical")  # type: ignore[arg-type]
 
 
 def test_quaternion_product() -> None:
