@@ -97,3 +97,27 @@ def test_wall_clock_entries_are_stripped_at_any_depth() -> None:
         "runs": {"diff": {"hysteresis": 0.1}},
         "x": [{"a": 1}],
     }
+
+
+def test_a_run_over_its_rating_is_over() -> None:
+    def metrics(*peaks: list[float]) -> dict[str, object]:
+        return {"runs": {f"r{i}": {"joint_speed_peak_per_period": p} for i, p in enumerate(peaks)}}
+
+    assert results.over_rating(metrics([0.9, 0.99], [1.001, 0.5]))
+    assert not results.over_rating(metrics([0.9, 1.0], [0.5]))
+    assert not results.over_rating(None)
+
+
+@pytest.mark.parametrize("robot", results.FLAT_ROBOTS)
+def test_a_pad_over_its_rating_shows_its_peak_not_its_figures(robot: str) -> None:
+    """The three pads' table gives no figure of a run that took a joint past its rating."""
+    names = list(results.bundled())
+    rows = {row[0]: row for row in results.flat_rows(names, robot)}
+    for name in names:
+        row = rows.get(f"`{name}`")
+        if row is None:
+            continue
+        for column, pad in ((2, "sphere"), (3, "flat"), (4, "rectangle")):
+            m = results.load(name, robot, pad)
+            if results.over_rating(m):
+                assert row[column] == results.speed_cell(results.scenario_peak(m)), (name, pad)

@@ -530,10 +530,23 @@ def _axis(runs: dict[str, Metrics]) -> str:
     return axis if face is None else f"{axis} ({num(face)})"
 
 
+def scenario_peak(m: Metrics) -> float | None:
+    """:func:`speed_peak` over every run of one scenario's metrics."""
+    return max((x for r in _runs(m).values() if (x := speed_peak(r)) is not None), default=None)
+
+
+def over_rating(m: Metrics | None) -> bool:
+    """Whether a run of these metrics took a joint past its rated speed: not a result."""
+    peak = None if m is None else scenario_peak(m)
+    return peak is not None and peak > 1.0
+
+
 def flat_rows(names: Iterable[str], robot: str = FLAT_ROBOTS[0]) -> list[list[str]]:
     """One row per scenario with metrics on ``robot``: its headline figure with the sphere, the
     disc (the defaults) and the rectangle; the disc's and the rectangle's contact area and tool axis
-    in the last period; the disc's joint speed peak and period executed."""
+    in the last period; the disc's joint speed peak and period executed. A pad whose runs took a
+    joint past its rating shows that peak (:func:`speed_cell`) instead of its figures, and ``–``
+    in its other cells: such a run is not a result."""
     figures = {h.scenario: h for h in HEADLINES}
     rows = []
     for name in names:
@@ -543,16 +556,19 @@ def flat_rows(names: Iterable[str], robot: str = FLAT_ROBOTS[0]) -> list[list[st
         h, sphere = figures[name], load(name, robot, "sphere")
         cells = []
         for m in (sphere, disc, rect):
-            cells.append("–" if m is None else h.figure(m))
-        for m in (disc, rect):
+            if m is None:
+                cells.append("–")
+            else:
+                cells.append(speed_cell(scenario_peak(m)) if over_rating(m) else h.figure(m))
+        shown = [None if over_rating(m) else m for m in (disc, rect)]
+        for m in shown:
             runs = {} if m is None else _runs(m)
             areas = (_last(r, "contact_area_fraction_per_period") for r in runs.values())
             cells.append(" / ".join(num(a, 2) for a in areas) or "–")
-        cells += [_axis(_runs(disc)), "–" if rect is None else _axis(_runs(rect))]
+        cells += ["–" if m is None else _axis(_runs(m)) for m in shown]
         runs = _runs(disc)
-        peak = max((x for r in runs.values() if (x := speed_peak(r)) is not None), default=None)
         periods = period_cell(executed_period(r) for r in runs.values())
-        rows.append([f"`{name}`", h.what, *cells, speed_cell(peak), periods])
+        rows.append([f"`{name}`", h.what, *cells, speed_cell(scenario_peak(disc)), periods])
     return rows
 
 
@@ -672,7 +688,9 @@ def page() -> str:
             "the share of the face in contact in the last period (each run of the scenario, in "
             "the order of its figure), the tool axis's error to the normal under the face's "
             "centre and, in parentheses, to the normal of the least-squares plane of the table "
-            "under the face (`normal_face`).",
+            "under the face (`normal_face`). Where a pad's run took a joint past its rated speed "
+            "(`joint_speed_peak_per_period` above 1) the table gives that peak (**over**) "
+            "instead of the pad's figures: such a run is not a result (`docs/limitations.md`).",
             "",
             "### iiwa 14",
             "",
