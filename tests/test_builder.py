@@ -34,9 +34,8 @@ from wiping.scene.builder import (
     home_qpos,
     main,
     strip_visual,
-    tool_com_in_ft_frame,
-    tool_mass,
 )
+from wiping.scene.payload import tool_mass
 from wiping.scene.robots import MODELS_DIR, TOOL_LENGTH_M, get_robot
 from wiping.scene.surface import SurfaceParams, closest_point, surface_height, surface_normal
 from wiping.scene.tool import (
@@ -538,12 +537,6 @@ def test_sliding_keeps_contact(kind: str) -> None:
     assert np.mean(in_contact) == 1.0
     f = np.array(forces)
     assert f.max() < 1.5 * f.mean()
-
-
-def test_tool_com_in_ft_frame() -> None:
-    """(0.4 kg at 3 cm + 0.05 kg at 8 + 2 cm) / 0.45 kg on the tool axis."""
-    com = tool_com_in_ft_frame(build_model(_scene()))
-    assert np.allclose(com, [0.0, 0.0, (0.4 * 0.03 + 0.05 * 0.10) / 0.45], atol=1e-9)
 
 
 def test_main_writes_loadable_scenes(tmp_path: Path) -> None:

@@ -21,7 +21,7 @@ from wiping.cell.patch import (
 )
 from wiping.runner.surface_frame import quat_mul
 from wiping.scene.builder import SceneParams
-from wiping.scene.face import DISC_RADIUS_M, FACE_HALF_X_M
+from wiping.scene.face import DISC_RADIUS_M, FACE_HALF_X_M, FACE_HALF_Y_M, face_layout
 from wiping.scene.surface import SurfaceParams
 from wiping.scene.tool import ToolParams
 
@@ -39,10 +39,11 @@ def test_cop_from_a_wrench_about_the_sensor() -> None:
     assert MIN_FORCE_N > 0.06
 
 
-def test_tilt_from_cop_is_bounded_by_the_edge() -> None:
-    assert tilt_from_cop(0.01, -0.02, 6.0, 2.0) == pytest.approx((0.03, -0.06))
-    edge = FACE_HALF_X_M * 6.0 / 2.0
-    assert tilt_from_cop(1.0, 0.0, 6.0, 2.0) == pytest.approx((edge, 0.0))
+def test_tilt_from_cop_is_bounded_by_each_edge() -> None:
+    assert tilt_from_cop(0.01, -0.02, 6.0, (2.0, 3.0)) == pytest.approx((0.03, -0.04))
+    edge_x, edge_y = FACE_HALF_X_M * 6.0 / 2.0, FACE_HALF_Y_M * 6.0 / 3.0
+    assert tilt_from_cop(1.0, -1.0, 6.0, (2.0, 3.0)) == pytest.approx((edge_x, -edge_y))
+    assert tilt_from_cop(0.0, 0.1, 6.0, (2.0, 2.0), (0.03, 0.03)) == pytest.approx((0.0, 0.09))
 
 
 def test_mask_elements() -> None:
@@ -207,3 +208,21 @@ def test_the_compiled_patch_reads_elliptic_cones_as_the_numpy_one() -> None:
     np.testing.assert_array_equal(compiled[0], patch.forces)
     np.testing.assert_allclose(compiled[1], patch.cop, rtol=1e-9, atol=1e-12)
     assert (compiled[2], compiled[3]) == (patch.fraction, patch.mask)
+
+
+@pytest.mark.parametrize(("shape", "stiffness"), [("rectangle", RIGID), ("disc", SPRUNG)])
+def test_a_slightly_turned_face_presses_with_its_tilt_stiffness(
+    shape: str, stiffness: float
+) -> None:
+    """Eq. (29)'s model of the face: turned by ε against the table and bearing on its whole
+    area, it presses with the moment c_x F_n = k_x ε of the mount in series with the elements
+    (:meth:`FaceLayout.tilt_stiffness`): for the sprung disc 0.70 N m/rad, not the mount's 2."""
+    cell, patch = press(0.0, 2.0, shape, stiffness)
+    assert patch.fraction == 1.0
+    axis = cell.tool_axis()
+    eps = math.atan2(-axis[0], -axis[2])  # the tool's turn about y, the face's against the table
+    fn = float(patch.forces.sum())
+    k_x, _ = face_layout(shape).tilt_stiffness(
+        ToolParams().face_tilt_stiffness_nm_per_rad, stiffness
+    )
+    assert abs(patch.cop[0]) * fn == pytest.approx(k_x * abs(eps), rel=0.15)

@@ -9,15 +9,18 @@ import numpy as np
 import pytest
 
 from wiping.adaptation.base import Observation
-from wiping.adaptation.normal import OrientationParams, normal_from_tilt
+from wiping.adaptation.normal import OrientationParams, normal_from_tilt, tilt_quat
 from wiping.analysis.normal import angle_deg
 from wiping.cell import CellConfig, WipingCell
 from wiping.config.load import load_scenario
 from wiping.runner.assembly import assemble
 from wiping.runner.loop import ClosedLoop
 from wiping.runner.stages import settle, warm_up
-from wiping.runner.surface_frame import SurfaceFrame, quat_mul
-from wiping.scene.builder import TCP_SITE, tool_com_in_ft_frame, tool_mass
+from wiping.runner.surface_frame import FaceModel, SurfaceFrame, quat_mul
+from wiping.scene.builder import TCP_SITE
+from wiping.scene.face import face_layout
+from wiping.scene.payload import tool_com_in_ft_frame, tool_inertia_in_ft_frame, tool_mass
+from wiping.scene.tool import ToolParams
 
 H0 = 0.35
 HOME = np.array([0.0, 0.0, 1.0, 0.0])  # 180° about y: the tool pointing down
@@ -106,6 +109,64 @@ def test_free_air_estimate_is_held_and_the_force_compensated() -> None:
         assert not obs.in_contact
     np.testing.assert_array_equal(obs.direction, [0.0, 0.0, 1.0])
     assert np.sqrt(np.mean(np.square(comp))) < 0.6 * np.sqrt(np.mean(np.square(raw)))
+
+
+def test_in_free_air_the_compensated_wrench_of_the_turning_face_is_small() -> None:
+    """Eq. (28) with the payload's inertia: the default disc in free air, the tool turning
+    ±8° about y at 0.75 Hz (up to 3.1 rad/s²) while it moves along x: the moment about the face
+    centre that the compensated wrench leaves is a fraction of the sensor's."""
+    cell = WipingCell(CellConfig())
+    com = tool_com_in_ft_frame(cell.model)[2] - cell.model.site(TCP_SITE).pos[2]
+    o = OrientationParams(normal="estimated", follow=True)
+    tool = ToolParams()
+    layout = face_layout(tool.face_shape)
+    lever = float(cell.model.site(TCP_SITE).pos[2])
+    face = FaceModel(
+        lever,
+        layout.tilt_stiffness(
+            tool.face_tilt_stiffness_nm_per_rad, tool.face_element_stiffness_n_per_m
+        ),
+        (layout.half_x, layout.half_y),
+        tool_inertia_in_ft_frame(cell.model),
+    )
+    f = SurfaceFrame(
+        o,
+        H0,
+        cell.ik.home_quat,
+        0.005,
+        cell.task_dt,
+        tool_mass(cell.model),
+        com,
+        20.0,
+        tool.normal_stiffness_n_per_m,
+        face,
+    )
+    obs = Observation(0.0, cell.task_dt, 0.0, math.pi, np.zeros(3), 6.0, np.zeros(3))
+    p0 = cell.tool_tip_pos() + np.array([0.0, 0.0, 0.05])
+    cell.move_to(p0, 0.5)
+    moments: list[list[float]] = [[], [], []]  # the sensor's, translation only, (28)
+    for k in range(500):
+        t = k * cell.task_dt
+        w = 1.5 * math.pi
+        x = p0 + np.array([0.03 * math.sin(w * t), 0.0, 0.0])
+        quat = quat_mul(tilt_quat(0.0, math.radians(8.0) * math.sin(w * t)), cell.ik.home_quat)
+        cell.set_target(x, np.array([0.03 * w * math.cos(w * t), 0.0, 0.0]), quat)
+        cell.step_task()
+        obs.force = cell.measured_force_world()
+        f.sense(cell, obs)
+        if k <= 100:
+            continue
+        fs, ts = cell.sensor.force_site, cell.sensor.torque_site
+        a = tool_mass(cell.model) * (cell.sensor.xmat.T @ f._acc_tcp)  # m Rᵀ a, the tcp's
+        cz = com + lever
+        translated = (fs + a, ts + np.array([-cz * a[1], cz * a[0], 0.0]))
+        for i, (fw, tw) in enumerate([(fs, ts), translated, f.contact_wrench(cell)]):
+            about_face = tw[:2] + lever * np.array([fw[1], -fw[0]])  # τ − r × f, x and y
+            moments[i].append(float(np.hypot(*about_face)))
+    raw, translated_only, full = (float(np.sqrt(np.mean(np.square(m)))) for m in moments)
+    assert raw > 0.02  # N m: 0.030, the tool's inertial moment, 5 mm of CoP at 6 N
+    assert full < 0.4 * raw  # 0.0096
+    assert full < 0.8 * translated_only  # 0.0134
 
 
 def test_short_contact_loss_on_the_steep_tilt() -> None:

@@ -32,7 +32,7 @@ import mujoco
 import numpy as np
 
 from wiping.errors import ModelError
-from wiping.scene.face import FACE_BODY, FACE_HALF_X_M, element_count, element_names
+from wiping.scene.face import FACE_BODY, FACE_HALF_X_M, FACE_HALF_Y_M, element_count, element_names
 
 try:
     from wiping.cell._physics_loop import contact_patch as _compiled
@@ -65,14 +65,23 @@ def cop_from_wrench(
 
 
 def tilt_from_cop(
-    cop_x: float, cop_y: float, fn: float, stiffness: float, edge_m: float = FACE_HALF_X_M
+    cop_x: float,
+    cop_y: float,
+    fn: float,
+    stiffness: tuple[float, float],
+    edges_m: tuple[float, float] = (FACE_HALF_X_M, FACE_HALF_Y_M),
 ) -> tuple[float, float]:
-    """The face's tilt against the table that the sensed moment means on a mount of tilt
-    stiffness ``stiffness`` (N m/rad): δ = c F_n / k, rad, about (−y_f, x_f); bounded to the
-    largest moment an edge ``edge_m`` from the centre can carry."""
-    limit = edge_m * max(fn, 0.0) / stiffness
-    dx = max(-limit, min(limit, cop_x * fn / stiffness))
-    dy = max(-limit, min(limit, cop_y * fn / stiffness))
+    """The face's tilt against the table that the sensed moment means, eq. (29)'s δ, rad, about
+    (−y_f, x_f): δ_x = c_x F_n / k_x and δ_y = c_y F_n / k_y for the tilt stiffness
+    ``stiffness`` (k_x, k_y) (N m/rad, :meth:`FaceLayout.tilt_stiffness
+    <wiping.scene.face.FaceLayout.tilt_stiffness>`), each bounded to the largest moment its
+    edge (``edges_m``: the distances e_x, e_y of the face's edges from its centre) can carry,
+    e F_n / k."""
+    f = max(fn, 0.0)
+    (kx, ky), (ex, ey) = stiffness, edges_m
+    lim_x, lim_y = ex * f / kx, ey * f / ky
+    dx = max(-lim_x, min(lim_x, cop_x * fn / kx))
+    dy = max(-lim_y, min(lim_y, cop_y * fn / ky))
     return dx, dy
 
 

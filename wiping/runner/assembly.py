@@ -36,9 +36,10 @@ from wiping.person.demonstration import Demonstration
 from wiping.person.patterns import PatternDemonstration
 from wiping.person.tempo import PersonTempo
 from wiping.person.tutor import MarkerHold, Tutor
-from wiping.runner.surface_frame import TILT_DOFS, SurfaceFrame
-from wiping.scene.builder import TCP_SITE, SceneParams, tool_com_in_ft_frame, tool_mass
+from wiping.runner.surface_frame import TILT_DOFS, FaceModel, SurfaceFrame
+from wiping.scene.builder import TCP_SITE, SceneParams
 from wiping.scene.face import ELEMENT_RADIUS_M, face_layout
+from wiping.scene.payload import tool_com_in_ft_frame, tool_inertia_in_ft_frame, tool_mass
 from wiping.scene.surface import surface_height
 
 CONTACT_PENETRATION_M = 0.00057
@@ -262,15 +263,22 @@ class Parts:
         return self.demo_ticks + self.scenario.task.periods * self.ticks_per_period
 
 
-def face_of(scenario: Scenario, cell: WipingCell) -> tuple[float, float, float] | None:
-    """The flat pad's ``(L, k_t, e)`` for :class:`SurfaceFrame` (the face centre's distance from
-    the sensor at zero compression, m; the face's tilt stiffness, N m/rad; its edge's distance
-    from its centre, m), ``None`` for the sphere."""
+def face_of(scenario: Scenario, cell: WipingCell) -> FaceModel | None:
+    """The flat pad's :class:`FaceModel` for :class:`SurfaceFrame` (the face centre's distance
+    from the sensor at zero compression, its tilt stiffness with the elements in series with the
+    mount, its edges, the payload's inertia about the sensor), ``None`` for the sphere."""
     tool = scenario.tool
     if tool.pad != "flat":
         return None
-    lever = float(cell.model.site(TCP_SITE).pos[2])
-    return lever, tool.face_tilt_stiffness_nm_per_rad, face_layout(tool.face_shape).edge_m
+    layout = face_layout(tool.face_shape)
+    return FaceModel(
+        lever_m=float(cell.model.site(TCP_SITE).pos[2]),
+        tilt_stiffness=layout.tilt_stiffness(
+            tool.face_tilt_stiffness_nm_per_rad, tool.face_element_stiffness_n_per_m
+        ),
+        edges_m=(layout.half_x, layout.half_y),
+        inertia=tool_inertia_in_ft_frame(cell.model),
+    )
 
 
 def make_perception(

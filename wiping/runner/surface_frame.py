@@ -31,6 +31,7 @@ sensing behind the estimate".
 from __future__ import annotations
 
 import math
+from dataclasses import dataclass
 
 import numpy as np
 
@@ -48,6 +49,27 @@ from wiping.cell.patch import cop_from_wrench, tilt_from_cop
 
 TILT_DOFS = (3, 4)
 """The DMP DOFs of the tilt (r_x, r_y) when the normal is estimated."""
+
+
+@dataclass(frozen=True)
+class FaceModel:
+    """What eqs. (28)–(30) need of the flat pad.
+
+    Attributes:
+        lever_m: L, the face centre's distance from the sensor along the axis at zero
+            compression, m.
+        tilt_stiffness: (k_x, k_y) of the face bearing on the table, N m/rad
+            (:meth:`~wiping.scene.face.FaceLayout.tilt_stiffness`: the mount in series with the
+            elements).
+        edges_m: (e_x, e_y), the distances of the face's edges from its centre, m.
+        inertia: I_O, the payload's inertia about the sensor's origin in its frame, kg m²
+            (:func:`~wiping.scene.payload.tool_inertia_in_ft_frame`).
+    """
+
+    lever_m: float
+    tilt_stiffness: tuple[float, float]
+    edges_m: tuple[float, float]
+    inertia: np.ndarray
 
 
 def quat_mul(a: np.ndarray, b: np.ndarray) -> np.ndarray:
@@ -78,10 +100,8 @@ class SurfaceFrame:
         sensor_filter_hz: the F/T filter's cut-off (``None``: no filter).
         k_env: the sponge's stiffness, N/m, for its compression rate in eq. (27) (``inf``:
             a rigid pad).
-        face: with the flat pad, ``(L, k_t, e)``: the face centre's distance from the sensor
-            along the axis at zero compression, m, the face's tilt stiffness, N m/rad, and the
-            distance of the edge it tilts over from its centre, m (eqs. (28)–(30)); ``None``:
-            the sphere.
+        face: with the flat pad, what eqs. (28)–(30) need of it (:class:`FaceModel`);
+            ``None``: the sphere.
     """
 
     def __init__(
@@ -95,7 +115,7 @@ class SurfaceFrame:
         com_offset: float = 0.0,
         sensor_filter_hz: float | None = None,
         k_env: float = math.inf,
-        face: tuple[float, float, float] | None = None,
+        face: FaceModel | None = None,
     ) -> None:
         self.params = params
         self.anchor_z = anchor_z
@@ -112,6 +132,9 @@ class SurfaceFrame:
         self._v_tcp = np.zeros(3)
         self._acc_tcp = np.zeros(3)
         """With the flat pad, a of (28): the tcp's acceleration, filtered as (26)'s, m/s²."""
+        self._omega = np.zeros(3)
+        self._omega_dot = np.zeros(3)
+        """With the flat pad, ω̇ of (28): the tool's angular acceleration, filtered alike, rad/s²."""
         self.k_env = k_env
         self._f_axis: float | None = None
         self.compensated = np.zeros(3)
@@ -119,7 +142,7 @@ class SurfaceFrame:
         self.learned_normal = np.array([0.0, 0.0, 1.0])
         """n(r) of the DMP's tilt at the last :meth:`target`."""
         self.face = face
-        self._com_z = 0.0 if face is None else face[0] + com_offset
+        self._com_z = 0.0 if face is None else face.lever_m + com_offset
         """With the flat pad, c_m = (0, 0, c_z) of (28): the tool's centre of mass in the site
         frame, m."""
         self.cop_sensed = np.zeros(2)
@@ -135,10 +158,12 @@ class SurfaceFrame:
             if self._v_com is not None:
                 acc = (v_com - self._v_com) / self.dt
                 self._acc += self._alpha * (acc - self._acc)
-                if self.face is not None:  # the tcp's, for (28)
+                if self.face is not None:  # the tcp's and the tool's rotation, for (28)
                     acc = (v_tcp - self._v_tcp) / self.dt
                     self._acc_tcp += self._alpha * (acc - self._acc_tcp)
-            self._v_com, self._v_tcp = v_com, v_tcp
+                    acc = (omega - self._omega) / self.dt
+                    self._omega_dot += self._alpha * (acc - self._omega_dot)
+            self._v_com, self._v_tcp, self._omega = v_com, v_tcp, omega
         force = self.compensated
         np.add(obs.force, self.tool_mass * self._acc, out=force)
         f_axis = -float(force @ axis)  # the force compressing the sponge (27)
@@ -154,38 +179,51 @@ class SurfaceFrame:
             obs.direction = est.update(force, v, m_cop).copy()
         obs.in_contact = est.in_contact
 
+    def contact_wrench(self, cell: WipingCell) -> tuple[np.ndarray, np.ndarray]:
+        """With the flat pad, the wrench (f, τ) the contacts exert on the payload about the
+        sensor's origin, site frame (N, N m): the sensor's compensated for the payload's inertia
+        (:mod:`wiping.scene.payload`), with ω̇ the tool's angular acceleration and
+        a_O = a − ω̇ × r_tcp the sensor origin's (a the tcp's, r_tcp = (0, 0, L) its lever; both
+        from the arm's kinematics at the last :meth:`sense`, filtered as (26)'s), m the payload's
+        mass, c = (0, 0, c_z) its centre of mass and I_O its inertia about the origin::
+
+            f = f_s + m (a_O + ω̇ × c),    τ = τ_s + I_O ω̇ + m c × a_O                   (28)
+
+        Uncompensated, the stroke's acceleration moved the sensed CoP by m a (L − c_z) / F_n
+        (5.7 mm RMS on ``steep_tilt``), and on the curved tables, where the following tool turns
+        at up to 3 rad/s², the rotation by about I ω̇ / F_n (5 N mm per rad/s², against the
+        contacts' CoP; ``docs/method.md``, section 16)."""
+        assert self.face is not None
+        face = self.face
+        sensor = cell.sensor
+        rot = sensor.xmat
+        m, cz, lever = self.tool_mass, self._com_z, face.lever_m
+        wd = rot.T @ self._omega_dot
+        a_o = rot.T @ self._acc_tcp
+        a_o[0] -= lever * wd.item(1)  # − ω̇ × (0, 0, L)
+        a_o[1] += lever * wd.item(0)
+        force = sensor.force_site + m * (a_o + cz * np.array([wd.item(1), -wd.item(0), 0.0]))
+        torque = sensor.torque_site + face.inertia @ wd
+        torque[0] -= m * cz * a_o.item(1)  # + c × a_O
+        torque[1] += m * cz * a_o.item(0)
+        return force, torque
+
     def _face_contact(
         self, cell: WipingCell, v_pad: np.ndarray, omega: np.ndarray, f_axis: float
     ) -> tuple[np.ndarray, np.ndarray]:
-        """The flat pad: the velocity of the sensed centre of pressure (eq. (28)), the face
-        centre moving at ``v_pad``, and the normal the CoP gives (eq. (29)).
-
-        The wrench of (28) is the sensor's compensated for the inertia of the tool translating
-        with the tcp: with a the tcp's acceleration from the arm's kinematics (filtered as
-        (26)'s), R the site's orientation, m the tool's mass and c_m = (0, 0, L + ``com_offset``)
-        its centre of mass in the site frame::
-
-            f = f_s + m Rᵀ a,    τ = τ_s + c_m × m Rᵀ a                                   (28)
-
-        Uncompensated, the stroke's acceleration (0.8 m/s² RMS on ``steep_tilt``) moved the
-        sensed CoP by m a (L − c_m,z) / F_n, 5.7 mm RMS. The tool's rotation is left out of a
-        (it is in (26)'s acceleration of the centre of mass): its inertial moment is real, but
-        compensated the orientation loop's wobble at ``bowl_surface``'s start reached the
-        joint-speed limit (``docs/method.md``, section 16)."""
+        """The flat pad: the velocity of the sensed centre of pressure (eq. (28), from
+        :meth:`contact_wrench`), the face centre moving at ``v_pad``, and the normal the CoP
+        gives (eq. (29))."""
         assert self.face is not None
-        lever, k_tilt, edge = self.face
-        sensor = cell.sensor
-        rot = sensor.xmat
-        inertial = self.tool_mass * (rot.T @ self._acc_tcp)  # m R^T a
-        force = sensor.force_site + inertial
-        cz, ix, iy = self._com_z, inertial.item(0), inertial.item(1)
-        torque = sensor.torque_site + np.array([-cz * iy, cz * ix, 0.0])  # c_m x m R^T a
+        face = self.face
+        rot = cell.sensor.xmat
+        force, torque = self.contact_wrench(cell)
         compression = max(f_axis, 0.0) / self.k_env
-        cx, cy, fn = cop_from_wrench(force, torque, lever - compression)
+        cx, cy, fn = cop_from_wrench(force, torque, face.lever_m - compression)
         self.cop_sensed[0], self.cop_sensed[1] = cx, cy
         x_f, y_f, z_f = rot[:, 0], -rot[:, 1], -rot[:, 2]
         v = v_pad + np.cross(omega, cx * x_f + cy * y_f)
-        dx, dy = tilt_from_cop(cx, cy, fn, k_tilt, edge)
+        dx, dy = tilt_from_cop(cx, cy, fn, face.tilt_stiffness, face.edges_m)
         m_cop = z_f - dx * x_f - dy * y_f  # (29)
         m_cop /= math.sqrt(float(m_cop @ m_cop))
         return v, m_cop

@@ -437,26 +437,6 @@ def strip_visual(spec: mujoco.MjSpec) -> None:
 # Helpers for the controller
 
 
-def tool_mass(model: mujoco.MjModel) -> float:
-    """Mass of the tool subtree (tool + sponge) below the F/T sensor, kg (weight compensation)."""
-    return float(model.body_subtreemass[model.body(TOOL_BODY).id])
-
-
-def tool_com_in_ft_frame(model: mujoco.MjModel) -> np.ndarray:
-    """Centre of mass of the tool subtree in the ``ft_site`` frame (sponge at 0), m.
-
-    With the subtree weight ``m g`` acting there, the sensor reads (site frame) the gravity wrench
-    ``F = m R^T g``, ``τ = c × F`` on top of the contact wrench; subtract both to tare.
-    """
-    data = mujoco.MjData(model)
-    mujoco.mj_kinematics(model, data)
-    mujoco.mj_comPos(model, data)
-    site = data.site(FT_SITE)
-    com_world = data.subtree_com[model.body(TOOL_BODY).id]
-    ret: np.ndarray = site.xmat.reshape(3, 3).T @ (com_world - site.xpos)
-    return ret
-
-
 def home_qpos(model: mujoco.MjModel) -> np.ndarray:
     """A copy of the ``home`` keyframe's qpos."""
     return np.array(model.key(HOME_KEY).qpos)

@@ -103,6 +103,19 @@ class FaceLayout:
         """The distance from the centre to the edge the face tilts over along the stroke, m."""
         return self.half_x
 
+    def tilt_stiffness(self, mount: float, element: float) -> tuple[float, float]:
+        """The tilt stiffness of the face bearing on a table with all its elements, about its
+        y and its x axis (against the moments c_x F_n and c_y F_n), N m/rad: the mount's
+        ``mount`` k_m in series with the elements' springs ``element`` k_e side by side,
+        k_x = 1 / (1/k_m + 1/(k_e Σ x_i²)) and k_y alike with Σ y_i²; k_m alone with rigid
+        elements (``element`` 0). The disc's defaults: 2 N m/rad with 1.08, 0.70 N m/rad."""
+        if element == 0.0:
+            return mount, mount
+        x2, y2 = (float(v) for v in (self.xy * self.xy).sum(axis=0))
+        return 1.0 / (1.0 / mount + 1.0 / (element * x2)), 1.0 / (
+            1.0 / mount + 1.0 / (element * y2)
+        )
+
 
 @cache
 def face_layout(shape: str = "rectangle") -> FaceLayout:
