@@ -132,7 +132,7 @@ def test_mujoco_warnings_are_a_divergence_not_console_output(
 
 FAST = ["task.periods=2", "methods=['diff']", "control.speed_governor=false"]
 """``cylinder_surface`` at its T = 2 s without the tempo governor: following the curved table takes
-the iiwa 14's elbow past its rated 75 deg/s at the first period's start (1.09 times its rating
+the iiwa 14's elbow past its rated 75 deg/s at the first period's start (1.13 times its rating
 over the run, 1.16 with the sphere pad; with the governor it stays within, test_governor.py)."""
 
 
@@ -141,16 +141,16 @@ def test_the_joint_speed_monitor_stops_a_run_and_keeps_its_series(tmp_path: Path
     r = run_method(sc, "diff")
     assert r.status == "joint_speed_limit"
     assert r.reason == (
-        "joint 4 at 75.5 deg/s exceeds its rated 75 deg/s for 6 ms (control.joint_speed_stop) "
-        "at t = 0.132 s"
+        "joint 4 at 75.7 deg/s exceeds its rated 75 deg/s for 6 ms (control.joint_speed_stop) "
+        "at t = 0.108 s"
     )
-    assert r.series["t"].size == 33  # the ticks before the one that stopped, 0.004 s each
+    assert r.series["t"].size == 27  # the ticks before the one that stopped, 0.004 s each
     for key in ("tool_pos", "force_true", "joint_speed_ratio", "torque_saturated", "t"):
         assert np.isfinite(r.series[key]).all(), key
     assert r.series["joint_speed_ratio"][-1] > 1.0  # the last recorded tick was already over
     written = wiping.write_outputs(ScenarioResult(sc, {"diff": r}), tmp_path, figures=False)
     assert tmp_path / "diff.npz" in written
-    assert np.load(tmp_path / "diff.npz")["t"].size == 33
+    assert np.load(tmp_path / "diff.npz")["t"].size == 27
     summary = json.loads((tmp_path / "metrics.json").read_text())["runs"]["diff"]
     assert (summary["status"], summary["reason"]) == (r.status, r.reason)
 
@@ -164,8 +164,8 @@ def test_the_command_exits_1_on_the_joint_speed_limit(
     out, err = capfd.readouterr()
     assert "diff                 joint_speed_limit " in out  # the summary table's status column
     assert err == (
-        "wiping: run 'diff' was stopped at the joint-speed limit: joint 4 at 75.5 deg/s exceeds "
-        "its rated 75 deg/s for 6 ms (control.joint_speed_stop) at t = 0.132 s\n"
+        "wiping: run 'diff' was stopped at the joint-speed limit: joint 4 at 75.7 deg/s exceeds "
+        "its rated 75 deg/s for 6 ms (control.joint_speed_stop) at t = 0.108 s\n"
     )
     assert (tmp_path / "diff.npz").is_file()
 
@@ -174,7 +174,7 @@ def test_with_the_monitor_off_the_same_run_completes_over_the_ratings() -> None:
     sc = wiping.load_scenario("cylinder_surface", [*FAST, "control.joint_speed_stop=false"])
     r = run_method(sc, "diff")
     assert (r.status, r.reason) == ("ok", None)
-    assert max(r.metrics["joint_speed_peak_per_period"]) > 1.05  # 1.09 in its 2nd period
+    assert max(r.metrics["joint_speed_peak_per_period"]) > 1.05  # 1.13 in its 2nd period
 
 
 def test_torque_saturation_is_none_on_a_quiet_run() -> None:

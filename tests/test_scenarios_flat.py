@@ -61,7 +61,7 @@ def assert_curved_criteria(f: dict[str, float]) -> None:
 
 @pytest.mark.parametrize("shape", SHAPES)
 def test_steep_tilt_without_following_the_face_bears_on_its_edge(shape: str) -> None:
-    """Measured: the disc bears on 3 of its 7 elements (area 0.43), its CoP 23.9 mm from the
+    """Measured: the disc bears on 3 of its 7 elements (area 0.43), its CoP 24.0 mm from the
     centre (the force-weighted mean of the rim's elements at 30, 15 and 15 mm along the slope);
     the rectangle on 0.19 (60.7 mm, the edge at 60 mm). The 20° table is 15° beyond the mount's
     5°, more than the elements' springs take."""
@@ -73,8 +73,8 @@ def test_steep_tilt_without_following_the_face_bears_on_its_edge(shape: str) -> 
 
 @pytest.mark.parametrize("shape", SHAPES)
 def test_steep_tilt_with_following_the_whole_face_bears(shape: str) -> None:
-    """Measured: area 1.000 with both; normal-force RMS20 0.055 N (disc) / 0.070 N (rectangle),
-    axis 0.63° / 0.88°, peak 0.949 / 0.950."""
+    """Measured: area 1.000 with both; normal-force RMS20 0.063 N (disc) / 0.071 N (rectangle),
+    axis 0.33° / 0.68°, peak 0.952 / 0.950."""
     f = figures(flat("steep_tilt", shape), "diff")
     assert f["area"] >= 0.9
     assert f["force"] < 0.5
@@ -85,11 +85,12 @@ def test_steep_tilt_with_following_the_whole_face_bears(shape: str) -> None:
 
 @pytest.mark.parametrize("shape", SHAPES)
 def test_steep_tilt_the_sensor_finds_the_centre_of_pressure(shape: str) -> None:
-    """Measured: the sensor's CoP (eq. (28)) 2.10 mm (disc) / 2.19 mm (rectangle) RMS from the
+    """Measured: the sensor's CoP (eq. (28)) 1.51 mm (disc) / 1.56 mm (rectangle) RMS from the
     contacts' in period 20, while the face slides. Before (28) compensated the tool's inertia the
     rigid rectangle's was 6.49 mm: the stroke's acceleration times the tool's mass below the
-    sensor, its centre of mass 88 mm above the face, moved it by 5.7 mm RMS; what is left is the
-    force noise (0.2 N) on the 0.13 m lever and the tool's rotation, which (28) leaves out."""
+    sensor, its centre of mass 88 mm above the face, moved it by 5.7 mm RMS; with the translation
+    alone compensated 2.10 mm (disc) / 2.19 mm, the tool's rotation being left out. What is left
+    is mostly the force noise (0.2 N) on the 0.13 m lever."""
     m = flat("steep_tilt", shape).runs["diff"].metrics
     assert m["cop_sensor_error_mm_per_period"][19] < 5.0
 
@@ -98,12 +99,10 @@ def test_steep_tilt_the_sensor_finds_the_centre_of_pressure(shape: str) -> None:
 def test_the_disc_is_as_good_as_the_sphere_on_the_curved_tables(name: str) -> None:
     """The disc within the curved criteria, its normal force within a tenth of the sphere's or
     below, its contact no less, both within the ratings. Measured RMS20, disc against sphere: the
-    wave 0.116 / 0.178 N, the cylinder 0.106 / 0.168 N, the bowl 0.110 / 0.125 N; contact from
+    wave 0.107 / 0.178 N, the cylinder 0.084 / 0.168 N, the bowl 0.114 / 0.125 N; contact from
     period 3 100 % but the sphere on the wave (96.7 % in period 3, 100 % from period 4: below the
-    criteria's 98 %, so the sphere's own criteria are not asserted here). The tool axis is further
-    from the normal under the centre than the sphere's (4.36° / 4.02°, 1.60° / 1.39°, 1.64° /
-    1.06°), within the criteria's 5°: a face aligns with the table under it, the sphere with the
-    point it touches."""
+    criteria's 98 %, so the sphere's own criteria are not asserted here). The tool axis:
+    :func:`test_the_disc_follows_the_normal_as_closely_as_the_sphere`."""
     disc, ball = figures(flat(name), "diff"), figures(sphere(name), "diff")
     assert_curved_criteria(disc)
     assert ball["speed"] <= 1.0
@@ -111,35 +110,19 @@ def test_the_disc_is_as_good_as_the_sphere_on_the_curved_tables(name: str) -> No
     assert disc["contact"] >= ball["contact"] - 0.005
 
 
-@pytest.mark.parametrize(
-    "name",
-    [
-        pytest.param(
-            name,
-            marks=pytest.mark.xfail(
-                strict=True,
-                reason="measured, tool axis RMS20 to the normal under the centre, disc / sphere: "
-                + measured
-                + ": the sphere touches at the point under its centre, a face bears on the table "
-                "under it and aligns with that plane (the wave: 2.91° from it); a 6 cm face on a "
-                "16 cm wave or a 0.3 m drum cannot align with the normal at one point",
-            ),
-        )
-        for name, measured in (
-            ("wavy_surface", "4.36° / 4.02°"),
-            ("cylinder_surface", "1.60° / 1.39°"),
-            ("bowl_surface", "1.64° / 1.06°"),
-        )
-    ],
-)
+@pytest.mark.parametrize("name", CURVED)
 def test_the_disc_follows_the_normal_as_closely_as_the_sphere(name: str) -> None:
-    """Issue 25's "as good as the sphere" for the tool axis, within a tenth of a degree."""
+    """Issue 25's "as good as the sphere" for the tool axis, within a tenth of a degree.
+    Measured, tool axis RMS20 to the normal under the centre, disc / sphere: the wave 3.74° /
+    4.02°, the cylinder 1.09° / 1.39°, the bowl 0.86° / 1.06°. Before eq. (29) took the elements'
+    springs in series with the mount and (28) the tool's rotation, the disc's were 4.36°, 1.60°
+    and 1.64° (``docs/method.md``, section 16)."""
     disc, ball = figures(flat(name), "diff"), figures(sphere(name), "diff")
     assert disc["axis"] <= ball["axis"] + 0.1
 
 
 def test_the_disc_meets_the_curved_criteria_on_the_lwr4_wave() -> None:
-    """Measured: 0.200 N, 4.65°, contact 100 %, peak 0.977; the rigid 19-element disc took a
+    """Measured: 0.208 N, 4.31°, contact 100 %, peak 0.974; the rigid 19-element disc took a
     joint to 1.042 of its rating in period 3 (the sprung face bears the wave's troughs instead of
     bumping over them)."""
     assert_curved_criteria(figures(flat("wavy_surface", "disc", "robot=lwr4"), "diff"))
@@ -147,16 +130,16 @@ def test_the_disc_meets_the_curved_criteria_on_the_lwr4_wave() -> None:
 
 @pytest.mark.parametrize("name", ["cylinder_surface", "bowl_surface"])
 def test_the_rectangle_meets_the_curved_criteria_but_on_the_wave(name: str) -> None:
-    """Measured (rectangle, following): cylinder 0.110 N, 1.60°, peak 0.958; bowl 0.149 N,
-    1.00°, peak 0.810; contact 100 % from period 3 (area 0.51 on both)."""
+    """Measured (rectangle, following): cylinder 0.099 N, 1.51°, peak 0.958; bowl 0.151 N,
+    0.78°, peak 0.809; contact 100 % from period 3 (area 0.51 / 0.50)."""
     assert_curved_criteria(figures(flat(name, "rectangle"), "diff"))
 
 
 @pytest.mark.xfail(
     strict=True,
-    reason="measured: tool axis RMS20 12.1° (normal force 0.39 N, contact 100 %, peak 0.969): "
+    reason="measured: tool axis RMS20 11.8° (normal force 0.40 N, contact 100 %, peak 0.969): "
     "the 12 cm face spans most of the 16 cm wave, so the force and the CoP give the mean normal "
-    "under it, not the normal under the face's centre the metric takes (the 6 cm disc: 4.36°)",
+    "under it, not the normal under the face's centre the metric takes (the 6 cm disc: 3.74°)",
 )
 def test_the_rectangle_meets_the_curved_criteria_on_the_wave() -> None:
     assert_curved_criteria(figures(flat("wavy_surface", "rectangle"), "diff"))
@@ -172,8 +155,8 @@ def wavy_face_axis(shape: str) -> tuple[float, float]:
 
 @pytest.mark.parametrize("shape", SHAPES)
 def test_wavy_following_brings_the_face_toward_the_table_under_it(shape: str) -> None:
-    """Measured, period 20, to the plane under the face: the disc 3.08° with following, 12.76°
-    without; the rectangle 5.74° and 6.70°."""
+    """Measured, period 20, to the plane under the face: the disc 2.07° with following, 12.25°
+    without; the rectangle 5.10° and 6.55°."""
     follow, fixed = wavy_face_axis(shape)
     assert follow < fixed
 
