@@ -14,6 +14,9 @@ periods, each in a fresh process (:func:`length_figures`), and reports:
   tick, so set-up, settle and warm-up are left out), s;
 * ``runner_period_growth``: their ratio, 60 over 10 (1 when the cost of a period does not grow
   with the length of the run);
+* ``runner_period_cpu_s_10``, ``runner_period_cpu_s_60``, ``runner_period_cpu_growth``: the same
+  from the process's CPU time (``time.process_time``), which other work on a shared machine moves
+  less than the wall time;
 * ``runner_peak_rss_mb_60``: the peak resident memory of the 60-period process
   (``getrusage``'s ``ru_maxrss``, MiB), imports and all three results included;
 * ``runner_series_mb_60``: the bytes of the three runs' series arrays held in memory, MiB, and
@@ -81,6 +84,9 @@ def length_figures(
         f"runner_period_s_{short}": a["period_s"],
         f"runner_period_s_{long}": b["period_s"],
         "runner_period_growth": b["period_s"] / a["period_s"],
+        f"runner_period_cpu_s_{short}": a["period_cpu_s"],
+        f"runner_period_cpu_s_{long}": b["period_cpu_s"],
+        "runner_period_cpu_growth": b["period_cpu_s"] / a["period_cpu_s"],
         f"runner_peak_rss_mb_{long}": b["peak_rss_mb"],
         f"runner_series_mb_{long}": b["series_mb"],
         f"runner_npz_mb_{long}": b["npz_mb"],
@@ -106,22 +112,25 @@ def measure_length(
     """In this process: ``tilted_compare`` with ``periods`` periods (and the keys ``sets``),
     every law of ``methods`` (default the scenario's), their results kept as ``wiping run`` keeps
     them; the figures of :func:`length_figures` for this one length (``period_s``,
-    ``peak_rss_mb``, ``series_mb``, ``npz_mb``)."""
+    ``period_cpu_s``, ``peak_rss_mb``, ``series_mb``, ``npz_mb``)."""
     sc = load_scenario(SCENARIO, [f"task.periods={periods}", *sets])
     stamps: list[float] = []
+    cpu: list[float] = []
 
     def on_tick(cell: Any, t: float) -> None:
         stamps.append(time.perf_counter())
+        cpu.append(time.process_time())
 
-    results, per_period = [], []
+    results, per_period, per_period_cpu = [], [], []
     for method in methods or sc.methods:
         stamps.clear()
+        cpu.clear()
         result = run_method(sc, method, on_tick=on_tick, visual=False)  # on_tick only times
         if result.status != "ok":
             raise RuntimeError(f"{method} {result.status}: {result.reason}")
         ticks = len(stamps)
-        per_tick = (stamps[-1] - stamps[0]) / (ticks - 1)
-        per_period.append(per_tick * ticks / periods)
+        per_period.append((stamps[-1] - stamps[0]) / (ticks - 1) * ticks / periods)
+        per_period_cpu.append((cpu[-1] - cpu[0]) / (ticks - 1) * ticks / periods)
         results.append(result)
     series = sum(v.nbytes for r in results for v in r.series.values())
     with tempfile.TemporaryDirectory() as tmp:
@@ -133,6 +142,7 @@ def measure_length(
     peak_kb = resource.getrusage(resource.RUSAGE_SELF).ru_maxrss  # KiB on Linux
     return {
         "period_s": float(np.mean(per_period)),
+        "period_cpu_s": float(np.mean(per_period_cpu)),
         "peak_rss_mb": peak_kb / 1024.0,
         "series_mb": series / MIB,
         "npz_mb": npz / MIB,
