@@ -60,6 +60,23 @@ def test_the_disc_is_a_centre_and_six_elements_on_its_rim() -> None:
         ToolParams(face_shape="oval")
 
 
+def test_the_tilt_stiffness_is_the_mount_in_series_with_the_elements() -> None:
+    """Eq. (29)'s k: the disc's rim, 400 N/m · 3 (3 cm)² = 1.08 N m/rad about either axis, in
+    series with the mount's 2 N m/rad; the rectangle's 7 × 3 grid is stiffer about y (its
+    elements reach 6 cm along x) than about x (2.5 cm); rigid elements leave the mount's."""
+    tool = ToolParams()
+    k_m, k_e = tool.face_tilt_stiffness_nm_per_rad, tool.face_element_stiffness_n_per_m
+    assert (k_m, k_e) == (2.0, 400.0)
+    rim = k_e * 3.0 * DISC_RADIUS_M**2
+    assert rim == pytest.approx(1.08)
+    disc = face_layout("disc").tilt_stiffness(k_m, k_e)
+    assert disc == pytest.approx((1.0 / (1.0 / k_m + 1.0 / rim),) * 2)
+    assert disc[0] == pytest.approx(0.701, abs=1e-3)
+    k_x, k_y = face_layout("rectangle").tilt_stiffness(k_m, k_e)
+    assert k_y < k_x < k_m
+    assert face_layout("rectangle").tilt_stiffness(k_m, 0.0) == (k_m, k_m)
+
+
 @pytest.mark.parametrize("stiffness", [0.0, 400.0], ids=["rigid", "sprung"])
 @pytest.mark.parametrize("shape", ["rectangle", "disc"])
 @pytest.mark.parametrize("kind", ["flat", "tilted", "cylinder", "sinusoidal", "bowl"])

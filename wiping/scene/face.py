@@ -112,9 +112,9 @@ class FaceLayout:
         if element == 0.0:
             return mount, mount
         x2, y2 = (float(v) for v in (self.xy * self.xy).sum(axis=0))
-        return 1.0 / (1.0 / mount + 1.0 / (element * x2)), 1.0 / (
-            1.0 / mount + 1.0 / (element * y2)
-        )
+        k_x = 1.0 / (1.0 / mount + 1.0 / (element * x2))
+        k_y = 1.0 / (1.0 / mount + 1.0 / (element * y2))
+        return k_x, k_y
 
 
 @cache
