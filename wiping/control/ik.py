@@ -239,13 +239,14 @@ class TaskIK:
             self._set_mink_target(pos, self.home_quat if quat is None else quat)
             self.cfg.integrate_inplace(self._solve_mink(dt), dt)
             return
-        # The "bounds" backend: world residuals first; mink's own if a bound is active at that
-        # solution or the world form is not kept (wiping.control.ik_qp).
+        # The "bounds" backend: world residuals first; mink's own if the world form is not kept
+        # (then its QP is not solved at all) or a bound is active at its solution
+        # (wiping.control.ik_qp).
         qp = self._qp
         if dt != qp.dt:
             qp.set_velocity_bounds(dt)
         keep = qp.world_residual(pos, quat)
-        if qp.solve(dt) or not keep:
+        if not keep or qp.solve(dt):
             self.exact_solves += 1
             self._set_mink_target(pos, self.home_quat if quat is None else quat)
             qp.mink_residual()

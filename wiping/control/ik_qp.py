@@ -20,10 +20,13 @@ block). While no bound is active the frame task is met exactly (up to the postur
 ``c_p² = 10⁻⁶``), and the two forms give ``Δq`` that differ by about ``0.8 |θ| |ρ|`` (rad, for
 ``ρ`` in m and ``θ`` in rad; measured against ``mink.solve_ik``). The backend keeps the world
 form when ``|θ| (|ρ| + |θ| · 1 m) ≤`` :data:`WORLD_RESIDUAL_TOL` (10⁻⁹ m rad, so ``Δq`` within
-about 10⁻⁹ rad: while wiping ``θ`` is about 10⁻⁶ rad and ``ρ`` below 1.5 mm) and no bound is
-active at its solution; otherwise (a bound binds and the residual's weighting matters at first
-order, or the tick's error is large) it solves again with mink's own ``FrameTask.compute_error``
-and ``compute_jacobian``, i.e. exactly mink's QP.
+about 10⁻⁹ rad: while wiping with the tool held down ``θ`` is about 10⁻⁶ rad and ``ρ`` below
+1.5 mm) and no bound is active at its solution. Otherwise it solves with mink's own
+``FrameTask.compute_error`` and ``compute_jacobian``, i.e. exactly mink's QP: at once when the
+tick's error is too large for the world form (a tool following a curved table turns about
+10⁻³ rad a tick, so every such tick; the world form's QP is then not solved), and again after
+the world form's solution when a bound binds there (the residual's weighting then matters at
+first order).
 """
 
 from __future__ import annotations
