@@ -54,7 +54,7 @@ def test_the_disc_is_a_centre_and_six_elements_on_its_rim() -> None:
     # one element on the stroke's axis (+x), where a face tilted along the stroke bears
     np.testing.assert_allclose(layout.xy[1], [DISC_RADIUS_M, 0.0], atol=1e-15)
     assert face_area_m2("disc") == pytest.approx(math.pi * DISC_RADIUS_M**2)
-    assert layout.edge_m == DISC_RADIUS_M
+    assert layout.edges_m == (DISC_RADIUS_M, DISC_RADIUS_M)
     assert ToolParams().face_shape == "disc"
     with pytest.raises(ConfigError, match="face_shape"):
         ToolParams(face_shape="oval")

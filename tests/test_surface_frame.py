@@ -13,13 +13,12 @@ from wiping.adaptation.normal import OrientationParams, normal_from_tilt, tilt_q
 from wiping.analysis.normal import angle_deg
 from wiping.cell import CellConfig, WipingCell
 from wiping.config.load import load_scenario
-from wiping.runner.assembly import assemble
+from wiping.runner.assembly import assemble, face_of
 from wiping.runner.loop import ClosedLoop
 from wiping.runner.stages import settle, warm_up
-from wiping.runner.surface_frame import FaceModel, SurfaceFrame, quat_mul
+from wiping.runner.surface_frame import SurfaceFrame, quat_mul
 from wiping.scene.builder import TCP_SITE
-from wiping.scene.face import face_layout
-from wiping.scene.payload import tool_com_in_ft_frame, tool_inertia_in_ft_frame, tool_mass
+from wiping.scene.payload import tool_com_in_ft_frame, tool_mass
 from wiping.scene.tool import ToolParams
 
 H0 = 0.35
@@ -119,16 +118,9 @@ def test_in_free_air_the_compensated_wrench_of_the_turning_face_is_small() -> No
     com = tool_com_in_ft_frame(cell.model)[2] - cell.model.site(TCP_SITE).pos[2]
     o = OrientationParams(normal="estimated", follow=True)
     tool = ToolParams()
-    layout = face_layout(tool.face_shape)
-    lever = float(cell.model.site(TCP_SITE).pos[2])
-    face = FaceModel(
-        lever,
-        layout.tilt_stiffness(
-            tool.face_tilt_stiffness_nm_per_rad, tool.face_element_stiffness_n_per_m
-        ),
-        (layout.half_x, layout.half_y),
-        tool_inertia_in_ft_frame(cell.model),
-    )
+    face = face_of(tool, cell.model)
+    assert face is not None
+    lever = face.lever_m
     f = SurfaceFrame(
         o,
         H0,

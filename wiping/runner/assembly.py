@@ -17,6 +17,7 @@ from __future__ import annotations
 import math
 from dataclasses import dataclass, field
 
+import mujoco
 import numpy as np
 
 from wiping.adaptation.base import AdaptationLaw
@@ -41,6 +42,7 @@ from wiping.scene.builder import TCP_SITE, SceneParams
 from wiping.scene.face import ELEMENT_RADIUS_M, face_layout
 from wiping.scene.payload import tool_com_in_ft_frame, tool_inertia_in_ft_frame, tool_mass
 from wiping.scene.surface import surface_height
+from wiping.scene.tool import ToolParams
 
 CONTACT_PENETRATION_M = 0.00057
 """Steady penetration of the pad into the table with the default ``solimp`` dmin = 0.05: 0.57 mm at
@@ -263,21 +265,21 @@ class Parts:
         return self.demo_ticks + self.scenario.task.periods * self.ticks_per_period
 
 
-def face_of(scenario: Scenario, cell: WipingCell) -> FaceModel | None:
+def face_of(tool: ToolParams, model: mujoco.MjModel) -> FaceModel | None:
     """The flat pad's :class:`FaceModel` for :class:`SurfaceFrame` (the face centre's distance
     from the sensor at zero compression, its tilt stiffness with the elements in series with the
-    mount, its edges, the payload's inertia about the sensor), ``None`` for the sphere."""
-    tool = scenario.tool
+    mount, its edges, the payload's inertia about the sensor) of the tool ``tool`` in ``model``,
+    ``None`` for the sphere."""
     if tool.pad != "flat":
         return None
     layout = face_layout(tool.face_shape)
     return FaceModel(
-        lever_m=float(cell.model.site(TCP_SITE).pos[2]),
+        lever_m=float(model.site(TCP_SITE).pos[2]),
         tilt_stiffness=layout.tilt_stiffness(
             tool.face_tilt_stiffness_nm_per_rad, tool.face_element_stiffness_n_per_m
         ),
-        edges_m=(layout.half_x, layout.half_y),
-        inertia=tool_inertia_in_ft_frame(cell.model),
+        edges_m=layout.edges_m,
+        inertia=tool_inertia_in_ft_frame(model),
     )
 
 
@@ -317,7 +319,7 @@ def assemble(
         com = float(tool_com_in_ft_frame(cell.model)[2] - cell.model.site(TCP_SITE).pos[2])
         f_s = scenario.sensor.equivalent_cutoff_hz()
         m, k = tool_mass(cell.model), scenario.tool.normal_stiffness_n_per_m
-        face = face_of(scenario, cell)
+        face = face_of(scenario.tool, cell.model)
         r = r if face is None else ELEMENT_RADIUS_M
         frame = SurfaceFrame(o, h0, cell.ik.home_quat, r, dt, m, com, f_s, k, face)
     dmp = make_dmp(scenario, demo, goal, dt)

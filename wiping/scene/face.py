@@ -99,9 +99,10 @@ class FaceLayout:
         return 4.0 * self.half_x * self.half_y
 
     @property
-    def edge_m(self) -> float:
-        """The distance from the centre to the edge the face tilts over along the stroke, m."""
-        return self.half_x
+    def edges_m(self) -> tuple[float, float]:
+        """(e_x, e_y): the distances from the centre to the edges the face tilts over along x
+        (the stroke) and along y, m."""
+        return self.half_x, self.half_y
 
     def tilt_stiffness(self, mount: float, element: float) -> tuple[float, float]:
         """The tilt stiffness of the face bearing on a table with all its elements, about its
