@@ -11,9 +11,10 @@ every entry that differs (exit 1) or says that all are identical (exit 0)::
     python tools/identical.py compare /tmp/before.json           # on the version after
 
 ``--robots`` (default ``iiwa14,lwr4``), ``--only NAME,...`` and ``--jobs N`` (parallel runs,
-default the number of cores) narrow or widen it; ``--wiping PATH`` picks the ``wiping`` command
-to run (default: the one beside this Python). Digests are exact: they hold only on the same
-machine, dependency versions and compiled loop.
+default the number of cores) narrow or widen it; ``--set KEY=VALUE`` (repeatable, as ``wiping run
+--set``) runs every scenario so (``--set tool.pad=sphere``: with the sphere pad); ``--wiping
+PATH`` picks the ``wiping`` command to run (default: the one beside this Python). Digests are
+exact: they hold only on the same machine, dependency versions and compiled loop.
 """
 
 from __future__ import annotations
@@ -67,11 +68,16 @@ def bundled(wiping: str) -> list[str]:
     return [line.split()[0] for line in text.splitlines() if line.strip()]
 
 
-def run_one(wiping: str, name: str, robot: str, root: Path) -> tuple[str, dict[str, str]]:
-    """Run one scenario on one robot; its digest (or the failure, as one entry)."""
+def run_one(
+    wiping: str, name: str, robot: str, root: Path, sets: tuple[str, ...] = ()
+) -> tuple[str, dict[str, str]]:
+    """Run one scenario on one robot (with the ``--set`` keys ``sets``); its digest (or the
+    failure, as one entry)."""
     key = f"{name}@{robot}"
     out = root / key
     cmd = [wiping, "run", name, "--set", f"robot={robot}", "--out", str(out), "--quiet"]
+    for item in sets:
+        cmd += ["--set", item]
     proc = subprocess.run([*cmd, "--no-figures"], capture_output=True, text=True)
     if not (out / "metrics.json").exists():
         tail = (proc.stderr or proc.stdout).strip().splitlines()[-1:] or ["no output"]
@@ -87,7 +93,8 @@ def collect(args: argparse.Namespace) -> dict[str, dict[str, str]]:
         tempfile.TemporaryDirectory(prefix="wiping-identical-") as tmp,
         ThreadPoolExecutor(max_workers=args.jobs) as pool,
     ):
-        futures = [pool.submit(run_one, args.wiping, n, r, Path(tmp)) for n, r in jobs]
+        sets = tuple(args.set)
+        futures = [pool.submit(run_one, args.wiping, n, r, Path(tmp), sets) for n, r in jobs]
         results = {}
         for fut in futures:
             key, digest = fut.result()
@@ -120,6 +127,7 @@ def main(argv: list[str] | None = None) -> int:
     p.add_argument("--only", default="", help="comma-separated scenario names (default: all)")
     p.add_argument("--jobs", type=int, default=os.cpu_count() or 1)
     p.add_argument("--wiping", default=default_wiping, help="the wiping command to run")
+    p.add_argument("--set", action="append", default=[], metavar="KEY=VALUE")
     p.add_argument("--quiet", action="store_true")
     args = p.parse_args(argv)
     results = collect(args)
