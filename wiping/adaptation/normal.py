@@ -38,6 +38,7 @@ from numpy.typing import ArrayLike
 
 from wiping.errors import ConfigError
 from wiping.util.validation import check_choice, check_range
+from wiping.util.vec3 import cross
 
 NORMAL_SOURCES: tuple[str, ...] = ("z", "estimated")
 PLACEMENTS: tuple[str, ...] = ("normal", "column")
@@ -143,7 +144,7 @@ def estimate_delay(params: OrientationParams, sensor_filter_hz: float | None) ->
 
 def tilt_from_normal(n: ArrayLike) -> tuple[float, float]:
     """(r_x, r_y) of eq. (23) for a unit vector ``n`` with n_z > −1 (rad)."""
-    nx, ny, nz = (float(v) for v in np.asarray(n, dtype=float).reshape(3))
+    nx, ny, nz = np.asarray(n, dtype=float).reshape(3).tolist()
     s = math.hypot(nx, ny)
     theta = math.atan2(s, nz)
     k = theta / s if s > 1e-12 else 1.0
@@ -190,7 +191,7 @@ def contact_velocity(
     """Velocity of the pad's contact point, m/s: a rigid point of the tool moving at
     ``point_vel`` with the tool's angular velocity ``omega``, plus ω × (lever − r n), with
     ``lever`` the pad centre relative to that point and the contact point r n below the centre."""
-    ret: np.ndarray = point_vel + np.cross(omega, lever - radius * normal)
+    ret: np.ndarray = point_vel + cross(omega, lever - radius * normal)
     return ret
 
 

@@ -46,6 +46,7 @@ from wiping.adaptation.normal import (
 )
 from wiping.cell import WipingCell
 from wiping.cell.patch import cop_from_wrench, tilt_from_cop
+from wiping.util.vec3 import cross
 
 TILT_DOFS = (3, 4)
 """The DMP DOFs of the tilt (r_x, r_y) when the normal is estimated."""
@@ -154,7 +155,7 @@ class SurfaceFrame:
         omega, v_tcp = cell.tcp_twist()
         axis = cell.tool_axis()
         if self.tool_mass > 0.0:  # (26)
-            v_com = v_tcp + np.cross(omega, self.com_offset * axis)
+            v_com = v_tcp + cross(omega, self.com_offset * axis)
             if self._v_com is not None:
                 acc = (v_com - self._v_com) / self.dt
                 self._acc += self._alpha * (acc - self._acc)
@@ -222,7 +223,7 @@ class SurfaceFrame:
         cx, cy, fn = cop_from_wrench(force, torque, face.lever_m - compression)
         self.cop_sensed[0], self.cop_sensed[1] = cx, cy
         x_f, y_f, z_f = rot[:, 0], -rot[:, 1], -rot[:, 2]
-        v = v_pad + np.cross(omega, cx * x_f + cy * y_f)
+        v = v_pad + cross(omega, cx * x_f + cy * y_f)
         dx, dy = tilt_from_cop(cx, cy, fn, face.tilt_stiffness, face.edges_m)
         m_cop = z_f - dx * x_f - dy * y_f  # (29)
         m_cop /= math.sqrt(float(m_cop @ m_cop))
