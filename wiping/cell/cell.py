@@ -54,7 +54,6 @@ from __future__ import annotations
 
 import logging
 import math
-from typing import cast
 
 import mujoco
 import numpy as np
@@ -66,6 +65,7 @@ from wiping.control.contact import PadContactForce
 from wiping.control.gather import gather_index
 from wiping.control.ik import TaskIK
 from wiping.control.impedance import CartesianImpedance
+from wiping.control.orientation import slerp
 from wiping.control.sensor import FTSensor
 from wiping.control.setpoint import SetpointPair
 from wiping.control.workspace import Dims, Workspace
@@ -77,6 +77,7 @@ from wiping.scene.surface import SurfaceParams
 from wiping.util.validation import check_positive, check_vector
 
 _log = logging.getLogger(__name__)
+_F64 = np.dtype(np.float64)
 
 
 def _mujoco_warning(message: str) -> None:
@@ -181,6 +182,7 @@ class WipingCell:
         m, d, robot = self.model, self.data, self.robot
         self._target_pos = np.zeros(3)
         self._target_quat = np.zeros(4)
+        self._quat_in = np.zeros(4)
         self._target_vel = np.zeros(3)
         self._has_quat = False
         self._has_vel = False
@@ -268,11 +270,15 @@ class WipingCell:
         if quat is None:
             self._has_quat = False
         else:
-            qv = check_vector("quat", quat, 4)
-            nrm = float(np.linalg.norm(qv))
+            qv = self._quat_in  # checked first: a bad quat leaves the target as it was
+            fast = type(quat) is np.ndarray and quat.dtype is _F64 and quat.shape == (4,)
+            qv[...] = quat if fast else check_vector("quat", quat, 4)
+            if not all(map(math.isfinite, qv.tolist())):
+                raise ConfigError(f"quat must be finite, got {qv.tolist()}")
+            nrm = math.sqrt(float(qv.dot(qv)))  # np.linalg.norm's own sqrt(x · x)
             if not nrm > 0.0:
                 raise ConfigError("quat must be a non-zero quaternion (w, x, y, z)")
-            self._target_quat[:] = qv / nrm
+            np.divide(qv, nrm, out=self._target_quat)
             self._has_quat = True
 
     def move_to(self, pos: np.ndarray, duration_s: float, quat: np.ndarray | None = None) -> None:
@@ -293,7 +299,7 @@ class WipingCell:
         for i in range(1, ticks + 1):
             s = i / ticks
             s = s * s * (3.0 - 2.0 * s)
-            self.set_target(start + s * (goal - start), quat=_slerp(q0, q1, s))
+            self.set_target(start + s * (goal - start), quat=slerp(q0, q1, s))
             self.step_task()
 
     def _setpoint(self) -> None:
@@ -487,14 +493,3 @@ class WipingCell:
         g_along = float(np.dot(m.opt.gravity, axis))
         q_spring = float(m.qpos_spring[self._sponge_q])
         return q_spring + self._sponge_mass * g_along / self.k_env
-
-
-def _slerp(q0: np.ndarray, q1: np.ndarray, s: float) -> np.ndarray:
-    """Spherical linear interpolation of unit quaternions (``q0·q1 >= 0``)."""
-    c = min(float(q0 @ q1), 1.0)
-    theta = math.acos(c)
-    if theta < 1e-9:
-        return cast(np.ndarray, q0 + s * (q1 - q0))
-    return cast(
-        np.ndarray, (math.sin((1.0 - s) * theta) * q0 + math.sin(s * theta) * q1) / math.sin(theta)
-    )

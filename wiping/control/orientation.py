@@ -1,4 +1,5 @@
-"""The small-angle orientation error as a linear map (shared by the impedance and the IK).
+"""The small-angle orientation error as a linear map (shared by the impedance and the IK), and the
+spherical interpolation of quaternions (the cell's :meth:`~wiping.cell.WipingCell.move_to`).
 
 For orientations ``R_ref`` and ``R`` (3 × 3, ``vec`` row-major), ``½ vee(R_ref Rᵀ − R R_refᵀ)``
 is ``sin θ · axis`` of the rotation from ``R`` to ``R_ref`` in world axes (≈ ``θ · axis``). It is
@@ -7,6 +8,9 @@ linear in ``vec(R_ref)`` (:data:`ORIENT_L`).
 """
 
 from __future__ import annotations
+
+import math
+from typing import cast
 
 import numpy as np
 
@@ -44,4 +48,15 @@ ORIENT_L = _orientation_l()
 """``L`` (27 × 9): ``vec(orientation_error_map(R_ref)) = L vec(R_ref)``."""
 
 
-__all__ = ["ORIENT_L", "orientation_error_map"]
+__all__ = ["ORIENT_L", "orientation_error_map", "slerp"]
+
+
+def slerp(q0: np.ndarray, q1: np.ndarray, s: float) -> np.ndarray:
+    """Spherical linear interpolation of unit quaternions ``q0``, ``q1`` (``q0 · q1 ≥ 0``) at
+    ``s`` in [0, 1]: ``(sin((1 − s) θ) q0 + sin(s θ) q1) / sin θ`` with ``cos θ = q0 · q1``
+    (linear below θ = 10⁻⁹)."""
+    theta = math.acos(min(float(q0 @ q1), 1.0))
+    if theta < 1e-9:
+        return cast(np.ndarray, q0 + s * (q1 - q0))
+    out = math.sin((1.0 - s) * theta) * q0 + math.sin(s * theta) * q1
+    return cast(np.ndarray, out / math.sin(theta))
