@@ -10,7 +10,7 @@ from hypothesis import given, settings
 from hypothesis import strategies as st
 
 from wiping.dmp import activations, batch_lwr, batch_rls
-from wiping.dmp.rls import KernelRLS, steady_covariance
+from wiping.dmp.rls import KernelRLS, pass_gain, steady_covariance
 
 
 def _run_online(
@@ -181,3 +181,35 @@ def test_steady_covariance_is_the_fixed_point_of_eq8_under_periodic_excitation()
     assert steady_covariance(h, lam, 0.05, 1.0, r) == 0.05
     assert steady_covariance(h, 0.9, 0.0, 0.2, r) == 0.2
     assert steady_covariance(h, lam, 0.0, 1e300, 1.0) == pytest.approx(4.0 * pbar, rel=1e-12)
+
+
+def _pass_gain_reference(
+    width: float, n: int, forgetting: float, p_min: float, p_max: float, r: float
+) -> float:
+    """pass_gain's recursion as its docstring states it, with min and max (the twin that the
+    inlined loop must equal to the bit)."""
+    phase = math.pi + 2.0 * math.pi * np.arange(n) / n
+    gamma_r2 = (r * r * np.exp(width * (np.cos(phase) - 1.0))).tolist()
+    p, total = p_max, 0.0
+    for _ in range(1000):
+        start, total = p, 0.0
+        for q in gamma_r2:
+            p = min(max(p / (forgetting + q * p), p_min), p_max)
+            total += q * p
+        if abs(p - start) <= 1e-12 * p:
+            break
+    return total
+
+
+@pytest.mark.parametrize(
+    ("width", "forgetting", "p_min", "p_max", "r"),
+    [(62.5, 0.9995, 0.05, 1.0, 1.0), (40.0, 0.999, 0.0, 1.0, 2.0), (62.5, 0.9995, 0.3, 0.2, 1.0)],
+)
+def test_pass_gain_is_its_min_max_recursion_to_the_bit(
+    width: float, forgetting: float, p_min: float, p_max: float, r: float
+) -> None:
+    """The loop without min and max calls gives the recursion's own bits, for every whole n_T
+    the tempo governor visits (and with a floor above the ceiling, where the order matters)."""
+    for n in range(300, 1300, 37):
+        ours = pass_gain(width, n, forgetting, p_min, p_max, r)
+        assert ours == _pass_gain_reference(width, n, forgetting, p_min, p_max, r)

@@ -63,7 +63,7 @@ from dataclasses import dataclass
 
 import mujoco
 import numpy as np
-from numpy.lib.stride_tricks import sliding_window_view
+from numpy.lib.stride_tricks import as_strided
 from numpy.typing import NDArray
 
 from wiping.util.validation import check_int, check_range
@@ -195,6 +195,10 @@ class TempoGovernor:
         vals = self._table.take(self._span + b, mode="wrap")
         if vals.min() >= 1.0:
             return 1.0, 1.0
-        eroded = sliding_window_view(vals, 4 * self._w + 3).min(axis=1)  # over ±(2w + 1) bins
+        # the min over every window of ±(2w + 1) bins (sliding_window_view's, without its checks)
+        width = 4 * self._w + 3
+        step = vals.strides[0]
+        windows = as_strided(vals, (len(vals) - width + 1, width), (step, step), writeable=False)
+        eroded = windows.min(axis=1)
         k = self._kernel
         return float(k @ eroded[:-1]), float(k @ eroded[1:])

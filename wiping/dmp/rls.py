@@ -446,8 +446,10 @@ def pass_gain(
     total = 0.0
     for _ in range(1000):
         start, total = p, 0.0
-        for q in gamma_r2:
-            p = min(max(p / (forgetting + q * p), p_min), p_max)
+        for q in gamma_r2:  # p = min(max(p / (λ + q p), p_min), p_max), without the calls
+            x = p / (forgetting + q * p)
+            x = p_min if p_min > x else x
+            p = p_max if p_max < x else x
             total += q * p
         if abs(p - start) <= 1e-12 * p:
             break
