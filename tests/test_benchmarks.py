@@ -151,3 +151,33 @@ def test_runner_length_figures_take_the_sets() -> None:
     # two sphere periods hold about twice one sphere period's bytes; two flat periods (what a
     # child that dropped the keys would run) about twice the flat pad's, a tenth more or more
     assert 1.8 * sphere["series_mb"] < out["runner_series_mb_2"] < 1.8 * flat["series_mb"]
+
+
+def _script(name: str) -> object:
+    """A script of the repository's ``benchmarks/`` folder, loaded as a module."""
+    import importlib.util
+
+    path = Path(__file__).resolve().parents[1] / "benchmarks" / f"{name}.py"
+    spec = importlib.util.spec_from_file_location(f"wiping_bench_{name}", path)
+    assert spec is not None and spec.loader is not None
+    module = importlib.util.module_from_spec(spec)
+    spec.loader.exec_module(module)
+    return module
+
+
+def test_runner_breakdown_nests_its_stages_and_puts_the_methods_back() -> None:
+    """The stages of one run's ticks nest as the data flow does (a stage's time is within the
+    one that calls it), and the timed methods are the package's own again afterwards."""
+    from wiping.runner.loop import ClosedLoop
+
+    mod = _script("runner_breakdown")
+    before = ClosedLoop.tick
+    out = mod.breakdown("flat_acquire", periods=1)  # type: ignore[attr-defined]
+    assert ClosedLoop.tick is before
+    st = out["stages_us"]
+    assert out["status"] == "ok" and out["recorded_ticks"] > 0
+    assert st["tick"] >= st["act"] + st["sense"] + st["laws + DMP update"] + st["record"]
+    assert st["tick"] >= st["DMP update"] > 0.0  # demonstration ticks update outside the laws
+    assert st["act"] >= st["DMP step"] > 0.0
+    assert out["run_us_per_tick"] >= st["tick"]
+    assert out["tick_us_per_physics_step"] == pytest.approx(st["tick"] / 4, abs=0.01)
