@@ -48,9 +48,6 @@ ORIENT_L = _orientation_l()
 """``L`` (27 × 9): ``vec(orientation_error_map(R_ref)) = L vec(R_ref)``."""
 
 
-__all__ = ["ORIENT_L", "orientation_error_map", "slerp"]
-
-
 def slerp(q0: np.ndarray, q1: np.ndarray, s: float) -> np.ndarray:
     """Spherical linear interpolation of unit quaternions ``q0``, ``q1`` (``q0 · q1 ≥ 0``) at
     ``s`` in [0, 1]: ``(sin((1 − s) θ) q0 + sin(s θ) q1) / sin θ`` with ``cos θ = q0 · q1``
@@ -60,3 +57,6 @@ def slerp(q0: np.ndarray, q1: np.ndarray, s: float) -> np.ndarray:
         return cast(np.ndarray, q0 + s * (q1 - q0))
     out = math.sin((1.0 - s) * theta) * q0 + math.sin(s * theta) * q1
     return cast(np.ndarray, out / math.sin(theta))
+
+
+__all__ = ["ORIENT_L", "orientation_error_map", "slerp"]

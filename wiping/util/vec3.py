@@ -1,8 +1,8 @@
 """Products of 3-vectors for the per-tick code, without NumPy's per-call overhead.
 
 ``numpy.cross`` handles any broadcast shape and so spends about 10 µs a call on moving axes; a
-tick of a run that follows the table's normal took two of them (a sixth of its wall time on
-``steep_tilt``). :func:`cross` is the same product on two 3-vectors in Python floats, each
+tick of a run that follows the table's normal took two of them (about an eighth of its wall
+time on ``steep_tilt``). :func:`cross` is the same product on two 3-vectors in Python floats, each
 component ``a_i b_j − a_j b_i`` with the two products rounded, then their difference: the
 operations ``numpy.cross`` performs, in its order, so the result is identical to the bit
 (``tests/test_vec3.py``).
