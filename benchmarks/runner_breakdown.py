@@ -81,19 +81,22 @@ def breakdown(
     sc = load_scenario(
         data_file("scenarios", f"{scenario}.toml"), [f"task.periods={periods}", *sets]
     )
-    runs = scenario_runs(sc)
-    name, method, sc = next((r for r in runs if method in (None, r[1])), runs[0])
+    runs = [r for r in scenario_runs(sc) if method in (None, r[1])]
+    if not runs:
+        methods = ", ".join(dict.fromkeys(r[1] for r in scenario_runs(sc)))
+        raise SystemExit(f"--method must be one of {scenario}'s: {methods}; got {method!r}")
+    run_name, method, sc = runs[0]
     run_method(sc, method)  # warm-up, untimed
     wall: dict[str, float] = dict.fromkeys((label for _, _, label in STAGES), 0.0)
     calls: Counter[str] = Counter()
-    originals = [(cls, name, _wrap(cls, name, label, wall, calls)) for cls, name, label in STAGES]
+    originals = [(cls, attr, _wrap(cls, attr, label, wall, calls)) for cls, attr, label in STAGES]
     try:
         t0 = time.perf_counter()
         result = run_method(sc, method)
         total = time.perf_counter() - t0
     finally:
-        for cls, name, original in originals:
-            setattr(cls, name, original)
+        for cls, attr, original in originals:
+            setattr(cls, attr, original)
     ticks = calls["tick"]
     substeps = round(sc.control.physics_hz / sc.control.task_hz)
     stages = {
@@ -102,7 +105,7 @@ def breakdown(
     }
     return {
         "scenario": scenario,
-        "run": name,
+        "run": run_name,
         "sets": list(sets),
         "recorded_ticks": ticks,
         "status": result.status,

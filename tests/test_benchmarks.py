@@ -174,6 +174,7 @@ def test_runner_breakdown_nests_its_stages_and_puts_the_methods_back() -> None:
     before = ClosedLoop.tick
     out = mod.breakdown("flat_acquire", periods=1)  # type: ignore[attr-defined]
     assert ClosedLoop.tick is before
+    assert out["run"] == "velocity_resolved"  # flat_acquire's one run
     st = out["stages_us"]
     assert out["status"] == "ok" and out["recorded_ticks"] > 0
     assert st["tick"] >= st["act"] + st["sense"] + st["laws + DMP update"] + st["record"]
@@ -181,3 +182,9 @@ def test_runner_breakdown_nests_its_stages_and_puts_the_methods_back() -> None:
     assert st["act"] >= st["DMP step"] > 0.0
     assert out["run_us_per_tick"] >= st["tick"]
     assert out["tick_us_per_physics_step"] == pytest.approx(st["tick"] / 4, abs=0.01)
+
+
+def test_runner_breakdown_names_the_methods_a_scenario_has() -> None:
+    mod = _script("runner_breakdown")
+    with pytest.raises(SystemExit, match=r"--method must be one of flat_acquire's: .*got 'nope'"):
+        mod.breakdown("flat_acquire", method="nope", periods=1)  # type: ignore[attr-defined]
