@@ -98,24 +98,35 @@ def bundled() -> dict[str, str]:
     return out
 
 
-def run_one(wiping: str, name: str, robot: str, tmp: Path, pad: str = "flat") -> str:
-    """Run one scenario on one robot (with the ``pad``) and keep its stripped ``metrics.json``;
-    a status line."""
-    out = tmp / f"{name}@{robot}"
+def run_scenario(
+    wiping: str, name: str, robot: str, out: Path, sets: Iterable[str] = ()
+) -> tuple[Metrics | None, str]:
+    """``wiping run NAME --set robot=R [--set KEY=VALUE ...] --no-figures`` into ``out``: its
+    ``metrics.json`` (None if it wrote none) and what became of the run (``exit N``, or
+    ``FAILED (exit N: <its last line>)``)."""
     cmd = [wiping, "run", name, "--set", f"robot={robot}", "--out", str(out), "--quiet"]
-    folder, keys = PADS[pad]
-    for key in keys:
+    for key in sets:
         cmd += ["--set", key]
     proc = subprocess.run([*cmd, "--no-figures"], capture_output=True, text=True)
     src = out / "metrics.json"
     if not src.exists():
         tail = (proc.stderr or proc.stdout).strip().splitlines()[-1:] or ["no output"]
-        return f"{name} on {robot}: FAILED (exit {proc.returncode}: {tail[0]})"
-    metrics = strip_wall_clock(json.loads(src.read_text()))
-    dest = folder / name / robot / "metrics.json"
-    dest.parent.mkdir(parents=True, exist_ok=True)
-    dest.write_text(json.dumps(metrics, indent=1, sort_keys=True, allow_nan=True) + "\n")
-    return f"{name} on {robot}: exit {proc.returncode}"
+        return None, f"FAILED (exit {proc.returncode}: {tail[0]})"
+    metrics: Metrics = json.loads(src.read_text())
+    return metrics, f"exit {proc.returncode}"
+
+
+def run_one(wiping: str, name: str, robot: str, tmp: Path, pad: str = "flat") -> str:
+    """Run one scenario on one robot (with the ``pad``) and keep its stripped ``metrics.json``;
+    a status line."""
+    folder, keys = PADS[pad]
+    metrics, status = run_scenario(wiping, name, robot, tmp / f"{name}@{robot}", keys)
+    if metrics is not None:
+        dest = folder / name / robot / "metrics.json"
+        dest.parent.mkdir(parents=True, exist_ok=True)
+        text = json.dumps(strip_wall_clock(metrics), indent=1, sort_keys=True, allow_nan=True)
+        dest.write_text(text + "\n")
+    return f"{name} on {robot}: {status}"
 
 
 def run_all(

@@ -17,8 +17,6 @@ The new runs' ``metrics.json`` stay in ``--out`` (default: a temporary folder, r
 from __future__ import annotations
 
 import argparse
-import json
-import subprocess
 import sys
 import tempfile
 from concurrent.futures import ThreadPoolExecutor
@@ -31,18 +29,9 @@ Metrics = dict[str, Any]
 
 
 def run_one(wiping: str, name: str, robot: str, sets: list[str], root: Path) -> Metrics | str:
-    """One scenario with the settings: its metrics, or the failure's last line."""
-    out = root / name
-    cmd = [wiping, "run", name, "--set", f"robot={robot}", "--out", str(out), "--quiet"]
-    for item in sets:
-        cmd += ["--set", item]
-    proc = subprocess.run([*cmd, "--no-figures"], capture_output=True, text=True)
-    path = out / "metrics.json"
-    if not path.exists():
-        tail = (proc.stderr or proc.stdout).strip().splitlines()[-1:] or ["no output"]
-        return f"exit {proc.returncode}: {tail[0]}"
-    metrics: Metrics = json.loads(path.read_text())
-    return metrics
+    """One scenario with the settings: its metrics, or what became of the run."""
+    metrics, status = results.run_scenario(wiping, name, robot, root / name, sets)
+    return status if metrics is None else metrics
 
 
 def row(h: results.Headline, before: Metrics | None, after: Metrics | str) -> list[str]:
