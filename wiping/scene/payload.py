@@ -11,7 +11,7 @@ acceleration a_O, the Newton–Euler equations about O give the wrench its conta
     τ = τ_s + I_O ω̇ + ω × I_O ω + m c × a_O
 
 (f_s, τ_s: the sensor's reading of the wrench the payload exerts on the flange, weight tared).
-:meth:`wiping.runner.surface_frame.SurfaceFrame._face_contact` uses the terms linear in the
+:meth:`wiping.runner.surface_frame.SurfaceFrame.contact_wrench` uses the terms linear in the
 accelerations (the ω² ones are below 10⁻³ of them while wiping). Every quantity is taken with the
 sponge's, the face's and the elements' joints at 0 (in the site frame the arm's configuration does
 not matter): the payload as one rigid body.
